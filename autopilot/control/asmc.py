@@ -1,0 +1,291 @@
+"""Adaptive sliding-mode attitude control, exactly as the seed paper specifies it (eqs. 5–25).
+
+Notation follows the paper: D̃, Ω̃ are the attitude and angular-velocity errors (eqs. 6–7), x1 = g̃ the Gibbs
+vector of D̃ (eqs. 9–11), x2 = Ω̃, B = −D̃ J⁻¹, s = C x1 + f1 (eq. 16), the control law is eq. (24) and the gain
+adaptation eq. (25). J is diagonal (the airframe's principal inertia); C, K0, Γ are diagonal and given by their
+diagonals.
+
+Options beyond the paper (all off in :meth:`AsmcParams.paper`; see each field):
+- ``switching="boundary_layer"``: sat(s/ε) replaces sign(s), trading exact sliding for less chattering;
+- ``adaptation="dead_zone"``: K̇a = 0 while |s_i| < ε, so sampling noise inside the layer no longer grows the
+  gain forever (the paper notes it grows when sampled);
+- ``ka_max``: cap on every Ka_ii (the flight stack's lifecycle, conventions: Controller);
+- ``torque_limit``: clip the torque command to what the X frame can deliver;
+- ``large_error_mode``: keeps the Gibbs vector finite near ϑ = π and fixes the turn direction (see
+  :func:`step`).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import NamedTuple
+
+from autopilot.control import reference
+from autopilot.control.linalg3 import (
+    Mat3,
+    Vec3,
+    add,
+    clip,
+    cross,
+    dot,
+    hadamard,
+    mat_mul_t,
+    mat_t_vec,
+    mat_vec,
+    sign,
+    sub,
+)
+from autopilot.control.rotations import (
+    dcm_from_quat,
+    gibbs_from_dcm,
+    quat_from_dcm,
+    rotation_angle,
+)
+
+# Smallest 1 + tr D̃ used in eq. (11): keeps g̃ finite (|g̃| ≤ 2/1e-9) when the pure law meets ϑ = π.
+GIBBS_MIN_DENOMINATOR = 1e-9
+
+
+@dataclass(frozen=True)
+class AsmcParams:
+    C: Vec3 = (2.0, 2.0, 2.0)
+    K0: Vec3 = (0.1, 0.1, 0.1)  # Ka(0), eq. (25)
+    Gamma: Vec3 = (0.01, 0.01, 0.01)
+    switching: str = "sign"  # "sign" (paper) or "boundary_layer"
+    adaptation: str = "pure"  # "pure" (paper, eq. 25) or "dead_zone"
+    boundary_layer: float = 0.01  # ε of both options above
+    ka_max: float = 2.0  # cap on each Ka_ii; math.inf for the pure law
+    gate_adaptation: bool = True  # adapt only when armed, airborne and not saturated (conventions)
+    torque_limit: Vec3 | None = None  # N m per axis, None = no clip (the allocator still clips rotors)
+    large_error_mode: bool = True
+    large_error_enter_deg: float = 60.0  # enter when the angle of D̃ exceeds this
+    large_error_exit_deg: float = 0.5  # leave when the internal slew is this close to D̄
+    slew: reference.ReferenceParams = field(default_factory=reference.ReferenceParams)
+
+    def __post_init__(self) -> None:
+        if self.switching not in ("sign", "boundary_layer"):
+            raise ValueError(f"switching must be 'sign' or 'boundary_layer', not {self.switching!r}")
+        if self.adaptation not in ("pure", "dead_zone"):
+            raise ValueError(f"adaptation must be 'pure' or 'dead_zone', not {self.adaptation!r}")
+        if min(self.C) <= 0 or min(self.K0) <= 0 or min(self.Gamma) < 0:
+            raise ValueError("C and K0 must be positive definite and Gamma non-negative")
+        if not self.boundary_layer > 0 or not self.ka_max >= max(self.K0):
+            raise ValueError("boundary_layer must be > 0 and ka_max ≥ K0")
+
+    @classmethod
+    def paper(cls) -> AsmcParams:
+        """The pure law of eqs. (24)–(25) with the paper's gains: no cap, no gating, no large-error mode."""
+        return cls(ka_max=math.inf, gate_adaptation=False, large_error_mode=False)
+
+
+class AsmcState(NamedTuple):
+    Ka: Vec3  # diagonal of the adaptive switching gain
+    slew: reference.ReferenceState | None = None  # active only in the large-error mode
+
+
+class AsmcOutput(NamedTuple):
+    torque: Vec3  # T̄ = u, N m, body frame
+    s: Vec3  # sliding variable, eq. (16)
+    gibbs: Vec3  # x1 = g̃ against the target actually tracked
+    error_angle: float  # ϑ of D̃ against the D̄ given, rad
+    large_error: bool  # the large-error mode is steering
+
+
+def initial_state(p: AsmcParams) -> AsmcState:
+    """Ka = K0 (on arming, conventions: Controller)."""
+    return AsmcState(p.K0, None)
+
+
+# --- paper equations -------------------------------------------------------------------------------------------
+
+
+def attitude_error(D_bar: Mat3, D: Mat3) -> Mat3:
+    """D̃ = D̄ Dᵀ, eq. (6)."""
+    return mat_mul_t(D_bar, D)
+
+
+def rate_error(D_tilde: Mat3, Omega_bar: Vec3, Omega: Vec3) -> Vec3:
+    """Ω̃ = Ω̄ − D̃ Ω, eq. (7)."""
+    return sub(Omega_bar, mat_vec(D_tilde, Omega))
+
+
+def gibbs(D_tilde: Mat3) -> Vec3:
+    """x1 = g̃ of D̃, eq. (11), kept finite at ϑ = π."""
+    return gibbs_from_dcm(D_tilde, GIBBS_MIN_DENOMINATOR)
+
+
+def kinematics_matrix(g: Vec3) -> Mat3:
+    """½ (g gᵀ + [g×] + I) of eq. (12); it is also ∂f1/∂x2."""
+    g1, g2, g3 = g
+    return (
+        0.5 * (g1 * g1 + 1.0), 0.5 * (g1 * g2 - g3), 0.5 * (g1 * g3 + g2),
+        0.5 * (g2 * g1 + g3), 0.5 * (g2 * g2 + 1.0), 0.5 * (g2 * g3 - g1),
+        0.5 * (g3 * g1 - g2), 0.5 * (g3 * g2 + g1), 0.5 * (g3 * g3 + 1.0),
+    )  # fmt: skip
+
+
+def f1(g: Vec3, w: Vec3) -> Vec3:
+    """f1(x1, x2) = ½ (g gᵀ + [g×] + I) Ω̃, eqs. (12) and (14)."""
+    gw = dot(g, w)
+    c = cross(g, w)
+    return (0.5 * (g[0] * gw + c[0] + w[0]), 0.5 * (g[1] * gw + c[1] + w[1]), 0.5 * (g[2] * gw + c[2] + w[2]))
+
+
+def jacobian_f1_x1(g: Vec3, w: Vec3) -> Mat3:
+    """∂f1/∂x1 = ½ ((gᵀΩ̃) I + g Ω̃ᵀ − [Ω̃×])."""
+    gw = dot(g, w)
+    g1, g2, g3 = g
+    w1, w2, w3 = w
+    return (
+        0.5 * (gw + g1 * w1), 0.5 * (g1 * w2 + w3), 0.5 * (g1 * w3 - w2),
+        0.5 * (g2 * w1 - w3), 0.5 * (gw + g2 * w2), 0.5 * (g2 * w3 + w1),
+        0.5 * (g3 * w1 + w2), 0.5 * (g3 * w2 - w1), 0.5 * (gw + g3 * w3),
+    )  # fmt: skip
+
+
+def jacobian_f1_x2(g: Vec3) -> Mat3:
+    """∂f1/∂x2 = ½ (g gᵀ + [g×] + I)."""
+    return kinematics_matrix(g)
+
+
+def body_rate(D_tilde: Mat3, Omega_bar: Vec3, w: Vec3) -> Vec3:
+    """Ω̌ = D̃ᵀ (Ω̄ − Ω̃), which equals the body rate Ω (definition under eq. 15)."""
+    return mat_t_vec(D_tilde, sub(Omega_bar, w))
+
+
+def input_matrix(D_tilde: Mat3, J: Vec3) -> Mat3:
+    """B(x2) = −D̃ J⁻¹ (J diagonal), eq. (15)."""
+    d = D_tilde
+    i1, i2, i3 = 1.0 / J[0], 1.0 / J[1], 1.0 / J[2]
+    return (-d[0] * i1, -d[1] * i2, -d[2] * i3, -d[3] * i1, -d[4] * i2, -d[5] * i3, -d[6] * i1, -d[7] * i2, -d[8] * i3)
+
+
+def f2(D_tilde: Mat3, J: Vec3, Omega_bar: Vec3, dOmega_bar: Vec3, w: Vec3) -> Vec3:
+    """f2 = −B [Ω̌×] J Ω̌ + [Ω̃×] Ω̄ + dΩ̄/dt, eq. (15); −B v = D̃ J⁻¹ v."""
+    oc = body_rate(D_tilde, Omega_bar, w)
+    gyro = cross(oc, hadamard(J, oc))
+    a = mat_vec(D_tilde, (gyro[0] / J[0], gyro[1] / J[1], gyro[2] / J[2]))
+    return add(add(a, cross(w, Omega_bar)), dOmega_bar)
+
+
+def sliding_variable(C: Vec3, g: Vec3, f1_value: Vec3) -> Vec3:
+    """s = C x1 + f1(x1, x2), eq. (16)."""
+    return (C[0] * g[0] + f1_value[0], C[1] * g[1] + f1_value[1], C[2] * g[2] + f1_value[2])
+
+
+def switching_term(p: AsmcParams, s: Vec3) -> Vec3:
+    """sign(s) of eq. (24), or sat(s/ε) with the boundary-layer option."""
+    if p.switching == "sign":
+        return (sign(s[0]), sign(s[1]), sign(s[2]))
+    k = 1.0 / p.boundary_layer
+    return (clip(k * s[0], -1.0, 1.0), clip(k * s[1], -1.0, 1.0), clip(k * s[2], -1.0, 1.0))
+
+
+def control_law(
+    D_tilde: Mat3, J: Vec3, C: Vec3, Ka: Vec3, g: Vec3, w: Vec3, f1v: Vec3, f2_value: Vec3, switching: Vec3
+) -> Vec3:
+    """u = −(∂f1/∂x2 B)⁻¹ (C f1 + ∂f1/∂x1 f1 + ∂f1/∂x2 f2 + Ka sign(s)), eq. (24).
+
+    With M = ∂f1/∂x2, M⁻¹ = 2 (I − [g×]) / (1 + gᵀg) and B⁻¹ = −J D̃ᵀ, so the law is evaluated as
+    u = J D̃ᵀ (M⁻¹ (C f1 + ∂f1/∂x1 f1 + Ka sign(s)) + f2), with no matrix inversion. ``f1v`` = f1(g, Ω̃).
+    """
+    jf = mat_vec(jacobian_f1_x1(g, w), f1v)
+    v = (
+        C[0] * f1v[0] + jf[0] + Ka[0] * switching[0],
+        C[1] * f1v[1] + jf[1] + Ka[1] * switching[1],
+        C[2] * f1v[2] + jf[2] + Ka[2] * switching[2],
+    )
+    k = 2.0 / (1.0 + dot(g, g))
+    gv = cross(g, v)
+    minv_v = (k * (v[0] - gv[0]), k * (v[1] - gv[1]), k * (v[2] - gv[2]))
+    return hadamard(J, mat_t_vec(D_tilde, add(minv_v, f2_value)))
+
+
+def adapt(p: AsmcParams, Ka: Vec3, s: Vec3, dt: float) -> Vec3:
+    """K̇a = Γ |s|, eq. (25), integrated over one sample; optional dead zone and cap."""
+    a1, a2, a3 = abs(s[0]), abs(s[1]), abs(s[2])
+    if p.adaptation == "dead_zone":
+        eps = p.boundary_layer
+        a1, a2, a3 = (a1 if a1 >= eps else 0.0), (a2 if a2 >= eps else 0.0), (a3 if a3 >= eps else 0.0)
+    g, cap = p.Gamma, p.ka_max
+    return (min(Ka[0] + g[0] * a1 * dt, cap), min(Ka[1] + g[1] * a2 * dt, cap), min(Ka[2] + g[2] * a3 * dt, cap))
+
+
+# --- one control step -----------------------------------------------------------------------------------------
+
+
+def _law(p: AsmcParams, J: Vec3, Ka: Vec3, D_tilde: Mat3, Omega: Vec3, Omega_bar: Vec3, dOmega_bar: Vec3):
+    w = rate_error(D_tilde, Omega_bar, Omega)
+    g = gibbs(D_tilde)
+    f1v = f1(g, w)
+    s = sliding_variable(p.C, g, f1v)
+    u = control_law(D_tilde, J, p.C, Ka, g, w, f1v, f2(D_tilde, J, Omega_bar, dOmega_bar, w), switching_term(p, s))
+    return u, s, g
+
+
+def step(
+    p: AsmcParams,
+    J: Vec3,
+    st: AsmcState,
+    D: Mat3,
+    Omega: Vec3,
+    D_bar: Mat3,
+    Omega_bar: Vec3,
+    dOmega_bar: Vec3,
+    dt: float,
+    adapt_gain: bool = True,
+) -> tuple[AsmcOutput, AsmcState]:
+    """Torque for the current sample and the state for the next one.
+
+    Large-error mode: when the angle of D̃ exceeds ``large_error_enter_deg`` the controller stops using D̄
+    directly. It starts an internal slew reference at the vehicle's own attitude and rate (so s starts at 0 and
+    the Gibbs vector stays small), drives that slew towards D̄ with bounded rate and acceleration and a turn
+    direction that cannot flip, and tracks the slew with the unchanged law. It hands back to D̄ once the slew is
+    within ``large_error_exit_deg`` of it.
+    """
+    D_tilde = attitude_error(D_bar, D)
+    error_angle = rotation_angle(D_tilde)
+    slew = st.slew
+    if p.large_error_mode and slew is None and error_angle > math.radians(p.large_error_enter_deg):
+        slew = reference.restart(quat_from_dcm(D), Omega)
+    if slew is not None:
+        q_bar = quat_from_dcm(D_bar)
+        gap = rotation_angle(attitude_error(D_bar, dcm_from_quat(slew.q)))
+        if gap < math.radians(p.large_error_exit_deg):
+            slew = None
+    if slew is None:
+        u, s, g = _law(p, J, st.Ka, D_tilde, Omega, Omega_bar, dOmega_bar)
+        next_slew = None
+    else:
+        u, s, g = _law(p, J, st.Ka, attitude_error(dcm_from_quat(slew.q), D), Omega, slew.rate, slew.accel)
+        next_slew = reference.step(p.slew, slew, q_bar, dt)
+    if p.torque_limit is not None:
+        lim = p.torque_limit
+        u = tuple(max(-li, min(li, ui)) for ui, li in zip(u, lim))  # type: ignore[assignment]
+    Ka = adapt(p, st.Ka, s, dt) if adapt_gain else st.Ka
+    out = AsmcOutput(u, s, g, error_angle, slew is not None)
+    return out, AsmcState(Ka, next_slew)
+
+
+__all__ = [
+    "AsmcOutput",
+    "AsmcParams",
+    "AsmcState",
+    "adapt",
+    "attitude_error",
+    "body_rate",
+    "control_law",
+    "f1",
+    "f2",
+    "gibbs",
+    "initial_state",
+    "input_matrix",
+    "jacobian_f1_x1",
+    "jacobian_f1_x2",
+    "kinematics_matrix",
+    "rate_error",
+    "sliding_variable",
+    "step",
+    "switching_term",
+]

@@ -1,0 +1,29 @@
+"""Baseline PD attitude law of IMAV-M (vehicle-reference §4), kept as the comparison controller.
+
+T̄ = Ω × (J Ω) + J (K1 e_a + K2 (Ω̄ − Ω)), e_a the 1-2-3 Euler angles of D̄ Dᵀ, then clipped to the torque limits.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from autopilot.control.linalg3 import Mat3, Vec3, cross, hadamard, mat_mul_t
+from autopilot.control.rotations import euler123_from_dcm
+
+
+@dataclass(frozen=True)
+class PdParams:
+    K1: Vec3 = (20.0, 20.0, 5.0)
+    K2: Vec3 = (10.0, 10.0, 5.0)
+    torque_limit: Vec3 = (2.21, 2.21, 0.21)  # IMAV-M's values (they suit a "+" frame; the allocator clips too)
+
+
+def torque(p: PdParams, J: Vec3, D: Mat3, Omega: Vec3, D_bar: Mat3, Omega_bar: Vec3) -> Vec3:
+    e = euler123_from_dcm(mat_mul_t(D_bar, D))
+    gyro = cross(Omega, hadamard(J, Omega))
+    out = []
+    for i in range(3):
+        t = gyro[i] + J[i] * (p.K1[i] * e[i] + p.K2[i] * (Omega_bar[i] - Omega[i]))
+        lim = p.torque_limit[i]
+        out.append(-lim if t < -lim else (lim if t > lim else t))
+    return (out[0], out[1], out[2])

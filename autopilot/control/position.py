@@ -1,0 +1,65 @@
+"""Position loop of IMAV-M (vehicle-reference §3), written in NED.
+
+r̄ = w + Kpr (w − r);  F_G = m (g e3_up + K3 (r̄ − r) + K4 (v̄ − v)), clipped;  F̄ = ‖F_G‖.
+In NED "up" is −e3, and the body thrust axis is −z_B, so the commanded body z axis in world components is
+n = −F_G / F̄ and the attitude command is D̄ = R3(ψ̄) R2(θ̄) R1(φ̄) with φ̄ = −atan2(n2, n3), θ̄ = asin(n1); with
+this sequence D̄ᵀ e3 = n whatever ψ̄.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import NamedTuple
+
+from autopilot.control.linalg3 import Mat3, Vec3, clip
+from autopilot.control.rotations import dcm_from_euler123
+
+
+@dataclass(frozen=True)
+class PositionParams:
+    Kpr: Vec3 = (0.05, 0.05, 0.0)  # waypoint overshoot gain (x, y horizontal; z unused)
+    K3: Vec3 = (0.3, 0.3, 0.3)  # position gain, 1/s²
+    K4: Vec3 = (1.0, 1.0, 1.0)  # velocity gain, 1/s
+    horizontal_force_max: float = 5.66  # N per axis (m g tan 30°)
+    vertical_force_min: float = 0.98  # N upward (0.1 m g)
+    vertical_force_max: float = 19.62  # N upward (2 m g)
+
+
+class ThrustAttitude(NamedTuple):
+    thrust: float  # F̄, N
+    D_bar: Mat3  # raw attitude command
+    tilt: float  # rad
+
+
+def position_command(p: PositionParams, waypoint: Vec3, position: Vec3) -> Vec3:
+    """r̄ = w + Kpr (w − r)."""
+    k = p.Kpr
+    return (
+        waypoint[0] + k[0] * (waypoint[0] - position[0]),
+        waypoint[1] + k[1] * (waypoint[1] - position[1]),
+        waypoint[2] + k[2] * (waypoint[2] - position[2]),
+    )
+
+
+def thrust_attitude(
+    p: PositionParams,
+    mass: float,
+    gravity: float,
+    r_bar: Vec3,
+    v_bar: Vec3,
+    position: Vec3,
+    velocity: Vec3,
+    yaw_bar: float,
+    accel_ff: Vec3 = (0.0, 0.0, 0.0),
+) -> ThrustAttitude:
+    k3, k4, h = p.K3, p.K4, p.horizontal_force_max
+    fx = clip(mass * (k3[0] * (r_bar[0] - position[0]) + k4[0] * (v_bar[0] - velocity[0]) + accel_ff[0]), -h, h)
+    fy = clip(mass * (k3[1] * (r_bar[1] - position[1]) + k4[1] * (v_bar[1] - velocity[1]) + accel_ff[1]), -h, h)
+    fz = mass * (k3[2] * (r_bar[2] - position[2]) + k4[2] * (v_bar[2] - velocity[2]) + accel_ff[2] - gravity)
+    fz = clip(fz, -p.vertical_force_max, -p.vertical_force_min)  # upward force between the two limits
+    thrust = math.sqrt(fx * fx + fy * fy + fz * fz)
+    n1, n2, n3 = -fx / thrust, -fy / thrust, -fz / thrust
+    phi = -math.atan2(n2, n3)
+    theta = math.asin(max(-1.0, min(1.0, n1)))
+    return ThrustAttitude(thrust, dcm_from_euler123(phi, theta, yaw_bar), math.acos(n3))

@@ -1,0 +1,181 @@
+"""The flight controller: one object stepped with the simulator link's sensor messages, returning motor commands.
+
+Per control period: state from the feedback source → waypoint guidance → position loop (thrust and raw attitude
+command) → attitude reference model (D̄, Ω̄, dΩ̄/dt) → attitude law (ASMC or PD baseline) → allocation. The
+in-process runner and the Zenoh-connected process step this same object with the same decoded messages.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import NamedTuple
+
+from autopilot.airframe import Airframe
+from autopilot.control import asmc, pd, reference
+from autopilot.control.allocation import allocate
+from autopilot.control.guidance import Waypoint, WaypointGuidance
+from autopilot.control.linalg3 import ZERO3, Vec3
+from autopilot.control.position import PositionParams, position_command, thrust_attitude
+from autopilot.control.rotations import (
+    QUAT_IDENTITY,
+    dcm_from_quat,
+    gibbs_from_dcm,
+    quat_from_dcm,
+    quat_normalize,
+    rotation_angle,
+    yaw_from_quat,
+)
+from autopilot.simlink.messages import (
+    FLAG_AIRBORNE,
+    FLAG_ARMED,
+    FLAG_FINISHED,
+    FLAG_LARGE_ERROR,
+    FLAG_SATURATED,
+    STATE_SIZE,
+    ActuatorControls,
+    ControllerState,
+    HilGps,
+    HilSensor,
+    Odometry,
+    Slots,
+)
+
+CONTROLLERS = ("asmc", "pd")
+FEEDBACK = ("truth",)
+_NAN3 = (math.nan, math.nan, math.nan)
+
+
+@dataclass(frozen=True)
+class FlightControllerConfig:
+    controller: str = "asmc"  # "asmc" (the paper's) or "pd" (IMAV-M's baseline)
+    asmc: asmc.AsmcParams = field(default_factory=asmc.AsmcParams)
+    pd: pd.PdParams = field(default_factory=pd.PdParams)
+    reference: reference.ReferenceParams = field(default_factory=reference.ReferenceParams)
+    position: PositionParams = field(default_factory=PositionParams)
+    airframe: Airframe = field(default_factory=Airframe)  # the controller's model of the vehicle
+    control_period: float = 0.01  # s (paper: 100 Hz)
+    feedback: str = "truth"  # "truth": ideal feedback from ODOMETRY, as in the paper
+    airborne_altitude: float = 0.05  # m above the take-off point, for the adaptation gating
+
+    def __post_init__(self) -> None:
+        if self.controller not in CONTROLLERS:
+            raise ValueError(f"controller must be one of {CONTROLLERS}, not {self.controller!r}")
+        if self.feedback not in FEEDBACK:
+            raise ValueError(f"feedback must be one of {FEEDBACK}, not {self.feedback!r}")
+        if not self.control_period > 0:
+            raise ValueError("control_period must be positive")
+
+
+class VehicleState(NamedTuple):
+    """What the controller believes: NED position and velocity, attitude quaternion, body rates."""
+
+    position: Vec3
+    velocity: Vec3
+    q: tuple[float, float, float, float]
+    rates: Vec3
+
+
+class FlightController:
+    def __init__(
+        self, config: FlightControllerConfig, mission: Sequence[Waypoint] = (), auto_start: bool = False
+    ) -> None:
+        self.config = config
+        self.auto_start = auto_start  # arm and fly the mission at the first state estimate (headless runs)
+        self.guidance = WaypointGuidance(tuple(mission))
+        self.armed = False
+        self.hold_position: Vec3 = ZERO3
+        self.hold_yaw = 0.0
+        self.ground_altitude = 0.0  # NED z of the take-off point
+        self.ref = reference.restart(QUAT_IDENTITY)
+        self.asmc_state = asmc.initial_state(config.asmc)
+        self.saturated = False
+        self.state: VehicleState | None = None
+
+    # --- state machine ------------------------------------------------------------------------------------------
+
+    def arm(self) -> None:
+        """Arm at the current state: reference restarted at the current attitude, Ka = K0 (conventions)."""
+        if self.state is None:
+            raise RuntimeError("cannot arm before the first state estimate")
+        self.armed = True
+        self.ground_altitude = self.state.position[2]
+        self.hold_position = self.state.position
+        self.hold_yaw = yaw_from_quat(self.state.q)
+        self._restart_attitude()
+        self.asmc_state = asmc.initial_state(self.config.asmc)
+
+    def disarm(self) -> None:
+        self.armed = False
+
+    def _restart_attitude(self) -> None:
+        assert self.state is not None
+        self.ref = reference.restart(self.state.q, self.state.rates)
+
+    # --- one control period -------------------------------------------------------------------------------------
+
+    def estimate(self, sensor: HilSensor, gps: HilGps | None, truth: Odometry | None) -> VehicleState:
+        if truth is None:
+            raise ValueError("truth feedback needs ODOMETRY in every step")
+        return VehicleState(truth.position, truth.velocity, quat_normalize(truth.q), truth.rates)
+
+    def step(
+        self, sensor: HilSensor, gps: HilGps | None = None, truth: Odometry | None = None
+    ) -> tuple[ActuatorControls, ControllerState]:
+        cfg = self.config
+        st = self.estimate(sensor, gps, truth)
+        self.state = st
+        if self.auto_start and not self.armed:
+            self.auto_start = False
+            self.arm()
+        t_us = sensor.time_usec
+        D = dcm_from_quat(st.q)
+        airborne = st.position[2] < self.ground_altitude - cfg.airborne_altitude
+        if not self.armed:
+            values = [0.0] * STATE_SIZE
+            values[Slots.flags] = float(FLAG_AIRBORNE if airborne else 0)
+            values[Slots.q_ref] = st.q
+            values[Slots.q_cmd] = st.q
+            return ActuatorControls(t_us, (0.0, 0.0, 0.0, 0.0), False), ControllerState(t_us, tuple(values))
+
+        af = cfg.airframe
+        yaw = yaw_from_quat(st.q)
+        self.guidance.update(st.position, yaw)
+        target = self.guidance.target
+        wp_pos, wp_yaw = (target.position, target.yaw) if target else (self.hold_position, self.hold_yaw)
+        r_bar = position_command(cfg.position, wp_pos, st.position)
+        cmd = thrust_attitude(cfg.position, af.mass, af.gravity, r_bar, ZERO3, st.position, st.velocity, wp_yaw)
+
+        ref = self.ref
+        D_bar = dcm_from_quat(ref.q)
+        if cfg.controller == "asmc":
+            adapt = not cfg.asmc.gate_adaptation or (airborne and not self.saturated)
+            out, self.asmc_state = asmc.step(
+                cfg.asmc, af.inertia, self.asmc_state, D, st.rates, D_bar, ref.rate, ref.accel,
+                cfg.control_period, adapt,
+            )  # fmt: skip
+            torque, s, g, large = out.torque, out.s, out.gibbs, out.large_error
+            Ka = self.asmc_state.Ka
+            err = out.error_angle
+        else:
+            torque = pd.torque(cfg.pd, af.inertia, D, st.rates, D_bar, ref.rate)
+            D_tilde = asmc.attitude_error(D_bar, D)
+            s, Ka, g, large = _NAN3, _NAN3, gibbs_from_dcm(D_tilde, asmc.GIBBS_MIN_DENOMINATOR), False
+            err = rotation_angle(D_tilde)
+        alloc = allocate(af, cmd.thrust, torque)
+        self.saturated = alloc.saturated
+        q_cmd = quat_from_dcm(cmd.D_bar)
+        self.ref = reference.step(cfg.reference, ref, q_cmd, cfg.control_period)
+
+        flags = (
+            FLAG_ARMED
+            | (FLAG_AIRBORNE if airborne else 0)
+            | (FLAG_SATURATED if alloc.saturated else 0)
+            | (FLAG_LARGE_ERROR if large else 0)
+            | (FLAG_FINISHED if self.guidance.finished else 0)
+        )
+        # Laid out as messages.Slots (a test checks the order against the slot table).
+        values = (*s, *Ka, *torque, *ref.q, *ref.rate, *ref.accel, *g, *q_cmd, cmd.thrust,
+                  float(self.guidance.active), float(flags), err)  # fmt: skip
+        return ActuatorControls(t_us, alloc.commands, True), ControllerState(t_us, values)

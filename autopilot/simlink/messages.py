@@ -1,0 +1,171 @@
+"""The typed messages of the simulator link and their one MAVLink encoding (conventions: Simulator link).
+
+sim → autopilot: HIL_SENSOR (IMU, magnetometer, barometer; every step), HIL_GPS (at the GPS rate) and ODOMETRY
+(float ground truth for the ideal-feedback mode). autopilot → sim: HIL_ACTUATOR_CONTROLS (motors in PX4 quad-X
+order, ω_cmd/ω_max in [0, 1], echoing the sensor ``time_usec``) and DEBUG_FLOAT_ARRAY "asmc" (the controller's
+per-step state for logging). Every message carries simulated time in ``time_usec``, the lockstep key.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+from autopilot.control.linalg3 import Vec3
+from autopilot.control.rotations import Quat
+from autopilot.simlink.mavframe import FrameError, MessageLayout, mavlink, split
+
+AUTOPILOT_COMPONENT = mavlink.MAV_COMP_ID_AUTOPILOT1
+SIMULATOR_COMPONENT = mavlink.MAV_COMP_ID_USER1
+LOCKSTEP_FLAG = mavlink.HIL_ACTUATOR_CONTROLS_FLAGS_LOCKSTEP
+ARMED_MODE = mavlink.MAV_MODE_FLAG_SAFETY_ARMED
+HIL_SENSOR_ALL_FIELDS = 0x1FFF  # acc, gyro, mag, abs pressure, diff pressure, pressure alt, temperature
+CONTROLLER_STATE_NAME = "asmc"
+
+
+class HilSensor(NamedTuple):
+    time_usec: int
+    accel: Vec3  # m/s², body FRD
+    gyro: Vec3  # rad/s
+    mag: Vec3  # gauss
+    abs_pressure: float  # hPa
+    pressure_alt: float  # m
+    temperature: float  # °C
+
+
+class HilGps(NamedTuple):
+    time_usec: int
+    lat: float  # deg (1e-7 deg on the wire)
+    lon: float  # deg
+    alt: float  # m AMSL (mm on the wire)
+    velocity: Vec3  # NED m/s (cm/s on the wire)
+    eph: float  # m
+    epv: float  # m
+    fix_type: int = 3
+    satellites: int = 12
+
+
+class Odometry(NamedTuple):
+    """Ground truth in float precision: local NED position and velocity, attitude, body rates."""
+
+    time_usec: int
+    position: Vec3
+    q: Quat
+    velocity: Vec3
+    rates: Vec3
+
+
+class ActuatorControls(NamedTuple):
+    time_usec: int  # echo of the sensor time it answers
+    motors: tuple[float, float, float, float]  # PX4 quad-X order, ω_cmd / ω_max
+    armed: bool
+    lockstep: bool = True
+
+
+class Slots:
+    """Where each quantity sits in the controller-state array (DEBUG_FLOAT_ARRAY.data, 58 float32)."""
+
+    s = slice(0, 3)
+    Ka = slice(3, 6)
+    torque = slice(6, 9)
+    q_ref = slice(9, 13)  # D̄ as a quaternion (the shaped command)
+    rate_ref = slice(13, 16)  # Ω̄
+    accel_ref = slice(16, 19)  # dΩ̄/dt
+    gibbs = slice(19, 22)
+    q_cmd = slice(22, 26)  # raw attitude command before the reference model
+    thrust = 26  # collective thrust command, N
+    waypoint = 27  # active waypoint index
+    flags = 28  # bit 0 armed, 1 airborne, 2 rotor saturation, 3 large-error mode, 4 mission finished
+    error_angle = 29  # angle of D̃ against the D̄ given to the attitude controller, rad
+
+
+FLAG_ARMED, FLAG_AIRBORNE, FLAG_SATURATED, FLAG_LARGE_ERROR, FLAG_FINISHED = 1, 2, 4, 8, 16
+STATE_SIZE = 30
+
+
+class ControllerState(NamedTuple):
+    time_usec: int
+    values: tuple[float, ...]  # STATE_SIZE floats laid out as SLOTS
+
+
+Message = HilSensor | HilGps | Odometry | ActuatorControls | ControllerState
+
+_SENSOR = MessageLayout(mavlink.MAVLink_hil_sensor_message)
+_GPS = MessageLayout(mavlink.MAVLink_hil_gps_message)
+_ODOM = MessageLayout(mavlink.MAVLink_odometry_message)
+_ACT = MessageLayout(mavlink.MAVLink_hil_actuator_controls_message)
+_DEBUG = MessageLayout(mavlink.MAVLink_debug_float_array_message)
+LAYOUTS = {layout.msgid: layout for layout in (_SENSOR, _GPS, _ODOM, _ACT, _DEBUG)}
+
+# The encoders below write values in these wire orders; fail at import if a pymavlink release ever changes them.
+assert _SENSOR.fieldnames[:15] == ["time_usec", "xacc", "yacc", "zacc", "xgyro", "ygyro", "zgyro", "xmag", "ymag",
+                                   "zmag", "abs_pressure", "diff_pressure", "pressure_alt", "temperature",
+                                   "fields_updated"]  # fmt: skip
+assert _GPS.fieldnames == ["time_usec", "lat", "lon", "alt", "eph", "epv", "vel", "vn", "ve", "vd", "cog", "fix_type",
+                           "satellites_visible", "id", "yaw"]  # fmt: skip
+assert _ODOM.fieldnames[:13] == ["time_usec", "x", "y", "z", "q", "vx", "vy", "vz", "rollspeed", "pitchspeed",
+                                 "yawspeed", "pose_covariance", "velocity_covariance"]  # fmt: skip
+assert _ACT.fieldnames == ["time_usec", "flags", "controls", "mode"]
+assert _DEBUG.fieldnames == ["time_usec", "array_id", "name", "data"]
+
+_UNKNOWN_COVARIANCE = (math.nan,) + (0.0,) * 20
+_NED = mavlink.MAV_FRAME_LOCAL_NED
+_FRD = mavlink.MAV_FRAME_BODY_FRD
+_SIM_ESTIMATOR = mavlink.MAV_ESTIMATOR_TYPE_NAIVE
+
+
+def _i16(x: float) -> int:
+    return max(-32768, min(32767, round(x)))
+
+
+def encode(msg: Message, seq: int = 0, sysid: int = 1) -> bytes:
+    """One MAVLink 2 frame for a link message. Simulator messages carry the simulator's component id."""
+    if isinstance(msg, HilSensor):
+        a, g, m = msg.accel, msg.gyro, msg.mag
+        values = (msg.time_usec, a[0], a[1], a[2], g[0], g[1], g[2], m[0], m[1], m[2], msg.abs_pressure, 0.0,
+                  msg.pressure_alt, msg.temperature, HIL_SENSOR_ALL_FIELDS, 0)  # fmt: skip
+        return _SENSOR.frame(values, seq, sysid, SIMULATOR_COMPONENT)
+    if isinstance(msg, Odometry):
+        p, q, v, w = msg.position, msg.q, msg.velocity, msg.rates
+        values = (msg.time_usec, p[0], p[1], p[2], *q, v[0], v[1], v[2], w[0], w[1], w[2], *_UNKNOWN_COVARIANCE,
+                  *_UNKNOWN_COVARIANCE, _NED, _NED, 0, _SIM_ESTIMATOR, 100)  # fmt: skip
+        return _ODOM.frame(values, seq, sysid, SIMULATOR_COMPONENT)
+    if isinstance(msg, HilGps):
+        v = msg.velocity
+        ground_speed = math.hypot(v[0], v[1])
+        cog = round(math.degrees(math.atan2(v[1], v[0])) % 360.0 * 100.0) % 36000
+        values = (msg.time_usec, round(msg.lat * 1e7), round(msg.lon * 1e7), round(msg.alt * 1000.0),
+                  min(65534, round(msg.eph * 100)), min(65534, round(msg.epv * 100)),
+                  min(65534, round(ground_speed * 100)), _i16(v[0] * 100), _i16(v[1] * 100), _i16(v[2] * 100),
+                  cog, msg.fix_type, msg.satellites, 0, 0)  # fmt: skip
+        return _GPS.frame(values, seq, sysid, SIMULATOR_COMPONENT)
+    if isinstance(msg, ActuatorControls):
+        controls = tuple(msg.motors) + (0.0,) * 12
+        flags = LOCKSTEP_FLAG if msg.lockstep else 0
+        return _ACT.frame((msg.time_usec, flags, *controls, ARMED_MODE if msg.armed else 0), seq, sysid,
+                          AUTOPILOT_COMPONENT)  # fmt: skip
+    if isinstance(msg, ControllerState):
+        data = tuple(msg.values) + (0.0,) * (58 - len(msg.values))
+        return _DEBUG.frame((msg.time_usec, 0, CONTROLLER_STATE_NAME.encode(), *data), seq, sysid,
+                            AUTOPILOT_COMPONENT)  # fmt: skip
+    raise TypeError(f"not a simulator-link message: {type(msg).__name__}")
+
+
+def decode(frame: bytes) -> Message:
+    """The typed message in one frame; FrameError if it is malformed or not a link message."""
+    layout, v, _, _ = split(frame, LAYOUTS)
+    if layout is _SENSOR:
+        return HilSensor(v[0], v[1:4], v[4:7], v[7:10], v[10], v[12], v[13])
+    if layout is _ODOM:
+        return Odometry(v[0], v[1:4], v[4:8], v[8:11], v[11:14])
+    if layout is _GPS:
+        return HilGps(v[0], v[1] * 1e-7, v[2] * 1e-7, v[3] * 1e-3, (v[7] * 0.01, v[8] * 0.01, v[9] * 0.01),
+                      v[4] * 0.01, v[5] * 0.01, v[11], v[12])  # fmt: skip
+    if layout is _ACT:
+        return ActuatorControls(v[0], v[2:6], bool(v[18] & ARMED_MODE), bool(v[1] & LOCKSTEP_FLAG))
+    if layout is _DEBUG:
+        name = v[2].rstrip(b"\0").decode(errors="replace")
+        if name != CONTROLLER_STATE_NAME:
+            raise FrameError(f"unexpected DEBUG_FLOAT_ARRAY {name!r}")
+        return ControllerState(v[0], v[3 : 3 + STATE_SIZE])
+    raise FrameError(f"unhandled {layout.name}")  # pragma: no cover - LAYOUTS lists exactly the cases above

@@ -1,0 +1,81 @@
+"""In-process runner: the plant and the flight controller in one process, no Zenoh, no MAVLink link.
+
+Each step's messages go through the simulator link's codec (encoded to MAVLink frames and decoded again), so this
+loop differs from the two-process run only by its transport.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from autopilot.flight_controller import FlightController
+from autopilot.simlink.messages import HilGps, HilSensor, Odometry, decode, encode
+from sim import flightlog
+from sim.scenario import Scenario
+from sim.simulation import Simulation
+from sim.summary import summarize
+
+log = logging.getLogger(__name__)
+
+
+@dataclass
+class RunResult:
+    scenario: Scenario
+    controller: str
+    log: dict[str, np.ndarray]
+    summary: dict[str, Any]
+
+
+def fly(scenario: Scenario, controller: str | None = None) -> RunResult:
+    ctrl = controller or scenario.controller
+    sim = Simulation(scenario)
+    fc = FlightController(scenario.flight_controller_config(ctrl), scenario.mission(), auto_start=True)
+    seq = 0
+    t0 = time.perf_counter()
+    while not sim.done:
+        sensor = gps = truth = None
+        for msg in sim.sensor_messages():
+            m = decode(encode(msg, seq))
+            seq += 1
+            if isinstance(m, HilSensor):
+                sensor = m
+            elif isinstance(m, HilGps):
+                gps = m
+            elif isinstance(m, Odometry):
+                truth = m
+        assert sensor is not None
+        act, state = fc.step(sensor, gps, truth)
+        sim.apply(decode(encode(act, seq)), decode(encode(state, seq)))  # type: ignore[arg-type]
+        seq += 1
+    wall = time.perf_counter() - t0
+    arrays = sim.log.arrays()
+    summary = summarize(
+        arrays, scenario=scenario.name, controller=ctrl, n_waypoints=len(scenario.waypoints), wall_seconds=wall
+    )
+    return RunResult(scenario, ctrl, arrays, summary)
+
+
+def write_report(result: RunResult, out: Path, figure: bool = True) -> list[Path]:
+    """summary.json, log.npz and (if matplotlib is installed) figure.png in ``out``."""
+    out.mkdir(parents=True, exist_ok=True)
+    written = [out / "summary.json", out / "log.npz"]
+    (out / "summary.json").write_text(json.dumps(result.summary, indent=2) + "\n")
+    flightlog.save(out / "log.npz", result.log, waypoints_enu=np.asarray(result.scenario.waypoints).reshape(-1, 4))
+    if figure:
+        try:
+            from sim.figure import write_figure
+        except ImportError as exc:  # pragma: no cover - depends on the optional plots extra
+            log.warning("figure skipped: %s (install the 'plots' extra)", exc)
+            return written
+        arrays = dict(result.log)
+        arrays["waypoints_enu"] = np.asarray(result.scenario.waypoints).reshape(-1, 4)
+        write_figure(arrays, out / "figure.png", title=f"{result.scenario.name} — {result.controller.upper()}")
+        written.append(out / "figure.png")
+    return written

@@ -1,0 +1,78 @@
+"""The simulator's side of one vehicle: plant, disturbances and sensors, stepped in lockstep with a controller.
+
+``sensor_messages()`` gives the messages for the current step k (stamped t_k); ``apply()`` takes the actuator
+message answering step k, logs step k and integrates to k + 1. The in-process runner and the Zenoh process share
+this class, so both integrate exactly the same way.
+"""
+
+from __future__ import annotations
+
+from autopilot.control.linalg3 import ZERO3
+from autopilot.simlink.messages import ActuatorControls, ControllerState, HilGps, HilSensor, Message, Odometry
+from sim.disturbances import Disturbances
+from sim.flightlog import FlightLog
+from sim.plant import Plant, PlantState, StepResult
+from sim.scenario import Scenario
+from sim.sensors import Sensors
+
+
+class LockstepError(RuntimeError):
+    """An actuator message that does not answer the step being simulated."""
+
+
+class Simulation:
+    def __init__(self, scenario: Scenario) -> None:
+        self.scenario = scenario
+        dt = scenario.control_period
+        self.dt_us = round(dt * 1e6)
+        self.plant = Plant(scenario.vehicle, dt, scenario.substeps)
+        self.disturbances = Disturbances(scenario.disturbances, scenario.seed)
+        self.sensors = Sensors(scenario.sensors, scenario.home, dt)
+        st = scenario.initial.plant_state()
+        g = scenario.vehicle.gravity
+        if not st.on_ground:
+            # Starting in the air: rotors at hover speed, so the first step is not a free fall.
+            w = (scenario.vehicle.hover_thrust / (4.0 * scenario.vehicle.kf)) ** 0.5
+            st = PlantState(st.position, st.velocity, st.q, st.omega, (w, w, w, w), False)
+        self.current = StepResult(st, (0.0, 0.0, -g), ZERO3)
+        self.k = 0
+        self.log = FlightLog()
+
+    @property
+    def time_usec(self) -> int:
+        return self.k * self.dt_us
+
+    @property
+    def done(self) -> bool:
+        return self.k >= self.scenario.steps
+
+    @property
+    def state(self) -> PlantState:
+        return self.current.state
+
+    def sensor_messages(self) -> list[Message]:
+        r, t_us = self.current, self.time_usec
+        imu = self.sensors.imu(r)
+        msgs: list[Message] = [
+            HilSensor(t_us, imu.accel, imu.gyro, imu.mag, imu.abs_pressure, imu.pressure_alt, imu.temperature)
+        ]
+        if self.sensors.gps_due(t_us):
+            gps = self.sensors.gps(r)
+            p = gps.position
+            msgs.append(HilGps(t_us, p.lat, p.lon, p.alt, gps.velocity, gps.eph, gps.epv))
+        st = r.state
+        msgs.append(Odometry(t_us, st.position, st.q, st.velocity, st.omega))
+        return msgs
+
+    def apply(self, act: ActuatorControls, controller_state: ControllerState | None = None) -> None:
+        if act.time_usec != self.time_usec:
+            raise LockstepError(f"actuator message for t={act.time_usec} µs while simulating t={self.time_usec} µs")
+        wmax = self.scenario.vehicle.omega_max
+        motors = act.motors if act.armed else (0.0, 0.0, 0.0, 0.0)
+        # NaN or out-of-range commands are clipped to [0, 1] (a NaN reads as 0: the motor stops)
+        cmd = tuple(min(1.0, m) * wmax if m > 0.0 else 0.0 for m in motors)
+        self.log.append(self.k * self.scenario.control_period, self.current.state, tuple(motors),
+                        controller_state.values if controller_state is not None else None)  # fmt: skip
+        force, torque = self.disturbances.sample(self.k * self.scenario.control_period)
+        self.current = self.plant.step(self.current.state, cmd, force, torque)  # type: ignore[arg-type]
+        self.k += 1

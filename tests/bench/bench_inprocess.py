@@ -1,0 +1,99 @@
+"""Benchmark (not a test): in-process speed of the paper scenario, per control step and per physics step.
+
+    python tests/bench/bench_inprocess.py [--repeat 5]
+
+Prints the real-time factor of the whole closed loop (plant, sensors, codec, flight controller, logging) and the
+cost of its parts, with the machine it ran on. Target: ≥ 100× real time on one core.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import statistics
+import sys
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
+
+from autopilot.flight_controller import FlightController
+from autopilot.simlink.messages import decode, encode
+from sim import runner, scenario
+from sim.simulation import Simulation
+
+
+def machine() -> str:
+    cpu = "unknown CPU"
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
+    return f"{cpu}, {os.cpu_count()} cores, Python {platform.python_version()}, load(1 min) {load:.2f}"
+
+
+def parts(sc: scenario.Scenario) -> dict[str, float]:
+    """µs per control step spent in each part of the loop (one run)."""
+    sim = Simulation(sc)
+    fc = FlightController(sc.flight_controller_config(), sc.mission(), auto_start=True)
+    acc = dict.fromkeys(("sensors", "codec", "flight controller", "plant + log"), 0.0)
+    pc = time.perf_counter
+    n = 0
+    while not sim.done:
+        t0 = pc()
+        msgs = sim.sensor_messages()
+        t1 = pc()
+        decoded = [decode(encode(m)) for m in msgs]
+        t2 = pc()
+        act, st = fc.step(decoded[0], decoded[1] if len(decoded) == 3 else None, decoded[-1])
+        t3 = pc()
+        act, st = decode(encode(act)), decode(encode(st))
+        t4 = pc()
+        sim.apply(act, st)  # type: ignore[arg-type]
+        t5 = pc()
+        acc["sensors"] += t1 - t0
+        acc["codec"] += (t2 - t1) + (t4 - t3)
+        acc["flight controller"] += t3 - t2
+        acc["plant + log"] += t5 - t4
+        n += 1
+    return {k: v / n * 1e6 for k, v in acc.items()}
+
+
+def physics_only(sc: scenario.Scenario, steps: int = 20000) -> float:
+    sim = Simulation(sc)
+    plant, st = sim.plant, sim.state
+    w = (sc.vehicle.hover_thrust / (4 * sc.vehicle.kf)) ** 0.5
+    st = st._replace(position=(0.0, 0.0, -10.0), rotors=(w,) * 4, on_ground=False)
+    cmd = (w * 1.01, w * 0.99, w, w)
+    t0 = time.perf_counter()
+    for _ in range(steps):
+        st = plant.step(st, cmd).state
+    return (time.perf_counter() - t0) / steps * 1e6
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--repeat", type=int, default=5)
+    args = ap.parse_args()
+    sc = scenario.paper()
+    print(f"machine: {machine()}")
+    rtf = []
+    for _ in range(args.repeat):
+        rtf.append(runner.fly(sc).summary["real_time_factor"])
+    print(f"paper scenario, ASMC, in-process closed loop: real-time factor median {statistics.median(rtf):.0f}× "
+          f"(min {min(rtf):.0f}×, max {max(rtf):.0f}×, {args.repeat} runs of 30 s simulated)")  # fmt: skip
+    pd = runner.fly(sc, "pd").summary["real_time_factor"]
+    print(f"paper scenario, PD baseline: {pd:.0f}×")
+    p = parts(sc)
+    total = sum(p.values())
+    print(f"µs per control step: {total:.1f} total = " + ", ".join(f"{k} {v:.1f}" for k, v in p.items()))
+    print(f"µs per physics step (plant.step alone, {sc.substeps} RK4 sub-step per 10 ms): {physics_only(sc):.1f}")
+
+
+if __name__ == "__main__":
+    main()

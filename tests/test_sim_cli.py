@@ -1,0 +1,59 @@
+"""``python -m sim run`` end to end, as a user runs it."""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+
+from sim.flightlog import SCHEMA
+
+
+def _run(*args, cwd=None):
+    return subprocess.run([sys.executable, "-m", "sim", *args], capture_output=True, text=True, timeout=120, cwd=cwd)
+
+
+def test_help():
+    r = _run("--help")
+    assert r.returncode == 0 and "run" in r.stdout
+    r = _run("run", "--help")
+    assert r.returncode == 0 and "--controller" in r.stdout and "--out" in r.stdout
+
+
+def test_run_paper_writes_the_report(tmp_path):
+    out = tmp_path / "paper"
+    r = _run("run", "paper", "--out", str(out))
+    assert r.returncode == 0, r.stdout + r.stderr
+    summary = json.loads((out / "summary.json").read_text())
+    for key in ("scenario", "controller", "sim_seconds", "wall_seconds", "real_time_factor", "waypoints",
+                "final_position", "attitude_error_deg", "ka_final", "ka_monotone", "torque_total_variation"):
+        assert key in summary  # fmt: skip
+    assert summary["scenario"] == "paper" and summary["controller"] == "asmc" and summary["sim_seconds"] == 30.0
+    assert set(summary["attitude_error_deg"]) == {"rms", "max"}
+    with np.load(out / "log.npz") as log:
+        for key, (cols, _) in SCHEMA.items():
+            assert log[key].shape[0] == 3000 and (cols == 1 or log[key].shape[1] == cols), key
+        assert log["waypoints_enu"].shape == (3, 4)
+    png = (out / "figure.png").read_bytes()
+    assert png[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_json_output_and_pd(tmp_path):
+    r = _run("run", "paper", "--controller", "pd", "--json", "--no-figure")
+    assert r.returncode == 0
+    assert json.loads(r.stdout)["controller"] == "pd"
+
+
+def test_bad_scenario_exit_code(tmp_path):
+    f = tmp_path / "bad.toml"
+    f.write_text("duration = 'long'")
+    r = _run("run", str(f))
+    assert r.returncode == 2 and "bad.toml" in r.stdout
+    assert _run("run", "nope").returncode == 2
+
+
+def test_failed_flight_exit_code(tmp_path):
+    f = tmp_path / "short.toml"
+    f.write_text("duration = 2.0\n")  # the paper mission cannot finish in 2 s
+    r = _run("run", str(f), "--no-figure")
+    assert r.returncode == 1
