@@ -225,4 +225,5 @@ def tilt_angle(d: Mat3) -> float:
 
 def wrap_pi(a: float) -> float:
     """Angle wrapped to [−π, π)."""
-    return (a + math.pi) % (2.0 * math.pi) - math.pi
+    r = (a + math.pi) % (2.0 * math.pi) - math.pi
+    return -math.pi if r >= math.pi else r  # the modulo can round up to exactly 2π just below −π
