@@ -12,6 +12,7 @@ from functools import cached_property
 from typing import Any
 
 from autopilot.control.linalg3 import Vec3
+from autopilot.geo import GRAVITY
 
 
 @dataclass(frozen=True)
@@ -26,7 +27,7 @@ class Airframe:
     motor_time_constant: float = 0.01  # s, first-order motor lag (km = 1)
     rotor_thrust_min: float = 0.25  # N, allocator's per-rotor clip
     rotor_thrust_max: float = 4.65  # N
-    gravity: float = 9.81  # m/s²
+    gravity: float = GRAVITY  # m/s²
 
     def __post_init__(self) -> None:
         if not (self.mass > 0 and all(j > 0 for j in self.inertia)):

@@ -27,9 +27,12 @@ from autopilot.control.rotations import (
     rotation_angle,
     yaw_from_quat,
 )
+from autopilot.estimation.estimator import Estimator, EstimatorParams
+from autopilot.geo import DEFAULT_HOME, GeoPoint
 from autopilot.simlink.messages import (
     FLAG_AIRBORNE,
     FLAG_ARMED,
+    FLAG_FAILSAFE,
     FLAG_FINISHED,
     FLAG_LARGE_ERROR,
     FLAG_SATURATED,
@@ -43,7 +46,7 @@ from autopilot.simlink.messages import (
 )
 
 CONTROLLERS = ("asmc", "pd")
-FEEDBACK = ("truth",)
+FEEDBACK = ("truth", "estimated")
 _NAN3 = (math.nan, math.nan, math.nan)
 
 
@@ -56,7 +59,9 @@ class FlightControllerConfig:
     position: PositionParams = field(default_factory=PositionParams)
     airframe: Airframe = field(default_factory=Airframe)  # the controller's model of the vehicle
     control_period: float = 0.01  # s (paper: 100 Hz)
-    feedback: str = "truth"  # "truth": ideal feedback from ODOMETRY, as in the paper
+    feedback: str = "truth"  # "truth": ideal feedback from ODOMETRY (the paper); "estimated": from the sensors
+    estimator: EstimatorParams = field(default_factory=EstimatorParams)
+    home: GeoPoint = DEFAULT_HOME  # origin of the local NED frame
     airborne_altitude: float = 0.05  # m above the take-off point, for the adaptation gating
 
     def __post_init__(self) -> None:
@@ -92,6 +97,10 @@ class FlightController:
         self.asmc_state = asmc.initial_state(config.asmc)
         self.saturated = False
         self.state: VehicleState | None = None
+        self.failsafe: str | None = None  # reason, while a failsafe is active
+        self.estimator = (
+            Estimator(config.estimator, config.home, config.control_period) if config.feedback == "estimated" else None
+        )
 
     # --- state machine ------------------------------------------------------------------------------------------
 
@@ -109,13 +118,23 @@ class FlightController:
     def disarm(self) -> None:
         self.armed = False
 
+    def enter_failsafe(self, reason: str) -> None:
+        """Loss of the simulator link: with no sensor data there is nothing to fly on, so the motors stop."""
+        self.failsafe = reason
+        self.auto_start = False
+        self.disarm()
+
     def _restart_attitude(self) -> None:
         assert self.state is not None
         self.ref = reference.restart(self.state.q, self.state.rates)
 
     # --- one control period -------------------------------------------------------------------------------------
 
-    def estimate(self, sensor: HilSensor, gps: HilGps | None, truth: Odometry | None) -> VehicleState:
+    def estimate(self, sensor: HilSensor, gps: HilGps | None, truth: Odometry | None) -> VehicleState | None:
+        """The state to control on, or None while the estimator is not initialised."""
+        if self.estimator is not None:
+            e = self.estimator.update(sensor, gps)
+            return VehicleState(e.position, e.velocity, e.q, e.rates) if e.valid else None
         if truth is None:
             raise ValueError("truth feedback needs ODOMETRY in every step")
         return VehicleState(truth.position, truth.velocity, quat_normalize(truth.q), truth.rates)
@@ -125,18 +144,23 @@ class FlightController:
     ) -> tuple[ActuatorControls, ControllerState]:
         cfg = self.config
         st = self.estimate(sensor, gps, truth)
+        t_us = sensor.time_usec
+        if st is None:
+            values = [0.0] * STATE_SIZE
+            values[Slots.flags] = float(FLAG_FAILSAFE if self.failsafe else 0)
+            values[Slots.q_ref] = values[Slots.q_cmd] = values[Slots.q_est] = QUAT_IDENTITY
+            return ActuatorControls(t_us, (0.0, 0.0, 0.0, 0.0), False), ControllerState(t_us, tuple(values))
         self.state = st
         if self.auto_start and not self.armed:
             self.auto_start = False
             self.arm()
-        t_us = sensor.time_usec
         D = dcm_from_quat(st.q)
         airborne = st.position[2] < self.ground_altitude - cfg.airborne_altitude
         if not self.armed:
             values = [0.0] * STATE_SIZE
-            values[Slots.flags] = float(FLAG_AIRBORNE if airborne else 0)
-            values[Slots.q_ref] = st.q
-            values[Slots.q_cmd] = st.q
+            values[Slots.flags] = float((FLAG_AIRBORNE if airborne else 0) | (FLAG_FAILSAFE if self.failsafe else 0))
+            values[Slots.q_ref] = values[Slots.q_cmd] = values[Slots.q_est] = st.q
+            values[Slots.position_est] = st.position
             return ActuatorControls(t_us, (0.0, 0.0, 0.0, 0.0), False), ControllerState(t_us, tuple(values))
 
         af = cfg.airframe
@@ -177,5 +201,5 @@ class FlightController:
         )
         # Laid out as messages.Slots (a test checks the order against the slot table).
         values = (*s, *Ka, *torque, *ref.q, *ref.rate, *ref.accel, *g, *q_cmd, cmd.thrust,
-                  float(self.guidance.active), float(flags), err)  # fmt: skip
+                  float(self.guidance.active), float(flags), err, *st.position, *st.q)  # fmt: skip
         return ActuatorControls(t_us, alloc.commands, True), ControllerState(t_us, values)

@@ -31,10 +31,12 @@ SCHEMA: dict[str, tuple[int, str]] = {
     "waypoint": (1, "active waypoint index"),
     "flags": (1, "controller flags (autopilot.simlink.messages FLAG_*)"),
     "error_angle": (1, "angle of D̃ against the D̄ the attitude law was given, rad"),
+    "position_est": (3, "NED position the controller used (estimate, or truth with truth feedback)"),
+    "q_est": (4, "attitude the controller used"),
 }
 
 _STATE_KEYS = ("q_ref", "q_cmd", "rate_ref", "accel_ref", "s", "Ka", "torque", "gibbs", "thrust", "waypoint",
-               "flags", "error_angle")  # fmt: skip
+               "flags", "error_angle", "position_est", "q_est")  # fmt: skip
 
 
 class FlightLog:

@@ -229,10 +229,13 @@ class Plant:
         rotors = (c1 + d1 * e, c2 + d2 * e, c3 + d3 * e, c4 + d4 * e)
         if pz >= 0.0:
             # Ground contact: the plane z = 0 stops the vehicle; it rests level on its legs, and the ground
-            # carries what thrust does not, so the accelerometer reads −g along body z.
-            new = PlantState(
-                (px, py, 0.0), ZERO3, quat_from_euler_zyx(0.0, 0.0, yaw_from_quat(q)), ZERO3, rotors, True
-            )
+            # carries what thrust does not, so the accelerometer reads −g along body z. A vehicle that was
+            # already resting stays exactly where it was (friction holds it against small disturbances).
+            if st.on_ground:
+                new = PlantState(st.position, ZERO3, st.q, ZERO3, rotors, True)
+            else:
+                level = quat_from_euler_zyx(0.0, 0.0, yaw_from_quat(q))
+                new = PlantState((px, py, 0.0), ZERO3, level, ZERO3, rotors, True)
             return StepResult(new, (0.0, 0.0, -g), ZERO3)
         a = stage[-1][0]
         acc = (

@@ -54,12 +54,21 @@ def fly(scenario: Scenario, controller: str | None = None) -> RunResult:
         act, state = fc.step(sensor, gps, truth)
         sim.apply(decode(encode(act, seq)), decode(encode(state, seq)))  # type: ignore[arg-type]
         seq += 1
-    wall = time.perf_counter() - t0
+    return result(sim, ctrl, time.perf_counter() - t0)
+
+
+def result(sim: Simulation, controller: str, wall_seconds: float, **extra: Any) -> RunResult:
+    """Summary and arrays of a finished (or stopped) simulation; ``extra`` goes into the summary."""
+    sc = sim.scenario
     arrays = sim.log.arrays()
-    summary = summarize(
-        arrays, scenario=scenario.name, controller=ctrl, n_waypoints=len(scenario.waypoints), wall_seconds=wall
-    )
-    return RunResult(scenario, ctrl, arrays, summary)
+    if len(sim.log):
+        summary = summarize(arrays, scenario=sc.name, controller=controller, n_waypoints=len(sc.waypoints),
+                            wall_seconds=wall_seconds)  # fmt: skip
+    else:
+        summary = {"scenario": sc.name, "controller": controller, "sim_seconds": 0.0, "wall_seconds": wall_seconds,
+                   "all_waypoints_reached": False, "rotor_commands_valid": True}  # fmt: skip
+    summary.update(extra)
+    return RunResult(sc, controller, arrays, summary)
 
 
 def write_report(result: RunResult, out: Path, figure: bool = True) -> list[Path]:
@@ -68,7 +77,7 @@ def write_report(result: RunResult, out: Path, figure: bool = True) -> list[Path
     written = [out / "summary.json", out / "log.npz"]
     (out / "summary.json").write_text(json.dumps(result.summary, indent=2) + "\n")
     flightlog.save(out / "log.npz", result.log, waypoints_enu=np.asarray(result.scenario.waypoints).reshape(-1, 4))
-    if figure:
+    if figure and len(result.log["t"]) > 1:
         try:
             from sim.figure import write_figure
         except ImportError as exc:  # pragma: no cover - depends on the optional plots extra

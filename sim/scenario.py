@@ -7,6 +7,7 @@ disturbances, the pure ASMC law of eqs. 24–25). A TOML file can define any oth
     name = "gusty"
     duration = 30.0
     controller = "asmc"            # or "pd"
+    feedback = "truth"             # or "estimated"
     seed = 1
     waypoints = [[0, 0, 1, 0.5236], [5, 0, 1, 0.5236]]   # ENU x, y, z, heading (rad)
     [vehicle]        # Airframe fields for the plant (autopilot/airframe.py)
@@ -16,28 +17,27 @@ disturbances, the pure ASMC law of eqs. 24–25). A TOML file can define any oth
     [disturbances]   # DisturbanceParams fields
     [sensors]        # SensorParams fields
     [initial]        # position = [x, y, z] ENU, heading (rad), velocity = [vx, vy, vz] ENU
+    [home]           # lat, lon (deg), alt (m AMSL): origin of the local frame
 """
 
 from __future__ import annotations
 
 import math
-import tomllib
 from dataclasses import dataclass, field, fields, replace
-from pathlib import Path
 from typing import Any
 
+from autopilot import config
 from autopilot.airframe import Airframe, dataclass_from_dict, table_fields
+from autopilot.config import PAPER_WAYPOINTS
 from autopilot.control.asmc import AsmcParams
 from autopilot.control.guidance import Waypoint, enu_to_ned_waypoint
 from autopilot.control.reference import ReferenceParams
 from autopilot.control.rotations import quat_from_euler_zyx, wrap_pi
-from autopilot.flight_controller import CONTROLLERS, FlightControllerConfig
+from autopilot.flight_controller import FlightControllerConfig
 from autopilot.geo import DEFAULT_HOME, GeoPoint
 from sim.disturbances import DisturbanceParams
 from sim.plant import PlantState
 from sim.sensors import SensorParams
-
-PAPER_WAYPOINTS = ((0.0, 0.0, 1.0, math.pi / 6.0), (5.0, 0.0, 1.0, math.pi / 6.0), (5.0, 5.0, 1.0, 0.0))
 
 
 class ScenarioError(ValueError):
@@ -64,6 +64,7 @@ class Scenario:
     duration: float = 30.0  # s
     control_period: float = 0.01  # s
     controller: str = "asmc"
+    feedback: str = "truth"  # or "estimated" (the autopilot's estimator on the simulated sensors)
     asmc: AsmcParams = field(default_factory=AsmcParams.paper)
     reference: ReferenceParams = field(default_factory=ReferenceParams)
     vehicle: Airframe = field(default_factory=Airframe)
@@ -81,6 +82,8 @@ class Scenario:
     def flight_controller_config(self, controller: str | None = None) -> FlightControllerConfig:
         return FlightControllerConfig(
             controller=controller or self.controller,
+            feedback=self.feedback,
+            home=self.home,
             asmc=self.asmc,
             reference=self.reference,
             airframe=self.model or self.vehicle,
@@ -96,82 +99,52 @@ def paper() -> Scenario:
     return Scenario(name="paper")
 
 
-BUILTIN = {"paper": paper}
-
-
 def load(name_or_path: str) -> Scenario:
-    """A built-in scenario by name, or a TOML scenario file."""
-    if name_or_path in BUILTIN:
-        return BUILTIN[name_or_path]()
-    path = Path(name_or_path)
-    if not path.is_file():
-        raise ScenarioError(f"{name_or_path}: no such scenario file (built-in: {', '.join(BUILTIN)})")
+    """A built-in scenario by name (``paper``), or a TOML scenario file."""
     try:
-        data = tomllib.loads(path.read_text())
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
-        raise ScenarioError(f"{path}: not valid TOML: {exc}") from exc
+        data = config.load_scenario_table(name_or_path)
+    except config.ConfigError as exc:
+        raise ScenarioError(str(exc)) from exc
+    if name_or_path == "paper":
+        return paper()
     try:
-        return from_dict(data, default_name=path.stem)
-    except (TypeError, ValueError) as exc:
-        raise ScenarioError(f"{path}: {exc}") from exc
+        return from_dict(data)
+    except (TypeError, ValueError, KeyError) as exc:
+        raise ScenarioError(f"{name_or_path}: {exc}") from exc
 
 
-def from_dict(data: dict[str, Any], default_name: str = "scenario") -> Scenario:
-    data = dict(data)
+def from_dict(data: dict[str, Any]) -> Scenario:
     known = {f.name for f in fields(Scenario)}
     unknown = set(data) - known
     if unknown:
         raise ValueError(f"unknown key(s): {', '.join(sorted(unknown))}")
-    kw: dict[str, Any] = {"name": str(data.pop("name", default_name))}
-    if "waypoints" in data:
-        rows = data.pop("waypoints")
-        for i, row in enumerate(rows):
-            if len(row) != 4 or not all(isinstance(v, (int, float)) and math.isfinite(v) for v in row):
-                raise ValueError(f"waypoint {i}: expected 4 finite numbers [x, y, z, heading], got {row!r}")
-        kw["waypoints"] = tuple(tuple(float(v) for v in row) for row in rows)
-    if "controller" in data:
-        c = data.pop("controller")
-        if c not in CONTROLLERS:
-            raise ValueError(f"controller must be one of {CONTROLLERS}, not {c!r}")
-        kw["controller"] = c
-    for key in ("duration", "control_period"):
-        if key in data:
-            v = float(data.pop(key))
-            if not (v > 0 and math.isfinite(v)):
-                raise ValueError(f"{key} must be a positive number")
-            kw[key] = v
+    # The controller's tables are parsed by the autopilot's own loader, so both processes agree.
+    fc, rows = config.flight_controller_config(data)
+    kw: dict[str, Any] = {
+        "name": str(data.get("name", "scenario")),
+        "waypoints": rows,
+        "controller": fc.controller,
+        "feedback": fc.feedback,
+        "home": fc.home,
+        "asmc": fc.asmc,
+        "reference": fc.reference,
+        "control_period": fc.control_period,
+    }
+    if "duration" in data:
+        kw["duration"] = config.positive("duration", data["duration"])
     for key in ("seed", "substeps"):
         if key in data:
-            kw[key] = int(data.pop(key))
+            kw[key] = int(data[key])
     if "vehicle" in data:
-        kw["vehicle"] = Airframe.from_dict(data.pop("vehicle"))
+        kw["vehicle"] = Airframe.from_dict(data["vehicle"])
     if "model" in data:
-        kw["model"] = Airframe.from_dict(data.pop("model"))
-    if "asmc" in data:
-        table = dict(data.pop("asmc"))
-        preset = table.pop("preset", "paper")
-        if preset not in ("paper", "flight_stack"):
-            raise ValueError(f"asmc.preset must be 'paper' or 'flight_stack', not {preset!r}")
-        base = AsmcParams.paper() if preset == "paper" else AsmcParams()
-        if "slew" in table:
-            table["slew"] = dataclass_from_dict(ReferenceParams, table.pop("slew"))
-        if "torque_limit" in table and isinstance(table["torque_limit"], list):
-            table["torque_limit"] = tuple(float(v) for v in table["torque_limit"])
-        if "ka_max" in table and table["ka_max"] in ("inf", "none"):
-            table["ka_max"] = math.inf
-        kw["asmc"] = replace(base, **table_fields(AsmcParams, table))
-    if "reference" in data:
-        kw["reference"] = dataclass_from_dict(ReferenceParams, data.pop("reference"))
+        kw["model"] = Airframe.from_dict(data["model"])
     if "disturbances" in data:
-        table = data.pop("disturbances")
+        table = dict(data["disturbances"])
         base_d = DisturbanceParams() if table.pop("uniform", True) else DisturbanceParams.none()
         kw["disturbances"] = replace(base_d, **table_fields(DisturbanceParams, table))
     if "sensors" in data:
-        kw["sensors"] = dataclass_from_dict(SensorParams, data.pop("sensors"))
+        kw["sensors"] = dataclass_from_dict(SensorParams, data["sensors"])
     if "initial" in data:
-        kw["initial"] = dataclass_from_dict(InitialState, data.pop("initial"))
-    if "home" in data:
-        h = data.pop("home")
-        kw["home"] = GeoPoint(float(h["lat"]), float(h["lon"]), float(h["alt"]))
+        kw["initial"] = dataclass_from_dict(InitialState, data["initial"])
     return Scenario(**kw)
-

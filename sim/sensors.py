@@ -12,7 +12,7 @@ from typing import NamedTuple
 
 from autopilot.control.linalg3 import Vec3, mat_vec
 from autopilot.control.rotations import dcm_from_quat
-from autopilot.geo import GeoPoint, ned_to_geodetic, pressure_from_altitude
+from autopilot.geo import MAG_FIELD_NED, GeoPoint, ned_to_geodetic, pressure_from_altitude
 from sim.noise import NoiseStream
 from sim.plant import StepResult
 
@@ -24,7 +24,7 @@ class SensorParams:
     gyro_bias_walk: float = 1e-4  # rad/s/√s, bias random walk
     accel_noise: float = 0.0039  # m/s², σ
     mag_noise: float = 0.002  # gauss, σ
-    mag_field: Vec3 = (0.5, -0.8, 0.002)  # gauss, IMAV-M's field vector read as NED components
+    mag_field: Vec3 = MAG_FIELD_NED  # gauss
     baro_noise: float = 0.05  # m, σ of pressure altitude
     temperature: float = 20.0  # °C
     gps_rate_hz: float = 10.0
@@ -65,12 +65,14 @@ class Sensors:
         self._gps_vel = NoiseStream(f"{seed}/gps_vel", p.gps_velocity_noise)
         self.gyro_bias = p.gyro_bias
         self._gps_period_us = round(1e6 / p.gps_rate_hz) if p.gps_rate_hz > 0 else 0
+        self._gps_next_us = 0
 
     def imu(self, r: StepResult) -> ImuSample:
         p, st = self.p, r.state
         walk = self._walk.next()
         b = self.gyro_bias
-        self.gyro_bias = (b[0] + walk[0], b[1] + walk[1], b[2] + walk[2])
+        # the sample carries the bias after this step's walk, and gyro_bias is that same bias
+        b = self.gyro_bias = (b[0] + walk[0], b[1] + walk[1], b[2] + walk[2])
         gn = self._gyro.next()
         gyro = (st.omega[0] + b[0] + gn[0], st.omega[1] + b[1] + gn[1], st.omega[2] + b[2] + gn[2])
         an = self._accel.next()
@@ -83,7 +85,11 @@ class Sensors:
         return ImuSample(accel, gyro, mag, alt, pressure_from_altitude(alt), p.temperature)
 
     def gps_due(self, time_usec: int) -> bool:
-        return self._gps_period_us > 0 and time_usec % self._gps_period_us == 0
+        """True at the first step at or after each GPS period (any control period works)."""
+        if self._gps_period_us <= 0 or time_usec < self._gps_next_us:
+            return False
+        self._gps_next_us += self._gps_period_us * (1 + (time_usec - self._gps_next_us) // self._gps_period_us)
+        return True
 
     def gps(self, r: StepResult) -> GpsSample:
         p, st = self.p, r.state

@@ -51,17 +51,19 @@ class Simulation:
         return self.current.state
 
     def sensor_messages(self) -> list[Message]:
+        """Step k's messages in publication order: HIL_GPS when due, ODOMETRY, and HIL_SENSOR last (the
+        controller steps when it arrives, so everything else of that step is already there)."""
         r, t_us = self.current, self.time_usec
         imu = self.sensors.imu(r)
-        msgs: list[Message] = [
-            HilSensor(t_us, imu.accel, imu.gyro, imu.mag, imu.abs_pressure, imu.pressure_alt, imu.temperature)
-        ]
+        msgs: list[Message] = []
         if self.sensors.gps_due(t_us):
             gps = self.sensors.gps(r)
             p = gps.position
             msgs.append(HilGps(t_us, p.lat, p.lon, p.alt, gps.velocity, gps.eph, gps.epv))
         st = r.state
         msgs.append(Odometry(t_us, st.position, st.q, st.velocity, st.omega))
+        msgs.append(HilSensor(t_us, imu.accel, imu.gyro, imu.mag, imu.abs_pressure, imu.pressure_alt,
+                              imu.temperature))  # fmt: skip
         return msgs
 
     def apply(self, act: ActuatorControls, controller_state: ControllerState | None = None) -> None:

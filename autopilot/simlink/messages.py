@@ -75,12 +75,14 @@ class Slots:
     q_cmd = slice(22, 26)  # raw attitude command before the reference model
     thrust = 26  # collective thrust command, N
     waypoint = 27  # active waypoint index
-    flags = 28  # bit 0 armed, 1 airborne, 2 rotor saturation, 3 large-error mode, 4 mission finished
+    flags = 28  # bit 0 armed, 1 airborne, 2 rotor saturation, 3 large-error mode, 4 mission finished, 5 failsafe
     error_angle = 29  # angle of D̃ against the D̄ given to the attitude controller, rad
+    position_est = slice(30, 33)  # the state the controller flew on (equal to truth with truth feedback)
+    q_est = slice(33, 37)
 
 
-FLAG_ARMED, FLAG_AIRBORNE, FLAG_SATURATED, FLAG_LARGE_ERROR, FLAG_FINISHED = 1, 2, 4, 8, 16
-STATE_SIZE = 30
+FLAG_ARMED, FLAG_AIRBORNE, FLAG_SATURATED, FLAG_LARGE_ERROR, FLAG_FINISHED, FLAG_FAILSAFE = 1, 2, 4, 8, 16, 32
+STATE_SIZE = 37
 
 
 class ControllerState(NamedTuple):

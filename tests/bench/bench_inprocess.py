@@ -50,7 +50,8 @@ def parts(sc: scenario.Scenario) -> dict[str, float]:
         t1 = pc()
         decoded = [decode(encode(m)) for m in msgs]
         t2 = pc()
-        act, st = fc.step(decoded[0], decoded[1] if len(decoded) == 3 else None, decoded[-1])
+        by_type = {type(m).__name__: m for m in decoded}
+        act, st = fc.step(by_type["HilSensor"], by_type.get("HilGps"), by_type["Odometry"])
         t3 = pc()
         act, st = decode(encode(act)), decode(encode(st))
         t4 = pc()

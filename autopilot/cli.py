@@ -1,0 +1,64 @@
+"""``python -m autopilot``: the flight-controller process."""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import sys
+from dataclasses import replace
+
+from autopilot import config
+from autopilot.control.guidance import enu_to_ned_waypoint
+from autopilot.flight_controller import CONTROLLERS, FEEDBACK, FlightController
+from autopilot.node import AutopilotNode, NodeOptions
+from autopilot.simlink import keys, transport
+from autopilot.simlink.runtime import StopFlag
+
+EXIT_USAGE = 2
+log = logging.getLogger("autopilot")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog="python -m autopilot",
+        description="Flight controller (ASMC attitude loop at 100 Hz) connected to the simulator over Zenoh. "
+        "Exit status: 0 stopped normally, 2 bad arguments, 3 simulator lost (with --exit-on-sim-loss), "
+        "128+N stopped by signal N.",
+    )
+    p.add_argument("--vehicle-id", type=int, default=1, help="vehicle id = MAVLink sysid, 1-244 (default 1)")
+    p.add_argument("--scenario", default="paper",
+                   help="scenario with the controller settings: 'paper' or a TOML file (default paper)")  # fmt: skip
+    p.add_argument("--mission", help="local mission file of 'x, y, z, heading' ENU rows, or 'paper' "
+                   "(default: the scenario's waypoints)")  # fmt: skip
+    p.add_argument("--auto-start", action="store_true", help="arm and fly the mission at the first sensor data")
+    p.add_argument("--controller", choices=CONTROLLERS, help="attitude controller (default: the scenario's)")
+    p.add_argument("--feedback", choices=FEEDBACK, help="state feedback source (default truth)")
+    p.add_argument("--realtime", action="store_true", help="run the control loop on the wall clock (not lockstep)")
+    p.add_argument("--exit-on-sim-loss", action="store_true",
+                   help="exit (status 3) when the simulator disappears")  # fmt: skip
+    p.add_argument("-v", "--verbose", action="count", default=0, help="more logging (-vv for debug)")
+    transport.add_arguments(p)
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    logging.basicConfig(level=logging.WARNING - 10 * min(args.verbose, 2),
+                        format="%(asctime)s autopilot[%(process)d] %(levelname)s: %(message)s")  # fmt: skip
+    try:
+        keys.check_vehicle_id(args.vehicle_id)
+        fc_config, rows = config.flight_controller_config(config.load_scenario_table(args.scenario))
+        if args.mission:
+            rows = config.load_rows(args.mission)
+        if args.controller:
+            fc_config = replace(fc_config, controller=args.controller)
+        if args.feedback:
+            fc_config = replace(fc_config, feedback=args.feedback)
+    except (config.ConfigError, ValueError, KeyError, TypeError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return EXIT_USAGE
+    fc = FlightController(fc_config, [enu_to_ned_waypoint(*r) for r in rows], auto_start=args.auto_start)
+    settings = transport.settings_from_args(args, default_connect=(transport.default_endpoint(args.vehicle_id),))
+    opts = NodeOptions(vehicle_id=args.vehicle_id, realtime=args.realtime, exit_on_sim_loss=args.exit_on_sim_loss)
+    stop = StopFlag().install()
+    return AutopilotNode(fc, opts, settings).run(stop)

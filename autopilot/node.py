@@ -1,0 +1,249 @@
+"""The autopilot process: the flight controller wired to the simulator over Zenoh.
+
+Lockstep (default): every HIL_SENSOR (published last of its step) triggers one control step; the controller's clock
+is the sensor time, and the answer echoes its ``time_usec``. Real time: the controller runs its own 100 Hz loop on
+the newest sensor data (ring buffers polled in the loop, so no callback thread competes for the GIL), records
+period, deadline misses and sensor-to-actuator latency, and publishes them with its status.
+
+If the simulator's liveliness token disappears (crash, or a hang longer than the 1 s link lease) the controller
+enters its failsafe and says so on the status key and in the log.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import math
+import queue
+import time
+from dataclasses import dataclass
+from datetime import UTC, datetime
+from typing import Any
+
+import zenoh
+
+from autopilot.flight_controller import FlightController
+from autopilot.simlink import keys
+from autopilot.simlink.mavframe import FrameError
+from autopilot.simlink.messages import (
+    STATE_SIZE,
+    ActuatorControls,
+    ControllerState,
+    HilGps,
+    HilSensor,
+    Odometry,
+    decode,
+    encode,
+)
+from autopilot.simlink.runtime import LoopStats, StopFlag
+from autopilot.simlink.transport import ZenohSettings, publisher
+
+log = logging.getLogger("autopilot")
+
+EXIT_OK, EXIT_LINK_LOST = 0, 3
+
+
+@dataclass(frozen=True)
+class NodeOptions:
+    vehicle_id: int = 1
+    realtime: bool = False
+    exit_on_sim_loss: bool = False
+    status_period: float = 1.0  # s, wall
+
+
+class AutopilotNode:
+    def __init__(self, fc: FlightController, opts: NodeOptions, settings: ZenohSettings) -> None:
+        self.fc = fc
+        self.opts = opts
+        self.settings = settings
+        self.vid = opts.vehicle_id
+        self.sim_alive = False
+        self.sim_seen = False
+        self.steps = 0
+        self.bad_frames = 0
+        self.events: list[dict[str, Any]] = []
+        self.stats = LoopStats(fc.config.control_period)
+        self._liveliness: queue.SimpleQueue = queue.SimpleQueue()
+        self._last_status = 0.0
+        self._seq = 0
+        self._last_time_usec: int | None = None
+
+    # --- shared pieces --------------------------------------------------------------------------------------
+
+    def _event(self, what: str, **details: Any) -> None:
+        e = {"wall": time.time(), "event": what, **details}
+        self.events.append(e)
+        log.warning("%s %s", what, details if details else "")
+        self._publish_status(force=True)
+
+    def _on_liveliness(self, sample: zenoh.Sample) -> None:
+        # Runs on Zenoh's callback thread: only hand the event over.
+        self._liveliness.put((str(sample.key_expr), sample.kind == zenoh.SampleKind.PUT))
+
+    def _poll_liveliness(self) -> None:
+        while True:
+            try:
+                key, alive = self._liveliness.get_nowait()
+            except queue.Empty:
+                return
+            if key != keys.key(self.vid, keys.ALIVE_SIM):
+                continue
+            if alive and not self.sim_alive:
+                self.sim_alive = self.sim_seen = True
+                log.info("simulator link up")
+            elif not alive and self.sim_alive:
+                self.sim_alive = False
+                self.fc.enter_failsafe("simulator link lost")
+                self._event("simulator_lost", sim_time_s=self._sim_time(), action="failsafe: motors stopped")
+
+    def _sim_time(self) -> float | None:
+        return self._last_time_usec / 1e6 if self._last_time_usec is not None else None
+
+    def status(self) -> dict[str, Any]:
+        fc = self.fc
+        return {
+            "vehicle_id": self.vid,
+            "mode": "realtime" if self.opts.realtime else "lockstep",
+            "sim_time_s": self._sim_time(),
+            "steps": self.steps,
+            "armed": fc.armed,
+            "failsafe": fc.failsafe,
+            "simulator_alive": self.sim_alive,
+            "waypoint": fc.guidance.active,
+            "mission_finished": fc.guidance.finished,
+            "bad_frames": self.bad_frames,
+            "loop": self.stats.summary() if self.opts.realtime else None,
+            "events": self.events[-10:],
+        }
+
+    def _publish_status(self, force: bool = False) -> None:
+        now = time.monotonic()
+        if not force and now - self._last_status < self.opts.status_period:
+            return
+        self._last_status = now
+        self._status_pub.put(json.dumps(self.status()).encode())
+
+    def _control(self, sensor: HilSensor, gps: HilGps | None, truth: Odometry | None) -> None:
+        try:
+            act, state = self.fc.step(sensor, gps, truth)
+        except ValueError as exc:
+            # e.g. truth feedback without ODOMETRY: answer with stopped motors rather than stall or crash
+            self.bad_frames += 1
+            if self.bad_frames <= 5:
+                log.error("cannot control at t=%.3f s: %s", sensor.time_usec / 1e6, exc)
+            act = ActuatorControls(sensor.time_usec, (0.0, 0.0, 0.0, 0.0), False)
+            state = ControllerState(sensor.time_usec, (math.nan,) * STATE_SIZE)
+        self._last_time_usec = sensor.time_usec
+        step = keys.pack_step(self.steps)
+        self._state_pub.put(encode(state, self._seq, self.vid), attachment=step)
+        self._motor_pub.put(encode(act, self._seq + 1, self.vid), attachment=step)
+        self._seq += 2
+        self.steps += 1
+
+    def _decode(self, payload: bytes):
+        try:
+            return decode(payload)
+        except FrameError as exc:
+            self.bad_frames += 1
+            if self.bad_frames <= 5:
+                log.warning("dropped a malformed simulator frame: %s", exc)
+            return None
+
+    # --- main ------------------------------------------------------------------------------------------------
+
+    def run(self, stop: StopFlag) -> int:
+        with self.settings.open() as session:
+            lockstep = not self.opts.realtime
+            self._status_pub = session.declare_publisher(keys.key(self.vid, keys.STATUS_AUTOPILOT))
+            self._motor_pub = publisher(session, keys.key(self.vid, keys.ACTUATORS), lockstep, trigger=True)
+            self._state_pub = publisher(session, keys.key(self.vid, keys.CONTROLLER_STATE), lockstep)
+            session.liveliness().declare_subscriber(keys.alive_wildcard(self.vid), self._on_liveliness, history=True)
+            token = session.liveliness().declare_token(keys.key(self.vid, keys.ALIVE_AUTOPILOT))
+            log.info("autopilot for vehicle %d up (%s)", self.vid, "real time" if self.opts.realtime else "lockstep")
+            try:
+                code = self._run_realtime(session, stop) if self.opts.realtime else self._run_lockstep(session, stop)
+            finally:
+                self._publish_status(force=True)
+                token.undeclare()
+            return code
+
+    def _lost_and_leaving(self) -> bool:
+        return self.opts.exit_on_sim_loss and self.sim_seen and not self.sim_alive
+
+    def _run_lockstep(self, session: zenoh.Session, stop: StopFlag) -> int:
+        inbox: queue.SimpleQueue = queue.SimpleQueue()
+        session.declare_subscriber(keys.sensors_wildcard(self.vid), lambda s: inbox.put(s.payload.to_bytes()))
+        gps: HilGps | None = None
+        truth: Odometry | None = None
+        while not stop:
+            self._poll_liveliness()
+            if self._lost_and_leaving():
+                return EXIT_LINK_LOST
+            self._publish_status()
+            try:
+                payload = inbox.get(timeout=0.05)
+            except queue.Empty:
+                continue
+            msg = self._decode(payload)
+            if isinstance(msg, HilGps):
+                gps = msg
+            elif isinstance(msg, Odometry):
+                truth = msg
+            elif isinstance(msg, HilSensor):
+                if self.fc.failsafe and self.sim_alive:
+                    # a (new) simulator is back: a fresh start, like a physics reset
+                    log.warning("simulator is back; failsafe cleared, vehicle stays disarmed")
+                    self.fc.failsafe = None
+                t = msg.time_usec
+                self._control(msg, gps if gps is not None and gps.time_usec == t else None,
+                              truth if truth is not None and truth.time_usec == t else None)  # fmt: skip
+        return stop.exit_code or EXIT_OK
+
+    def _run_realtime(self, session: zenoh.Session, stop: StopFlag) -> int:
+        ring = zenoh.handlers.RingChannel
+        imu_sub = session.declare_subscriber(keys.key(self.vid, keys.SENSORS_IMU), ring(1))
+        truth_sub = session.declare_subscriber(keys.key(self.vid, keys.SENSORS_TRUTH), ring(1))
+        gps_sub = session.declare_subscriber(keys.key(self.vid, keys.SENSORS_GPS), ring(1))
+        period = self.fc.config.control_period
+        stats = self.stats
+        last_imu_time: int | None = None
+        gps: HilGps | None = None
+        truth: Odometry | None = None
+        next_tick = time.perf_counter()
+        last_start: float | None = None
+        while not stop:
+            now = time.perf_counter()
+            if now < next_tick:
+                time.sleep(next_tick - now)
+            start = time.perf_counter()
+            if last_start is not None:
+                stats.periods.append(start - last_start)
+            last_start = start
+            next_tick += period
+            self._poll_liveliness()
+            if self._lost_and_leaving():
+                return EXIT_LINK_LOST
+            self._publish_status()
+            s = gps_sub.try_recv()
+            if s is not None and isinstance(m := self._decode(s.payload.to_bytes()), HilGps):
+                gps = m
+            s = truth_sub.try_recv()
+            if s is not None and isinstance(m := self._decode(s.payload.to_bytes()), Odometry):
+                truth = m
+            sample = imu_sub.try_recv()
+            if sample is None:
+                if last_imu_time is not None:
+                    stats.stale_inputs += 1
+                continue
+            imu = self._decode(sample.payload.to_bytes())
+            if not isinstance(imu, HilSensor):
+                continue
+            last_imu_time = imu.time_usec
+            self._control(imu, gps if gps is not None and gps.time_usec == imu.time_usec else None, truth)
+            if sample.timestamp is not None:
+                sent = sample.timestamp.get_time()
+                stats.latencies.append((datetime.now(UTC) - sent.astimezone(UTC)).total_seconds())
+            if time.perf_counter() > next_tick:
+                stats.deadline_misses += 1
+                next_tick = time.perf_counter()  # do not try to catch up with a burst
+        return stop.exit_code or EXIT_OK

@@ -1,0 +1,279 @@
+"""The simulator process: one vehicle's plant and sensors, talking to an autopilot only over Zenoh.
+
+Lockstep (default): for step k the simulator publishes HIL_GPS (when due), ODOMETRY and then HIL_SENSOR, all
+stamped t_k with step k as attachment, and integrates only once the actuator message echoing t_k (and, when a
+report is wanted, the controller state of step k) has arrived. Nothing is ever integrated with made-up commands:
+if the autopilot's liveliness token goes (crash, or a hang longer than the link lease) or no answer comes within
+``lockstep_timeout``, the run stops, says so, and still writes its report. A ``speed`` factor paces lockstep on
+the wall clock; without one it runs as fast as the two processes allow.
+
+Real time: the simulator paces itself on the wall clock (``speed`` = 1, or faster/slower) and integrates with the
+newest command; if none arrives for ``motor_timeout`` it holds the last one until then, then cuts the motors and
+the vehicle falls (logged).
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import queue
+import time
+from dataclasses import dataclass
+from typing import Any
+
+import zenoh
+
+from autopilot.simlink import keys
+from autopilot.simlink.mavframe import FrameError
+from autopilot.simlink.messages import ActuatorControls, ControllerState, HilGps, HilSensor, Odometry, decode, encode
+from autopilot.simlink.runtime import StopFlag, percentiles_ms
+from autopilot.simlink.transport import ZenohSettings, publisher
+from sim.scenario import Scenario
+from sim.simulation import Simulation
+
+log = logging.getLogger("sim")
+
+EXIT_OK, EXIT_FLIGHT_FAILED, EXIT_USAGE, EXIT_LINK_LOST = 0, 1, 2, 3
+
+
+@dataclass(frozen=True)
+class SimOptions:
+    vehicle_id: int = 1
+    realtime: bool = False
+    speed: float | None = None  # lockstep: None = as fast as possible; real time: default 1
+    want_controller_state: bool = True  # wait for the controller state too (needed for a full log)
+    startup_timeout: float = 30.0  # s wall, waiting for the autopilot to appear
+    lockstep_timeout: float = 5.0  # s wall without an answer before the run is declared failed
+    motor_timeout: float = 0.5  # s wall, real time: hold the last command this long, then cut the motors
+
+
+class AutopilotLostError(RuntimeError):
+    pass
+
+
+class SimulatorNode:
+    def __init__(self, scenario: Scenario, opts: SimOptions, settings: ZenohSettings) -> None:
+        self.scenario = scenario
+        self.opts = opts
+        self.settings = settings
+        self.vid = opts.vehicle_id
+        self.sim = Simulation(scenario)
+        self.events: list[dict[str, Any]] = []
+        self.autopilot_alive = False
+        self._liveliness: queue.SimpleQueue = queue.SimpleQueue()
+        self._motors: queue.SimpleQueue = queue.SimpleQueue()
+        self._states: queue.SimpleQueue = queue.SimpleQueue()
+        self.latencies: list[float] = []
+        self.wall_seconds = 0.0
+        self.outcome = "running"
+        self._seq = 0
+        self._status_pub: zenoh.Publisher | None = None
+
+    def _event(self, what: str, level: int = logging.WARNING, **details: Any) -> None:
+        e = {"wall": time.time(), "sim_time_s": self.sim.k * self.scenario.control_period, "event": what, **details}
+        self.events.append(e)
+        log.log(level, "%s at t=%.2f s %s", what, e["sim_time_s"], details if details else "")
+        if self._status_pub is not None:
+            self._status_pub.put(json.dumps(self.status()).encode())
+
+    def status(self) -> dict[str, Any]:
+        return {"vehicle_id": self.vid, "mode": "realtime" if self.opts.realtime else "lockstep",
+                "sim_time_s": self.sim.k * self.scenario.control_period, "outcome": self.outcome,
+                "autopilot_alive": self.autopilot_alive, "events": self.events[-10:]}  # fmt: skip
+
+    def _on_liveliness(self, sample: zenoh.Sample) -> None:
+        self._liveliness.put((str(sample.key_expr), sample.kind == zenoh.SampleKind.PUT, time.monotonic()))
+
+    def _poll_liveliness(self) -> None:
+        while True:
+            try:
+                key, alive, at = self._liveliness.get_nowait()
+            except queue.Empty:
+                return
+            if key != keys.key(self.vid, keys.ALIVE_AUTOPILOT):
+                continue
+            if alive and not self.autopilot_alive:
+                self.autopilot_alive = True
+                self._event("autopilot_up", logging.INFO)
+            elif not alive and self.autopilot_alive:
+                self.autopilot_alive = False
+                self._event("autopilot_lost", detected_after_s=round(time.monotonic() - at, 4))
+
+    def _queue_frames(self, q: queue.SimpleQueue):
+        return lambda s: q.put(s.payload.to_bytes())
+
+    def _publish_step(self) -> float:
+        """Publish step k's sensor messages (HIL_SENSOR last: it triggers the controller). Returns the wall time."""
+        step = keys.pack_step(self.sim.k)
+        ts = self._session.new_timestamp() if self.opts.realtime else None
+        for msg in self.sim.sensor_messages():
+            pub = self._pubs[type(msg)]
+            frame = encode(msg, self._seq, self.vid)
+            self._seq += 1
+            if ts is not None:
+                pub.put(frame, attachment=step, timestamp=ts)
+            else:
+                pub.put(frame, attachment=step)
+        return time.monotonic()
+
+    def _next(self, q: queue.SimpleQueue, kind: type, deadline: float, stop: StopFlag):
+        """The next well-formed message of ``kind`` from ``q``, waiting until ``deadline`` (monotonic)."""
+        while not stop:
+            self._poll_liveliness()
+            if not self.autopilot_alive:
+                raise AutopilotLostError("autopilot liveliness lost")
+            remaining = deadline - time.monotonic()
+            if remaining <= 0:
+                raise AutopilotLostError(f"no answer within {self.opts.lockstep_timeout:.1f} s")
+            try:
+                frame = q.get(timeout=min(0.05, remaining))
+            except queue.Empty:
+                continue
+            try:
+                msg = decode(frame)
+            except FrameError as exc:
+                log.warning("dropped a malformed autopilot frame: %s", exc)
+                continue
+            if isinstance(msg, kind):
+                return msg
+        return None
+
+    def run(self, stop: StopFlag) -> int:
+        t_start = time.monotonic()
+        with self.settings.open() as session:
+            self._session = session
+            lockstep = not self.opts.realtime
+            self._status_pub = session.declare_publisher(keys.key(self.vid, keys.STATUS_SIM))
+            self._pubs = {
+                HilSensor: publisher(session, keys.key(self.vid, keys.SENSORS_IMU), lockstep, trigger=True),
+                HilGps: publisher(session, keys.key(self.vid, keys.SENSORS_GPS), lockstep),
+                Odometry: publisher(session, keys.key(self.vid, keys.SENSORS_TRUTH), lockstep),
+            }
+            session.declare_subscriber(keys.key(self.vid, keys.ACTUATORS), self._queue_frames(self._motors))
+            session.declare_subscriber(keys.key(self.vid, keys.CONTROLLER_STATE), self._queue_frames(self._states))
+            session.liveliness().declare_subscriber(keys.alive_wildcard(self.vid), self._on_liveliness, history=True)
+            token = session.liveliness().declare_token(keys.key(self.vid, keys.ALIVE_SIM))
+            try:
+                code = self._wait_for_autopilot(stop)
+                if code is None:
+                    t0 = time.monotonic()
+                    code = self._run_realtime(stop) if self.opts.realtime else self._run_lockstep(stop)
+                    self.wall_seconds = time.monotonic() - t0
+            finally:
+                self._status_pub.put(json.dumps(self.status()).encode())
+                token.undeclare()
+        log.info("simulator finished in %.2f s wall: %s", time.monotonic() - t_start, self.outcome)
+        return code
+
+    def _wait_for_autopilot(self, stop: StopFlag) -> int | None:
+        deadline = time.monotonic() + self.opts.startup_timeout
+        imu_pub = self._pubs[HilSensor]
+        while not stop:
+            self._poll_liveliness()
+            if self.autopilot_alive and imu_pub.matching_status.matching:
+                return None
+            if time.monotonic() > deadline:
+                self.outcome = "no autopilot"
+                self._event("no_autopilot", logging.ERROR, waited_s=self.opts.startup_timeout)
+                return EXIT_LINK_LOST
+            time.sleep(0.02)
+        self.outcome = "interrupted"
+        return stop.exit_code
+
+    def _pace(self, t0: float, speed: float | None) -> None:
+        if speed:
+            target = t0 + self.sim.k * self.scenario.control_period / speed
+            delay = target - time.monotonic()
+            if delay > 0:
+                time.sleep(delay)
+
+    def _run_lockstep(self, stop: StopFlag) -> int:
+        sim = self.sim
+        t0 = time.monotonic()
+        try:
+            while not sim.done and not stop:
+                self._pace(t0, self.opts.speed)
+                sent = self._publish_step()
+                deadline = sent + self.opts.lockstep_timeout
+                t_us = sim.time_usec
+                act = self._next(self._motors, ActuatorControls, deadline, stop)
+                while act is not None and act.time_usec < t_us:  # a stale answer from an earlier run
+                    act = self._next(self._motors, ActuatorControls, deadline, stop)
+                if act is None:
+                    break
+                state = None
+                if self.opts.want_controller_state:
+                    state = self._next(self._states, ControllerState, deadline, stop)
+                    while state is not None and state.time_usec < t_us:
+                        state = self._next(self._states, ControllerState, deadline, stop)
+                    if state is None:
+                        break
+                self.latencies.append(time.monotonic() - sent)
+                sim.apply(act, state)
+        except AutopilotLostError as exc:
+            self.outcome = "autopilot lost"
+            self._event("lockstep_stopped", logging.ERROR, reason=str(exc),
+                        note="the plant was not stepped with made-up commands")  # fmt: skip
+            return EXIT_LINK_LOST
+        if stop:
+            self.outcome = "interrupted"
+            return stop.exit_code or EXIT_OK
+        self.outcome = "completed"
+        return EXIT_OK
+
+    def _run_realtime(self, stop: StopFlag) -> int:
+        sim = self.sim
+        speed = self.opts.speed or 1.0
+        t0 = time.monotonic()
+        last: ActuatorControls | None = None
+        state: ControllerState | None = None
+        last_at = t0
+        cut = False
+        sent_at: dict[int, float] = {}
+        while not sim.done and not stop:
+            self._pace(t0, speed)
+            self._poll_liveliness()
+            sent_at[sim.time_usec] = self._publish_step()
+            while True:
+                try:
+                    msg = decode(self._motors.get_nowait())
+                except queue.Empty:
+                    break
+                except FrameError as exc:
+                    log.warning("dropped a malformed autopilot frame: %s", exc)
+                    continue
+                if isinstance(msg, ActuatorControls):
+                    last, last_at = msg, time.monotonic()
+                    if msg.time_usec in sent_at:
+                        self.latencies.append(last_at - sent_at.pop(msg.time_usec))
+                    if cut:
+                        cut = False
+                        self._event("motor_commands_resumed", logging.INFO)
+            while True:
+                try:
+                    m = decode(self._states.get_nowait())
+                except (queue.Empty, FrameError):
+                    break
+                if isinstance(m, ControllerState):
+                    state = m
+            for k in [k for k in sent_at if k < sim.time_usec - 1_000_000]:
+                del sent_at[k]  # answers that never came
+            silent = time.monotonic() - last_at
+            if last is not None and silent > self.opts.motor_timeout and not cut:
+                cut = True
+                self._event("motors_cut", silent_for_s=round(silent, 3),
+                            note="no actuator command: held the last one, now cutting the motors")  # fmt: skip
+            motors = (0.0, 0.0, 0.0, 0.0) if (cut or last is None) else last.motors
+            armed = bool(last is not None and last.armed and not cut)
+            sim.apply(ActuatorControls(sim.time_usec, motors, armed, False), state)
+        self.outcome = "interrupted" if stop else "completed"
+        return (stop.exit_code or EXIT_OK) if stop else EXIT_OK
+
+    def link_summary(self) -> dict[str, Any]:
+        return {
+            "mode": "realtime" if self.opts.realtime else "lockstep",
+            "outcome": self.outcome,
+            "steps": self.sim.k,
+            "sensor_to_actuator_ms": percentiles_ms(self.latencies),
+            "events": self.events,
+        }
