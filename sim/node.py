@@ -68,6 +68,7 @@ class SimulatorNode:
         self.outcome = "running"
         self._seq = 0
         self._status_pub: zenoh.Publisher | None = None
+        self._last_status = 0.0
 
     def _event(self, what: str, level: int = logging.WARNING, **details: Any) -> None:
         e = {"wall": time.time(), "sim_time_s": self.sim.k * self.scenario.control_period, "event": what, **details}
@@ -80,6 +81,13 @@ class SimulatorNode:
         return {"vehicle_id": self.vid, "mode": "realtime" if self.opts.realtime else "lockstep",
                 "sim_time_s": self.sim.k * self.scenario.control_period, "outcome": self.outcome,
                 "autopilot_alive": self.autopilot_alive, "events": self.events[-10:]}  # fmt: skip
+
+    def _publish_status(self) -> None:
+        """About once a second (wall), so monitors and tests can follow the run."""
+        now = time.monotonic()
+        if now - self._last_status >= 1.0 and self._status_pub is not None:
+            self._last_status = now
+            self._status_pub.put(json.dumps(self.status()).encode())
 
     def _on_liveliness(self, sample: zenoh.Sample) -> None:
         self._liveliness.put((str(sample.key_expr), sample.kind == zenoh.SampleKind.PUT, time.monotonic()))
@@ -193,6 +201,7 @@ class SimulatorNode:
         try:
             while not sim.done and not stop:
                 self._pace(t0, self.opts.speed)
+                self._publish_status()
                 sent = self._publish_step()
                 deadline = sent + self.opts.lockstep_timeout
                 t_us = sim.time_usec
@@ -233,6 +242,7 @@ class SimulatorNode:
         while not sim.done and not stop:
             self._pace(t0, speed)
             self._poll_liveliness()
+            self._publish_status()
             sent_at[sim.time_usec] = self._publish_step()
             while True:
                 try:

@@ -2,3 +2,36 @@ import pathlib
 import sys
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1]))
+
+
+import pytest  # noqa: E402
+
+
+@pytest.fixture
+def procs(tmp_path):
+    """Start project processes with ``procs.start(name, args)``; all are reaped, and none may be left over."""
+    from tests.procs import Proc, project_processes
+
+    started: list[Proc] = []
+    endpoints: set[str] = set()
+
+    class Starter:
+        workdir = tmp_path
+
+        def start(self, name: str, args: list[str]) -> Proc:
+            endpoints.update(a for a in args if a.startswith("tcp/"))
+            p = Proc(name, args, tmp_path)
+            started.append(p)
+            return p
+
+    yield Starter()
+    for p in started:
+        p.stop()
+    # children of children (an autopilot spawned by the simulator) carry the same endpoints
+    from tests.procs import wait_for
+
+    def leftovers():
+        return [c for c in project_processes() if any(e in c for e in endpoints)]
+
+    wait_for(lambda: not leftovers(), timeout=5.0)
+    assert not leftovers(), f"processes left behind: {leftovers()}"

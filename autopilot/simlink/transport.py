@@ -12,7 +12,6 @@ from __future__ import annotations
 import argparse
 import json
 import logging
-import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -44,6 +43,10 @@ class ZenohSettings:
             cfg.insert_json5("scouting/multicast/enabled", json.dumps(self.multicast))
             cfg.insert_json5("transport/link/tx/lease", str(self.lease_ms))
             cfg.insert_json5("transport/link/tx/keep_alive", "4")
+            # A frozen peer's kernel still accepts TCP connections; the handshake then waits for an answer that
+            # never comes, and session.close() waits for that handshake. Bound it to the lease.
+            cfg.insert_json5("transport/unicast/open_timeout", str(self.lease_ms))
+            cfg.insert_json5("transport/unicast/accept_timeout", str(self.lease_ms))
         if self.listen:
             cfg.insert_json5("listen/endpoints", json.dumps(list(self.listen)))
         if self.connect:
@@ -88,6 +91,6 @@ def publisher(session: zenoh.Session, key: str, lockstep: bool = True, trigger: 
         key,
         congestion_control=zenoh.CongestionControl.BLOCK if lockstep else zenoh.CongestionControl.DROP,
         priority=zenoh.Priority.REAL_TIME,
-        express=trigger and os.environ.get("XP", "1") == "1",
+        express=trigger,
         reliability=zenoh.Reliability.RELIABLE,
     )
