@@ -41,6 +41,9 @@ from autopilot.simlink.transport import ZenohSettings, publisher
 log = logging.getLogger("autopilot")
 
 EXIT_OK, EXIT_LINK_LOST = 0, 3
+PHASE_TARGET = 0.0015  # s after a sensor sample's publication at which the real-time loop aims to run
+PHASE_GAIN = 0.2
+PHASE_STEP = 0.0002  # s, largest phase correction per tick (keeps the period error far below 1 ms)
 
 
 @dataclass(frozen=True)
@@ -242,7 +245,14 @@ class AutopilotNode:
             self._control(imu, gps if gps is not None and gps.time_usec == imu.time_usec else None, truth)
             if sample.timestamp is not None:
                 sent = sample.timestamp.get_time()
-                stats.latencies.append((datetime.now(UTC) - sent.astimezone(UTC)).total_seconds())
+                lag = (datetime.now(UTC) - sent.astimezone(UTC)).total_seconds()
+                stats.latencies.append(lag)
+                # Phase lock: the loop keeps its own 100 Hz clock but drifts its phase (by at most PHASE_STEP a
+                # tick) until it runs PHASE_TARGET after each sample arrives. Without this, a tick landing just
+                # before the sample would act on data one period old, for good.
+                if lag > period:
+                    lag -= period * int(lag / period)
+                next_tick += max(-PHASE_STEP, min(PHASE_STEP, PHASE_GAIN * (PHASE_TARGET - lag)))
             if time.perf_counter() > next_tick:
                 stats.deadline_misses += 1
                 next_tick = time.perf_counter()  # do not try to catch up with a burst

@@ -69,6 +69,7 @@ class SimulatorNode:
         self._seq = 0
         self._status_pub: zenoh.Publisher | None = None
         self._last_status = 0.0
+        self._arrived = 0.0
 
     def _event(self, what: str, level: int = logging.WARNING, **details: Any) -> None:
         e = {"wall": time.time(), "sim_time_s": self.sim.k * self.scenario.control_period, "event": what, **details}
@@ -108,7 +109,8 @@ class SimulatorNode:
                 self._event("autopilot_lost", detected_after_s=round(time.monotonic() - at, 4))
 
     def _queue_frames(self, q: queue.SimpleQueue):
-        return lambda s: q.put(s.payload.to_bytes())
+        """Callback handing (frame, arrival time) to the main loop: Zenoh's thread does nothing else."""
+        return lambda s: q.put((s.payload.to_bytes(), time.monotonic()))
 
     def _publish_step(self) -> float:
         """Publish step k's sensor messages (HIL_SENSOR last: it triggers the controller). Returns the wall time."""
@@ -134,7 +136,7 @@ class SimulatorNode:
             if remaining <= 0:
                 raise AutopilotLostError(f"no answer within {self.opts.lockstep_timeout:.1f} s")
             try:
-                frame = q.get(timeout=min(0.05, remaining))
+                frame, self._arrived = q.get(timeout=min(0.05, remaining))
             except queue.Empty:
                 continue
             try:
@@ -217,7 +219,7 @@ class SimulatorNode:
                         state = self._next(self._states, ControllerState, deadline, stop)
                     if state is None:
                         break
-                self.latencies.append(time.monotonic() - sent)
+                self.latencies.append(self._arrived - sent)
                 sim.apply(act, state)
         except AutopilotLostError as exc:
             self.outcome = "autopilot lost"
@@ -231,6 +233,8 @@ class SimulatorNode:
         return EXIT_OK
 
     def _run_realtime(self, stop: StopFlag) -> int:
+        """Each period: publish step k's sensors at t_k, wait for t_k + dt, then integrate [t_k, t_k + dt] with
+        the newest command received by then (normally the answer to step k)."""
         sim = self.sim
         speed = self.opts.speed or 1.0
         t0 = time.monotonic()
@@ -240,30 +244,35 @@ class SimulatorNode:
         cut = False
         sent_at: dict[int, float] = {}
         while not sim.done and not stop:
-            self._pace(t0, speed)
             self._poll_liveliness()
             self._publish_status()
             sent_at[sim.time_usec] = self._publish_step()
+            sim.k += 1
+            self._pace(t0, speed)  # until t_{k+1}
+            sim.k -= 1
             while True:
                 try:
-                    msg = decode(self._motors.get_nowait())
+                    frame, arrived = self._motors.get_nowait()
+                    msg = decode(frame)
                 except queue.Empty:
                     break
                 except FrameError as exc:
                     log.warning("dropped a malformed autopilot frame: %s", exc)
                     continue
                 if isinstance(msg, ActuatorControls):
-                    last, last_at = msg, time.monotonic()
+                    last, last_at = msg, arrived
                     if msg.time_usec in sent_at:
-                        self.latencies.append(last_at - sent_at.pop(msg.time_usec))
+                        self.latencies.append(arrived - sent_at.pop(msg.time_usec))
                     if cut:
                         cut = False
                         self._event("motor_commands_resumed", logging.INFO)
             while True:
                 try:
-                    m = decode(self._states.get_nowait())
-                except (queue.Empty, FrameError):
+                    m = decode(self._states.get_nowait()[0])
+                except queue.Empty:
                     break
+                except FrameError:
+                    continue
                 if isinstance(m, ControllerState):
                     state = m
             for k in [k for k in sent_at if k < sim.time_usec - 1_000_000]:

@@ -4,7 +4,7 @@ import sys
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1]))
 
 
-import pytest  # noqa: E402
+import pytest
 
 
 @pytest.fixture

@@ -28,7 +28,7 @@ class Proc:
     def __init__(self, name: str, args: list[str], workdir: Path) -> None:
         self.name = name
         self.out_path = workdir / f"{name}.out"
-        self._out = open(self.out_path, "w")  # noqa: SIM115 - closed in stop()
+        self._out = open(self.out_path, "w")
         env = dict(os.environ, PYTHONUNBUFFERED="1")
         self.popen = subprocess.Popen([sys.executable, *args], cwd=ROOT, stdout=self._out,
                                       stderr=subprocess.STDOUT, env=env)  # fmt: skip
