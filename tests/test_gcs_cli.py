@@ -1,0 +1,61 @@
+"""``python -m gcs heartbeat`` against a real MAVLink peer (pymavlink sending PX4-style heartbeats)."""
+
+import json
+import os
+import subprocess
+import sys
+import threading
+
+os.environ.setdefault("MAVLINK20", "1")
+from pymavlink import mavutil
+
+
+def _udp_port() -> int:
+    import socket
+
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def _gcs(*args, timeout=30):
+    return subprocess.run([sys.executable, "-m", "gcs", *args], capture_output=True, text=True, timeout=timeout)
+
+
+def test_help():
+    r = _gcs("--help")
+    assert r.returncode == 0 and "heartbeat" in r.stdout
+
+
+def test_heartbeat_reports_the_vehicle():
+    port = _udp_port()
+    stop = threading.Event()
+    vehicle = mavutil.mavlink_connection(f"udpout:127.0.0.1:{port}", source_system=7, source_component=1)
+
+    def beat():
+        m = mavutil.mavlink
+        while not stop.wait(0.2):
+            vehicle.mav.heartbeat_send(m.MAV_TYPE_QUADROTOR, m.MAV_AUTOPILOT_PX4,
+                                       m.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, 0, m.MAV_STATE_STANDBY)  # fmt: skip
+
+    t = threading.Thread(target=beat, daemon=True)
+    t.start()
+    try:
+        r = _gcs("--url", f"udpin:127.0.0.1:{port}", "--json", "heartbeat", "--timeout", "10")
+    finally:
+        stop.set()
+        t.join()
+        vehicle.close()
+    assert r.returncode == 0, r.stderr
+    info = json.loads(r.stdout)
+    assert info["sysid"] == 7 and info["autopilot"] == "MAV_AUTOPILOT_PX4" and info["type"] == "MAV_TYPE_QUADROTOR"
+    assert info["armed"] is False and info["system_status"] == "MAV_STATE_STANDBY"
+
+
+def test_no_heartbeat_is_a_clear_error():
+    port = _udp_port()
+    r = _gcs("--url", f"udpin:127.0.0.1:{port}", "heartbeat", "--timeout", "1")
+    assert r.returncode == 1
+    assert f"udpin:127.0.0.1:{port}" in r.stdout and "14550" in r.stdout
+
+
