@@ -53,6 +53,11 @@ class FlightLog:
         values = controller_state if controller_state is not None else (np.nan,) * STATE_SIZE
         self._rows.append((t, st.position, st.velocity, st.q, st.omega, st.rotors, motor_cmd, values))
 
+    def set_last_state(self, controller_state: tuple[float, ...]) -> None:
+        """Fill in the controller state of the newest step when it arrives after the step was integrated."""
+        row = self._rows[-1]
+        self._rows[-1] = (*row[:7], controller_state)
+
     def arrays(self) -> dict[str, np.ndarray]:
         n = len(self._rows)
         out: dict[str, np.ndarray] = {}

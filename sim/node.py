@@ -212,15 +212,18 @@ class SimulatorNode:
                     act = self._next(self._motors, ActuatorControls, deadline, stop)
                 if act is None:
                     break
-                state = None
+                self.latencies.append(self._arrived - sent)
+                # Integrate first: the controller state (published just before the motors) is only for the log,
+                # and fetching it afterwards overlaps its delivery with the plant's step.
+                sim.apply(act, None)
                 if self.opts.want_controller_state:
                     state = self._next(self._states, ControllerState, deadline, stop)
                     while state is not None and state.time_usec < t_us:
                         state = self._next(self._states, ControllerState, deadline, stop)
                     if state is None:
                         break
-                self.latencies.append(self._arrived - sent)
-                sim.apply(act, state)
+                    if state.time_usec == t_us:
+                        sim.log.set_last_state(state.values)
         except AutopilotLostError as exc:
             self.outcome = "autopilot lost"
             self._event("lockstep_stopped", logging.ERROR, reason=str(exc),

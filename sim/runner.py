@@ -11,12 +11,12 @@ import logging
 import time
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
 from autopilot.flight_controller import FlightController
-from autopilot.simlink.messages import HilGps, HilSensor, Odometry, decode, encode
+from autopilot.simlink.messages import HilGps, HilSensor, Message, Odometry, decode, encode
 from sim import flightlog
 from sim.scenario import Scenario
 from sim.simulation import Simulation
@@ -33,6 +33,21 @@ class RunResult:
     summary: dict[str, Any]
 
 
+class Inputs(NamedTuple):
+    sensor: HilSensor
+    gps: HilGps | None
+    truth: Odometry | None
+
+
+def through_codec(messages: list[Message], seq: int = 0) -> Inputs:
+    """Step k's sensor messages encoded to MAVLink frames and decoded again, as the link delivers them."""
+    got: dict[type, Message] = {}
+    for i, msg in enumerate(messages):
+        m = decode(encode(msg, seq + i))
+        got[type(m)] = m
+    return Inputs(got[HilSensor], got.get(HilGps), got.get(Odometry))  # type: ignore[arg-type]
+
+
 def fly(scenario: Scenario, controller: str | None = None) -> RunResult:
     ctrl = controller or scenario.controller
     sim = Simulation(scenario)
@@ -40,18 +55,9 @@ def fly(scenario: Scenario, controller: str | None = None) -> RunResult:
     seq = 0
     t0 = time.perf_counter()
     while not sim.done:
-        sensor = gps = truth = None
-        for msg in sim.sensor_messages():
-            m = decode(encode(msg, seq))
-            seq += 1
-            if isinstance(m, HilSensor):
-                sensor = m
-            elif isinstance(m, HilGps):
-                gps = m
-            elif isinstance(m, Odometry):
-                truth = m
-        assert sensor is not None
-        act, state = fc.step(sensor, gps, truth)
+        msgs = sim.sensor_messages()
+        act, state = fc.step(*through_codec(msgs, seq))
+        seq += len(msgs)
         sim.apply(decode(encode(act, seq)), decode(encode(state, seq)))  # type: ignore[arg-type]
         seq += 1
     return result(sim, ctrl, time.perf_counter() - t0)

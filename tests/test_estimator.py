@@ -21,8 +21,9 @@ from autopilot.control.rotations import (
 from autopilot.estimation.estimator import EstimatedState, Estimator, EstimatorParams
 from autopilot.flight_controller import FlightController
 from autopilot.geo import DEFAULT_HOME
-from autopilot.simlink.messages import ActuatorControls, HilGps, HilSensor, Odometry, decode, encode
+from autopilot.simlink.messages import ActuatorControls, HilGps, HilSensor, decode, encode
 from sim import scenario
+from sim.runner import through_codec
 from sim.scenario import InitialState, Scenario
 from sim.simulation import Simulation
 
@@ -39,23 +40,12 @@ def recorded_flight(sc: Scenario | None = None):
     sim = Simulation(sc)
     fc = FlightController(sc.flight_controller_config(), sc.mission(), auto_start=True)
     rows = []
-    seq = 0
     while not sim.done:
-        sensor = gps = truth = None
-        for msg in sim.sensor_messages():
-            m = decode(encode(msg, seq))
-            seq += 1
-            if isinstance(m, HilSensor):
-                sensor = m
-            elif isinstance(m, HilGps):
-                gps = m
-            elif isinstance(m, Odometry):
-                truth = m
-        assert sensor is not None and truth is not None
+        sensor, gps, truth = through_codec(sim.sensor_messages())
+        assert truth is not None
         rows.append((sensor, gps, truth, sim.sensors.gyro_bias))
         act, state = fc.step(sensor, gps, truth)
-        sim.apply(decode(encode(act, seq)), decode(encode(state, seq)))  # type: ignore[arg-type]
-        seq += 1
+        sim.apply(decode(encode(act)), decode(encode(state)))  # type: ignore[arg-type]
     return sc, tuple(rows)
 
 
@@ -130,15 +120,7 @@ def static_rows(duration: float = 10.0, heading: float = 1.0):
     sim = Simulation(sc)
     rows = []
     while not sim.done:
-        sensor = gps = truth = None
-        for msg in sim.sensor_messages():
-            m = decode(encode(msg))
-            if isinstance(m, HilSensor):
-                sensor = m
-            elif isinstance(m, HilGps):
-                gps = m
-            elif isinstance(m, Odometry):
-                truth = m
+        sensor, gps, truth = through_codec(sim.sensor_messages())
         rows.append((sensor, gps, truth, sim.sensors.gyro_bias))
         sim.apply(ActuatorControls(sim.time_usec, (0.0, 0.0, 0.0, 0.0), False))
     return sc, rows

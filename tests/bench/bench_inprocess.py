@@ -48,10 +48,9 @@ def parts(sc: scenario.Scenario) -> dict[str, float]:
         t0 = pc()
         msgs = sim.sensor_messages()
         t1 = pc()
-        decoded = [decode(encode(m)) for m in msgs]
+        inputs = runner.through_codec(msgs)
         t2 = pc()
-        by_type = {type(m).__name__: m for m in decoded}
-        act, st = fc.step(by_type["HilSensor"], by_type.get("HilGps"), by_type["Odometry"])
+        act, st = fc.step(*inputs)
         t3 = pc()
         act, st = decode(encode(act)), decode(encode(st))
         t4 = pc()
