@@ -13,10 +13,11 @@ from dataclasses import dataclass, field
 from typing import NamedTuple
 
 from autopilot.airframe import Airframe
+from autopilot.commander import Commander, CommanderParams
 from autopilot.control import asmc, pd, reference
 from autopilot.control.allocation import allocate
 from autopilot.control.guidance import Waypoint, WaypointGuidance
-from autopilot.control.linalg3 import ZERO3, Vec3
+from autopilot.control.linalg3 import Vec3
 from autopilot.control.position import PositionParams, position_command, thrust_attitude
 from autopilot.control.rotations import (
     QUAT_IDENTITY,
@@ -29,6 +30,7 @@ from autopilot.control.rotations import (
 )
 from autopilot.estimation.estimator import Estimator, EstimatorParams
 from autopilot.geo import DEFAULT_HOME, GeoPoint
+from autopilot.modes import Mode
 from autopilot.simlink.messages import (
     FLAG_AIRBORNE,
     FLAG_ARMED,
@@ -63,6 +65,7 @@ class FlightControllerConfig:
     estimator: EstimatorParams = field(default_factory=EstimatorParams)
     home: GeoPoint = DEFAULT_HOME  # origin of the local NED frame
     airborne_altitude: float = 0.05  # m above the take-off point, for the adaptation gating
+    commander: CommanderParams = field(default_factory=CommanderParams)
 
     def __post_init__(self) -> None:
         if self.controller not in CONTROLLERS:
@@ -89,40 +92,54 @@ class FlightController:
         self.config = config
         self.auto_start = auto_start  # arm and fly the mission at the first state estimate (headless runs)
         self.guidance = WaypointGuidance(tuple(mission))
-        self.armed = False
-        self.hold_position: Vec3 = ZERO3
-        self.hold_yaw = 0.0
-        self.ground_altitude = 0.0  # NED z of the take-off point
+        self.commander = Commander(config.commander, self.guidance)
         self.ref = reference.restart(QUAT_IDENTITY)
         self.asmc_state = asmc.initial_state(config.asmc)
         self.saturated = False
         self.state: VehicleState | None = None
+        self.time = 0.0  # s, simulated time of the last step
         self.failsafe: str | None = None  # reason, while a failsafe is active
+        self._idle = True
         self.estimator = (
             Estimator(config.estimator, config.home, config.control_period) if config.feedback == "estimated" else None
         )
 
     # --- state machine ------------------------------------------------------------------------------------------
 
-    def arm(self) -> None:
+    @property
+    def armed(self) -> bool:
+        return self.commander.armed
+
+    @property
+    def mode(self) -> Mode:
+        return self.commander.mode
+
+    def arm(self, force: bool = False) -> tuple[bool, str]:
         """Arm at the current state: reference restarted at the current attitude, Ka = K0 (conventions)."""
         if self.state is None:
-            raise RuntimeError("cannot arm before the first state estimate")
-        self.armed = True
-        self.ground_altitude = self.state.position[2]
-        self.hold_position = self.state.position
-        self.hold_yaw = yaw_from_quat(self.state.q)
-        self._restart_attitude()
-        self.asmc_state = asmc.initial_state(self.config.asmc)
+            return False, "arming refused: no state estimate yet"
+        if self.failsafe and not force:
+            return False, f"arming refused: {self.failsafe}"
+        ok, why = self.commander.arm(self.state.position, yaw_from_quat(self.state.q), force)
+        if ok:
+            self._restart_attitude()
+            self.asmc_state = asmc.initial_state(self.config.asmc)
+        return ok, why
 
-    def disarm(self) -> None:
-        self.armed = False
+    def disarm(self, force: bool = False) -> tuple[bool, str]:
+        return self.commander.disarm(force)
+
+    def set_mode(self, mode: Mode) -> tuple[bool, str]:
+        if self.state is None:
+            return False, "no state estimate yet"
+        ok, why = self.commander.set_mode(mode, self.state.position, yaw_from_quat(self.state.q))
+        return ok, why
 
     def enter_failsafe(self, reason: str) -> None:
         """Loss of the simulator link: with no sensor data there is nothing to fly on, so the motors stop."""
         self.failsafe = reason
         self.auto_start = False
-        self.disarm()
+        self.commander.disarm(force=True)
 
     def _restart_attitude(self) -> None:
         assert self.state is not None
@@ -151,25 +168,34 @@ class FlightController:
             values[Slots.q_ref] = values[Slots.q_cmd] = values[Slots.q_est] = QUAT_IDENTITY
             return ActuatorControls(t_us, (0.0, 0.0, 0.0, 0.0), False), ControllerState(t_us, tuple(values))
         self.state = st
+        self.time = t_us * 1e-6
         if self.auto_start and not self.armed:
             self.auto_start = False
-            self.arm()
+            if self.arm()[0]:
+                self.set_mode(Mode.MISSION)
         D = dcm_from_quat(st.q)
-        airborne = st.position[2] < self.ground_altitude - cfg.airborne_altitude
-        if not self.armed:
+        yaw = yaw_from_quat(st.q)
+        com = self.commander
+        sp = com.setpoint(self.time, st.position, st.velocity, yaw)
+        airborne = st.position[2] < com._ground_z - cfg.airborne_altitude
+        if com.mode_changed or (self._idle and not sp.idle):
+            com.mode_changed = False
+            self._restart_attitude()  # conventions: on arming and on every mode switch
+        if sp.idle:
+            self._idle = True
+            af = cfg.airframe
+            idle = math.sqrt(af.rotor_thrust_min / af.kf) / af.omega_max if self.armed else 0.0
             values = [0.0] * STATE_SIZE
-            values[Slots.flags] = float((FLAG_AIRBORNE if airborne else 0) | (FLAG_FAILSAFE if self.failsafe else 0))
+            values[Slots.flags] = float((FLAG_AIRBORNE if airborne else 0) | (FLAG_FAILSAFE if self.failsafe else 0)
+                                        | (FLAG_ARMED if self.armed else 0))  # fmt: skip
             values[Slots.q_ref] = values[Slots.q_cmd] = values[Slots.q_est] = st.q
             values[Slots.position_est] = st.position
-            return ActuatorControls(t_us, (0.0, 0.0, 0.0, 0.0), False), ControllerState(t_us, tuple(values))
-
+            motors = (idle, idle, idle, idle)
+            return ActuatorControls(t_us, motors, self.armed), ControllerState(t_us, tuple(values))
+        self._idle = False
         af = cfg.airframe
-        yaw = yaw_from_quat(st.q)
-        self.guidance.update(st.position, yaw)
-        target = self.guidance.target
-        wp_pos, wp_yaw = (target.position, target.yaw) if target else (self.hold_position, self.hold_yaw)
-        r_bar = position_command(cfg.position, wp_pos, st.position)
-        cmd = thrust_attitude(cfg.position, af.mass, af.gravity, r_bar, ZERO3, st.position, st.velocity, wp_yaw)
+        r_bar = position_command(cfg.position, sp.position, st.position)
+        cmd = thrust_attitude(cfg.position, af.mass, af.gravity, r_bar, sp.velocity, st.position, st.velocity, sp.yaw)
 
         ref = self.ref
         D_bar = dcm_from_quat(ref.q)

@@ -1,0 +1,177 @@
+"""Vehicle state machine: arming, flight modes, landed state and auto-disarm, on simulated time.
+
+It decides *where* to fly; the flight controller's loops decide how. Each mode yields a position setpoint
+(NED position, velocity feed-forward, yaw) for the position loop, or "idle" (armed on the ground: rotors at their
+minimum, no attitude control, as PX4 spins its motors at idle before take-off).
+
+- HOLD: hold the position and yaw captured on entry. Armed on the ground it idles.
+- TAKEOFF: climb to ``takeoff_altitude`` above the take-off point, then HOLD.
+- MISSION: fly the waypoints (guidance); the last one is held when all are accepted.
+- LAND: descend at ``land_speed`` over the position captured on entry; landed → disarm after
+  ``disarm_after_land``.
+- RTL: climb to ``rtl_altitude`` if lower, fly home at that altitude, then LAND.
+
+Refusals return a reason a ground station can show (STATUSTEXT).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from autopilot.control.guidance import WaypointGuidance
+from autopilot.control.linalg3 import ZERO3, Vec3
+from autopilot.modes import LandedState, Mode
+
+
+@dataclass(frozen=True)
+class CommanderParams:
+    takeoff_altitude: float = 2.5  # m above the take-off point (PX4 MIS_TAKEOFF_ALT)
+    rtl_altitude: float = 10.0  # m above home (PX4 RTL_RETURN_ALT)
+    land_speed: float = 0.7  # m/s (PX4 MPC_LAND_SPEED)
+    disarm_after_land: float = 2.0  # s on the ground before auto-disarm (PX4 COM_DISARM_LAND)
+    landed_altitude: float = 0.1  # m above the take-off point counted as on the ground
+    landed_speed: float = 0.25  # m/s
+    landed_time: float = 0.5  # s both must hold before "landed"
+    reached_altitude: float = 0.2  # m: take-off and RTL climb are done within this
+    reached_radius: float = 0.5  # m: RTL is over home within this
+
+
+@dataclass(frozen=True)
+class Setpoint:
+    position: Vec3
+    velocity: Vec3
+    yaw: float
+    idle: bool = False  # armed on the ground: minimum rotor speed, no control
+
+
+class Commander:
+    def __init__(self, params: CommanderParams, guidance: WaypointGuidance) -> None:
+        self.p = params
+        self.guidance = guidance
+        self.armed = False
+        self.mode = Mode.HOLD
+        self.landed = LandedState.ON_GROUND
+        self.events: list[str] = []  # things a ground station should be told (STATUSTEXT), drained by the caller
+        self.mode_changed = False  # set on every switch; the controller restarts its reference model
+        self._anchor: Vec3 = ZERO3  # position captured on entering HOLD / LAND / TAKEOFF
+        self._yaw = 0.0
+        self._ground_z = 0.0  # NED z of the take-off point
+        self._rtl_phase = 0
+        self._landed_since: float | None = None
+        self._airborne = False
+
+    # --- requests (from the ground station, or headless start) -------------------------------------------------
+
+    def arm(self, position: Vec3, yaw: float, force: bool = False) -> tuple[bool, str]:
+        if self.armed:
+            return True, "already armed"
+        if not force and self.landed != LandedState.ON_GROUND:
+            return False, "arming refused: not on the ground"
+        self.armed = True
+        self._ground_z = position[2]
+        self._capture(position, yaw)
+        self._landed_since = None
+        self._airborne = False
+        self.events.append("armed")
+        return True, "armed"
+
+    def disarm(self, force: bool = False) -> tuple[bool, str]:
+        if not self.armed:
+            return True, "already disarmed"
+        if not force and self.landed not in (LandedState.ON_GROUND,):
+            return False, "disarming refused: in the air (use force to kill the motors)"
+        self.armed = False
+        self.mode = Mode.HOLD
+        self.events.append("disarmed")
+        return True, "disarmed"
+
+    def set_mode(self, mode: Mode, position: Vec3, yaw: float) -> tuple[bool, str]:
+        if mode is Mode.MISSION and not self.guidance.waypoints:
+            return False, "mission mode refused: no mission"
+        if mode is Mode.OFFBOARD:
+            return False, "offboard mode is not available yet"
+        if mode is self.mode:
+            return True, f"already in {mode.name}"
+        self.mode = mode
+        self.mode_changed = True
+        self._capture(position, yaw)
+        self._rtl_phase = 0
+        return True, f"mode {mode.name}"
+
+    def _capture(self, position: Vec3, yaw: float) -> None:
+        self._anchor = position
+        self._yaw = yaw
+
+    # --- one step ------------------------------------------------------------------------------------------------
+
+    def setpoint(self, t: float, position: Vec3, velocity: Vec3, yaw: float) -> Setpoint:
+        """The position-loop setpoint for this step; also advances take-off/RTL phases and landing detection."""
+        p = self.p
+        height = self._ground_z - position[2]
+        self._update_landed(t, height, velocity)
+        if not self.armed:
+            return Setpoint(position, ZERO3, yaw, idle=True)
+        mode = self.mode
+        if mode is Mode.HOLD:
+            if not self._airborne:
+                return Setpoint(position, ZERO3, yaw, idle=True)
+            return Setpoint(self._anchor, ZERO3, self._yaw)
+        if mode is Mode.TAKEOFF:
+            target_z = self._ground_z - p.takeoff_altitude
+            if abs(position[2] - target_z) < p.reached_altitude:
+                self.set_mode(Mode.HOLD, (self._anchor[0], self._anchor[1], target_z), self._yaw)
+                self.events.append("takeoff complete")
+            return Setpoint((self._anchor[0], self._anchor[1], target_z), ZERO3, self._yaw)
+        if mode is Mode.MISSION:
+            self.guidance.update(position, yaw)
+            wp = self.guidance.target
+            if wp is None:
+                return Setpoint(self._anchor, ZERO3, self._yaw)
+            return Setpoint(wp.position, ZERO3, wp.yaw)
+        if mode is Mode.LAND:
+            return Setpoint((self._anchor[0], self._anchor[1], position[2]), (0.0, 0.0, p.land_speed), self._yaw)
+        if mode is Mode.RTL:
+            return self._rtl(position)
+        return Setpoint(self._anchor, ZERO3, self._yaw)  # pragma: no cover - every mode is handled above
+
+    def _rtl(self, position: Vec3) -> Setpoint:
+        p = self.p
+        z_rtl = min(self._ground_z - p.rtl_altitude, position[2]) if self._rtl_phase == 0 else self._rtl_z
+        if self._rtl_phase == 0:
+            self._rtl_z = z_rtl
+            self._rtl_phase = 1
+        if self._rtl_phase == 1:
+            if abs(position[2] - self._rtl_z) < p.reached_altitude:
+                self._rtl_phase = 2
+            return Setpoint((self._anchor[0], self._anchor[1], self._rtl_z), ZERO3, self._yaw)
+        if math.hypot(position[0], position[1]) < p.reached_radius:
+            self.mode = Mode.LAND
+            self.mode_changed = True
+            self._capture((0.0, 0.0, position[2]), self._yaw)
+            self.events.append("home reached, landing")
+        return Setpoint((0.0, 0.0, self._rtl_z), ZERO3, self._yaw)
+
+    def _update_landed(self, t: float, height: float, velocity: Vec3) -> None:
+        p = self.p
+        speed = math.sqrt(velocity[0] ** 2 + velocity[1] ** 2 + velocity[2] ** 2)
+        if height > p.landed_altitude:
+            self._airborne = True
+        near_ground = height < p.landed_altitude and speed < p.landed_speed
+        if not near_ground:
+            self._landed_since = None
+            if self.armed and self._airborne:
+                self.landed = LandedState.LANDING if self.mode is Mode.LAND else (
+                    LandedState.TAKEOFF if self.mode is Mode.TAKEOFF else LandedState.IN_AIR)
+            return
+        if self._landed_since is None:
+            self._landed_since = t
+        if t - self._landed_since >= p.landed_time:
+            if self._airborne and self.armed:
+                self.events.append("landed")
+            self._airborne = False
+            self.landed = LandedState.ON_GROUND
+            if self.armed and self.mode is Mode.LAND and t - self._landed_since >= p.landed_time + p.disarm_after_land:
+                self.armed = False
+                self.mode = Mode.HOLD
+                self.events.append("disarmed after landing")

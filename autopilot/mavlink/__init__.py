@@ -1,0 +1,1 @@
+"""The MAVLink vehicle interface: one module per microservice (heartbeat and telemetry streams, commands, …)."""

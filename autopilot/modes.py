@@ -1,0 +1,49 @@
+"""Flight modes and their PX4 encoding (mavlink-compat §1.4), the one place that maps one to the other.
+
+PX4's ``custom_mode`` is ``(main_mode << 16) | (sub_mode << 24)``; MAVSDK, pymavlink/MAVProxy and QGC decode it
+so only when the heartbeat says autopilot = PX4 and ``base_mode`` has CUSTOM_MODE_ENABLED.
+"""
+
+from __future__ import annotations
+
+import enum
+
+# PX4 main modes and AUTO sub-modes
+MAIN_MANUAL, MAIN_ALTCTL, MAIN_POSCTL, MAIN_AUTO, MAIN_ACRO, MAIN_OFFBOARD, MAIN_STABILIZED = 1, 2, 3, 4, 5, 6, 7
+AUTO_READY, AUTO_TAKEOFF, AUTO_LOITER, AUTO_MISSION, AUTO_RTL, AUTO_LAND = 1, 2, 3, 4, 5, 6
+
+
+class Mode(enum.Enum):
+    HOLD = (MAIN_AUTO, AUTO_LOITER)
+    TAKEOFF = (MAIN_AUTO, AUTO_TAKEOFF)
+    MISSION = (MAIN_AUTO, AUTO_MISSION)
+    RTL = (MAIN_AUTO, AUTO_RTL)
+    LAND = (MAIN_AUTO, AUTO_LAND)
+    OFFBOARD = (MAIN_OFFBOARD, 0)
+
+    @property
+    def custom_mode(self) -> int:
+        main, sub = self.value
+        return (main << 16) | (sub << 24)
+
+    @classmethod
+    def from_px4(cls, main: int, sub: int) -> Mode | None:
+        """The mode for a DO_SET_MODE (main, sub) pair; None if this vehicle does not fly it."""
+        for m in cls:
+            if m.value == (main, sub) or (main == MAIN_OFFBOARD and m is cls.OFFBOARD):
+                return m
+        return None
+
+    @classmethod
+    def from_custom_mode(cls, custom_mode: int) -> Mode | None:
+        return cls.from_px4((custom_mode >> 16) & 0xFF, (custom_mode >> 24) & 0xFF)
+
+
+class LandedState(enum.IntEnum):
+    """MAV_LANDED_STATE values, as EXTENDED_SYS_STATE reports them."""
+
+    UNDEFINED = 0
+    ON_GROUND = 1
+    IN_AIR = 2
+    TAKEOFF = 3
+    LANDING = 4

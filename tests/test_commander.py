@@ -1,0 +1,113 @@
+"""Arming, flight modes, landed state and auto-disarm, flown in-process on the real plant."""
+
+import math
+from dataclasses import replace
+
+import pytest
+
+from autopilot.flight_controller import FlightController
+from autopilot.modes import LandedState, Mode
+from autopilot.simlink.messages import decode, encode
+from sim import scenario
+from sim.runner import through_codec
+from sim.simulation import Simulation
+
+
+class Harness:
+    def __init__(self, waypoints=((0.0, 0.0, 1.0, 0.0),), duration=120.0):
+        self.sc = replace(scenario.paper(), waypoints=waypoints, duration=duration)
+        self.sim = Simulation(self.sc)
+        self.fc = FlightController(self.sc.flight_controller_config(), self.sc.mission())
+        self.last_motors = (0.0,) * 4
+        self.step()
+
+    def step(self, seconds: float = 0.01) -> None:
+        for _ in range(max(1, round(seconds / self.sc.control_period))):
+            act, state = self.fc.step(*through_codec(self.sim.sensor_messages()))
+            act = decode(encode(act))
+            self.last_motors = act.motors
+            self.sim.apply(act, decode(encode(state)))
+
+    def run_until(self, predicate, timeout: float) -> float:
+        t0 = self.fc.time
+        while self.fc.time - t0 < timeout:
+            if predicate():
+                return self.fc.time - t0
+            self.step(0.1)
+        raise AssertionError(f"condition not met within {timeout} s (mode {self.fc.mode}, z {self.altitude:.2f})")
+
+    @property
+    def altitude(self) -> float:
+        return -self.sim.state.position[2]
+
+    @property
+    def com(self):
+        return self.fc.commander
+
+
+def test_armed_on_the_ground_idles_until_told_to_fly():
+    h = Harness()
+    assert h.com.landed is LandedState.ON_GROUND and not h.fc.armed
+    ok, _ = h.fc.arm()
+    assert ok and h.fc.armed and h.fc.mode is Mode.HOLD
+    h.step(2.0)
+    assert h.altitude == 0.0  # idling rotors do not lift it
+    assert 0.0 < h.last_motors[0] < 0.2  # spinning at idle
+    assert h.com.landed is LandedState.ON_GROUND
+
+
+def test_takeoff_hold_land_and_auto_disarm():
+    h = Harness()
+    h.fc.arm()
+    assert h.fc.set_mode(Mode.TAKEOFF)[0]
+    h.run_until(lambda: h.fc.mode is Mode.HOLD, 20.0)
+    assert abs(h.altitude - h.com.p.takeoff_altitude) < 0.3
+    assert h.com.landed is LandedState.IN_AIR
+    assert "takeoff complete" in h.com.events
+    ok, why = h.fc.disarm()
+    assert not ok and "in the air" in why  # a plain disarm is refused in flight
+    h.step(3.0)
+    assert abs(h.altitude - h.com.p.takeoff_altitude) < 0.1  # hold keeps it there
+    assert h.fc.set_mode(Mode.LAND)[0]
+    h.step(0.5)
+    assert h.com.landed is LandedState.LANDING
+    h.run_until(lambda: not h.fc.armed, 15.0)
+    assert h.altitude == 0.0 and h.com.landed is LandedState.ON_GROUND
+    assert "landed" in h.com.events and "disarmed after landing" in h.com.events
+    assert h.last_motors == (0.0,) * 4
+
+
+def test_rtl_climbs_returns_home_and_lands():
+    h = Harness(waypoints=((6.0, -4.0, 3.0, 0.0),))
+    h.fc.arm()
+    h.fc.set_mode(Mode.MISSION)
+    h.run_until(lambda: h.fc.guidance.finished, 30.0)
+    h.step(3.0)
+    assert h.fc.set_mode(Mode.RTL)[0]
+    peak = 0.0
+    t0 = h.fc.time
+    while h.fc.armed and h.fc.time - t0 < 60.0:
+        h.step(0.1)
+        peak = max(peak, h.altitude)
+    assert not h.fc.armed, "did not land and disarm"
+    n, e, _ = h.sim.state.position
+    assert math.hypot(n, e) < 0.5  # home
+    assert peak > h.com.p.rtl_altitude - 0.5  # climbed to the return altitude first
+
+
+def test_arming_is_refused_in_the_air_and_mission_without_waypoints():
+    h = Harness(waypoints=())
+    assert h.fc.set_mode(Mode.MISSION) == (False, "mission mode refused: no mission")
+    h.fc.arm()
+    h.fc.set_mode(Mode.TAKEOFF)
+    h.run_until(lambda: h.fc.mode is Mode.HOLD, 20.0)
+    h.fc.disarm(force=True)  # kill in flight: it falls
+    assert not h.fc.armed
+    h.step(0.3)
+    ok, why = h.fc.arm()
+    assert not ok and "not on the ground" in why
+
+
+@pytest.mark.parametrize("mode", list(Mode))
+def test_px4_custom_mode_round_trip(mode):
+    assert Mode.from_custom_mode(mode.custom_mode) is mode
