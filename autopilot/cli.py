@@ -10,6 +10,7 @@ from dataclasses import replace
 from autopilot import config
 from autopilot.control.guidance import enu_to_ned_waypoint
 from autopilot.flight_controller import CONTROLLERS, FEEDBACK, FlightController
+from autopilot.mavlink.link import Endpoint, default_endpoints
 from autopilot.node import AutopilotNode, NodeOptions
 from autopilot.simlink import keys, transport
 from autopilot.simlink.runtime import StopFlag
@@ -36,6 +37,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--realtime", action="store_true", help="run the control loop on the wall clock (not lockstep)")
     p.add_argument("--exit-on-sim-loss", action="store_true",
                    help="exit (status 3) when the simulator disappears")  # fmt: skip
+    p.add_argument("--mavlink", action="append", default=[], metavar="[gcs=|api=]URL",
+                   help="MAVLink endpoint (repeatable), e.g. api=udpout:127.0.0.1:14540; default: PX4 SITL's "
+                   "udpout 14550 (gcs) and 14540 + id - 1 (api)")  # fmt: skip
+    p.add_argument("--no-mavlink", action="store_true", help="no MAVLink interface at all")
     p.add_argument("-v", "--verbose", action="count", default=0, help="more logging (-vv for debug)")
     transport.add_arguments(p)
     return p
@@ -54,11 +59,14 @@ def main(argv: list[str] | None = None) -> int:
             fc_config = replace(fc_config, controller=args.controller)
         if args.feedback:
             fc_config = replace(fc_config, feedback=args.feedback)
+        endpoints = () if args.no_mavlink else tuple(Endpoint.parse(e) for e in args.mavlink) or tuple(
+            default_endpoints(args.vehicle_id))
     except (config.ConfigError, ValueError, KeyError, TypeError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_USAGE
     fc = FlightController(fc_config, [enu_to_ned_waypoint(*r) for r in rows], auto_start=args.auto_start)
     settings = transport.settings_from_args(args, default_connect=(transport.default_endpoint(args.vehicle_id),))
-    opts = NodeOptions(vehicle_id=args.vehicle_id, realtime=args.realtime, exit_on_sim_loss=args.exit_on_sim_loss)
+    opts = NodeOptions(vehicle_id=args.vehicle_id, realtime=args.realtime, exit_on_sim_loss=args.exit_on_sim_loss,
+                       mavlink=endpoints)  # fmt: skip
     stop = StopFlag().install()
     return AutopilotNode(fc, opts, settings).run(stop)

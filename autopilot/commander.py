@@ -60,6 +60,7 @@ class Commander:
         self._rtl_phase = 0
         self._landed_since: float | None = None
         self._airborne = False
+        self.takeoff_altitude = params.takeoff_altitude  # m; MIS_TAKEOFF_ALT or a takeoff command changes it
 
     # --- requests (from the ground station, or headless start) -------------------------------------------------
 
@@ -118,7 +119,7 @@ class Commander:
                 return Setpoint(position, ZERO3, yaw, idle=True)
             return Setpoint(self._anchor, ZERO3, self._yaw)
         if mode is Mode.TAKEOFF:
-            target_z = self._ground_z - p.takeoff_altitude
+            target_z = self._ground_z - self.takeoff_altitude
             if abs(position[2] - target_z) < p.reached_altitude:
                 self.set_mode(Mode.HOLD, (self._anchor[0], self._anchor[1], target_z), self._yaw)
                 self.events.append("takeoff complete")

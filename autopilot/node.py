@@ -23,6 +23,8 @@ from typing import Any
 import zenoh
 
 from autopilot.flight_controller import FlightController
+from autopilot.mavlink.interface import MavlinkInterface, telemetry_from
+from autopilot.mavlink.link import Endpoint
 from autopilot.simlink import keys
 from autopilot.simlink.mavframe import FrameError
 from autopilot.simlink.messages import (
@@ -52,6 +54,8 @@ class NodeOptions:
     realtime: bool = False
     exit_on_sim_loss: bool = False
     status_period: float = 1.0  # s, wall
+    mavlink: tuple[Endpoint, ...] = ()  # MAVLink endpoints; empty = no MAVLink interface
+    mavlink_poll: float = 0.005  # s wall between MAVLink polls in lockstep
 
 
 class AutopilotNode:
@@ -70,6 +74,9 @@ class AutopilotNode:
         self._last_status = 0.0
         self._seq = 0
         self._last_time_usec: int | None = None
+        self._last_values: tuple[float, ...] | None = None
+        self._last_poll = 0.0
+        self.mav: MavlinkInterface | None = None
 
     # --- shared pieces --------------------------------------------------------------------------------------
 
@@ -138,10 +145,19 @@ class AutopilotNode:
             state = ControllerState(sensor.time_usec, (math.nan,) * STATE_SIZE)
         self._last_time_usec = sensor.time_usec
         step = keys.pack_step(self.steps)
+        self._last_values = state.values
         self._state_pub.put(encode(state, self._seq, self.vid), attachment=step)
         self._motor_pub.put(encode(act, self._seq + 1, self.vid), attachment=step)
         self._seq += 2
         self.steps += 1
+
+    def _poll_mavlink(self, force: bool = False) -> None:
+        if self.mav is None:
+            return
+        now = time.monotonic()
+        if force or now - self._last_poll >= self.opts.mavlink_poll:
+            self._last_poll = now
+            self.mav.poll(now)
 
     def _decode(self, payload: bytes):
         try:
@@ -162,12 +178,17 @@ class AutopilotNode:
             self._state_pub = publisher(session, keys.key(self.vid, keys.CONTROLLER_STATE), lockstep)
             session.liveliness().declare_subscriber(keys.alive_wildcard(self.vid), self._on_liveliness, history=True)
             token = session.liveliness().declare_token(keys.key(self.vid, keys.ALIVE_AUTOPILOT))
+            if self.opts.mavlink:
+                self.mav = MavlinkInterface(self.fc, self.vid, list(self.opts.mavlink),
+                                            lambda: telemetry_from(self.fc, self._last_values))  # fmt: skip
             log.info("autopilot for vehicle %d up (%s)", self.vid, "real time" if self.opts.realtime else "lockstep")
             try:
                 code = self._run_realtime(session, stop) if self.opts.realtime else self._run_lockstep(session, stop)
             finally:
                 self._publish_status(force=True)
                 token.undeclare()
+                if self.mav is not None:
+                    self.mav.close()
             return code
 
     def _lost_and_leaving(self) -> bool:
@@ -183,8 +204,9 @@ class AutopilotNode:
             if self._lost_and_leaving():
                 return EXIT_LINK_LOST
             self._publish_status()
+            self._poll_mavlink()
             try:
-                payload = inbox.get(timeout=0.05)
+                payload = inbox.get(timeout=0.05 if self.mav is None else self.opts.mavlink_poll)
             except queue.Empty:
                 continue
             msg = self._decode(payload)
@@ -227,6 +249,7 @@ class AutopilotNode:
             if self._lost_and_leaving():
                 return EXIT_LINK_LOST
             self._publish_status()
+            self._poll_mavlink(force=True)
             s = gps_sub.try_recv()
             if s is not None and isinstance(m := self._decode(s.payload.to_bytes()), HilGps):
                 gps = m

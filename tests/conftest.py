@@ -35,3 +35,12 @@ def procs(tmp_path):
 
     wait_for(lambda: not leftovers(), timeout=5.0)
     assert not leftovers(), f"processes left behind: {leftovers()}"
+
+
+from hypothesis import settings  # noqa: E402
+
+# Deterministic property tests (a fixed seed derived from each test): CI must not fail by chance.
+# Explore with `pytest --hypothesis-seed=N` or HYPOTHESIS_PROFILE=explore.
+settings.register_profile("ci", derandomize=True, deadline=None)
+settings.register_profile("explore", deadline=None)
+settings.load_profile(__import__("os").environ.get("HYPOTHESIS_PROFILE", "ci"))

@@ -56,8 +56,10 @@ def test_distances_are_preserved_from_home(home, north, east) -> None:
     h = math.sin((lat - lat0) / 2) ** 2 + math.cos(lat0) * math.cos(lat) * math.sin((lon - lon0) / 2) ** 2
     dist = 2 * geo.EARTH_RADIUS * math.asin(math.sqrt(h))
     assert dist == pytest.approx(math.hypot(north, east), abs=1e-6)
-    # north moves latitude up, east moves longitude up
-    if north > 1.0:
+    # north moves latitude up, east moves longitude up. Far east of home the circles of latitude curve away from
+    # the local east axis (by about east² tan(lat) / 2R), so "north" must beat that drop.
+    drop = east**2 * abs(math.tan(math.radians(home.lat))) / (2 * geo.EARTH_RADIUS)
+    if north > drop + 1.0:
         assert p.lat > home.lat
     if east > 1.0:
         assert (p.lon - home.lon + 180) % 360 - 180 > 0

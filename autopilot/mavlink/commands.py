@@ -1,0 +1,156 @@
+"""Command microservice: COMMAND_LONG and COMMAND_INT, each answered with COMMAND_ACK to its sender.
+
+Unused parameters arrive as NaN (MAVSDK) or 0 (MAVProxy) and are accepted either way; retransmissions are
+answered again and change nothing twice; commands this vehicle does not know are answered UNSUPPORTED. A refusal
+carries its reason in a STATUSTEXT.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from typing import TYPE_CHECKING, NamedTuple
+
+from autopilot.mavlink.streams import STREAMS
+from autopilot.modes import Mode
+
+from pymavlink.dialects.v20 import common as m  # isort: skip
+
+if TYPE_CHECKING:
+    from autopilot.mavlink.interface import MavlinkInterface
+    from autopilot.mavlink.link import Link
+
+FORCE_MAGIC = 21196  # COMPONENT_ARM_DISARM param2 that forces arming/disarming (PX4, MAVSDK kill)
+
+
+class Command(NamedTuple):
+    command: int
+    params: tuple[float, float, float, float, float, float, float]  # x, y as plain numbers (COMMAND_INT: degE7)
+    is_int: bool
+
+
+class Result(NamedTuple):
+    result: int
+    text: str = ""  # STATUSTEXT when not empty
+
+
+Handler = Callable[["MavlinkInterface", "Link", Command], Result]
+
+
+def _ok(ok_why: tuple[bool, str]) -> Result:
+    ok, why = ok_why
+    return Result(m.MAV_RESULT_ACCEPTED) if ok else Result(m.MAV_RESULT_DENIED, why)
+
+
+def arm_disarm(ifc: MavlinkInterface, link: Link, c: Command) -> Result:
+    force = round(c.params[1]) == FORCE_MAGIC if math.isfinite(c.params[1]) else False
+    if c.params[0] == 1.0:
+        ok, why = ifc.fc.arm(force)
+        return Result(m.MAV_RESULT_ACCEPTED) if ok else Result(m.MAV_RESULT_TEMPORARILY_REJECTED, why)
+    if c.params[0] == 0.0:
+        return _ok(ifc.fc.disarm(force))
+    return Result(m.MAV_RESULT_DENIED, f"arm/disarm: param1 must be 0 or 1, not {c.params[0]}")
+
+
+def takeoff(ifc: MavlinkInterface, link: Link, c: Command) -> Result:
+    if not ifc.fc.armed:
+        return Result(m.MAV_RESULT_TEMPORARILY_REJECTED, "takeoff refused: not armed")
+    alt = c.params[6]
+    if math.isfinite(alt):
+        # PX4 reads param7 as AMSL; MAVProxy's `takeoff N` sends N above home. Accept both.
+        home = ifc.home.alt
+        rel = alt - home if alt > home else alt
+        if not 0.5 <= rel <= 100.0:
+            return Result(m.MAV_RESULT_DENIED, f"takeoff refused: altitude {rel:.1f} m above home out of 0.5-100 m")
+        ifc.fc.commander.takeoff_altitude = rel
+    return _ok(ifc.fc.set_mode(Mode.TAKEOFF))
+
+
+def land(ifc: MavlinkInterface, link: Link, c: Command) -> Result:
+    return _ok(ifc.fc.set_mode(Mode.LAND))
+
+
+def rtl(ifc: MavlinkInterface, link: Link, c: Command) -> Result:
+    return _ok(ifc.fc.set_mode(Mode.RTL))
+
+
+def mission_start(ifc: MavlinkInterface, link: Link, c: Command) -> Result:
+    if not ifc.fc.armed:
+        return Result(m.MAV_RESULT_TEMPORARILY_REJECTED, "mission start refused: not armed")
+    return _ok(ifc.fc.set_mode(Mode.MISSION))
+
+
+def set_mode(ifc: MavlinkInterface, link: Link, c: Command) -> Result:
+    base, main, sub = c.params[0], c.params[1], c.params[2]
+    if not (math.isfinite(base) and int(base) & m.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED):
+        return Result(m.MAV_RESULT_DENIED, "set mode: only PX4 custom modes (param1 with CUSTOM_MODE_ENABLED)")
+    main_i = int(main) if math.isfinite(main) else 0
+    sub_i = int(sub) if math.isfinite(sub) else 0
+    mode = Mode.from_px4(main_i, sub_i)
+    if mode is None:
+        return Result(m.MAV_RESULT_DENIED, f"set mode: PX4 mode {main_i}/{sub_i} is not supported")
+    return _ok(ifc.fc.set_mode(mode))
+
+
+def get_home(ifc: MavlinkInterface, link: Link, c: Command) -> Result:
+    ifc.send_stream(link, m.MAVLINK_MSG_ID_HOME_POSITION)
+    return Result(m.MAV_RESULT_ACCEPTED)
+
+
+def set_message_interval(ifc: MavlinkInterface, link: Link, c: Command) -> Result:
+    msg_id, interval = c.params[0], c.params[1]
+    if not (math.isfinite(msg_id) and math.isfinite(interval)):
+        return Result(m.MAV_RESULT_DENIED, "set message interval: message id and interval must be numbers")
+    if not link.set_interval(int(msg_id), interval):
+        return Result(m.MAV_RESULT_DENIED, f"set message interval: no stream for message {int(msg_id)}")
+    return Result(m.MAV_RESULT_ACCEPTED)
+
+
+def request_message(ifc: MavlinkInterface, link: Link, c: Command) -> Result:
+    msg_id = int(c.params[0]) if math.isfinite(c.params[0]) else -1
+    if msg_id == m.MAVLINK_MSG_ID_AUTOPILOT_VERSION:
+        ifc.send_autopilot_version(link)
+        return Result(m.MAV_RESULT_ACCEPTED)
+    if msg_id in STREAMS:
+        ifc.send_stream(link, msg_id)
+        return Result(m.MAV_RESULT_ACCEPTED)
+    return Result(m.MAV_RESULT_DENIED, f"request message: message {msg_id} is not available")
+
+
+def autopilot_capabilities(ifc: MavlinkInterface, link: Link, c: Command) -> Result:
+    ifc.send_autopilot_version(link)
+    return Result(m.MAV_RESULT_ACCEPTED)
+
+
+HANDLERS: dict[int, Handler] = {
+    m.MAV_CMD_COMPONENT_ARM_DISARM: arm_disarm,
+    m.MAV_CMD_NAV_TAKEOFF: takeoff,
+    m.MAV_CMD_NAV_LAND: land,
+    m.MAV_CMD_NAV_RETURN_TO_LAUNCH: rtl,
+    m.MAV_CMD_MISSION_START: mission_start,
+    m.MAV_CMD_DO_SET_MODE: set_mode,
+    m.MAV_CMD_GET_HOME_POSITION: get_home,
+    m.MAV_CMD_SET_MESSAGE_INTERVAL: set_message_interval,
+    m.MAV_CMD_REQUEST_MESSAGE: request_message,
+    m.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES: autopilot_capabilities,
+}
+
+
+def from_message(msg) -> Command:
+    if msg.get_type() == "COMMAND_INT":
+        p = (msg.param1, msg.param2, msg.param3, msg.param4, float(msg.x), float(msg.y), msg.z)
+        return Command(msg.command, p, True)
+    p = (msg.param1, msg.param2, msg.param3, msg.param4, msg.param5, msg.param6, msg.param7)
+    return Command(msg.command, p, False)
+
+
+def handle(ifc: MavlinkInterface, link: Link, msg) -> None:
+    c = from_message(msg)
+    handler = HANDLERS.get(c.command)
+    res = handler(ifc, link, c) if handler is not None else Result(m.MAV_RESULT_UNSUPPORTED)
+    link.mav.command_ack_send(c.command, res.result, 0, 0, msg.get_srcSystem(), msg.get_srcComponent())
+    replies, ifc.after_ack = ifc.after_ack, []
+    for reply in replies:
+        reply()
+    if res.text:
+        ifc.statustext(res.text, m.MAV_SEVERITY_WARNING)

@@ -1,0 +1,122 @@
+"""The MAVLink vehicle interface: links, incoming-message dispatch, telemetry streams and status texts.
+
+Everything runs on the autopilot's main thread. ``poll(now)`` is called from the control loop between steps, so
+commands change the flight controller only between two control steps. Rates and link supervision are on wall
+time; time fields carry simulated time (conventions: Clocks).
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from collections.abc import Callable
+
+from autopilot.flight_controller import FlightController
+from autopilot.geo import GeoPoint
+from autopilot.mavlink import commands
+from autopilot.mavlink.link import Endpoint, Link
+from autopilot.mavlink.streams import STREAMS
+from autopilot.mavlink.telemetry import Telemetry
+
+from pymavlink.dialects.v20 import common as m  # isort: skip
+
+log = logging.getLogger("autopilot.mavlink")
+
+FIRMWARE_VERSION = (0 << 24) | (1 << 16) | (0 << 8) | 255  # 0.1.0 official
+# Claim only what is implemented (MAVSDK and QGC act on these bits).
+CAPABILITIES = m.MAV_PROTOCOL_CAPABILITY_COMMAND_INT | m.MAV_PROTOCOL_CAPABILITY_MAVLINK2
+
+
+class MavlinkInterface:
+    def __init__(self, fc: FlightController, vehicle_id: int, endpoints: list[Endpoint],
+                 snapshot: Callable[[], Telemetry]) -> None:  # fmt: skip
+        self.fc = fc
+        self.sysid = vehicle_id
+        self.links = [Link(e, vehicle_id) for e in endpoints]
+        self.snapshot = snapshot
+        self._pending_text: list[tuple[int, str]] = []
+        self._telemetry: Telemetry | None = None
+        self.after_ack: list[Callable[[], None]] = []  # replies that go out right after a command's ACK
+
+    @property
+    def home(self) -> GeoPoint:
+        return self.fc.config.home
+
+    def fileno(self) -> list[int]:
+        return [link.fileno() for link in self.links]
+
+    def statustext(self, text: str, severity: int = m.MAV_SEVERITY_INFO) -> None:
+        log.info("STATUSTEXT %s", text)
+        self._pending_text.append((severity, text[:50]))
+
+    # --- one poll ----------------------------------------------------------------------------------------------
+
+    def poll(self, now: float) -> None:
+        for link in self.links:
+            for msg in link.receive():
+                self._dispatch(link, msg)
+        for event in self.fc.commander.events:
+            self.statustext(event)
+        self.fc.commander.events.clear()
+        self._telemetry = self.snapshot()
+        t = self._telemetry
+        texts, self._pending_text = self._pending_text, []
+        for link in self.links:
+            for severity, text in texts:
+                link.mav.statustext_send(severity, text.encode())
+            for stream in link.due(now):
+                stream.send(link.mav, t)
+
+    def _dispatch(self, link: Link, msg) -> None:
+        kind = msg.get_type()
+        if kind in ("COMMAND_LONG", "COMMAND_INT"):
+            if msg.target_system not in (0, self.sysid) or msg.target_component not in (0, 1):
+                return
+            commands.handle(self, link, msg)
+
+    # --- on request ----------------------------------------------------------------------------------------------
+
+    def send_stream(self, link: Link, msg_id: int) -> None:
+        """Send one message of a stream after the pending COMMAND_ACK (PX4's order for REQUEST_MESSAGE)."""
+        self.after_ack.append(lambda: STREAMS[msg_id].send(link.mav, self._telemetry or self.snapshot()))
+
+    def send_autopilot_version(self, link: Link) -> None:
+        def send() -> None:
+            link.mav.autopilot_version_send(CAPABILITIES, FIRMWARE_VERSION, 0, 0, 0, [0] * 8, [0] * 8, [0] * 8, 0, 0,
+                                            self.sysid)  # fmt: skip
+
+        self.after_ack.append(send)
+
+    def close(self) -> None:
+        for link in self.links:
+            link.close()
+
+
+def telemetry_from(fc: FlightController, state_values: tuple[float, ...] | None) -> Telemetry:
+    """The snapshot the streams send, from the flight controller and its last published controller state."""
+    from autopilot.simlink.messages import Slots
+
+    st = fc.state
+    com = fc.commander
+    nan3 = (math.nan, math.nan, math.nan)
+    v = state_values
+    if st is None:
+        pos = vel = rates = (0.0, 0.0, 0.0)
+        q = (1.0, 0.0, 0.0, 0.0)
+    else:
+        pos, vel, q, rates = st.position, st.velocity, st.q, st.rates
+    af = fc.config.airframe
+    thrust = (v[Slots.thrust] / af.max_collective_thrust) if v else 0.0
+    return Telemetry(
+        time_boot_ms=round(fc.time * 1000),
+        position=pos, velocity=vel, q=q, rates=rates,
+        armed=fc.armed, mode=fc.mode, landed=com.landed,
+        armable=st is not None and not fc.failsafe and com.landed == com.landed.ON_GROUND,
+        failsafe=fc.failsafe, home=fc.config.home,
+        q_ref=tuple(v[Slots.q_ref]) if v else q, rate_ref=tuple(v[Slots.rate_ref]) if v else (0.0, 0.0, 0.0),
+        thrust_normalized=thrust if math.isfinite(thrust) else 0.0,
+        s=tuple(v[Slots.s]) if v else nan3, Ka=tuple(v[Slots.Ka]) if v else nan3,
+        torque=tuple(v[Slots.torque]) if v else nan3, gibbs=tuple(v[Slots.gibbs]) if v else nan3,
+        waypoint=fc.guidance.active, mission_count=len(fc.guidance.waypoints),
+        mission_finished=fc.guidance.finished,
+    )  # fmt: skip

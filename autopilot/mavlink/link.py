@@ -1,0 +1,115 @@
+"""One MAVLink endpoint (a pymavlink connection) with its own table of stream intervals.
+
+Kinds follow PX4 SITL: ``gcs`` (UDP 14550, PX4's NORMAL stream set) and ``api`` (UDP 14540 + id − 1, ONBOARD).
+Endpoints are pymavlink connection strings: ``udpout:HOST:PORT``, ``udpin:HOST:PORT``, ``tcpin:HOST:PORT``.
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass
+
+from pymavlink import mavutil
+
+import autopilot.mavlink  # noqa: F401  (sets MAVLINK20 before pymavlink loads)
+from autopilot.mavlink.streams import STREAMS, Stream
+
+log = logging.getLogger("autopilot.mavlink")
+
+GCS_PORT = 14550
+API_BASE_PORT = 14540
+
+
+@dataclass(frozen=True)
+class Endpoint:
+    url: str
+    kind: str = "gcs"  # "gcs" or "api": which default stream rates apply
+
+    @classmethod
+    def parse(cls, text: str) -> Endpoint:
+        """``KIND=URL`` or ``URL`` (kind gcs), e.g. ``api=udpout:127.0.0.1:14540``."""
+        kind, _, url = text.rpartition("=")
+        kind = kind or "gcs"
+        if kind not in ("gcs", "api"):
+            raise ValueError(f"endpoint kind must be gcs or api, not {kind!r}")
+        if url.split(":", 1)[0] not in ("udpout", "udpin", "tcpin", "tcp", "udp"):
+            raise ValueError(f"unsupported MAVLink endpoint {url!r} (udpout:, udpin:, tcpin:)")
+        return cls(url, kind)
+
+
+def default_endpoints(vehicle_id: int) -> list[Endpoint]:
+    """PX4 SITL's: ground stations on 14550, API clients (MAVSDK) on 14540 + id − 1."""
+    return [Endpoint(f"udpout:127.0.0.1:{GCS_PORT}", "gcs"),
+            Endpoint(f"udpout:127.0.0.1:{API_BASE_PORT + vehicle_id - 1}", "api")]  # fmt: skip
+
+
+class Link:
+    def __init__(self, endpoint: Endpoint, sysid: int, compid: int = 1) -> None:
+        self.endpoint = endpoint
+        self.conn = mavutil.mavlink_connection(endpoint.url, source_system=sysid, source_component=compid,
+                                               autoreconnect=True)  # fmt: skip
+        self.mav = self.conn.mav
+        self._datagrams = endpoint.url.startswith(("udp", "udpin", "udpout"))
+        self.bad_frames = 0
+        self._default: dict[int, float | None] = {}
+        for sid, st in STREAMS.items():
+            hz = st.gcs_hz if endpoint.kind == "gcs" else st.api_hz
+            self._default[sid] = 1.0 / hz if hz > 0 else None
+        self.intervals = dict(self._default)
+        self._next: dict[int, float] = {}
+
+    def fileno(self) -> int:
+        return self.conn.port.fileno()
+
+    def receive(self):
+        """Every message waiting on the socket (non-blocking); malformed frames are counted and dropped."""
+        while True:
+            try:
+                msg = self.conn.recv_msg()
+            except (OSError, ValueError) as exc:
+                log.debug("receive error on %s: %s", self.endpoint.url, exc)
+                return
+            if msg is None:
+                if self._datagrams and self.mav.buf_len() > 0:
+                    # A MAVLink frame never spans UDP datagrams: leftover bytes are a broken frame. Drop them, or
+                    # the parser would swallow the next good datagram to complete it.
+                    self.bad_frames += 1
+                    self.mav.buf = bytearray()
+                    self.mav.buf_index = 0
+                    self.mav.expected_length = mavutil.mavlink.HEADER_LEN_V1 + 2
+                return
+            if msg.get_type() == "BAD_DATA":
+                self.bad_frames += 1
+                continue
+            yield msg
+
+    def set_interval(self, msg_id: int, interval_us: float) -> bool:
+        """SET_MESSAGE_INTERVAL semantics: −1 disables, 0 restores the default, > 0 sets the interval."""
+        if msg_id not in STREAMS:
+            return False
+        if interval_us < 0:
+            self.intervals[msg_id] = None
+        elif interval_us == 0:
+            self.intervals[msg_id] = self._default[msg_id]
+        else:
+            self.intervals[msg_id] = interval_us * 1e-6
+        self._next.pop(msg_id, None)
+        return True
+
+    def due(self, now: float) -> list[Stream]:
+        out = []
+        for sid, interval in self.intervals.items():
+            if interval is None:
+                continue
+            nxt = self._next.get(sid)
+            if nxt is None or now >= nxt:
+                out.append(STREAMS[sid])
+                # keep the rate on average without bursting after a stall
+                self._next[sid] = now + interval if nxt is None or now - nxt > interval else nxt + interval
+        return out
+
+    def close(self) -> None:
+        try:
+            self.conn.close()
+        except OSError:
+            pass

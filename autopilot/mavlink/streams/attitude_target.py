@@ -1,0 +1,12 @@
+"""ATTITUDE_TARGET (83): the shaped attitude command D̄, its rate Ω̄ and the normalised collective thrust."""
+
+from autopilot.mavlink.streams import Stream
+
+from pymavlink.dialects.v20 import common as m  # isort: skip
+
+
+def send(mav, t) -> None:
+    mav.attitude_target_send(t.time_boot_ms, 0, list(t.q_ref), *t.rate_ref, t.thrust_normalized)
+
+
+STREAM = Stream("ATTITUDE_TARGET", m.MAVLINK_MSG_ID_ATTITUDE_TARGET, 2.0, 10.0, send)

@@ -1,0 +1,12 @@
+"""EXTENDED_SYS_STATE (245): landed state; VTOL state undefined for a multicopter."""
+
+from autopilot.mavlink.streams import Stream
+
+from pymavlink.dialects.v20 import common as m  # isort: skip
+
+
+def send(mav, t) -> None:
+    mav.extended_sys_state_send(m.MAV_VTOL_STATE_UNDEFINED, int(t.landed))
+
+
+STREAM = Stream("EXTENDED_SYS_STATE", m.MAVLINK_MSG_ID_EXTENDED_SYS_STATE, 1.0, 5.0, send)

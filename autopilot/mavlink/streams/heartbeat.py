@@ -1,0 +1,27 @@
+"""HEARTBEAT (0): PX4 identity, custom_mode layout and base_mode flags as PX4's HEARTBEAT.hpp sets them."""
+
+from autopilot.mavlink.streams import Stream
+
+from pymavlink.dialects.v20 import common as m  # isort: skip
+
+
+def base_mode(armed: bool) -> int:
+    flags = (
+        m.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
+        | m.MAV_MODE_FLAG_MANUAL_INPUT_ENABLED
+        | m.MAV_MODE_FLAG_STABILIZE_ENABLED
+        | m.MAV_MODE_FLAG_GUIDED_ENABLED
+        | m.MAV_MODE_FLAG_AUTO_ENABLED
+    )
+    return flags | (m.MAV_MODE_FLAG_SAFETY_ARMED if armed else 0)
+
+
+def send(mav, t) -> None:
+    if t.failsafe:
+        state = m.MAV_STATE_CRITICAL
+    else:
+        state = m.MAV_STATE_ACTIVE if t.armed else m.MAV_STATE_STANDBY
+    mav.heartbeat_send(m.MAV_TYPE_QUADROTOR, m.MAV_AUTOPILOT_PX4, base_mode(t.armed), t.mode.custom_mode, state)
+
+
+STREAM = Stream("HEARTBEAT", m.MAVLINK_MSG_ID_HEARTBEAT, 1.0, 1.0, send)

@@ -1,0 +1,12 @@
+"""LOCAL_POSITION_NED (32): position and velocity about home."""
+
+from autopilot.mavlink.streams import Stream
+
+from pymavlink.dialects.v20 import common as m  # isort: skip
+
+
+def send(mav, t) -> None:
+    mav.local_position_ned_send(t.time_boot_ms, *t.position, *t.velocity)
+
+
+STREAM = Stream("LOCAL_POSITION_NED", m.MAVLINK_MSG_ID_LOCAL_POSITION_NED, 1.0, 30.0, send)

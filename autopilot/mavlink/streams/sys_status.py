@@ -1,0 +1,22 @@
+"""SYS_STATUS (1): sensor present/enabled/health bits; PREARM_CHECK healthy only while arming is allowed."""
+
+from autopilot.mavlink.streams import Stream
+
+from pymavlink.dialects.v20 import common as m  # isort: skip
+
+SENSORS = (m.MAV_SYS_STATUS_SENSOR_3D_GYRO | m.MAV_SYS_STATUS_SENSOR_3D_ACCEL | m.MAV_SYS_STATUS_SENSOR_3D_MAG
+           | m.MAV_SYS_STATUS_SENSOR_ABSOLUTE_PRESSURE | m.MAV_SYS_STATUS_SENSOR_GPS
+           | m.MAV_SYS_STATUS_SENSOR_ANGULAR_RATE_CONTROL | m.MAV_SYS_STATUS_SENSOR_ATTITUDE_STABILIZATION
+           | m.MAV_SYS_STATUS_SENSOR_Z_ALTITUDE_CONTROL | m.MAV_SYS_STATUS_SENSOR_XY_POSITION_CONTROL
+           | m.MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS | m.MAV_SYS_STATUS_AHRS)  # fmt: skip
+PREARM = m.MAV_SYS_STATUS_PREARM_CHECK
+
+
+def send(mav, t) -> None:
+    health = SENSORS | (PREARM if t.armable else 0)
+    if t.failsafe:
+        health &= ~(m.MAV_SYS_STATUS_SENSOR_3D_GYRO | m.MAV_SYS_STATUS_SENSOR_3D_ACCEL | m.MAV_SYS_STATUS_AHRS)
+    mav.sys_status_send(SENSORS | PREARM, SENSORS | PREARM, health, 200, 16000, -1, 90, 0, 0, 0, 0, 0, 0)
+
+
+STREAM = Stream("SYS_STATUS", m.MAVLINK_MSG_ID_SYS_STATUS, 1.0, 5.0, send)

@@ -1,0 +1,19 @@
+"""VFR_HUD (74): ground speed, heading, throttle %, AMSL altitude, climb rate."""
+
+import math
+
+from autopilot.control.rotations import yaw_from_quat
+from autopilot.mavlink.streams import Stream
+
+from pymavlink.dialects.v20 import common as m  # isort: skip
+
+
+def send(mav, t) -> None:
+    v = t.velocity
+    speed = math.hypot(v[0], v[1])
+    heading = round(math.degrees(yaw_from_quat(t.q))) % 360
+    throttle = round(100.0 * max(0.0, min(1.0, t.thrust_normalized)))
+    mav.vfr_hud_send(speed, speed, heading, throttle, t.home.alt - t.position[2], -v[2])
+
+
+STREAM = Stream("VFR_HUD", m.MAVLINK_MSG_ID_VFR_HUD, 4.0, 10.0, send)

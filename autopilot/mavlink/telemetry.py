@@ -1,0 +1,34 @@
+"""A snapshot of the vehicle for the telemetry streams, taken once per control step."""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+from autopilot.control.linalg3 import Vec3
+from autopilot.control.rotations import Quat
+from autopilot.geo import GeoPoint
+from autopilot.modes import LandedState, Mode
+
+
+class Telemetry(NamedTuple):
+    time_boot_ms: int  # simulated time since simulation start
+    position: Vec3  # NED about home, m
+    velocity: Vec3  # NED, m/s
+    q: Quat  # body-to-world
+    rates: Vec3  # body, rad/s
+    armed: bool
+    mode: Mode
+    landed: LandedState
+    armable: bool  # pre-arm checks pass (SYS_STATUS PREARM_CHECK health bit)
+    failsafe: str | None
+    home: GeoPoint
+    q_ref: Quat  # attitude target (D̄)
+    rate_ref: Vec3
+    thrust_normalized: float  # collective thrust command, 1.0 = 4 × rotor maximum (conventions)
+    s: Vec3  # ASMC sliding variable (NaN for PD)
+    Ka: Vec3
+    torque: Vec3
+    gibbs: Vec3
+    waypoint: int  # active mission item
+    mission_count: int
+    mission_finished: bool
