@@ -6,6 +6,7 @@ import argparse
 import logging
 import sys
 from dataclasses import replace
+from pathlib import Path
 
 from autopilot import config
 from autopilot.control.guidance import enu_to_ned_waypoint
@@ -41,6 +42,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="MAVLink endpoint (repeatable), e.g. api=udpout:127.0.0.1:14540; default: PX4 SITL's "
                    "udpout 14550 (gcs) and 14540 + id - 1 (api)")  # fmt: skip
     p.add_argument("--no-mavlink", action="store_true", help="no MAVLink interface at all")
+    p.add_argument("--params", type=Path, metavar="FILE",
+                   help="keep parameters in this JSON file across restarts (default: not kept)")  # fmt: skip
     p.add_argument("-v", "--verbose", action="count", default=0, help="more logging (-vv for debug)")
     transport.add_arguments(p)
     return p
@@ -67,6 +70,6 @@ def main(argv: list[str] | None = None) -> int:
     fc = FlightController(fc_config, [enu_to_ned_waypoint(*r) for r in rows], auto_start=args.auto_start)
     settings = transport.settings_from_args(args, default_connect=(transport.default_endpoint(args.vehicle_id),))
     opts = NodeOptions(vehicle_id=args.vehicle_id, realtime=args.realtime, exit_on_sim_loss=args.exit_on_sim_loss,
-                       mavlink=endpoints)  # fmt: skip
+                       mavlink=endpoints, params_file=args.params)  # fmt: skip
     stop = StopFlag().install()
     return AutopilotNode(fc, opts, settings).run(stop)

@@ -18,6 +18,7 @@ import queue
 import time
 from dataclasses import dataclass
 from datetime import UTC, datetime
+from pathlib import Path
 from typing import Any
 
 import zenoh
@@ -25,6 +26,7 @@ import zenoh
 from autopilot.flight_controller import FlightController
 from autopilot.mavlink.interface import MavlinkInterface, telemetry_from
 from autopilot.mavlink.link import Endpoint
+from autopilot.params import ParamStore
 from autopilot.simlink import keys
 from autopilot.simlink.mavframe import FrameError
 from autopilot.simlink.messages import (
@@ -56,6 +58,7 @@ class NodeOptions:
     status_period: float = 1.0  # s, wall
     mavlink: tuple[Endpoint, ...] = ()  # MAVLink endpoints; empty = no MAVLink interface
     mavlink_poll: float = 0.005  # s wall between MAVLink polls in lockstep
+    params_file: Path | None = None  # where parameters persist across restarts (None: not kept)
 
 
 class AutopilotNode:
@@ -180,7 +183,8 @@ class AutopilotNode:
             token = session.liveliness().declare_token(keys.key(self.vid, keys.ALIVE_AUTOPILOT))
             if self.opts.mavlink:
                 self.mav = MavlinkInterface(self.fc, self.vid, list(self.opts.mavlink),
-                                            lambda: telemetry_from(self.fc, self._last_values))  # fmt: skip
+                                            lambda: telemetry_from(self.fc, self._last_values),
+                                            ParamStore(self.fc, self.opts.params_file))  # fmt: skip
             log.info("autopilot for vehicle %d up (%s)", self.vid, "real time" if self.opts.realtime else "lockstep")
             try:
                 code = self._run_realtime(session, stop) if self.opts.realtime else self._run_lockstep(session, stop)

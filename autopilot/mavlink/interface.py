@@ -15,8 +15,10 @@ from autopilot.flight_controller import FlightController
 from autopilot.geo import GeoPoint
 from autopilot.mavlink import commands
 from autopilot.mavlink.link import Endpoint, Link
+from autopilot.mavlink.params_service import ParamService
 from autopilot.mavlink.streams import STREAMS
 from autopilot.mavlink.telemetry import Telemetry
+from autopilot.params import ParamStore
 
 from pymavlink.dialects.v20 import common as m  # isort: skip
 
@@ -24,13 +26,18 @@ log = logging.getLogger("autopilot.mavlink")
 
 FIRMWARE_VERSION = (0 << 24) | (1 << 16) | (0 << 8) | 255  # 0.1.0 official
 # Claim only what is implemented (MAVSDK and QGC act on these bits).
-CAPABILITIES = m.MAV_PROTOCOL_CAPABILITY_COMMAND_INT | m.MAV_PROTOCOL_CAPABILITY_MAVLINK2
+CAPABILITIES = (
+    m.MAV_PROTOCOL_CAPABILITY_COMMAND_INT
+    | m.MAV_PROTOCOL_CAPABILITY_MAVLINK2
+    | m.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_BYTEWISE
+)
 
 
 class MavlinkInterface:
     def __init__(self, fc: FlightController, vehicle_id: int, endpoints: list[Endpoint],
-                 snapshot: Callable[[], Telemetry]) -> None:  # fmt: skip
+                 snapshot: Callable[[], Telemetry], params: ParamStore | None = None) -> None:  # fmt: skip
         self.fc = fc
+        self.params = ParamService(params if params is not None else ParamStore(fc))
         self.sysid = vehicle_id
         self.links = [Link(e, vehicle_id) for e in endpoints]
         self.snapshot = snapshot
@@ -66,6 +73,7 @@ class MavlinkInterface:
                 link.mav.statustext_send(severity, text.encode())
             for stream in link.due(now):
                 stream.send(link.mav, t)
+            self.params.poll(link)
 
     def _dispatch(self, link: Link, msg) -> None:
         kind = msg.get_type()
@@ -73,6 +81,8 @@ class MavlinkInterface:
             if msg.target_system not in (0, self.sysid) or msg.target_component not in (0, 1):
                 return
             commands.handle(self, link, msg)
+        elif kind in ("PARAM_REQUEST_LIST", "PARAM_REQUEST_READ", "PARAM_SET"):
+            self.params.handle(self, link, msg)
 
     # --- on request ----------------------------------------------------------------------------------------------
 

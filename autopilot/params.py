@@ -1,0 +1,277 @@
+"""Parameters: the tunable values of the flight stack, by PX4-style name, with limits and persistence.
+
+Each parameter reads its value from, and writes it into, the flight controller's configuration, so a change
+takes effect at the next control step. Out-of-range or wrong-type values are refused and the old value stays.
+Values persist to a JSON file (when one is given) and are re-applied at start-up; a broken file is reported and
+ignored, never half-applied.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import math
+import os
+import tempfile
+from collections.abc import Callable
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from autopilot.flight_controller import FlightController
+
+log = logging.getLogger("autopilot.params")
+
+INT32, REAL32 = "INT32", "REAL32"
+
+
+@dataclass(frozen=True)
+class Param:
+    name: str  # ≤ 16 characters (MAVLink param_id)
+    kind: str  # INT32 or REAL32
+    lo: float
+    hi: float
+    doc: str
+    get: Callable[[FlightController], float]
+    set: Callable[[FlightController, float], None]
+    disarmed_only: bool = False
+
+
+class ParamError(ValueError):
+    pass
+
+
+def _cfg(fc: FlightController, **kw) -> None:
+    fc.config = replace(fc.config, **kw)
+
+
+def _axis(group: str, field: str, i: int) -> tuple[Callable, Callable]:
+    """Getter/setter for element i of a 3-tuple field of a parameter group (asmc, pd, position)."""
+
+    def get(fc):
+        return getattr(getattr(fc.config, group), field)[i]
+
+    def set_(fc, v):
+        sub = getattr(fc.config, group)
+        vals = list(getattr(sub, field))
+        vals[i] = v
+        _cfg(fc, **{group: replace(sub, **{field: tuple(vals)})})
+
+    return get, set_
+
+
+def _xy(group: str, field: str) -> tuple[Callable, Callable]:
+    """Getter/setter for the two horizontal elements of a 3-tuple field, kept equal."""
+    get, set0 = _axis(group, field, 0)
+    _, set1 = _axis(group, field, 1)
+
+    def set_(fc, v):
+        set0(fc, v)
+        set1(fc, v)
+
+    return get, set_
+
+
+def _field(group: str, field: str, cast=float) -> tuple[Callable, Callable]:
+    def get(fc):
+        return float(getattr(getattr(fc.config, group), field))
+
+    def set_(fc, v):
+        _cfg(fc, **{group: replace(getattr(fc.config, group), **{field: cast(v)})})
+
+    return get, set_
+
+
+def _commander(field: str) -> tuple[Callable, Callable]:
+    def get(fc):
+        return float(getattr(fc.commander.p, field))
+
+    def set_(fc, v):
+        fc.commander.p = replace(fc.commander.p, **{field: float(v)})
+        _cfg(fc, commander=fc.commander.p)
+
+    return get, set_
+
+
+def _controller() -> tuple[Callable, Callable]:
+    names = ("asmc", "pd")
+    return (lambda fc: float(names.index(fc.config.controller)), lambda fc, v: _cfg(fc, controller=names[int(v)]))
+
+
+def _switching() -> tuple[Callable, Callable]:
+    names = ("sign", "boundary_layer")
+    return _enum_field("switching", names)
+
+
+def _adaptation() -> tuple[Callable, Callable]:
+    return _enum_field("adaptation", ("pure", "dead_zone"))
+
+
+def _enum_field(field: str, names: tuple[str, ...]) -> tuple[Callable, Callable]:
+    def get(fc):
+        return float(names.index(getattr(fc.config.asmc, field)))
+
+    def set_(fc, v):
+        _cfg(fc, asmc=replace(fc.config.asmc, **{field: names[int(v)]}))
+
+    return get, set_
+
+
+def _takeoff_alt() -> tuple[Callable, Callable]:
+    def set_(fc, v):
+        fc.commander.takeoff_altitude = float(v)
+
+    return (lambda fc: fc.commander.takeoff_altitude), set_
+
+
+def _hover_thrust() -> tuple[Callable, Callable]:
+    def get(fc):
+        af = fc.config.airframe
+        return af.hover_thrust / af.max_collective_thrust
+
+    def set_(fc, v):
+        fc.hover_thrust = float(v)
+
+    return (lambda fc: getattr(fc, "hover_thrust", get(fc))), set_
+
+
+def _ka_max() -> tuple[Callable, Callable]:
+    def get(fc):
+        return min(fc.config.asmc.ka_max, 1e6)
+
+    def set_(fc, v):
+        _cfg(fc, asmc=replace(fc.config.asmc, ka_max=float(v)))
+
+    return get, set_
+
+
+def _bool_field(group: str, field: str) -> tuple[Callable, Callable]:
+    def get(fc):
+        return 1.0 if getattr(getattr(fc.config, group), field) else 0.0
+
+    def set_(fc, v):
+        _cfg(fc, **{group: replace(getattr(fc.config, group), **{field: bool(int(v))})})
+
+    return get, set_
+
+
+def _build() -> list[Param]:
+    out: list[Param] = []
+    axes = (("R", 0), ("P", 1), ("Y", 2))
+    for name, field, lo, hi, doc in (
+        ("ASMC_C", "C", 0.01, 50.0, "sliding-surface gain C (eq. 16)"),
+        ("ASMC_K0", "K0", 1e-4, 100.0, "initial switching gain K0 = Ka(0) (eq. 25)"),
+        ("ASMC_GAM", "Gamma", 0.0, 100.0, "adaptation rate Γ (eq. 25)"),
+    ):
+        for suffix, i in axes:
+            out.append(Param(f"{name}_{suffix}", REAL32, lo, hi, f"{doc}, axis {suffix}", *_axis("asmc", field, i)))
+    out += [
+        Param("ASMC_KA_MAX", REAL32, 1e-3, 1e6, "cap on each Ka (1e6 = no cap)", *_ka_max()),
+        Param("ASMC_SW", INT32, 0, 1, "switching: 0 sign(s) (paper), 1 boundary layer sat(s/eps)", *_switching()),
+        Param("ASMC_ADAPT", INT32, 0, 1, "adaptation: 0 pure (eq. 25), 1 dead zone inside eps", *_adaptation()),
+        Param("ASMC_EPS", REAL32, 1e-5, 1.0, "boundary layer / dead zone width eps", *_field("asmc", "boundary_layer")),
+        Param(
+            "ASMC_GATE",
+            INT32,
+            0,
+            1,
+            "adapt only when armed, airborne and not saturated",
+            *_bool_field("asmc", "gate_adaptation"),
+        ),
+        Param("ASMC_LARGE", INT32, 0, 1, "large-error mode near 180 deg", *_bool_field("asmc", "large_error_mode")),
+        Param(
+            "ATT_CTRL",
+            INT32,
+            0,
+            1,
+            "attitude controller: 0 ASMC, 1 PD baseline (disarmed only)",
+            *_controller(),
+            disarmed_only=True,
+        ),
+    ]
+    for name, field, doc in (("PD_K1", "K1", "PD attitude gain K1"), ("PD_K2", "K2", "PD rate gain K2")):
+        for suffix, i in axes:
+            out.append(Param(f"{name}_{suffix}", REAL32, 0.0, 500.0, f"{doc}, axis {suffix}", *_axis("pd", field, i)))
+    for name, field, doc in (("POS_K3", "K3", "position gain K3"), ("POS_K4", "K4", "velocity gain K4")):
+        out.append(Param(f"{name}_XY", REAL32, 0.0, 50.0, f"{doc}, horizontal", *_xy("position", field)))
+        out.append(Param(f"{name}_Z", REAL32, 0.0, 50.0, f"{doc}, vertical", *_axis("position", field, 2)))
+    out += [
+        Param("MPC_THR_HOVER", REAL32, 0.1, 0.9, "normalised hover thrust (offboard thrust mapping)", *_hover_thrust()),
+        Param("MIS_TAKEOFF_ALT", REAL32, 0.5, 100.0, "take-off altitude above the take-off point, m", *_takeoff_alt()),
+        Param("RTL_RETURN_ALT", REAL32, 1.0, 150.0, "RTL return altitude above home, m", *_commander("rtl_altitude")),
+        Param("MPC_LAND_SPEED", REAL32, 0.1, 3.0, "landing descent speed, m/s", *_commander("land_speed")),
+        Param(
+            "COM_DISARM_LAND", REAL32, 0.0, 20.0, "s on the ground before auto-disarm", *_commander("disarm_after_land")
+        ),
+    ]
+    return out
+
+
+class ParamStore:
+    """The parameter table of one vehicle: invariant order (indices), typed values, persistence."""
+
+    def __init__(self, fc: FlightController, path: Path | None = None) -> None:
+        self.fc = fc
+        self.path = path
+        self.params = _build()
+        self.index = {p.name: i for i, p in enumerate(self.params)}
+        if path is not None:
+            self._load(path)
+
+    def __len__(self) -> int:
+        return len(self.params)
+
+    def value(self, i: int) -> float:
+        p = self.params[i]
+        v = float(p.get(self.fc))
+        return float(round(v)) if p.kind == INT32 else v
+
+    def set(self, name: str, value: float) -> float:
+        """Apply a value; returns the value now in force. Raises ParamError (old value kept) when refused."""
+        i = self.index.get(name)
+        if i is None:
+            raise ParamError(f"unknown parameter {name}")
+        p = self.params[i]
+        if not math.isfinite(value):
+            raise ParamError(f"{name}: value must be finite")
+        if p.kind == INT32 and value != round(value):
+            raise ParamError(f"{name}: integer expected")
+        if not p.lo <= value <= p.hi:
+            raise ParamError(f"{name}: {value:g} out of range [{p.lo:g}, {p.hi:g}]")
+        if p.disarmed_only and self.fc.armed:
+            raise ParamError(f"{name} can only be changed while disarmed")
+        old = self.fc.config
+        try:
+            p.set(self.fc, value)
+        except (TypeError, ValueError) as exc:  # a dataclass refused the combination
+            self.fc.config = old
+            raise ParamError(f"{name}: {exc}") from None
+        self._save()
+        return self.value(i)
+
+    def _save(self) -> None:
+        if self.path is None:
+            return
+        data = {p.name: self.value(i) for i, p in enumerate(self.params)}
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(dir=self.path.parent, prefix=self.path.name, suffix=".tmp")
+        with os.fdopen(fd, "w") as f:
+            json.dump(data, f, indent=1, sort_keys=True)
+        os.replace(tmp, self.path)  # atomic: a crash never leaves a half-written file
+
+    def _load(self, path: Path) -> None:
+        if not path.exists():
+            return
+        try:
+            data = json.loads(path.read_text())
+            if not isinstance(data, dict):
+                raise ValueError("not a JSON object")
+        except (OSError, ValueError) as exc:
+            log.error("parameter file %s ignored: %s", path, exc)
+            return
+        for name, value in data.items():
+            try:
+                self.set(str(name), float(value))
+            except (ParamError, TypeError, ValueError) as exc:
+                log.error("parameter file %s: %s kept at its default: %s", path, name, exc)

@@ -1,0 +1,50 @@
+"""The parameter table: limits, types, effect on the controller configuration, persistence and broken files."""
+
+import json
+
+import pytest
+
+from autopilot.flight_controller import FlightController, FlightControllerConfig
+from autopilot.params import ParamError, ParamStore
+
+
+def _store(path=None):
+    return ParamStore(FlightController(FlightControllerConfig()), path)
+
+
+def test_values_reach_the_configuration_the_controller_steps_with():
+    s = _store()
+    s.set("ASMC_GAM_P", 0.5)
+    s.set("POS_K4_XY", 2.0)
+    s.set("ASMC_SW", 1)
+    cfg = s.fc.config
+    assert cfg.asmc.Gamma == (0.01, 0.5, 0.01) and cfg.position.K4 == (2.0, 2.0, 1.0)
+    assert cfg.asmc.switching == "boundary_layer"
+    s.set("RTL_RETURN_ALT", 25.0)
+    assert s.fc.commander.p.rtl_altitude == 25.0
+
+
+@pytest.mark.parametrize("name, value, why", [
+    ("ASMC_C_R", -1.0, "out of range"), ("ASMC_C_R", float("inf"), "finite"), ("ATT_CTRL", 0.5, "integer"),
+    ("NOPE", 1.0, "unknown"),
+])  # fmt: skip
+def test_refusals_keep_the_old_value(name, value, why):
+    s = _store()
+    before = s.fc.config
+    with pytest.raises(ParamError, match=why):
+        s.set(name, value)
+    assert s.fc.config == before
+
+
+def test_persistence_and_broken_files(tmp_path, caplog):
+    path = tmp_path / "p.json"
+    s = _store(path)
+    s.set("ASMC_K0_R", 0.3)
+    assert json.loads(path.read_text())["ASMC_K0_R"] == pytest.approx(0.3)
+    assert _store(path).fc.config.asmc.K0[0] == pytest.approx(0.3)
+    path.write_text("{broken")
+    assert _store(path).fc.config.asmc.K0[0] == pytest.approx(0.1)  # defaults, file reported
+    assert "ignored" in caplog.text
+    path.write_text(json.dumps({"ASMC_K0_R": 0.2, "ASMC_C_R": 1e9, "GONE": 1}))
+    s3 = _store(path)
+    assert s3.fc.config.asmc.K0[0] == pytest.approx(0.2) and s3.fc.config.asmc.C[0] == 2.0  # bad entry skipped
