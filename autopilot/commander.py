@@ -19,7 +19,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from autopilot.control.guidance import WaypointGuidance
+from autopilot.control.guidance import INTERNAL_SEQ, LAND, RTL, WaypointGuidance
 from autopilot.control.linalg3 import ZERO3, Vec3
 from autopilot.modes import LandedState, Mode
 
@@ -53,6 +53,8 @@ class Commander:
         self.mode = Mode.HOLD
         self.landed = LandedState.ON_GROUND
         self.events: list[str] = []  # things a ground station should be told (STATUSTEXT), drained by the caller
+        self.reached: list[int] = []  # mission items completed (MISSION_ITEM_REACHED), drained by the caller
+        self.mission_started = False  # MISSION mode was entered since the mission was loaded
         self.mode_changed = False  # set on every switch; the controller restarts its reference model
         self._anchor: Vec3 = ZERO3  # position captured on entering HOLD / LAND / TAKEOFF
         self._yaw = 0.0
@@ -94,6 +96,8 @@ class Commander:
             return False, "offboard mode is not available yet"
         if mode is self.mode:
             return True, f"already in {mode.name}"
+        if mode is Mode.MISSION:
+            self.mission_started = True
         self.mode = mode
         self.mode_changed = True
         self._capture(position, yaw)
@@ -125,11 +129,24 @@ class Commander:
                 self.events.append("takeoff complete")
             return Setpoint((self._anchor[0], self._anchor[1], target_z), ZERO3, self._yaw)
         if mode is Mode.MISSION:
-            self.guidance.update(position, yaw)
-            wp = self.guidance.target
+            g = self.guidance
+            done = g.update(position, yaw, t)
+            if done is not None:
+                seq = g.waypoints[done].seq
+                if seq != INTERNAL_SEQ:
+                    self.reached.append(seq if seq >= 0 else done)
+            wp = g.target
             if wp is None:
                 return Setpoint(self._anchor, ZERO3, self._yaw)
-            return Setpoint(wp.position, ZERO3, wp.yaw)
+            if wp.kind in (LAND, RTL) and not g.finished:
+                # the mission ends in that mode; the item counts as reached when the mode has done its job
+                g.active = len(g.waypoints)
+                self.reached.append(wp.seq)
+                self.set_mode(Mode.LAND if wp.kind == LAND else Mode.RTL, position, yaw)
+                if wp.kind == LAND and not math.isnan(wp.position[0]):
+                    self._anchor = wp.position
+                return self.setpoint(t, position, velocity, yaw)
+            return Setpoint(wp.position, ZERO3, self._yaw if math.isnan(wp.yaw) else wp.yaw)
         if mode is Mode.LAND:
             return Setpoint((self._anchor[0], self._anchor[1], position[2]), (0.0, 0.0, p.land_speed), self._yaw)
         if mode is Mode.RTL:

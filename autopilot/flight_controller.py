@@ -17,7 +17,7 @@ from autopilot.commander import Commander, CommanderParams
 from autopilot.control import asmc, pd, reference
 from autopilot.control.allocation import allocate
 from autopilot.control.guidance import Waypoint, WaypointGuidance
-from autopilot.control.linalg3 import Vec3
+from autopilot.control.linalg3 import ZERO3, Vec3
 from autopilot.control.position import PositionParams, position_command, thrust_attitude
 from autopilot.control.rotations import (
     QUAT_IDENTITY,
@@ -134,6 +134,19 @@ class FlightController:
             return False, "no state estimate yet"
         ok, why = self.commander.set_mode(mode, self.state.position, yaw_from_quat(self.state.q))
         return ok, why
+
+    def position(self) -> Vec3:
+        return self.state.position if self.state is not None else ZERO3
+
+    @property
+    def mission_started(self) -> bool:
+        return self.commander.mission_started
+
+    def load_mission(self, waypoints: tuple[Waypoint, ...], current: int = 0) -> None:
+        """Replace the mission (an upload completed, or a new current item); MISSION mode flies on from it."""
+        index = next((i for i, w in enumerate(waypoints) if w.seq >= current), len(waypoints))
+        self.guidance.restart(waypoints, index)
+        self.commander.mission_started = self.commander.mission_started and bool(waypoints)
 
     def enter_failsafe(self, reason: str) -> None:
         """Loss of the simulator link: with no sensor data there is nothing to fly on, so the motors stop."""

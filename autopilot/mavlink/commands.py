@@ -92,6 +92,12 @@ def set_mode(ifc: MavlinkInterface, link: Link, c: Command) -> Result:
     return _ok(ifc.fc.set_mode(mode))
 
 
+def set_mission_current(ifc: MavlinkInterface, link: Link, c: Command) -> Result:
+    seq = int(c.params[0]) if math.isfinite(c.params[0]) else -1
+    ok = ifc.mission.set_current(ifc, seq)
+    return Result(m.MAV_RESULT_ACCEPTED) if ok else Result(m.MAV_RESULT_DENIED)
+
+
 def get_home(ifc: MavlinkInterface, link: Link, c: Command) -> Result:
     ifc.send_stream(link, m.MAVLINK_MSG_ID_HOME_POSITION)
     return Result(m.MAV_RESULT_ACCEPTED)
@@ -130,6 +136,7 @@ HANDLERS: dict[int, Handler] = {
     m.MAV_CMD_MISSION_START: mission_start,
     m.MAV_CMD_DO_SET_MODE: set_mode,
     m.MAV_CMD_GET_HOME_POSITION: get_home,
+    m.MAV_CMD_DO_SET_MISSION_CURRENT: set_mission_current,
     m.MAV_CMD_SET_MESSAGE_INTERVAL: set_message_interval,
     m.MAV_CMD_REQUEST_MESSAGE: request_message,
     m.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES: autopilot_capabilities,

@@ -15,6 +15,7 @@ from autopilot.flight_controller import FlightController
 from autopilot.geo import GeoPoint
 from autopilot.mavlink import commands
 from autopilot.mavlink.link import Endpoint, Link
+from autopilot.mavlink.mission_service import MissionService
 from autopilot.mavlink.params_service import ParamService
 from autopilot.mavlink.streams import STREAMS
 from autopilot.mavlink.telemetry import Telemetry
@@ -30,7 +31,11 @@ CAPABILITIES = (
     m.MAV_PROTOCOL_CAPABILITY_COMMAND_INT
     | m.MAV_PROTOCOL_CAPABILITY_MAVLINK2
     | m.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_BYTEWISE
+    | m.MAV_PROTOCOL_CAPABILITY_MISSION_INT
+    | m.MAV_PROTOCOL_CAPABILITY_MISSION_FLOAT
 )
+MISSION_MESSAGES = ("MISSION_COUNT", "MISSION_ITEM_INT", "MISSION_ITEM", "MISSION_REQUEST_LIST", "MISSION_REQUEST_INT",
+                    "MISSION_REQUEST", "MISSION_CLEAR_ALL", "MISSION_SET_CURRENT", "MISSION_ACK")  # fmt: skip
 
 
 class MavlinkInterface:
@@ -38,6 +43,8 @@ class MavlinkInterface:
                  snapshot: Callable[[], Telemetry], params: ParamStore | None = None) -> None:  # fmt: skip
         self.fc = fc
         self.params = ParamService(params if params is not None else ParamStore(fc))
+        self.mission = MissionService()
+        self._now = 0.0
         self.sysid = vehicle_id
         self.links = [Link(e, vehicle_id) for e in endpoints]
         self.snapshot = snapshot
@@ -59,14 +66,18 @@ class MavlinkInterface:
     # --- one poll ----------------------------------------------------------------------------------------------
 
     def poll(self, now: float) -> None:
+        self._now = now
         for link in self.links:
             for msg in link.receive():
                 self._dispatch(link, msg)
         for event in self.fc.commander.events:
             self.statustext(event)
         self.fc.commander.events.clear()
-        self._telemetry = self.snapshot()
-        t = self._telemetry
+        self.mission.poll(self, now)
+        ms = self.mission
+        self._telemetry = t = self.snapshot()._replace(
+            mission_seq=ms.current_seq(self), mission_total=len(ms.items) if ms.items else 0xFFFF,
+            mission_state=ms.state(self))  # fmt: skip
         texts, self._pending_text = self._pending_text, []
         for link in self.links:
             for severity, text in texts:
@@ -83,6 +94,8 @@ class MavlinkInterface:
             commands.handle(self, link, msg)
         elif kind in ("PARAM_REQUEST_LIST", "PARAM_REQUEST_READ", "PARAM_SET"):
             self.params.handle(self, link, msg)
+        elif kind in MISSION_MESSAGES:
+            self.mission.handle(self, link, msg, self._now)
 
     # --- on request ----------------------------------------------------------------------------------------------
 

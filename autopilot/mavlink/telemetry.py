@@ -32,3 +32,6 @@ class Telemetry(NamedTuple):
     waypoint: int  # active mission item
     mission_count: int
     mission_finished: bool
+    mission_seq: int = 0  # MISSION_CURRENT fields, filled in by the mission service
+    mission_total: int = 0xFFFF
+    mission_state: int = 1  # NO_MISSION

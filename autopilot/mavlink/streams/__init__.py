@@ -38,13 +38,14 @@ def _registry() -> dict[int, Stream]:
         hil_state_quaternion,
         home_position,
         local_position_ned,
+        mission_current,
         sys_status,
         vfr_hud,
     )
 
     mods = (heartbeat, sys_status, attitude, attitude_quaternion, attitude_target, local_position_ned,
             global_position_int, gps_raw_int, home_position, extended_sys_state, vfr_hud, hil_state_quaternion,
-            asmc_debug)  # fmt: skip
+            asmc_debug, mission_current)  # fmt: skip
     return {m.STREAM.msg_id: m.STREAM for m in mods}
 
 

@@ -1,0 +1,213 @@
+"""Mission microservice (vehicle side of the mission protocol, mavlink-compat §2).
+
+Upload goes into a staging buffer: the active mission stays until the last item arrives and the final
+MISSION_ACK(ACCEPTED) is sent, and any error leaves it untouched. Items are requested with MISSION_REQUEST_INT.
+Both MISSION_ITEM and MISSION_ITEM_INT are accepted. Items are re-requested after 250 ms and the upload is
+abandoned after 5 s without progress (PX4's timings). Download echoes the items unchanged, answering
+MISSION_REQUEST with MISSION_ITEM and MISSION_REQUEST_INT with MISSION_ITEM_INT. Clear (also type ALL), set
+current (the message and DO_SET_MISSION_CURRENT), and progress (MISSION_CURRENT, MISSION_ITEM_REACHED) complete
+the service. Only the plain mission type is stored; fence and rally uploads are refused as UNSUPPORTED.
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
+
+from autopilot import mission as mi
+
+from pymavlink.dialects.v20 import common as m  # isort: skip
+
+if TYPE_CHECKING:
+    from autopilot.mavlink.interface import MavlinkInterface
+    from autopilot.mavlink.link import Link
+
+log = logging.getLogger("autopilot.mavlink")
+
+RETRY_S = 0.25
+ABORT_S = 5.0
+MISSION = m.MAV_MISSION_TYPE_MISSION
+
+
+@dataclass
+class Upload:
+    link: Link
+    partner: tuple[int, int]
+    count: int
+    items: list[mi.MissionItem] = field(default_factory=list)
+    last: float = 0.0  # wall time of the last progress or request
+
+
+class MissionService:
+    def __init__(self) -> None:
+        self.items: list[mi.MissionItem] = []
+        self.mission_id = 0
+        self.current = 0
+        self.upload: Upload | None = None
+        self._now = 0.0
+
+    # --- incoming -----------------------------------------------------------------------------------------------
+
+    def handle(self, ifc: MavlinkInterface, link: Link, msg, now: float) -> None:
+        self._now = now
+        if msg.target_system not in (0, ifc.sysid) or msg.target_component not in (0, 1):
+            return
+        partner = (msg.get_srcSystem(), msg.get_srcComponent())
+        kind = msg.get_type()
+        mtype = getattr(msg, "mission_type", MISSION)
+        if kind == "MISSION_COUNT":
+            self._count(ifc, link, partner, msg.count, mtype)
+        elif kind in ("MISSION_ITEM_INT", "MISSION_ITEM"):
+            self._item(ifc, link, partner, msg, mtype)
+        elif kind in ("MISSION_REQUEST_LIST",):
+            count = len(self.items) if mtype == MISSION else 0
+            link.mav.mission_count_send(partner[0], partner[1], count, mtype)
+        elif kind in ("MISSION_REQUEST_INT", "MISSION_REQUEST"):
+            self._send_item(link, partner, msg.seq, mtype, as_int=kind == "MISSION_REQUEST_INT")
+        elif kind == "MISSION_CLEAR_ALL":
+            if mtype in (MISSION, m.MAV_MISSION_TYPE_ALL):
+                self._replace(ifc, [], 0)
+            link.mav.mission_ack_send(partner[0], partner[1], m.MAV_MISSION_ACCEPTED, mtype)
+        elif kind == "MISSION_SET_CURRENT":
+            self.set_current(ifc, msg.seq)
+        elif kind == "MISSION_ACK" and self.upload is not None and partner == self.upload.partner:
+            if msg.type == m.MAV_MISSION_OPERATION_CANCELLED:
+                self.upload = None
+
+    def _count(self, ifc, link, partner, count: int, mtype: int) -> None:
+        up = self.upload
+        if up is not None and up.partner == partner and up.count == count and not up.items:
+            self._request(up)  # our first request was lost: ask again
+            return
+        if up is not None and up.partner != partner:
+            link.mav.mission_ack_send(partner[0], partner[1], m.MAV_MISSION_DENIED, mtype)  # busy with another
+            return
+        if mtype != MISSION:
+            link.mav.mission_ack_send(partner[0], partner[1], m.MAV_MISSION_UNSUPPORTED, mtype)
+            return
+        if count > mi.MAX_ITEMS:
+            link.mav.mission_ack_send(partner[0], partner[1], m.MAV_MISSION_NO_SPACE, mtype)
+            return
+        if count == 0:
+            self.upload = None
+            self._replace(ifc, [], 0)
+            link.mav.mission_ack_send(partner[0], partner[1], m.MAV_MISSION_ACCEPTED, mtype)
+            return
+        self.upload = Upload(link, partner, count)
+        self._request(self.upload)
+
+    def _request(self, up: Upload) -> None:
+        up.last = self._now
+        up.link.mav.mission_request_int_send(up.partner[0], up.partner[1], len(up.items), MISSION)
+
+    def _item(self, ifc, link, partner, msg, mtype: int) -> None:
+        up = self.upload
+        if up is None or up.partner != partner:
+            if up is None and self.items and msg.seq == len(self.items) - 1:
+                # the final ACK was lost and the client re-sent the last item: acknowledge again
+                link.mav.mission_ack_send(partner[0], partner[1], m.MAV_MISSION_ACCEPTED, mtype)
+            return
+        if mtype != MISSION:
+            self._fail(up, m.MAV_MISSION_ERROR)
+            return
+        if msg.seq != len(up.items):
+            self._request(up)  # out of order: drop it and ask for the one we need
+            return
+        item = mi.from_message(msg)
+        result = mi.validate(item)
+        if result != m.MAV_MISSION_ACCEPTED:
+            ifc.statustext(f"mission item {item.seq} refused: {m.enums['MAV_MISSION_RESULT'][result].name}"[:50],
+                           m.MAV_SEVERITY_WARNING)  # fmt: skip
+            self._fail(up, result)
+            return
+        up.items.append(item)
+        if len(up.items) < up.count:
+            self._request(up)
+            return
+        current = next((it.seq for it in up.items if it.current), 0)
+        self.upload = None
+        self._replace(ifc, up.items, current)
+        link.mav.mission_ack_send(partner[0], partner[1], m.MAV_MISSION_ACCEPTED, MISSION)
+        ifc.statustext(f"mission of {len(self.items)} items accepted")
+
+    def _fail(self, up: Upload, result: int) -> None:
+        up.link.mav.mission_ack_send(up.partner[0], up.partner[1], result, MISSION)
+        self.upload = None
+
+    def _replace(self, ifc: MavlinkInterface, items: list[mi.MissionItem], current: int) -> None:
+        self.items = list(items)
+        self.mission_id = (self.mission_id + 1) & 0xFFFFFFFF
+        self.current = current if 0 <= current < max(1, len(items)) else 0
+        ifc.fc.load_mission(mi.to_waypoints(self.items, ifc.home, ifc.fc.position()), self.current)
+        self._broadcast_current(ifc)
+
+    def set_current(self, ifc: MavlinkInterface, seq: int) -> bool:
+        if not 0 <= seq < len(self.items):
+            ifc.statustext(f"set current refused: no mission item {seq}", m.MAV_SEVERITY_WARNING)
+            return False
+        self.current = seq
+        ifc.fc.load_mission(mi.to_waypoints(self.items, ifc.home, ifc.fc.position()), seq)
+        self._broadcast_current(ifc)
+        return True
+
+    def _send_item(self, link, partner, seq: int, mtype: int, as_int: bool) -> None:
+        items = self.items if mtype == MISSION else []
+        if not 0 <= seq < len(items):
+            link.mav.mission_ack_send(partner[0], partner[1], m.MAV_MISSION_INVALID_SEQUENCE, mtype)
+            return
+        it = items[seq]
+        current = 1 if seq == self.current else 0
+        if as_int:
+            link.mav.mission_item_int_send(partner[0], partner[1], it.seq, it.frame, it.command, current,
+                                           it.autocontinue, it.param1, it.param2, it.param3, it.param4, it.x, it.y,
+                                           it.z, mtype)  # fmt: skip
+        else:
+            x, y = mi.float_xy(it)
+            link.mav.mission_item_send(partner[0], partner[1], it.seq, it.frame, it.command, current,
+                                       it.autocontinue, it.param1, it.param2, it.param3, it.param4, x, y, it.z,
+                                       mtype)  # fmt: skip
+
+    # --- progress -----------------------------------------------------------------------------------------------
+
+    def state(self, ifc: MavlinkInterface) -> int:
+        if not self.items:
+            return m.MISSION_STATE_NO_MISSION
+        g = ifc.fc.guidance
+        if g.finished and ifc.fc.mission_started:
+            return m.MISSION_STATE_COMPLETE
+        if ifc.fc.mode.name == "MISSION":
+            return m.MISSION_STATE_ACTIVE
+        return m.MISSION_STATE_PAUSED if ifc.fc.mission_started else m.MISSION_STATE_NOT_STARTED
+
+    def current_seq(self, ifc: MavlinkInterface) -> int:
+        g = ifc.fc.guidance
+        if not self.items:
+            return 0
+        if g.finished:
+            return len(self.items) - 1
+        wp = g.target
+        return wp.seq if wp is not None and wp.seq >= 0 else self.current
+
+    def _broadcast_current(self, ifc: MavlinkInterface) -> None:
+        total = len(self.items) if self.items else 0xFFFF
+        for link in ifc.links:
+            link.mav.mission_current_send(self.current_seq(ifc), total, self.state(ifc), 0)
+
+    def poll(self, ifc: MavlinkInterface, now: float) -> None:
+        self._now = now
+        up = self.upload
+        if up is not None:
+            if now - up.last > ABORT_S:
+                log.warning("mission upload from %s abandoned: no progress for %.0f s", up.partner, ABORT_S)
+                ifc.statustext("mission upload timed out", m.MAV_SEVERITY_WARNING)
+                self._fail(up, m.MAV_MISSION_OPERATION_CANCELLED)
+            elif now - up.last > RETRY_S:
+                self._request(up)
+        reached = ifc.fc.commander.reached
+        for seq in reached:
+            for link in ifc.links:
+                link.mav.mission_item_reached_send(seq)
+        if reached:
+            reached.clear()
+            self._broadcast_current(ifc)

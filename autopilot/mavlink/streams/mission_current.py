@@ -1,0 +1,12 @@
+"""MISSION_CURRENT (42): current item, total and mission state (also sent on every change)."""
+
+from autopilot.mavlink.streams import Stream
+
+from pymavlink.dialects.v20 import common as m  # isort: skip
+
+
+def send(mav, t) -> None:
+    mav.mission_current_send(t.mission_seq, t.mission_total, t.mission_state, 0)
+
+
+STREAM = Stream("MISSION_CURRENT", m.MAVLINK_MSG_ID_MISSION_CURRENT, 1.0, 1.0, send)

@@ -1,0 +1,155 @@
+"""Mission protocol with a real client (pymavlink) against the real processes: upload, download, clear, set
+current, refusals that keep the old mission, and flying a mission with progress reports."""
+
+import math
+
+import pytest
+
+from tests.test_mavlink_params import _start
+from tests.test_mavlink_vehicle import NAN, m
+
+HOME = (47.397742, 8.545594)
+
+
+def _wp(seq, n, e, alt, frame=m.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, cmd=m.MAV_CMD_NAV_WAYPOINT, p=(0.0, 0.5, 0.0, NAN)):
+    lat = HOME[0] + n / 111194.9
+    lon = HOME[1] + e / (111194.9 * math.cos(math.radians(HOME[0])))
+    return dict(seq=seq, frame=frame, command=cmd, current=int(seq == 0), autocontinue=1, param1=p[0], param2=p[1],
+                param3=p[2], param4=p[3], x=round(lat * 1e7), y=round(lon * 1e7), z=alt)  # fmt: skip
+
+
+def upload(c, items, use_float=False, mission_type=0):
+    c.conn.mav.mission_count_send(1, 1, len(items), mission_type)
+    sent = 0
+    while True:
+        msg = c.recv(["MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_ACK"], timeout=5)
+        if msg.get_type() == "MISSION_ACK":
+            return msg.type, sent
+        assert msg.get_type() == "MISSION_REQUEST_INT"  # the vehicle always asks with the INT form
+        it = items[msg.seq]
+        if use_float:
+            scale = 1e-4 if it["frame"] == m.MAV_FRAME_LOCAL_NED else 1e-7
+            c.conn.mav.mission_item_send(1, 1, it["seq"], it["frame"], it["command"], it["current"],
+                                         it["autocontinue"], it["param1"], it["param2"], it["param3"], it["param4"],
+                                         it["x"] * scale, it["y"] * scale, it["z"], mission_type)  # fmt: skip
+        else:
+            c.conn.mav.mission_item_int_send(1, 1, *[it[k] for k in ("seq", "frame", "command", "current",
+                                             "autocontinue", "param1", "param2", "param3", "param4", "x", "y", "z")],
+                                             mission_type)  # fmt: skip
+        sent += 1
+
+
+def download(c, use_float=False):
+    c.conn.mav.mission_request_list_send(1, 1, 0)
+    count = c.recv(["MISSION_COUNT"]).count
+    out = []
+    for seq in range(count):
+        if use_float:
+            c.conn.mav.mission_request_send(1, 1, seq, 0)
+            out.append(c.recv(["MISSION_ITEM"], cond=lambda x, s=seq: x.seq == s))
+        else:
+            c.conn.mav.mission_request_int_send(1, 1, seq, 0)
+            out.append(c.recv(["MISSION_ITEM_INT"], cond=lambda x, s=seq: x.seq == s))
+    c.conn.mav.mission_ack_send(1, 1, 0, 0)
+    return out
+
+
+def _same(a, b):
+    return a == b or (isinstance(a, float) and math.isnan(a) and math.isnan(b))
+
+
+MISSION = [_wp(0, 0, 0, 2.0), _wp(1, 5, 0, 2.0), _wp(2, 5, 5, 3.0),
+           dict(seq=3, frame=m.MAV_FRAME_MISSION, command=m.MAV_CMD_DO_CHANGE_SPEED, current=0, autocontinue=1,
+                param1=1.0, param2=3.0, param3=-1.0, param4=0.0, x=0, y=0, z=NAN),
+           dict(seq=4, frame=m.MAV_FRAME_MISSION, command=m.MAV_CMD_NAV_RETURN_TO_LAUNCH, current=0, autocontinue=1,
+                param1=NAN, param2=NAN, param3=NAN, param4=NAN, x=0, y=0, z=0.0)]  # fmt: skip
+
+
+@pytest.fixture
+def client(procs):
+    c = _start(procs)
+    yield c
+    c.close()
+
+
+def test_upload_download_round_trip_field_by_field(client):
+    c = client
+    assert upload(c, MISSION) == (m.MAV_MISSION_ACCEPTED, len(MISSION))
+    got = download(c)
+    assert len(got) == len(MISSION)
+    for want, item in zip(MISSION, got):
+        for k, v in want.items():
+            if k == "current":
+                continue
+            assert _same(getattr(item, k), v), (want["seq"], k, getattr(item, k), v)
+    cur = c.recv(["MISSION_CURRENT"])
+    assert cur.total == len(MISSION) and cur.mission_state == m.MISSION_STATE_NOT_STARTED
+    v = c.command(m.MAV_CMD_REQUEST_MESSAGE, m.MAVLINK_MSG_ID_AUTOPILOT_VERSION)
+    assert v == m.MAV_RESULT_ACCEPTED
+    assert c.recv(["AUTOPILOT_VERSION"]).capabilities & m.MAV_PROTOCOL_CAPABILITY_MISSION_INT
+
+
+def test_refused_uploads_leave_the_old_mission(client):
+    c = client
+    assert upload(c, MISSION[:2])[0] == m.MAV_MISSION_ACCEPTED
+    servo = dict(MISSION[3], command=m.MAV_CMD_DO_SET_SERVO, seq=1)
+    assert upload(c, [MISSION[0], servo])[0] == m.MAV_MISSION_UNSUPPORTED
+    body = dict(_wp(1, 1, 1, 2.0), frame=m.MAV_FRAME_BODY_FRD)
+    assert upload(c, [MISSION[0], body])[0] == m.MAV_MISSION_UNSUPPORTED_FRAME
+    bad_lat = dict(_wp(1, 1, 1, 2.0), x=950_000_000)
+    assert upload(c, [MISSION[0], bad_lat])[0] == m.MAV_MISSION_INVALID_PARAM5_X
+    assert upload(c, MISSION, mission_type=m.MAV_MISSION_TYPE_FENCE)[0] == m.MAV_MISSION_UNSUPPORTED
+    got = download(c)
+    assert [g.x for g in got] == [MISSION[0]["x"], MISSION[1]["x"]]  # still the first mission
+
+
+def test_out_of_order_item_is_re_requested(client):
+    c = client
+    c.conn.mav.mission_count_send(1, 1, 2, 0)
+    assert c.recv(["MISSION_REQUEST_INT"]).seq == 0
+    it = MISSION[1]
+    c.conn.mav.mission_item_int_send(1, 1, 1, it["frame"], it["command"], 0, 1, 0, 0.5, 0, NAN, it["x"], it["y"],
+                                     it["z"], 0)  # fmt: skip
+    assert c.recv(["MISSION_REQUEST_INT"]).seq == 0  # asks again for the one it needs
+    assert c.recv(["MISSION_REQUEST_INT"], timeout=2).seq == 0  # and keeps asking (250 ms retry)
+
+
+def test_float_items_in_local_ned_and_clear_all(client):
+    c = client
+    local = [dict(seq=i, frame=m.MAV_FRAME_LOCAL_NED, command=m.MAV_CMD_NAV_WAYPOINT, current=int(i == 0),
+                  autocontinue=1, param1=0.0, param2=0.5, param3=0.0, param4=0.0, x=x, y=y, z=-1.0)
+             for i, (x, y) in enumerate(((0, 0), (50_000, 0), (50_000, 50_000)))]  # fmt: skip (m × 1e4)
+    assert upload(c, local, use_float=True)[0] == m.MAV_MISSION_ACCEPTED
+    got = download(c, use_float=True)
+    assert [(g.frame, round(g.x, 3), round(g.y, 3), g.z) for g in got] == [(1, 0.0, 0.0, -1.0), (1, 5.0, 0.0, -1.0),
+                                                                           (1, 5.0, 5.0, -1.0)]  # fmt: skip
+    c.conn.mav.mission_clear_all_send(1, 1, m.MAV_MISSION_TYPE_ALL)
+    assert c.recv(["MISSION_ACK"]).type == m.MAV_MISSION_ACCEPTED
+    assert download(c) == []
+
+
+def test_set_current_by_message_and_command(client):
+    c = client
+    upload(c, MISSION)
+    c.conn.mav.mission_set_current_send(1, 1, 2)
+    c.recv(["MISSION_CURRENT"], cond=lambda x: x.seq == 2)
+    assert c.command(m.MAV_CMD_DO_SET_MISSION_CURRENT, 1) == m.MAV_RESULT_ACCEPTED
+    c.recv(["MISSION_CURRENT"], cond=lambda x: x.seq == 1)
+    assert c.command(m.MAV_CMD_DO_SET_MISSION_CURRENT, 99) == m.MAV_RESULT_DENIED
+
+
+def test_fly_a_mission_with_progress_then_land_and_disarm(client):
+    c = client
+    items = [_wp(0, 0, 0, 2.0), _wp(1, 4, 0, 2.0, p=(1.0, 0.5, 0.0, 90.0)),  # hold 1 s, face east
+             dict(_wp(2, 4, 3, 0.0), command=m.MAV_CMD_NAV_LAND)]  # fmt: skip
+    assert upload(c, items)[0] == m.MAV_MISSION_ACCEPTED
+    assert c.command(m.MAV_CMD_COMPONENT_ARM_DISARM, 1) == m.MAV_RESULT_ACCEPTED
+    assert c.command(m.MAV_CMD_MISSION_START, 0, 0) == m.MAV_RESULT_ACCEPTED
+    reached = []
+    while len(reached) < 3:
+        reached.append(c.recv(["MISSION_ITEM_REACHED"], timeout=40).seq)
+    assert reached == [0, 1, 2]
+    c.recv(["MISSION_CURRENT"], cond=lambda x: x.mission_state == m.MISSION_STATE_COMPLETE)
+    c.wait_text("disarmed after landing", timeout=40)
+    pos = c.recv(["LOCAL_POSITION_NED"])
+    assert math.hypot(pos.x - 4.0, pos.y - 3.0) < 0.5 and abs(pos.z) < 0.05
