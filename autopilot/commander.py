@@ -21,6 +21,7 @@ from dataclasses import dataclass
 
 from autopilot.control.guidance import INTERNAL_SEQ, LAND, RTL, WaypointGuidance
 from autopilot.control.linalg3 import ZERO3, Vec3
+from autopilot.control.rotations import Quat
 from autopilot.modes import LandedState, Mode
 
 
@@ -35,6 +36,19 @@ class CommanderParams:
     landed_time: float = 0.5  # s both must hold before "landed"
     reached_altitude: float = 0.2  # m: take-off and RTL climb are done within this
     reached_radius: float = 0.5  # m: RTL is over home within this
+    offboard_loss_timeout: float = 1.0  # s wall without offboard setpoints before falling back to HOLD
+
+
+@dataclass(frozen=True)
+class OffboardTarget:
+    """The newest valid offboard setpoint (already checked and normalised by the MAVLink side)."""
+
+    attitude: Quat | None = None  # attitude target; None with ``rates``: follow the rates from where it is
+    rates: Vec3 = ZERO3  # body-rate feed-forward, rad/s
+    thrust: float | None = None  # normalised collective, 1.0 = 4 × rotor maximum
+    position: Vec3 | None = None  # SET_POSITION_TARGET_LOCAL_NED (NED, m)
+    velocity: Vec3 = ZERO3
+    yaw: float | None = None
 
 
 @dataclass(frozen=True)
@@ -43,6 +57,7 @@ class Setpoint:
     velocity: Vec3
     yaw: float
     idle: bool = False  # armed on the ground: minimum rotor speed, no control
+    offboard: OffboardTarget | None = None  # attitude offboard: bypasses the position loop
 
 
 class Commander:
@@ -55,6 +70,7 @@ class Commander:
         self.events: list[str] = []  # things a ground station should be told (STATUSTEXT), drained by the caller
         self.reached: list[int] = []  # mission items completed (MISSION_ITEM_REACHED), drained by the caller
         self.mission_started = False  # MISSION mode was entered since the mission was loaded
+        self.offboard: OffboardTarget | None = None  # set while a fresh setpoint stream exists
         self.mode_changed = False  # set on every switch; the controller restarts its reference model
         self._anchor: Vec3 = ZERO3  # position captured on entering HOLD / LAND / TAKEOFF
         self._yaw = 0.0
@@ -92,8 +108,8 @@ class Commander:
     def set_mode(self, mode: Mode, position: Vec3, yaw: float) -> tuple[bool, str]:
         if mode is Mode.MISSION and not self.guidance.waypoints:
             return False, "mission mode refused: no mission"
-        if mode is Mode.OFFBOARD:
-            return False, "offboard mode is not available yet"
+        if mode is Mode.OFFBOARD and self.offboard is None:
+            return False, "offboard refused: no setpoint stream"
         if mode is self.mode:
             return True, f"already in {mode.name}"
         if mode is Mode.MISSION:
@@ -151,6 +167,14 @@ class Commander:
             return Setpoint((self._anchor[0], self._anchor[1], position[2]), (0.0, 0.0, p.land_speed), self._yaw)
         if mode is Mode.RTL:
             return self._rtl(position)
+        if mode is Mode.OFFBOARD:
+            o = self.offboard
+            if o is None:  # the stream stopped between two checks: hold
+                return Setpoint(self._anchor, ZERO3, self._yaw)
+            if o.position is not None or (o.attitude is None and o.thrust is None and o.rates == ZERO3):
+                target = o.position if o.position is not None else position
+                return Setpoint(target, o.velocity, self._yaw if o.yaw is None else o.yaw)
+            return Setpoint(position, ZERO3, yaw, offboard=o)
         return Setpoint(self._anchor, ZERO3, self._yaw)  # pragma: no cover - every mode is handled above
 
     def _rtl(self, position: Vec3) -> Setpoint:

@@ -18,7 +18,7 @@ from autopilot.control import asmc, pd, reference
 from autopilot.control.allocation import allocate
 from autopilot.control.guidance import Waypoint, WaypointGuidance
 from autopilot.control.linalg3 import ZERO3, Vec3
-from autopilot.control.position import PositionParams, position_command, thrust_attitude
+from autopilot.control.position import PositionParams, ThrustAttitude, position_command, thrust_attitude
 from autopilot.control.rotations import (
     QUAT_IDENTITY,
     dcm_from_quat,
@@ -207,8 +207,19 @@ class FlightController:
             return ActuatorControls(t_us, motors, self.armed), ControllerState(t_us, tuple(values))
         self._idle = False
         af = cfg.airframe
-        r_bar = position_command(cfg.position, sp.position, st.position)
-        cmd = thrust_attitude(cfg.position, af.mass, af.gravity, r_bar, sp.velocity, st.position, st.velocity, sp.yaw)
+        rate_ff = ZERO3
+        if sp.offboard is not None:
+            # Offboard attitude: the target replaces the position loop's command as the reference model's input,
+            # its body rates become the model's rate feed-forward, and thrust maps linearly (1.0 = 4 × rotor max).
+            o = sp.offboard
+            thrust = (o.thrust if o.thrust is not None else af.hover_thrust / af.max_collective_thrust)
+            cmd = ThrustAttitude(thrust * af.max_collective_thrust,
+                                 dcm_from_quat(o.attitude if o.attitude is not None else self.ref.q), 0.0)  # fmt: skip
+            rate_ff = o.rates
+        else:
+            r_bar = position_command(cfg.position, sp.position, st.position)
+            cmd = thrust_attitude(cfg.position, af.mass, af.gravity, r_bar, sp.velocity, st.position, st.velocity,
+                                  sp.yaw)  # fmt: skip
 
         ref = self.ref
         D_bar = dcm_from_quat(ref.q)
@@ -229,7 +240,7 @@ class FlightController:
         alloc = allocate(af, cmd.thrust, torque)
         self.saturated = alloc.saturated
         q_cmd = quat_from_dcm(cmd.D_bar)
-        self.ref = reference.step(cfg.reference, ref, q_cmd, cfg.control_period)
+        self.ref = reference.step(cfg.reference, ref, q_cmd, cfg.control_period, rate_ff)
 
         flags = (
             FLAG_ARMED

@@ -131,9 +131,10 @@ def _hover_thrust() -> tuple[Callable, Callable]:
         return af.hover_thrust / af.max_collective_thrust
 
     def set_(fc, v):
-        fc.hover_thrust = float(v)
+        # Thrust maps linearly (conventions: 1.0 = 4 × rotor maximum); the hover value follows from the airframe.
+        raise ParamError("MPC_THR_HOVER is read-only: it follows the airframe (m g / 18.6 N)")
 
-    return (lambda fc: getattr(fc, "hover_thrust", get(fc))), set_
+    return get, set_
 
 
 def _ka_max() -> tuple[Callable, Callable]:
@@ -201,6 +202,10 @@ def _build() -> list[Param]:
         Param("MIS_TAKEOFF_ALT", REAL32, 0.5, 100.0, "take-off altitude above the take-off point, m", *_takeoff_alt()),
         Param("RTL_RETURN_ALT", REAL32, 1.0, 150.0, "RTL return altitude above home, m", *_commander("rtl_altitude")),
         Param("MPC_LAND_SPEED", REAL32, 0.1, 3.0, "landing descent speed, m/s", *_commander("land_speed")),
+        Param(
+            "COM_OF_LOSS_T", REAL32, 0.1, 60.0, "s (wall) without offboard setpoints before HOLD",
+            *_commander("offboard_loss_timeout"),
+        ),
         Param(
             "COM_DISARM_LAND", REAL32, 0.0, 20.0, "s on the ground before auto-disarm", *_commander("disarm_after_land")
         ),

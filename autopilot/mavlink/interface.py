@@ -16,6 +16,7 @@ from autopilot.geo import GeoPoint
 from autopilot.mavlink import commands
 from autopilot.mavlink.link import Endpoint, Link
 from autopilot.mavlink.mission_service import MissionService
+from autopilot.mavlink.offboard_service import OffboardService
 from autopilot.mavlink.params_service import ParamService
 from autopilot.mavlink.streams import STREAMS
 from autopilot.mavlink.telemetry import Telemetry
@@ -33,6 +34,8 @@ CAPABILITIES = (
     | m.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_BYTEWISE
     | m.MAV_PROTOCOL_CAPABILITY_MISSION_INT
     | m.MAV_PROTOCOL_CAPABILITY_MISSION_FLOAT
+    | m.MAV_PROTOCOL_CAPABILITY_SET_ATTITUDE_TARGET
+    | m.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_LOCAL_NED
 )
 MISSION_MESSAGES = ("MISSION_COUNT", "MISSION_ITEM_INT", "MISSION_ITEM", "MISSION_REQUEST_LIST", "MISSION_REQUEST_INT",
                     "MISSION_REQUEST", "MISSION_CLEAR_ALL", "MISSION_SET_CURRENT", "MISSION_ACK")  # fmt: skip
@@ -44,6 +47,7 @@ class MavlinkInterface:
         self.fc = fc
         self.params = ParamService(params if params is not None else ParamStore(fc))
         self.mission = MissionService()
+        self.offboard = OffboardService()
         self._now = 0.0
         self.sysid = vehicle_id
         self.links = [Link(e, vehicle_id) for e in endpoints]
@@ -74,6 +78,7 @@ class MavlinkInterface:
             self.statustext(event)
         self.fc.commander.events.clear()
         self.mission.poll(self, now)
+        self.offboard.poll(self, now)
         ms = self.mission
         self._telemetry = t = self.snapshot()._replace(
             mission_seq=ms.current_seq(self), mission_total=len(ms.items) if ms.items else 0xFFFF,
@@ -96,6 +101,8 @@ class MavlinkInterface:
             self.params.handle(self, link, msg)
         elif kind in MISSION_MESSAGES:
             self.mission.handle(self, link, msg, self._now)
+        elif kind in ("SET_ATTITUDE_TARGET", "SET_POSITION_TARGET_LOCAL_NED"):
+            self.offboard.handle(self, link, msg, self._now)
 
     # --- on request ----------------------------------------------------------------------------------------------
 

@@ -1,0 +1,118 @@
+"""Offboard microservice: SET_ATTITUDE_TARGET and SET_POSITION_TARGET_LOCAL_NED (PX4 semantics, compat §3).
+
+A valid setpoint becomes the commander's offboard target; the stream must already flow before OFFBOARD is
+accepted, and when it stops for COM_OF_LOSS_T (wall time, on arrival) the vehicle falls back to HOLD. Invalid
+setpoints (NaN in a used field, a zero or far-from-unit quaternion, thrust outside [0, 1], unsupported masks or
+frames) are refused with a STATUSTEXT and do not count as a live stream; a nearly-unit quaternion is normalised.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import TYPE_CHECKING
+
+from autopilot.commander import OffboardTarget
+from autopilot.modes import Mode
+
+from pymavlink.dialects.v20 import common as m  # isort: skip
+
+if TYPE_CHECKING:
+    from autopilot.mavlink.interface import MavlinkInterface
+    from autopilot.mavlink.link import Link
+
+IGNORE_ROLL_RATE, IGNORE_PITCH_RATE, IGNORE_YAW_RATE, IGNORE_THRUST, IGNORE_ATTITUDE = 1, 2, 4, 64, 128
+POS_IGNORE = 0b111  # x, y, z
+VEL_IGNORE = 0b111 << 3
+ACC_IGNORE = 0b111 << 6
+YAW_IGNORE = 1 << 10
+
+
+class RefusedError(ValueError):
+    pass
+
+
+def _finite(*xs: float) -> bool:
+    return all(math.isfinite(x) for x in xs)
+
+
+def attitude_target(msg) -> OffboardTarget:
+    mask = msg.type_mask
+    att = None
+    if not mask & IGNORE_ATTITUDE:
+        q = tuple(msg.q)
+        n = math.sqrt(sum(c * c for c in q)) if _finite(*q) else math.nan
+        if not 0.5 <= n <= 1.5:
+            raise RefusedError("attitude target: zero, non-unit or NaN quaternion")
+        att = tuple(c / n for c in q)
+    rates = [msg.body_roll_rate, msg.body_pitch_rate, msg.body_yaw_rate]
+    for i, bit in enumerate((IGNORE_ROLL_RATE, IGNORE_PITCH_RATE, IGNORE_YAW_RATE)):
+        if mask & bit:
+            rates[i] = 0.0
+        elif not math.isfinite(rates[i]) or abs(rates[i]) > 20.0:
+            raise RefusedError("attitude target: body rate NaN or beyond 20 rad/s")
+    thrust = None
+    if not mask & IGNORE_THRUST:
+        if not (math.isfinite(msg.thrust) and 0.0 <= msg.thrust <= 1.0):
+            raise RefusedError("attitude target: thrust must be in [0, 1]")
+        thrust = msg.thrust
+    if att is None and thrust is None and rates == [0.0, 0.0, 0.0] and mask & 7 == 7:
+        raise RefusedError("attitude target: every field ignored")
+    return OffboardTarget(attitude=att, rates=(rates[0], rates[1], rates[2]), thrust=thrust)
+
+
+def position_target(msg) -> OffboardTarget:
+    if msg.coordinate_frame != m.MAV_FRAME_LOCAL_NED:
+        raise RefusedError(f"position target: frame {msg.coordinate_frame} unsupported (LOCAL_NED only)")
+    mask = msg.type_mask
+    if mask & ACC_IGNORE != ACC_IGNORE:
+        raise RefusedError("position target: acceleration setpoints unsupported")
+    pos = None
+    if mask & POS_IGNORE == 0:
+        if not _finite(msg.x, msg.y, msg.z):
+            raise RefusedError("position target: NaN position")
+        pos = (msg.x, msg.y, msg.z)
+    elif mask & POS_IGNORE != POS_IGNORE:
+        raise RefusedError("position target: give all of x, y, z or none")
+    vel = (0.0, 0.0, 0.0)
+    if mask & VEL_IGNORE == 0:
+        if not _finite(msg.vx, msg.vy, msg.vz):
+            raise RefusedError("position target: NaN velocity")
+        vel = (msg.vx, msg.vy, msg.vz)
+    elif mask & VEL_IGNORE != VEL_IGNORE:
+        raise RefusedError("position target: give all of vx, vy, vz or none")
+    if pos is None and mask & VEL_IGNORE:
+        raise RefusedError("position target: neither position nor velocity")
+    yaw = None
+    if not mask & YAW_IGNORE:
+        if not math.isfinite(msg.yaw):
+            raise RefusedError("position target: NaN yaw")
+        yaw = msg.yaw
+    return OffboardTarget(position=pos, velocity=vel, yaw=yaw)
+
+
+class OffboardService:
+    def __init__(self) -> None:
+        self.last_wall: float | None = None
+        self.refused = 0
+
+    def handle(self, ifc: MavlinkInterface, link: Link, msg, now: float) -> None:
+        if msg.target_system not in (0, ifc.sysid) or msg.target_component not in (0, 1):
+            return
+        try:
+            target = attitude_target(msg) if msg.get_type() == "SET_ATTITUDE_TARGET" else position_target(msg)
+        except RefusedError as exc:
+            self.refused += 1
+            if self.refused == 1 or self.refused % 50 == 0:  # say why, without flooding at 20 Hz
+                ifc.statustext(str(exc)[:50], m.MAV_SEVERITY_WARNING)
+            return
+        ifc.fc.commander.offboard = target
+        self.last_wall = now
+
+    def poll(self, ifc: MavlinkInterface, now: float) -> None:
+        timeout = ifc.fc.commander.p.offboard_loss_timeout
+        if self.last_wall is not None and now - self.last_wall > timeout:
+            self.last_wall = None
+            ifc.fc.commander.offboard = None
+            if ifc.fc.mode is Mode.OFFBOARD:
+                ifc.fc.set_mode(Mode.HOLD)
+                ifc.statustext(f"offboard setpoints lost for {timeout:g} s: hold", m.MAV_SEVERITY_WARNING)
