@@ -1,0 +1,67 @@
+"""MAVSDK-Python 4.1.0 (its bundled C++ core) flying the vehicle end to end, unmodified."""
+
+import asyncio
+import math
+
+import pytest
+
+mavsdk = pytest.importorskip("mavsdk")
+from mavsdk.asyncio import ComponentType, Configuration, Mavsdk  # noqa: E402
+from mavsdk.asyncio.plugins.action.action import ActionAsync  # noqa: E402
+from mavsdk.asyncio.plugins.mission.mission import MissionAsync  # noqa: E402
+from mavsdk.asyncio.plugins.telemetry.telemetry import TelemetryAsync  # noqa: E402
+from mavsdk.plugins.mission import MissionItem, MissionPlan  # noqa: E402
+
+from tests.procs import autopilot_args, free_port, sim_args  # noqa: E402
+from tests.test_mavlink_vehicle import _udp_port  # noqa: E402
+
+HOME = (47.397742, 8.545594)
+
+
+def _ll(n, e):
+    return HOME[0] + n / 111194.9, HOME[1] + e / (111194.9 * math.cos(math.radians(HOME[0])))
+
+
+async def _first(gen, pred, timeout):
+    async def run():
+        async for v in gen:
+            if pred(v):
+                return v
+    return await asyncio.wait_for(run(), timeout)
+
+
+def _item(n, e, alt):
+    lat, lon = _ll(n, e)
+    return MissionItem(latitude_deg=lat, longitude_deg=lon, relative_altitude_m=alt, speed_m_s=3.0,
+                       is_fly_through=True, acceptance_radius_m=0.5)  # fmt: skip
+
+
+async def _fly(port):
+    async with Mavsdk(Configuration.create_with_component_type(ComponentType.GROUND_STATION)) as sdk:
+        await sdk.add_any_connection(f"udpin://127.0.0.1:{port}")
+        system = await sdk.first_autopilot(timeout_s=30.0)
+        assert system is not None
+        telemetry, action, mission = TelemetryAsync(system), ActionAsync(system), MissionAsync(system)
+        await _first(telemetry.subscribe_health(), lambda h: h.is_global_position_ok and h.is_home_position_ok
+                     and h.is_armable, 30)  # fmt: skip
+        plan = MissionPlan([_item(0, 0, 2.0), _item(4, 0, 2.0), _item(4, 4, 2.5)])
+        await mission.upload_mission(plan)
+        down = await mission.download_mission()
+        assert len(down.mission_items) == 3
+        for a, b in zip(plan.mission_items, down.mission_items):
+            assert abs(a.latitude_deg - b.latitude_deg) < 1e-7 and abs(a.longitude_deg - b.longitude_deg) < 1e-7
+            assert abs(a.relative_altitude_m - b.relative_altitude_m) < 1e-3
+        await action.arm()
+        await mission.start_mission()
+        await _first(mission.subscribe_mission_progress(), lambda p: p.current == p.total and p.total == 3, 60)
+        assert await mission.is_mission_finished()
+        await action.land()
+        await _first(telemetry.subscribe_in_air(), lambda air: not air, 40)
+        await _first(telemetry.subscribe_armed(), lambda armed: not armed, 20)  # auto-disarm after landing
+
+
+def test_mavsdk_mission_plugin_flight(procs):
+    zp, up = free_port(), _udp_port()
+    procs.start("sim", sim_args(zp, "--speed", "3", "--duration", "300", "--no-figure"))
+    procs.start("autopilot", autopilot_args(zp, "--mavlink", f"api=udpout:127.0.0.1:{up}"))
+    asyncio.run(asyncio.wait_for(_fly(up), 150))
