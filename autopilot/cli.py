@@ -36,6 +36,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--controller", choices=CONTROLLERS, help="attitude controller (default: the scenario's)")
     p.add_argument("--feedback", choices=FEEDBACK, help="state feedback source (default truth)")
     p.add_argument("--realtime", action="store_true", help="run the control loop on the wall clock (not lockstep)")
+    p.add_argument("--gcs-loss-failsafe", action="store_true",
+                   help="with --auto-start, keep the GCS-loss failsafe on (off in headless runs)")  # fmt: skip
     p.add_argument("--exit-on-sim-loss", action="store_true",
                    help="exit (status 3) when the simulator disappears")  # fmt: skip
     p.add_argument("--mavlink", action="append", default=[], metavar="[gcs=|api=]URL",
@@ -67,6 +69,9 @@ def main(argv: list[str] | None = None) -> int:
     except (config.ConfigError, ValueError, KeyError, TypeError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_USAGE
+    if args.auto_start and not args.gcs_loss_failsafe:
+        # conventions: in a headless auto-start run GCS-loss supervision is off unless asked for
+        fc_config = replace(fc_config, commander=replace(fc_config.commander, gcs_loss_action=0))
     fc = FlightController(fc_config, [enu_to_ned_waypoint(*r) for r in rows], auto_start=args.auto_start)
     settings = transport.settings_from_args(args, default_connect=(transport.default_endpoint(args.vehicle_id),))
     opts = NodeOptions(vehicle_id=args.vehicle_id, realtime=args.realtime, exit_on_sim_loss=args.exit_on_sim_loss,

@@ -37,6 +37,8 @@ class CommanderParams:
     reached_altitude: float = 0.2  # m: take-off and RTL climb are done within this
     reached_radius: float = 0.5  # m: RTL is over home within this
     offboard_loss_timeout: float = 1.0  # s wall without offboard setpoints before falling back to HOLD
+    gcs_loss_timeout: float = 10.0  # s wall without a ground-station heartbeat (PX4 COM_DL_LOSS_T)
+    gcs_loss_action: int = 2  # 0 off, 1 hold, 2 RTL, 3 land (PX4 NAV_DLL_ACT numbering)
 
 
 @dataclass(frozen=True)
@@ -151,6 +153,8 @@ class Commander:
                 seq = g.waypoints[done].seq
                 if seq != INTERNAL_SEQ:
                     self.reached.append(seq if seq >= 0 else done)
+                if g.finished:
+                    self.events.append("mission finished, holding")
             wp = g.target
             if wp is None:
                 return Setpoint(self._anchor, ZERO3, self._yaw)

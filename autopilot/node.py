@@ -108,6 +108,9 @@ class AutopilotNode:
                 self.sim_alive = False
                 self.fc.enter_failsafe("simulator link lost")
                 self._event("simulator_lost", sim_time_s=self._sim_time(), action="failsafe: motors stopped")
+                if self.mav is not None:
+                    self.mav.statustext("simulator link lost: failsafe, motors stopped", 2)  # MAV_SEVERITY_CRITICAL
+                    self._poll_mavlink(force=True)
 
     def _sim_time(self) -> float | None:
         return self._last_time_usec / 1e6 if self._last_time_usec is not None else None

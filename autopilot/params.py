@@ -94,6 +94,17 @@ def _commander(field: str) -> tuple[Callable, Callable]:
     return get, set_
 
 
+def _commander_int(field: str) -> tuple[Callable, Callable]:
+    def get(fc):
+        return float(getattr(fc.commander.p, field))
+
+    def set_(fc, v):
+        fc.commander.p = replace(fc.commander.p, **{field: int(v)})
+        _cfg(fc, commander=fc.commander.p)
+
+    return get, set_
+
+
 def _controller() -> tuple[Callable, Callable]:
     names = ("asmc", "pd")
     return (lambda fc: float(names.index(fc.config.controller)), lambda fc, v: _cfg(fc, controller=names[int(v)]))
@@ -203,7 +214,27 @@ def _build() -> list[Param]:
         Param("RTL_RETURN_ALT", REAL32, 1.0, 150.0, "RTL return altitude above home, m", *_commander("rtl_altitude")),
         Param("MPC_LAND_SPEED", REAL32, 0.1, 3.0, "landing descent speed, m/s", *_commander("land_speed")),
         Param(
-            "COM_OF_LOSS_T", REAL32, 0.1, 60.0, "s (wall) without offboard setpoints before HOLD",
+            "COM_DL_LOSS_T",
+            REAL32,
+            1.0,
+            300.0,
+            "s (wall) without a GCS heartbeat before the failsafe",
+            *_commander("gcs_loss_timeout"),
+        ),
+        Param(
+            "NAV_DLL_ACT",
+            INT32,
+            0,
+            3,
+            "GCS loss action: 0 off, 1 hold, 2 RTL, 3 land",
+            *_commander_int("gcs_loss_action"),
+        ),
+        Param(
+            "COM_OF_LOSS_T",
+            REAL32,
+            0.1,
+            60.0,
+            "s (wall) without offboard setpoints before HOLD",
             *_commander("offboard_loss_timeout"),
         ),
         Param(

@@ -20,6 +20,7 @@ from autopilot.mavlink.offboard_service import OffboardService
 from autopilot.mavlink.params_service import ParamService
 from autopilot.mavlink.streams import STREAMS
 from autopilot.mavlink.telemetry import Telemetry
+from autopilot.modes import LandedState, Mode
 from autopilot.params import ParamStore
 
 from pymavlink.dialects.v20 import common as m  # isort: skip
@@ -48,6 +49,8 @@ class MavlinkInterface:
         self.params = ParamService(params if params is not None else ParamStore(fc))
         self.mission = MissionService()
         self.offboard = OffboardService()
+        self.gcs_seen: float | None = None  # wall time of the last ground-station heartbeat
+        self.gcs_lost = False
         self._now = 0.0
         self.sysid = vehicle_id
         self.links = [Link(e, vehicle_id) for e in endpoints]
@@ -79,6 +82,7 @@ class MavlinkInterface:
         self.fc.commander.events.clear()
         self.mission.poll(self, now)
         self.offboard.poll(self, now)
+        self._supervise_gcs(now)
         ms = self.mission
         self._telemetry = t = self.snapshot()._replace(
             mission_seq=ms.current_seq(self), mission_total=len(ms.items) if ms.items else 0xFFFF,
@@ -91,8 +95,30 @@ class MavlinkInterface:
                 stream.send(link.mav, t)
             self.params.poll(link)
 
+    def _supervise_gcs(self, now: float) -> None:
+        """GCS link loss (wall time, counted from the first ground-station heartbeat) → the configured action."""
+        p = self.fc.commander.p
+        if self.gcs_seen is None or p.gcs_loss_action == 0 or self.gcs_lost:
+            return
+        if now - self.gcs_seen > p.gcs_loss_timeout:
+            self.gcs_lost = True
+            action = {1: Mode.HOLD, 2: Mode.RTL, 3: Mode.LAND}.get(p.gcs_loss_action, Mode.RTL)
+            if self.fc.armed and self.fc.commander.landed != LandedState.ON_GROUND:
+                self.fc.set_mode(action)
+                self.statustext(f"ground station lost for {p.gcs_loss_timeout:g} s: {action.name}",
+                                m.MAV_SEVERITY_CRITICAL)  # fmt: skip
+            else:
+                self.statustext("ground station lost", m.MAV_SEVERITY_WARNING)
+
     def _dispatch(self, link: Link, msg) -> None:
         kind = msg.get_type()
+        if kind == "HEARTBEAT":
+            if msg.type == m.MAV_TYPE_GCS:
+                self.gcs_seen = self._now
+                if self.gcs_lost:
+                    self.gcs_lost = False
+                    self.statustext("ground station link regained")
+            return
         if kind in ("COMMAND_LONG", "COMMAND_INT"):
             if msg.target_system not in (0, self.sysid) or msg.target_component not in (0, 1):
                 return

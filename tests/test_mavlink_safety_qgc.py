@@ -1,0 +1,70 @@
+"""Ground-station link loss, and QGroundControl's connect sequence replayed with pymavlink.
+
+QGC itself cannot run here (no display); the replay covers what QGC asks at connect (AUTOPILOT_VERSION,
+parameters via compid 0, mission download, standard modes). The manual check is in the README.
+"""
+
+import time
+
+from tests.test_mavlink_mission import MISSION, download, upload
+from tests.test_mavlink_params import _set, _start
+from tests.test_mavlink_vehicle import NAN, m
+
+RTL = (4 << 16) | (5 << 24)
+
+
+def _gcs_heartbeat(c):
+    c.conn.mav.heartbeat_send(m.MAV_TYPE_GCS, m.MAV_AUTOPILOT_INVALID, 0, 0, m.MAV_STATE_ACTIVE)
+
+
+def test_gcs_link_loss_triggers_rtl(procs):
+    c = _start(procs)
+    try:
+        _gcs_heartbeat(c)
+        assert _set(c, "COM_DL_LOSS_T", 2.0)[0] == 2.0
+        assert c.command(m.MAV_CMD_COMPONENT_ARM_DISARM, 1) == m.MAV_RESULT_ACCEPTED
+        assert c.command(m.MAV_CMD_NAV_TAKEOFF, NAN, NAN, NAN, NAN, NAN, NAN, NAN) == m.MAV_RESULT_ACCEPTED
+        deadline = time.monotonic() + 30
+        while not any("takeoff complete" in t for t in c.texts):  # keep the link alive while climbing
+            assert time.monotonic() < deadline
+            _gcs_heartbeat(c)
+            t_beat = time.monotonic() + 0.5
+            while time.monotonic() < t_beat:
+                msg = c.conn.recv_match(blocking=True, timeout=0.1)
+                if msg is not None and msg.get_type() == "STATUSTEXT":
+                    c.texts.append(msg.text)
+        t_stop = time.monotonic()  # now the ground station goes silent
+        c.recv(["HEARTBEAT"], timeout=10, cond=lambda h: h.custom_mode == RTL)
+        assert time.monotonic() - t_stop > 1.5  # not before COM_DL_LOSS_T
+        c.wait_text("ground station lost")
+        _gcs_heartbeat(c)
+        c.wait_text("regained")
+    finally:
+        c.close()
+
+
+def test_qgc_connect_sequence(procs):
+    c = _start(procs)
+    try:
+        # 1. QGC asks for AUTOPILOT_VERSION (REQUEST_MESSAGE, with the older 520 as fallback)
+        assert c.command(m.MAV_CMD_REQUEST_MESSAGE, m.MAVLINK_MSG_ID_AUTOPILOT_VERSION) == m.MAV_RESULT_ACCEPTED
+        v = c.recv(["AUTOPILOT_VERSION"])
+        assert v.capabilities & m.MAV_PROTOCOL_CAPABILITY_MISSION_INT
+        assert v.capabilities & m.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_BYTEWISE
+        # 2. standard modes: not advertised (no AVAILABLE_MODES); QGC then uses PX4's custom modes
+        assert c.command(m.MAV_CMD_REQUEST_MESSAGE, 435) == m.MAV_RESULT_DENIED
+        # 3. all parameters, addressed to compid 0
+        c.conn.mav.param_request_list_send(1, 0)
+        first = c.recv(["PARAM_VALUE"])
+        got = {first.param_index}
+        while len(got) < first.param_count:
+            got.add(c.recv(["PARAM_VALUE"], timeout=5).param_index)
+        # 4. mission download (empty, then after an upload)
+        assert download(c) == []
+        assert upload(c, MISSION)[0] == m.MAV_MISSION_ACCEPTED
+        assert len(download(c)) == len(MISSION)
+        # 5. home position via the command QGC and MAVProxy use (target component 0)
+        assert c.command(m.MAV_CMD_GET_HOME_POSITION, target_component=0) == m.MAV_RESULT_ACCEPTED
+        c.recv(["HOME_POSITION"])
+    finally:
+        c.close()

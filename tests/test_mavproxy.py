@@ -1,0 +1,96 @@
+"""The real MAVProxy 1.8.75, driven on stdin: parameter download, `wp load` of a QGC WPL 110 file, PX4 mode
+change with `long DO_SET_MODE 1 4 4`, arm, fly the mission, land."""
+
+import math
+import shutil
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import pytest
+
+from tests.procs import autopilot_args, free_port, sim_args
+from tests.test_mavlink_vehicle import _udp_port
+
+MAVPROXY = shutil.which("mavproxy.py") or str(Path(sys.executable).with_name("mavproxy.py"))
+HOME = (47.397742, 8.545594, 488.0)
+
+
+def _ll(n, e):
+    return HOME[0] + n / 111194.9, HOME[1] + e / (111194.9 * math.cos(math.radians(HOME[0])))
+
+
+def _wpl(path: Path) -> None:
+    # Row 0 is the ArduPilot-style home row (MAVProxy uploads it too; a PX4-style vehicle flies it as a waypoint,
+    # so it is written at home's position and AMSL altitude + 2 m).
+    rows = [(0, 1, 0, 16, HOME[0], HOME[1], HOME[2] + 2.0)]
+    for i, (n, e, alt) in enumerate(((4.0, 0.0, 2.0), (4.0, 4.0, 2.5)), 1):
+        lat, lon = _ll(n, e)
+        rows.append((i, 0, 3, 16, lat, lon, alt))
+    lines = ["QGC WPL 110"]
+    for seq, cur, frame, cmd, lat, lon, alt in rows:
+        lines.append(f"{seq}\t{cur}\t{frame}\t{cmd}\t0\t0.5\t0\t0\t{lat:.8f}\t{lon:.8f}\t{alt:.3f}\t1")
+    path.write_text("\n".join(lines) + "\n")
+
+
+class MavProxy:
+    def __init__(self, port: int, workdir: Path) -> None:
+        self.lines: list[str] = []
+        self.p = subprocess.Popen([MAVPROXY, "--master", f"udpin:127.0.0.1:{port}", "--nowait", "--state-basedir",
+                                   str(workdir)], stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                                  stderr=subprocess.STDOUT, text=True, cwd=workdir)  # fmt: skip
+        threading.Thread(target=self._read, daemon=True).start()
+
+    def _read(self) -> None:
+        for line in self.p.stdout:
+            self.lines.append(line.rstrip())
+
+    def send(self, cmd: str) -> None:
+        self.p.stdin.write(cmd + "\n")
+        self.p.stdin.flush()
+
+    def wait_for(self, text: str, timeout: float) -> str:
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            for line in self.lines:
+                if text in line:
+                    return line
+            time.sleep(0.1)
+        raise AssertionError(f"MAVProxy never printed {text!r}; last lines:\n" + "\n".join(self.lines[-30:]))
+
+    def close(self) -> None:
+        if self.p.poll() is None:
+            self.p.terminate()
+            try:
+                self.p.wait(5)
+            except subprocess.TimeoutExpired:
+                self.p.kill()
+                self.p.wait()
+
+
+@pytest.mark.skipif(not Path(MAVPROXY).exists(), reason="MAVProxy is not installed (test extra)")
+def test_mavproxy_params_wp_load_mission_and_land(procs, tmp_path):
+    zp, up = free_port(), _udp_port()
+    procs.start("sim", sim_args(zp, "--speed", "3", "--duration", "900", "--no-figure"))
+    procs.start("autopilot", autopilot_args(zp, "--mavlink", f"udpout:127.0.0.1:{up}"))
+    _wpl(tmp_path / "mission.txt")
+    mp = MavProxy(up, tmp_path)
+    try:
+        mp.wait_for("online system 1", 30)
+        mp.wait_for("Received 3", 40)  # the parameter download (after MAVProxy's FTP attempt times out)
+        mp.send("param show ASMC_K0_R")
+        assert "0.1" in mp.wait_for("ASMC_K0_R", 10)
+        mp.send(f"wp load {tmp_path / 'mission.txt'}")
+        mp.wait_for("mission of 3 items accepted", 20)
+        mp.send("arm throttle")
+        mp.wait_for("armed", 10)
+        mp.send("long DO_SET_MODE 1 4 4")
+        mp.wait_for("MISSION", 10)
+        mp.wait_for("waypoint 2", 60)  # MISSION_CURRENT as MAVProxy shows it
+        mp.wait_for("mission finished", 60)
+        mp.send("long DO_SET_MODE 1 4 6")
+        mp.wait_for("disarmed after landing", 60)
+    finally:
+        mp.close()
