@@ -122,6 +122,18 @@ class Commander:
         self._rtl_phase = 0
         return True, f"mode {mode.name}"
 
+    def reposition(self, target: Vec3, yaw: float) -> tuple[bool, str]:
+        """Fly to ``target`` and hold there (DO_REPOSITION); armed and airborne only."""
+        if not self.armed or not self._airborne:
+            return False, "reposition refused: not flying"
+        if self.mode is not Mode.HOLD:
+            self.mode = Mode.HOLD
+            self.mode_changed = True
+        self._anchor = target
+        if not math.isnan(yaw):
+            self._yaw = yaw
+        return True, "repositioning"
+
     def _capture(self, position: Vec3, yaw: float) -> None:
         self._anchor = position
         self._yaw = yaw

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import NamedTuple
 
 from autopilot.airframe import Airframe
@@ -134,6 +134,10 @@ class FlightController:
             return False, "no state estimate yet"
         ok, why = self.commander.set_mode(mode, self.state.position, yaw_from_quat(self.state.q))
         return ok, why
+
+    def set_cruise_speed(self, speed: float) -> None:
+        """Horizontal speed limit of the position loop (MPC_XY_CRUISE, DO_CHANGE_SPEED), m/s."""
+        self.config = replace(self.config, position=replace(self.config.position, max_horizontal_speed=speed))
 
     def position(self) -> Vec3:
         return self.state.position if self.state is not None else ZERO3

@@ -148,6 +148,16 @@ def _hover_thrust() -> tuple[Callable, Callable]:
     return get, set_
 
 
+def _cruise() -> tuple[Callable, Callable]:
+    def get(fc):
+        return min(fc.config.position.max_horizontal_speed, 1e6)
+
+    def set_(fc, v):
+        fc.set_cruise_speed(math.inf if v >= 1e6 else float(v))
+
+    return get, set_
+
+
 def _ka_max() -> tuple[Callable, Callable]:
     def get(fc):
         return min(fc.config.asmc.ka_max, 1e6)
@@ -210,6 +220,14 @@ def _build() -> list[Param]:
         out.append(Param(f"{name}_Z", REAL32, 0.0, 50.0, f"{doc}, vertical", *_axis("position", field, 2)))
     out += [
         Param("MPC_THR_HOVER", REAL32, 0.1, 0.9, "normalised hover thrust (offboard thrust mapping)", *_hover_thrust()),
+        Param(
+            "MPC_XY_CRUISE",
+            REAL32,
+            0.1,
+            1e6,
+            "horizontal speed limit, m/s (1e6 = none)",
+            *_cruise(),
+        ),
         Param("MIS_TAKEOFF_ALT", REAL32, 0.5, 100.0, "take-off altitude above the take-off point, m", *_takeoff_alt()),
         Param("RTL_RETURN_ALT", REAL32, 1.0, 150.0, "RTL return altitude above home, m", *_commander("rtl_altitude")),
         Param("MPC_LAND_SPEED", REAL32, 0.1, 3.0, "landing descent speed, m/s", *_commander("land_speed")),

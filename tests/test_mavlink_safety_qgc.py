@@ -68,3 +68,31 @@ def test_qgc_connect_sequence(procs):
         c.recv(["HOME_POSITION"])
     finally:
         c.close()
+
+
+def test_change_speed_and_reposition(procs):
+    import math
+
+    c = _start(procs)
+    try:
+        assert c.command(m.MAV_CMD_COMPONENT_ARM_DISARM, 1) == m.MAV_RESULT_ACCEPTED
+        assert c.command(m.MAV_CMD_NAV_TAKEOFF, NAN, NAN, NAN, NAN, NAN, NAN, NAN) == m.MAV_RESULT_ACCEPTED
+        c.wait_text("takeoff complete")
+        assert c.command(m.MAV_CMD_DO_CHANGE_SPEED, 1, 1.0, -1, 0) == m.MAV_RESULT_ACCEPTED
+        lat = round((47.397742 + 6.0 / 111194.9) * 1e7)
+        lon = round(8.545594 * 1e7)
+        c.conn.mav.command_int_send(1, 1, m.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, m.MAV_CMD_DO_REPOSITION, 0, 0,
+                                    NAN, 1, 0, NAN, lat, lon, 3.0)  # fmt: skip
+        assert c.recv(["COMMAND_ACK"], cond=lambda a: a.command == m.MAV_CMD_DO_REPOSITION).result == 0
+        fastest = 0.0
+        while True:
+            p = c.recv(["LOCAL_POSITION_NED"], timeout=60)
+            fastest = max(fastest, math.hypot(p.vx, p.vy))
+            if math.dist((p.x, p.y, p.z), (6.0, 0.0, -3.0)) < 0.3:
+                break
+        assert 0.5 < fastest < 1.3  # the 1 m/s cruise limit held (K3/K4 steady state, small overshoot)
+        c.conn.mav.param_request_read_send(1, 1, b"MPC_XY_CRUISE", -1)
+        v = c.recv(["PARAM_VALUE"], cond=lambda x: x.param_id.startswith("MPC_XY"))
+        assert abs(v.param_value - 1.0) < 1e-6
+    finally:
+        c.close()

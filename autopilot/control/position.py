@@ -24,6 +24,8 @@ class PositionParams:
     horizontal_force_max: float = 5.66  # N per axis (m g tan 30°)
     vertical_force_min: float = 0.98  # N upward (0.1 m g)
     vertical_force_max: float = 19.62  # N upward (2 m g)
+    max_horizontal_speed: float = math.inf  # m/s; beyond IMAV-M: caps the horizontal position error so the
+    # steady-state speed K3/K4 |e| stays below it (PX4 MPC_XY_CRUISE, DO_CHANGE_SPEED)
 
 
 class ThrustAttitude(NamedTuple):
@@ -54,8 +56,14 @@ def thrust_attitude(
     accel_ff: Vec3 = (0.0, 0.0, 0.0),
 ) -> ThrustAttitude:
     k3, k4, h = p.K3, p.K4, p.horizontal_force_max
-    fx = clip(mass * (k3[0] * (r_bar[0] - position[0]) + k4[0] * (v_bar[0] - velocity[0]) + accel_ff[0]), -h, h)
-    fy = clip(mass * (k3[1] * (r_bar[1] - position[1]) + k4[1] * (v_bar[1] - velocity[1]) + accel_ff[1]), -h, h)
+    ex, ey = r_bar[0] - position[0], r_bar[1] - position[1]
+    if p.max_horizontal_speed < math.inf and k3[0] > 0:
+        limit = p.max_horizontal_speed * k4[0] / k3[0]
+        dist = math.hypot(ex, ey)
+        if dist > limit:
+            ex, ey = ex * limit / dist, ey * limit / dist
+    fx = clip(mass * (k3[0] * ex + k4[0] * (v_bar[0] - velocity[0]) + accel_ff[0]), -h, h)
+    fy = clip(mass * (k3[1] * ey + k4[1] * (v_bar[1] - velocity[1]) + accel_ff[1]), -h, h)
     fz = mass * (k3[2] * (r_bar[2] - position[2]) + k4[2] * (v_bar[2] - velocity[2]) + accel_ff[2] - gravity)
     fz = clip(fz, -p.vertical_force_max, -p.vertical_force_min)  # upward force between the two limits
     thrust = math.sqrt(fx * fx + fy * fy + fz * fz)

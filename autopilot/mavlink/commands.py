@@ -11,6 +11,7 @@ import math
 from collections.abc import Callable
 from typing import TYPE_CHECKING, NamedTuple
 
+from autopilot.geo import GeoPoint, geodetic_to_ned
 from autopilot.mavlink.streams import STREAMS
 from autopilot.modes import Mode
 
@@ -27,6 +28,7 @@ class Command(NamedTuple):
     command: int
     params: tuple[float, float, float, float, float, float, float]  # x, y as plain numbers (COMMAND_INT: degE7)
     is_int: bool
+    frame: int = 0  # COMMAND_INT's frame
 
 
 class Result(NamedTuple):
@@ -98,6 +100,36 @@ def set_mission_current(ifc: MavlinkInterface, link: Link, c: Command) -> Result
     return Result(m.MAV_RESULT_ACCEPTED) if ok else Result(m.MAV_RESULT_DENIED)
 
 
+def reposition(ifc: MavlinkInterface, link: Link, c: Command) -> Result:
+    """DO_REPOSITION: COMMAND_INT (x/y degE7; frame GLOBAL = AMSL, GLOBAL_RELATIVE_ALT = above home) or
+    COMMAND_LONG (param5/6 degrees, param7 AMSL)."""
+    p = c.params
+    lat, lon = (p[4] * 1e-7, p[5] * 1e-7) if c.is_int else (p[4], p[5])
+    if not (math.isfinite(lat) and math.isfinite(lon) and -90 <= lat <= 90 and -180 <= lon <= 180):
+        return Result(m.MAV_RESULT_DENIED, "reposition: invalid latitude/longitude")
+    home = ifc.home
+    n, e, _ = geodetic_to_ned(home, GeoPoint(lat, lon, home.alt))
+    pos = ifc.fc.position()
+    if math.isfinite(p[6]):
+        down = -p[6] if c.frame in (m.MAV_FRAME_GLOBAL_RELATIVE_ALT, m.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT) \
+            else home.alt - p[6]
+    else:
+        down = pos[2]
+    if math.isfinite(p[0]) and p[0] > 0:
+        ifc.fc.set_cruise_speed(p[0])
+    yaw = math.radians(p[3]) if math.isfinite(p[3]) else math.nan
+    return _ok(ifc.fc.commander.reposition((n, e, down), yaw))
+
+
+def change_speed(ifc: MavlinkInterface, link: Link, c: Command) -> Result:
+    speed = c.params[1]
+    if not math.isfinite(speed) or speed < -2:
+        return Result(m.MAV_RESULT_DENIED, "change speed: invalid speed")
+    if speed > 0:  # -1 / -2: no change or default, as PX4
+        ifc.fc.set_cruise_speed(speed)
+    return Result(m.MAV_RESULT_ACCEPTED)
+
+
 def get_home(ifc: MavlinkInterface, link: Link, c: Command) -> Result:
     ifc.send_stream(link, m.MAVLINK_MSG_ID_HOME_POSITION)
     return Result(m.MAV_RESULT_ACCEPTED)
@@ -136,6 +168,8 @@ HANDLERS: dict[int, Handler] = {
     m.MAV_CMD_MISSION_START: mission_start,
     m.MAV_CMD_DO_SET_MODE: set_mode,
     m.MAV_CMD_GET_HOME_POSITION: get_home,
+    m.MAV_CMD_DO_REPOSITION: reposition,
+    m.MAV_CMD_DO_CHANGE_SPEED: change_speed,
     m.MAV_CMD_DO_SET_MISSION_CURRENT: set_mission_current,
     m.MAV_CMD_SET_MESSAGE_INTERVAL: set_message_interval,
     m.MAV_CMD_REQUEST_MESSAGE: request_message,
@@ -146,7 +180,7 @@ HANDLERS: dict[int, Handler] = {
 def from_message(msg) -> Command:
     if msg.get_type() == "COMMAND_INT":
         p = (msg.param1, msg.param2, msg.param3, msg.param4, float(msg.x), float(msg.y), msg.z)
-        return Command(msg.command, p, True)
+        return Command(msg.command, p, True, msg.frame)
     p = (msg.param1, msg.param2, msg.param3, msg.param4, msg.param5, msg.param6, msg.param7)
     return Command(msg.command, p, False)
 
