@@ -11,10 +11,13 @@ enters its failsafe and says so on the status key and in the log.
 
 from __future__ import annotations
 
+import contextlib
 import json
 import logging
 import math
+import os
 import queue
+import select
 import time
 from dataclasses import dataclass
 from datetime import UTC, datetime
@@ -177,6 +180,19 @@ class AutopilotNode:
     # --- main ------------------------------------------------------------------------------------------------
 
     def run(self, stop: StopFlag) -> int:
+        # A self-pipe lets one select() wait for simulator data and MAVLink traffic at once, so commands are
+        # answered as they arrive instead of at the next control step. It outlives the session, whose callback
+        # threads write to it.
+        self._wake = os.pipe()
+        for fd in self._wake:
+            os.set_blocking(fd, False)
+        try:
+            return self._run(stop)
+        finally:
+            for fd in self._wake:
+                os.close(fd)
+
+    def _run(self, stop: StopFlag) -> int:
         with self.settings.open() as session:
             lockstep = not self.opts.realtime
             self._status_pub = session.declare_publisher(keys.key(self.vid, keys.STATUS_AUTOPILOT))
@@ -203,7 +219,17 @@ class AutopilotNode:
 
     def _run_lockstep(self, session: zenoh.Session, stop: StopFlag) -> int:
         inbox: queue.SimpleQueue = queue.SimpleQueue()
-        session.declare_subscriber(keys.sensors_wildcard(self.vid), lambda s: inbox.put(s.payload.to_bytes()))
+        wake_r, wake_w = self._wake
+
+        def on_sensor(sample: zenoh.Sample) -> None:
+            inbox.put(sample.payload.to_bytes())
+            try:
+                os.write(wake_w, b"\0")
+            except BlockingIOError:
+                pass  # the pipe is full: the main loop is awake anyway
+
+        session.declare_subscriber(keys.sensors_wildcard(self.vid), on_sensor)
+        mav_fds = self.mav.fileno() if self.mav is not None else []
         gps: HilGps | None = None
         truth: Odometry | None = None
         while not stop:
@@ -213,8 +239,15 @@ class AutopilotNode:
             self._publish_status()
             self._poll_mavlink()
             try:
-                payload = inbox.get(timeout=0.05 if self.mav is None else self.opts.mavlink_poll)
+                payload = inbox.get_nowait()
             except queue.Empty:
+                timeout = 0.05 if self.mav is None else self.opts.mavlink_poll
+                ready, _, _ = select.select([wake_r, *mav_fds], [], [], timeout)
+                if wake_r in ready:
+                    with contextlib.suppress(BlockingIOError):
+                        os.read(wake_r, 65536)
+                if any(fd in ready for fd in mav_fds):
+                    self._poll_mavlink(force=True)
                 continue
             msg = self._decode(payload)
             if isinstance(msg, HilGps):
