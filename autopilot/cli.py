@@ -11,7 +11,7 @@ from pathlib import Path
 from autopilot import config
 from autopilot.control.guidance import enu_to_ned_waypoint
 from autopilot.flight_controller import CONTROLLERS, FEEDBACK, FlightController
-from autopilot.mavlink.link import Endpoint, default_endpoints
+from autopilot.mavlink.link import Endpoint, default_endpoints, parse_signing_key
 from autopilot.node import AutopilotNode, NodeOptions
 from autopilot.simlink import keys, transport
 from autopilot.simlink.runtime import StopFlag
@@ -44,6 +44,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="MAVLink endpoint (repeatable), e.g. api=udpout:127.0.0.1:14540; default: PX4 SITL's "
                    "udpout 14550 (gcs) and 14540 + id - 1 (api)")  # fmt: skip
     p.add_argument("--no-mavlink", action="store_true", help="no MAVLink interface at all")
+    p.add_argument("--signing-key", metavar="HEX",
+                   help="MAVLink 2 signing key (64 hex digits): sign everything, ignore unsigned commands")  # fmt: skip
     p.add_argument("--params", type=Path, metavar="FILE",
                    help="keep parameters in this JSON file across restarts (default: not kept)")  # fmt: skip
     p.add_argument("-v", "--verbose", action="count", default=0, help="more logging (-vv for debug)")
@@ -64,6 +66,7 @@ def main(argv: list[str] | None = None) -> int:
             fc_config = replace(fc_config, controller=args.controller)
         if args.feedback:
             fc_config = replace(fc_config, feedback=args.feedback)
+        signing_key = parse_signing_key(args.signing_key) if args.signing_key else None
         endpoints = () if args.no_mavlink else tuple(Endpoint.parse(e) for e in args.mavlink) or tuple(
             default_endpoints(args.vehicle_id))
     except (config.ConfigError, ValueError, KeyError, TypeError) as exc:
@@ -75,6 +78,6 @@ def main(argv: list[str] | None = None) -> int:
     fc = FlightController(fc_config, [enu_to_ned_waypoint(*r) for r in rows], auto_start=args.auto_start)
     settings = transport.settings_from_args(args, default_connect=(transport.default_endpoint(args.vehicle_id),))
     opts = NodeOptions(vehicle_id=args.vehicle_id, realtime=args.realtime, exit_on_sim_loss=args.exit_on_sim_loss,
-                       mavlink=endpoints, params_file=args.params)  # fmt: skip
+                       mavlink=endpoints, params_file=args.params, signing_key=signing_key)  # fmt: skip
     stop = StopFlag().install()
     return AutopilotNode(fc, opts, settings).run(stop)

@@ -62,6 +62,7 @@ class NodeOptions:
     mavlink: tuple[Endpoint, ...] = ()  # MAVLink endpoints; empty = no MAVLink interface
     mavlink_poll: float = 0.005  # s wall between MAVLink polls in lockstep
     params_file: Path | None = None  # where parameters persist across restarts (None: not kept)
+    signing_key: bytes | None = None  # MAVLink 2 signing: unsigned state-changing messages are ignored
 
 
 class AutopilotNode:
@@ -203,7 +204,8 @@ class AutopilotNode:
             if self.opts.mavlink:
                 self.mav = MavlinkInterface(self.fc, self.vid, list(self.opts.mavlink),
                                             lambda: telemetry_from(self.fc, self._last_values),
-                                            ParamStore(self.fc, self.opts.params_file))  # fmt: skip
+                                            ParamStore(self.fc, self.opts.params_file),
+                                            self.opts.signing_key)  # fmt: skip
             log.info("autopilot for vehicle %d up (%s)", self.vid, "real time" if self.opts.realtime else "lockstep")
             try:
                 code = self._run_realtime(session, stop) if self.opts.realtime else self._run_lockstep(session, stop)

@@ -96,3 +96,28 @@ def test_change_speed_and_reposition(procs):
         assert abs(v.param_value - 1.0) < 1e-6
     finally:
         c.close()
+
+
+def test_signing_ignores_unsigned_commands(procs):
+    import pytest as _pytest
+
+    from tests.procs import autopilot_args, free_port, sim_args
+    from tests.test_mavlink_vehicle import Client, _udp_port
+
+    key = bytes(range(32))
+    zp, up = free_port(), _udp_port()
+    procs.start("sim", sim_args(zp, "--speed", "3", "--duration", "120", "--no-figure"))
+    procs.start("autopilot", autopilot_args(zp, "--mavlink", f"udpout:127.0.0.1:{up}", "--signing-key", key.hex()))
+    c = Client(up)
+    try:
+        hb = c.recv(["HEARTBEAT"], timeout=30)
+        assert hb.get_msgbuf()[2] & 0x01  # MAVLINK_IFLAG_SIGNED: the vehicle signs what it sends
+        prearm = m.MAV_SYS_STATUS_PREARM_CHECK
+        c.recv(["SYS_STATUS"], timeout=30, cond=lambda s: s.onboard_control_sensors_health & prearm)
+        with _pytest.raises(AssertionError):  # unsigned arm: ignored, no ACK
+            c.conn.mav.command_long_send(1, 1, m.MAV_CMD_COMPONENT_ARM_DISARM, 0, 1, 0, 0, 0, 0, 0, 0)
+            c.recv(["COMMAND_ACK"], timeout=2)
+        c.conn.setup_signing(key, sign_outgoing=True)
+        assert c.command(m.MAV_CMD_COMPONENT_ARM_DISARM, 1) == m.MAV_RESULT_ACCEPTED
+    finally:
+        c.close()

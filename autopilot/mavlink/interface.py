@@ -44,7 +44,8 @@ MISSION_MESSAGES = ("MISSION_COUNT", "MISSION_ITEM_INT", "MISSION_ITEM", "MISSIO
 
 class MavlinkInterface:
     def __init__(self, fc: FlightController, vehicle_id: int, endpoints: list[Endpoint],
-                 snapshot: Callable[[], Telemetry], params: ParamStore | None = None) -> None:  # fmt: skip
+                 snapshot: Callable[[], Telemetry], params: ParamStore | None = None,
+                 signing_key: bytes | None = None) -> None:  # fmt: skip
         self.fc = fc
         self.params = ParamService(params if params is not None else ParamStore(fc))
         self.mission = MissionService()
@@ -53,7 +54,7 @@ class MavlinkInterface:
         self.gcs_lost = False
         self._now = 0.0
         self.sysid = vehicle_id
-        self.links = [Link(e, vehicle_id) for e in endpoints]
+        self.links = [Link(e, vehicle_id, signing_key=signing_key) for e in endpoints]
         self.snapshot = snapshot
         self._pending_text: list[tuple[int, str]] = []
         self._telemetry: Telemetry | None = None

@@ -43,12 +43,36 @@ def default_endpoints(vehicle_id: int) -> list[Endpoint]:
             Endpoint(f"udpout:127.0.0.1:{API_BASE_PORT + vehicle_id - 1}", "api")]  # fmt: skip
 
 
+# With signing on, unsigned messages are accepted only when they cannot change the vehicle's state.
+UNSIGNED_ALLOWED = frozenset({
+    mavutil.mavlink.MAVLINK_MSG_ID_HEARTBEAT,
+    mavutil.mavlink.MAVLINK_MSG_ID_PARAM_REQUEST_LIST,
+    mavutil.mavlink.MAVLINK_MSG_ID_PARAM_REQUEST_READ,
+    mavutil.mavlink.MAVLINK_MSG_ID_MISSION_REQUEST_LIST,
+    mavutil.mavlink.MAVLINK_MSG_ID_MISSION_REQUEST_INT,
+    mavutil.mavlink.MAVLINK_MSG_ID_MISSION_REQUEST,
+    mavutil.mavlink.MAVLINK_MSG_ID_MISSION_ACK,
+    mavutil.mavlink.MAVLINK_MSG_ID_RADIO_STATUS,
+})  # fmt: skip
+
+
+def parse_signing_key(text: str) -> bytes:
+    key = bytes.fromhex(text)
+    if len(key) != 32:
+        raise ValueError("a MAVLink 2 signing key is 32 bytes (64 hex digits)")
+    return key
+
+
 class Link:
-    def __init__(self, endpoint: Endpoint, sysid: int, compid: int = 1) -> None:
+    def __init__(self, endpoint: Endpoint, sysid: int, compid: int = 1, signing_key: bytes | None = None) -> None:
         self.endpoint = endpoint
         self.conn = mavutil.mavlink_connection(endpoint.url, source_system=sysid, source_component=compid,
                                                autoreconnect=True)  # fmt: skip
         self.mav = self.conn.mav
+        if signing_key is not None:
+            self.conn.setup_signing(
+                signing_key, sign_outgoing=True, allow_unsigned_callback=lambda _mav, msg_id: msg_id in UNSIGNED_ALLOWED
+            )
         self._datagrams = endpoint.url.startswith(("udp", "udpin", "udpout"))
         self.bad_frames = 0
         self._default: dict[int, float | None] = {}
