@@ -13,6 +13,7 @@ from dataclasses import dataclass, field, replace
 from typing import NamedTuple
 
 from autopilot.airframe import Airframe
+from autopilot.battery import Battery
 from autopilot.commander import Commander, CommanderParams
 from autopilot.control import asmc, pd, reference
 from autopilot.control.allocation import allocate
@@ -100,6 +101,7 @@ class FlightController:
         self.time = 0.0  # s, simulated time of the last step
         self.failsafe: str | None = None  # reason, while a failsafe is active
         self._idle = True
+        self.battery = Battery()
         self.estimator = (
             Estimator(config.estimator, config.home, config.control_period) if config.feedback == "estimated" else None
         )
@@ -242,6 +244,7 @@ class FlightController:
             s, Ka, g, large = _NAN3, _NAN3, gibbs_from_dcm(D_tilde, asmc.GIBBS_MIN_DENOMINATOR), False
             err = rotation_angle(D_tilde)
         alloc = allocate(af, cmd.thrust, torque)
+        self.battery.update(cmd.thrust / af.hover_thrust, cfg.control_period)
         self.saturated = alloc.saturated
         q_cmd = quat_from_dcm(cmd.D_bar)
         self.ref = reference.step(cfg.reference, ref, q_cmd, cfg.control_period, rate_ff)

@@ -92,12 +92,16 @@ def test_identity_is_a_px4_quadrotor_speaking_mavlink2(vehicle):
 def test_telemetry_set_carries_simulated_time_and_health(vehicle):
     c, _, _ = vehicle
     for kind in ("SYS_STATUS", "ATTITUDE", "ATTITUDE_QUATERNION", "LOCAL_POSITION_NED", "GLOBAL_POSITION_INT",
-                 "GPS_RAW_INT", "EXTENDED_SYS_STATE", "VFR_HUD", "HOME_POSITION", "ATTITUDE_TARGET", "DEBUG_VECT"):
+                 "GPS_RAW_INT", "EXTENDED_SYS_STATE", "VFR_HUD", "HOME_POSITION", "ATTITUDE_TARGET", "DEBUG_VECT",
+                 "BATTERY_STATUS", "MISSION_CURRENT"):
         c.recv([kind], timeout=10)  # fmt: skip
     st = c.recv(["SYS_STATUS"])
     prearm = m.MAV_SYS_STATUS_PREARM_CHECK
     assert st.onboard_control_sensors_health & prearm  # armable on the ground
     assert st.onboard_control_sensors_present & m.MAV_SYS_STATUS_SENSOR_GPS
+    assert 16000 < st.voltage_battery < 17000 and 90 <= st.battery_remaining <= 100
+    bat = c.recv(["BATTERY_STATUS"], timeout=5)
+    assert bat.voltages[0] > 4000 and bat.battery_remaining > 90
     c.drain()
     a1 = c.recv(["ATTITUDE"])
     time.sleep(1.0)

@@ -176,4 +176,6 @@ def telemetry_from(fc: FlightController, state_values: tuple[float, ...] | None)
         torque=tuple(v[Slots.torque]) if v else nan3, gibbs=tuple(v[Slots.gibbs]) if v else nan3,
         waypoint=fc.guidance.active, mission_count=len(fc.guidance.waypoints),
         mission_finished=fc.guidance.finished,
+        battery_voltage=fc.battery.voltage, battery_current=fc.battery.current,
+        battery_remaining=fc.battery.remaining, battery_used_mah=fc.battery.used_mah,
     )  # fmt: skip

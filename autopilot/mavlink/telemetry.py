@@ -32,6 +32,10 @@ class Telemetry(NamedTuple):
     waypoint: int  # active mission item
     mission_count: int
     mission_finished: bool
+    battery_voltage: float = 16.8  # V
+    battery_current: float = 0.0  # A
+    battery_remaining: float = 1.0  # 0..1
+    battery_used_mah: float = 0.0
     mission_seq: int = 0  # MISSION_CURRENT fields, filled in by the mission service
     mission_total: int = 0xFFFF
     mission_state: int = 1  # NO_MISSION

@@ -31,6 +31,7 @@ def _registry() -> dict[int, Stream]:
         attitude,
         attitude_quaternion,
         attitude_target,
+        battery_status,
         extended_sys_state,
         global_position_int,
         gps_raw_int,
@@ -45,7 +46,7 @@ def _registry() -> dict[int, Stream]:
 
     mods = (heartbeat, sys_status, attitude, attitude_quaternion, attitude_target, local_position_ned,
             global_position_int, gps_raw_int, home_position, extended_sys_state, vfr_hud, hil_state_quaternion,
-            asmc_debug, mission_current)  # fmt: skip
+            asmc_debug, mission_current, battery_status)  # fmt: skip
     return {m.STREAM.msg_id: m.STREAM for m in mods}
 
 

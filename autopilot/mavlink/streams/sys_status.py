@@ -16,7 +16,8 @@ def send(mav, t) -> None:
     health = SENSORS | (PREARM if t.armable else 0)
     if t.failsafe:
         health &= ~(m.MAV_SYS_STATUS_SENSOR_3D_GYRO | m.MAV_SYS_STATUS_SENSOR_3D_ACCEL | m.MAV_SYS_STATUS_AHRS)
-    mav.sys_status_send(SENSORS | PREARM, SENSORS | PREARM, health, 200, 16000, -1, 90, 0, 0, 0, 0, 0, 0)
+    mav.sys_status_send(SENSORS | PREARM, SENSORS | PREARM, health, 200, round(t.battery_voltage * 1000),
+                        round(t.battery_current * 100), round(t.battery_remaining * 100), 0, 0, 0, 0, 0, 0)  # fmt: skip
 
 
 STREAM = Stream("SYS_STATUS", m.MAVLINK_MSG_ID_SYS_STATUS, 1.0, 5.0, send)
