@@ -65,3 +65,56 @@ def test_mavsdk_mission_plugin_flight(procs):
     procs.start("sim", sim_args(zp, "--speed", "3", "--duration", "300", "--no-figure"))
     procs.start("autopilot", autopilot_args(zp, "--mavlink", f"api=udpout:127.0.0.1:{up}"))
     asyncio.run(asyncio.wait_for(_fly(up), 150))
+
+
+async def _raw_offboard_param(port):
+    from mavsdk.asyncio.plugins.mission_raw.mission_raw import MissionRawAsync
+    from mavsdk.asyncio.plugins.offboard.offboard import OffboardAsync
+    from mavsdk.asyncio.plugins.param.param import ParamAsync
+    from mavsdk.plugins.mission_raw import MissionItem as RawItem
+    from mavsdk.plugins.offboard import Attitude
+
+    async with Mavsdk(Configuration.create_with_component_type(ComponentType.GROUND_STATION)) as sdk:
+        await sdk.add_any_connection(f"udpin://127.0.0.1:{port}")
+        system = await sdk.first_autopilot(timeout_s=30.0)
+        telemetry, action = TelemetryAsync(system), ActionAsync(system)
+        raw, offboard, param = MissionRawAsync(system), OffboardAsync(system), ParamAsync(system)
+        await _first(telemetry.subscribe_health(), lambda h: h.is_global_position_ok and h.is_armable, 30)
+        # mission_raw passes frame 6 (GLOBAL_RELATIVE_ALT_INT) through; download returns it unchanged
+        items = []
+        for seq, (n, e) in enumerate(((0, 0), (3, 0), (3, 3))):
+            lat, lon = _ll(n, e)
+            items.append(RawItem(seq, 6, 16, int(seq == 0), 1, 0.0, 0.5, 0.0, float("nan"), round(lat * 1e7),
+                                 round(lon * 1e7), 2.0, 0))  # fmt: skip
+        await raw.upload_mission(items)
+        down = await raw.download_mission()
+        assert len(down) == 3
+        for a, b in zip(items, down):
+            assert (b.frame, b.command, b.x, b.y) == (a.frame, a.command, a.x, a.y)
+            assert abs(b.z - a.z) < 1e-6 and abs(b.param2 - a.param2) < 1e-6
+            assert math.isnan(b.param4)
+        # a controller parameter, and its effect in the controller's telemetry (Ka grows faster)
+        await param.set_param_float("ASMC_GAM_R", 40.0)
+        assert abs(await param.get_param_float("ASMC_GAM_R") - 40.0) < 1e-6
+        await action.set_takeoff_altitude(3.0)
+        await action.arm()
+        await action.takeoff()
+        await _first(telemetry.subscribe_in_air(), lambda air: air, 20)
+        await _first(telemetry.subscribe_position(), lambda p: p.relative_altitude_m > 2.7, 40)
+        # offboard attitude: the stream first, then start; the ASMC takes the vehicle to the commanded roll
+        await offboard.set_attitude(Attitude(0.0, 0.0, 90.0, 0.53))
+        await offboard.start()
+        await offboard.set_attitude(Attitude(10.0, 0.0, 90.0, 0.53))
+        await _first(telemetry.subscribe_attitude_euler(), lambda a: abs(a.roll_deg - 10.0) < 1.0, 20)
+        await offboard.set_attitude(Attitude(0.0, 0.0, 90.0, 0.53))
+        await asyncio.sleep(1.0)
+        await offboard.stop()  # DO_SET_MODE hold
+        await action.land()
+        await _first(telemetry.subscribe_armed(), lambda armed: not armed, 60)
+
+
+def test_mavsdk_mission_raw_params_and_offboard_attitude(procs):
+    zp, up = free_port(), _udp_port()
+    procs.start("sim", sim_args(zp, "--speed", "2", "--duration", "600", "--no-figure"))
+    procs.start("autopilot", autopilot_args(zp, "--mavlink", f"api=udpout:127.0.0.1:{up}"))
+    asyncio.run(asyncio.wait_for(_raw_offboard_param(up), 150))
