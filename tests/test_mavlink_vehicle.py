@@ -171,8 +171,8 @@ def test_mode_changes_unknown_commands_and_force_disarm(vehicle):
     c.recv(["HEARTBEAT"], cond=lambda h: h.custom_mode == (4 << 16) | (5 << 24))
     assert c.command(m.MAV_CMD_COMPONENT_ARM_DISARM, 0, 21196) == m.MAV_RESULT_ACCEPTED  # kill in flight
     c.recv(["HEARTBEAT"], cond=lambda h: not h.base_mode & m.MAV_MODE_FLAG_SAFETY_ARMED)
-    # falling, so a plain arm is refused; the 21196 magic forces it (MAVSDK 4.1.0's arm_force force-disarms)
-    assert c.command(m.MAV_CMD_COMPONENT_ARM_DISARM, 1) == m.MAV_RESULT_TEMPORARILY_REJECTED
+    # force-arm with the 21196 magic through pymavlink (MAVSDK 4.1.0's arm_force force-disarms); the refusal of a
+    # plain arm in the air is tested in-process (test_commander), where the fall cannot race the command
     assert c.command(m.MAV_CMD_COMPONENT_ARM_DISARM, 1, 21196) == m.MAV_RESULT_ACCEPTED
     c.recv(["HEARTBEAT"], cond=lambda h: h.base_mode & m.MAV_MODE_FLAG_SAFETY_ARMED)
 
