@@ -73,6 +73,7 @@ class Commander:
         self.reached: list[int] = []  # mission items completed (MISSION_ITEM_REACHED), drained by the caller
         self.mission_started = False  # MISSION mode was entered since the mission was loaded
         self.offboard: OffboardTarget | None = None  # set while a fresh setpoint stream exists
+        self.speed_request: float | None = None  # a mission's DO_CHANGE_SPEED, applied by the flight controller
         self.mode_changed = False  # set on every switch; the controller restarts its reference model
         self._anchor: Vec3 = ZERO3  # position captured on entering HOLD / LAND / TAKEOFF
         self._yaw = 0.0
@@ -165,6 +166,8 @@ class Commander:
                 seq = g.waypoints[done].seq
                 if seq != INTERNAL_SEQ:
                     self.reached.append(seq if seq >= 0 else done)
+                if not math.isnan(g.waypoints[done].speed):
+                    self.speed_request = g.waypoints[done].speed
                 if g.finished:
                     self.events.append("mission finished, holding")
             wp = g.target

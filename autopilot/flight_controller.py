@@ -196,6 +196,10 @@ class FlightController:
         yaw = yaw_from_quat(st.q)
         com = self.commander
         sp = com.setpoint(self.time, st.position, st.velocity, yaw)
+        if com.speed_request is not None:
+            self.set_cruise_speed(com.speed_request)
+            com.speed_request = None
+            cfg = self.config
         airborne = st.position[2] < com._ground_z - cfg.airborne_altitude
         if com.mode_changed or (self._idle and not sp.idle):
             com.mode_changed = False

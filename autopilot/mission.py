@@ -126,6 +126,7 @@ def to_waypoints(items: list[MissionItem], home: GeoPoint, start: tuple[float, f
             out.append(Waypoint(over, yaw, DEFAULT_ACCEPTANCE_RADIUS, 5.0, 0.0, LAND, it.seq))
         elif it.command == m.MAV_CMD_NAV_RETURN_TO_LAUNCH:
             out.append(Waypoint(prev, math.nan, DEFAULT_ACCEPTANCE_RADIUS, 5.0, 0.0, RTL, it.seq))
-        else:  # DO_CHANGE_SPEED and other immediate actions
-            out.append(Waypoint(prev, math.nan, DEFAULT_ACCEPTANCE_RADIUS, 5.0, 0.0, ACTION, it.seq))
+        else:  # DO_CHANGE_SPEED: a new speed limit from here on (-1/-2: unchanged)
+            speed = it.param2 if math.isfinite(it.param2) and it.param2 > 0 else math.nan
+            out.append(Waypoint(prev, math.nan, DEFAULT_ACCEPTANCE_RADIUS, 5.0, 0.0, ACTION, it.seq, speed))
     return tuple(out)

@@ -120,7 +120,7 @@ def test_set_message_interval_and_request_message(vehicle):
     c, _, _ = vehicle
     assert c.command(m.MAV_CMD_SET_MESSAGE_INTERVAL, m.MAVLINK_MSG_ID_VFR_HUD, -1) == m.MAV_RESULT_ACCEPTED
     time.sleep(0.3)
-    c.conn.recv_match(blocking=False)
+    c.drain()  # what was sent before the change
     deadline = time.monotonic() + 1.5
     while time.monotonic() < deadline:
         msg = c.conn.recv_match(blocking=True, timeout=0.1)

@@ -26,6 +26,7 @@ class Waypoint:
     hold_time: float = 0.0  # s to stay once reached, before the next item
     kind: str = WAYPOINT  # WAYPOINT; LAND or RTL end the mission with that mode; ACTION is passed at once
     seq: int = -1  # mission item this comes from (MISSION_ITEM_REACHED), -1 for local missions
+    speed: float = math.nan  # ACTION items: a new horizontal speed limit, m/s (DO_CHANGE_SPEED)
 
 
 def enu_to_ned_waypoint(x: float, y: float, z: float, heading: float, **kw: float) -> Waypoint:
