@@ -83,23 +83,12 @@ def _field(group: str, field: str, cast=float) -> tuple[Callable, Callable]:
     return get, set_
 
 
-def _commander(field: str) -> tuple[Callable, Callable]:
+def _commander(field: str, cast: Callable[[float], float] = float) -> tuple[Callable, Callable]:
     def get(fc):
         return float(getattr(fc.commander.p, field))
 
     def set_(fc, v):
-        fc.commander.p = replace(fc.commander.p, **{field: float(v)})
-        _cfg(fc, commander=fc.commander.p)
-
-    return get, set_
-
-
-def _commander_int(field: str) -> tuple[Callable, Callable]:
-    def get(fc):
-        return float(getattr(fc.commander.p, field))
-
-    def set_(fc, v):
-        fc.commander.p = replace(fc.commander.p, **{field: int(v)})
+        fc.commander.p = replace(fc.commander.p, **{field: cast(v)})
         _cfg(fc, commander=fc.commander.p)
 
     return get, set_
@@ -245,7 +234,7 @@ def _build() -> list[Param]:
             0,
             3,
             "GCS loss action: 0 off, 1 hold, 2 RTL, 3 land",
-            *_commander_int("gcs_loss_action"),
+            *_commander("gcs_loss_action", int),
         ),
         Param(
             "COM_OF_LOSS_T",
