@@ -223,8 +223,12 @@ class AutopilotNode:
         inbox: queue.SimpleQueue = queue.SimpleQueue()
         wake_r, wake_w = self._wake
 
+        imu_key = keys.key(self.vid, keys.SENSORS_IMU)
+
         def on_sensor(sample: zenoh.Sample) -> None:
             inbox.put(sample.payload.to_bytes())
+            if str(sample.key_expr) != imu_key:
+                return  # GPS and truth precede the IMU sample of their step: only that one wakes the loop
             try:
                 os.write(wake_w, b"\0")
             except BlockingIOError:
