@@ -67,7 +67,33 @@ def test_mavsdk_mission_plugin_flight(procs):
     asyncio.run(asyncio.wait_for(_fly(up), 150))
 
 
-async def _raw_offboard_param(port):
+class KaWatch:
+    """Reads the ASMC's DEBUG_VECT "ASMC_KA" from the ground-station link with pymavlink, in a thread."""
+
+    def __init__(self, port: int) -> None:
+        import threading
+
+        from tests.test_mavlink_vehicle import Client
+
+        self.client = Client(port)
+        self.latest = None
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._run, daemon=True)
+        self._thread.start()
+
+    def _run(self) -> None:
+        while not self._stop.is_set():
+            msg = self.client.conn.recv_match(type="DEBUG_VECT", blocking=True, timeout=0.2)
+            if msg is not None and msg.name == "ASMC_KA":
+                self.latest = (msg.x, msg.y, msg.z)
+
+    def close(self) -> None:
+        self._stop.set()
+        self._thread.join()
+        self.client.close()
+
+
+async def _raw_offboard_param(port, ka: KaWatch):
     from mavsdk.asyncio.plugins.mission_raw.mission_raw import MissionRawAsync
     from mavsdk.asyncio.plugins.offboard.offboard import OffboardAsync
     from mavsdk.asyncio.plugins.param.param import ParamAsync
@@ -93,14 +119,22 @@ async def _raw_offboard_param(port):
             assert (b.frame, b.command, b.x, b.y) == (a.frame, a.command, a.x, a.y)
             assert abs(b.z - a.z) < 1e-6 and abs(b.param2 - a.param2) < 1e-6
             assert math.isnan(b.param4)
-        # a controller parameter, and its effect in the controller's telemetry (Ka grows faster)
-        await param.set_param_float("ASMC_GAM_R", 40.0)
-        assert abs(await param.get_param_float("ASMC_GAM_R") - 40.0) < 1e-6
         await action.set_takeoff_altitude(3.0)
         await action.arm()
         await action.takeoff()
         await _first(telemetry.subscribe_in_air(), lambda air: air, 20)
         await _first(telemetry.subscribe_position(), lambda p: p.relative_altitude_m > 2.7, 40)
+        # a controller parameter set through MAVSDK, and its effect in the controller's telemetry: with Γ_roll
+        # raised 4000-fold, Ka_roll leaves its 0.1 while Ka_pitch stays put
+        before = ka.latest
+        assert before is not None and before[0] < 0.12
+        await param.set_param_float("ASMC_GAM_R", 40.0)
+        assert abs(await param.get_param_float("ASMC_GAM_R") - 40.0) < 1e-6
+        for _ in range(100):
+            await asyncio.sleep(0.1)
+            if ka.latest[0] > before[0] + 0.02:
+                break
+        assert ka.latest[0] > before[0] + 0.02 and abs(ka.latest[1] - before[1]) < 0.01
         # offboard attitude: the stream first, then start; the ASMC takes the vehicle to the commanded roll
         await offboard.set_attitude(Attitude(0.0, 0.0, 90.0, 0.53))
         await offboard.start()
@@ -114,7 +148,12 @@ async def _raw_offboard_param(port):
 
 
 def test_mavsdk_mission_raw_params_and_offboard_attitude(procs):
-    zp, up = free_port(), _udp_port()
+    zp, up, gp = free_port(), _udp_port(), _udp_port()
     procs.start("sim", sim_args(zp, "--speed", "2", "--duration", "600", "--no-figure"))
-    procs.start("autopilot", autopilot_args(zp, "--mavlink", f"api=udpout:127.0.0.1:{up}"))
-    asyncio.run(asyncio.wait_for(_raw_offboard_param(up), 150))
+    procs.start("autopilot", autopilot_args(zp, "--mavlink", f"api=udpout:127.0.0.1:{up}", "--mavlink",
+                                            f"gcs=udpout:127.0.0.1:{gp}"))  # fmt: skip
+    ka = KaWatch(gp)
+    try:
+        asyncio.run(asyncio.wait_for(_raw_offboard_param(up, ka), 150))
+    finally:
+        ka.close()
