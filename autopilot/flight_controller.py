@@ -102,6 +102,7 @@ class FlightController:
         self.failsafe: str | None = None  # reason, while a failsafe is active
         self._idle = True
         self.battery = Battery()
+        self.speed_override: float | None = None  # m/s, see set_cruise_speed
         self.estimator = (
             Estimator(config.estimator, config.home, config.control_period) if config.feedback == "estimated" else None
         )
@@ -137,9 +138,12 @@ class FlightController:
         ok, why = self.commander.set_mode(mode, self.state.position, yaw_from_quat(self.state.q))
         return ok, why
 
-    def set_cruise_speed(self, speed: float) -> None:
-        """Horizontal speed limit of the position loop (MPC_XY_CRUISE, DO_CHANGE_SPEED), m/s."""
-        self.config = replace(self.config, position=replace(self.config.position, max_horizontal_speed=speed))
+    def set_cruise_speed(self, speed: float | None) -> None:
+        """A temporary horizontal speed limit (DO_CHANGE_SPEED, a mission's speed item, DO_REPOSITION), m/s, on top
+        of MPC_XY_CRUISE (the configuration, which it does not change); None returns to the configured one."""
+        if speed is not None and not 0.0 < speed <= 100.0:
+            raise ValueError(f"speed {speed} m/s out of (0, 100]")
+        self.speed_override = speed
 
     def position(self) -> Vec3:
         return self.state.position if self.state is not None else ZERO3
@@ -148,11 +152,22 @@ class FlightController:
     def mission_started(self) -> bool:
         return self.commander.mission_started
 
-    def load_mission(self, waypoints: tuple[Waypoint, ...], current: int = 0) -> None:
-        """Replace the mission (an upload completed, or a new current item); MISSION mode flies on from it."""
+    def load_mission(self, waypoints: tuple[Waypoint, ...], current: int = 0, new: bool = True) -> None:
+        """Replace the mission (``new``: an upload or a clear) or move its current item; MISSION mode flies on from
+        the vehicle's position, or holds there when the mission is now empty."""
+        com = self.commander
         index = next((i for i, w in enumerate(waypoints) if w.seq >= current), len(waypoints))
         self.guidance.restart(waypoints, index)
-        self.commander.mission_started = self.commander.mission_started and bool(waypoints)
+        if new:
+            com.reached.clear()
+            com.speed_request = None
+            self.speed_override = None
+            com.mission_started = False
+        if com.mode is Mode.MISSION and self.state is not None:
+            if waypoints:
+                com._capture(self.state.position, yaw_from_quat(self.state.q))
+            else:
+                self.set_mode(Mode.HOLD)
 
     def enter_failsafe(self, reason: str) -> None:
         """Loss of the simulator link: with no sensor data there is nothing to fly on, so the motors stop."""
@@ -227,9 +242,11 @@ class FlightController:
                                  dcm_from_quat(o.attitude if o.attitude is not None else self.ref.q), 0.0)  # fmt: skip
             rate_ff = o.rates
         else:
-            r_bar = position_command(cfg.position, sp.position, st.position)
-            cmd = thrust_attitude(cfg.position, af.mass, af.gravity, r_bar, sp.velocity, st.position, st.velocity,
-                                  sp.yaw)  # fmt: skip
+            pos = cfg.position
+            if self.speed_override is not None:
+                pos = replace(pos, max_horizontal_speed=min(pos.max_horizontal_speed, self.speed_override))
+            r_bar = position_command(pos, sp.position, st.position)
+            cmd = thrust_attitude(pos, af.mass, af.gravity, r_bar, sp.velocity, st.position, st.velocity, sp.yaw)
 
         ref = self.ref
         D_bar = dcm_from_quat(ref.q)

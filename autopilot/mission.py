@@ -79,7 +79,7 @@ def validate(item: MissionItem) -> int:
                 return m.MAV_MISSION_INVALID_PARAM1
         if item.command == m.MAV_CMD_NAV_WAYPOINT and math.isfinite(item.param2) and item.param2 < 0:
             return m.MAV_MISSION_INVALID_PARAM2
-    elif item.command == m.MAV_CMD_DO_CHANGE_SPEED and not (math.isfinite(item.param2) and item.param2 >= -2):
+    elif item.command == m.MAV_CMD_DO_CHANGE_SPEED and not (math.isfinite(item.param2) and -2 <= item.param2 <= 100):
         return m.MAV_MISSION_INVALID_PARAM2
     return m.MAV_MISSION_ACCEPTED
 

@@ -156,6 +156,12 @@ class AutopilotNode:
         self._last_time_usec = sensor.time_usec
         step = keys.pack_step(self.steps)
         self._last_values = state.values
+        if self.mav is None:  # nobody to tell: log and drop, so the lists stay bounded
+            com = self.fc.commander
+            for e in com.events:
+                log.info("%s", e)
+            com.events.clear()
+            com.reached.clear()
         self._state_pub.put(encode(state, self._seq, self.vid), attachment=step)
         self._motor_pub.put(encode(act, self._seq + 1, self.vid), attachment=step)
         self._seq += 2
@@ -231,11 +237,10 @@ class AutopilotNode:
                 return  # GPS and truth precede the IMU sample of their step: only that one wakes the loop
             try:
                 os.write(wake_w, b"\0")
-            except BlockingIOError:
-                pass  # the pipe is full: the main loop is awake anyway
+            except OSError:
+                pass  # full (the main loop is awake anyway), or the node is shutting down
 
         session.declare_subscriber(keys.sensors_wildcard(self.vid), on_sensor)
-        mav_fds = self.mav.fileno() if self.mav is not None else []
         gps: HilGps | None = None
         truth: Odometry | None = None
         while not stop:
@@ -248,6 +253,7 @@ class AutopilotNode:
                 payload = inbox.get_nowait()
             except queue.Empty:
                 timeout = 0.05 if self.mav is None else self.opts.mavlink_poll
+                mav_fds = self.mav.fileno() if self.mav is not None else []  # a tcpin socket comes and goes
                 ready, _, _ = select.select([wake_r, *mav_fds], [], [], timeout)
                 if wake_r in ready:
                     with contextlib.suppress(BlockingIOError):
@@ -311,6 +317,9 @@ class AutopilotNode:
             if not isinstance(imu, HilSensor):
                 continue
             last_imu_time = imu.time_usec
+            if self.fc.failsafe and self.sim_alive:
+                log.warning("simulator is back; failsafe cleared, vehicle stays disarmed")
+                self.fc.failsafe = None
             self._control(imu, gps if gps is not None and gps.time_usec == imu.time_usec else None, truth)
             if sample.timestamp is not None:
                 sent = sample.timestamp.get_time()

@@ -142,7 +142,8 @@ def _cruise() -> tuple[Callable, Callable]:
         return min(fc.config.position.max_horizontal_speed, 1e6)
 
     def set_(fc, v):
-        fc.set_cruise_speed(math.inf if v >= 1e6 else float(v))
+        speed = math.inf if v >= 1e6 else float(v)
+        _cfg(fc, position=replace(fc.config.position, max_horizontal_speed=speed))
 
     return get, set_
 
@@ -297,11 +298,14 @@ class ParamStore:
         if self.path is None:
             return
         data = {p.name: self.value(i) for i, p in enumerate(self.params)}
-        self.path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(dir=self.path.parent, prefix=self.path.name, suffix=".tmp")
-        with os.fdopen(fd, "w") as f:
-            json.dump(data, f, indent=1, sort_keys=True)
-        os.replace(tmp, self.path)  # atomic: a crash never leaves a half-written file
+        try:
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+            fd, tmp = tempfile.mkstemp(dir=self.path.parent, prefix=self.path.name, suffix=".tmp")
+            with os.fdopen(fd, "w") as f:
+                json.dump(data, f, indent=1, sort_keys=True)
+            os.replace(tmp, self.path)  # atomic: a crash never leaves a half-written file
+        except OSError as exc:  # the value stays in force; only its persistence failed
+            log.error("could not save parameters to %s: %s", self.path, exc)
 
     def _load(self, path: Path) -> None:
         if not path.exists():

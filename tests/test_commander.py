@@ -111,3 +111,17 @@ def test_arming_is_refused_in_the_air_and_mission_without_waypoints():
 @pytest.mark.parametrize("mode", list(Mode))
 def test_px4_custom_mode_round_trip(mode):
     assert Mode.from_custom_mode(mode.custom_mode) is mode
+
+
+def test_clearing_the_mission_in_flight_holds_where_the_vehicle_is():
+    h = Harness(waypoints=((0.0, 0.0, 2.0, 0.0), (0.0, 30.0, 2.0, 0.0)))
+    h.fc.arm()
+    h.fc.set_mode(Mode.MISSION)
+    h.run_until(lambda: h.sim.state.position[0] > 6.0, 40.0)  # on the way north to the far waypoint
+    h.fc.load_mission(())
+    assert h.fc.mode is Mode.HOLD
+    here = h.sim.state.position
+    h.step(8.0)
+    n, e, _ = h.sim.state.position
+    assert math.hypot(n - here[0], e - here[1]) < 3.0  # held near where it was, not flown back to the start
+    assert n > 5.0

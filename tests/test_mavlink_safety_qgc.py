@@ -93,7 +93,7 @@ def test_change_speed_and_reposition(procs):
         assert 0.5 < fastest < 1.3  # the 1 m/s cruise limit held (K3/K4 steady state, small overshoot)
         c.conn.mav.param_request_read_send(1, 1, b"MPC_XY_CRUISE", -1)
         v = c.recv(["PARAM_VALUE"], cond=lambda x: x.param_id.startswith("MPC_XY"))
-        assert abs(v.param_value - 1.0) < 1e-6
+        assert v.param_value == 1e6  # a temporary limit: the configured cruise speed is unchanged
     finally:
         c.close()
 
@@ -121,3 +121,27 @@ def test_signing_ignores_unsigned_commands(procs):
         assert c.command(m.MAV_CMD_COMPONENT_ARM_DISARM, 1) == m.MAV_RESULT_ACCEPTED
     finally:
         c.close()
+
+
+def test_tcpin_endpoint(procs):
+    import os as _os
+
+    from pymavlink import mavutil
+
+    from tests.procs import autopilot_args, free_port, sim_args
+
+    _os.environ.setdefault("MAVLINK20", "1")
+    zp, tp = free_port(), free_port()
+    procs.start("sim", sim_args(zp, "--speed", "2", "--duration", "120", "--no-figure"))
+    ap = procs.start("autopilot", autopilot_args(zp, "--mavlink", f"tcpin:127.0.0.1:{tp}"))
+    time.sleep(2.0)
+    assert ap.popen.poll() is None, ap.output()  # listening, not crashed, before any client
+    conn = mavutil.mavlink_connection(f"tcp:127.0.0.1:{tp}", source_system=255, source_component=190)
+    try:
+        hb = conn.wait_heartbeat(timeout=20)
+        assert hb is not None and hb.autopilot == m.MAV_AUTOPILOT_PX4
+        conn.mav.command_long_send(1, 1, m.MAV_CMD_REQUEST_MESSAGE, 0, m.MAVLINK_MSG_ID_AUTOPILOT_VERSION,
+                                   0, 0, 0, 0, 0, 0)  # fmt: skip
+        assert conn.recv_match(type="AUTOPILOT_VERSION", blocking=True, timeout=10) is not None
+    finally:
+        conn.close()

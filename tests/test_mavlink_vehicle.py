@@ -144,6 +144,8 @@ def test_arm_takeoff_land_and_auto_disarm_with_nan_params(vehicle):
     c.wait_text("takeoff complete")
     pos = c.recv(["GLOBAL_POSITION_INT"])
     assert 2.0 < pos.relative_alt / 1000 < 3.0  # MIS_TAKEOFF_ALT default 2.5 m
+    assert c.command(m.MAV_CMD_NAV_TAKEOFF, NAN, NAN, NAN, NAN, NAN, NAN, NAN) == m.MAV_RESULT_DENIED
+    c.wait_text("already flying")
     assert c.command(m.MAV_CMD_COMPONENT_ARM_DISARM, 0) == m.MAV_RESULT_DENIED  # not in the air
     c.wait_text("in the air")
     assert c.command(m.MAV_CMD_NAV_LAND, 0, 0, 0, NAN, NAN, NAN, NAN) == m.MAV_RESULT_ACCEPTED

@@ -13,7 +13,7 @@ from typing import TYPE_CHECKING, NamedTuple
 
 from autopilot.geo import GeoPoint, geodetic_to_ned
 from autopilot.mavlink.streams import STREAMS
-from autopilot.modes import Mode
+from autopilot.modes import LandedState, Mode
 
 from pymavlink.dialects.v20 import common as m  # isort: skip
 
@@ -57,6 +57,8 @@ def arm_disarm(ifc: MavlinkInterface, link: Link, c: Command) -> Result:
 def takeoff(ifc: MavlinkInterface, link: Link, c: Command) -> Result:
     if not ifc.fc.armed:
         return Result(m.MAV_RESULT_TEMPORARILY_REJECTED, "takeoff refused: not armed")
+    if ifc.fc.commander.landed is not LandedState.ON_GROUND:
+        return Result(m.MAV_RESULT_DENIED, "takeoff refused: already flying")
     alt = c.params[6]
     if math.isfinite(alt):
         # PX4 reads param7 as AMSL; MAVProxy's `takeoff N` sends N above home. Accept both.
@@ -115,7 +117,7 @@ def reposition(ifc: MavlinkInterface, link: Link, c: Command) -> Result:
             else home.alt - p[6]
     else:
         down = pos[2]
-    if math.isfinite(p[0]) and p[0] > 0:
+    if math.isfinite(p[0]) and 0 < p[0] <= 100:
         ifc.fc.set_cruise_speed(p[0])
     yaw = math.radians(p[3]) if math.isfinite(p[3]) else math.nan
     return _ok(ifc.fc.commander.reposition((n, e, down), yaw))
@@ -125,6 +127,8 @@ def change_speed(ifc: MavlinkInterface, link: Link, c: Command) -> Result:
     speed = c.params[1]
     if not math.isfinite(speed) or speed < -2:
         return Result(m.MAV_RESULT_DENIED, "change speed: invalid speed")
+    if speed > 100:
+        return Result(m.MAV_RESULT_DENIED, "change speed: above 100 m/s")
     if speed > 0:  # -1 / -2: no change or default, as PX4
         ifc.fc.set_cruise_speed(speed)
     return Result(m.MAV_RESULT_ACCEPTED)

@@ -65,7 +65,7 @@ class MavlinkInterface:
         return self.fc.config.home
 
     def fileno(self) -> list[int]:
-        return [link.fileno() for link in self.links]
+        return [fd for fd in (link.fileno() for link in self.links) if fd is not None]
 
     def statustext(self, text: str, severity: int = m.MAV_SEVERITY_INFO) -> None:
         log.info("STATUSTEXT %s", text)
@@ -77,7 +77,11 @@ class MavlinkInterface:
         self._now = now
         for link in self.links:
             for msg in link.receive():
-                self._dispatch(link, msg)
+                try:
+                    self._dispatch(link, msg)
+                except Exception as exc:  # a bad message must never take the vehicle down
+                    log.exception("error handling %s", msg.get_type())
+                    self.statustext(f"error handling {msg.get_type()}: {exc}"[:50], m.MAV_SEVERITY_ERROR)
         for event in self.fc.commander.events:
             self.statustext(event)
         self.fc.commander.events.clear()
@@ -114,7 +118,7 @@ class MavlinkInterface:
     def _dispatch(self, link: Link, msg) -> None:
         kind = msg.get_type()
         if kind == "HEARTBEAT":
-            if msg.type == m.MAV_TYPE_GCS:
+            if msg.type == m.MAV_TYPE_GCS and (not link.signing or msg.get_signed()):
                 self.gcs_seen = self._now
                 if self.gcs_lost:
                     self.gcs_lost = False

@@ -69,6 +69,7 @@ class Link:
         self.conn = mavutil.mavlink_connection(endpoint.url, source_system=sysid, source_component=compid,
                                                autoreconnect=True)  # fmt: skip
         self.mav = self.conn.mav
+        self.signing = signing_key is not None
         if signing_key is not None:
             self.conn.setup_signing(
                 signing_key, sign_outgoing=True, allow_unsigned_callback=lambda _mav, msg_id: msg_id in UNSIGNED_ALLOWED
@@ -82,8 +83,13 @@ class Link:
         self.intervals = dict(self._default)
         self._next: dict[int, float] = {}
 
-    def fileno(self) -> int:
-        return self.conn.port.fileno()
+    def fileno(self) -> int | None:
+        """The socket to wait on, or None (a tcpin endpoint before its client connects); it may change."""
+        port = getattr(self.conn, "port", None)
+        try:
+            return port.fileno() if port is not None else None
+        except OSError:
+            return None
 
     def receive(self):
         """Every message waiting on the socket (non-blocking); malformed frames are counted and dropped."""

@@ -147,7 +147,7 @@ class MissionService:
             ifc.statustext(f"set current refused: no mission item {seq}", m.MAV_SEVERITY_WARNING)
             return False
         self.current = seq
-        ifc.fc.load_mission(mi.to_waypoints(self.items, ifc.home, ifc.fc.position()), seq)
+        ifc.fc.load_mission(mi.to_waypoints(self.items, ifc.home, ifc.fc.position()), seq, new=False)
         self._broadcast_current(ifc)
         return True
 

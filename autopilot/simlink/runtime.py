@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import signal
 import threading
+from collections import deque
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -37,10 +38,13 @@ class StopFlag:
         return 128 + self.signum if self.signum is not None else None
 
 
-def percentiles_ms(samples: list[float]) -> dict[str, float] | None:
-    if not samples:
+WINDOW = 360_000
+
+
+def percentiles_ms(samples) -> dict[str, float] | None:
+    a = np.fromiter(samples, dtype=float) * 1e3
+    if a.size == 0:
         return None
-    a = np.asarray(samples) * 1e3
     return {"p50": float(np.percentile(a, 50)), "p99": float(np.percentile(a, 99)), "max": float(a.max()),
             "n": int(a.size)}  # fmt: skip
 
@@ -50,13 +54,14 @@ class LoopStats:
     """Wall-clock statistics of a periodic loop (real-time mode)."""
 
     period: float
-    periods: list[float] = field(default_factory=list)
-    latencies: list[float] = field(default_factory=list)
+    # the newest samples only (an hour at 100 Hz), so long flights keep memory and summary cost bounded
+    periods: deque[float] = field(default_factory=lambda: deque(maxlen=WINDOW))
+    latencies: deque[float] = field(default_factory=lambda: deque(maxlen=WINDOW))
     deadline_misses: int = 0
     stale_inputs: int = 0
 
     def summary(self) -> dict[str, object]:
-        errors = [abs(p - self.period) for p in self.periods]
+        errors = np.abs(np.fromiter(self.periods, dtype=float) - self.period)
         return {
             "target_period_ms": self.period * 1e3,
             "period_ms": percentiles_ms(self.periods),
