@@ -1,0 +1,169 @@
+"""Mission files for the ground station: QGC WPL 110 text, QGC ``.plan`` JSON, and local ``x, y, z, heading``
+rows (ENU, the paper's format; converted to GLOBAL_RELATIVE_ALT_INT with the vehicle's home).
+
+WPL files are read and written with pymavlink's ``mavwp`` (the format MAVProxy and Mission Planner use): row 0
+is the home row, dropped on upload and written from HOME_POSITION on download. Every error names the file, the
+line (or item) and the reason.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+from pathlib import Path
+
+os.environ.setdefault("MAVLINK20", "1")
+
+from pymavlink import mavutil, mavwp
+
+from autopilot.config import ConfigError, parse_rows
+from autopilot.control.rotations import wrap_pi
+from autopilot.geo import GeoPoint, ned_to_geodetic
+from autopilot.mission import MissionItem
+
+m = mavutil.mavlink
+GLOBAL_FRAMES = (m.MAV_FRAME_GLOBAL, m.MAV_FRAME_GLOBAL_RELATIVE_ALT, m.MAV_FRAME_GLOBAL_INT,
+                 m.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT)  # fmt: skip
+
+
+class MissionFileError(ValueError):
+    def __init__(self, path: str | os.PathLike, where: str, reason: str) -> None:
+        super().__init__(f"{path}:{where}: {reason}")
+        self.path, self.where, self.reason = str(path), where, reason
+
+
+def detect(path: str | os.PathLike) -> str:
+    """'wpl', 'plan' or 'rows', from the content (not the name)."""
+    try:
+        head = Path(path).read_text(errors="replace").lstrip()[:200]
+    except OSError as exc:
+        raise MissionFileError(path, "0", f"cannot read: {exc.strerror}") from None
+    if head.startswith("QGC WPL"):
+        return "wpl"
+    if head.startswith("{"):
+        return "plan"
+    return "rows"
+
+
+def _item(seq, frame, command, p1, p2, p3, p4, x, y, z, autocontinue=1) -> MissionItem:
+    scale = 1e7 if frame in GLOBAL_FRAMES else 1e4
+    xi = round(x * scale) if math.isfinite(x) else 0
+    yi = round(y * scale) if math.isfinite(y) else 0
+    return MissionItem(seq, frame, command, int(seq == 0), autocontinue, p1, p2, p3, p4, xi, yi, z)
+
+
+PAPER = Path(__file__).parent / "missions" / "paper.txt"
+
+
+def load(path: str | os.PathLike, home: GeoPoint | None = None) -> list[MissionItem]:
+    """Mission items (seq from 0) from any supported file, or the built-in ``paper``; local rows need ``home``."""
+    if str(path) == "paper":
+        path = PAPER
+    kind = detect(path)
+    if kind == "wpl":
+        return load_wpl(path)
+    if kind == "plan":
+        return load_plan(path)
+    if home is None:
+        raise MissionFileError(path, "0", "a local x, y, z, heading file needs the vehicle's home position")
+    return load_rows(path, home)
+
+
+def load_wpl(path: str | os.PathLike) -> list[MissionItem]:
+    text = Path(path).read_text(errors="replace").splitlines()
+    # pymavlink's reader reports no line numbers: check the rows first so the user is told which line is wrong.
+    for n, line in enumerate(text[1:], 2):
+        s = line.strip()
+        if not s or s.startswith("#"):
+            continue
+        fields = s.split()
+        if len(fields) != 12:
+            raise MissionFileError(path, str(n), f"expected 12 values, got {len(fields)}")
+        try:
+            [int(fields[i]) for i in (0, 1, 2, 3, 11)]
+            [float(fields[i]) for i in range(4, 11)]
+        except ValueError:
+            raise MissionFileError(path, str(n), f"not a number in {s!r}") from None
+    loader = mavwp.MAVWPLoader()
+    try:
+        loader.load(str(path))
+    except (mavwp.MAVWPError, ValueError) as exc:
+        raise MissionFileError(path, "1", str(exc)) from None
+    wps = [loader.wp(i) for i in range(loader.count())]
+    wps = wps[1:]  # row 0 is the home row (ArduPilot/MAVProxy convention); PX4-style vehicles do not store it
+    return [_item(i, w.frame, w.command, w.param1, w.param2, w.param3, w.param4, w.x, w.y, w.z, w.autocontinue)
+            for i, w in enumerate(wps)]  # fmt: skip
+
+
+def save_wpl(path: str | os.PathLike, items: list[MissionItem], home: GeoPoint) -> None:
+    loader = mavwp.MAVWPLoader()
+    loader.add(m.MAVLink_mission_item_message(1, 1, 0, m.MAV_FRAME_GLOBAL, m.MAV_CMD_NAV_WAYPOINT, 0, 1, 0, 0, 0, 0,
+                                              home.lat, home.lon, home.alt))  # fmt: skip
+    for it in items:
+        scale = 1e-7 if it.frame in GLOBAL_FRAMES else 1e-4
+        loader.add(m.MAVLink_mission_item_message(1, 1, it.seq + 1, it.frame, it.command, 0, it.autocontinue,
+                                                  it.param1, it.param2, it.param3, it.param4, it.x * scale,
+                                                  it.y * scale, it.z))  # fmt: skip
+    loader.save(str(path))
+
+
+def load_plan(path: str | os.PathLike) -> list[MissionItem]:
+    try:
+        data = json.loads(Path(path).read_text())
+    except json.JSONDecodeError as exc:
+        raise MissionFileError(path, str(exc.lineno), f"not valid JSON: {exc.msg}") from None
+    if not isinstance(data, dict) or data.get("fileType") != "Plan":
+        raise MissionFileError(path, "1", 'not a QGC plan (fileType must be "Plan")')
+    items = data.get("mission", {}).get("items", [])
+    out = []
+    for i, it in enumerate(items):
+        where = f"mission.items[{i}]"
+        if it.get("type") != "SimpleItem":
+            raise MissionFileError(path, where, f"unsupported item type {it.get('type')!r} (only SimpleItem)")
+        params = it.get("params")
+        if not isinstance(params, list) or len(params) != 7:
+            raise MissionFileError(path, where, "params must be a list of 7 numbers")
+        try:
+            p = [math.nan if v is None else float(v) for v in params]
+            out.append(_item(len(out), int(it["frame"]), int(it["command"]), *p,
+                             autocontinue=int(bool(it.get("autoContinue", True)))))  # fmt: skip
+        except (KeyError, TypeError, ValueError) as exc:
+            raise MissionFileError(path, where, f"bad item: {exc}") from None
+    return out
+
+
+def save_plan(path: str | os.PathLike, items: list[MissionItem], home: GeoPoint) -> None:
+    def p(v: float):
+        return None if math.isnan(v) else v
+
+    plan_items = []
+    for it in items:
+        scale = 1e-7 if it.frame in GLOBAL_FRAMES else 1e-4
+        plan_items.append({"type": "SimpleItem", "autoContinue": bool(it.autocontinue), "command": it.command,
+                           "doJumpId": it.seq + 1, "frame": it.frame,
+                           "params": [p(it.param1), p(it.param2), p(it.param3), p(it.param4), it.x * scale,
+                                      it.y * scale, p(it.z)]})  # fmt: skip
+    doc = {"fileType": "Plan", "version": 1, "groundStation": "asmc-sitl gcs",
+           "mission": {"version": 2, "firmwareType": 12, "vehicleType": 2, "cruiseSpeed": 5, "hoverSpeed": 5,
+                       "items": plan_items, "plannedHomePosition": [home.lat, home.lon, home.alt]},
+           "geoFence": {"version": 2, "circles": [], "polygons": []},
+           "rallyPoints": {"version": 2, "points": []}}  # fmt: skip
+    Path(path).write_text(json.dumps(doc, indent=2) + "\n")
+
+
+def load_rows(path: str | os.PathLike, home: GeoPoint) -> list[MissionItem]:
+    """Paper-style ENU rows → NAV_WAYPOINT items in GLOBAL_RELATIVE_ALT_INT (yaw as NED degrees)."""
+    try:
+        rows = parse_rows(Path(path).read_text(errors="replace"), str(path))
+    except ConfigError as exc:
+        where, _, reason = str(exc).partition(": ")
+        line = where.rsplit(":", 1)[-1] if ":" in where else "0"
+        raise MissionFileError(path, line, reason or str(exc)) from None
+    out = []
+    for i, (x, y, z, heading) in enumerate(rows):
+        g = ned_to_geodetic(home, y, x, -z)
+        yaw = math.degrees(wrap_pi(math.pi / 2.0 - heading))
+        out.append(_item(i, m.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, m.MAV_CMD_NAV_WAYPOINT, 0.0, 0.5, 0.0, yaw, g.lat,
+                         g.lon, z))  # fmt: skip
+    return out
