@@ -1,97 +1,187 @@
-"""``python -m gcs``: a ground-station command line that speaks only MAVLink.
+"""``python -m gcs``: a ground-station command line that speaks only MAVLink (any PX4-compatible vehicle).
 
-It works against any PX4-compatible vehicle. Today it has one command, ``heartbeat``; missions, monitoring,
-attitude commands, parameters, recording and plots come with the MAVLink vehicle interface.
+Exit status: 0 success, 1 no vehicle answered, 2 bad arguments or file, 3 the vehicle refused (the reason is
+printed: the MAV_RESULT or MAV_MISSION_RESULT).
 """
 
 from __future__ import annotations
 
 import argparse
 import json
-import os
+import math
 import sys
-import time
 
 from rich.console import Console
 from rich.table import Table
 
-os.environ.setdefault("MAVLINK20", "1")
+from autopilot.geo import DEFAULT_HOME, GeoPoint
+from autopilot.modes import Mode
+from gcs import missionfile
+from gcs.link import CommandError, NoVehicleError, Vehicle, connect, m
 
 DEFAULT_URL = "udpin:127.0.0.1:14550"
-EXIT_OK, EXIT_NO_VEHICLE, EXIT_USAGE = 0, 1, 2
+EXIT_OK, EXIT_NO_VEHICLE, EXIT_USAGE, EXIT_REFUSED = 0, 1, 2, 3
+MODES = {mode.name.lower(): mode for mode in Mode}
 
 
 def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="python -m gcs", description=__doc__.split("\n\n")[0] + " "
-                                "Exit status: 0 success, 1 no vehicle answered, 2 bad arguments.")  # fmt: skip
+    summary, exits = __doc__.split("\n\n")[:2]
+    p = argparse.ArgumentParser(prog="python -m gcs", description=summary + " " + exits.replace("\n", " "))
     p.add_argument("--url", default=DEFAULT_URL, help=f"pymavlink connection string (default {DEFAULT_URL})")
     p.add_argument("--sysid", type=int, help="talk to this vehicle only (default: the first autopilot heard)")
+    p.add_argument("--timeout", type=float, default=10.0, help="seconds to wait for the vehicle (default 10)")
     p.add_argument("--json", action="store_true", help="machine-readable output")
     sub = p.add_subparsers(dest="command", required=True)
-    hb = sub.add_parser("heartbeat", help="wait for a vehicle's HEARTBEAT and show who it is")
-    hb.add_argument("--timeout", type=float, default=10.0, help="seconds to wait (default 10)")
+    sub.add_parser("heartbeat", help="wait for a vehicle's HEARTBEAT and show who it is")
+    mis = sub.add_parser("mission", help="upload, download, clear or show a mission")
+    msub = mis.add_subparsers(dest="action", required=True)
+    up = msub.add_parser("upload", help="upload a WPL 110, .plan or local x,y,z,heading file ('paper': built in)")
+    up.add_argument("file")
+    down = msub.add_parser("download", help="download the vehicle's mission (print it, or write FILE)")
+    down.add_argument("file", nargs="?")
+    down.add_argument("--format", choices=("wpl", "plan"), default="wpl")
+    msub.add_parser("clear", help="clear the vehicle's mission")
+    show = msub.add_parser("show", help="show a mission file without a vehicle")
+    show.add_argument("file")
+    show.add_argument("--home", default=f"{DEFAULT_HOME.lat},{DEFAULT_HOME.lon},{DEFAULT_HOME.alt}",
+                      help="lat,lon,alt for local files (default PX4 SITL's)")  # fmt: skip
+    sub.add_parser("arm", help="arm")
+    dis = sub.add_parser("disarm", help="disarm (--force in flight)")
+    dis.add_argument("--force", action="store_true")
+    to = sub.add_parser("takeoff", help="take off to ALT m above home (default: the vehicle's MIS_TAKEOFF_ALT)")
+    to.add_argument("alt", nargs="?", type=float)
+    sub.add_parser("land", help="land where the vehicle is")
+    sub.add_parser("rtl", help="return to launch")
+    mode = sub.add_parser("mode", help="change the flight mode (PX4 custom modes)")
+    mode.add_argument("name", choices=sorted(MODES))
     return p
 
 
-def _describe(msg, mavlink) -> dict:
-    def enum_name(enum: str, value: int) -> str:
-        entry = mavlink.enums.get(enum, {}).get(value)
-        return entry.name if entry is not None else str(value)
+def _items_table(items, title: str) -> Table:
+    t = Table(title=title)
+    for col in ("seq", "command", "frame", "lat / x", "lon / y", "alt / z", "p1", "p2", "p4"):
+        t.add_column(col, justify="right")
+    for it in items:
+        name = m.enums["MAV_CMD"][it.command].name if it.command in m.enums["MAV_CMD"] else str(it.command)
+        scale = 1e-7 if it.frame in missionfile.GLOBAL_FRAMES else 1e-4
+        cells = (it.seq, name.removeprefix("MAV_CMD_"), it.frame, f"{it.x * scale:.7f}", f"{it.y * scale:.7f}",
+                 f"{it.z:.2f}", f"{it.param1:g}", f"{it.param2:g}", f"{it.param4:g}")  # fmt: skip
+        t.add_row(*(str(c) for c in cells))
+    return t
 
+
+def _item_json(it) -> dict:
+    return {k: (None if isinstance(v, float) and math.isnan(v) else v) for k, v in it._asdict().items()}
+
+
+def run(args: argparse.Namespace, console: Console) -> int:
+    if args.command == "mission" and args.action == "show":
+        try:
+            lat, lon, alt = (float(v) for v in args.home.split(","))
+            items = missionfile.load(args.file, GeoPoint(lat, lon, alt))
+        except ValueError as exc:  # MissionFileError is a ValueError
+            console.print(f"[red]error:[/] {exc}")
+            return EXIT_USAGE
+        if args.json:
+            print(json.dumps([_item_json(it) for it in items]))
+        else:
+            console.print(_items_table(items, args.file))
+        return EXIT_OK
+    try:
+        with console.status(f"waiting for a vehicle on {args.url} …", spinner="dots"):
+            v = connect(args.url, args.sysid, args.timeout)
+    except NoVehicleError as exc:
+        console.print(f"[red]error:[/] {exc}")
+        return EXIT_NO_VEHICLE
+    try:
+        return _vehicle_command(args, v, console)
+    except CommandError as exc:
+        console.print(f"[red]refused:[/] {exc}" + (f" ({v.texts[-1]})" if v.texts else ""))
+        return EXIT_REFUSED
+    finally:
+        v.conn.close()
+
+
+def _heartbeat(v: Vehicle) -> dict:
+    hb = v.recv(["HEARTBEAT"], 5.0)
+    mode = Mode.from_custom_mode(hb.custom_mode) if hb.autopilot == m.MAV_AUTOPILOT_PX4 else None
     return {
-        "sysid": msg.get_srcSystem(),
-        "compid": msg.get_srcComponent(),
-        "autopilot": enum_name("MAV_AUTOPILOT", msg.autopilot),
-        "type": enum_name("MAV_TYPE", msg.type),
-        "armed": bool(msg.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED),
-        "base_mode": msg.base_mode,
-        "custom_mode": msg.custom_mode,
-        "system_status": enum_name("MAV_STATE", msg.system_status),
+        "autopilot": m.enums["MAV_AUTOPILOT"][hb.autopilot].name,
+        "type": m.enums["MAV_TYPE"][hb.type].name,
+        "armed": bool(hb.base_mode & m.MAV_MODE_FLAG_SAFETY_ARMED),
+        "custom_mode": hb.custom_mode,
+        "mode": mode.name if mode else None,
+        "system_status": m.enums["MAV_STATE"][hb.system_status].name,
     }
 
 
-def cmd_heartbeat(args: argparse.Namespace, console: Console) -> int:
-    from pymavlink import mavutil
+def _mission(args: argparse.Namespace, v: Vehicle, console: Console, out: dict) -> int | None:
+    from gcs import mission_transfer as mt
 
     try:
-        conn = mavutil.mavlink_connection(args.url, source_system=255, source_component=190)
-    except Exception as exc:  # pymavlink raises plain exceptions for bad connection strings
-        console.print(f"[red]error:[/] cannot open {args.url!r}: {exc}")
-        return EXIT_USAGE
-    mavlink = mavutil.mavlink
-    deadline = time.monotonic() + args.timeout
-    try:
-        with console.status(f"waiting for a heartbeat on {args.url} …", spinner="dots"):
-            while time.monotonic() < deadline:
-                msg = conn.recv_match(type="HEARTBEAT", blocking=True, timeout=0.2)
-                if msg is None or msg.autopilot == mavlink.MAV_AUTOPILOT_INVALID:
-                    continue  # ground stations and other non-vehicles
-                if args.sysid is not None and msg.get_srcSystem() != args.sysid:
-                    continue
-                info = _describe(msg, mavlink)
-                if args.json:
-                    print(json.dumps(info))
-                else:
-                    t = Table(title="vehicle", show_header=False)
-                    for k, v in info.items():
-                        t.add_row(k, str(v))
-                    console.print(t)
-                return EXIT_OK
-    finally:
-        conn.close()
-    who = f"vehicle {args.sysid}" if args.sysid is not None else "any vehicle"
-    console.print(f"[red]error:[/] no heartbeat from {who} on {args.url} within {args.timeout:g} s. "
-                  "Is the vehicle running and sending to this address? (PX4-style vehicles send ground-station "
-                  "traffic to UDP 14550 and API traffic to 14540 + id − 1.)")  # fmt: skip
-    return EXIT_NO_VEHICLE
+        if args.action == "upload":
+            try:
+                home = v.home() if missionfile.detect_name(args.file) == "rows" else None
+                items = missionfile.load(args.file, home)
+            except missionfile.MissionFileError as exc:
+                console.print(f"[red]error:[/] {exc}")
+                return EXIT_USAGE
+            mt.upload(v, items)
+            out["uploaded"] = len(items)
+        elif args.action == "download":
+            items = mt.download(v)
+            if args.file:
+                save = missionfile.save_wpl if args.format == "wpl" else missionfile.save_plan
+                save(args.file, items, v.home())
+            out.update(downloaded=len(items), items=[_item_json(it) for it in items])
+            if not args.json and not args.file:
+                console.print(_items_table(items, f"vehicle {v.sysid} mission"))
+        else:
+            mt.clear(v)
+            out["cleared"] = True
+    except mt.MissionTransferError as exc:
+        console.print(f"[red]refused:[/] {exc}")
+        return EXIT_REFUSED
+    return None
+
+
+def _vehicle_command(args: argparse.Namespace, v: Vehicle, console: Console) -> int:
+    out: dict = {"sysid": v.sysid}
+    if args.command == "heartbeat":
+        out.update(_heartbeat(v))
+    elif args.command == "mission":
+        code = _mission(args, v, console, out)
+        if code is not None:
+            return code
+    elif args.command == "arm":
+        v.command(m.MAV_CMD_COMPONENT_ARM_DISARM, 1)
+    elif args.command == "disarm":
+        v.command(m.MAV_CMD_COMPONENT_ARM_DISARM, 0, 21196 if args.force else 0)
+    elif args.command == "takeoff":
+        v.command(m.MAV_CMD_NAV_TAKEOFF, *([math.nan] * 6), args.alt if args.alt is not None else math.nan)
+    elif args.command == "land":
+        v.command(m.MAV_CMD_NAV_LAND)
+    elif args.command == "rtl":
+        v.command(m.MAV_CMD_NAV_RETURN_TO_LAUNCH)
+    elif args.command == "mode":
+        main, sub = MODES[args.name].value
+        v.command(m.MAV_CMD_DO_SET_MODE, m.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, main, sub)
+    if args.json:
+        print(json.dumps(out))
+    elif args.command == "heartbeat":
+        t = Table(title="vehicle", show_header=False)
+        for k, val in out.items():
+            t.add_row(k, str(val))
+        console.print(t)
+    elif not (args.command == "mission" and args.action == "download" and not args.file):
+        console.print(" ".join(f"{k}={val}" for k, val in out.items() if k != "items") + " [green]ok")
+    return EXIT_OK
 
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     console = Console(stderr=args.json)
-    if args.command == "heartbeat":
-        return cmd_heartbeat(args, console)
-    return EXIT_USAGE  # pragma: no cover
+    return run(args, console)
 
 
 if __name__ == "__main__":  # pragma: no cover

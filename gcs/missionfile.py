@@ -33,6 +33,11 @@ class MissionFileError(ValueError):
         self.path, self.where, self.reason = str(path), where, reason
 
 
+def detect_name(path: str | os.PathLike) -> str:
+    """Like :func:`detect`, also for the built-in name ``paper``."""
+    return "rows" if str(path) == "paper" else detect(path)
+
+
 def detect(path: str | os.PathLike) -> str:
     """'wpl', 'plan' or 'rows', from the content (not the name)."""
     try:

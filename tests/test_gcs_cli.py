@@ -41,7 +41,7 @@ def test_heartbeat_reports_the_vehicle():
     t = threading.Thread(target=beat, daemon=True)
     t.start()
     try:
-        r = _gcs("--url", f"udpin:127.0.0.1:{port}", "--json", "heartbeat", "--timeout", "10")
+        r = _gcs("--url", f"udpin:127.0.0.1:{port}", "--json", "--timeout", "10", "heartbeat")
     finally:
         stop.set()
         t.join()
@@ -54,8 +54,37 @@ def test_heartbeat_reports_the_vehicle():
 
 def test_no_heartbeat_is_a_clear_error():
     port = _udp_port()
-    r = _gcs("--url", f"udpin:127.0.0.1:{port}", "heartbeat", "--timeout", "1")
+    r = _gcs("--url", f"udpin:127.0.0.1:{port}", "--timeout", "1", "heartbeat")
     assert r.returncode == 1
     assert f"udpin:127.0.0.1:{port}" in r.stdout and "14550" in r.stdout
 
 
+
+
+def test_mission_and_commands_against_the_real_stack(procs, tmp_path):
+    from tests.procs import autopilot_args, free_port, sim_args
+
+    zp, up = free_port(), _udp_port()
+    procs.start("sim", sim_args(zp, "--speed", "3", "--duration", "300", "--no-figure"))
+    procs.start("autopilot", autopilot_args(zp, "--mavlink", f"udpout:127.0.0.1:{up}"))
+    url = ["--url", f"udpin:127.0.0.1:{up}", "--timeout", "20", "--json"]
+    r = _gcs(*url, "mission", "upload", "paper")
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert json.loads(r.stdout)["uploaded"] == 3
+    out = tmp_path / "down.plan"
+    r = _gcs(*url, "mission", "download", str(out), "--format", "plan")
+    assert r.returncode == 0 and json.loads(r.stdout)["downloaded"] == 3
+    r = _gcs("--json", "mission", "show", str(out))
+    assert [it["command"] for it in json.loads(r.stdout)] == [16, 16, 16]
+    bad = tmp_path / "bad.txt"
+    bad.write_text("1, 2, 3, 0\n1, 2\n")
+    r = _gcs(*url, "mission", "upload", str(bad))
+    assert r.returncode == 2 and ":2:" in r.stderr and "expected 4 values" in r.stderr
+    r = _gcs(*url, "takeoff")
+    assert r.returncode == 3 and "TEMPORARILY_REJECTED" in r.stderr  # not armed: the vehicle's refusal
+    assert _gcs(*url, "arm").returncode == 0
+    assert _gcs(*url, "mode", "mission").returncode == 0
+    r = _gcs(*url, "heartbeat")
+    assert json.loads(r.stdout)["mode"] == "MISSION" and json.loads(r.stdout)["armed"] is True
+    assert _gcs(*url, "mission", "clear").returncode == 0
+    assert _gcs(*url, "disarm", "--force").returncode == 0

@@ -1,0 +1,91 @@
+"""The ground station's MAVLink connection: pymavlink connection strings, waiting for a vehicle, commands."""
+
+from __future__ import annotations
+
+import math
+import os
+import time
+from dataclasses import dataclass
+
+os.environ.setdefault("MAVLINK20", "1")
+
+from pymavlink import mavutil
+
+from autopilot.geo import GeoPoint
+
+m = mavutil.mavlink
+GCS_SYSID, GCS_COMPID = 255, 190
+
+
+class NoVehicleError(RuntimeError):
+    pass
+
+
+class CommandError(RuntimeError):
+    def __init__(self, command: int, result: int | None) -> None:
+        name = m.enums["MAV_CMD"][command].name if command in m.enums["MAV_CMD"] else str(command)
+        res = "no answer" if result is None else m.enums["MAV_RESULT"][result].name
+        super().__init__(f"{name}: {res}")
+        self.command, self.result = command, result
+
+
+@dataclass
+class Vehicle:
+    conn: mavutil.mavfile
+    sysid: int
+    compid: int = 1
+    texts: list[str] | None = None
+
+    def recv(self, types: list[str], timeout: float, cond=lambda msg: True):
+        """The next message of ``types`` from this vehicle satisfying ``cond``, or None after ``timeout``."""
+        deadline = time.monotonic() + timeout
+        while True:
+            left = deadline - time.monotonic()
+            if left <= 0:
+                return None
+            msg = self.conn.recv_match(blocking=True, timeout=min(left, 0.2))
+            if msg is None or msg.get_srcSystem() != self.sysid:
+                continue
+            if msg.get_type() == "STATUSTEXT" and self.texts is not None:
+                self.texts.append(msg.text)
+            if msg.get_type() in types and cond(msg):
+                return msg
+
+    def command(self, cmd: int, *params: float, retries: int = 3, timeout: float = 1.0) -> int:
+        """COMMAND_LONG, re-sent unchanged on timeout (idempotent on the vehicle); raises CommandError unless
+        ACCEPTED."""
+        p = list(params) + [math.nan] * (7 - len(params))
+        for _ in range(retries + 1):
+            self.conn.mav.command_long_send(self.sysid, self.compid, cmd, 0, *p)
+            ack = self.recv(["COMMAND_ACK"], timeout, lambda a: a.command == cmd)
+            if ack is not None:
+                if ack.result != m.MAV_RESULT_ACCEPTED:
+                    raise CommandError(cmd, ack.result)
+                return ack.result
+        raise CommandError(cmd, None)
+
+    def home(self, timeout: float = 5.0) -> GeoPoint:
+        self.conn.mav.command_long_send(self.sysid, 0, m.MAV_CMD_GET_HOME_POSITION, 0, *([math.nan] * 7))
+        msg = self.recv(["HOME_POSITION"], timeout)
+        if msg is None:
+            raise NoVehicleError("the vehicle sent no HOME_POSITION")
+        return GeoPoint(msg.latitude * 1e-7, msg.longitude * 1e-7, msg.altitude * 1e-3)
+
+
+def connect(url: str, sysid: int | None = None, timeout: float = 10.0) -> Vehicle:
+    """Open ``url`` and wait for an autopilot's heartbeat (of vehicle ``sysid`` if given)."""
+    conn = mavutil.mavlink_connection(url, source_system=GCS_SYSID, source_component=GCS_COMPID)
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        conn.mav.heartbeat_send(m.MAV_TYPE_GCS, m.MAV_AUTOPILOT_INVALID, 0, 0, m.MAV_STATE_ACTIVE)
+        hb = conn.recv_match(type="HEARTBEAT", blocking=True, timeout=0.5)
+        if hb is None or hb.autopilot == m.MAV_AUTOPILOT_INVALID:
+            continue
+        if sysid is not None and hb.get_srcSystem() != sysid:
+            continue
+        return Vehicle(conn, hb.get_srcSystem(), hb.get_srcComponent(), [])
+    conn.close()
+    who = f"vehicle {sysid}" if sysid is not None else "any vehicle"
+    raise NoVehicleError(f"no heartbeat from {who} on {url} within {timeout:g} s. Is the vehicle running and "
+                         "sending to this address? (PX4-style vehicles send ground-station traffic to UDP 14550 "
+                         "and API traffic to 14540 + id - 1.)")  # fmt: skip
