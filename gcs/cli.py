@@ -45,6 +45,18 @@ def build_parser() -> argparse.ArgumentParser:
     show.add_argument("file")
     show.add_argument("--home", default=f"{DEFAULT_HOME.lat},{DEFAULT_HOME.lon},{DEFAULT_HOME.alt}",
                       help="lat,lon,alt for local files (default PX4 SITL's)")  # fmt: skip
+    par = sub.add_parser("param", help="list, get, set, save or load parameters")
+    psub = par.add_subparsers(dest="action", required=True)
+    psub.add_parser("list", help="all parameters")
+    g = psub.add_parser("get", help="one parameter")
+    g.add_argument("name")
+    s = psub.add_parser("set", help="set one parameter (the vehicle's echo is checked)")
+    s.add_argument("name")
+    s.add_argument("value", type=float)
+    sv = psub.add_parser("save", help="write all parameters to FILE (NAME VALUE rows)")
+    sv.add_argument("file")
+    ld = psub.add_parser("load", help="set every parameter of FILE (NAME VALUE rows)")
+    ld.add_argument("file")
     sub.add_parser("arm", help="arm")
     dis = sub.add_parser("disarm", help="disarm (--force in flight)")
     dis.add_argument("--force", action="store_true")
@@ -145,8 +157,51 @@ def _mission(args: argparse.Namespace, v: Vehicle, console: Console, out: dict) 
     return None
 
 
+def _param(args: argparse.Namespace, v: Vehicle, console: Console, out: dict) -> int | None:
+    from gcs import params_client as pc
+
+    try:
+        if args.action in ("list", "save"):
+            params = pc.list_all(v)
+            out["params"] = {n: val for n, (val, _) in sorted(params.items())}
+            if args.action == "save":
+                pc.save(args.file, params)
+                out.pop("params")
+                out["saved"] = len(params)
+            elif not args.json:
+                t = Table(title=f"vehicle {v.sysid} parameters")
+                t.add_column("name")
+                t.add_column("value", justify="right")
+                for n, val in out["params"].items():
+                    t.add_row(n, f"{val:g}")
+                console.print(t)
+        elif args.action == "get":
+            out[args.name] = pc.get(v, args.name)[0]
+        elif args.action == "set":
+            out[args.name] = pc.set_(v, args.name, args.value)
+        else:
+            try:
+                rows = pc.read_file(args.file)
+            except (OSError, ValueError) as exc:
+                console.print(f"[red]error:[/] {exc}")
+                return EXIT_USAGE
+            for name, value in rows:
+                pc.set_(v, name, value)
+            out["loaded"] = len(rows)
+    except pc.ParamClientError as exc:
+        console.print(f"[red]refused:[/] {exc}")
+        return EXIT_REFUSED
+    return None
+
+
 def _vehicle_command(args: argparse.Namespace, v: Vehicle, console: Console) -> int:
     out: dict = {"sysid": v.sysid}
+    if args.command == "param":
+        code = _param(args, v, console, out)
+        if code is not None:
+            return code
+        if args.action == "list" and not args.json:
+            return EXIT_OK
     if args.command == "heartbeat":
         out.update(_heartbeat(v))
     elif args.command == "mission":
@@ -174,7 +229,7 @@ def _vehicle_command(args: argparse.Namespace, v: Vehicle, console: Console) -> 
             t.add_row(k, str(val))
         console.print(t)
     elif not (args.command == "mission" and args.action == "download" and not args.file):
-        console.print(" ".join(f"{k}={val}" for k, val in out.items() if k != "items") + " [green]ok")
+        console.print(" ".join(f"{k}={val}" for k, val in out.items() if k not in ("items", "params")) + " [green]ok")
     return EXIT_OK
 
 

@@ -88,3 +88,30 @@ def test_mission_and_commands_against_the_real_stack(procs, tmp_path):
     assert json.loads(r.stdout)["mode"] == "MISSION" and json.loads(r.stdout)["armed"] is True
     assert _gcs(*url, "mission", "clear").returncode == 0
     assert _gcs(*url, "disarm", "--force").returncode == 0
+
+
+def test_param_commands_against_the_real_stack(procs, tmp_path):
+    from tests.procs import autopilot_args, free_port, sim_args
+
+    zp, up = free_port(), _udp_port()
+    procs.start("sim", sim_args(zp, "--speed", "2", "--duration", "300", "--no-figure"))
+    procs.start("autopilot", autopilot_args(zp, "--mavlink", f"udpout:127.0.0.1:{up}"))
+    url = ["--url", f"udpin:127.0.0.1:{up}", "--timeout", "20", "--json"]
+    r = _gcs(*url, "param", "list")
+    assert r.returncode == 0, r.stderr
+    params = json.loads(r.stdout)["params"]
+    assert params["ASMC_C_R"] == 2.0 and params["ATT_CTRL"] == 0
+    assert json.loads(_gcs(*url, "param", "set", "ASMC_C_R", "3.5").stdout)["ASMC_C_R"] == 3.5
+    assert json.loads(_gcs(*url, "param", "set", "ATT_CTRL", "1").stdout)["ATT_CTRL"] == 1
+    r = _gcs(*url, "param", "set", "ASMC_C_R", "1000")
+    assert r.returncode == 3 and "out of range" in r.stderr
+    f = tmp_path / "p.parm"
+    assert _gcs(*url, "param", "save", str(f)).returncode == 0
+    text = f.read_text().replace("ASMC_C_R         3.5", "ASMC_C_R 2.5")
+    f.write_text(text)
+    assert json.loads(_gcs(*url, "param", "load", str(f)).stdout)["loaded"] >= 30
+    assert json.loads(_gcs(*url, "param", "get", "ASMC_C_R").stdout)["ASMC_C_R"] == 2.5
+    bad = tmp_path / "bad.parm"
+    bad.write_text("ASMC_C_R 1 2\n")
+    r = _gcs(*url, "param", "load", str(bad))
+    assert r.returncode == 2 and ":1:" in r.stderr

@@ -1,0 +1,108 @@
+"""Client side of the parameter protocol: list (re-requesting missing indices), get, set (with the echo), and
+plain ``NAME VALUE`` files as MAVProxy writes them. INT32 values travel byte-wise (PX4)."""
+
+from __future__ import annotations
+
+import math
+import os
+import struct
+from pathlib import Path
+
+from gcs.link import Vehicle, m
+
+TIMEOUT = 1.0
+RETRIES = 3
+INT_TYPES = (m.MAV_PARAM_TYPE_INT32, m.MAV_PARAM_TYPE_UINT32, m.MAV_PARAM_TYPE_INT16, m.MAV_PARAM_TYPE_UINT16,
+             m.MAV_PARAM_TYPE_INT8, m.MAV_PARAM_TYPE_UINT8)  # fmt: skip
+
+
+class ParamClientError(RuntimeError):
+    pass
+
+
+def _name(msg) -> str:
+    raw = msg.param_id
+    return (raw.decode(errors="replace") if isinstance(raw, bytes) else str(raw)).rstrip("\0")
+
+
+def decode(msg) -> float:
+    if msg.param_type in INT_TYPES:
+        return float(struct.unpack("<i", struct.pack("<f", msg.param_value))[0])
+    return msg.param_value
+
+
+def list_all(v: Vehicle) -> dict[str, tuple[float, int]]:
+    """name → (value, MAV_PARAM_TYPE) for every parameter of the vehicle's autopilot component."""
+    got: dict[int, tuple[str, float, int]] = {}
+    count = None
+    v.conn.mav.param_request_list_send(v.sysid, v.compid)
+    for _ in range(RETRIES + 1):
+        while True:
+            msg = v.recv(["PARAM_VALUE"], TIMEOUT)
+            if msg is None:
+                break
+            count = msg.param_count
+            got[msg.param_index] = (_name(msg), decode(msg), msg.param_type)
+            if len(got) == count:
+                return {n: (val, t) for n, val, t in got.values()}
+        if count is None:
+            v.conn.mav.param_request_list_send(v.sysid, v.compid)
+            continue
+        for i in set(range(count)) - set(got):
+            v.conn.mav.param_request_read_send(v.sysid, v.compid, b"", i)
+    raise ParamClientError(f"parameter list incomplete: {len(got)} of {count}")
+
+
+def get(v: Vehicle, name: str) -> tuple[float, int]:
+    for _ in range(RETRIES + 1):
+        v.conn.mav.param_request_read_send(v.sysid, v.compid, name.encode(), -1)
+        msg = v.recv(["PARAM_VALUE"], TIMEOUT, lambda p: _name(p) == name)
+        if msg is not None:
+            return decode(msg), msg.param_type
+    raise ParamClientError(f"no parameter {name} (the vehicle did not answer)")
+
+
+def set_(v: Vehicle, name: str, value: float) -> float:
+    """Set a parameter (its type read from the vehicle first); returns the value now in force, raising when the
+    vehicle kept another."""
+    _, ptype = get(v, name)
+    if ptype in INT_TYPES:
+        if value != round(value):
+            raise ParamClientError(f"{name} is an integer parameter")
+        raw = struct.unpack("<f", struct.pack("<i", round(value)))[0]
+    else:
+        raw = value
+    for _ in range(RETRIES + 1):
+        v.conn.mav.param_set_send(v.sysid, v.compid, name.encode(), raw, ptype)
+        msg = v.recv(["PARAM_VALUE"], TIMEOUT, lambda p: _name(p) == name)
+        if msg is not None:
+            now = decode(msg)
+            if not math.isclose(now, value, rel_tol=1e-6, abs_tol=1e-9):
+                # the vehicle says why in a STATUSTEXT, which may follow the echo
+                text = v.recv(["STATUSTEXT"], 0.5, lambda t: name in t.text)
+                reason = text.text if text is not None else "refused"
+                raise ParamClientError(f"{name} stays {now:g}: {reason}")
+            return now
+    raise ParamClientError(f"{name}: no answer to PARAM_SET")
+
+
+def save(path: str | os.PathLike, params: dict[str, tuple[float, int]]) -> None:
+    lines = [f"{n:<16} {val:.9g}" for n, (val, _) in sorted(params.items())]
+    Path(path).write_text("\n".join(lines) + "\n")
+
+
+def read_file(path: str | os.PathLike) -> list[tuple[str, float]]:
+    """``NAME VALUE`` rows (MAVProxy's .parm); ``#`` comments; errors name the line."""
+    out = []
+    for n, raw in enumerate(Path(path).read_text(errors="replace").splitlines(), 1):
+        line = raw.split("#", 1)[0].strip()
+        if not line:
+            continue
+        parts = line.replace(",", " ").split()
+        if len(parts) != 2:
+            raise ValueError(f"{path}:{n}: expected NAME VALUE, got {raw.strip()!r}")
+        try:
+            out.append((parts[0], float(parts[1])))
+        except ValueError:
+            raise ValueError(f"{path}:{n}: not a number: {parts[1]!r}") from None
+    return out
