@@ -124,9 +124,10 @@ class MavlinkInterface:
                     self.gcs_lost = False
                     self.statustext("ground station link regained")
             return
+        # Every service below handles only traffic addressed to this vehicle (or broadcast) and its autopilot.
+        if getattr(msg, "target_system", 0) not in (0, self.sysid) or getattr(msg, "target_component", 0) not in (0, 1):
+            return
         if kind in ("COMMAND_LONG", "COMMAND_INT"):
-            if msg.target_system not in (0, self.sysid) or msg.target_component not in (0, 1):
-                return
             commands.handle(self, link, msg)
         elif kind in ("PARAM_REQUEST_LIST", "PARAM_REQUEST_READ", "PARAM_SET"):
             self.params.handle(self, link, msg)

@@ -51,8 +51,6 @@ class MissionService:
 
     def handle(self, ifc: MavlinkInterface, link: Link, msg, now: float) -> None:
         self._now = now
-        if msg.target_system not in (0, ifc.sysid) or msg.target_component not in (0, 1):
-            return
         partner = (msg.get_srcSystem(), msg.get_srcComponent())
         kind = msg.get_type()
         mtype = getattr(msg, "mission_type", MISSION)

@@ -96,8 +96,6 @@ class OffboardService:
         self.refused = 0
 
     def handle(self, ifc: MavlinkInterface, link: Link, msg, now: float) -> None:
-        if msg.target_system not in (0, ifc.sysid) or msg.target_component not in (0, 1):
-            return
         try:
             target = attitude_target(msg) if msg.get_type() == "SET_ATTITUDE_TARGET" else position_target(msg)
         except RefusedError as exc:

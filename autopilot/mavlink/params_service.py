@@ -51,8 +51,6 @@ class ParamService:
 
     def handle(self, ifc: MavlinkInterface, link: Link, msg) -> None:
         kind = msg.get_type()
-        if msg.target_system not in (0, ifc.sysid) or msg.target_component not in (0, 1):
-            return
         if kind == "PARAM_REQUEST_LIST":
             self._queues[id(link)] = list(range(len(self.store)))
         elif kind == "PARAM_REQUEST_READ":
