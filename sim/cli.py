@@ -7,11 +7,9 @@
 from __future__ import annotations
 
 import argparse
-import ctypes
 import json
 import logging
 import os
-import signal
 import subprocess
 import sys
 from dataclasses import replace
@@ -21,6 +19,7 @@ from rich.console import Console
 from rich.table import Table
 
 from autopilot.simlink import keys, transport
+from sim.stack import die_with_parent
 
 EXIT_OK, EXIT_FLIGHT_FAILED, EXIT_USAGE, EXIT_LINK_LOST = 0, 1, 2, 3
 
@@ -73,7 +72,7 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
-def _summary_table(summary: dict) -> Table:
+def summary_table(summary: dict) -> Table:
     t = Table(title=f"{summary['scenario']} — {summary['controller'].upper()}", show_header=False)
     t.add_column("quantity", style="bold")
     t.add_column("value")
@@ -113,7 +112,7 @@ def _report(result, args: argparse.Namespace, console: Console) -> None:
     if args.json:
         print(json.dumps(result.summary, indent=2))
     else:
-        console.print(_summary_table(result.summary))
+        console.print(summary_table(result.summary))
         if args.out:
             console.print(f"report written to [bold]{args.out}[/]")
 
@@ -137,11 +136,6 @@ def cmd_run(args: argparse.Namespace, console: Console) -> int:
     return EXIT_OK if _flight_ok(result.summary) else EXIT_FLIGHT_FAILED
 
 
-def _die_with_parent() -> None:  # pragma: no cover - runs in the child between fork and exec
-    # PR_SET_PDEATHSIG: the autopilot gets SIGTERM if the simulator dies, even by SIGKILL, so it never lingers.
-    ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, signal.SIGTERM)
-
-
 def spawn_autopilot(args: argparse.Namespace, settings: transport.ZenohSettings) -> subprocess.Popen:
     cmd = [sys.executable, "-m", "autopilot", "--vehicle-id", str(args.vehicle_id), "--scenario", args.scenario,
            "--auto-start", "--exit-on-sim-loss"]  # fmt: skip
@@ -159,19 +153,13 @@ def spawn_autopilot(args: argparse.Namespace, settings: transport.ZenohSettings)
         cmd.append("-" + "v" * args.verbose)
     cmd += args.autopilot_arg
     log.info("spawning %s", " ".join(cmd))
-    return subprocess.Popen(cmd, preexec_fn=_die_with_parent if sys.platform == "linux" else None)
+    return subprocess.Popen(cmd, preexec_fn=die_with_parent if sys.platform == "linux" else None)
 
 
 def stop_child(child: subprocess.Popen, timeout: float = 3.0) -> int | None:
-    if child.poll() is None:
-        child.send_signal(signal.SIGTERM)
-        try:
-            child.wait(timeout)
-        except subprocess.TimeoutExpired:
-            log.warning("autopilot did not stop within %.0f s: killing it", timeout)
-            child.kill()
-            child.wait()
-    return child.returncode
+    from sim.stack import stop_process
+
+    return stop_process(child, timeout)
 
 
 def cmd_plant(args: argparse.Namespace, console: Console) -> int:

@@ -1,0 +1,250 @@
+"""Start a whole SITL stack (simulator + autopilot per vehicle) on free loopback ports, wait until it is healthy,
+and tear it down with nothing left behind. The Python API behind ``gcs fly --sitl`` and the pytest plugin.
+
+    with SitlStack(vehicles=2, speed=3) as stack:
+        url = stack.vehicles[0].gcs_url          # pymavlink: "udpin:127.0.0.1:PORT"
+        sdk = stack.vehicles[0].mavsdk_url       # MAVSDK: "udpin://127.0.0.1:PORT" (the API link)
+
+Each vehicle is two processes talking over Zenoh on ``tcp/127.0.0.1:<free port>``. The autopilot sends its
+ground-station link to one free UDP port and its API link to another, like PX4 SITL's 14550 and 14540 but chosen
+so that parallel stacks never collide. "Healthy" means what a ground station waits for before arming: a PX4
+heartbeat, SYS_STATUS with the pre-arm check passing, and a HOME_POSITION.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import logging
+import os
+import signal
+import socket
+import subprocess
+import sys
+import tempfile
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+os.environ.setdefault("MAVLINK20", "1")
+
+log = logging.getLogger(__name__)
+
+
+class StackError(RuntimeError):
+    """The stack did not start or become healthy; the message names the process and quotes its output."""
+
+
+def die_with_parent() -> None:  # pragma: no cover - runs in the child between fork and exec
+    """PR_SET_PDEATHSIG: the child gets SIGTERM if its parent dies, even by SIGKILL, so it never lingers."""
+    ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, signal.SIGTERM)
+
+
+def free_port(kind: int = socket.SOCK_STREAM) -> int:
+    with socket.socket(socket.AF_INET, kind) as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def stop_process(p: subprocess.Popen, timeout: float = 5.0, sig: int = signal.SIGTERM) -> int:
+    """Signal, wait, and kill if it will not go; always reaps."""
+    if p.poll() is None:
+        try:
+            p.send_signal(signal.SIGCONT)
+            p.send_signal(sig)
+            p.wait(timeout)
+        except subprocess.TimeoutExpired:
+            log.warning("pid %d did not stop within %.0f s: killing it", p.pid, timeout)
+            p.kill()
+            p.wait()
+    return p.returncode
+
+
+@dataclass
+class VehicleEndpoints:
+    """Where one vehicle of a stack can be reached."""
+
+    vehicle_id: int
+    gcs_port: int
+    api_port: int
+    zenoh_endpoint: str
+
+    @property
+    def gcs_url(self) -> str:
+        """pymavlink connection string of the ground-station link (MAVProxy, QGC, ``python -m gcs --url``)."""
+        return f"udpin:127.0.0.1:{self.gcs_port}"
+
+    @property
+    def api_url(self) -> str:
+        """pymavlink connection string of the API link."""
+        return f"udpin:127.0.0.1:{self.api_port}"
+
+    @property
+    def mavsdk_url(self) -> str:
+        """MAVSDK connection URL of the API link."""
+        return f"udpin://127.0.0.1:{self.api_port}"
+
+
+@dataclass
+class SitlStack:
+    """Simulator + autopilot for ``vehicles`` vehicles (ids 1…n), lockstep unless ``realtime``.
+
+    ``speed`` paces lockstep at that multiple of real time (ground software with wall-clock timeouts wants ≤ 5);
+    ``duration`` is the simulated time after which the simulator ends the flight. ``out`` makes each simulator
+    write its report (summary.json, log.npz, figure.png) there at the end, in ``vehicle-<id>/`` when there are
+    several. Process output goes to ``log_dir`` (a temporary directory unless given).
+    """
+
+    vehicles_count: int = 1
+    speed: float | None = 3.0
+    realtime: bool = False
+    scenario: str = "paper"
+    duration: float = 1800.0
+    controller: str | None = None
+    feedback: str | None = None
+    out: Path | None = None
+    figure: bool = True
+    log_dir: Path | None = None
+    healthy_timeout: float = 60.0
+    autopilot_args: tuple[str, ...] = ()
+    vehicles: list[VehicleEndpoints] = field(default_factory=list, init=False)
+    _procs: list[tuple[str, subprocess.Popen]] = field(default_factory=list, init=False, repr=False)
+    _tmp: tempfile.TemporaryDirectory | None = field(default=None, init=False, repr=False)
+    _logs: list = field(default_factory=list, init=False, repr=False)
+
+    def __enter__(self) -> SitlStack:
+        try:
+            self.start()
+            self.wait_healthy()
+        except BaseException:
+            self.close()
+            raise
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    # --- lifecycle ---------------------------------------------------------------------------------------------
+
+    def start(self) -> None:
+        if not 1 <= self.vehicles_count <= 244:
+            raise ValueError("vehicles must be 1-244")
+        if self.speed is not None and not self.speed > 0:
+            raise ValueError("speed must be positive")
+        if self.log_dir is None:
+            self._tmp = tempfile.TemporaryDirectory(prefix="sitl-")
+            self.log_dir = Path(self._tmp.name)
+        self.log_dir.mkdir(parents=True, exist_ok=True)
+        for vid in range(1, self.vehicles_count + 1):
+            ep = VehicleEndpoints(vid, free_port(socket.SOCK_DGRAM), free_port(socket.SOCK_DGRAM),
+                                  f"tcp/127.0.0.1:{free_port()}")  # fmt: skip
+            self.vehicles.append(ep)
+            self._spawn(f"sim-{vid}", self._sim_command(ep))
+            self._spawn(f"autopilot-{vid}", self._autopilot_command(ep))
+
+    def _sim_command(self, ep: VehicleEndpoints) -> list[str]:
+        cmd = ["-m", "sim", "--vehicle-id", str(ep.vehicle_id), "--scenario", self.scenario, "--listen",
+               ep.zenoh_endpoint, "--duration", f"{self.duration:g}"]  # fmt: skip
+        if self.realtime:
+            cmd.append("--realtime")
+        if self.speed is not None:
+            cmd += ["--speed", f"{self.speed:g}"]
+        if self.out is not None:
+            out = self.out if self.vehicles_count == 1 else self.out / f"vehicle-{ep.vehicle_id}"
+            cmd += ["--out", str(out)]
+        if not self.figure:
+            cmd.append("--no-figure")
+        cmd += self._shared_flags()
+        return cmd
+
+    def _autopilot_command(self, ep: VehicleEndpoints) -> list[str]:
+        cmd = ["-m", "autopilot", "--vehicle-id", str(ep.vehicle_id), "--scenario", self.scenario, "--connect",
+               ep.zenoh_endpoint, "--exit-on-sim-loss", "--mavlink", f"gcs=udpout:127.0.0.1:{ep.gcs_port}",
+               "--mavlink", f"api=udpout:127.0.0.1:{ep.api_port}"]  # fmt: skip
+        if self.realtime:
+            cmd.append("--realtime")
+        return cmd + self._shared_flags() + list(self.autopilot_args)
+
+    def _shared_flags(self) -> list[str]:
+        flags = []
+        if self.controller:
+            flags += ["--controller", self.controller]
+        if self.feedback:
+            flags += ["--feedback", self.feedback]
+        return flags
+
+    def _spawn(self, name: str, args: list[str]) -> None:
+        assert self.log_dir is not None
+        out = open(self.log_dir / f"{name}.log", "w")
+        self._logs.append(out)
+        env = dict(os.environ, PYTHONUNBUFFERED="1")
+        # A session of their own: Ctrl-C reaches only the caller, which then stops them in order.
+        p = subprocess.Popen([sys.executable, *args], stdout=out, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
+                             env=env, start_new_session=True,
+                             preexec_fn=die_with_parent if sys.platform == "linux" else None)  # fmt: skip
+        log.info("started %s (pid %d): %s", name, p.pid, " ".join(args))
+        self._procs.append((name, p))
+
+    def output(self, name: str) -> str:
+        """What process ``name`` (``sim-1``, ``autopilot-1``, …) has printed so far."""
+        assert self.log_dir is not None
+        path = self.log_dir / f"{name}.log"
+        return path.read_text(errors="replace") if path.exists() else ""
+
+    def check_alive(self) -> None:
+        for name, p in self._procs:
+            if p.poll() is not None:
+                tail = "\n".join(self.output(name).splitlines()[-15:])
+                raise StackError(f"{name} exited with status {p.returncode}:\n{tail}")
+
+    def wait_healthy(self, timeout: float | None = None) -> None:
+        """Block until every vehicle is armable with a home position (raises StackError after ``timeout``)."""
+        deadline = time.monotonic() + (self.healthy_timeout if timeout is None else timeout)
+        for ep in self.vehicles:
+            wait_vehicle_healthy(ep.gcs_url, ep.vehicle_id, deadline, self.check_alive)
+
+    def close(self) -> dict[str, int]:
+        """Stop every process (simulators first, so they write their reports) and reap them; their exit codes."""
+        codes: dict[str, int] = {}
+        for name, p in sorted(self._procs, key=lambda np_: not np_[0].startswith("sim")):
+            codes[name] = stop_process(p)
+        self._procs.clear()
+        for f in self._logs:
+            f.close()
+        self._logs.clear()
+        if self._tmp is not None:
+            self._tmp.cleanup()
+            self._tmp = None
+        return codes
+
+    @property
+    def pids(self) -> list[int]:
+        return [p.pid for _, p in self._procs]
+
+
+def wait_vehicle_healthy(url: str, sysid: int, deadline: float, check=lambda: None) -> None:
+    """Listen on ``url`` until vehicle ``sysid`` is armable (SYS_STATUS pre-arm bit) and has sent HOME_POSITION."""
+    from pymavlink import mavutil
+
+    m = mavutil.mavlink
+    conn = mavutil.mavlink_connection(url, source_system=254, source_component=m.MAV_COMP_ID_MISSIONPLANNER)
+    seen: set[str] = set()
+    try:
+        while time.monotonic() < deadline:
+            check()
+            msg = conn.recv_match(type=["HEARTBEAT", "SYS_STATUS", "HOME_POSITION"], blocking=True, timeout=0.2)
+            if msg is None or msg.get_srcSystem() != sysid:
+                continue
+            kind = msg.get_type()
+            if kind == "HEARTBEAT" and msg.autopilot != m.MAV_AUTOPILOT_INVALID:
+                seen.add(kind)
+                if "HOME_POSITION" not in seen:
+                    conn.mav.command_long_send(sysid, 1, m.MAV_CMD_GET_HOME_POSITION, 0, *([0.0] * 7))
+            elif kind == "SYS_STATUS" and msg.onboard_control_sensors_health & m.MAV_SYS_STATUS_PREARM_CHECK:
+                seen.add(kind)
+            elif kind == "HOME_POSITION":
+                seen.add(kind)
+            if len(seen) == 3:
+                return
+    finally:
+        conn.close()
+    raise StackError(f"vehicle {sysid} was not healthy on {url} in time (seen: {', '.join(sorted(seen)) or 'nothing'})")
