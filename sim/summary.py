@@ -8,7 +8,7 @@ from typing import Any
 
 import numpy as np
 
-from autopilot.simlink.messages import FLAG_FINISHED
+from autopilot.simlink.messages import FLAG_ARMED, FLAG_FINISHED
 
 
 def quat_angle(q1: np.ndarray, q2: np.ndarray) -> np.ndarray:
@@ -51,9 +51,12 @@ def summarize(
     Ka = log["Ka"]
     torque = log["torque"]
     finite_ka = np.isfinite(Ka).all(axis=1)
-    ka_final = Ka[-1].tolist() if Ka.size and finite_ka[-1] else None
-    ka_monotone = bool(np.all(np.diff(Ka[finite_ka], axis=0) >= 0.0)) if finite_ka.any() else None
-    tv = float(np.sum(np.abs(np.diff(torque, axis=0))) / sim_seconds) if sim_seconds > 0 else math.nan
+    # the last gains flown while armed: a GCS-flown mission ends disarmed, where the gains are reset
+    flown = finite_ka & ((log["flags"] & FLAG_ARMED) != 0)
+    ka_final = Ka[flown][-1].tolist() if flown.any() else (Ka[-1].tolist() if finite_ka[-1] else None)
+    ka_monotone = bool(np.all(np.diff(Ka[flown if flown.any() else finite_ka], axis=0) >= 0.0)) if (
+        finite_ka.any()) else None  # fmt: skip
+    tv = float(np.nansum(np.abs(np.diff(torque, axis=0))) / sim_seconds) if sim_seconds > 0 else math.nan
     cmd = log["motor_cmd"]
     rotors_ok = bool(np.all(np.isfinite(cmd)) and np.all((cmd >= 0) & (cmd <= 1)))
     events = waypoint_events(log, n_waypoints)
@@ -64,7 +67,7 @@ def summarize(
         "wall_seconds": wall_seconds,
         "real_time_factor": sim_seconds / wall_seconds if wall_seconds > 0 else None,
         "waypoints": events,
-        "all_waypoints_reached": bool(n_waypoints == 0 or (log["flags"][-1] & FLAG_FINISHED) != 0),
+        "all_waypoints_reached": bool(n_waypoints == 0 or np.any(log["flags"] & FLAG_FINISHED)),
         "final_position": _enu(log["position"][-1]).tolist(),
         "final_position_frame": "ENU",
         "attitude_error_deg": _rms_max_deg(quat_angle(log["q"][mask], log["q_ref"][mask])),
