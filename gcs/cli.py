@@ -1,7 +1,8 @@
 """``python -m gcs``: a ground-station command line that speaks only MAVLink (any PX4-compatible vehicle).
 
 Exit status: 0 success, 1 no vehicle answered, 2 bad arguments or file, 3 the vehicle refused (the reason is
-printed: the MAV_RESULT or MAV_MISSION_RESULT).
+printed: the MAV_RESULT or MAV_MISSION_RESULT), 4 the flight failed (mission not completed, vehicle lost or
+left the commanded mode), 130 interrupted.
 """
 
 from __future__ import annotations
@@ -10,17 +11,18 @@ import argparse
 import json
 import math
 import sys
+from pathlib import Path
 
 from rich.console import Console
 from rich.table import Table
 
 from autopilot.geo import DEFAULT_HOME, GeoPoint
 from autopilot.modes import Mode
-from gcs import missionfile
+from gcs import exitcodes as ex
+from gcs import live, missionfile
 from gcs.link import CommandError, NoVehicleError, Vehicle, connect, m
 
 DEFAULT_URL = "udpin:127.0.0.1:14550"
-EXIT_OK, EXIT_NO_VEHICLE, EXIT_USAGE, EXIT_REFUSED = 0, 1, 2, 3
 MODES = {mode.name.lower(): mode for mode in Mode}
 
 
@@ -66,6 +68,39 @@ def build_parser() -> argparse.ArgumentParser:
     sub.add_parser("rtl", help="return to launch")
     mode = sub.add_parser("mode", help="change the flight mode (PX4 custom modes)")
     mode.add_argument("name", choices=sorted(MODES))
+    fly = sub.add_parser("fly", help="upload MISSION, arm, fly it to the end, land and disarm (exit 0 = success)")
+    fly.add_argument("file", metavar="MISSION", help="WPL 110, .plan or local x,y,z,heading file ('paper': built in)")
+    fly.add_argument("--sitl", action="store_true",
+                     help="start simulator + autopilot on free loopback ports first, stop them afterwards")  # fmt: skip
+    fly.add_argument("--speed", type=float, default=1.0,
+                     help="with --sitl: lockstep pace, multiple of real time (default 1; keep ≤ 5)")  # fmt: skip
+    fly.add_argument("--realtime", action="store_true", help="with --sitl: wall-clock simulation, not lockstep")
+    fly.add_argument("--controller", choices=("asmc", "pd"), help="with --sitl: attitude controller")
+    fly.add_argument("--report", type=Path, metavar="DIR",
+                     help="write mission.json, flight.tlog and telemetry.png (with --sitl also the simulator's "
+                     "summary.json, log.npz and figure.png) to DIR")  # fmt: skip
+    fly.add_argument("--mission-timeout", type=float, default=900.0, help="wall seconds for the flight (900)")
+    mon = sub.add_parser("monitor", help="live dashboard: mode, link, attitude vs target, position, mission, ASMC")
+    mon.add_argument("--duration", type=float, help="stop after this many seconds (default: Ctrl-C)")
+    att = sub.add_parser("attitude", help="stream SET_ATTITUDE_TARGET in OFFBOARD; Ctrl-C or the end → HOLD")
+    att.add_argument("--roll", type=float, default=0.0, help="deg (default 0)")
+    att.add_argument("--pitch", type=float, default=0.0, help="deg (default 0)")
+    att.add_argument("--yaw", type=float, help="deg from north (default: the current heading)")
+    att.add_argument("--thrust", type=float, help="0-1 collective thrust (default: the vehicle's MPC_THR_HOVER)")
+    att.add_argument("--profile", choices=("fixed", "step", "sine"), default="fixed")
+    att.add_argument("--axis", choices=("roll", "pitch", "yaw"), default="roll", help="axis of step/sine")
+    att.add_argument("--amplitude", type=float, default=5.0, help="deg of step/sine (default 5)")
+    att.add_argument("--period", type=float, default=4.0, help="s of vehicle time per step/sine cycle (4)")
+    att.add_argument("--duration", type=float, help="s of vehicle time (default: until Ctrl-C)")
+    att.add_argument("--rate", type=float, default=50.0, help="setpoints per second (default 50)")
+    att.add_argument("--arm", action="store_true", help="arm first if disarmed")
+    rec = sub.add_parser("record", help="record everything received into a .tlog (mavlogdump.py reads it)")
+    rec.add_argument("file", type=Path)
+    rec.add_argument("--duration", type=float, help="stop after this many seconds (default: Ctrl-C)")
+    plot = sub.add_parser("plot", help="the paper's Fig. 2 panels from a .tlog, a log.npz or a report directory")
+    plot.add_argument("input", type=Path)
+    plot.add_argument("-o", "--out", type=Path, help="PNG to write (default: INPUT with .png)")
+    plot.add_argument("--title", help="figure title (default: the file name)")
     return p
 
 
@@ -87,29 +122,33 @@ def _item_json(it) -> dict:
 
 
 def run(args: argparse.Namespace, console: Console) -> int:
+    if args.command == "fly":
+        return live.fly(args, console)
+    if args.command == "plot":
+        return _plot(args, console)
     if args.command == "mission" and args.action == "show":
         try:
             lat, lon, alt = (float(v) for v in args.home.split(","))
             items = missionfile.load(args.file, GeoPoint(lat, lon, alt))
         except ValueError as exc:  # MissionFileError is a ValueError
             console.print(f"[red]error:[/] {exc}")
-            return EXIT_USAGE
+            return ex.USAGE
         if args.json:
             print(json.dumps([_item_json(it) for it in items]))
         else:
             console.print(_items_table(items, args.file))
-        return EXIT_OK
+        return ex.OK
     try:
         with console.status(f"waiting for a vehicle on {args.url} …", spinner="dots"):
             v = connect(args.url, args.sysid, args.timeout)
     except NoVehicleError as exc:
         console.print(f"[red]error:[/] {exc}")
-        return EXIT_NO_VEHICLE
+        return ex.NO_VEHICLE
     try:
         return _vehicle_command(args, v, console)
     except CommandError as exc:
         console.print(f"[red]refused:[/] {exc}" + (f" ({v.texts[-1]})" if v.texts else ""))
-        return EXIT_REFUSED
+        return ex.REFUSED
     finally:
         v.conn.close()
 
@@ -137,7 +176,7 @@ def _mission(args: argparse.Namespace, v: Vehicle, console: Console, out: dict) 
                 items = missionfile.load(args.file, home)
             except missionfile.MissionFileError as exc:
                 console.print(f"[red]error:[/] {exc}")
-                return EXIT_USAGE
+                return ex.USAGE
             mt.upload(v, items)
             out["uploaded"] = len(items)
         elif args.action == "download":
@@ -153,7 +192,7 @@ def _mission(args: argparse.Namespace, v: Vehicle, console: Console, out: dict) 
             out["cleared"] = True
     except mt.MissionTransferError as exc:
         console.print(f"[red]refused:[/] {exc}")
-        return EXIT_REFUSED
+        return ex.REFUSED
     return None
 
 
@@ -184,24 +223,48 @@ def _param(args: argparse.Namespace, v: Vehicle, console: Console, out: dict) ->
                 rows = pc.read_file(args.file)
             except (OSError, ValueError) as exc:
                 console.print(f"[red]error:[/] {exc}")
-                return EXIT_USAGE
+                return ex.USAGE
             for name, value in rows:
                 pc.set_(v, name, value)
             out["loaded"] = len(rows)
     except pc.ParamClientError as exc:
         console.print(f"[red]refused:[/] {exc}")
-        return EXIT_REFUSED
+        return ex.REFUSED
     return None
 
 
+def _plot(args: argparse.Namespace, console: Console) -> int:
+    try:
+        from gcs import plot
+    except ImportError as exc:  # pragma: no cover - the optional plots extra
+        console.print(f"[red]error:[/] plotting needs matplotlib: {exc} (install the 'plots' extra)")
+        return ex.USAGE
+    out = args.out or args.input.with_suffix(".png") if args.input.is_file() else args.out or args.input / "plot.png"
+    try:
+        panels = plot.plot(args.input, out, title=args.title)
+    except ValueError as exc:  # PlotError
+        console.print(f"[red]error:[/] {exc}")
+        return ex.USAGE
+    if args.json:
+        print(json.dumps({"png": str(out), "panels": panels}))
+    else:
+        console.print(f"wrote [bold]{out}[/] ({', '.join(panels)}) [green]ok")
+    return ex.OK
+
+
+LONG_RUNNING = {"monitor": live.monitor, "attitude": live.attitude, "record": live.record}
+
+
 def _vehicle_command(args: argparse.Namespace, v: Vehicle, console: Console) -> int:
+    if args.command in LONG_RUNNING:
+        return LONG_RUNNING[args.command](args, v, console)
     out: dict = {"sysid": v.sysid}
     if args.command == "param":
         code = _param(args, v, console, out)
         if code is not None:
             return code
         if args.action == "list" and not args.json:
-            return EXIT_OK
+            return ex.OK
     if args.command == "heartbeat":
         out.update(_heartbeat(v))
     elif args.command == "mission":
@@ -230,7 +293,7 @@ def _vehicle_command(args: argparse.Namespace, v: Vehicle, console: Console) -> 
         console.print(t)
     elif not (args.command == "mission" and args.action == "download" and not args.file):
         console.print(" ".join(f"{k}={val}" for k, val in out.items() if k not in ("items", "params")) + " [green]ok")
-    return EXIT_OK
+    return ex.OK
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -5,7 +5,8 @@ from __future__ import annotations
 import math
 import os
 import time
-from dataclasses import dataclass
+from collections.abc import Callable
+from dataclasses import dataclass, field
 
 os.environ.setdefault("MAVLINK20", "1")
 
@@ -35,6 +36,35 @@ class Vehicle:
     sysid: int
     compid: int = 1
     texts: list[str] | None = None
+    listeners: list[Callable] = field(default_factory=list)  # called with every message from this vehicle
+    recorders: list[Callable] = field(default_factory=list)  # called with every message received or sent
+    _last_heartbeat: float = 0.0
+
+    def record(self, recorder: Callable) -> None:
+        """Give ``recorder`` every message from now on, received (from any system) or sent."""
+        self.recorders.append(recorder)
+        self.conn.mav.set_send_callback(lambda msg: [r(msg) for r in self.recorders])
+
+    def next_message(self, timeout: float):
+        """The next message from any system on the link (recorders and this vehicle's listeners see it).
+
+        Also keeps our 1 Hz GCS heartbeat going: without it PX4 declares the ground station lost after
+        COM_DL_LOSS_T and flies its NAV_DLL_ACT failsafe (RTL) in the middle of a mission."""
+        now = time.monotonic()
+        if now - self._last_heartbeat >= 1.0:
+            self._last_heartbeat = now
+            send_heartbeat(self.conn)
+        msg = self.conn.recv_match(blocking=True, timeout=min(timeout, 1.0))
+        if msg is None:
+            return None
+        for recorder in self.recorders:
+            recorder(msg)
+        if msg.get_srcSystem() == self.sysid:
+            for listener in self.listeners:
+                listener(msg)
+            if msg.get_type() == "STATUSTEXT" and self.texts is not None:
+                self.texts.append(msg.text)
+        return msg
 
     def recv(self, types: list[str], timeout: float, cond=lambda msg: True):
         """The next message of ``types`` from this vehicle satisfying ``cond``, or None after ``timeout``."""
@@ -43,11 +73,9 @@ class Vehicle:
             left = deadline - time.monotonic()
             if left <= 0:
                 return None
-            msg = self.conn.recv_match(blocking=True, timeout=min(left, 0.2))
+            msg = self.next_message(min(left, 0.2))
             if msg is None or msg.get_srcSystem() != self.sysid:
                 continue
-            if msg.get_type() == "STATUSTEXT" and self.texts is not None:
-                self.texts.append(msg.text)
             if msg.get_type() in types and cond(msg):
                 return msg
 
@@ -72,18 +100,22 @@ class Vehicle:
         return GeoPoint(msg.latitude * 1e-7, msg.longitude * 1e-7, msg.altitude * 1e-3)
 
 
+def send_heartbeat(conn: mavutil.mavfile) -> None:
+    conn.mav.heartbeat_send(m.MAV_TYPE_GCS, m.MAV_AUTOPILOT_INVALID, 0, 0, m.MAV_STATE_ACTIVE)
+
+
 def connect(url: str, sysid: int | None = None, timeout: float = 10.0) -> Vehicle:
     """Open ``url`` and wait for an autopilot's heartbeat (of vehicle ``sysid`` if given)."""
     conn = mavutil.mavlink_connection(url, source_system=GCS_SYSID, source_component=GCS_COMPID)
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline:
-        conn.mav.heartbeat_send(m.MAV_TYPE_GCS, m.MAV_AUTOPILOT_INVALID, 0, 0, m.MAV_STATE_ACTIVE)
+        send_heartbeat(conn)
         hb = conn.recv_match(type="HEARTBEAT", blocking=True, timeout=0.5)
         if hb is None or hb.autopilot == m.MAV_AUTOPILOT_INVALID:
             continue
         if sysid is not None and hb.get_srcSystem() != sysid:
             continue
-        return Vehicle(conn, hb.get_srcSystem(), hb.get_srcComponent(), [])
+        return Vehicle(conn, hb.get_srcSystem(), hb.get_srcComponent(), [], _last_heartbeat=time.monotonic())
     conn.close()
     who = f"vehicle {sysid}" if sysid is not None else "any vehicle"
     raise NoVehicleError(f"no heartbeat from {who} on {url} within {timeout:g} s. Is the vehicle running and "

@@ -1,0 +1,225 @@
+"""``gcs fly``: upload a mission, arm, start it, follow it to the end, land and disarm — over MAVLink only.
+
+The steps are the ones QGroundControl and MAVSDK take against PX4: upload (mission protocol), wait until the
+vehicle reports it can arm (SYS_STATUS pre-arm bit), arm, DO_SET_MODE AUTO.MISSION, follow MISSION_CURRENT and
+MISSION_ITEM_REACHED, then LAND unless the mission already ends on the ground, and wait for the disarm PX4 does
+by itself after touchdown (sending one if it does not come).
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+from autopilot.mission import MissionItem
+from autopilot.modes import LandedState, Mode
+from gcs import mission_transfer
+from gcs.link import Vehicle, m
+
+ENDS_ON_GROUND = {m.MAV_CMD_NAV_LAND, m.MAV_CMD_NAV_RETURN_TO_LAUNCH}
+
+
+class FlightError(RuntimeError):
+    """The mission did not complete; the message says why."""
+
+
+@dataclass
+class FlightState:
+    """What the ground station knows of the vehicle, from its messages (vehicle time in seconds since boot)."""
+
+    total: int = 0
+    armed: bool = False
+    mode: Mode | None = None
+    custom_mode: int = 0
+    landed: LandedState = LandedState.UNDEFINED
+    armable: bool = False
+    current: int = 0
+    completed: bool = False
+    reached: dict[int, float | None] = field(default_factory=dict)
+    time_s: float | None = None
+    altitude_m: float | None = None
+    position_ned: tuple[float, float, float] | None = None
+    last_heartbeat: float = 0.0
+    texts: list[str] = field(default_factory=list)
+
+    def update(self, msg: Any) -> None:
+        kind = msg.get_type()
+        if kind == "HEARTBEAT":
+            if msg.autopilot == m.MAV_AUTOPILOT_INVALID:
+                return
+            self.last_heartbeat = time.monotonic()
+            self.armed = bool(msg.base_mode & m.MAV_MODE_FLAG_SAFETY_ARMED)
+            self.custom_mode = msg.custom_mode
+            self.mode = Mode.from_custom_mode(msg.custom_mode) if msg.autopilot == m.MAV_AUTOPILOT_PX4 else None
+        elif kind == "SYS_STATUS":
+            self.armable = bool(msg.onboard_control_sensors_health & m.MAV_SYS_STATUS_PREARM_CHECK)
+        elif kind == "EXTENDED_SYS_STATE":
+            self.landed = LandedState(msg.landed_state) if msg.landed_state in LandedState._value2member_map_ else (
+                LandedState.UNDEFINED)  # fmt: skip
+        elif kind == "MISSION_CURRENT":
+            self.current = msg.seq
+            if getattr(msg, "mission_state", 0) == m.MISSION_STATE_COMPLETE:
+                self.completed = True
+        elif kind == "MISSION_ITEM_REACHED":
+            self.reached.setdefault(msg.seq, self.time_s)
+            if self.total and msg.seq == self.total - 1:
+                self.completed = True
+        elif kind == "ATTITUDE":
+            self.time_s = msg.time_boot_ms * 1e-3
+        elif kind == "GLOBAL_POSITION_INT":
+            self.altitude_m = msg.relative_alt * 1e-3
+        elif kind == "LOCAL_POSITION_NED":
+            self.position_ned = (msg.x, msg.y, msg.z)
+        elif kind == "STATUSTEXT":
+            self.texts.append(msg.text)
+
+    @property
+    def mode_name(self) -> str:
+        return self.mode.name if self.mode else (f"custom {self.custom_mode}" if self.custom_mode else "—")
+
+    def line(self) -> str:
+        """One status line for the live view."""
+        parts = [self.mode_name, "armed" if self.armed else "disarmed", self.landed.name.lower().replace("_", " ")]
+        if self.total:
+            parts.append(f"item {min(self.current, self.total - 1) + 1}/{self.total}")
+        if self.altitude_m is not None:
+            parts.append(f"alt {self.altitude_m:.1f} m")
+        if self.time_s is not None:
+            parts.append(f"t {self.time_s:.1f} s")
+        return " · ".join(parts)
+
+
+@dataclass
+class FlightResult:
+    ok: bool
+    reason: str
+    items: int
+    reached: dict[int, float | None]
+    start_time_s: float | None
+    end_time_s: float | None
+    wall_seconds: float
+    texts: list[str]
+
+    def _since_start(self, t: float | None) -> float | None:
+        return None if t is None or self.start_time_s is None else round(t - self.start_time_s, 3)
+
+    def as_dict(self) -> dict[str, Any]:
+        return {"ok": self.ok, "reason": self.reason, "items": self.items,
+                "reached": [{"seq": s, "vehicle_time_s": t, "after_start_s": self._since_start(t)}
+                            for s, t in sorted(self.reached.items())],
+                "start_time_s": self.start_time_s, "end_time_s": self.end_time_s,
+                "wall_seconds": round(self.wall_seconds, 3), "statustexts": self.texts}  # fmt: skip
+
+
+class Stage:
+    """What the flight is doing now, for the live view: ``on_stage(name, done, total)``."""
+
+    def __init__(self, callback: Callable[[str, int, int], None] | None) -> None:
+        self.callback = callback or (lambda *a: None)
+
+    def __call__(self, name: str, done: int = 0, total: int = 0) -> None:
+        self.callback(name, done, total)
+
+
+def fly(
+    v: Vehicle,
+    items: list[MissionItem],
+    on_stage: Callable[[str, int, int], None] | None = None,
+    mission_timeout: float = 900.0,
+    link_timeout: float = 5.0,
+    ready_timeout: float = 60.0,
+) -> FlightResult:
+    """Fly ``items`` on vehicle ``v``. Raises CommandError / MissionTransferError if the vehicle refuses a step;
+    returns a FlightResult (ok False with the reason) when the flight itself does not complete.
+
+    Timeouts are wall-clock seconds: the ground station cannot know the vehicle's clock rate.
+    """
+    stage = Stage(on_stage)
+    st = FlightState(total=len(items))
+    v.listeners.append(st.update)
+    t_wall = time.monotonic()
+    try:
+        stage("uploading mission", 0, len(items))
+        mission_transfer.upload(v, items, lambda done, n: stage("uploading mission", done, n))
+        stage("waiting until the vehicle can arm")
+        _wait(v, st, lambda: st.armable or st.armed, ready_timeout, link_timeout,
+              "the vehicle did not become ready to arm (SYS_STATUS pre-arm check)")  # fmt: skip
+        if not st.armed:
+            stage("arming")
+            v.command(m.MAV_CMD_COMPONENT_ARM_DISARM, 1)
+        main, sub = Mode.MISSION.value
+        v.command(m.MAV_CMD_DO_SET_MODE, m.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, main, sub)
+        start = st.time_s
+        failure = _follow(v, st, stage, mission_timeout, link_timeout)
+        if failure:
+            return FlightResult(False, failure, len(items), st.reached, start, st.time_s,
+                                time.monotonic() - t_wall, st.texts)  # fmt: skip
+        if items[-1].command not in ENDS_ON_GROUND and st.landed != LandedState.ON_GROUND:
+            stage("landing")
+            v.command(m.MAV_CMD_NAV_LAND)
+        failure = _land(v, st, stage, mission_timeout, link_timeout)
+        return FlightResult(not failure, failure or "mission completed, landed and disarmed", len(items),
+                            st.reached, start, st.time_s, time.monotonic() - t_wall, st.texts)  # fmt: skip
+    finally:
+        v.listeners.remove(st.update)
+
+
+def _pump(v: Vehicle, st: FlightState, link_timeout: float) -> None:
+    v.recv([], 0.1)
+    if st.last_heartbeat and time.monotonic() - st.last_heartbeat > link_timeout:
+        raise FlightError(f"lost the vehicle: no heartbeat for {link_timeout:g} s")
+
+
+def _wait(v: Vehicle, st: FlightState, cond: Callable[[], bool], timeout: float, link_timeout: float,
+          why: str) -> None:  # fmt: skip
+    deadline = time.monotonic() + timeout
+    while not cond():
+        if time.monotonic() > deadline:
+            raise FlightError(why + (f" (last: {st.texts[-1]})" if st.texts else ""))
+        _pump(v, st, link_timeout)
+
+
+def _follow(v: Vehicle, st: FlightState, stage: Stage, timeout: float, link_timeout: float) -> str | None:
+    """Follow the mission to its end; the reason it stopped early, or None."""
+    deadline = time.monotonic() + timeout
+    seen_mission_mode = False
+    off_since: float | None = None  # a mode change may come just before the last MISSION_ITEM_REACHED
+    try:
+        while not st.completed:
+            stage(f"flying · {st.line()}", len(st.reached), st.total)
+            if time.monotonic() > deadline:
+                return f"mission not completed within {timeout:g} s"
+            _pump(v, st, link_timeout)
+            seen_mission_mode |= st.mode == Mode.MISSION
+            if not seen_mission_mode or (st.mode == Mode.MISSION and st.armed):
+                off_since = None
+                continue
+            off_since = off_since or time.monotonic()
+            if time.monotonic() - off_since > 0.5 and not st.completed:
+                what = "disarmed" if not st.armed else f"switched to {st.mode_name}"
+                return f"mission interrupted: the vehicle {what}" + (f" ({st.texts[-1]})" if st.texts else "")
+    except FlightError as exc:
+        return str(exc)
+    stage(f"mission complete · {st.line()}", st.total, st.total)
+    return None
+
+
+def _land(v: Vehicle, st: FlightState, stage: Stage, timeout: float, link_timeout: float) -> str | None:
+    deadline = time.monotonic() + timeout
+    touchdown: float | None = None
+    try:
+        while st.armed or st.landed != LandedState.ON_GROUND:
+            stage(f"landing · {st.line()}", st.total, st.total)
+            if time.monotonic() > deadline:
+                return f"not landed and disarmed within {timeout:g} s"
+            _pump(v, st, link_timeout)
+            if st.landed == LandedState.ON_GROUND and st.armed:
+                touchdown = touchdown or time.monotonic()
+                if time.monotonic() - touchdown > 10.0:  # PX4 disarms after COM_DISARM_LAND; this one did not
+                    v.command(m.MAV_CMD_COMPONENT_ARM_DISARM, 0)
+    except FlightError as exc:
+        return str(exc)
+    stage(f"landed and disarmed · {st.line()}", st.total, st.total)
+    return None

@@ -1,0 +1,297 @@
+"""The long-running commands (fly, monitor, attitude, record) with their live views; each returns an exit code.
+
+They share the conventions of ``gcs.cli``: rich on the console (stderr under ``--json``), the JSON result on
+stdout, and the exit codes defined there.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import time
+from pathlib import Path
+
+from rich.console import Console
+from rich.live import Live
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, SpinnerColumn, TextColumn, TimeElapsedColumn
+from rich.table import Table
+
+from autopilot.geo import DEFAULT_HOME
+from gcs import exitcodes as ex
+from gcs import missionfile
+from gcs.link import CommandError, NoVehicleError, Vehicle, connect, m
+from gcs.tlog import TlogWriter
+
+log = logging.getLogger("gcs")
+
+
+def _progress(console: Console) -> Progress:
+    return Progress(SpinnerColumn(), TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
+                    TimeElapsedColumn(), console=console, transient=False)  # fmt: skip
+
+
+def _hold(v: Vehicle, console: Console) -> None:
+    from autopilot.modes import Mode
+
+    main, sub = Mode.HOLD.value
+    try:
+        v.command(m.MAV_CMD_DO_SET_MODE, m.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, main, sub, retries=2, timeout=0.5)
+        console.print("interrupted: the vehicle is in [bold]HOLD[/]")
+    except CommandError as exc:
+        console.print(f"[red]interrupted, and HOLD was refused:[/] {exc}")
+
+
+# --- fly -------------------------------------------------------------------------------------------------------
+
+
+def fly(args: argparse.Namespace, console: Console) -> int:
+    from gcs import flight, mission_transfer
+
+    kind = missionfile.detect_name(args.file)
+    items = None
+    try:
+        if kind != "rows":
+            items = missionfile.load(args.file, None)
+        elif args.file != "paper":
+            missionfile.load(args.file, DEFAULT_HOME)  # check the file before starting anything
+    except missionfile.MissionFileError as exc:
+        console.print(f"[red]error:[/] {exc}")
+        return ex.USAGE
+    if args.speed is not None and not args.speed > 0:
+        console.print("[red]error:[/] --speed must be positive")
+        return ex.USAGE
+    report: Path | None = args.report
+    if report:
+        report.mkdir(parents=True, exist_ok=True)
+    stack = None
+    url = args.url
+    v: Vehicle | None = None
+    tlog: TlogWriter | None = None
+    result = None
+    code = ex.OK
+    try:
+        if args.sitl:
+            from sim.stack import SitlStack, StackError
+
+            stack = SitlStack(speed=args.speed, realtime=args.realtime, controller=args.controller, out=report,
+                              log_dir=report / "processes" if report else None)  # fmt: skip
+            try:
+                with console.status("starting simulator and autopilot (Zenoh lockstep) …" if not args.realtime
+                                    else "starting simulator and autopilot (real time) …"):  # fmt: skip
+                    stack.start()
+                    stack.wait_healthy()
+            except StackError as exc:
+                console.print(f"[red]error:[/] the SITL stack did not start: {exc}")
+                return ex.NO_VEHICLE
+            url = stack.vehicles[0].gcs_url
+            console.print(f"SITL up: vehicle 1 on [bold]{url}[/] (API {stack.vehicles[0].api_url}), "
+                          f"Zenoh {stack.vehicles[0].zenoh_endpoint}")  # fmt: skip
+        try:
+            with console.status(f"waiting for a vehicle on {url} …", spinner="dots"):
+                v = connect(url, args.sysid, args.timeout)
+        except NoVehicleError as exc:
+            console.print(f"[red]error:[/] {exc}")
+            return ex.NO_VEHICLE
+        if report:
+            tlog = TlogWriter(report / "flight.tlog")
+            v.record(tlog.write)
+        if items is None:
+            items = missionfile.load(args.file, v.home())
+        with _progress(console) as progress:
+            task = progress.add_task("starting", total=len(items))
+
+            def on_stage(name: str, done: int, total: int) -> None:
+                progress.update(task, description=name, completed=done, total=total or len(items))
+
+            try:
+                result = flight.fly(v, items, on_stage, mission_timeout=args.mission_timeout)
+            except flight.FlightError as exc:
+                result = flight.FlightResult(False, str(exc), len(items), {}, None, None, 0.0, list(v.texts or []))
+        code = ex.OK if result.ok else ex.FLIGHT_FAILED
+    except (CommandError, mission_transfer.MissionTransferError) as exc:
+        console.print(f"[red]refused:[/] {exc}" + (f" ({v.texts[-1]})" if v and v.texts else ""))
+        code = ex.REFUSED
+    except KeyboardInterrupt:
+        if v is not None:
+            _hold(v, console)
+        code = ex.INTERRUPTED
+    finally:
+        if v is not None:
+            v.conn.close()
+        if tlog is not None:
+            tlog.close()
+        if stack is not None:
+            with console.status("stopping simulator and autopilot …"):
+                codes = stack.close()
+            log.info("SITL processes exited: %s", codes)
+    out = {"sysid": v.sysid if v else None, "url": url, **(result.as_dict() if result else {"ok": False})}
+    if report:
+        out["report"] = _write_report(report, out, console)
+    if args.json:
+        print(json.dumps(out))
+    elif result is not None:
+        console.print(_result_table(out, report))
+    return code
+
+
+def _write_report(report: Path, out: dict, console: Console) -> list[str]:
+    (report / "mission.json").write_text(json.dumps(out, indent=2) + "\n")
+    written = ["mission.json"]
+    tlog = report / "flight.tlog"
+    if tlog.exists() and tlog.stat().st_size:
+        written.append("flight.tlog")
+        try:
+            from gcs import plot
+
+            plot.plot(tlog, report / "telemetry.png", title="flight telemetry")
+            written.append("telemetry.png")
+        except ImportError as exc:  # pragma: no cover - the optional plots extra
+            console.print(f"[yellow]telemetry.png skipped:[/] {exc} (install the 'plots' extra)")
+        except ValueError as exc:
+            console.print(f"[yellow]telemetry.png skipped:[/] {exc}")
+    written += [n for n in ("summary.json", "log.npz", "figure.png") if (report / n).exists()]
+    return written
+
+
+def _result_table(out: dict, report: Path | None) -> Table:
+    ok = out.get("ok")
+    t = Table(title="mission " + ("[green]completed" if ok else "[red]failed"), show_header=False)
+    t.add_column("what", style="bold")
+    t.add_column("value")
+    t.add_row("result", out.get("reason", ""))
+    for r in out.get("reached", []):
+        at, since = r["vehicle_time_s"], r["after_start_s"]
+        t.add_row(f"item {r['seq']}", "reached" + (f" {since:.2f} s after the start (vehicle time {at:.2f} s)"
+                                                   if since is not None else ""))  # fmt: skip
+    if out.get("wall_seconds"):
+        t.add_row("wall time", f"{out['wall_seconds']:.1f} s")
+    if report:
+        summary = report / "summary.json"
+        if summary.exists():
+            s = json.loads(summary.read_text())
+            e = s.get("attitude_error_deg")
+            if e:
+                t.add_row("attitude error (truth)", f"rms {e['rms']:.3f}°, max {e['max']:.3f}°")
+            if s.get("ka_final"):
+                t.add_row("Ka final", ", ".join(f"{k:.5f}" for k in s["ka_final"]))
+            if s.get("final_position"):
+                t.add_row("final position (ENU)", "({:.3f}, {:.3f}, {:.3f}) m".format(*s["final_position"]))
+        t.add_row("report", f"{report}/ ({', '.join(out.get('report', []))})")
+    return t
+
+
+# --- monitor ---------------------------------------------------------------------------------------------------
+
+
+def monitor(args: argparse.Namespace, v: Vehicle, console: Console) -> int:
+    from gcs.dashboard import Dashboard
+
+    dash = Dashboard(v.sysid)
+    deadline = None if args.duration is None else time.monotonic() + args.duration
+    try:
+        with Live(dash.render(), console=console, refresh_per_second=4, transient=False) as live:
+            last = 0.0
+            while deadline is None or time.monotonic() < deadline:
+                msg = v.next_message(0.1)
+                now = time.monotonic()
+                if msg is not None:
+                    dash.update(msg, now)
+                if now - last >= 0.25:
+                    live.update(dash.render())
+                    last = now
+            live.update(dash.render())
+    except KeyboardInterrupt:
+        pass
+    if args.json:
+        print(json.dumps(dash.snapshot()))
+    return ex.OK
+
+
+# --- attitude --------------------------------------------------------------------------------------------------
+
+
+def attitude(args: argparse.Namespace, v: Vehicle, console: Console) -> int:
+    from gcs import attitude as att
+    from gcs import params_client
+    from gcs.flight import FlightError
+
+    thrust = args.thrust
+    if thrust is None:
+        try:
+            thrust = params_client.get(v, "MPC_THR_HOVER")[0]
+        except params_client.ParamClientError:
+            thrust = 0.5
+    try:
+        profile = att.AttitudeProfile(args.roll, args.pitch, args.yaw, thrust, args.profile, args.axis,
+                                      args.amplitude, args.period)  # fmt: skip
+        if not args.rate > 2.0:
+            raise ValueError("--rate must exceed 2 Hz (PX4 leaves OFFBOARD below that)")
+    except ValueError as exc:
+        console.print(f"[red]error:[/] {exc}")
+        return ex.USAGE
+    table = {"t": 0.0}
+
+    def view(t: float, sp, st) -> None:
+        table.update(t=t, target=sp, mode=st.mode_name, armed=st.armed)
+
+    def render() -> Table:
+        t = Table(title=f"vehicle {v.sysid} · {args.profile} attitude · {table.get('mode', '—')}")
+        for col in ("t (s)", "roll°", "pitch°", "yaw°", "thrust"):
+            t.add_column(col, justify="right")
+        sp = table.get("target")
+        if sp:
+            t.add_row(f"{table['t']:.2f}", *(f"{x:.1f}" for x in sp[:3]), f"{sp[3]:.3f}")
+        return t
+
+    flown = 0.0
+    code = ex.OK
+    try:
+        with Live(render(), console=console, refresh_per_second=4, get_renderable=render):
+            flown = att.stream(v, profile, args.duration, args.rate, args.arm, on_tick=view)
+    except KeyboardInterrupt:
+        console.print("stopped: the vehicle is in [bold]HOLD[/]")
+        flown = table["t"]
+    except FlightError as exc:
+        console.print(f"[red]error:[/] {exc}")
+        code = ex.FLIGHT_FAILED
+    if args.json:
+        print(json.dumps({"sysid": v.sysid, "profile": args.profile, "flown_s": round(flown, 3),
+                          "ok": code == ex.OK}))  # fmt: skip
+    elif code == ex.OK:
+        console.print(f"flew {flown:.1f} s of {args.profile} attitude targets; vehicle in HOLD [green]ok")
+    return code
+
+
+# --- record ----------------------------------------------------------------------------------------------------
+
+
+def record(args: argparse.Namespace, v: Vehicle, console: Console) -> int:
+    try:
+        tlog = TlogWriter(args.file)
+    except OSError as exc:
+        console.print(f"[red]error:[/] cannot write {args.file}: {exc.strerror}")
+        return ex.USAGE
+    v.record(tlog.write)
+    t0 = time.monotonic()
+    deadline = None if args.duration is None else t0 + args.duration
+    try:
+        with console.status(f"recording to {args.file} …") as status:
+            last = t0
+            while deadline is None or time.monotonic() < deadline:
+                v.next_message(0.1)
+                if time.monotonic() - last > 0.5:
+                    last = time.monotonic()
+                    status.update(f"recording to {args.file}: {tlog.count} messages, "
+                                  f"{tlog.count / (last - t0):.0f}/s")  # fmt: skip
+    except KeyboardInterrupt:
+        pass
+    finally:
+        tlog.close()
+    dt = time.monotonic() - t0
+    out = {"file": str(args.file), "messages": tlog.count, "seconds": round(dt, 2)}
+    if args.json:
+        print(json.dumps(out))
+    else:
+        console.print(f"recorded {tlog.count} messages in {dt:.1f} s to {args.file} [green]ok")
+    return ex.OK
