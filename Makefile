@@ -13,7 +13,7 @@ $(VENV)/.installed: pyproject.toml
 	touch $@
 
 demo: $(VENV)/.installed
-	$(PY) -m sim run paper --out $(OUT)
+	$(PY) -m gcs fly paper --sitl --speed 2 --report $(OUT)
 
 test: $(VENV)/.installed
 	$(PY) -m ruff check .
