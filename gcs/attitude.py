@@ -11,6 +11,7 @@ even when a lockstep simulation runs faster than real time.
 
 from __future__ import annotations
 
+import logging
 import math
 import time
 from collections.abc import Callable
@@ -19,8 +20,9 @@ from dataclasses import dataclass
 from autopilot.control.rotations import euler_zyx_from_quat, quat_from_euler_zyx
 from autopilot.modes import Mode
 from gcs.flight import FlightError, FlightState
-from gcs.link import Vehicle, m
+from gcs.link import CommandError, Vehicle, m
 
+log = logging.getLogger(__name__)
 IGNORE_BODY_RATES = 0b111  # SET_ATTITUDE_TARGET type_mask: attitude + thrust, no rate feed-forward
 AXES = ("roll", "pitch", "yaw")
 
@@ -80,6 +82,29 @@ def _set_mode(v: Vehicle, mode: Mode) -> None:
     v.command(m.MAV_CMD_DO_SET_MODE, m.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, main, sub)
 
 
+class _Stream:
+    """Sends the profile's setpoint whenever one is due; ticked by every wait on the link, so the stream keeps
+    its rate while a command waits for its ACK (PX4 leaves OFFBOARD after COM_OF_LOSS_T without setpoints)."""
+
+    def __init__(self, v: Vehicle, profile: AttitudeProfile, yaw0: float, rate: float, st: FlightState) -> None:
+        self.v, self.profile, self.yaw0, self.period, self.st = v, profile, yaw0, 1.0 / rate, st
+        self.t0: float | None = None  # vehicle time at which the profile starts (None: hold its first value)
+        self.next = 0.0
+        self.setpoint = profile.at(0.0, yaw0)
+
+    @property
+    def flown(self) -> float:
+        return 0.0 if self.t0 is None or self.st.time_s is None else max(0.0, self.st.time_s - self.t0)
+
+    def __call__(self) -> None:
+        now = time.monotonic()
+        if now < self.next:
+            return
+        self.next = max(self.next + self.period, now)
+        self.setpoint = self.profile.at(self.flown, self.yaw0)
+        send_target(self.v, *self.setpoint, time_boot_ms=round((self.st.time_s or 0.0) * 1000))
+
+
 def stream(
     v: Vehicle,
     profile: AttitudeProfile,
@@ -88,14 +113,17 @@ def stream(
     arm: bool = False,
     lead_in: float = 1.0,
     on_tick: Callable[[float, tuple[float, float, float, float], FlightState], None] | None = None,
+    link_timeout: float = 5.0,
 ) -> float:
     """Fly ``profile`` in OFFBOARD for ``duration`` s of vehicle time (None: until Ctrl-C); the vehicle is left
     in HOLD whatever happens once OFFBOARD was entered. Returns the profile time flown. Raises FlightError if
-    the vehicle is not armed (and ``arm`` is off) or leaves OFFBOARD by itself, CommandError if it refuses."""
+    the vehicle is not armed (and ``arm`` is off), leaves OFFBOARD by itself or goes silent; CommandError if it
+    refuses a command."""
     st = FlightState()
     v.listeners.append(st.update)
-    period = 1.0 / rate
     try:
+        if v.recv(["HEARTBEAT"], 3.0) is None:
+            raise FlightError("the vehicle sends no HEARTBEAT")
         att = v.recv(["ATTITUDE_QUATERNION", "ATTITUDE"], 3.0)
         if att is None:
             raise FlightError("the vehicle sends no ATTITUDE: cannot hold its heading")
@@ -103,50 +131,54 @@ def stream(
             yaw0 = math.degrees(att.yaw)
         else:
             yaw0 = math.degrees(euler_zyx_from_quat((att.q1, att.q2, att.q3, att.q4))[2])
-        first = profile.at(0.0, yaw0)
-        t_end = time.monotonic() + lead_in
-        while time.monotonic() < t_end:  # the stream must exist before OFFBOARD is asked for
-            send_target(v, *first)
-            v.recv([], period)
-        if not st.armed:
-            if not arm:
-                raise FlightError("the vehicle is disarmed: take off first (python -m gcs takeoff) or pass --arm")
-            v.command(m.MAV_CMD_COMPONENT_ARM_DISARM, 1)
-        send_target(v, *first)
-        _set_mode(v, Mode.OFFBOARD)
-        entered, seen_offboard, t_request = True, False, time.monotonic()
-        t0 = st.time_s
-        flown = 0.0
-        off_since: float | None = None
-        next_send = time.monotonic()
+        sender = _Stream(v, profile, yaw0, rate, st)
+        v.tickers.append(sender)
         try:
-            while duration is None or flown < duration:
-                now = time.monotonic()
-                if now >= next_send:
-                    sp = profile.at(flown, yaw0)
-                    send_target(v, *sp, time_boot_ms=round((st.time_s or 0.0) * 1000))
-                    next_send = max(next_send + period, now)
-                    if on_tick:
-                        on_tick(flown, sp, st)
-                v.recv([], max(0.0, next_send - time.monotonic()))
-                if st.time_s is not None:
-                    t0 = st.time_s if t0 is None else t0
-                    flown = st.time_s - t0
-                # heartbeats come at 1 Hz: judge the mode only once one has shown OFFBOARD
-                seen_offboard |= st.mode is Mode.OFFBOARD
-                if st.mode is Mode.OFFBOARD or not seen_offboard:
-                    off_since = None
-                    if not seen_offboard and time.monotonic() - t_request > 3.0:
-                        raise FlightError("no heartbeat shows OFFBOARD 3 s after it was accepted")
-                else:
-                    off_since = off_since or time.monotonic()
-                    if time.monotonic() - off_since > 0.5:
-                        entered = False  # the vehicle chose its own mode: do not override it
-                        raise FlightError(f"the vehicle left OFFBOARD: now {st.mode_name}" +
-                                          (f" ({st.texts[-1]})" if st.texts else ""))  # fmt: skip
+            return _offboard(v, st, sender, duration, arm, lead_in, on_tick, link_timeout)
         finally:
-            if entered:
-                _set_mode(v, Mode.HOLD)
-        return flown
+            v.tickers.remove(sender)
     finally:
         v.listeners.remove(st.update)
+
+
+def _offboard(v: Vehicle, st: FlightState, sender: _Stream, duration: float | None, arm: bool, lead_in: float,
+              on_tick, link_timeout: float) -> float:  # fmt: skip
+    v.recv([], lead_in)  # the stream must exist before OFFBOARD is asked for
+    if not st.armed:
+        if not arm:
+            raise FlightError("the vehicle is disarmed: take off first (python -m gcs takeoff) or pass --arm")
+        v.command(m.MAV_CMD_COMPONENT_ARM_DISARM, 1)
+    _set_mode(v, Mode.OFFBOARD)
+    entered, seen_offboard, t_request = True, False, time.monotonic()
+    off_since: float | None = None
+    try:
+        while duration is None or sender.flown < duration:
+            v.recv([], sender.period)
+            now = time.monotonic()
+            if st.last_heartbeat and now - st.last_heartbeat > link_timeout:
+                raise FlightError(f"lost the vehicle: no heartbeat for {link_timeout:g} s")
+            if on_tick:
+                on_tick(sender.flown, sender.setpoint, st)
+            # heartbeats come at 1 Hz: judge the mode only once one has shown OFFBOARD
+            seen_offboard |= st.mode is Mode.OFFBOARD
+            if seen_offboard and sender.t0 is None and st.time_s is not None:
+                sender.t0 = st.time_s  # the profile starts once the vehicle flies it
+            if st.mode is Mode.OFFBOARD or not seen_offboard:
+                off_since = None
+                if not seen_offboard and now - t_request > 3.0:
+                    raise FlightError("no heartbeat shows OFFBOARD 3 s after it was accepted")
+            else:
+                off_since = off_since or now
+                if now - off_since > 0.5:
+                    entered = False  # the vehicle chose its own mode: do not override it
+                    raise FlightError(f"the vehicle left OFFBOARD: now {st.mode_name}" +
+                                      (f" ({st.texts[-1]})" if st.texts else ""))  # fmt: skip
+    except BaseException:
+        if entered:
+            try:
+                _set_mode(v, Mode.HOLD)
+            except CommandError as exc:  # the original error says more (a lost vehicle cannot answer)
+                log.warning("HOLD after the attitude stream failed: %s", exc)
+        raise
+    _set_mode(v, Mode.HOLD)
+    return sender.flown

@@ -146,6 +146,9 @@ def run(args: argparse.Namespace, console: Console) -> int:
         return ex.NO_VEHICLE
     try:
         return _vehicle_command(args, v, console)
+    except NoVehicleError as exc:
+        console.print(f"[red]error:[/] {exc}")
+        return ex.NO_VEHICLE
     except CommandError as exc:
         console.print(f"[red]refused:[/] {exc}" + (f" ({v.texts[-1]})" if v.texts else ""))
         return ex.REFUSED
@@ -155,6 +158,8 @@ def run(args: argparse.Namespace, console: Console) -> int:
 
 def _heartbeat(v: Vehicle) -> dict:
     hb = v.recv(["HEARTBEAT"], 5.0)
+    if hb is None:
+        raise NoVehicleError(f"vehicle {v.sysid} stopped sending HEARTBEAT")
     mode = Mode.from_custom_mode(hb.custom_mode) if hb.autopilot == m.MAV_AUTOPILOT_PX4 else None
     return {
         "autopilot": m.enums["MAV_AUTOPILOT"][hb.autopilot].name,
@@ -177,10 +182,14 @@ def _mission(args: argparse.Namespace, v: Vehicle, console: Console, out: dict) 
             except missionfile.MissionFileError as exc:
                 console.print(f"[red]error:[/] {exc}")
                 return ex.USAGE
-            mt.upload(v, items)
+            with live.progress_bar(console) as bar:
+                task = bar.add_task("uploading mission", total=len(items))
+                mt.upload(v, items, lambda done, n: bar.update(task, completed=done, total=n))
             out["uploaded"] = len(items)
         elif args.action == "download":
-            items = mt.download(v)
+            with live.progress_bar(console) as bar:
+                task = bar.add_task("downloading mission", total=None)
+                items = mt.download(v, lambda done, n: bar.update(task, completed=done, total=n))
             if args.file:
                 save = missionfile.save_wpl if args.format == "wpl" else missionfile.save_plan
                 save(args.file, items, v.home())
@@ -201,7 +210,9 @@ def _param(args: argparse.Namespace, v: Vehicle, console: Console, out: dict) ->
 
     try:
         if args.action in ("list", "save"):
-            params = pc.list_all(v)
+            with live.progress_bar(console) as bar:
+                task = bar.add_task("reading parameters", total=None)
+                params = pc.list_all(v, lambda done, n: bar.update(task, completed=done, total=n))
             out["params"] = {n: val for n, (val, _) in sorted(params.items())}
             if args.action == "save":
                 pc.save(args.file, params)
@@ -299,7 +310,11 @@ def _vehicle_command(args: argparse.Namespace, v: Vehicle, console: Console) -> 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     console = Console(stderr=args.json)
-    return run(args, console)
+    try:
+        return run(args, console)
+    except KeyboardInterrupt:
+        console.print("interrupted")
+        return ex.INTERRUPTED
 
 
 if __name__ == "__main__":  # pragma: no cover

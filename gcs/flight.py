@@ -16,9 +16,10 @@ from typing import Any
 from autopilot.mission import MissionItem
 from autopilot.modes import LandedState, Mode
 from gcs import mission_transfer
-from gcs.link import Vehicle, m
+from gcs.link import CommandError, Vehicle, m
 
 ENDS_ON_GROUND = {m.MAV_CMD_NAV_LAND, m.MAV_CMD_NAV_RETURN_TO_LAUNCH}
+MODE_CONFIRM_S = 5.0  # wall s for a heartbeat to show an accepted mode (they come at 1 Hz)
 
 
 class FlightError(RuntimeError):
@@ -37,12 +38,18 @@ class FlightState:
     armable: bool = False
     current: int = 0
     completed: bool = False
+    mission_mode_seen: bool = False  # a heartbeat has shown MISSION since start_mission()
     reached: dict[int, float | None] = field(default_factory=dict)
     time_s: float | None = None
     altitude_m: float | None = None
     position_ned: tuple[float, float, float] | None = None
     last_heartbeat: float = 0.0
     texts: list[str] = field(default_factory=list)
+
+    def start_mission(self) -> None:
+        """Forget the progress of any earlier mission: from here on only this one's counts."""
+        self.current, self.completed, self.mission_mode_seen = 0, False, False
+        self.reached = {}
 
     def update(self, msg: Any) -> None:
         kind = msg.get_type()
@@ -53,6 +60,7 @@ class FlightState:
             self.armed = bool(msg.base_mode & m.MAV_MODE_FLAG_SAFETY_ARMED)
             self.custom_mode = msg.custom_mode
             self.mode = Mode.from_custom_mode(msg.custom_mode) if msg.autopilot == m.MAV_AUTOPILOT_PX4 else None
+            self.mission_mode_seen |= self.mode is Mode.MISSION
         elif kind == "SYS_STATUS":
             self.armable = bool(msg.onboard_control_sensors_health & m.MAV_SYS_STATUS_PREARM_CHECK)
         elif kind == "EXTENDED_SYS_STATE":
@@ -60,7 +68,8 @@ class FlightState:
                 LandedState.UNDEFINED)  # fmt: skip
         elif kind == "MISSION_CURRENT":
             self.current = msg.seq
-            if getattr(msg, "mission_state", 0) == m.MISSION_STATE_COMPLETE:
+            # a vehicle keeps saying COMPLETE about its previous mission until the new one runs
+            if getattr(msg, "mission_state", 0) == m.MISSION_STATE_COMPLETE and self.mission_mode_seen:
                 self.completed = True
         elif kind == "MISSION_ITEM_REACHED":
             self.reached.setdefault(msg.seq, self.time_s)
@@ -146,11 +155,18 @@ def fly(
         stage("waiting until the vehicle can arm")
         _wait(v, st, lambda: st.armable or st.armed, ready_timeout, link_timeout,
               "the vehicle did not become ready to arm (SYS_STATUS pre-arm check)")  # fmt: skip
-        if not st.armed:
+        we_armed = not st.armed
+        if we_armed:
             stage("arming")
             v.command(m.MAV_CMD_COMPONENT_ARM_DISARM, 1)
         main, sub = Mode.MISSION.value
-        v.command(m.MAV_CMD_DO_SET_MODE, m.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, main, sub)
+        try:
+            v.command(m.MAV_CMD_DO_SET_MODE, m.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, main, sub)
+        except CommandError:
+            if we_armed and st.landed is LandedState.ON_GROUND:  # do not leave it idling on the ground
+                v.command(m.MAV_CMD_COMPONENT_ARM_DISARM, 0)
+            raise
+        st.start_mission()
         start = st.time_s
         failure = _follow(v, st, stage, mission_timeout, link_timeout)
         if failure:
@@ -184,7 +200,7 @@ def _wait(v: Vehicle, st: FlightState, cond: Callable[[], bool], timeout: float,
 def _follow(v: Vehicle, st: FlightState, stage: Stage, timeout: float, link_timeout: float) -> str | None:
     """Follow the mission to its end; the reason it stopped early, or None."""
     deadline = time.monotonic() + timeout
-    seen_mission_mode = False
+    t_request = time.monotonic()
     off_since: float | None = None  # a mode change may come just before the last MISSION_ITEM_REACHED
     try:
         while not st.completed:
@@ -192,8 +208,9 @@ def _follow(v: Vehicle, st: FlightState, stage: Stage, timeout: float, link_time
             if time.monotonic() > deadline:
                 return f"mission not completed within {timeout:g} s"
             _pump(v, st, link_timeout)
-            seen_mission_mode |= st.mode == Mode.MISSION
-            if not seen_mission_mode or (st.mode == Mode.MISSION and st.armed):
+            if not st.mission_mode_seen and time.monotonic() - t_request > MODE_CONFIRM_S:
+                return f"no heartbeat shows MISSION {MODE_CONFIRM_S:g} s after the vehicle accepted it"
+            if not st.mission_mode_seen or (st.mode == Mode.MISSION and st.armed):
                 off_since = None
                 continue
             off_since = off_since or time.monotonic()
@@ -219,6 +236,7 @@ def _land(v: Vehicle, st: FlightState, stage: Stage, timeout: float, link_timeou
                 touchdown = touchdown or time.monotonic()
                 if time.monotonic() - touchdown > 10.0:  # PX4 disarms after COM_DISARM_LAND; this one did not
                     v.command(m.MAV_CMD_COMPONENT_ARM_DISARM, 0)
+                    touchdown = None
     except FlightError as exc:
         return str(exc)
     stage(f"landed and disarmed · {st.line()}", st.total, st.total)

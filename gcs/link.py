@@ -25,7 +25,8 @@ class NoVehicleError(RuntimeError):
 class CommandError(RuntimeError):
     def __init__(self, command: int, result: int | None) -> None:
         name = m.enums["MAV_CMD"][command].name if command in m.enums["MAV_CMD"] else str(command)
-        res = "no answer" if result is None else m.enums["MAV_RESULT"][result].name
+        results = m.enums["MAV_RESULT"]
+        res = "no answer" if result is None else results[result].name if result in results else f"result {result}"
         super().__init__(f"{name}: {res}")
         self.command, self.result = command, result
 
@@ -38,6 +39,7 @@ class Vehicle:
     texts: list[str] | None = None
     listeners: list[Callable] = field(default_factory=list)  # called with every message from this vehicle
     recorders: list[Callable] = field(default_factory=list)  # called with every message received or sent
+    tickers: list[Callable[[], None]] = field(default_factory=list)  # called while waiting (setpoint streams)
     _last_heartbeat: float = 0.0
 
     def record(self, recorder: Callable) -> None:
@@ -54,7 +56,10 @@ class Vehicle:
         if now - self._last_heartbeat >= 1.0:
             self._last_heartbeat = now
             send_heartbeat(self.conn)
-        msg = self.conn.recv_match(blocking=True, timeout=min(timeout, 1.0))
+        for tick in self.tickers:
+            tick()
+        # short waits while something streams, so that it keeps its rate while we wait for an answer
+        msg = self.conn.recv_match(blocking=True, timeout=min(timeout, 0.01 if self.tickers else 1.0))
         if msg is None:
             return None
         for recorder in self.recorders:
@@ -106,7 +111,11 @@ def send_heartbeat(conn: mavutil.mavfile) -> None:
 
 def connect(url: str, sysid: int | None = None, timeout: float = 10.0) -> Vehicle:
     """Open ``url`` and wait for an autopilot's heartbeat (of vehicle ``sysid`` if given)."""
-    conn = mavutil.mavlink_connection(url, source_system=GCS_SYSID, source_component=GCS_COMPID)
+    try:
+        conn = mavutil.mavlink_connection(url, source_system=GCS_SYSID, source_component=GCS_COMPID)
+    except (OSError, ValueError) as exc:  # serial.SerialException is an OSError
+        raise NoVehicleError(f"cannot open {url}: {exc}. Connection strings look like udpin:127.0.0.1:14550, "
+                             "udpout:HOST:PORT, tcp:HOST:PORT or a serial device.") from None  # fmt: skip
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline:
         send_heartbeat(conn)

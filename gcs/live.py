@@ -26,7 +26,7 @@ from gcs.tlog import TlogWriter
 log = logging.getLogger("gcs")
 
 
-def _progress(console: Console) -> Progress:
+def progress_bar(console: Console) -> Progress:
     return Progress(SpinnerColumn(), TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
                     TimeElapsedColumn(), console=console, transient=False)  # fmt: skip
 
@@ -45,99 +45,131 @@ def _hold(v: Vehicle, console: Console) -> None:
 # --- fly -------------------------------------------------------------------------------------------------------
 
 
+REPORT_FILES = ("mission.json", "flight.tlog", "telemetry.png", "summary.json", "log.npz", "figure.png")
+
+
+class _Stop(Exception):  # noqa: N818 - control flow: end the command with this exit code and message
+    def __init__(self, code: int, message: str) -> None:
+        super().__init__(message)
+        self.code = code
+
+
 def fly(args: argparse.Namespace, console: Console) -> int:
     from gcs import flight, mission_transfer
 
-    kind = missionfile.detect_name(args.file)
+    state: dict = {"url": args.url, "v": None, "stack": None, "tlog": None, "result": None}
+    try:
+        code = _fly(args, console, state)
+        reason = state["result"].reason if state["result"] else ""
+    except _Stop as exc:
+        code, reason = exc.code, str(exc)
+        console.print(f"[red]{'refused' if code == ex.REFUSED else 'error'}:[/] {reason}")
+    except (CommandError, mission_transfer.MissionTransferError) as exc:
+        v = state["v"]
+        code, reason = ex.REFUSED, str(exc) + (f" ({v.texts[-1]})" if v and v.texts else "")
+        console.print(f"[red]refused:[/] {reason}")
+    except flight.FlightError as exc:
+        code, reason = ex.FLIGHT_FAILED, str(exc)
+        console.print(f"[red]flight failed:[/] {reason}")
+    except KeyboardInterrupt:
+        code, reason = ex.INTERRUPTED, "interrupted"
+        if state["v"] is not None:
+            _hold(state["v"], console)
+    finally:
+        _fly_cleanup(state, console)
+    v, result = state["v"], state["result"]
+    out = {"sysid": v.sysid if v else None, "url": state["url"], "exit_code": code,
+           **(result.as_dict() if result else {"ok": False, "reason": reason})}  # fmt: skip
+    if args.report and code != ex.USAGE:
+        out["report"] = _write_report(args.report, out, console, sim_files=args.sitl)
+    if args.json:
+        print(json.dumps(out))
+    elif result is not None:
+        console.print(_result_table(out, args.report))
+    return code
+
+
+def _fly(args: argparse.Namespace, console: Console, state: dict) -> int:
+    from gcs import flight
+
     items = None
     try:
-        if kind != "rows":
+        if missionfile.detect_name(args.file) != "rows":
             items = missionfile.load(args.file, None)
         elif args.file != "paper":
             missionfile.load(args.file, DEFAULT_HOME)  # check the file before starting anything
     except missionfile.MissionFileError as exc:
-        console.print(f"[red]error:[/] {exc}")
-        return ex.USAGE
+        raise _Stop(ex.USAGE, str(exc)) from None
     if args.speed is not None and not args.speed > 0:
-        console.print("[red]error:[/] --speed must be positive")
-        return ex.USAGE
+        raise _Stop(ex.USAGE, "--speed must be positive")
     report: Path | None = args.report
     if report:
-        report.mkdir(parents=True, exist_ok=True)
-    stack = None
-    url = args.url
-    v: Vehicle | None = None
-    tlog: TlogWriter | None = None
-    result = None
-    code = ex.OK
-    try:
-        if args.sitl:
-            from sim.stack import SitlStack, StackError
-
-            stack = SitlStack(speed=args.speed, realtime=args.realtime, controller=args.controller, out=report,
-                              log_dir=report / "processes" if report else None)  # fmt: skip
-            try:
-                with console.status("starting simulator and autopilot (Zenoh lockstep) …" if not args.realtime
-                                    else "starting simulator and autopilot (real time) …"):  # fmt: skip
-                    stack.start()
-                    stack.wait_healthy()
-            except StackError as exc:
-                console.print(f"[red]error:[/] the SITL stack did not start: {exc}")
-                return ex.NO_VEHICLE
-            url = stack.vehicles[0].gcs_url
-            console.print(f"SITL up: vehicle 1 on [bold]{url}[/] (API {stack.vehicles[0].api_url}), "
-                          f"Zenoh {stack.vehicles[0].zenoh_endpoint}")  # fmt: skip
         try:
-            with console.status(f"waiting for a vehicle on {url} …", spinner="dots"):
-                v = connect(url, args.sysid, args.timeout)
-        except NoVehicleError as exc:
-            console.print(f"[red]error:[/] {exc}")
-            return ex.NO_VEHICLE
-        if report:
-            tlog = TlogWriter(report / "flight.tlog")
-            v.record(tlog.write)
-        if items is None:
-            items = missionfile.load(args.file, v.home())
-        with _progress(console) as progress:
-            task = progress.add_task("starting", total=len(items))
+            report.mkdir(parents=True, exist_ok=True)
+            for name in REPORT_FILES:  # a report describes one flight: nothing of an earlier one may stay
+                (report / name).unlink(missing_ok=True)
+        except OSError as exc:
+            raise _Stop(ex.USAGE, f"cannot write the report to {report}: {exc.strerror}") from None
+    if args.sitl:
+        from sim.stack import SitlStack, StackError
 
-            def on_stage(name: str, done: int, total: int) -> None:
-                progress.update(task, description=name, completed=done, total=total or len(items))
-
-            try:
-                result = flight.fly(v, items, on_stage, mission_timeout=args.mission_timeout)
-            except flight.FlightError as exc:
-                result = flight.FlightResult(False, str(exc), len(items), {}, None, None, 0.0, list(v.texts or []))
-        code = ex.OK if result.ok else ex.FLIGHT_FAILED
-    except (CommandError, mission_transfer.MissionTransferError) as exc:
-        console.print(f"[red]refused:[/] {exc}" + (f" ({v.texts[-1]})" if v and v.texts else ""))
-        code = ex.REFUSED
-    except KeyboardInterrupt:
-        if v is not None:
-            _hold(v, console)
-        code = ex.INTERRUPTED
-    finally:
-        if v is not None:
-            v.conn.close()
-        if tlog is not None:
-            tlog.close()
-        if stack is not None:
-            with console.status("stopping simulator and autopilot …"):
-                codes = stack.close()
-            log.info("SITL processes exited: %s", codes)
-    out = {"sysid": v.sysid if v else None, "url": url, **(result.as_dict() if result else {"ok": False})}
+        stack = SitlStack(speed=args.speed, realtime=args.realtime, controller=args.controller, out=report,
+                          log_dir=report / "processes" if report else None)  # fmt: skip
+        state["stack"] = stack
+        try:
+            with console.status("starting simulator and autopilot (" +
+                                ("real time" if args.realtime else "Zenoh lockstep") + ") …"):  # fmt: skip
+                stack.start()
+                stack.wait_healthy()
+        except (StackError, OSError) as exc:
+            raise _Stop(ex.NO_VEHICLE, f"the SITL stack did not start: {exc}") from None
+        ep = stack.vehicles[0]
+        state["url"] = ep.gcs_url
+        console.print(f"SITL up: vehicle 1 on [bold]{ep.gcs_url}[/] (API {ep.api_url}), Zenoh {ep.zenoh_endpoint}")
+    try:
+        with console.status(f"waiting for a vehicle on {state['url']} …", spinner="dots"):
+            v = state["v"] = connect(state["url"], args.sysid, args.timeout)
+    except NoVehicleError as exc:
+        raise _Stop(ex.NO_VEHICLE, str(exc)) from None
     if report:
-        out["report"] = _write_report(report, out, console)
-    if args.json:
-        print(json.dumps(out))
-    elif result is not None:
-        console.print(_result_table(out, report))
-    return code
+        try:
+            tlog = state["tlog"] = TlogWriter(report / "flight.tlog")
+        except OSError as exc:
+            raise _Stop(ex.USAGE, f"cannot write {report / 'flight.tlog'}: {exc.strerror}") from None
+        v.record(tlog.write)
+    if items is None:
+        try:
+            items = missionfile.load(args.file, v.home())
+        except NoVehicleError as exc:
+            raise _Stop(ex.NO_VEHICLE, f"{exc}: a local x, y, z, heading mission needs it") from None
+    with progress_bar(console) as progress:
+        task = progress.add_task("starting", total=len(items))
+
+        def on_stage(name: str, done: int, total: int) -> None:
+            progress.update(task, description=name, completed=done, total=total or len(items))
+
+        result = state["result"] = flight.fly(v, items, on_stage, mission_timeout=args.mission_timeout)
+    return ex.OK if result.ok else ex.FLIGHT_FAILED
 
 
-def _write_report(report: Path, out: dict, console: Console) -> list[str]:
-    (report / "mission.json").write_text(json.dumps(out, indent=2) + "\n")
-    written = ["mission.json"]
+def _fly_cleanup(state: dict, console: Console) -> None:
+    if state["v"] is not None:
+        state["v"].conn.close()
+    if state["tlog"] is not None:
+        state["tlog"].close()
+    if state["stack"] is not None:
+        with console.status("stopping simulator and autopilot (the simulator writes its report) …"):
+            codes = state["stack"].close()
+        log.info("SITL processes exited: %s", codes)
+
+
+def _write_report(report: Path, out: dict, console: Console, sim_files: bool) -> list[str]:
+    written = []
+    try:
+        (report / "mission.json").write_text(json.dumps(out, indent=2) + "\n")
+        written.append("mission.json")
+    except OSError as exc:
+        console.print(f"[yellow]mission.json not written:[/] {exc.strerror}")
     tlog = report / "flight.tlog"
     if tlog.exists() and tlog.stat().st_size:
         written.append("flight.tlog")
@@ -146,11 +178,10 @@ def _write_report(report: Path, out: dict, console: Console) -> list[str]:
 
             plot.plot(tlog, report / "telemetry.png", title="flight telemetry")
             written.append("telemetry.png")
-        except ImportError as exc:  # pragma: no cover - the optional plots extra
-            console.print(f"[yellow]telemetry.png skipped:[/] {exc} (install the 'plots' extra)")
-        except ValueError as exc:
+        except (ValueError, OSError) as exc:  # PlotError (also: matplotlib missing), disk full
             console.print(f"[yellow]telemetry.png skipped:[/] {exc}")
-    written += [n for n in ("summary.json", "log.npz", "figure.png") if (report / n).exists()]
+    if sim_files:
+        written += [n for n in ("summary.json", "log.npz", "figure.png") if (report / n).exists()]
     return written
 
 
@@ -167,9 +198,11 @@ def _result_table(out: dict, report: Path | None) -> Table:
     if out.get("wall_seconds"):
         t.add_row("wall time", f"{out['wall_seconds']:.1f} s")
     if report:
-        summary = report / "summary.json"
-        if summary.exists():
-            s = json.loads(summary.read_text())
+        try:
+            s = json.loads((report / "summary.json").read_text()) if "summary.json" in out.get("report", []) else {}
+        except (OSError, ValueError):
+            s = {}
+        if s:
             e = s.get("attitude_error_deg")
             if e:
                 t.add_row("attitude error (truth)", f"rms {e['rms']:.3f}°, max {e['max']:.3f}°")

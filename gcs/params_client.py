@@ -6,6 +6,7 @@ from __future__ import annotations
 import math
 import os
 import struct
+from collections.abc import Callable
 from pathlib import Path
 
 from gcs.link import Vehicle, m
@@ -31,7 +32,7 @@ def decode(msg) -> float:
     return msg.param_value
 
 
-def list_all(v: Vehicle) -> dict[str, tuple[float, int]]:
+def list_all(v: Vehicle, progress: Callable[[int, int], None] | None = None) -> dict[str, tuple[float, int]]:
     """name → (value, MAV_PARAM_TYPE) for every parameter of the vehicle's autopilot component."""
     got: dict[int, tuple[str, float, int]] = {}
     count = None
@@ -43,6 +44,8 @@ def list_all(v: Vehicle) -> dict[str, tuple[float, int]]:
                 break
             count = msg.param_count
             got[msg.param_index] = (_name(msg), decode(msg), msg.param_type)
+            if progress:
+                progress(len(got), count)
             if len(got) == count:
                 return {n: (val, t) for n, val, t in got.values()}
         if count is None:

@@ -39,12 +39,22 @@ _STATE_KEYS = ("q_ref", "q_cmd", "rate_ref", "accel_ref", "s", "Ka", "torque", "
                "flags", "error_angle", "position_est", "q_est")  # fmt: skip
 
 
+_PLANT_KEYS = (("position", 3), ("velocity", 3), ("q", 4), ("omega", 3), ("rotors", 4), ("motor_cmd", 4))
+_CHUNK = 4096  # rows kept as tuples before they are packed into one float64 array
+
+
 class FlightLog:
+    """Rows are appended as tuples (cheap in the 100 Hz loop) and packed into float64 arrays every
+    ``_CHUNK`` rows: about 470 bytes a row instead of the tuples' 2.8 kB, so an hour-long SITL session stays
+    under 200 MB."""
+
     def __init__(self) -> None:
         self._rows: list[tuple] = []
+        self._chunks: list[np.ndarray] = []
+        self._packed = 0
 
     def __len__(self) -> int:
-        return len(self._rows)
+        return self._packed + len(self._rows)
 
     def append(
         self, t: float, st: PlantState, motor_cmd: tuple[float, ...], controller_state: tuple[float, ...] | None
@@ -52,6 +62,10 @@ class FlightLog:
         """One step; the state is the one the controller saw, the command what it answered."""
         values = controller_state if controller_state is not None else (np.nan,) * STATE_SIZE
         self._rows.append((t, st.position, st.velocity, st.q, st.omega, st.rotors, motor_cmd, values))
+        if len(self._rows) > _CHUNK:  # the newest row stays a tuple: set_last_state may still fill it in
+            self._chunks.append(_pack(self._rows[:-1]))
+            self._packed += len(self._rows) - 1
+            del self._rows[:-1]
 
     def set_last_state(self, controller_state: tuple[float, ...]) -> None:
         """Fill in the controller state of the newest step when it arrives after the step was integrated."""
@@ -59,20 +73,25 @@ class FlightLog:
         self._rows[-1] = (*row[:7], controller_state)
 
     def arrays(self) -> dict[str, np.ndarray]:
-        n = len(self._rows)
-        out: dict[str, np.ndarray] = {}
+        n = len(self)
         if n == 0:
             return {k: np.zeros((0,) if c == 1 else (0, c)) for k, (c, _) in SCHEMA.items()}
-        cols = list(zip(*self._rows))
-        out["t"] = np.asarray(cols[0], dtype=float)
-        for key, col in zip(("position", "velocity", "q", "omega", "rotors", "motor_cmd"), cols[1:7]):
-            out[key] = np.asarray(col, dtype=float).reshape(n, -1)
-        state = np.asarray(cols[7], dtype=float).reshape(n, STATE_SIZE)
+        table = np.concatenate([*self._chunks, _pack(self._rows)]) if self._rows else np.concatenate(self._chunks)
+        out: dict[str, np.ndarray] = {"t": table[:, 0].copy()}
+        col = 1
+        for key, width in _PLANT_KEYS:
+            out[key] = table[:, col : col + width].copy()
+            col += width
+        state = table[:, col:]
         for key in _STATE_KEYS:
             out[key] = state[:, getattr(Slots, key)]
         out["waypoint"] = out["waypoint"].astype(int)
         out["flags"] = out["flags"].astype(int)
         return out
+
+
+def _pack(rows: list[tuple]) -> np.ndarray:
+    return np.array([(r[0], *r[1], *r[2], *r[3], *r[4], *r[5], *r[6], *r[7]) for r in rows], dtype=float)
 
 
 def save(path: str | os.PathLike, arrays: Mapping[str, np.ndarray], **extra: np.ndarray) -> None:

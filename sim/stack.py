@@ -1,13 +1,14 @@
 """Start a whole SITL stack (simulator + autopilot per vehicle) on free loopback ports, wait until it is healthy,
 and tear it down with nothing left behind. The Python API behind ``gcs fly --sitl`` and the pytest plugin.
 
-    with SitlStack(vehicles=2, speed=3) as stack:
+    with SitlStack(vehicles_count=2, speed=3) as stack:
         url = stack.vehicles[0].gcs_url          # pymavlink: "udpin:127.0.0.1:PORT"
         sdk = stack.vehicles[0].mavsdk_url       # MAVSDK: "udpin://127.0.0.1:PORT" (the API link)
 
 Each vehicle is two processes talking over Zenoh on ``tcp/127.0.0.1:<free port>``. The autopilot sends its
 ground-station link to one free UDP port and its API link to another, like PX4 SITL's 14550 and 14540 but chosen
-so that parallel stacks never collide. "Healthy" means what a ground station waits for before arming: a PX4
+by the kernel (all of a stack's at once, so they are distinct) so that parallel stacks do not collide. A port
+taken by someone else between that choice and the child's bind shows up as a process that fails to start. "Healthy" means what a ground station waits for before arming: a PX4
 heartbeat, SYS_STATUS with the pre-arm check passing, and a HOME_POSITION.
 """
 
@@ -21,6 +22,7 @@ import socket
 import subprocess
 import sys
 import tempfile
+import threading
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -34,29 +36,49 @@ class StackError(RuntimeError):
     """The stack did not start or become healthy; the message names the process and quotes its output."""
 
 
+# Loaded here, in the parent: between fork and exec the child should only call, not load a library.
+_LIBC = ctypes.CDLL(None, use_errno=True) if sys.platform == "linux" else None
+PR_SET_PDEATHSIG = 1
+
+
 def die_with_parent() -> None:  # pragma: no cover - runs in the child between fork and exec
     """PR_SET_PDEATHSIG: the child gets SIGTERM if its parent dies, even by SIGKILL, so it never lingers."""
-    ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, signal.SIGTERM)
+    if _LIBC is not None:
+        _LIBC.prctl(PR_SET_PDEATHSIG, signal.SIGTERM)
 
 
-def free_port(kind: int = socket.SOCK_STREAM) -> int:
-    with socket.socket(socket.AF_INET, kind) as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
+def free_ports(*kinds: int) -> list[int]:
+    """Distinct free loopback ports, one per socket kind given; all are held until all are chosen."""
+    socks = [socket.socket(socket.AF_INET, kind) for kind in kinds]
+    try:
+        for s in socks:
+            s.bind(("127.0.0.1", 0))
+        return [s.getsockname()[1] for s in socks]
+    finally:
+        for s in socks:
+            s.close()
 
 
 def stop_process(p: subprocess.Popen, timeout: float = 5.0, sig: int = signal.SIGTERM) -> int:
     """Signal, wait, and kill if it will not go; always reaps."""
-    if p.poll() is None:
-        try:
+    return stop_processes([p], timeout, sig)[0]
+
+
+def stop_processes(procs: list[subprocess.Popen], timeout: float, sig: int = signal.SIGTERM) -> list[int]:
+    """Signal them all, then wait for them together (``timeout`` in all), killing whatever is left."""
+    for p in procs:
+        if p.poll() is None:
             p.send_signal(signal.SIGCONT)
             p.send_signal(sig)
-            p.wait(timeout)
+    deadline = time.monotonic() + timeout
+    for p in procs:
+        try:
+            p.wait(max(0.0, deadline - time.monotonic()))
         except subprocess.TimeoutExpired:
             log.warning("pid %d did not stop within %.0f s: killing it", p.pid, timeout)
             p.kill()
             p.wait()
-    return p.returncode
+    return [p.returncode for p in procs]
 
 
 @dataclass
@@ -98,7 +120,7 @@ class SitlStack:
     speed: float | None = 3.0
     realtime: bool = False
     scenario: str = "paper"
-    duration: float = 1800.0
+    duration: float = 3600.0
     controller: str | None = None
     feedback: str | None = None
     out: Path | None = None
@@ -134,9 +156,10 @@ class SitlStack:
             self._tmp = tempfile.TemporaryDirectory(prefix="sitl-")
             self.log_dir = Path(self._tmp.name)
         self.log_dir.mkdir(parents=True, exist_ok=True)
-        for vid in range(1, self.vehicles_count + 1):
-            ep = VehicleEndpoints(vid, free_port(socket.SOCK_DGRAM), free_port(socket.SOCK_DGRAM),
-                                  f"tcp/127.0.0.1:{free_port()}")  # fmt: skip
+        n = self.vehicles_count
+        ports = free_ports(*[socket.SOCK_DGRAM] * (2 * n), *[socket.SOCK_STREAM] * n)
+        for i, vid in enumerate(range(1, n + 1)):
+            ep = VehicleEndpoints(vid, ports[2 * i], ports[2 * i + 1], f"tcp/127.0.0.1:{ports[2 * n + i]}")
             self.vehicles.append(ep)
             self._spawn(f"sim-{vid}", self._sim_command(ep))
             self._spawn(f"autopilot-{vid}", self._autopilot_command(ep))
@@ -203,10 +226,22 @@ class SitlStack:
             wait_vehicle_healthy(ep.gcs_url, ep.vehicle_id, deadline, self.check_alive)
 
     def close(self) -> dict[str, int]:
-        """Stop every process (simulators first, so they write their reports) and reap them; their exit codes."""
+        """Stop every process (simulators first, so they write their reports) and reap them; their exit codes.
+
+        A second Ctrl-C while this runs is held back until everything is reaped."""
         codes: dict[str, int] = {}
-        for name, p in sorted(self._procs, key=lambda np_: not np_[0].startswith("sim")):
-            codes[name] = stop_process(p)
+        main_thread = threading.current_thread() is threading.main_thread()
+        previous = signal.signal(signal.SIGINT, signal.SIG_IGN) if main_thread else None
+        try:
+            sims = [(n, p) for n, p in self._procs if n.startswith("sim")]
+            others = [(n, p) for n, p in self._procs if not n.startswith("sim")]
+            # a simulator writes summary, log and figure after SIGTERM: give it time on a busy machine
+            for group, timeout in ((sims, 60.0 if self.out else 10.0), (others, 10.0)):
+                for (name, _), code in zip(group, stop_processes([p for _, p in group], timeout)):
+                    codes[name] = code
+        finally:
+            if main_thread:
+                signal.signal(signal.SIGINT, previous)
         self._procs.clear()
         for f in self._logs:
             f.close()
