@@ -8,8 +8,9 @@ and tear it down with nothing left behind. The Python API behind ``gcs fly --sit
 Each vehicle is two processes talking over Zenoh on ``tcp/127.0.0.1:<free port>``. The autopilot sends its
 ground-station link to one free UDP port and its API link to another, like PX4 SITL's 14550 and 14540 but chosen
 by the kernel (all of a stack's at once, so they are distinct) so that parallel stacks do not collide. A port
-taken by someone else between that choice and the child's bind shows up as a process that fails to start. "Healthy" means what a ground station waits for before arming: a PX4
-heartbeat, SYS_STATUS with the pre-arm check passing, and a HOME_POSITION.
+taken by someone else between that choice and the child's bind shows up as a process that fails to start.
+"Healthy" means what a ground station waits for before arming: a PX4 heartbeat, SYS_STATUS with the pre-arm
+check passing, and a HOME_POSITION.
 """
 
 from __future__ import annotations

@@ -69,8 +69,36 @@ def test_fly_errors_are_clear(tmp_path):
     bad.write_text("1, 2, 3, 0\n1, 2\n")
     r = gcs("fly", str(bad), "--sitl")
     assert r.returncode == 2 and f"{bad}:2" in r.stdout
-    r = gcs("--url", "udpin:127.0.0.1:9", "--timeout", "1", "fly", "paper")
-    assert r.returncode == 1 and "no heartbeat" in r.stdout
+    r = gcs("--url", "udpin:127.0.0.1:9", "--timeout", "1", "--json", "fly", "paper")
+    assert r.returncode == 1 and "no heartbeat" in r.stderr
+    assert json.loads(r.stdout) == {"sysid": None, "url": "udpin:127.0.0.1:9", "exit_code": 1, "ok": False,
+                                    "reason": json.loads(r.stdout)["reason"]}  # fmt: skip
+    r = gcs("--url", "bogus", "--timeout", "1", "heartbeat")
+    assert r.returncode == 1 and "cannot open bogus" in r.stdout
+    blocker = tmp_path / "file"
+    blocker.write_text("")
+    r = gcs("fly", "paper", "--report", str(blocker / "sub"))
+    assert r.returncode == 2 and "cannot write the report" in r.stdout
+
+
+@pytest.mark.sitl(speed=4)
+def test_fly_twice_on_one_link(sitl):
+    """The vehicle keeps reporting the first mission COMPLETE until the second one runs: that must not end the
+    second flight early (it would leave the vehicle flying unattended)."""
+    from gcs import flight, missionfile
+    from gcs.link import connect
+
+    v = connect(sitl.vehicles[0].gcs_url, timeout=20)
+    try:
+        items = missionfile.load("paper", v.home())
+        for _ in range(2):
+            res = flight.fly(v, items)
+            assert res.ok, res.reason
+            assert sorted(res.reached) == [0, 1, 2]
+            assert res.end_time_s - res.start_time_s > 14.0  # the mission itself takes 14.5 s of vehicle time
+            time.sleep(2.0)  # let stale MISSION_CURRENT COMPLETE messages pile up in the socket
+    finally:
+        v.conn.close()
 
 
 @pytest.mark.sitl(speed=3)
