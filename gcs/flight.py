@@ -86,7 +86,9 @@ class FlightState:
 
     @property
     def mode_name(self) -> str:
-        return self.mode.name if self.mode else (f"custom {self.custom_mode}" if self.custom_mode else "—")
+        from gcs.dashboard import px4_mode_name
+
+        return self.mode.name if self.mode else (px4_mode_name(self.custom_mode) or f"custom {self.custom_mode}")
 
     def line(self) -> str:
         """One status line for the live view."""
