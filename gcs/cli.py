@@ -97,6 +97,8 @@ def build_parser() -> argparse.ArgumentParser:
     rec = sub.add_parser("record", help="record everything received into a .tlog (mavlogdump.py reads it)")
     rec.add_argument("file", type=Path)
     rec.add_argument("--duration", type=float, help="stop after this many seconds (default: Ctrl-C)")
+    rec.add_argument("--rate", type=float, metavar="HZ",
+                     help="ask for the streams `plot` draws at HZ (default: the vehicle's rates)")  # fmt: skip
     plot = sub.add_parser("plot", help="the paper's Fig. 2 panels from a .tlog, a log.npz or a report directory")
     plot.add_argument("input", type=Path)
     plot.add_argument("-o", "--out", type=Path, help="PNG to write (default: INPUT with .png)")

@@ -8,6 +8,7 @@ by itself after touchdown (sending one if it does not come).
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -19,6 +20,7 @@ from gcs import mission_transfer
 from gcs.link import CommandError, Vehicle, m
 
 ENDS_ON_GROUND = {m.MAV_CMD_NAV_LAND, m.MAV_CMD_NAV_RETURN_TO_LAUNCH}
+SETTLE_S = 10.0  # wall s at most to wait for the vehicle to stop over the last waypoint before LAND
 MODE_CONFIRM_S = 5.0  # wall s for a heartbeat to show an accepted mode (they come at 1 Hz)
 
 
@@ -43,6 +45,7 @@ class FlightState:
     time_s: float | None = None
     altitude_m: float | None = None
     position_ned: tuple[float, float, float] | None = None
+    horizontal_speed: float | None = None
     last_heartbeat: float = 0.0
     texts: list[str] = field(default_factory=list)
 
@@ -81,6 +84,7 @@ class FlightState:
             self.altitude_m = msg.relative_alt * 1e-3
         elif kind == "LOCAL_POSITION_NED":
             self.position_ned = (msg.x, msg.y, msg.z)
+            self.horizontal_speed = math.hypot(msg.vx, msg.vy)
         elif kind == "STATUSTEXT":
             self.texts.append(msg.text)
 
@@ -175,7 +179,13 @@ def fly(
             return FlightResult(False, failure, len(items), st.reached, start, st.time_s,
                                 time.monotonic() - t_wall, st.texts)  # fmt: skip
         if items[-1].command not in ENDS_ON_GROUND and st.landed != LandedState.ON_GROUND:
-            stage("landing")
+            # a waypoint counts as reached inside its acceptance radius: let the vehicle settle over it first,
+            # as LAND comes down where the vehicle is
+            stage("settling over the last waypoint", st.total, st.total)
+            settle = time.monotonic() + SETTLE_S
+            while time.monotonic() < settle and not (st.horizontal_speed is not None and st.horizontal_speed < 0.1):
+                _pump(v, st, link_timeout)
+            stage("landing", st.total, st.total)
             v.command(m.MAV_CMD_NAV_LAND)
         failure = _land(v, st, stage, mission_timeout, link_timeout)
         return FlightResult(not failure, failure or "mission completed, landed and disarmed", len(items),

@@ -97,6 +97,14 @@ class Vehicle:
                 return ack.result
         raise CommandError(cmd, None)
 
+    def request_rate(self, message_id: int, hz: float) -> bool:
+        """SET_MESSAGE_INTERVAL for this link; False (not an error) if the vehicle refuses it."""
+        try:
+            self.command(m.MAV_CMD_SET_MESSAGE_INTERVAL, message_id, 1e6 / hz, retries=1)
+        except CommandError:
+            return False
+        return True
+
     def home(self, timeout: float = 5.0) -> GeoPoint:
         self.conn.mav.command_long_send(self.sysid, 0, m.MAV_CMD_GET_HOME_POSITION, 0, *([math.nan] * 7))
         msg = self.recv(["HOME_POSITION"], timeout)

@@ -137,6 +137,7 @@ def _fly(args: argparse.Namespace, console: Console, state: dict) -> int:
         except OSError as exc:
             raise _Stop(ex.USAGE, f"cannot write {report / 'flight.tlog'}: {exc.strerror}") from None
         v.record(tlog.write)
+        _request_plot_streams(v, console)
     if items is None:
         try:
             items = missionfile.load(args.file, v.home())
@@ -150,6 +151,14 @@ def _fly(args: argparse.Namespace, console: Console, state: dict) -> int:
 
         result = state["result"] = flight.fly(v, items, on_stage, mission_timeout=args.mission_timeout)
     return ex.OK if result.ok else ex.FLIGHT_FAILED
+
+
+def _request_plot_streams(v: Vehicle, console: Console, hz: float | None = None) -> None:
+    from gcs.plot import PLOT_STREAMS
+
+    refused = [m.mavlink_map[i].msgname for i, rate in PLOT_STREAMS.items() if not v.request_rate(i, hz or rate)]
+    if refused:
+        console.print(f"[yellow]the vehicle kept its default rates for {', '.join(refused)}")
 
 
 def _fly_cleanup(state: dict, console: Console) -> None:
@@ -306,6 +315,8 @@ def record(args: argparse.Namespace, v: Vehicle, console: Console) -> int:
         console.print(f"[red]error:[/] cannot write {args.file}: {exc.strerror}")
         return ex.USAGE
     v.record(tlog.write)
+    if args.rate:
+        _request_plot_streams(v, console, args.rate)
     t0 = time.monotonic()
     deadline = None if args.duration is None else t0 + args.duration
     try:

@@ -40,6 +40,15 @@ from sim.figure import write_figure
 
 m = mavutil.mavlink
 
+# What a ground station asks for (SET_MESSAGE_INTERVAL, Hz) when it records for this figure: the defaults of a
+# GCS link (ATTITUDE_TARGET at 2 Hz, LOCAL_POSITION_NED at 1 Hz) make the reference look late and the climb a
+# staircase.
+PLOT_STREAMS = {
+    m.MAVLINK_MSG_ID_ATTITUDE_QUATERNION: 50.0,
+    m.MAVLINK_MSG_ID_ATTITUDE_TARGET: 50.0,
+    m.MAVLINK_MSG_ID_LOCAL_POSITION_NED: 25.0,
+    m.MAVLINK_MSG_ID_DEBUG_VECT: 50.0,
+}
 _TYPES = ["HEARTBEAT", "ATTITUDE_QUATERNION", "ATTITUDE", "ATTITUDE_TARGET", "LOCAL_POSITION_NED", "DEBUG_VECT",
           "HOME_POSITION", "MISSION_COUNT", "MISSION_ITEM_INT"]  # fmt: skip
 _DEBUG_KEYS = {"ASMC_KA": "Ka", "ASMC_TQ": "torque", "ASMC_S": "s"}

@@ -54,6 +54,8 @@ def test_fly_sitl_paper_writes_the_report(tmp_path):
     summary = json.loads((out / "summary.json").read_text())
     assert summary["all_waypoints_reached"] and summary["rotor_commands_valid"]
     assert summary["attitude_error_deg"]["rms"] < 1.0 and len(summary["ka_final"]) == 3
+    x, y, z = summary["final_position"]  # landed over the last waypoint, (5, 5) ENU, after settling there
+    assert abs(x - 5.0) < 0.2 and abs(y - 5.0) < 0.2 and abs(z) < 0.05
     # pymavlink's mavlogdump reads the recording: the vehicle's messages and the commands we sent
     dump = subprocess.run([sys.executable, "-m", "pymavlink.tools.mavlogdump", "--types",
                            "HEARTBEAT,COMMAND_LONG,MISSION_ITEM_REACHED", str(out / "flight.tlog")],
