@@ -79,6 +79,7 @@ class Commander:
         self._yaw = 0.0
         self._ground_z = 0.0  # NED z of the take-off point
         self._rtl_phase = 0
+        self._mission_landing: int | None = None  # seq of the mission's LAND item while it is being flown
         self._landed_since: float | None = None
         self._airborne = False
         self.takeoff_altitude = params.takeoff_altitude  # m; MIS_TAKEOFF_ALT or a takeoff command changes it
@@ -121,6 +122,7 @@ class Commander:
         self.mode_changed = True
         self._capture(position, yaw)
         self._rtl_phase = 0
+        self._mission_landing = None
         return True, f"mode {mode.name}"
 
     def reposition(self, target: Vec3, yaw: float) -> tuple[bool, str]:
@@ -161,7 +163,9 @@ class Commander:
             return Setpoint((self._anchor[0], self._anchor[1], target_z), ZERO3, self._yaw)
         if mode is Mode.MISSION:
             g = self.guidance
-            done = g.update(position, yaw, t)
+            # a LAND item is done on touchdown (_update_landed), not on reaching the point above it
+            landing_item = not g.finished and g.waypoints[g.active].kind == LAND
+            done = None if landing_item else g.update(position, yaw, t)
             if done is not None:
                 seq = g.waypoints[done].seq
                 if seq != INTERNAL_SEQ:
@@ -171,15 +175,19 @@ class Commander:
                 if g.finished:
                     self.events.append("mission finished, holding")
             wp = g.target
+            if wp is not None and wp.kind == LAND and not g.finished and self._mission_landing is None:
+                # like PX4: the LAND item is flown in MISSION mode and counts as reached on touchdown
+                self._mission_landing = wp.seq
+                self._anchor = position if math.isnan(wp.position[0]) else wp.position
+            if self._mission_landing is not None:  # descending, or landed and waiting for the disarm
+                return Setpoint((self._anchor[0], self._anchor[1], position[2]), (0.0, 0.0, p.land_speed), self._yaw)
             if wp is None:
                 return Setpoint(self._anchor, ZERO3, self._yaw)
-            if wp.kind in (LAND, RTL) and not g.finished:
-                # the mission ends in that mode; the item counts as reached when the mode has done its job
+            if wp.kind == RTL and not g.finished:
+                # the mission ends in RTL mode; the item counts as reached when it is entered
                 g.active = len(g.waypoints)
                 self.reached.append(wp.seq)
-                self.set_mode(Mode.LAND if wp.kind == LAND else Mode.RTL, position, yaw)
-                if wp.kind == LAND and not math.isnan(wp.position[0]):
-                    self._anchor = wp.position
+                self.set_mode(Mode.RTL, position, yaw)
                 return self.setpoint(t, position, velocity, yaw)
             return Setpoint(wp.position, ZERO3, self._yaw if math.isnan(wp.yaw) else wp.yaw)
         if mode is Mode.LAND:
@@ -213,6 +221,10 @@ class Commander:
             self.events.append("home reached, landing")
         return Setpoint((0.0, 0.0, self._rtl_z), ZERO3, self._yaw)
 
+    @property
+    def _landing(self) -> bool:
+        return self.mode is Mode.LAND or (self.mode is Mode.MISSION and self._mission_landing is not None)
+
     def _update_landed(self, t: float, height: float, velocity: Vec3) -> None:
         p = self.p
         speed = math.sqrt(velocity[0] ** 2 + velocity[1] ** 2 + velocity[2] ** 2)
@@ -222,7 +234,7 @@ class Commander:
         if not near_ground:
             self._landed_since = None
             if self.armed and self._airborne:
-                self.landed = LandedState.LANDING if self.mode is Mode.LAND else (
+                self.landed = LandedState.LANDING if self._landing else (
                     LandedState.TAKEOFF if self.mode is Mode.TAKEOFF else LandedState.IN_AIR)
             return
         if self._landed_since is None:
@@ -230,9 +242,14 @@ class Commander:
         if t - self._landed_since >= p.landed_time:
             if self._airborne and self.armed:
                 self.events.append("landed")
+                if self._mission_landing is not None and self.mode is Mode.MISSION:
+                    self.reached.append(self._mission_landing)
+                    self.guidance.active = len(self.guidance.waypoints)
+                    self.events.append("mission finished: landed")
             self._airborne = False
             self.landed = LandedState.ON_GROUND
-            if self.armed and self.mode is Mode.LAND and t - self._landed_since >= p.landed_time + p.disarm_after_land:
+            if self.armed and self._landing and t - self._landed_since >= p.landed_time + p.disarm_after_land:
                 self.armed = False
                 self.mode = Mode.HOLD
+                self._mission_landing = None
                 self.events.append("disarmed after landing")

@@ -158,6 +158,7 @@ class FlightController:
         com = self.commander
         index = next((i for i, w in enumerate(waypoints) if w.seq >= current), len(waypoints))
         self.guidance.restart(waypoints, index)
+        com._mission_landing = None  # a landing in progress belongs to the old mission or the old current item
         if new:
             com.reached.clear()
             com.speed_request = None

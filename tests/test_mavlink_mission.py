@@ -149,6 +149,10 @@ def test_fly_a_mission_with_progress_then_land_and_disarm(client):
     while len(reached) < 3:
         reached.append(c.recv(["MISSION_ITEM_REACHED"], timeout=40).seq)
     assert reached == [0, 1, 2]
+    # like PX4: the LAND item is flown in AUTO.MISSION and is reached on touchdown, so a client's "mission
+    # finished" means on the ground
+    assert abs(c.recv(["LOCAL_POSITION_NED"]).z) < 0.1
+    assert c.recv(["HEARTBEAT"]).custom_mode == (4 << 16) | (4 << 24)
     c.recv(["MISSION_CURRENT"], cond=lambda x: x.mission_state == m.MISSION_STATE_COMPLETE)
     c.wait_text("disarmed after landing", timeout=40)
     pos = c.recv(["LOCAL_POSITION_NED"])
