@@ -112,9 +112,10 @@ class SitlStack:
     """Simulator + autopilot for ``vehicles`` vehicles (ids 1…n), lockstep unless ``realtime``.
 
     ``speed`` paces lockstep at that multiple of real time (ground software with wall-clock timeouts wants ≤ 5);
-    ``duration`` is the simulated time after which the simulator ends the flight. ``out`` makes each simulator
-    write its report (summary.json, log.npz, figure.png) there at the end, in ``vehicle-<id>/`` when there are
-    several. Process output goes to ``log_dir`` (a temporary directory unless given).
+    ``duration`` is the simulated time after which the simulator ends the flight. ``shared_gcs_port`` sends
+    every vehicle's ground-station link to one port (tell them apart by sysid, ``gcs --sysid``). ``out`` makes
+    each simulator write its report (summary.json, log.npz, figure.png) there at the end, in ``vehicle-<id>/``
+    when there are several. Process output goes to ``log_dir`` (a temporary directory unless given).
     """
 
     vehicles_count: int = 1
@@ -128,6 +129,7 @@ class SitlStack:
     figure: bool = True
     log_dir: Path | None = None
     healthy_timeout: float = 60.0
+    shared_gcs_port: bool = False  # every vehicle's GCS link to one port, as PX4 SITL fleets all use 14550
     autopilot_args: tuple[str, ...] = ()
     vehicles: list[VehicleEndpoints] = field(default_factory=list, init=False)
     _procs: list[tuple[str, subprocess.Popen]] = field(default_factory=list, init=False, repr=False)
@@ -160,7 +162,8 @@ class SitlStack:
         n = self.vehicles_count
         ports = free_ports(*[socket.SOCK_DGRAM] * (2 * n), *[socket.SOCK_STREAM] * n)
         for i, vid in enumerate(range(1, n + 1)):
-            ep = VehicleEndpoints(vid, ports[2 * i], ports[2 * i + 1], f"tcp/127.0.0.1:{ports[2 * n + i]}")
+            gcs = ports[0] if self.shared_gcs_port else ports[2 * i]
+            ep = VehicleEndpoints(vid, gcs, ports[2 * i + 1], f"tcp/127.0.0.1:{ports[2 * n + i]}")
             self.vehicles.append(ep)
             self._spawn(f"sim-{vid}", self._sim_command(ep))
             self._spawn(f"autopilot-{vid}", self._autopilot_command(ep))

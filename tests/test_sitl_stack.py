@@ -24,6 +24,24 @@ def test_two_vehicles_each_on_their_own_ports(sitl):
             assert json.loads(r.stdout)["sysid"] == v.vehicle_id
 
 
+@pytest.mark.sitl(vehicles=2, speed=3, shared_gcs_port=True)
+def test_sysid_picks_one_vehicle_of_several_on_one_link(sitl):
+    """PX4 SITL fleets all send to 14550: `--sysid` is how a ground station tells them apart."""
+    one, two = sitl.vehicles
+    assert one.gcs_url == two.gcs_url
+
+    def gcs(url, *args):
+        r = subprocess.run([sys.executable, "-m", "gcs", "--url", url, "--json", *args], cwd=ROOT,
+                           capture_output=True, text=True, timeout=60)  # fmt: skip
+        assert r.returncode == 0, r.stdout + r.stderr
+        return json.loads(r.stdout)
+
+    assert gcs(one.gcs_url, "--sysid", "2", "heartbeat")["sysid"] == 2
+    assert gcs(one.gcs_url, "--sysid", "2", "arm")["sysid"] == 2
+    assert gcs(two.api_url, "heartbeat")["armed"] is True
+    assert gcs(one.api_url, "heartbeat")["armed"] is False
+
+
 def test_close_reaps_everything_and_reports_exit_codes(tmp_path):
     stack = SitlStack(speed=3, log_dir=tmp_path)
     with stack:
