@@ -122,10 +122,14 @@ class FlightResult:
 
     def as_dict(self) -> dict[str, Any]:
         return {"ok": self.ok, "reason": self.reason, "items": self.items,
-                "reached": [{"seq": s, "vehicle_time_s": t, "after_start_s": self._since_start(t)}
+                "reached": [{"seq": s, "vehicle_time_s": _round(t), "after_start_s": self._since_start(t)}
                             for s, t in sorted(self.reached.items())],
-                "start_time_s": self.start_time_s, "end_time_s": self.end_time_s,
+                "start_time_s": _round(self.start_time_s), "end_time_s": _round(self.end_time_s),
                 "wall_seconds": round(self.wall_seconds, 3), "statustexts": self.texts}  # fmt: skip
+
+
+def _round(t: float | None) -> float | None:
+    return None if t is None else round(t, 3)
 
 
 class Stage:
