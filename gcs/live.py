@@ -24,6 +24,7 @@ from gcs.link import CommandError, NoVehicleError, Vehicle, connect, m
 from gcs.tlog import TlogWriter
 
 log = logging.getLogger("gcs")
+NO_GCS_NOTE = " (left without a ground station, a PX4 vehicle flies its NAV_DLL_ACT failsafe after COM_DL_LOSS_T)"
 
 
 def progress_bar(console: Console) -> Progress:
@@ -37,7 +38,7 @@ def _hold(v: Vehicle, console: Console) -> None:
     main, sub = Mode.HOLD.value
     try:
         v.command(m.MAV_CMD_DO_SET_MODE, m.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, main, sub, retries=2, timeout=0.5)
-        console.print("interrupted: the vehicle is in [bold]HOLD[/]")
+        console.print("interrupted: the vehicle is in [bold]HOLD[/]" + NO_GCS_NOTE)
     except CommandError as exc:
         console.print(f"[red]interrupted, and HOLD was refused:[/] {exc}")
 
@@ -292,7 +293,7 @@ def attitude(args: argparse.Namespace, v: Vehicle, console: Console) -> int:
         with Live(render(), console=console, refresh_per_second=4, get_renderable=render):
             flown = att.stream(v, profile, args.duration, args.rate, args.arm, on_tick=view)
     except KeyboardInterrupt:
-        console.print("stopped: the vehicle is in [bold]HOLD[/]")
+        console.print("stopped: the vehicle is in [bold]HOLD[/]" + NO_GCS_NOTE)
         flown = table["t"]
     except FlightError as exc:
         console.print(f"[red]error:[/] {exc}")
