@@ -80,6 +80,7 @@ class Commander:
         self._ground_z = 0.0  # NED z of the take-off point
         self._rtl_phase = 0
         self._mission_landing: int | None = None  # seq of the mission's LAND item while it is being flown
+        self._touched_down = False  # landed after flying, not disarmed yet: PX4 disarms after COM_DISARM_LAND
         self._landed_since: float | None = None
         self._airborne = False
         self.takeoff_altitude = params.takeoff_altitude  # m; MIS_TAKEOFF_ALT or a takeoff command changes it
@@ -92,6 +93,7 @@ class Commander:
         if not force and self.landed != LandedState.ON_GROUND:
             return False, "arming refused: not on the ground"
         self.armed = True
+        self._touched_down = False
         self._ground_z = position[2]
         self._capture(position, yaw)
         self._landed_since = None
@@ -117,6 +119,9 @@ class Commander:
         if mode is self.mode:
             return True, f"already in {mode.name}"
         if mode is Mode.MISSION:
+            if self.guidance.finished and self.landed is LandedState.ON_GROUND:
+                self.guidance.restart(self.guidance.waypoints, 0)  # flown and landed: fly it again, as PX4 does
+                self.reached.clear()
             self.mission_started = True
         self.mode = mode
         self.mode_changed = True
@@ -176,6 +181,10 @@ class Commander:
                     self.events.append("mission finished, holding")
             wp = g.target
             if wp is not None and wp.kind == LAND and not g.finished and self._mission_landing is None:
+                if not self._airborne:  # already on the ground: nothing to fly
+                    g.active = len(g.waypoints)
+                    self.reached.append(wp.seq)
+                    return Setpoint(self._anchor, ZERO3, self._yaw)
                 # like PX4: the LAND item is flown in MISSION mode and counts as reached on touchdown
                 self._mission_landing = wp.seq
                 self._anchor = position if math.isnan(wp.position[0]) else wp.position
@@ -242,14 +251,17 @@ class Commander:
         if t - self._landed_since >= p.landed_time:
             if self._airborne and self.armed:
                 self.events.append("landed")
+                self._touched_down = True
                 if self._mission_landing is not None and self.mode is Mode.MISSION:
                     self.reached.append(self._mission_landing)
                     self.guidance.active = len(self.guidance.waypoints)
                     self.events.append("mission finished: landed")
             self._airborne = False
             self.landed = LandedState.ON_GROUND
-            if self.armed and self._landing and t - self._landed_since >= p.landed_time + p.disarm_after_land:
+            if self.armed and self._touched_down and t - self._landed_since >= p.landed_time + p.disarm_after_land:
+                # whatever the mode (a GCS may switch to HOLD on the ground): PX4's COM_DISARM_LAND
                 self.armed = False
+                self._touched_down = False
                 self.mode = Mode.HOLD
                 self._mission_landing = None
                 self.events.append("disarmed after landing")

@@ -163,7 +163,7 @@ class FlightController:
             com.reached.clear()
             com.speed_request = None
             self.speed_override = None
-            com.mission_started = False
+            com.mission_started = com.mode is Mode.MISSION  # an upload in MISSION mode is flown at once
         if com.mode is Mode.MISSION and self.state is not None:
             if waypoints:
                 com._capture(self.state.position, yaw_from_quat(self.state.q))

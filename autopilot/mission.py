@@ -84,6 +84,14 @@ def validate(item: MissionItem) -> int:
     return m.MAV_MISSION_ACCEPTED
 
 
+def validate_sequence(items: list[MissionItem]) -> tuple[int, str]:
+    """MAV_MISSION_RESULT for a whole mission and why: nothing may follow a LAND item (it ends on the ground)."""
+    for it in items[:-1]:
+        if it.command == m.MAV_CMD_NAV_LAND:
+            return m.MAV_MISSION_INVALID, f"item {it.seq} LAND must be the last item"
+    return m.MAV_MISSION_ACCEPTED, ""
+
+
 def _ned(item: MissionItem, home: GeoPoint, prev: tuple[float, float, float]) -> tuple[float, float, float]:
     if item.frame == m.MAV_FRAME_LOCAL_NED:
         n, e = float_xy(item)

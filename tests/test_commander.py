@@ -125,3 +125,53 @@ def test_clearing_the_mission_in_flight_holds_where_the_vehicle_is():
     n, e, _ = h.sim.state.position
     assert math.hypot(n - here[0], e - here[1]) < 3.0  # held near where it was, not flown back to the start
     assert n > 5.0
+
+
+def _land_mission():
+    from autopilot.control.guidance import INTERNAL_SEQ, LAND, Waypoint
+
+    over = (3.0, 0.0, -2.0)
+    return (Waypoint((0.0, 0.0, -2.0), math.nan, seq=0), Waypoint(over, math.nan, seq=INTERNAL_SEQ),
+            Waypoint(over, math.nan, kind=LAND, seq=1))  # fmt: skip
+
+
+def test_mission_land_item_is_flown_in_mission_mode_and_reached_on_touchdown_then_flown_again():
+    h = Harness()
+    h.fc.load_mission(_land_mission())
+    h.fc.arm()
+    assert h.fc.set_mode(Mode.MISSION)[0]
+    h.run_until(lambda: 0 in h.com.reached, 30.0)
+    h.run_until(lambda: h.com.landed is LandedState.LANDING, 30.0)
+    assert h.fc.mode is Mode.MISSION and 1 not in h.com.reached  # descending: the LAND item is not done yet
+    h.run_until(lambda: 1 in h.com.reached, 30.0)
+    assert h.altitude < 0.05 and h.fc.mode is Mode.MISSION and h.com.guidance.finished
+    h.run_until(lambda: not h.fc.armed, 10.0)
+    # flown and landed: arming and MISSION again fly it from the first item (PX4 does the same)
+    h.com.reached.clear()
+    h.fc.arm()
+    assert h.fc.set_mode(Mode.MISSION)[0]
+    h.run_until(lambda: h.altitude > 1.5, 20.0)
+    h.run_until(lambda: h.com.reached[-1:] == [1], 60.0)
+    assert h.com.reached == [0, 1]
+
+
+def test_auto_disarm_after_touchdown_whatever_the_mode():
+    h = Harness()
+    h.fc.load_mission(_land_mission())
+    h.fc.arm()
+    h.fc.set_mode(Mode.MISSION)
+    h.run_until(lambda: 1 in h.com.reached, 60.0)
+    assert h.fc.set_mode(Mode.HOLD)[0]  # a ground station switches to HOLD on the ground before the disarm
+    h.run_until(lambda: not h.fc.armed, 10.0)
+    assert "disarmed after landing" in h.com.events
+
+
+def test_a_land_item_on_the_ground_is_done_at_once():
+    from autopilot.control.guidance import LAND, Waypoint
+
+    h = Harness()
+    h.fc.load_mission((Waypoint((0.0, 0.0, 0.0), math.nan, kind=LAND, seq=0),))
+    h.fc.arm()
+    h.fc.set_mode(Mode.MISSION)
+    h.step(0.5)
+    assert h.com.reached == [0] and h.com.guidance.finished and h.altitude < 0.01

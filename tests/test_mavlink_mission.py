@@ -157,3 +157,10 @@ def test_fly_a_mission_with_progress_then_land_and_disarm(client):
     c.wait_text("disarmed after landing", timeout=40)
     pos = c.recv(["LOCAL_POSITION_NED"])
     assert math.hypot(pos.x - 4.0, pos.y - 3.0) < 0.5 and abs(pos.z) < 0.05
+
+
+def test_nothing_may_follow_a_land_item(client):
+    c = client
+    items = [dict(_wp(0, 4, 3, 0.0), command=m.MAV_CMD_NAV_LAND), _wp(1, 0, 0, 2.0)]
+    assert upload(c, items)[0] == m.MAV_MISSION_INVALID
+    c.wait_text("LAND must be the last")

@@ -123,6 +123,11 @@ class MissionService:
         if len(up.items) < up.count:
             self._request(up)
             return
+        result, why = mi.validate_sequence(up.items)
+        if result != m.MAV_MISSION_ACCEPTED:
+            ifc.statustext(f"mission refused: {why}"[:50], m.MAV_SEVERITY_WARNING)
+            self._fail(up, result)
+            return
         current = next((it.seq for it in up.items if it.current), 0)
         self.upload = None
         self._replace(ifc, up.items, current)
@@ -184,8 +189,8 @@ class MissionService:
             return 0
         if g.finished:
             return len(self.items) - 1
-        wp = g.target
-        return wp.seq if wp is not None and wp.seq >= 0 else self.current
+        # internal waypoints (the point above a LAND) report the item they lead to
+        return next((w.seq for w in g.waypoints[g.active:] if w.seq >= 0), self.current)
 
     def _broadcast_current(self, ifc: MavlinkInterface) -> None:
         total = len(self.items) if self.items else 0xFFFF
