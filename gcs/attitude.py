@@ -114,12 +114,15 @@ def stream(
     lead_in: float = 1.0,
     on_tick: Callable[[float, tuple[float, float, float, float], FlightState], None] | None = None,
     link_timeout: float = 5.0,
+    status: dict | None = None,
 ) -> float:
     """Fly ``profile`` in OFFBOARD for ``duration`` s of vehicle time (None: until Ctrl-C); the vehicle is left
     in HOLD whatever happens once OFFBOARD was entered. Returns the profile time flown. Raises FlightError if
     the vehicle is not armed (and ``arm`` is off), leaves OFFBOARD by itself or goes silent; CommandError if it
     refuses a command."""
     st = FlightState()
+    status = {} if status is None else status
+    status["hold"] = None  # None: OFFBOARD never entered; True: left in HOLD; False: HOLD refused
     v.listeners.append(st.update)
     try:
         if v.recv(["HEARTBEAT"], 3.0) is None:
@@ -134,7 +137,7 @@ def stream(
         sender = _Stream(v, profile, yaw0, rate, st)
         v.tickers.append(sender)
         try:
-            return _offboard(v, st, sender, duration, arm, lead_in, on_tick, link_timeout)
+            return _offboard(v, st, sender, duration, arm, lead_in, on_tick, link_timeout, status)
         finally:
             v.tickers.remove(sender)
     finally:
@@ -142,16 +145,28 @@ def stream(
 
 
 def _offboard(v: Vehicle, st: FlightState, sender: _Stream, duration: float | None, arm: bool, lead_in: float,
-              on_tick, link_timeout: float) -> float:  # fmt: skip
+              on_tick, link_timeout: float, status: dict) -> float:  # fmt: skip
     v.recv([], lead_in)  # the stream must exist before OFFBOARD is asked for
+    we_armed = False
     if not st.armed:
         if not arm:
             raise FlightError("the vehicle is disarmed: take off first (python -m gcs takeoff) or pass --arm")
         v.command(m.MAV_CMD_COMPONENT_ARM_DISARM, 1)
-    _set_mode(v, Mode.OFFBOARD)
-    entered, seen_offboard, t_request = True, False, time.monotonic()
+        we_armed = True
+    entered, seen_offboard = True, False  # entered from the request on: its ACK may be the part that got lost
     off_since: float | None = None
     try:
+        try:
+            _set_mode(v, Mode.OFFBOARD)
+        except CommandError as exc:
+            entered = exc.result is None  # no answer: it may have switched, so HOLD is still asked for
+            if we_armed and not entered:  # refused: do not leave it armed on the ground
+                try:
+                    v.command(m.MAV_CMD_COMPONENT_ARM_DISARM, 0)
+                except CommandError:
+                    pass
+            raise
+        t_request = time.monotonic()
         while duration is None or sender.flown < duration:
             v.recv([], sender.period)
             now = time.monotonic()
@@ -177,8 +192,11 @@ def _offboard(v: Vehicle, st: FlightState, sender: _Stream, duration: float | No
         if entered:
             try:
                 _set_mode(v, Mode.HOLD)
+                status["hold"] = True
             except CommandError as exc:  # the original error says more (a lost vehicle cannot answer)
+                status["hold"] = False
                 log.warning("HOLD after the attitude stream failed: %s", exc)
         raise
     _set_mode(v, Mode.HOLD)
+    status["hold"] = True
     return sender.flown

@@ -78,7 +78,7 @@ class FlightState:
             self.reached.setdefault(msg.seq, self.time_s)
             if self.total and msg.seq == self.total - 1:
                 self.completed = True
-        elif kind == "ATTITUDE":
+        elif kind in ("ATTITUDE", "ATTITUDE_QUATERNION"):
             self.time_s = msg.time_boot_ms * 1e-3
         elif kind == "GLOBAL_POSITION_INT":
             self.altitude_m = msg.relative_alt * 1e-3
@@ -170,19 +170,22 @@ def fly(
             stage("arming")
             v.command(m.MAV_CMD_COMPONENT_ARM_DISARM, 1)
         main, sub = Mode.MISSION.value
+        st.start_mission()  # before asking: a retried DO_SET_MODE must not wipe what came in meanwhile
+        start = st.time_s
         try:
             v.command(m.MAV_CMD_DO_SET_MODE, m.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, main, sub)
         except CommandError:
-            if we_armed and st.landed is LandedState.ON_GROUND:  # do not leave it idling on the ground
-                v.command(m.MAV_CMD_COMPONENT_ARM_DISARM, 0)
+            if we_armed:  # do not leave it idling on the ground (a vehicle in the air refuses a plain disarm)
+                try:
+                    v.command(m.MAV_CMD_COMPONENT_ARM_DISARM, 0)
+                except CommandError:
+                    pass
             raise
-        st.start_mission()
-        start = st.time_s
         failure = _follow(v, st, stage, mission_timeout, link_timeout)
         if failure:
             return FlightResult(False, failure, len(items), st.reached, start, st.time_s,
                                 time.monotonic() - t_wall, st.texts)  # fmt: skip
-        if items[-1].command not in ENDS_ON_GROUND and st.landed != LandedState.ON_GROUND:
+        if not any(it.command in ENDS_ON_GROUND for it in items) and st.landed != LandedState.ON_GROUND:
             # a waypoint counts as reached inside its acceptance radius: let the vehicle settle over it first,
             # as LAND comes down where the vehicle is
             stage("settling over the last waypoint", st.total, st.total)
@@ -243,7 +246,8 @@ def _land(v: Vehicle, st: FlightState, stage: Stage, timeout: float, link_timeou
     deadline = time.monotonic() + timeout
     touchdown: float | None = None
     try:
-        while st.armed or st.landed != LandedState.ON_GROUND:
+        # disarmed is enough from a vehicle that does not report its landed state (no EXTENDED_SYS_STATE)
+        while st.armed or st.landed not in (LandedState.ON_GROUND, LandedState.UNDEFINED):
             stage(f"landing · {st.line()}", st.total, st.total)
             if time.monotonic() > deadline:
                 return f"not landed and disarmed within {timeout:g} s"
@@ -251,8 +255,11 @@ def _land(v: Vehicle, st: FlightState, stage: Stage, timeout: float, link_timeou
             if st.landed == LandedState.ON_GROUND and st.armed:
                 touchdown = touchdown or time.monotonic()
                 if time.monotonic() - touchdown > 10.0:  # PX4 disarms after COM_DISARM_LAND; this one did not
-                    v.command(m.MAV_CMD_COMPONENT_ARM_DISARM, 0)
                     touchdown = None
+                    try:
+                        v.command(m.MAV_CMD_COMPONENT_ARM_DISARM, 0)
+                    except CommandError as exc:
+                        return f"landed, but the vehicle did not disarm: {exc}"
     except FlightError as exc:
         return str(exc)
     stage(f"landed and disarmed · {st.line()}", st.total, st.total)

@@ -289,12 +289,19 @@ def attitude(args: argparse.Namespace, v: Vehicle, console: Console) -> int:
 
     flown = 0.0
     code = ex.OK
+    status: dict = {}
     try:
         with Live(render(), console=console, refresh_per_second=4, get_renderable=render):
-            flown = att.stream(v, profile, args.duration, args.rate, args.arm, on_tick=view)
+            flown = att.stream(v, profile, args.duration, args.rate, args.arm, on_tick=view, status=status)
     except KeyboardInterrupt:
-        console.print("stopped: the vehicle is in [bold]HOLD[/]" + NO_GCS_NOTE)
         flown = table["t"]
+        if status["hold"] is None:
+            console.print("stopped before OFFBOARD was entered: the vehicle's mode is unchanged")
+        elif status["hold"]:
+            console.print("stopped: the vehicle is in [bold]HOLD[/]" + NO_GCS_NOTE)
+        else:
+            console.print("[red]stopped, but the vehicle did not confirm HOLD[/]")
+            code = ex.REFUSED
     except FlightError as exc:
         console.print(f"[red]error:[/] {exc}")
         code = ex.FLIGHT_FAILED

@@ -155,6 +155,7 @@ class SitlStack:
             raise ValueError("vehicles must be 1-244")
         if self.speed is not None and not self.speed > 0:
             raise ValueError("speed must be positive")
+        self.vehicles.clear()
         if self.log_dir is None:
             self._tmp = tempfile.TemporaryDirectory(prefix="sitl-")
             self.log_dir = Path(self._tmp.name)
@@ -245,7 +246,7 @@ class SitlStack:
                     codes[name] = code
         finally:
             if main_thread:
-                signal.signal(signal.SIGINT, previous)
+                signal.signal(signal.SIGINT, previous if previous is not None else signal.SIG_DFL)
         self._procs.clear()
         for f in self._logs:
             f.close()
