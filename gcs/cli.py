@@ -24,6 +24,7 @@ from gcs.link import CommandError, NoVehicleError, Vehicle, connect, m
 
 DEFAULT_URL = "udpin:127.0.0.1:14550"
 MODES = {mode.name.lower(): mode for mode in Mode}
+BUILTIN = f"(built in: {', '.join(missionfile.builtin_names())})"
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -37,7 +38,7 @@ def build_parser() -> argparse.ArgumentParser:
     sub.add_parser("heartbeat", help="wait for a vehicle's HEARTBEAT and show who it is")
     mis = sub.add_parser("mission", help="upload, download, clear or show a mission")
     msub = mis.add_subparsers(dest="action", required=True)
-    up = msub.add_parser("upload", help="upload a WPL 110, .plan or local x,y,z,heading file ('paper': built in)")
+    up = msub.add_parser("upload", help=f"upload a WPL 110, .plan or local x,y,z,heading file {BUILTIN}")
     up.add_argument("file")
     down = msub.add_parser("download", help="download the vehicle's mission (print it, or write FILE)")
     down.add_argument("file", nargs="?")
@@ -69,7 +70,7 @@ def build_parser() -> argparse.ArgumentParser:
     mode = sub.add_parser("mode", help="change the flight mode (PX4 custom modes)")
     mode.add_argument("name", choices=sorted(MODES))
     fly = sub.add_parser("fly", help="upload MISSION, arm, fly it to the end, land and disarm (exit 0 = success)")
-    fly.add_argument("file", metavar="MISSION", help="WPL 110, .plan or local x,y,z,heading file ('paper': built in)")
+    fly.add_argument("file", metavar="MISSION", help=f"WPL 110, .plan or local x,y,z,heading file {BUILTIN}")
     fly.add_argument("--sitl", action="store_true",
                      help="start simulator + autopilot on free loopback ports first, stop them afterwards")  # fmt: skip
     fly.add_argument("--speed", type=float, default=1.0,

@@ -97,7 +97,7 @@ def _fly(args: argparse.Namespace, console: Console, state: dict) -> int:
     try:
         if missionfile.detect_name(args.file) != "rows":
             items = missionfile.load(args.file, None)
-        elif args.file != "paper":
+        else:
             missionfile.load(args.file, DEFAULT_HOME)  # check the file before starting anything
     except missionfile.MissionFileError as exc:
         raise _Stop(ex.USAGE, str(exc)) from None

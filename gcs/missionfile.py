@@ -33,9 +33,22 @@ class MissionFileError(ValueError):
         self.path, self.where, self.reason = str(path), where, reason
 
 
+def resolve(path: str | os.PathLike) -> Path:
+    """``path`` itself, or a mission shipped with the package when ``path`` is its name (``paper``, ``box-land``)."""
+    p = Path(path)
+    builtin = MISSIONS / f"{path}.txt"
+    if not p.exists() and os.sep not in str(path) and builtin.exists():
+        return builtin
+    return p
+
+
+def builtin_names() -> list[str]:
+    return sorted(f.stem for f in MISSIONS.glob("*.txt"))
+
+
 def detect_name(path: str | os.PathLike) -> str:
-    """Like :func:`detect`, also for the built-in name ``paper``."""
-    return "rows" if str(path) == "paper" else detect(path)
+    """Like :func:`detect`, also for the names of the built-in missions."""
+    return detect(resolve(path))
 
 
 def detect(path: str | os.PathLike) -> str:
@@ -58,13 +71,12 @@ def _item(seq, frame, command, p1, p2, p3, p4, x, y, z, autocontinue=1) -> Missi
     return MissionItem(seq, frame, command, int(seq == 0), autocontinue, p1, p2, p3, p4, xi, yi, z)
 
 
-PAPER = Path(__file__).parent / "missions" / "paper.txt"
+MISSIONS = Path(__file__).parent / "missions"  # the missions shipped with the package, by name
 
 
 def load(path: str | os.PathLike, home: GeoPoint | None = None) -> list[MissionItem]:
-    """Mission items (seq from 0) from any supported file, or the built-in ``paper``; local rows need ``home``."""
-    if str(path) == "paper":
-        path = PAPER
+    """Mission items (seq from 0) from any supported file, or a built-in one by name; local rows need ``home``."""
+    path = resolve(path)
     kind = detect(path)
     if kind == "wpl":
         return load_wpl(path)

@@ -66,6 +66,18 @@ def test_fly_sitl_paper_writes_the_report(tmp_path):
     assert not [c for c in project_processes() if "--listen" in c and "tcp/127.0.0.1" in c and str(out) in c]
 
 
+def test_fly_a_wpl_mission_that_ends_with_land():
+    """QGC WPL 110 with home in row 0, TAKEOFF, two waypoints (one with a 2 s hold) and LAND: the LAND item is
+    reached on touchdown, at the LAND point, and the vehicle disarms by itself."""
+    r = gcs("--json", "fly", "box-land", "--sitl", "--speed", "4", timeout=240)
+    assert r.returncode == 0, r.stdout + r.stderr[-3000:]
+    res = json.loads(r.stdout)
+    assert res["ok"] and res["items"] == 4 and [x["seq"] for x in res["reached"]] == [0, 1, 2, 3]
+    t = [x["vehicle_time_s"] for x in res["reached"]]
+    assert t[3] - t[2] > 3.0 / 0.7  # 5 m across and 3 m down at MPC_LAND_SPEED (0.7 m/s): not at the start of it
+    assert "mission finished: landed" in res["statustexts"] and "disarmed after landing" in res["statustexts"]
+
+
 def test_fly_errors_are_clear(tmp_path):
     bad = tmp_path / "bad.txt"
     bad.write_text("1, 2, 3, 0\n1, 2\n")
