@@ -3,6 +3,7 @@ MAVLink over UDP), started by the ``sitl`` pytest plugin or by ``fly --sitl`` it
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import signal
@@ -25,6 +26,24 @@ def gcs(*args: str, timeout: float = 120) -> subprocess.CompletedProcess:
 def gcs_popen(*args: str) -> subprocess.Popen:
     return subprocess.Popen([sys.executable, "-m", "gcs", *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                             text=True, cwd=ROOT)  # fmt: skip
+
+
+@contextlib.contextmanager
+def running(p: subprocess.Popen):
+    """The process, killed and reaped on the way out if it is still running."""
+    try:
+        yield p
+    finally:
+        if p.poll() is None:
+            p.kill()
+            p.wait()
+
+
+def wait_mode(url: str, mode: str, timeout: float = 60.0) -> None:
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline and mode_of(url)[0] != mode:
+        time.sleep(0.2)
+    assert mode_of(url)[0] == mode
 
 
 def mode_of(url: str) -> tuple[str, bool]:
@@ -139,33 +158,19 @@ def test_attitude_ctrl_c_leaves_hold_and_a_mode_change_fails_a_mission(sitl, tmp
     assert gcs("--url", v.gcs_url, "arm").returncode == 0
     assert gcs("--url", v.gcs_url, "takeoff", "2").returncode == 0
     time.sleep(2.0)
-    p = gcs_popen("--url", v.gcs_url, "attitude", "--profile", "sine", "--axis", "pitch", "--amplitude", "3")
-    try:
-        deadline = time.monotonic() + 30
-        while time.monotonic() < deadline and mode_of(v.api_url)[0] != "OFFBOARD":
-            time.sleep(0.2)
-        assert mode_of(v.api_url)[0] == "OFFBOARD"
+    with running(gcs_popen("--url", v.gcs_url, "attitude", "--profile", "sine", "--axis", "pitch",
+                           "--amplitude", "3")) as p:  # fmt: skip
+        wait_mode(v.api_url, "OFFBOARD")
         p.send_signal(signal.SIGINT)
         out, err = p.communicate(timeout=30)
-    finally:
-        if p.poll() is None:
-            p.kill()
-            p.wait()
     assert p.returncode == 0, out + err[-2000:]
     assert "HOLD" in out
     assert mode_of(v.api_url) == ("HOLD", True)
     # a mission the vehicle abandons (another ground station switches it to HOLD) is a failed flight: exit 4
-    fly = gcs_popen("--url", v.gcs_url, "--json", "fly", "paper")
-    try:
-        deadline = time.monotonic() + 60
-        while time.monotonic() < deadline and mode_of(v.api_url)[0] != "MISSION":
-            time.sleep(0.2)
+    with running(gcs_popen("--url", v.gcs_url, "--json", "fly", "paper")) as fly:
+        wait_mode(v.api_url, "MISSION")
         assert gcs("--url", v.api_url, "mode", "hold").returncode == 0
         out, err = fly.communicate(timeout=60)
-    finally:
-        if fly.poll() is None:
-            fly.kill()
-            fly.wait()
     assert fly.returncode == 4, out + err[-2000:]
     assert "switched to HOLD" in json.loads(out)["reason"]
 
