@@ -28,7 +28,7 @@ BUILTIN = f"(built in: {', '.join(missionfile.builtin_names())})"
 
 
 def build_parser() -> argparse.ArgumentParser:
-    summary, exits = __doc__.split("\n\n")[:2]
+    summary, exits = __doc__.replace("``", "").split("\n\n")[:2]
     p = argparse.ArgumentParser(prog="python -m gcs", description=summary + " " + exits.replace("\n", " "))
     p.add_argument("--url", default=DEFAULT_URL, help=f"pymavlink connection string (default {DEFAULT_URL})")
     p.add_argument("--sysid", type=int, help="talk to this vehicle only (default: the first autopilot heard)")
