@@ -30,6 +30,7 @@ from autopilot.control.rotations import (
     quat_normalize,
     rotvec_from_quat,
 )
+from autopilot.mavlink import fields
 from autopilot.modes import LandedState, Mode
 from gcs.link import m
 
@@ -69,10 +70,7 @@ def _fmt(x: float | None, spec: str = ".2f", unit: str = "") -> str:
 
 
 def _text(value: Any) -> str:
-    """A MAVLink char[] field as str: pymavlink gives bytes or str depending on version; NULs end it."""
-    if isinstance(value, (bytes, bytearray)):
-        value = bytes(value).decode("utf-8", "replace")
-    return str(value).split("\x00", 1)[0].strip()
+    return fields.text(value).strip()
 
 
 def px4_mode_name(custom_mode: int) -> str | None:

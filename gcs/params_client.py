@@ -5,16 +5,14 @@ from __future__ import annotations
 
 import math
 import os
-import struct
 from collections.abc import Callable
 from pathlib import Path
 
-from gcs.link import Vehicle, m
+from autopilot.mavlink.fields import INT_PARAM_TYPES, param_from_wire, param_to_wire, text
+from gcs.link import Vehicle
 
 TIMEOUT = 1.0
 RETRIES = 3
-INT_TYPES = (m.MAV_PARAM_TYPE_INT32, m.MAV_PARAM_TYPE_UINT32, m.MAV_PARAM_TYPE_INT16, m.MAV_PARAM_TYPE_UINT16,
-             m.MAV_PARAM_TYPE_INT8, m.MAV_PARAM_TYPE_UINT8)  # fmt: skip
 
 
 class ParamClientError(RuntimeError):
@@ -22,14 +20,11 @@ class ParamClientError(RuntimeError):
 
 
 def _name(msg) -> str:
-    raw = msg.param_id
-    return (raw.decode(errors="replace") if isinstance(raw, bytes) else str(raw)).rstrip("\0")
+    return text(msg.param_id)
 
 
 def decode(msg) -> float:
-    if msg.param_type in INT_TYPES:
-        return float(struct.unpack("<i", struct.pack("<f", msg.param_value))[0])
-    return msg.param_value
+    return param_from_wire(msg.param_type, msg.param_value)
 
 
 def list_all(v: Vehicle, progress: Callable[[int, int], None] | None = None) -> dict[str, tuple[float, int]]:
@@ -69,12 +64,9 @@ def set_(v: Vehicle, name: str, value: float) -> float:
     """Set a parameter (its type read from the vehicle first); returns the value now in force, raising when the
     vehicle kept another."""
     _, ptype = get(v, name)
-    if ptype in INT_TYPES:
-        if value != round(value):
-            raise ParamClientError(f"{name} is an integer parameter")
-        raw = struct.unpack("<f", struct.pack("<i", round(value)))[0]
-    else:
-        raw = value
+    if ptype in INT_PARAM_TYPES and value != round(value):
+        raise ParamClientError(f"{name} is an integer parameter")
+    raw = param_to_wire(ptype in INT_PARAM_TYPES, value)
     for _ in range(RETRIES + 1):
         v.conn.mav.param_set_send(v.sysid, v.compid, name.encode(), raw, ptype)
         msg = v.recv(["PARAM_VALUE"], TIMEOUT, lambda p: _name(p) == name)

@@ -36,6 +36,7 @@ os.environ.setdefault("MAVLINK20", "1")
 from pymavlink import mavutil
 
 from autopilot.geo import GeoPoint, geodetic_to_ned
+from autopilot.mavlink import fields
 from sim.figure import write_figure
 
 m = mavutil.mavlink
@@ -190,7 +191,7 @@ def tlog_arrays(path: str | os.PathLike, sysid: int | None = None) -> dict[str, 
             rows["position"].append((msg.time_boot_ms * 1e-3, msg.x, msg.y, msg.z))
             rows["velocity"].append((msg.time_boot_ms * 1e-3, msg.vx, msg.vy, msg.vz))
         elif kind == "DEBUG_VECT":
-            key = _DEBUG_KEYS.get(str(msg.name).rstrip("\x00"))
+            key = _DEBUG_KEYS.get(fields.text(msg.name))
             if key is not None:
                 rows[key].append((msg.time_usec * 1e-6, msg.x, msg.y, msg.z))
         elif kind == "HOME_POSITION":

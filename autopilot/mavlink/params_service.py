@@ -7,9 +7,9 @@ reason in a STATUSTEXT). A read of an unknown name gets no answer, as the protoc
 
 from __future__ import annotations
 
-import struct
 from typing import TYPE_CHECKING
 
+from autopilot.mavlink.fields import param_from_wire, param_to_wire, text
 from autopilot.params import INT32, ParamError, ParamStore
 
 from pymavlink.dialects.v20 import common as m  # isort: skip
@@ -22,23 +22,6 @@ PER_POLL = 20  # PARAM_VALUEs per poll while streaming the list (polls are ~5 ms
 MAV_TYPE = {INT32: m.MAV_PARAM_TYPE_INT32, "REAL32": m.MAV_PARAM_TYPE_REAL32}
 
 
-def encode_value(kind: str, value: float) -> float:
-    if kind == INT32:
-        return struct.unpack("<f", struct.pack("<i", round(value)))[0]
-    return value
-
-
-def decode_value(param_type: int, raw: float) -> float:
-    if param_type in (m.MAV_PARAM_TYPE_INT32, m.MAV_PARAM_TYPE_UINT32, m.MAV_PARAM_TYPE_INT16,
-                      m.MAV_PARAM_TYPE_UINT16, m.MAV_PARAM_TYPE_INT8, m.MAV_PARAM_TYPE_UINT8):  # fmt: skip
-        return float(struct.unpack("<i", struct.pack("<f", raw))[0])
-    return raw
-
-
-def _name(raw) -> str:
-    return (raw.decode(errors="replace") if isinstance(raw, bytes) else str(raw)).rstrip("\0")
-
-
 class ParamService:
     def __init__(self, store: ParamStore) -> None:
         self.store = store
@@ -46,19 +29,19 @@ class ParamService:
 
     def send_value(self, link: Link, i: int) -> None:
         p = self.store.params[i]
-        link.mav.param_value_send(p.name.encode(), encode_value(p.kind, self.store.value(i)), MAV_TYPE[p.kind],
-                                  len(self.store), i)  # fmt: skip
+        wire = param_to_wire(p.kind == INT32, self.store.value(i))
+        link.mav.param_value_send(p.name.encode(), wire, MAV_TYPE[p.kind], len(self.store), i)
 
     def handle(self, ifc: MavlinkInterface, link: Link, msg) -> None:
         kind = msg.get_type()
         if kind == "PARAM_REQUEST_LIST":
             self._queues[id(link)] = list(range(len(self.store)))
         elif kind == "PARAM_REQUEST_READ":
-            i = msg.param_index if msg.param_index >= 0 else self.store.index.get(_name(msg.param_id), -1)
+            i = msg.param_index if msg.param_index >= 0 else self.store.index.get(text(msg.param_id), -1)
             if 0 <= i < len(self.store):
                 self.send_value(link, i)
         elif kind == "PARAM_SET":
-            name = _name(msg.param_id)
+            name = text(msg.param_id)
             i = self.store.index.get(name)
             if i is None:
                 ifc.statustext(f"unknown parameter {name}"[:50], m.MAV_SEVERITY_WARNING)
@@ -68,7 +51,7 @@ class ParamService:
                 ifc.statustext(f"{name}: type {msg.param_type} != {MAV_TYPE[p.kind]}"[:50], m.MAV_SEVERITY_WARNING)
             else:
                 try:
-                    self.store.set(name, decode_value(msg.param_type, msg.param_value))
+                    self.store.set(name, param_from_wire(msg.param_type, msg.param_value))
                 except ParamError as exc:
                     ifc.statustext(str(exc)[:50], m.MAV_SEVERITY_WARNING)
             for other in ifc.links:  # broadcast the value in force
