@@ -31,6 +31,7 @@ from autopilot.control.rotations import (
     rotvec_from_quat,
 )
 from autopilot.mavlink import fields
+from autopilot.mavlink.streams import asmc_debug
 from autopilot.modes import LandedState, Mode
 from gcs.link import m
 
@@ -41,7 +42,7 @@ TOP_RATES = 10
 TWO_COLUMNS_MIN_WIDTH = 80
 WIDE_PANEL_MIN_WIDTH = 100  # ASMC shows the Gibbs vector and torque too when the dashboard is at least this wide
 NO_MISSION_TOTAL = 0xFFFF
-ASMC_NAMES = {"ASMC_S": "s", "ASMC_KA": "ka", "ASMC_G": "g", "ASMC_TQ": "torque"}
+ASMC_NAMES = dict(zip(asmc_debug.NAMES, ("s", "ka", "g", "torque")))  # the vehicle's DEBUG_VECT names
 AXES = ("x", "y", "z")
 
 _PX4_MAIN = {v: k.removeprefix("MAIN_") for k, v in vars(modes).items() if k.startswith("MAIN_")}

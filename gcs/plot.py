@@ -37,6 +37,7 @@ from pymavlink import mavutil
 
 from autopilot.geo import GeoPoint, geodetic_to_ned
 from autopilot.mavlink import fields
+from autopilot.mavlink.streams import asmc_debug
 from sim.figure import write_figure
 
 m = mavutil.mavlink
@@ -52,7 +53,8 @@ PLOT_STREAMS = {
 }
 _TYPES = ["HEARTBEAT", "ATTITUDE_QUATERNION", "ATTITUDE", "ATTITUDE_TARGET", "LOCAL_POSITION_NED", "DEBUG_VECT",
           "HOME_POSITION", "MISSION_COUNT", "MISSION_ITEM_INT"]  # fmt: skip
-_DEBUG_KEYS = {"ASMC_KA": "Ka", "ASMC_TQ": "torque", "ASMC_S": "s"}
+_S, _KA, _, _TQ = asmc_debug.NAMES  # the vehicle's DEBUG_VECT names (the Gibbs vector is not drawn)
+_DEBUG_KEYS = {_KA: "Ka", _TQ: "torque", _S: "s"}
 _MISSION_FRAMES = (m.MAV_FRAME_GLOBAL, m.MAV_FRAME_GLOBAL_INT, m.MAV_FRAME_GLOBAL_RELATIVE_ALT,
                    m.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT)  # fmt: skip
 _RELATIVE_FRAMES = (m.MAV_FRAME_GLOBAL_RELATIVE_ALT, m.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT)
