@@ -47,3 +47,21 @@ class LandedState(enum.IntEnum):
     IN_AIR = 2
     TAKEOFF = 3
     LANDING = 4
+
+
+_MAIN_NAMES = {v: k.removeprefix("MAIN_") for k, v in list(globals().items()) if k.startswith("MAIN_")}
+_AUTO_NAMES = {v: k.removeprefix("AUTO_") for k, v in list(globals().items()) if k.startswith("AUTO_")}
+
+
+def px4_mode_name(custom_mode: int) -> str | None:
+    """The name of a PX4 ``custom_mode``: this vehicle's :class:`Mode`, else PX4's main (and AUTO sub) mode name."""
+    mode = Mode.from_custom_mode(custom_mode)
+    if mode is not None:
+        return mode.name
+    main, sub = (custom_mode >> 16) & 0xFF, (custom_mode >> 24) & 0xFF
+    if main not in _MAIN_NAMES:
+        return None
+    name = _MAIN_NAMES[main]
+    if main == MAIN_AUTO and sub:
+        name += "." + _AUTO_NAMES.get(sub, str(sub))
+    return name

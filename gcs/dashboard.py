@@ -21,7 +21,6 @@ from rich.progress_bar import ProgressBar
 from rich.table import Table
 from rich.text import Text
 
-from autopilot import modes
 from autopilot.control.rotations import (
     euler_zyx_from_quat,
     quat_conj,
@@ -32,7 +31,7 @@ from autopilot.control.rotations import (
 )
 from autopilot.mavlink import fields
 from autopilot.mavlink.streams import asmc_debug
-from autopilot.modes import LandedState, Mode
+from autopilot.modes import LandedState, px4_mode_name
 from gcs.link import m
 
 DASH = "—"
@@ -45,8 +44,6 @@ NO_MISSION_TOTAL = 0xFFFF
 ASMC_NAMES = dict(zip(asmc_debug.NAMES, ("s", "ka", "g", "torque")))  # the vehicle's DEBUG_VECT names
 AXES = ("x", "y", "z")
 
-_PX4_MAIN = {v: k.removeprefix("MAIN_") for k, v in vars(modes).items() if k.startswith("MAIN_")}
-_PX4_AUTO = {v: k.removeprefix("AUTO_") for k, v in vars(modes).items() if k.startswith("AUTO_")}
 _SEVERITY_STYLE = {0: "bold red", 1: "bold red", 2: "bold red", 3: "red", 4: "yellow", 5: "cyan", 6: "", 7: "dim"}
 
 
@@ -72,20 +69,6 @@ def _fmt(x: float | None, spec: str = ".2f", unit: str = "") -> str:
 
 def _text(value: Any) -> str:
     return fields.text(value).strip()
-
-
-def px4_mode_name(custom_mode: int) -> str | None:
-    """The name of a PX4 ``custom_mode``: this vehicle's :class:`Mode`, else PX4's main (and AUTO sub) mode name."""
-    mode = Mode.from_custom_mode(custom_mode)
-    if mode is not None:
-        return mode.name
-    main, sub = (custom_mode >> 16) & 0xFF, (custom_mode >> 24) & 0xFF
-    if main not in _PX4_MAIN:
-        return None
-    name = _PX4_MAIN[main]
-    if main == modes.MAIN_AUTO and sub:
-        name += "." + _PX4_AUTO.get(sub, str(sub))
-    return name
 
 
 class _Rate:

@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from autopilot.mission import MissionItem
-from autopilot.modes import LandedState, Mode
+from autopilot.modes import LandedState, Mode, px4_mode_name
 from gcs import mission_transfer
 from gcs.link import CommandError, Vehicle, m
 
@@ -90,8 +90,6 @@ class FlightState:
 
     @property
     def mode_name(self) -> str:
-        from gcs.dashboard import px4_mode_name
-
         return self.mode.name if self.mode else (px4_mode_name(self.custom_mode) or f"custom {self.custom_mode}")
 
     def line(self) -> str:
