@@ -357,50 +357,39 @@ class Estimator:
         P[4] = r12
         P[5] = p22 + self._q22
 
-    def _update_axis(self, P: list[float], axis: int, which: int, z: float, r: float) -> None:
-        """Scalar update of one axis with a position (which = 0) or velocity (which = 1) measurement."""
+    @staticmethod
+    def _gain(P: list[float], which: int, r: float) -> tuple[float, float, float]:
+        """Kalman gain of a position (which = 0) or velocity (which = 1) measurement with variance ``r``, and the
+        covariance update P ← (I − K H) P in place."""
         p00, p01, p02, p11, p12, p22 = P
-        if which == 0:
-            c0, c1, c2 = p00, p01, p02
-            innov = z - self.pos[axis]
-        else:
-            c0, c1, c2 = p01, p11, p12
-            innov = z - self.vel[axis]
+        c0, c1, c2 = (p01, p11, p12) if which else (p00, p01, p02)
         s = 1.0 / (c1 + r if which else c0 + r)
         k0, k1, k2 = c0 * s, c1 * s, c2 * s
-        self.pos[axis] += k0 * innov
-        self.vel[axis] += k1 * innov
-        self.dacc[axis] += k2 * innov
         P[0] = p00 - k0 * c0
         P[1] = p01 - k0 * c1
         P[2] = p02 - k0 * c2
         P[3] = p11 - k1 * c1
         P[4] = p12 - k1 * c2
         P[5] = p22 - k2 * c2
+        return k0, k1, k2
+
+    def _update_axis(self, P: list[float], axis: int, which: int, z: float, r: float) -> None:
+        """Scalar update of one axis with a position (which = 0) or velocity (which = 1) measurement."""
+        innov = z - (self.vel if which else self.pos)[axis]
+        k0, k1, k2 = self._gain(P, which, r)
+        self.pos[axis] += k0 * innov
+        self.vel[axis] += k1 * innov
+        self.dacc[axis] += k2 * innov
 
     def _update_horizontal(self, which: int, zn: float, ze: float, r: float) -> None:
         """North and east share their covariance, so one gain serves both."""
-        P = self._ph
-        p00, p01, p02, p11, p12, p22 = P
-        if which == 0:
-            c0, c1, c2 = p00, p01, p02
-            src = self.pos
-        else:
-            c0, c1, c2 = p01, p11, p12
-            src = self.vel
-        s = 1.0 / ((c1 if which else c0) + r)
-        k0, k1, k2 = c0 * s, c1 * s, c2 * s
-        pos, vel, dacc = self.pos, self.vel, self.dacc
+        src = self.vel if which else self.pos
         i_n, i_e = zn - src[0], ze - src[1]
+        k0, k1, k2 = self._gain(self._ph, which, r)
+        pos, vel, dacc = self.pos, self.vel, self.dacc
         pos[0] += k0 * i_n
         vel[0] += k1 * i_n
         dacc[0] += k2 * i_n
         pos[1] += k0 * i_e
         vel[1] += k1 * i_e
         dacc[1] += k2 * i_e
-        P[0] = p00 - k0 * c0
-        P[1] = p01 - k0 * c1
-        P[2] = p02 - k0 * c2
-        P[3] = p11 - k1 * c1
-        P[4] = p12 - k1 * c2
-        P[5] = p22 - k2 * c2
