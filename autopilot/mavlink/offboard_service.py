@@ -60,26 +60,25 @@ def attitude_target(msg) -> OffboardTarget:
     return OffboardTarget(attitude=att, rates=(rates[0], rates[1], rates[2]), thrust=thrust)
 
 
+def _triple(mask: int, ignore: int, values: tuple[float, float, float], what: str, names: str):
+    """The three values when the mask uses them, None when it ignores all three; refused otherwise."""
+    if mask & ignore == ignore:
+        return None
+    if mask & ignore:
+        raise RefusedError(f"position target: give all of {names} or none")
+    if not _finite(*values):
+        raise RefusedError(f"position target: NaN {what}")
+    return values
+
+
 def position_target(msg) -> OffboardTarget:
     if msg.coordinate_frame != m.MAV_FRAME_LOCAL_NED:
         raise RefusedError(f"position target: frame {msg.coordinate_frame} unsupported (LOCAL_NED only)")
     mask = msg.type_mask
     if mask & ACC_IGNORE != ACC_IGNORE:
         raise RefusedError("position target: acceleration setpoints unsupported")
-    pos = None
-    if mask & POS_IGNORE == 0:
-        if not _finite(msg.x, msg.y, msg.z):
-            raise RefusedError("position target: NaN position")
-        pos = (msg.x, msg.y, msg.z)
-    elif mask & POS_IGNORE != POS_IGNORE:
-        raise RefusedError("position target: give all of x, y, z or none")
-    vel = (0.0, 0.0, 0.0)
-    if mask & VEL_IGNORE == 0:
-        if not _finite(msg.vx, msg.vy, msg.vz):
-            raise RefusedError("position target: NaN velocity")
-        vel = (msg.vx, msg.vy, msg.vz)
-    elif mask & VEL_IGNORE != VEL_IGNORE:
-        raise RefusedError("position target: give all of vx, vy, vz or none")
+    pos = _triple(mask, POS_IGNORE, (msg.x, msg.y, msg.z), "position", "x, y, z")
+    vel = _triple(mask, VEL_IGNORE, (msg.vx, msg.vy, msg.vz), "velocity", "vx, vy, vz") or (0.0, 0.0, 0.0)
     if pos is None and mask & VEL_IGNORE:
         raise RefusedError("position target: neither position nor velocity")
     yaw = None
