@@ -37,6 +37,16 @@ def procs(tmp_path):
     assert not leftovers(), f"processes left behind: {leftovers()}"
 
 
+@pytest.fixture
+def client(procs):
+    """A pymavlink client on the API link of a fresh simulator + autopilot, once the vehicle can arm."""
+    from tests.test_mavlink_params import _start
+
+    c = _start(procs)
+    yield c
+    c.close()
+
+
 from hypothesis import settings  # noqa: E402
 
 # Deterministic property tests (a fixed seed derived from each test): CI must not fail by chance.

@@ -13,13 +13,25 @@ from pathlib import Path
 
 import zenoh
 
+from sim.stack import free_ports
+
 ROOT = Path(__file__).resolve().parents[1]
 
 
 def free_port() -> int:
-    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
+    """A free loopback TCP port (Zenoh endpoints)."""
+    return free_ports(socket.SOCK_STREAM)[0]
+
+
+def udp_port() -> int:
+    """A free loopback UDP port (MAVLink links)."""
+    return free_ports(socket.SOCK_DGRAM)[0]
+
+
+def gcs(*args: str, timeout: float = 120) -> subprocess.CompletedProcess:
+    """``python -m gcs ARGS``, output captured."""
+    return subprocess.run([sys.executable, "-m", "gcs", *args], capture_output=True, text=True, timeout=timeout,
+                          cwd=ROOT)  # fmt: skip
 
 
 class Proc:

@@ -2,24 +2,16 @@
 
 import json
 import os
-import subprocess
-import sys
 import threading
 
 os.environ.setdefault("MAVLINK20", "1")
 from pymavlink import mavutil
 
-
-def _udp_port() -> int:
-    import socket
-
-    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
+from tests.procs import gcs, udp_port
 
 
 def _gcs(*args, timeout=30):
-    return subprocess.run([sys.executable, "-m", "gcs", *args], capture_output=True, text=True, timeout=timeout)
+    return gcs(*args, timeout=timeout)
 
 
 def test_help():
@@ -28,7 +20,7 @@ def test_help():
 
 
 def test_heartbeat_reports_the_vehicle():
-    port = _udp_port()
+    port = udp_port()
     stop = threading.Event()
     vehicle = mavutil.mavlink_connection(f"udpout:127.0.0.1:{port}", source_system=7, source_component=1)
 
@@ -53,7 +45,7 @@ def test_heartbeat_reports_the_vehicle():
 
 
 def test_no_heartbeat_is_a_clear_error():
-    port = _udp_port()
+    port = udp_port()
     r = _gcs("--url", f"udpin:127.0.0.1:{port}", "--timeout", "1", "heartbeat")
     assert r.returncode == 1
     assert f"udpin:127.0.0.1:{port}" in r.stdout and "14550" in r.stdout
@@ -64,7 +56,7 @@ def test_no_heartbeat_is_a_clear_error():
 def test_mission_and_commands_against_the_real_stack(procs, tmp_path):
     from tests.procs import autopilot_args, free_port, sim_args
 
-    zp, up = free_port(), _udp_port()
+    zp, up = free_port(), udp_port()
     procs.start("sim", sim_args(zp, "--speed", "3", "--duration", "300", "--no-figure"))
     procs.start("autopilot", autopilot_args(zp, "--mavlink", f"udpout:127.0.0.1:{up}"))
     url = ["--url", f"udpin:127.0.0.1:{up}", "--timeout", "20", "--json"]
@@ -93,7 +85,7 @@ def test_mission_and_commands_against_the_real_stack(procs, tmp_path):
 def test_param_commands_against_the_real_stack(procs, tmp_path):
     from tests.procs import autopilot_args, free_port, sim_args
 
-    zp, up = free_port(), _udp_port()
+    zp, up = free_port(), udp_port()
     procs.start("sim", sim_args(zp, "--speed", "2", "--duration", "300", "--no-figure"))
     procs.start("autopilot", autopilot_args(zp, "--mavlink", f"udpout:127.0.0.1:{up}"))
     url = ["--url", f"udpin:127.0.0.1:{up}", "--timeout", "20", "--json"]

@@ -13,14 +13,9 @@ import time
 
 import pytest
 
-from tests.procs import ROOT, project_processes
+from tests.procs import ROOT, gcs, project_processes
 
 PAPER_ACCEPTED = (2.98, 8.76, 14.51)  # in-process paper flight, s after the start (tests/test_paper_flight.py)
-
-
-def gcs(*args: str, timeout: float = 120) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "gcs", *args], capture_output=True, text=True, timeout=timeout,
-                          cwd=ROOT)  # fmt: skip
 
 
 def gcs_popen(*args: str) -> subprocess.Popen:

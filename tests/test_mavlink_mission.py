@@ -3,9 +3,6 @@ current, refusals that keep the old mission, and flying a mission with progress 
 
 import math
 
-import pytest
-
-from tests.test_mavlink_params import _start
 from tests.test_mavlink_vehicle import NAN, m
 
 HOME = (47.397742, 8.545594)
@@ -63,13 +60,6 @@ MISSION = [_wp(0, 0, 0, 2.0), _wp(1, 5, 0, 2.0), _wp(2, 5, 5, 3.0),
                 param1=1.0, param2=3.0, param3=-1.0, param4=0.0, x=0, y=0, z=NAN),
            dict(seq=4, frame=m.MAV_FRAME_MISSION, command=m.MAV_CMD_NAV_RETURN_TO_LAUNCH, current=0, autocontinue=1,
                 param1=NAN, param2=NAN, param3=NAN, param4=NAN, x=0, y=0, z=0.0)]  # fmt: skip
-
-
-@pytest.fixture
-def client(procs):
-    c = _start(procs)
-    yield c
-    c.close()
 
 
 def test_upload_download_round_trip_field_by_field(client):

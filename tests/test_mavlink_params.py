@@ -5,12 +5,12 @@ import struct
 
 import pytest
 
-from tests.procs import autopilot_args, free_port, sim_args
-from tests.test_mavlink_vehicle import NAN, Client, _udp_port, m
+from tests.procs import autopilot_args, free_port, sim_args, udp_port
+from tests.test_mavlink_vehicle import NAN, Client, m
 
 
 def _start(procs, *ap_extra, name="autopilot"):
-    zp, up = free_port(), _udp_port()
+    zp, up = free_port(), udp_port()
     client = Client(up)
     procs.start(f"sim-{name}", sim_args(zp, "--speed", "3", "--duration", "120", "--no-figure"))
     procs.start(name, autopilot_args(zp, "--mavlink", f"api=udpout:127.0.0.1:{up}", *ap_extra))
@@ -30,13 +30,6 @@ def _set(c, name, value, kind=m.MAV_PARAM_TYPE_REAL32):
     if v.param_type == m.MAV_PARAM_TYPE_INT32:
         return struct.unpack("<i", struct.pack("<f", v.param_value))[0], v
     return v.param_value, v
-
-
-@pytest.fixture
-def client(procs):
-    c = _start(procs)
-    yield c
-    c.close()
 
 
 def test_list_read_and_indices(client):

@@ -101,11 +101,11 @@ def test_change_speed_and_reposition(procs):
 def test_signing_ignores_unsigned_commands(procs):
     import pytest as _pytest
 
-    from tests.procs import autopilot_args, free_port, sim_args
-    from tests.test_mavlink_vehicle import Client, _udp_port
+    from tests.procs import autopilot_args, free_port, sim_args, udp_port
+    from tests.test_mavlink_vehicle import Client
 
     key = bytes(range(32))
-    zp, up = free_port(), _udp_port()
+    zp, up = free_port(), udp_port()
     procs.start("sim", sim_args(zp, "--speed", "3", "--duration", "120", "--no-figure"))
     procs.start("autopilot", autopilot_args(zp, "--mavlink", f"udpout:127.0.0.1:{up}", "--signing-key", key.hex()))
     c = Client(up)

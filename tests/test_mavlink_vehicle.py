@@ -2,7 +2,6 @@
 
 import math
 import os
-import socket
 import time
 
 import pytest
@@ -10,16 +9,10 @@ import pytest
 os.environ.setdefault("MAVLINK20", "1")
 from pymavlink import mavutil
 
-from tests.procs import autopilot_args, free_port, sim_args
+from tests.procs import autopilot_args, free_port, sim_args, udp_port
 
 m = mavutil.mavlink
 NAN = math.nan
-
-
-def _udp_port() -> int:
-    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 class Client:
@@ -60,7 +53,7 @@ class Client:
 
 @pytest.fixture
 def vehicle(procs):
-    zp, up = free_port(), _udp_port()
+    zp, up = free_port(), udp_port()
     client = Client(up)
     sim = procs.start("sim", sim_args(zp, "--speed", "3", "--duration", "120", "--no-figure"))
     ap = procs.start("autopilot", autopilot_args(zp, "--mavlink", f"api=udpout:127.0.0.1:{up}"))

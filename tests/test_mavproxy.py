@@ -11,8 +11,7 @@ from pathlib import Path
 
 import pytest
 
-from tests.procs import autopilot_args, free_port, sim_args
-from tests.test_mavlink_vehicle import _udp_port
+from tests.procs import autopilot_args, free_port, sim_args, udp_port
 
 MAVPROXY = shutil.which("mavproxy.py") or str(Path(sys.executable).with_name("mavproxy.py"))
 HOME = (47.397742, 8.545594, 488.0)
@@ -72,7 +71,7 @@ class MavProxy:
 
 @pytest.mark.skipif(not Path(MAVPROXY).exists(), reason="MAVProxy is not installed (test extra)")
 def test_mavproxy_params_wp_load_mission_and_land(procs, tmp_path):
-    zp, up = free_port(), _udp_port()
+    zp, up = free_port(), udp_port()
     procs.start("sim", sim_args(zp, "--speed", "3", "--duration", "900", "--no-figure"))
     procs.start("autopilot", autopilot_args(zp, "--mavlink", f"udpout:127.0.0.1:{up}"))
     _wpl(tmp_path / "mission.txt")

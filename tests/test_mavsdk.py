@@ -12,8 +12,12 @@ from mavsdk.asyncio.plugins.mission.mission import MissionAsync  # noqa: E402
 from mavsdk.asyncio.plugins.telemetry.telemetry import TelemetryAsync  # noqa: E402
 from mavsdk.plugins.mission import MissionItem, MissionPlan  # noqa: E402
 
-from tests.procs import autopilot_args, free_port, sim_args  # noqa: E402
-from tests.test_mavlink_vehicle import _udp_port  # noqa: E402
+from tests.procs import (  # noqa: E402
+    autopilot_args,
+    free_port,
+    sim_args,
+    udp_port,
+)
 
 HOME = (47.397742, 8.545594)
 
@@ -61,7 +65,7 @@ async def _fly(port):
 
 
 def test_mavsdk_mission_plugin_flight(procs):
-    zp, up = free_port(), _udp_port()
+    zp, up = free_port(), udp_port()
     procs.start("sim", sim_args(zp, "--speed", "3", "--duration", "300", "--no-figure"))
     procs.start("autopilot", autopilot_args(zp, "--mavlink", f"api=udpout:127.0.0.1:{up}"))
     asyncio.run(asyncio.wait_for(_fly(up), 150))
@@ -148,7 +152,7 @@ async def _raw_offboard_param(port, ka: KaWatch):
 
 
 def test_mavsdk_mission_raw_params_and_offboard_attitude(procs):
-    zp, up, gp = free_port(), _udp_port(), _udp_port()
+    zp, up, gp = free_port(), udp_port(), udp_port()
     procs.start("sim", sim_args(zp, "--speed", "2", "--duration", "600", "--no-figure"))
     procs.start("autopilot", autopilot_args(zp, "--mavlink", f"api=udpout:127.0.0.1:{up}", "--mavlink",
                                             f"gcs=udpout:127.0.0.1:{gp}"))  # fmt: skip

@@ -2,14 +2,12 @@
 and a stack that cannot start."""
 
 import json
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
 
 from sim.stack import SitlStack, StackError
-from tests.procs import ROOT
+from tests.procs import gcs
 
 
 @pytest.mark.sitl(vehicles=2, speed=3)
@@ -18,8 +16,7 @@ def test_two_vehicles_each_on_their_own_ports(sitl):
     assert len(ports) == 4 and len({v.zenoh_endpoint for v in sitl.vehicles}) == 2
     for v in sitl.vehicles:
         for url in (v.gcs_url, v.api_url):
-            r = subprocess.run([sys.executable, "-m", "gcs", "--url", url, "--json", "heartbeat"], cwd=ROOT,
-                               capture_output=True, text=True, timeout=60)  # fmt: skip
+            r = gcs("--url", url, "--json", "heartbeat", timeout=60)
             assert r.returncode == 0, r.stdout + r.stderr
             assert json.loads(r.stdout)["sysid"] == v.vehicle_id
 
@@ -30,16 +27,15 @@ def test_sysid_picks_one_vehicle_of_several_on_one_link(sitl):
     one, two = sitl.vehicles
     assert one.gcs_url == two.gcs_url
 
-    def gcs(url, *args):
-        r = subprocess.run([sys.executable, "-m", "gcs", "--url", url, "--json", *args], cwd=ROOT,
-                           capture_output=True, text=True, timeout=60)  # fmt: skip
+    def ask(url, *args):
+        r = gcs("--url", url, "--json", *args, timeout=60)
         assert r.returncode == 0, r.stdout + r.stderr
         return json.loads(r.stdout)
 
-    assert gcs(one.gcs_url, "--sysid", "2", "heartbeat")["sysid"] == 2
-    assert gcs(one.gcs_url, "--sysid", "2", "arm")["sysid"] == 2
-    assert gcs(two.api_url, "heartbeat")["armed"] is True
-    assert gcs(one.api_url, "heartbeat")["armed"] is False
+    assert ask(one.gcs_url, "--sysid", "2", "heartbeat")["sysid"] == 2
+    assert ask(one.gcs_url, "--sysid", "2", "arm")["sysid"] == 2
+    assert ask(two.api_url, "heartbeat")["armed"] is True
+    assert ask(one.api_url, "heartbeat")["armed"] is False
 
 
 def test_close_reaps_everything_and_reports_exit_codes(tmp_path):

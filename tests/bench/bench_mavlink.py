@@ -21,9 +21,9 @@ sys.path.insert(0, str(ROOT))
 os.environ.setdefault("MAVLINK20", "1")
 
 from tests.bench.bench_inprocess import machine  # noqa: E402
-from tests.procs import free_port  # noqa: E402
+from tests.procs import free_port, udp_port  # noqa: E402
 from tests.test_mavlink_mission import _wp, upload  # noqa: E402
-from tests.test_mavlink_vehicle import Client, _udp_port, m  # noqa: E402
+from tests.test_mavlink_vehicle import Client, m  # noqa: E402
 
 
 def cpu_seconds(pid: int) -> float:
@@ -33,7 +33,7 @@ def cpu_seconds(pid: int) -> float:
 
 def main() -> None:
     print(f"machine: {machine()}")
-    zp, up = free_port(), _udp_port()
+    zp, up = free_port(), udp_port()
     with tempfile.TemporaryDirectory() as d:
         sim = subprocess.Popen([sys.executable, "-m", "sim", "--listen", f"tcp/127.0.0.1:{zp}", "--speed", "1",
                                 "--duration", "3600", "--no-figure"], cwd=ROOT, stdout=subprocess.DEVNULL,
