@@ -19,7 +19,7 @@ from rich.console import Console
 from rich.table import Table
 
 from autopilot.simlink import keys, transport
-from sim.stack import die_with_parent
+from sim.stack import die_with_parent, stop_process
 
 EXIT_OK, EXIT_FLIGHT_FAILED, EXIT_USAGE, EXIT_LINK_LOST = 0, 1, 2, 3
 
@@ -156,12 +156,6 @@ def spawn_autopilot(args: argparse.Namespace, settings: transport.ZenohSettings)
     return subprocess.Popen(cmd, preexec_fn=die_with_parent if sys.platform == "linux" else None)
 
 
-def stop_child(child: subprocess.Popen, timeout: float = 3.0) -> int | None:
-    from sim.stack import stop_process
-
-    return stop_process(child, timeout)
-
-
 def cmd_plant(args: argparse.Namespace, console: Console) -> int:
     from autopilot.simlink.runtime import StopFlag
     from sim import runner, scenario
@@ -192,7 +186,7 @@ def cmd_plant(args: argparse.Namespace, console: Console) -> int:
         code = node.run(stop)
     finally:
         if child is not None:
-            rc = stop_child(child)
+            rc = stop_process(child, 3.0)
             log.info("autopilot exited with status %s", rc)
     result = runner.result(node.sim, sc.controller, node.wall_seconds, link=node.link_summary())
     _report(result, args, console)
