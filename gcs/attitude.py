@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 from autopilot.control.rotations import euler_zyx_from_quat, quat_from_euler_zyx
 from autopilot.modes import Mode
-from gcs.flight import FlightError, FlightState
+from gcs.flight import FlightError, FlightState, ModeWatch
 from gcs.link import CommandError, Vehicle, m
 
 log = logging.getLogger(__name__)
@@ -153,8 +153,7 @@ def _offboard(v: Vehicle, st: FlightState, sender: _Stream, duration: float | No
             raise FlightError("the vehicle is disarmed: take off first (python -m gcs takeoff) or pass --arm")
         v.command(m.MAV_CMD_COMPONENT_ARM_DISARM, 1)
         we_armed = True
-    entered, seen_offboard = True, False  # entered from the request on: its ACK may be the part that got lost
-    off_since: float | None = None
+    entered = True  # from the request on: its ACK may be the part that got lost
     try:
         try:
             _set_mode(v, Mode.OFFBOARD)
@@ -166,28 +165,22 @@ def _offboard(v: Vehicle, st: FlightState, sender: _Stream, duration: float | No
                 except CommandError:
                     pass
             raise
-        t_request = time.monotonic()
+        watch = ModeWatch(st, Mode.OFFBOARD, 3.0, armed=False)
         while duration is None or sender.flown < duration:
             v.recv([], sender.period)
-            now = time.monotonic()
-            if st.last_heartbeat and now - st.last_heartbeat > link_timeout:
-                raise FlightError(f"lost the vehicle: no heartbeat for {link_timeout:g} s")
+            st.check_link(link_timeout)
             if on_tick:
                 on_tick(sender.flown, sender.setpoint, st)
-            # heartbeats come at 1 Hz: judge the mode only once one has shown OFFBOARD
-            seen_offboard |= st.mode is Mode.OFFBOARD
-            if seen_offboard and sender.t0 is None and st.time_s is not None:
+            what = watch.left()
+            if watch.seen and sender.t0 is None and st.time_s is not None:
                 sender.t0 = st.time_s  # the profile starts once the vehicle flies it
-            if st.mode is Mode.OFFBOARD or not seen_offboard:
-                off_since = None
-                if not seen_offboard and now - t_request > 3.0:
-                    raise FlightError("no heartbeat shows OFFBOARD 3 s after it was accepted")
-            else:
-                off_since = off_since or now
-                if now - off_since > 0.5:
-                    entered = False  # the vehicle chose its own mode: do not override it
-                    raise FlightError(f"the vehicle left OFFBOARD: now {st.mode_name}" +
-                                      (f" ({st.texts[-1]})" if st.texts else ""))  # fmt: skip
+            if what is None:
+                continue
+            if not watch.seen:
+                raise FlightError(what)
+            entered = False  # the vehicle chose its own mode: do not override it
+            raise FlightError(f"the vehicle left OFFBOARD: now {st.mode_name}" +
+                              (f" ({st.texts[-1]})" if st.texts else ""))  # fmt: skip
     except BaseException:
         if entered:
             try:

@@ -88,6 +88,11 @@ class FlightState:
         elif kind == "STATUSTEXT":
             self.texts.append(msg.text)
 
+    def check_link(self, timeout: float) -> None:
+        """Raise FlightError once the vehicle's heartbeat has been missing for ``timeout`` s."""
+        if self.last_heartbeat and time.monotonic() - self.last_heartbeat > timeout:
+            raise FlightError(f"lost the vehicle: no heartbeat for {timeout:g} s")
+
     @property
     def mode_name(self) -> str:
         return self.mode.name if self.mode else (px4_mode_name(self.custom_mode) or f"custom {self.custom_mode}")
@@ -128,6 +133,34 @@ class FlightResult:
 
 def _round(t: float | None) -> float | None:
     return None if t is None else round(t, 3)
+
+
+class ModeWatch:
+    """Follows a mode the vehicle has accepted. Heartbeats come at 1 Hz, so the mode counts as entered only once
+    one shows it (within ``confirm_s``), and as left only after ``grace_s`` away from it (a last
+    MISSION_ITEM_REACHED may still be on its way). With ``armed``, a disarm counts as leaving."""
+
+    def __init__(self, st: FlightState, mode: Mode, confirm_s: float, armed: bool, grace_s: float = 0.5) -> None:
+        self.st, self.mode, self.confirm_s, self.armed, self.grace_s = st, mode, confirm_s, armed, grace_s
+        self.t_request = time.monotonic()
+        self.seen = False
+        self._off_since: float | None = None
+
+    def left(self) -> str | None:
+        """None while all is well; else what happened ("disarmed", the mode it is in now, or no confirmation)."""
+        st, now = self.st, time.monotonic()
+        self.seen |= st.mode is self.mode
+        if not self.seen:
+            if now - self.t_request > self.confirm_s:
+                return f"no heartbeat shows {self.mode.name} {self.confirm_s:g} s after it was accepted"
+            return None
+        if st.mode is self.mode and (st.armed or not self.armed):
+            self._off_since = None
+            return None
+        self._off_since = self._off_since or now
+        if now - self._off_since <= self.grace_s:
+            return None
+        return "disarmed" if self.armed and not st.armed else f"switched to {st.mode_name}"
 
 
 class Stage:
@@ -201,8 +234,7 @@ def fly(
 
 def _pump(v: Vehicle, st: FlightState, link_timeout: float) -> None:
     v.recv([], 0.1)
-    if st.last_heartbeat and time.monotonic() - st.last_heartbeat > link_timeout:
-        raise FlightError(f"lost the vehicle: no heartbeat for {link_timeout:g} s")
+    st.check_link(link_timeout)
 
 
 def _wait(v: Vehicle, st: FlightState, cond: Callable[[], bool], timeout: float, link_timeout: float,
@@ -217,23 +249,19 @@ def _wait(v: Vehicle, st: FlightState, cond: Callable[[], bool], timeout: float,
 def _follow(v: Vehicle, st: FlightState, stage: Stage, timeout: float, link_timeout: float) -> str | None:
     """Follow the mission to its end; the reason it stopped early, or None."""
     deadline = time.monotonic() + timeout
-    t_request = time.monotonic()
-    off_since: float | None = None  # a mode change may come just before the last MISSION_ITEM_REACHED
+    watch = ModeWatch(st, Mode.MISSION, MODE_CONFIRM_S, armed=True)
     try:
         while not st.completed:
             stage(f"flying · {st.line()}", len(st.reached), st.total)
             if time.monotonic() > deadline:
                 return f"mission not completed within {timeout:g} s"
             _pump(v, st, link_timeout)
-            if not st.mission_mode_seen and time.monotonic() - t_request > MODE_CONFIRM_S:
-                return f"no heartbeat shows MISSION {MODE_CONFIRM_S:g} s after the vehicle accepted it"
-            if not st.mission_mode_seen or (st.mode == Mode.MISSION and st.armed):
-                off_since = None
+            what = watch.left()
+            if what is None or st.completed:
                 continue
-            off_since = off_since or time.monotonic()
-            if time.monotonic() - off_since > 0.5 and not st.completed:
-                what = "disarmed" if not st.armed else f"switched to {st.mode_name}"
-                return f"mission interrupted: the vehicle {what}" + (f" ({st.texts[-1]})" if st.texts else "")
+            if not watch.seen:
+                return what
+            return f"mission interrupted: the vehicle {what}" + (f" ({st.texts[-1]})" if st.texts else "")
     except FlightError as exc:
         return str(exc)
     stage(f"mission complete · {st.line()}", st.total, st.total)
