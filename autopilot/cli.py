@@ -9,12 +9,14 @@ from dataclasses import replace
 from pathlib import Path
 
 from autopilot import config
+from autopilot.common import scenario_file
+from autopilot.common.scenario_file import CONTROLLERS, FEEDBACK
+from autopilot.common.simlink import keys, transport
+from autopilot.common.simlink.runtime import StopFlag
 from autopilot.control.guidance import enu_to_ned_waypoint
-from autopilot.flight_controller import CONTROLLERS, FEEDBACK, FlightController
+from autopilot.flight_controller import FlightController
 from autopilot.mavlink.link import Endpoint, default_endpoints, parse_signing_key
 from autopilot.node import AutopilotNode, NodeOptions
-from autopilot.simlink import keys, transport
-from autopilot.simlink.runtime import StopFlag
 
 EXIT_USAGE = 2
 log = logging.getLogger("autopilot")
@@ -59,9 +61,9 @@ def main(argv: list[str] | None = None) -> int:
                         format="%(asctime)s autopilot[%(process)d] %(levelname)s: %(message)s")  # fmt: skip
     try:
         keys.check_vehicle_id(args.vehicle_id)
-        fc_config, rows = config.flight_controller_config(config.load_scenario_table(args.scenario))
+        fc_config, rows = config.flight_controller_config(scenario_file.load_scenario_table(args.scenario))
         if args.mission:
-            rows = config.load_rows(args.mission)
+            rows = scenario_file.load_rows(args.mission)
         if args.controller:
             fc_config = replace(fc_config, controller=args.controller)
         if args.feedback:
@@ -69,7 +71,7 @@ def main(argv: list[str] | None = None) -> int:
         signing_key = parse_signing_key(args.signing_key) if args.signing_key else None
         endpoints = () if args.no_mavlink else tuple(Endpoint.parse(e) for e in args.mavlink) or tuple(
             default_endpoints(args.vehicle_id))
-    except (config.ConfigError, ValueError, KeyError, TypeError) as exc:
+    except (scenario_file.ConfigError, ValueError, KeyError, TypeError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_USAGE
     if args.auto_start and not args.gcs_loss_failsafe:

@@ -19,10 +19,10 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from autopilot.common.linalg3 import ZERO3, Vec3
+from autopilot.common.modes import LandedState, Mode
+from autopilot.common.rotations import Quat
 from autopilot.control.guidance import INTERNAL_SEQ, LAND, RTL, WaypointGuidance
-from autopilot.control.linalg3 import ZERO3, Vec3
-from autopilot.control.rotations import Quat
-from autopilot.modes import LandedState, Mode
 
 
 @dataclass(frozen=True)

@@ -12,15 +12,13 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
 from typing import NamedTuple
 
-from autopilot.airframe import Airframe
 from autopilot.battery import Battery
 from autopilot.commander import Commander, CommanderParams
-from autopilot.control import asmc, pd, reference
-from autopilot.control.allocation import allocate
-from autopilot.control.guidance import Waypoint, WaypointGuidance
-from autopilot.control.linalg3 import ZERO3, Vec3
-from autopilot.control.position import PositionParams, ThrustAttitude, position_command, thrust_attitude
-from autopilot.control.rotations import (
+from autopilot.common.airframe import Airframe
+from autopilot.common.geo import DEFAULT_HOME, GeoPoint
+from autopilot.common.linalg3 import ZERO3, Vec3
+from autopilot.common.modes import Mode
+from autopilot.common.rotations import (
     QUAT_IDENTITY,
     dcm_from_quat,
     gibbs_from_dcm,
@@ -29,10 +27,8 @@ from autopilot.control.rotations import (
     rotation_angle,
     yaw_from_quat,
 )
-from autopilot.estimation.estimator import Estimator, EstimatorParams
-from autopilot.geo import DEFAULT_HOME, GeoPoint
-from autopilot.modes import Mode
-from autopilot.simlink.messages import (
+from autopilot.common.scenario_file import CONTROLLERS, FEEDBACK
+from autopilot.common.simlink.messages import (
     FLAG_AIRBORNE,
     FLAG_ARMED,
     FLAG_FAILSAFE,
@@ -47,9 +43,12 @@ from autopilot.simlink.messages import (
     Odometry,
     Slots,
 )
+from autopilot.control import asmc, pd, reference
+from autopilot.control.allocation import allocate
+from autopilot.control.guidance import Waypoint, WaypointGuidance
+from autopilot.control.position import PositionParams, ThrustAttitude, position_command, thrust_attitude
+from autopilot.estimation.estimator import Estimator, EstimatorParams
 
-CONTROLLERS = ("asmc", "pd")
-FEEDBACK = ("truth", "estimated")
 _NAN3 = (math.nan, math.nan, math.nan)
 
 

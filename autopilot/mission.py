@@ -1,95 +1,16 @@
-"""Mission items as uploaded over MAVLink, their validation, and their conversion into guidance waypoints.
-
-Items are stored exactly as received (frame, command, params, x/y/z), so a download echoes them unchanged. x/y are
-kept as MISSION_ITEM_INT integers: degE7 in global frames, metres × 1e4 in MAV_FRAME_LOCAL_NED; a float
-MISSION_ITEM is converted on arrival.
-"""
+"""Mission items (autopilot/common/mission.py) converted into guidance waypoints in the local NED frame."""
 
 from __future__ import annotations
 
 import math
-from typing import NamedTuple
 
+from autopilot.common.geo import GeoPoint, geodetic_to_ned
+from autopilot.common.mission import RELATIVE_FRAMES, MissionItem, float_xy
 from autopilot.control.guidance import ACTION, INTERNAL_SEQ, LAND, RTL, WAYPOINT, Waypoint
-from autopilot.geo import GeoPoint, geodetic_to_ned
 
 from pymavlink.dialects.v20 import common as m  # isort: skip
 
-GLOBAL_FRAMES = (m.MAV_FRAME_GLOBAL, m.MAV_FRAME_GLOBAL_INT, m.MAV_FRAME_GLOBAL_RELATIVE_ALT,
-                 m.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT)  # fmt: skip
-RELATIVE_FRAMES = (m.MAV_FRAME_GLOBAL_RELATIVE_ALT, m.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT)
-NAV_FRAMES = (*GLOBAL_FRAMES, m.MAV_FRAME_LOCAL_NED)
-NAV_COMMANDS = (m.MAV_CMD_NAV_WAYPOINT, m.MAV_CMD_NAV_TAKEOFF, m.MAV_CMD_NAV_LAND, m.MAV_CMD_NAV_LOITER_TIME)
-OTHER_COMMANDS = (m.MAV_CMD_NAV_RETURN_TO_LAUNCH, m.MAV_CMD_DO_CHANGE_SPEED)
-MAX_ITEMS = 1000
 DEFAULT_ACCEPTANCE_RADIUS = 0.5  # m (IMAV-M's)
-
-
-class MissionItem(NamedTuple):
-    seq: int
-    frame: int
-    command: int
-    current: int
-    autocontinue: int
-    param1: float
-    param2: float
-    param3: float
-    param4: float
-    x: int  # degE7, or m × 1e4 in LOCAL_NED
-    y: int
-    z: float
-    mission_type: int = 0
-
-
-def from_message(msg) -> MissionItem:
-    """A MISSION_ITEM_INT or (float) MISSION_ITEM as a stored item."""
-    if msg.get_type() == "MISSION_ITEM":
-        scale = 1e4 if msg.frame == m.MAV_FRAME_LOCAL_NED else 1e7
-        x = round(msg.x * scale) if math.isfinite(msg.x) else 0
-        y = round(msg.y * scale) if math.isfinite(msg.y) else 0
-    else:
-        x, y = msg.x, msg.y
-    return MissionItem(msg.seq, msg.frame, msg.command, msg.current, msg.autocontinue, msg.param1, msg.param2,
-                       msg.param3, msg.param4, x, y, msg.z, getattr(msg, "mission_type", 0))  # fmt: skip
-
-
-def float_xy(item: MissionItem) -> tuple[float, float]:
-    scale = 1e-4 if item.frame == m.MAV_FRAME_LOCAL_NED else 1e-7
-    return item.x * scale, item.y * scale
-
-
-def validate(item: MissionItem) -> int:
-    """MAV_MISSION_RESULT for one item: ACCEPTED, or the reason it is refused at upload."""
-    if item.command not in NAV_COMMANDS + OTHER_COMMANDS:
-        return m.MAV_MISSION_UNSUPPORTED
-    if item.command in NAV_COMMANDS:
-        if item.frame not in NAV_FRAMES:
-            return m.MAV_MISSION_UNSUPPORTED_FRAME
-        if item.frame in GLOBAL_FRAMES:
-            lat, lon = float_xy(item)
-            if not -90.0 <= lat <= 90.0:
-                return m.MAV_MISSION_INVALID_PARAM5_X
-            if not -180.0 <= lon <= 180.0:
-                return m.MAV_MISSION_INVALID_PARAM6_Y
-        if not math.isfinite(item.z) and item.command != m.MAV_CMD_NAV_LAND:
-            return m.MAV_MISSION_INVALID_PARAM7
-        if item.command in (m.MAV_CMD_NAV_WAYPOINT, m.MAV_CMD_NAV_LOITER_TIME):
-            hold = item.param1
-            if math.isfinite(hold) and hold < 0:
-                return m.MAV_MISSION_INVALID_PARAM1
-        if item.command == m.MAV_CMD_NAV_WAYPOINT and math.isfinite(item.param2) and item.param2 < 0:
-            return m.MAV_MISSION_INVALID_PARAM2
-    elif item.command == m.MAV_CMD_DO_CHANGE_SPEED and not (math.isfinite(item.param2) and -2 <= item.param2 <= 100):
-        return m.MAV_MISSION_INVALID_PARAM2
-    return m.MAV_MISSION_ACCEPTED
-
-
-def validate_sequence(items: list[MissionItem]) -> tuple[int, str]:
-    """MAV_MISSION_RESULT for a whole mission and why: nothing may follow a LAND item (it ends on the ground)."""
-    for it in items[:-1]:
-        if it.command == m.MAV_CMD_NAV_LAND:
-            return m.MAV_MISSION_INVALID, f"item {it.seq} LAND must be the last item"
-    return m.MAV_MISSION_ACCEPTED, ""
 
 
 def _ned(item: MissionItem, home: GeoPoint, prev: tuple[float, float, float]) -> tuple[float, float, float]:

@@ -26,13 +26,9 @@ from typing import Any
 
 import zenoh
 
-from autopilot.flight_controller import FlightController
-from autopilot.mavlink.interface import MavlinkInterface, telemetry_from
-from autopilot.mavlink.link import Endpoint
-from autopilot.params import ParamStore
-from autopilot.simlink import keys
-from autopilot.simlink.mavframe import FrameError
-from autopilot.simlink.messages import (
+from autopilot.common.simlink import keys
+from autopilot.common.simlink.mavframe import FrameError
+from autopilot.common.simlink.messages import (
     STATE_SIZE,
     ActuatorControls,
     ControllerState,
@@ -42,8 +38,12 @@ from autopilot.simlink.messages import (
     decode,
     encode,
 )
-from autopilot.simlink.runtime import LoopStats, StopFlag
-from autopilot.simlink.transport import ZenohSettings, publisher
+from autopilot.common.simlink.runtime import LoopStats, StopFlag
+from autopilot.common.simlink.transport import ZenohSettings, publisher
+from autopilot.flight_controller import FlightController
+from autopilot.mavlink.interface import MavlinkInterface, telemetry_from
+from autopilot.mavlink.link import Endpoint
+from autopilot.params import ParamStore
 
 log = logging.getLogger("autopilot")
 

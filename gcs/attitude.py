@@ -17,8 +17,8 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass
 
-from autopilot.control.rotations import euler_zyx_from_quat, quat_from_euler_zyx
-from autopilot.modes import Mode
+from autopilot.common.modes import Mode
+from autopilot.common.rotations import euler_zyx_from_quat, quat_from_euler_zyx
 from gcs.flight import FlightError, FlightState, ModeWatch
 from gcs.link import CommandError, Vehicle, m
 

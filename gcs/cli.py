@@ -16,8 +16,8 @@ from pathlib import Path
 from rich.console import Console
 from rich.table import Table
 
-from autopilot.geo import DEFAULT_HOME, GeoPoint
-from autopilot.modes import Mode
+from autopilot.common.geo import DEFAULT_HOME, GeoPoint
+from autopilot.common.modes import Mode
 from gcs import exitcodes as ex
 from gcs import live, missionfile
 from gcs.link import CommandError, NoVehicleError, Vehicle, connect, m

@@ -21,7 +21,9 @@ from rich.progress_bar import ProgressBar
 from rich.table import Table
 from rich.text import Text
 
-from autopilot.control.rotations import (
+from autopilot.common import asmc_debug, fields
+from autopilot.common.modes import LandedState, px4_mode_name
+from autopilot.common.rotations import (
     euler_zyx_from_quat,
     quat_conj,
     quat_from_euler_zyx,
@@ -29,9 +31,6 @@ from autopilot.control.rotations import (
     quat_normalize,
     rotvec_from_quat,
 )
-from autopilot.mavlink import fields
-from autopilot.mavlink.streams import asmc_debug
-from autopilot.modes import LandedState, px4_mode_name
 from gcs.link import m
 
 DASH = "—"

@@ -14,8 +14,8 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
-from autopilot.mission import MissionItem
-from autopilot.modes import LandedState, Mode, px4_mode_name
+from autopilot.common.mission import MissionItem
+from autopilot.common.modes import LandedState, Mode, px4_mode_name
 from gcs import mission_transfer
 from gcs.link import CommandError, Vehicle, m
 

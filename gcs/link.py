@@ -12,7 +12,7 @@ os.environ.setdefault("MAVLINK20", "1")
 
 from pymavlink import mavutil
 
-from autopilot.geo import GeoPoint
+from autopilot.common.geo import GeoPoint
 
 m = mavutil.mavlink
 GCS_SYSID, GCS_COMPID = 255, 190

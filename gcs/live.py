@@ -17,7 +17,7 @@ from rich.live import Live
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, SpinnerColumn, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
-from autopilot.geo import DEFAULT_HOME
+from autopilot.common.geo import DEFAULT_HOME
 from gcs import exitcodes as ex
 from gcs import missionfile
 from gcs.link import CommandError, NoVehicleError, Vehicle, connect, m
@@ -33,7 +33,7 @@ def progress_bar(console: Console) -> Progress:
 
 
 def _hold(v: Vehicle, console: Console) -> None:
-    from autopilot.modes import Mode
+    from autopilot.common.modes import Mode
 
     main, sub = Mode.HOLD.value
     try:

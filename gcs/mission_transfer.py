@@ -11,7 +11,7 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 
-from autopilot.mission import MissionItem
+from autopilot.common.mission import MissionItem
 from gcs.link import Vehicle, m
 
 ITEM_TIMEOUT = 0.25  # s per item (QGC, devguide)

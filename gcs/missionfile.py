@@ -17,10 +17,10 @@ os.environ.setdefault("MAVLINK20", "1")
 
 from pymavlink import mavutil, mavwp
 
-from autopilot.config import ConfigError, parse_rows
-from autopilot.control.rotations import wrap_pi
-from autopilot.geo import GeoPoint, ned_to_geodetic
-from autopilot.mission import MissionItem
+from autopilot.common.geo import GeoPoint, ned_to_geodetic
+from autopilot.common.mission import MissionItem
+from autopilot.common.rotations import wrap_pi
+from autopilot.common.scenario_file import ConfigError, parse_rows
 
 m = mavutil.mavlink
 GLOBAL_FRAMES = (m.MAV_FRAME_GLOBAL, m.MAV_FRAME_GLOBAL_RELATIVE_ALT, m.MAV_FRAME_GLOBAL_INT,

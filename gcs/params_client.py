@@ -8,7 +8,7 @@ import os
 from collections.abc import Callable
 from pathlib import Path
 
-from autopilot.mavlink.fields import INT_PARAM_TYPES, param_from_wire, param_to_wire, text
+from autopilot.common.fields import INT_PARAM_TYPES, param_from_wire, param_to_wire, text
 from gcs.link import Vehicle
 
 TIMEOUT = 1.0

@@ -35,9 +35,8 @@ os.environ.setdefault("MAVLINK20", "1")
 
 from pymavlink import mavutil
 
-from autopilot.geo import GeoPoint, geodetic_to_ned
-from autopilot.mavlink import fields
-from autopilot.mavlink.streams import asmc_debug
+from autopilot.common import asmc_debug, fields
+from autopilot.common.geo import GeoPoint, geodetic_to_ned
 from sim.figure import write_figure
 
 m = mavutil.mavlink

@@ -18,7 +18,8 @@ from pathlib import Path
 from rich.console import Console
 from rich.table import Table
 
-from autopilot.simlink import keys, transport
+from autopilot.common.scenario_file import CONTROLLERS, FEEDBACK
+from autopilot.common.simlink import keys, transport
 from sim.stack import die_with_parent, stop_process
 
 EXIT_OK, EXIT_FLIGHT_FAILED, EXIT_USAGE, EXIT_LINK_LOST = 0, 1, 2, 3
@@ -27,8 +28,8 @@ log = logging.getLogger("sim")
 
 
 def _common(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--controller", choices=("asmc", "pd"), help="attitude controller (default: the scenario's)")
-    p.add_argument("--feedback", choices=("truth", "estimated"), help="state feedback (default: the scenario's)")
+    p.add_argument("--controller", choices=CONTROLLERS, help="attitude controller (default: the scenario's)")
+    p.add_argument("--feedback", choices=FEEDBACK, help="state feedback (default: the scenario's)")
     p.add_argument("--out", type=Path, help="directory for summary.json, log.npz and figure.png")
     p.add_argument("--no-figure", action="store_true", help="skip figure.png")
     p.add_argument("--json", action="store_true", help="print the summary as JSON instead of a table")
@@ -104,10 +105,10 @@ def summary_table(summary: dict) -> Table:
 
 
 def _report(result, args: argparse.Namespace, console: Console) -> None:
-    from sim import runner
+    from sim import report
 
     if args.out:
-        for path in runner.write_report(result, args.out, figure=not args.no_figure):
+        for path in report.write_report(result, args.out, figure=not args.no_figure):
             log.info("wrote %s", path)
     if args.json:
         print(json.dumps(result.summary, indent=2))
@@ -125,7 +126,7 @@ def cmd_run(args: argparse.Namespace, console: Console) -> int:
     from sim import runner, scenario
 
     try:
-        sc = scenario.load(args.scenario)
+        sc = runner.load(args.scenario)
     except scenario.ScenarioError as exc:
         console.print(f"[red]error:[/] {exc}")
         return EXIT_USAGE
@@ -157,13 +158,13 @@ def spawn_autopilot(args: argparse.Namespace, settings: transport.ZenohSettings)
 
 
 def cmd_plant(args: argparse.Namespace, console: Console) -> int:
-    from autopilot.simlink.runtime import StopFlag
-    from sim import runner, scenario
+    from autopilot.common.simlink.runtime import StopFlag
+    from sim import report, runner, scenario
     from sim.node import SimOptions, SimulatorNode
 
     try:
         keys.check_vehicle_id(args.vehicle_id)
-        sc = scenario.load(args.scenario)
+        sc = runner.load(args.scenario)  # both halves, so a bad controller table fails here and not in the autopilot
         if args.duration:
             sc = replace(sc, duration=args.duration)
         if args.controller:
@@ -188,7 +189,7 @@ def cmd_plant(args: argparse.Namespace, console: Console) -> int:
         if child is not None:
             rc = stop_process(child, 3.0)
             log.info("autopilot exited with status %s", rc)
-    result = runner.result(node.sim, sc.controller, node.wall_seconds, link=node.link_summary())
+    result = report.result(node.sim, sc.controller, node.wall_seconds, link=node.link_summary())
     _report(result, args, console)
     if code == EXIT_OK and node.outcome == "completed":
         return EXIT_OK if _flight_ok(result.summary) else EXIT_FLIGHT_FAILED

@@ -9,7 +9,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from autopilot.control.linalg3 import ZERO3, Vec3
+from autopilot.common.linalg3 import ZERO3, Vec3
 from sim.noise import NoiseStream
 
 

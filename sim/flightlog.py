@@ -7,7 +7,7 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from autopilot.simlink.messages import STATE_SIZE, Slots
+from autopilot.common.simlink.messages import STATE_SIZE, Slots
 from sim.plant import PlantState
 
 # key: (columns, meaning)
@@ -29,7 +29,7 @@ SCHEMA: dict[str, tuple[int, str]] = {
     "gibbs": (3, "Gibbs vector of D̃"),
     "thrust": (1, "collective thrust command, N"),
     "waypoint": (1, "active waypoint index"),
-    "flags": (1, "controller flags (autopilot.simlink.messages FLAG_*)"),
+    "flags": (1, "controller flags (autopilot.common.simlink.messages FLAG_*)"),
     "error_angle": (1, "angle of D̃ against the D̄ the attitude law was given, rad"),
     "position_est": (3, "NED position the controller used (estimate, or truth with truth feedback)"),
     "q_est": (4, "attitude the controller used"),

@@ -23,11 +23,19 @@ from typing import Any
 
 import zenoh
 
-from autopilot.simlink import keys
-from autopilot.simlink.mavframe import FrameError
-from autopilot.simlink.messages import ActuatorControls, ControllerState, HilGps, HilSensor, Odometry, decode, encode
-from autopilot.simlink.runtime import StopFlag, percentiles_ms
-from autopilot.simlink.transport import ZenohSettings, publisher
+from autopilot.common.simlink import keys
+from autopilot.common.simlink.mavframe import FrameError
+from autopilot.common.simlink.messages import (
+    ActuatorControls,
+    ControllerState,
+    HilGps,
+    HilSensor,
+    Odometry,
+    decode,
+    encode,
+)
+from autopilot.common.simlink.runtime import StopFlag, percentiles_ms
+from autopilot.common.simlink.transport import ZenohSettings, publisher
 from sim.scenario import Scenario
 from sim.simulation import Simulation
 

@@ -11,7 +11,7 @@ import hashlib
 
 import numpy as np
 
-from autopilot.control.linalg3 import Vec3
+from autopilot.common.linalg3 import Vec3
 
 BLOCK = 4096
 

@@ -18,10 +18,10 @@ from __future__ import annotations
 import math
 from typing import NamedTuple
 
-from autopilot.airframe import Airframe
-from autopilot.control.allocation import Rotors, wrench_from_thrusts
-from autopilot.control.linalg3 import ZERO3, Vec3, mat_vec
-from autopilot.control.rotations import QUAT_IDENTITY, Quat, dcm_from_quat, quat_from_euler_zyx, yaw_from_quat
+from autopilot.common.airframe import Airframe
+from autopilot.common.linalg3 import ZERO3, Vec3, mat_vec
+from autopilot.common.mixer import Rotors, wrench_from_thrusts
+from autopilot.common.rotations import QUAT_IDENTITY, Quat, dcm_from_quat, quat_from_euler_zyx, yaw_from_quat
 
 
 class PlantState(NamedTuple):

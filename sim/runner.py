@@ -6,37 +6,50 @@ loop differs from the two-process run only by its transport.
 
 from __future__ import annotations
 
-import json
 import logging
 import time
-from dataclasses import dataclass
-from pathlib import Path
-from typing import Any, NamedTuple
+from dataclasses import replace
+from typing import NamedTuple
 
-import numpy as np
-
-from autopilot.flight_controller import FlightController
-from autopilot.simlink.messages import HilGps, HilSensor, Message, Odometry, decode, encode
-from sim import flightlog
-from sim.scenario import Scenario
+from autopilot import config
+from autopilot.common.simlink.messages import HilGps, HilSensor, Message, Odometry, decode, encode
+from autopilot.control.guidance import Waypoint, enu_to_ned_waypoint
+from autopilot.flight_controller import FlightController, FlightControllerConfig
+from sim import scenario
+from sim.report import RunResult, result
+from sim.scenario import Scenario, ScenarioError
 from sim.simulation import Simulation
-from sim.summary import summarize
 
 log = logging.getLogger(__name__)
-
-
-@dataclass
-class RunResult:
-    scenario: Scenario
-    controller: str
-    log: dict[str, np.ndarray]
-    summary: dict[str, Any]
 
 
 class Inputs(NamedTuple):
     sensor: HilSensor
     gps: HilGps | None
     truth: Odometry | None
+
+
+def flight_controller_config(sc: Scenario, controller: str | None = None) -> FlightControllerConfig:
+    """The controller's configuration for a scenario: its [asmc] and [reference] tables as the autopilot process
+    reads them, with the scenario's controller, feedback, home, control period and controller model."""
+    cfg, _ = config.flight_controller_config(dict(sc.controller_tables))
+    return replace(cfg, controller=controller or sc.controller, feedback=sc.feedback, home=sc.home,
+                   airframe=sc.model or sc.vehicle, control_period=sc.control_period)  # fmt: skip
+
+
+def mission(sc: Scenario) -> tuple[Waypoint, ...]:
+    """The scenario's ENU waypoint rows as the controller's NED waypoints."""
+    return tuple(enu_to_ned_waypoint(*row) for row in sc.waypoints)
+
+
+def load(name_or_path: str) -> Scenario:
+    """A scenario with both halves checked: the simulator's tables and the controller's (``ScenarioError``)."""
+    sc = scenario.load(name_or_path)
+    try:
+        flight_controller_config(sc)
+    except (TypeError, ValueError, KeyError) as exc:
+        raise ScenarioError(f"{name_or_path}: {exc}") from exc
+    return sc
 
 
 def through_codec(messages: list[Message], seq: int = 0) -> Inputs:
@@ -48,10 +61,10 @@ def through_codec(messages: list[Message], seq: int = 0) -> Inputs:
     return Inputs(got[HilSensor], got.get(HilGps), got.get(Odometry))  # type: ignore[arg-type]
 
 
-def fly(scenario: Scenario, controller: str | None = None) -> RunResult:
-    ctrl = controller or scenario.controller
-    sim = Simulation(scenario)
-    fc = FlightController(scenario.flight_controller_config(ctrl), scenario.mission(), auto_start=True)
+def fly(sc: Scenario, controller: str | None = None) -> RunResult:
+    ctrl = controller or sc.controller
+    sim = Simulation(sc)
+    fc = FlightController(flight_controller_config(sc, ctrl), mission(sc), auto_start=True)
     seq = 0
     t0 = time.perf_counter()
     while not sim.done:
@@ -61,36 +74,3 @@ def fly(scenario: Scenario, controller: str | None = None) -> RunResult:
         sim.apply(decode(encode(act, seq)), decode(encode(state, seq)))  # type: ignore[arg-type]
         seq += 1
     return result(sim, ctrl, time.perf_counter() - t0)
-
-
-def result(sim: Simulation, controller: str, wall_seconds: float, **extra: Any) -> RunResult:
-    """Summary and arrays of a finished (or stopped) simulation; ``extra`` goes into the summary."""
-    sc = sim.scenario
-    arrays = sim.log.arrays()
-    if len(sim.log):
-        summary = summarize(arrays, scenario=sc.name, controller=controller, n_waypoints=len(sc.waypoints),
-                            wall_seconds=wall_seconds)  # fmt: skip
-    else:
-        summary = {"scenario": sc.name, "controller": controller, "sim_seconds": 0.0, "wall_seconds": wall_seconds,
-                   "all_waypoints_reached": False, "rotor_commands_valid": True}  # fmt: skip
-    summary.update(extra)
-    return RunResult(sc, controller, arrays, summary)
-
-
-def write_report(result: RunResult, out: Path, figure: bool = True) -> list[Path]:
-    """summary.json, log.npz and (if matplotlib is installed) figure.png in ``out``."""
-    out.mkdir(parents=True, exist_ok=True)
-    written = [out / "summary.json", out / "log.npz"]
-    (out / "summary.json").write_text(json.dumps(result.summary, indent=2) + "\n")
-    flightlog.save(out / "log.npz", result.log, waypoints_enu=np.asarray(result.scenario.waypoints).reshape(-1, 4))
-    if figure and len(result.log["t"]) > 1:
-        try:
-            from sim.figure import write_figure
-        except ImportError as exc:  # pragma: no cover - depends on the optional plots extra
-            log.warning("figure skipped: %s (install the 'plots' extra)", exc)
-            return written
-        arrays = dict(result.log)
-        arrays["waypoints_enu"] = np.asarray(result.scenario.waypoints).reshape(-1, 4)
-        write_figure(arrays, out / "figure.png", title=f"{result.scenario.name} — {result.controller.upper()}")
-        written.append(out / "figure.png")
-    return written

@@ -10,7 +10,7 @@ disturbances, the pure ASMC law of eqs. 24–25). A TOML file can define any oth
     feedback = "truth"             # or "estimated"
     seed = 1
     waypoints = [[0, 0, 1, 0.5236], [5, 0, 1, 0.5236]]   # ENU x, y, z, heading (rad)
-    [vehicle]        # Airframe fields for the plant (autopilot/airframe.py)
+    [vehicle]        # Airframe fields for the plant (autopilot/common/airframe.py)
     [model]          # Airframe fields for the controller's model (default: same as [vehicle])
     [asmc]           # AsmcParams fields; preset = "paper" or "flight_stack" (default "paper")
     [reference]      # ReferenceParams fields
@@ -26,18 +26,16 @@ import math
 from dataclasses import dataclass, field, fields, replace
 from typing import Any
 
-from autopilot import config
-from autopilot.airframe import Airframe, dataclass_from_dict, table_fields
-from autopilot.config import PAPER_WAYPOINTS
-from autopilot.control.asmc import AsmcParams
-from autopilot.control.guidance import Waypoint, enu_to_ned_waypoint
-from autopilot.control.reference import ReferenceParams
-from autopilot.control.rotations import quat_from_euler_zyx, wrap_pi
-from autopilot.flight_controller import FlightControllerConfig
-from autopilot.geo import DEFAULT_HOME, GeoPoint
+from autopilot.common import scenario_file as sf
+from autopilot.common.airframe import Airframe
+from autopilot.common.geo import DEFAULT_HOME, GeoPoint
+from autopilot.common.rotations import quat_from_euler_zyx, wrap_pi
+from autopilot.common.scenario_file import PAPER_WAYPOINTS, dataclass_from_dict, table_fields
 from sim.disturbances import DisturbanceParams
 from sim.plant import PlantState
 from sim.sensors import SensorParams
+
+CONTROLLER_TABLES = ("asmc", "reference")  # tables only the flight controller reads
 
 
 class ScenarioError(ValueError):
@@ -65,8 +63,9 @@ class Scenario:
     control_period: float = 0.01  # s
     controller: str = "asmc"
     feedback: str = "truth"  # or "estimated" (the autopilot's estimator on the simulated sensors)
-    asmc: AsmcParams = field(default_factory=AsmcParams.paper)
-    reference: ReferenceParams = field(default_factory=ReferenceParams)
+    # The controller's own tables ([asmc], [reference]) as read from the file: the autopilot parses them
+    # (autopilot/config.py), so the simulator needs nothing of the controller to load a scenario.
+    controller_tables: dict[str, Any] = field(default_factory=dict)
     vehicle: Airframe = field(default_factory=Airframe)
     model: Airframe | None = None  # the controller's model; None = same as the vehicle
     disturbances: DisturbanceParams = field(default_factory=DisturbanceParams)
@@ -75,20 +74,6 @@ class Scenario:
     home: GeoPoint = DEFAULT_HOME
     substeps: int = 1  # RK4 sub-steps per control period (test_plant_accuracy shows 1 suffices)
     seed: int = 1
-
-    def mission(self) -> tuple[Waypoint, ...]:
-        return tuple(enu_to_ned_waypoint(*row) for row in self.waypoints)
-
-    def flight_controller_config(self, controller: str | None = None) -> FlightControllerConfig:
-        return FlightControllerConfig(
-            controller=controller or self.controller,
-            feedback=self.feedback,
-            home=self.home,
-            asmc=self.asmc,
-            reference=self.reference,
-            airframe=self.model or self.vehicle,
-            control_period=self.control_period,
-        )
 
     @property
     def steps(self) -> int:
@@ -102,8 +87,8 @@ def paper() -> Scenario:
 def load(name_or_path: str) -> Scenario:
     """A built-in scenario by name (``paper``), or a TOML scenario file."""
     try:
-        data = config.load_scenario_table(name_or_path)
-    except config.ConfigError as exc:
+        data = sf.load_scenario_table(name_or_path)
+    except sf.ConfigError as exc:
         raise ScenarioError(str(exc)) from exc
     if name_or_path == "paper":
         return paper()
@@ -114,24 +99,24 @@ def load(name_or_path: str) -> Scenario:
 
 
 def from_dict(data: dict[str, Any]) -> Scenario:
-    known = {f.name for f in fields(Scenario)}
+    known = {f.name for f in fields(Scenario)} - {"controller_tables"} | set(CONTROLLER_TABLES)
     unknown = set(data) - known
     if unknown:
         raise ValueError(f"unknown key(s): {', '.join(sorted(unknown))}")
-    # The controller's tables are parsed by the autopilot's own loader, so both processes agree.
-    fc, rows = config.flight_controller_config(data)
     kw: dict[str, Any] = {
         "name": str(data.get("name", "scenario")),
-        "waypoints": rows,
-        "controller": fc.controller,
-        "feedback": fc.feedback,
-        "home": fc.home,
-        "asmc": fc.asmc,
-        "reference": fc.reference,
-        "control_period": fc.control_period,
+        "controller": sf.controller_name(data.get("controller", "asmc")),
+        "feedback": sf.feedback_name(data.get("feedback", "truth")),
+        "controller_tables": {k: data[k] for k in CONTROLLER_TABLES if k in data},
     }
+    if "waypoints" in data:
+        kw["waypoints"] = sf.waypoint_rows(data["waypoints"])
+    if "home" in data:
+        kw["home"] = sf.home_point(data["home"])
+    if "control_period" in data:
+        kw["control_period"] = sf.positive("control_period", data["control_period"])
     if "duration" in data:
-        kw["duration"] = config.positive("duration", data["duration"])
+        kw["duration"] = sf.positive("duration", data["duration"])
     for key in ("seed", "substeps"):
         if key in data:
             kw[key] = int(data[key])

@@ -10,9 +10,9 @@ import math
 from dataclasses import dataclass
 from typing import NamedTuple
 
-from autopilot.control.linalg3 import Vec3, mat_vec
-from autopilot.control.rotations import dcm_from_quat
-from autopilot.geo import MAG_FIELD_NED, GeoPoint, ned_to_geodetic, pressure_from_altitude
+from autopilot.common.geo import MAG_FIELD_NED, GeoPoint, ned_to_geodetic, pressure_from_altitude
+from autopilot.common.linalg3 import Vec3, mat_vec
+from autopilot.common.rotations import dcm_from_quat
 from sim.noise import NoiseStream
 from sim.plant import StepResult
 

@@ -7,8 +7,8 @@ this class, so both integrate exactly the same way.
 
 from __future__ import annotations
 
-from autopilot.control.linalg3 import ZERO3
-from autopilot.simlink.messages import ActuatorControls, ControllerState, HilGps, HilSensor, Message, Odometry
+from autopilot.common.linalg3 import ZERO3
+from autopilot.common.simlink.messages import ActuatorControls, ControllerState, HilGps, HilSensor, Message, Odometry
 from sim.disturbances import Disturbances
 from sim.flightlog import FlightLog
 from sim.plant import Plant, PlantState, StepResult

@@ -8,7 +8,7 @@ from typing import Any
 
 import numpy as np
 
-from autopilot.simlink.messages import FLAG_ARMED, FLAG_FINISHED
+from autopilot.common.simlink.messages import FLAG_ARMED, FLAG_FINISHED
 
 
 def quat_angle(q1: np.ndarray, q2: np.ndarray) -> np.ndarray:

@@ -6,8 +6,8 @@ import functools
 
 import numpy as np
 
-from autopilot.airframe import Airframe
-from autopilot.control.allocation import POSITION_SIGNS, SPIN
+from autopilot.common.airframe import Airframe
+from autopilot.common.mixer import POSITION_SIGNS, SPIN
 
 
 def reference_derivative(af: Airframe, force_dist=(0.0, 0.0, 0.0), torque_dist=(0.0, 0.0, 0.0)):

@@ -9,7 +9,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from autopilot.airframe import Airframe
+from autopilot.common import mixer as mx
+from autopilot.common.airframe import Airframe
 from autopilot.control import allocation as al
 
 AF = Airframe()
@@ -42,7 +43,7 @@ def _wrench_physics(f) -> tuple[float, np.ndarray]:
 @SETTINGS
 @given(rotor_st)
 def test_wrench_matches_rigid_body_geometry(f) -> None:
-    thrust, torque = al.wrench_from_thrusts(AF, f)
+    thrust, torque = mx.wrench_from_thrusts(AF, f)
     ref_thrust, ref_torque = _wrench_physics(f)
     assert thrust == pytest.approx(ref_thrust, rel=1e-12, abs=1e-12)
     np.testing.assert_allclose(torque, ref_torque, rtol=1e-12, atol=1e-12)
@@ -51,8 +52,8 @@ def test_wrench_matches_rigid_body_geometry(f) -> None:
 @SETTINGS
 @given(thrust_st, torque_st)
 def test_thrusts_from_wrench_inverts_wrench_from_thrusts(thrust, torque) -> None:
-    f = al.thrusts_from_wrench(AF, thrust, torque)
-    thrust2, torque2 = al.wrench_from_thrusts(AF, f)
+    f = mx.thrusts_from_wrench(AF, thrust, torque)
+    thrust2, torque2 = mx.wrench_from_thrusts(AF, f)
     assert thrust2 == pytest.approx(thrust, abs=1e-12)
     np.testing.assert_allclose(torque2, torque, atol=1e-12)
 
@@ -60,8 +61,8 @@ def test_thrusts_from_wrench_inverts_wrench_from_thrusts(thrust, torque) -> None
 @SETTINGS
 @given(rotor_st)
 def test_wrench_from_thrusts_inverted_by_thrusts_from_wrench(f) -> None:
-    thrust, torque = al.wrench_from_thrusts(AF, f)
-    np.testing.assert_allclose(al.thrusts_from_wrench(AF, thrust, torque), f, atol=1e-12)
+    thrust, torque = mx.wrench_from_thrusts(AF, f)
+    np.testing.assert_allclose(mx.thrusts_from_wrench(AF, thrust, torque), f, atol=1e-12)
 
 
 def _bump(motors, delta=0.5):
@@ -72,38 +73,38 @@ def _bump(motors, delta=0.5):
 
 
 def test_yaw_sign_ccw_motors_1_and_2_give_positive_yaw() -> None:
-    thrust, torque = al.wrench_from_thrusts(AF, _bump((1, 2)))
+    thrust, torque = mx.wrench_from_thrusts(AF, _bump((1, 2)))
     assert torque[2] > 0.0
     assert torque[0] == pytest.approx(0.0, abs=1e-12) and torque[1] == pytest.approx(0.0, abs=1e-12)
     assert torque[2] == pytest.approx(2 * 0.5 * AF.yaw_moment_ratio, rel=1e-12)
-    _, torque = al.wrench_from_thrusts(AF, _bump((3, 4)))
+    _, torque = mx.wrench_from_thrusts(AF, _bump((3, 4)))
     assert torque[2] < 0.0
     # and the allocator asks motors 1 and 2 for a positive yaw command
-    f = al.thrusts_from_wrench(AF, AF.hover_thrust, (0.0, 0.0, 0.05))
+    f = mx.thrusts_from_wrench(AF, AF.hover_thrust, (0.0, 0.0, 0.05))
     assert f[0] > HOVER and f[1] > HOVER and f[2] < HOVER and f[3] < HOVER
-    assert al.SPIN == (1.0, 1.0, -1.0, -1.0)
+    assert mx.SPIN == (1.0, 1.0, -1.0, -1.0)
 
 
 def test_roll_sign_right_motors_give_negative_roll() -> None:
-    _, torque = al.wrench_from_thrusts(AF, _bump((1, 4)))
+    _, torque = mx.wrench_from_thrusts(AF, _bump((1, 4)))
     assert torque[0] < 0.0
     assert torque[0] == pytest.approx(-2 * 0.5 * AF.arm_y, rel=1e-12)
     assert torque[1] == pytest.approx(0.0, abs=1e-12) and torque[2] == pytest.approx(0.0, abs=1e-12)
-    f = al.thrusts_from_wrench(AF, AF.hover_thrust, (0.3, 0.0, 0.0))  # roll right: left rotors (2, 3) up
+    f = mx.thrusts_from_wrench(AF, AF.hover_thrust, (0.3, 0.0, 0.0))  # roll right: left rotors (2, 3) up
     assert f[1] > HOVER and f[2] > HOVER and f[0] < HOVER and f[3] < HOVER
 
 
 def test_pitch_sign_front_motors_give_nose_up() -> None:
-    _, torque = al.wrench_from_thrusts(AF, _bump((1, 3)))
+    _, torque = mx.wrench_from_thrusts(AF, _bump((1, 3)))
     assert torque[1] > 0.0
     assert torque[1] == pytest.approx(2 * 0.5 * AF.arm_x, rel=1e-12)
     assert torque[0] == pytest.approx(0.0, abs=1e-12) and torque[2] == pytest.approx(0.0, abs=1e-12)
-    f = al.thrusts_from_wrench(AF, AF.hover_thrust, (0.0, 0.3, 0.0))
+    f = mx.thrusts_from_wrench(AF, AF.hover_thrust, (0.0, 0.3, 0.0))
     assert f[0] > HOVER and f[2] > HOVER and f[1] < HOVER and f[3] < HOVER
 
 
 def test_position_signs_match_px4_layout() -> None:
-    assert al.POSITION_SIGNS == ((1.0, 1.0), (-1.0, -1.0), (1.0, -1.0), (-1.0, 1.0))
+    assert mx.POSITION_SIGNS == ((1.0, 1.0), (-1.0, -1.0), (1.0, -1.0), (-1.0, 1.0))
 
 
 def test_max_torque_x_frame() -> None:
@@ -127,7 +128,7 @@ def test_max_torque_x_frame() -> None:
 @SETTINGS
 @given(thrust_st, torque_st)
 def test_allocate_clips_and_flags_saturation(thrust, torque) -> None:
-    raw = al.thrusts_from_wrench(AF, thrust, torque)
+    raw = mx.thrusts_from_wrench(AF, thrust, torque)
     res = al.allocate(AF, thrust, torque)
     lo, hi = AF.rotor_thrust_min, AF.rotor_thrust_max
     for r, f, c in zip(raw, res.thrusts, res.commands):

@@ -14,8 +14,8 @@ import pytest
 from scipy.linalg import expm
 from scipy.spatial.transform import Rotation
 
+from autopilot.common import rotations as rot
 from autopilot.control import asmc
-from autopilot.control import rotations as rot
 
 N_CASES = 50
 H = 1e-5  # finite-difference step, s

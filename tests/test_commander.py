@@ -5,10 +5,10 @@ from dataclasses import replace
 
 import pytest
 
+from autopilot.common.modes import LandedState, Mode
+from autopilot.common.simlink.messages import decode, encode
 from autopilot.flight_controller import FlightController
-from autopilot.modes import LandedState, Mode
-from autopilot.simlink.messages import decode, encode
-from sim import scenario
+from sim import runner, scenario
 from sim.runner import through_codec
 from sim.simulation import Simulation
 
@@ -17,7 +17,7 @@ class Harness:
     def __init__(self, waypoints=((0.0, 0.0, 1.0, 0.0),), duration=120.0):
         self.sc = replace(scenario.paper(), waypoints=waypoints, duration=duration)
         self.sim = Simulation(self.sc)
-        self.fc = FlightController(self.sc.flight_controller_config(), self.sc.mission())
+        self.fc = FlightController(runner.flight_controller_config(self.sc), runner.mission(self.sc))
         self.last_motors = (0.0,) * 4
         self.step()
 

@@ -10,7 +10,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from autopilot.control.rotations import (
+from autopilot.common.geo import DEFAULT_HOME
+from autopilot.common.rotations import (
     euler_zyx_from_quat,
     quat_conj,
     quat_from_euler_zyx,
@@ -18,11 +19,10 @@ from autopilot.control.rotations import (
     rotvec_from_quat,
     wrap_pi,
 )
+from autopilot.common.simlink.messages import ActuatorControls, HilGps, HilSensor, decode, encode
 from autopilot.estimation.estimator import EstimatedState, Estimator, EstimatorParams
 from autopilot.flight_controller import FlightController
-from autopilot.geo import DEFAULT_HOME
-from autopilot.simlink.messages import ActuatorControls, HilGps, HilSensor, decode, encode
-from sim import scenario
+from sim import runner, scenario
 from sim.runner import through_codec
 from sim.scenario import InitialState, Scenario
 from sim.simulation import Simulation
@@ -38,7 +38,7 @@ def recorded_flight(sc: Scenario | None = None):
     """
     sc = sc or scenario.paper()
     sim = Simulation(sc)
-    fc = FlightController(sc.flight_controller_config(), sc.mission(), auto_start=True)
+    fc = FlightController(runner.flight_controller_config(sc), runner.mission(sc), auto_start=True)
     rows = []
     while not sim.done:
         sensor, gps, truth = through_codec(sim.sensor_messages())

@@ -6,8 +6,8 @@ import math
 import pytest
 from rich.console import Console
 
-from autopilot.control.rotations import quat_from_euler_zyx
-from autopilot.modes import LandedState, Mode
+from autopilot.common.modes import LandedState, Mode
+from autopilot.common.rotations import quat_from_euler_zyx
 from gcs.dashboard import DASH, Dashboard
 from gcs.link import m
 

@@ -2,7 +2,7 @@
 
 import pytest
 
-from autopilot.geo import DEFAULT_HOME, GeoPoint, geodetic_to_ned
+from autopilot.common.geo import DEFAULT_HOME, GeoPoint, geodetic_to_ned
 from gcs import missionfile as mf
 
 m = mf.m
@@ -70,7 +70,7 @@ def test_missing_file_and_missing_home(tmp_path):
 
 
 def test_the_paper_mission_ships_with_the_package():
-    from autopilot.config import PAPER_WAYPOINTS
+    from autopilot.common.scenario_file import PAPER_WAYPOINTS
 
     items = mf.load("paper", DEFAULT_HOME)
     assert len(items) == len(PAPER_WAYPOINTS) == 3

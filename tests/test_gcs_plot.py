@@ -17,7 +17,7 @@ os.environ.setdefault("MAVLINK20", "1")
 from pymavlink import mavutil
 from scipy.spatial.transform import Rotation
 
-from autopilot.geo import GeoPoint, ned_to_geodetic
+from autopilot.common.geo import GeoPoint, ned_to_geodetic
 from gcs.plot import PlotError, load_any, plot, tlog_arrays
 from sim.figure import PANEL_TITLES
 
@@ -217,11 +217,11 @@ def test_report_directory_with_tlog(flight, tmp_path):
 
 @pytest.fixture(scope="module")
 def report_dir(tmp_path_factory):
-    from sim import runner, scenario
+    from sim import report, runner, scenario
 
     out = tmp_path_factory.mktemp("report")
     result = runner.fly(replace(scenario.load("paper"), duration=2.0))
-    runner.write_report(result, out, figure=False)
+    report.write_report(result, out, figure=False)
     return out
 
 

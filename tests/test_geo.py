@@ -8,7 +8,7 @@ import pytest
 from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
-from autopilot import geo
+from autopilot.common import geo
 
 SETTINGS = settings(max_examples=200, deadline=None)
 

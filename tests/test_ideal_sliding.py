@@ -14,8 +14,8 @@ import math
 import numpy as np
 import pytest
 
+from autopilot.common.rotations import dcm_from_quat, quat_from_rotvec, quat_mul, quat_normalize
 from autopilot.control import asmc
-from autopilot.control.rotations import dcm_from_quat, quat_from_rotvec, quat_mul, quat_normalize
 
 J = (0.015, 0.015, 0.02)
 TS = 1e-4

@@ -9,17 +9,17 @@ import math
 import numpy as np
 import pytest
 
-from autopilot.airframe import Airframe
-from autopilot.control import asmc
-from autopilot.control.allocation import allocate
-from autopilot.control.linalg3 import mat_mul_t
-from autopilot.control.rotations import (
+from autopilot.common.airframe import Airframe
+from autopilot.common.linalg3 import mat_mul_t
+from autopilot.common.rotations import (
     dcm_from_quat,
     quat_from_euler_zyx,
     rotation_angle,
     tilt_angle,
     yaw_from_quat,
 )
+from autopilot.control import asmc
+from autopilot.control.allocation import allocate
 from sim.plant import Plant, PlantState
 
 AF = Airframe()

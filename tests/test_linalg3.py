@@ -8,7 +8,7 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from autopilot.control import linalg3 as la
+from autopilot.common import linalg3 as la
 
 SETTINGS = settings(max_examples=150, deadline=None)
 

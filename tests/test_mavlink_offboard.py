@@ -4,7 +4,7 @@ position targets, invalid setpoints, and loss of the stream."""
 import math
 import time
 
-from autopilot.control.rotations import quat_from_euler_zyx
+from autopilot.common.rotations import quat_from_euler_zyx
 from tests.test_mavlink_params import _start
 from tests.test_mavlink_vehicle import NAN, m
 

@@ -4,7 +4,7 @@ import math
 
 import numpy as np
 
-from autopilot.simlink.messages import FLAG_FINISHED
+from autopilot.common.simlink.messages import FLAG_FINISHED
 from tests.helpers import paper_flight
 
 

@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from autopilot.airframe import Airframe
-from autopilot.control.allocation import thrusts_from_wrench, wrench_from_thrusts
-from autopilot.control.rotations import quat_from_euler_zyx
+from autopilot.common.airframe import Airframe
+from autopilot.common.mixer import thrusts_from_wrench, wrench_from_thrusts
+from autopilot.common.rotations import quat_from_euler_zyx
 from sim.plant import Plant, PlantState
 from tests.helpers import paper_flight, reference_derivative
 

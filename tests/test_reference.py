@@ -6,9 +6,8 @@ import math
 import numpy as np
 import pytest
 
-from autopilot.control import asmc, reference
-from autopilot.control.linalg3 import mat_mul_t
-from autopilot.control.rotations import (
+from autopilot.common.linalg3 import mat_mul_t
+from autopilot.common.rotations import (
     dcm_from_quat,
     quat_from_euler_zyx,
     quat_from_rotvec,
@@ -16,6 +15,7 @@ from autopilot.control.rotations import (
     rotation_angle,
     rotvec_from_quat,
 )
+from autopilot.control import asmc, reference
 from tests.helpers import paper_flight
 
 P = reference.ReferenceParams()

@@ -14,8 +14,8 @@ from hypothesis import assume, example, given, settings
 from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation
 
-from autopilot.control import linalg3 as la
-from autopilot.control import rotations as rot
+from autopilot.common import linalg3 as la
+from autopilot.common import rotations as rot
 
 SETTINGS = settings(max_examples=150, deadline=None)
 TOL = 1e-12

@@ -18,8 +18,8 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from pymavlink.dialects.v20 import common as mavlink
 
-from autopilot.simlink import mavframe, messages
-from autopilot.simlink.messages import ActuatorControls, ControllerState, HilGps, HilSensor, Odometry
+from autopilot.common.simlink import mavframe, messages
+from autopilot.common.simlink.messages import ActuatorControls, ControllerState, HilGps, HilSensor, Odometry
 
 SETTINGS = settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 

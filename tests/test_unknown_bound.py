@@ -8,7 +8,6 @@ from dataclasses import replace
 
 import numpy as np
 
-from autopilot.control.asmc import AsmcParams
 from sim import runner
 from sim.disturbances import DisturbanceParams
 from sim.scenario import Scenario
@@ -26,7 +25,7 @@ def _scenario(controller: str) -> Scenario:
         waypoints=((0.0, 0.0, 1.0, 0.0),),
         duration=16.0,
         controller=controller,
-        asmc=replace(AsmcParams.paper(), Gamma=(1.0, 1.0, 1.0)),
+        controller_tables={"asmc": {"Gamma": [1.0, 1.0, 1.0]}},  # the paper's gains but Γ = 1
         disturbances=replace(DisturbanceParams.none(), step_time=STEP_AT, step_torque=D),
     )
 

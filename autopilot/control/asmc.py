@@ -21,8 +21,7 @@ import math
 from dataclasses import dataclass, field
 from typing import NamedTuple
 
-from autopilot.control import reference
-from autopilot.control.linalg3 import (
+from autopilot.common.linalg3 import (
     Mat3,
     Vec3,
     add,
@@ -36,12 +35,13 @@ from autopilot.control.linalg3 import (
     sign,
     sub,
 )
-from autopilot.control.rotations import (
+from autopilot.common.rotations import (
     dcm_from_quat,
     gibbs_from_dcm,
     quat_from_dcm,
     rotation_angle,
 )
+from autopilot.control import reference
 
 # Smallest 1 + tr D̃ used in eq. (11): keeps g̃ finite (|g̃| ≤ 2/1e-9) when the pure law meets ϑ = π.
 GIBBS_MIN_DENOMINATOR = 1e-9

@@ -10,8 +10,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from autopilot.control.linalg3 import Vec3, norm, sub
-from autopilot.control.rotations import wrap_pi
+from autopilot.common.linalg3 import Vec3, norm, sub
+from autopilot.common.rotations import wrap_pi
 
 WAYPOINT, LAND, RTL, ACTION = "waypoint", "land", "rtl", "action"
 INTERNAL_SEQ = -2  # seq of a waypoint a mission conversion adds: not a mission item, never reported

@@ -7,8 +7,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from autopilot.control.linalg3 import Mat3, Vec3, cross, hadamard, mat_mul_t
-from autopilot.control.rotations import euler123_from_dcm
+from autopilot.common.linalg3 import Mat3, Vec3, cross, hadamard, mat_mul_t
+from autopilot.common.rotations import euler123_from_dcm
 
 
 @dataclass(frozen=True)

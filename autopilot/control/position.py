@@ -12,8 +12,8 @@ import math
 from dataclasses import dataclass
 from typing import NamedTuple
 
-from autopilot.control.linalg3 import Mat3, Vec3, clip
-from autopilot.control.rotations import dcm_from_euler123
+from autopilot.common.linalg3 import Mat3, Vec3, clip
+from autopilot.common.rotations import dcm_from_euler123
 
 
 @dataclass(frozen=True)

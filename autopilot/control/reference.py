@@ -25,8 +25,8 @@ import math
 from dataclasses import dataclass
 from typing import NamedTuple
 
-from autopilot.control.linalg3 import ZERO3, Vec3
-from autopilot.control.rotations import Quat, quat_conj, quat_from_rotvec, quat_mul, quat_normalize
+from autopilot.common.linalg3 import ZERO3, Vec3
+from autopilot.common.rotations import Quat, quat_conj, quat_from_rotvec, quat_mul, quat_normalize
 
 
 @dataclass(frozen=True)

@@ -42,8 +42,9 @@ import math
 from dataclasses import dataclass
 from typing import NamedTuple
 
-from autopilot.control.linalg3 import Vec3, cross, mat_t_vec, mat_vec, norm, outer, scale
-from autopilot.control.rotations import (
+from autopilot.common.geo import GRAVITY, MAG_FIELD_NED, GeoPoint, geodetic_to_ned
+from autopilot.common.linalg3 import Vec3, cross, mat_t_vec, mat_vec, norm, outer, scale
+from autopilot.common.rotations import (
     QUAT_IDENTITY,
     Quat,
     dcm_from_quat,
@@ -52,8 +53,7 @@ from autopilot.control.rotations import (
     quat_mul,
     quat_normalize,
 )
-from autopilot.geo import GRAVITY, MAG_FIELD_NED, GeoPoint, geodetic_to_ned
-from autopilot.simlink.messages import HilGps, HilSensor
+from autopilot.common.simlink.messages import HilGps, HilSensor
 
 # Plausibility limits: a field beyond these (or NaN/inf) makes its sensor group unusable for that step.
 _ACCEL_LIMIT = 2000.0  # m/s²

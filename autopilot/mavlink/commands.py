@@ -11,9 +11,9 @@ import math
 from collections.abc import Callable
 from typing import TYPE_CHECKING, NamedTuple
 
-from autopilot.geo import GeoPoint, geodetic_to_ned
+from autopilot.common.geo import GeoPoint, geodetic_to_ned
+from autopilot.common.modes import LandedState, Mode
 from autopilot.mavlink.streams import STREAMS
-from autopilot.modes import LandedState, Mode
 
 from pymavlink.dialects.v20 import common as m  # isort: skip
 

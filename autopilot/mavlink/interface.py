@@ -11,8 +11,9 @@ import logging
 import math
 from collections.abc import Callable
 
+from autopilot.common.geo import GeoPoint
+from autopilot.common.modes import LandedState, Mode
 from autopilot.flight_controller import FlightController
-from autopilot.geo import GeoPoint
 from autopilot.mavlink import commands
 from autopilot.mavlink.link import Endpoint, Link
 from autopilot.mavlink.mission_service import MissionService
@@ -20,7 +21,6 @@ from autopilot.mavlink.offboard_service import OffboardService
 from autopilot.mavlink.params_service import ParamService
 from autopilot.mavlink.streams import STREAMS
 from autopilot.mavlink.telemetry import Telemetry
-from autopilot.modes import LandedState, Mode
 from autopilot.params import ParamStore
 
 from pymavlink.dialects.v20 import common as m  # isort: skip
@@ -156,7 +156,7 @@ class MavlinkInterface:
 
 def telemetry_from(fc: FlightController, state_values: tuple[float, ...] | None) -> Telemetry:
     """The snapshot the streams send, from the flight controller and its last published controller state."""
-    from autopilot.simlink.messages import Slots
+    from autopilot.common.simlink.messages import Slots
 
     st = fc.state
     com = fc.commander

@@ -15,7 +15,8 @@ import logging
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
-from autopilot import mission as mi
+from autopilot import mission as mw
+from autopilot.common import mission as mi
 
 from pymavlink.dialects.v20 import common as m  # isort: skip
 
@@ -142,7 +143,7 @@ class MissionService:
         self.items = list(items)
         self.mission_id = (self.mission_id + 1) & 0xFFFFFFFF
         self.current = current if 0 <= current < max(1, len(items)) else 0
-        ifc.fc.load_mission(mi.to_waypoints(self.items, ifc.home, ifc.fc.position()), self.current)
+        ifc.fc.load_mission(mw.to_waypoints(self.items, ifc.home, ifc.fc.position()), self.current)
         self._broadcast_current(ifc)
 
     def set_current(self, ifc: MavlinkInterface, seq: int) -> bool:
@@ -150,7 +151,7 @@ class MissionService:
             ifc.statustext(f"set current refused: no mission item {seq}", m.MAV_SEVERITY_WARNING)
             return False
         self.current = seq
-        ifc.fc.load_mission(mi.to_waypoints(self.items, ifc.home, ifc.fc.position()), seq, new=False)
+        ifc.fc.load_mission(mw.to_waypoints(self.items, ifc.home, ifc.fc.position()), seq, new=False)
         self._broadcast_current(ifc)
         return True
 

@@ -12,7 +12,7 @@ import math
 from typing import TYPE_CHECKING
 
 from autopilot.commander import OffboardTarget
-from autopilot.modes import Mode
+from autopilot.common.modes import Mode
 
 from pymavlink.dialects.v20 import common as m  # isort: skip
 

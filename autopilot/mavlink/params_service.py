@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
-from autopilot.mavlink.fields import param_from_wire, param_to_wire, text
+from autopilot.common.fields import param_from_wire, param_to_wire, text
 from autopilot.params import INT32, ParamError, ParamStore
 
 from pymavlink.dialects.v20 import common as m  # isort: skip

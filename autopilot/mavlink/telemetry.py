@@ -4,10 +4,10 @@ from __future__ import annotations
 
 from typing import NamedTuple
 
-from autopilot.control.linalg3 import Vec3
-from autopilot.control.rotations import Quat
-from autopilot.geo import GeoPoint
-from autopilot.modes import LandedState, Mode
+from autopilot.common.geo import GeoPoint
+from autopilot.common.linalg3 import Vec3
+from autopilot.common.modes import LandedState, Mode
+from autopilot.common.rotations import Quat
 
 
 class Telemetry(NamedTuple):

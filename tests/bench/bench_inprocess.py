@@ -18,8 +18,8 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
 
+from autopilot.common.simlink.messages import decode, encode
 from autopilot.flight_controller import FlightController
-from autopilot.simlink.messages import decode, encode
 from sim import runner, scenario
 from sim.simulation import Simulation
 
@@ -40,7 +40,7 @@ def machine() -> str:
 def parts(sc: scenario.Scenario) -> dict[str, float]:
     """µs per control step spent in each part of the loop (one run)."""
     sim = Simulation(sc)
-    fc = FlightController(sc.flight_controller_config(), sc.mission(), auto_start=True)
+    fc = FlightController(runner.flight_controller_config(sc), runner.mission(sc), auto_start=True)
     acc = dict.fromkeys(("sensors", "codec", "flight controller", "plant + log"), 0.0)
     pc = time.perf_counter
     n = 0

@@ -1,15 +1,13 @@
 """The ASMC's own state as DEBUG_VECT (250), four vectors per send, for live plots in a ground station.
 
-Names (10 characters at most): ``ASMC_S`` sliding variable s (eq. 16), ``ASMC_KA`` adaptive gain diagonal Ka
-(eq. 25), ``ASMC_G`` Gibbs vector of the attitude error (eq. 11), ``ASMC_TQ`` torque command (N m). NaN for the
-PD baseline, which has no s or Ka.
+The names and what each vector means: autopilot/common/asmc_debug.py.
 """
 
+from autopilot.common.asmc_debug import NAMES
 from autopilot.mavlink.streams import Stream
 
 from pymavlink.dialects.v20 import common as m  # isort: skip
 
-NAMES = ("ASMC_S", "ASMC_KA", "ASMC_G", "ASMC_TQ")
 
 
 def send(mav, t) -> None:

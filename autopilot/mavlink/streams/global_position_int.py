@@ -2,8 +2,8 @@
 
 import math
 
-from autopilot.control.rotations import yaw_from_quat
-from autopilot.geo import ned_to_geodetic
+from autopilot.common.geo import ned_to_geodetic
+from autopilot.common.rotations import yaw_from_quat
 from autopilot.mavlink.streams import Stream
 
 from pymavlink.dialects.v20 import common as m  # isort: skip

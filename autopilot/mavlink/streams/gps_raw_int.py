@@ -2,7 +2,7 @@
 
 import math
 
-from autopilot.geo import ned_to_geodetic
+from autopilot.common.geo import ned_to_geodetic
 from autopilot.mavlink.streams import Stream
 
 from pymavlink.dialects.v20 import common as m  # isort: skip

@@ -2,7 +2,7 @@
 
 import math
 
-from autopilot.control.rotations import yaw_from_quat
+from autopilot.common.rotations import yaw_from_quat
 from autopilot.mavlink.streams import Stream
 
 from pymavlink.dialects.v20 import common as m  # isort: skip

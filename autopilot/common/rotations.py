@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import math
 
-from autopilot.control.linalg3 import Mat3, Vec3
+from autopilot.common.linalg3 import Mat3, Vec3
 
 Quat = tuple[float, float, float, float]
 

@@ -11,9 +11,9 @@ from __future__ import annotations
 import math
 from typing import NamedTuple
 
-from autopilot.control.linalg3 import Vec3
-from autopilot.control.rotations import Quat
-from autopilot.simlink.mavframe import FrameError, MessageLayout, mavlink, split
+from autopilot.common.linalg3 import Vec3
+from autopilot.common.rotations import Quat
+from autopilot.common.simlink.mavframe import FrameError, MessageLayout, mavlink, split
 
 AUTOPILOT_COMPONENT = mavlink.MAV_COMP_ID_AUTOPILOT1
 SIMULATOR_COMPONENT = mavlink.MAV_COMP_ID_USER1

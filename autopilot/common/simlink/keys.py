@@ -8,7 +8,7 @@
     vehicle/<id>/alive/{sim,autopilot} liveliness tokens
     vehicle/<id>/status/{sim,autopilot} JSON status (events, failsafes, loop statistics), about 1 Hz
 
-Every payload except status is one MAVLink 2 frame (autopilot.simlink.messages); the Zenoh attachment is the
+Every payload except status is one MAVLink 2 frame (autopilot.common.simlink.messages); the Zenoh attachment is the
 step number as a little-endian u64.
 """
 

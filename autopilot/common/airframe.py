@@ -7,12 +7,13 @@ a scenario may give the plant a different one to test model uncertainty.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields, replace
+from dataclasses import dataclass, replace
 from functools import cached_property
 from typing import Any
 
-from autopilot.control.linalg3 import Vec3
-from autopilot.geo import GRAVITY
+from autopilot.common.geo import GRAVITY
+from autopilot.common.linalg3 import Vec3
+from autopilot.common.scenario_file import table_fields
 
 
 @dataclass(frozen=True)
@@ -66,18 +67,4 @@ class Airframe:
         return replace(cls(), **table_fields(cls, data))
 
 
-def table_fields(cls: type, data: dict[str, Any]) -> dict[str, Any]:
-    """Keyword arguments for ``cls`` from a TOML table, with tuples for sequences and unknown keys refused."""
-    known = {f.name for f in fields(cls)}
-    unknown = set(data) - known
-    if unknown:
-        raise ValueError(f"unknown {cls.__name__} field(s): {', '.join(sorted(unknown))}")
-    return {k: tuple(float(x) for x in v) if isinstance(v, list) else v for k, v in data.items()}
-
-
-def dataclass_from_dict(cls: type, data: dict[str, Any]) -> Any:
-    """Build a (flat) parameter dataclass from a TOML table, refusing unknown keys."""
-    return cls(**table_fields(cls, data))
-
-
-__all__ = ["Airframe", "dataclass_from_dict", "table_fields"]
+__all__ = ["Airframe"]

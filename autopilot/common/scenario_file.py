@@ -1,0 +1,134 @@
+"""The scenario file and the local mission rows: formats the simulator, the autopilot and the ground station read.
+
+A scenario TOML holds both processes' tables (sim/scenario.py documents the whole format); each process parses its
+own tables with these helpers, so a file means the same on both sides. A local mission file is one
+``x, y, z, heading`` ENU row per line.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import fields
+from pathlib import Path
+from typing import Any
+
+from autopilot.common.geo import GeoPoint
+
+CONTROLLERS = ("asmc", "pd")  # the paper's ASMC, or IMAV-M's PD baseline
+FEEDBACK = ("truth", "estimated")  # ideal feedback from ground truth, or the autopilot's estimator on the sensors
+
+Row = tuple[float, float, float, float]
+
+# The seed paper's mission: (x, y, z, heading) in ENU (conventions: Frames and attitude).
+PAPER_WAYPOINTS: tuple[Row, ...] = (
+    (0.0, 0.0, 1.0, math.pi / 6.0),
+    (5.0, 0.0, 1.0, math.pi / 6.0),
+    (5.0, 5.0, 1.0, 0.0),
+)
+
+
+class ConfigError(ValueError):
+    """A configuration that cannot be used, with the reason."""
+
+
+def table_fields(cls: type, data: dict[str, Any]) -> dict[str, Any]:
+    """Keyword arguments for ``cls`` from a TOML table, with tuples for sequences and unknown keys refused."""
+    known = {f.name for f in fields(cls)}
+    unknown = set(data) - known
+    if unknown:
+        raise ValueError(f"unknown {cls.__name__} field(s): {', '.join(sorted(unknown))}")
+    return {k: tuple(float(x) for x in v) if isinstance(v, list) else v for k, v in data.items()}
+
+
+def dataclass_from_dict(cls: type, data: dict[str, Any]) -> Any:
+    """Build a (flat) parameter dataclass from a TOML table, refusing unknown keys."""
+    return cls(**table_fields(cls, data))
+
+
+def waypoint_rows(rows: Any) -> tuple[Row, ...]:
+    out = []
+    for i, row in enumerate(rows):
+        if not isinstance(row, (list, tuple)) or len(row) != 4:
+            raise ValueError(f"waypoint {i}: expected 4 numbers [x, y, z, heading], got {row!r}")
+        if not all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in row):
+            raise ValueError(f"waypoint {i}: expected 4 finite numbers [x, y, z, heading], got {row!r}")
+        out.append(tuple(float(v) for v in row))
+    return tuple(out)  # type: ignore[return-value]
+
+
+def controller_name(value: Any) -> str:
+    if value not in CONTROLLERS:
+        raise ValueError(f"controller must be one of {CONTROLLERS}, not {value!r}")
+    return value
+
+
+def feedback_name(value: Any) -> str:
+    if value not in FEEDBACK:
+        raise ValueError(f"feedback must be one of {FEEDBACK}, not {value!r}")
+    return value
+
+
+def home_point(table: dict[str, Any]) -> GeoPoint:
+    try:
+        return GeoPoint(float(table["lat"]), float(table["lon"]), float(table["alt"]))
+    except (KeyError, TypeError, ValueError):
+        raise ValueError("home needs numbers lat, lon (deg) and alt (m AMSL)") from None
+
+
+def positive(name: str, value: Any) -> float:
+    v = float(value)
+    if not (v > 0 and math.isfinite(v)):
+        raise ValueError(f"{name} must be a positive number")
+    return v
+
+
+def load_scenario_table(name_or_path: str) -> dict[str, Any]:
+    """The TOML table of a scenario file; the built-in ``paper`` is the empty table (all defaults)."""
+    if name_or_path == "paper":
+        return {"name": "paper"}
+    path = Path(name_or_path)
+    if not path.is_file():
+        raise ConfigError(f"{name_or_path}: no such scenario file (built-in: paper)")
+    try:
+        data = tomllib.loads(path.read_text())
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+        raise ConfigError(f"{path}: not valid TOML: {exc}") from exc
+    data.setdefault("name", path.stem)
+    return data
+
+
+def parse_rows(text: str, source: str = "<mission>") -> tuple[Row, ...]:
+    """A local mission file: one ``x, y, z, heading`` row per line (ENU metres, heading in radians CCW from
+    east), commas or spaces between numbers, ``#`` comments and blank lines ignored."""
+    rows = []
+    for n, raw in enumerate(text.splitlines(), 1):
+        line = raw.split("#", 1)[0].strip()
+        if not line:
+            continue
+        parts = line.replace(",", " ").split()
+        try:
+            values = [float(p) for p in parts]
+        except ValueError:
+            raise ConfigError(f"{source}:{n}: not a number in {raw.strip()!r}") from None
+        if len(values) != 4:
+            raise ConfigError(f"{source}:{n}: expected 4 values (x, y, z, heading), got {len(values)}")
+        if not all(math.isfinite(v) for v in values):
+            raise ConfigError(f"{source}:{n}: values must be finite")
+        rows.append(tuple(values))
+    if not rows:
+        raise ConfigError(f"{source}: no waypoints")
+    return tuple(rows)  # type: ignore[return-value]
+
+
+def load_rows(name_or_path: str) -> tuple[Row, ...]:
+    if name_or_path == "paper":
+        return PAPER_WAYPOINTS
+    path = Path(name_or_path)
+    try:
+        text = path.read_text()
+    except OSError as exc:
+        raise ConfigError(f"{name_or_path}: cannot read mission file: {exc.strerror}") from None
+    except UnicodeDecodeError:
+        raise ConfigError(f"{name_or_path}: not a text file") from None
+    return parse_rows(text, str(path))
