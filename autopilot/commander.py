@@ -11,18 +11,22 @@ minimum, no attitude control, as PX4 spins its motors at idle before take-off).
   ``disarm_after_land``.
 - RTL: climb to ``rtl_altitude`` if lower, fly home at that altitude, then LAND.
 
-Refusals return a reason a ground station can show (STATUSTEXT).
+Refusals return a reason a ground station can show (STATUSTEXT). What happened for the ground station (status
+texts, mission items reached) collects in one :class:`News` value that its single consumer takes with
+:meth:`Commander.take_news`; what the flight controller must act on (restart the attitude reference after a mode
+switch, a mission's new speed limit) travels in the step's :class:`Setpoint`.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
+from typing import NamedTuple
 
 from autopilot.common.linalg3 import ZERO3, Vec3
 from autopilot.common.modes import LandedState, Mode
 from autopilot.common.rotations import Quat
-from autopilot.control.guidance import INTERNAL_SEQ, LAND, RTL, WaypointGuidance
+from autopilot.control.guidance import INTERNAL_SEQ, LAND, RTL, Waypoint, WaypointGuidance
 
 
 @dataclass(frozen=True)
@@ -60,6 +64,21 @@ class Setpoint:
     yaw: float
     idle: bool = False  # armed on the ground: minimum rotor speed, no control
     offboard: OffboardTarget | None = None  # attitude offboard: bypasses the position loop
+    mode_changed: bool = False  # the mode switched since the last setpoint: restart the attitude reference
+    speed_limit: float | None = None  # a mission item asked for this horizontal speed limit, m/s
+
+
+class News(NamedTuple):
+    """What happened since the last :meth:`Commander.take_news`, for the ground station."""
+
+    events: tuple[str, ...] = ()  # status texts
+    reached: tuple[int, ...] = ()  # mission items completed (MISSION_ITEM_REACHED)
+
+
+class MissionProgress(NamedTuple):
+    started: bool  # MISSION mode was entered since the mission was loaded
+    finished: bool  # every waypoint done
+    next_seq: int | None  # the mission item flown to (an internal waypoint reports the item it leads to)
 
 
 class Commander:
@@ -69,12 +88,12 @@ class Commander:
         self.armed = False
         self.mode = Mode.HOLD
         self.landed = LandedState.ON_GROUND
-        self.events: list[str] = []  # things a ground station should be told (STATUSTEXT), drained by the caller
-        self.reached: list[int] = []  # mission items completed (MISSION_ITEM_REACHED), drained by the caller
         self.mission_started = False  # MISSION mode was entered since the mission was loaded
         self.offboard: OffboardTarget | None = None  # set while a fresh setpoint stream exists
-        self.speed_request: float | None = None  # a mission's DO_CHANGE_SPEED, applied by the flight controller
-        self.mode_changed = False  # set on every switch; the controller restarts its reference model
+        self._events: list[str] = []  # News.events, until taken
+        self._reached: list[int] = []  # News.reached, until taken
+        self._speed_request: float | None = None  # a mission's DO_CHANGE_SPEED, for the next Setpoint
+        self._mode_changed = False  # set on every switch, reported by the next Setpoint
         self._anchor: Vec3 = ZERO3  # position captured on entering HOLD / LAND / TAKEOFF
         self._yaw = 0.0
         self._ground_z = 0.0  # NED z of the take-off point
@@ -84,6 +103,41 @@ class Commander:
         self._landed_since: float | None = None
         self._airborne = False
         self.takeoff_altitude = params.takeoff_altitude  # m; MIS_TAKEOFF_ALT or a takeoff command changes it
+
+    @property
+    def ground_z(self) -> float:
+        """NED z of the take-off point (where the vehicle was armed)."""
+        return self._ground_z
+
+    def mission_progress(self) -> MissionProgress:
+        g = self.guidance
+        nxt = next((w.seq for w in g.waypoints[g.active:] if w.seq >= 0), None)
+        return MissionProgress(self.mission_started, g.finished, nxt)
+
+    def take_news(self) -> News:
+        """Everything that happened since the last call (events and reached items), handed over once."""
+        if not self._events and not self._reached:
+            return _NO_NEWS
+        news = News(tuple(self._events), tuple(self._reached))
+        self._events.clear()
+        self._reached.clear()
+        return news
+
+    def load_mission(self, waypoints: tuple[Waypoint, ...], index: int, new: bool, position: Vec3 | None,
+                     yaw: float) -> None:  # fmt: skip
+        """Replace the mission (``new``: an upload or a clear) or move its current item to ``index``; MISSION mode
+        flies on from ``position`` (None: no state yet), or holds there when the mission is now empty."""
+        self.guidance.restart(waypoints, index)
+        self._mission_landing = None  # a landing in progress belongs to the old mission or the old current item
+        if new:
+            self._reached.clear()
+            self._speed_request = None
+            self.mission_started = self.mode is Mode.MISSION  # an upload in MISSION mode is flown at once
+        if self.mode is Mode.MISSION and position is not None:
+            if waypoints:
+                self._capture(position, yaw)
+            else:
+                self.set_mode(Mode.HOLD, position, yaw)
 
     # --- requests (from the ground station, or headless start) -------------------------------------------------
 
@@ -98,7 +152,7 @@ class Commander:
         self._capture(position, yaw)
         self._landed_since = None
         self._airborne = False
-        self.events.append("armed")
+        self._events.append("armed")
         return True, "armed"
 
     def disarm(self, force: bool = False) -> tuple[bool, str]:
@@ -108,7 +162,7 @@ class Commander:
             return False, "disarming refused: in the air (use force to kill the motors)"
         self.armed = False
         self.mode = Mode.HOLD
-        self.events.append("disarmed")
+        self._events.append("disarmed")
         return True, "disarmed"
 
     def set_mode(self, mode: Mode, position: Vec3, yaw: float) -> tuple[bool, str]:
@@ -121,10 +175,10 @@ class Commander:
         if mode is Mode.MISSION:
             if self.guidance.finished and self.landed is LandedState.ON_GROUND:
                 self.guidance.restart(self.guidance.waypoints, 0)  # flown and landed: fly it again, as PX4 does
-                self.reached.clear()
+                self._reached.clear()
             self.mission_started = True
         self.mode = mode
-        self.mode_changed = True
+        self._mode_changed = True
         self._capture(position, yaw)
         self._rtl_phase = 0
         self._mission_landing = None
@@ -136,7 +190,7 @@ class Commander:
             return False, "reposition refused: not flying"
         if self.mode is not Mode.HOLD:
             self.mode = Mode.HOLD
-            self.mode_changed = True
+            self._mode_changed = True
         self._anchor = target
         if not math.isnan(yaw):
             self._yaw = yaw
@@ -150,6 +204,14 @@ class Commander:
 
     def setpoint(self, t: float, position: Vec3, velocity: Vec3, yaw: float) -> Setpoint:
         """The position-loop setpoint for this step; also advances take-off/RTL phases and landing detection."""
+        sp = self._setpoint(t, position, velocity, yaw)
+        if self._mode_changed or self._speed_request is not None:
+            sp = replace(sp, mode_changed=self._mode_changed, speed_limit=self._speed_request)
+            self._mode_changed = False
+            self._speed_request = None
+        return sp
+
+    def _setpoint(self, t: float, position: Vec3, velocity: Vec3, yaw: float) -> Setpoint:
         p = self.p
         height = self._ground_z - position[2]
         self._update_landed(t, height, velocity)
@@ -164,7 +226,7 @@ class Commander:
             target_z = self._ground_z - self.takeoff_altitude
             if abs(position[2] - target_z) < p.reached_altitude:
                 self.set_mode(Mode.HOLD, (self._anchor[0], self._anchor[1], target_z), self._yaw)
-                self.events.append("takeoff complete")
+                self._events.append("takeoff complete")
             return Setpoint((self._anchor[0], self._anchor[1], target_z), ZERO3, self._yaw)
         if mode is Mode.MISSION:
             g = self.guidance
@@ -174,16 +236,16 @@ class Commander:
             if done is not None:
                 seq = g.waypoints[done].seq
                 if seq != INTERNAL_SEQ:
-                    self.reached.append(seq if seq >= 0 else done)
+                    self._reached.append(seq if seq >= 0 else done)
                 if not math.isnan(g.waypoints[done].speed):
-                    self.speed_request = g.waypoints[done].speed
+                    self._speed_request = g.waypoints[done].speed
                 if g.finished:
-                    self.events.append("mission finished, holding")
+                    self._events.append("mission finished, holding")
             wp = g.target
             if wp is not None and wp.kind == LAND and not g.finished and self._mission_landing is None:
                 if not self._airborne:  # already on the ground: nothing to fly
                     g.active = len(g.waypoints)
-                    self.reached.append(wp.seq)
+                    self._reached.append(wp.seq)
                     return Setpoint(self._anchor, ZERO3, self._yaw)
                 # like PX4: the LAND item is flown in MISSION mode and counts as reached on touchdown
                 self._mission_landing = wp.seq
@@ -195,9 +257,9 @@ class Commander:
             if wp.kind == RTL and not g.finished:
                 # the mission ends in RTL mode; the item counts as reached when it is entered
                 g.active = len(g.waypoints)
-                self.reached.append(wp.seq)
+                self._reached.append(wp.seq)
                 self.set_mode(Mode.RTL, position, yaw)
-                return self.setpoint(t, position, velocity, yaw)
+                return self._setpoint(t, position, velocity, yaw)
             return Setpoint(wp.position, ZERO3, self._yaw if math.isnan(wp.yaw) else wp.yaw)
         if mode is Mode.LAND:
             return Setpoint((self._anchor[0], self._anchor[1], position[2]), (0.0, 0.0, p.land_speed), self._yaw)
@@ -225,9 +287,9 @@ class Commander:
             return Setpoint((self._anchor[0], self._anchor[1], self._rtl_z), ZERO3, self._yaw)
         if math.hypot(position[0], position[1]) < p.reached_radius:
             self.mode = Mode.LAND
-            self.mode_changed = True
+            self._mode_changed = True
             self._capture((0.0, 0.0, position[2]), self._yaw)
-            self.events.append("home reached, landing")
+            self._events.append("home reached, landing")
         return Setpoint((0.0, 0.0, self._rtl_z), ZERO3, self._yaw)
 
     @property
@@ -250,12 +312,12 @@ class Commander:
             self._landed_since = t
         if t - self._landed_since >= p.landed_time:
             if self._airborne and self.armed:
-                self.events.append("landed")
+                self._events.append("landed")
                 self._touched_down = True
                 if self._mission_landing is not None and self.mode is Mode.MISSION:
-                    self.reached.append(self._mission_landing)
+                    self._reached.append(self._mission_landing)
                     self.guidance.active = len(self.guidance.waypoints)
-                    self.events.append("mission finished: landed")
+                    self._events.append("mission finished: landed")
             self._airborne = False
             self.landed = LandedState.ON_GROUND
             if self.armed and self._touched_down and t - self._landed_since >= p.landed_time + p.disarm_after_land:
@@ -264,4 +326,7 @@ class Commander:
                 self._touched_down = False
                 self.mode = Mode.HOLD
                 self._mission_landing = None
-                self.events.append("disarmed after landing")
+                self._events.append("disarmed after landing")
+
+
+_NO_NEWS = News()

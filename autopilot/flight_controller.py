@@ -13,11 +13,11 @@ from dataclasses import dataclass, field, replace
 from typing import NamedTuple
 
 from autopilot.battery import Battery
-from autopilot.commander import Commander, CommanderParams
+from autopilot.commander import Commander, CommanderParams, MissionProgress, News, OffboardTarget, Setpoint
 from autopilot.common.airframe import Airframe
 from autopilot.common.geo import DEFAULT_HOME, GeoPoint
 from autopilot.common.linalg3 import ZERO3, Vec3
-from autopilot.common.modes import Mode
+from autopilot.common.modes import LandedState, Mode
 from autopilot.common.rotations import (
     QUAT_IDENTITY,
     dcm_from_quat,
@@ -85,7 +85,21 @@ class VehicleState(NamedTuple):
     rates: Vec3
 
 
+class AttitudeOutput(NamedTuple):
+    """One step of the attitude law (NaN s and Ka for the PD baseline)."""
+
+    torque: Vec3
+    s: Vec3
+    Ka: Vec3
+    gibbs: Vec3
+    large: bool
+    error_angle: float
+
+
 class FlightController:
+    """The flight controller. Its public methods are the operations the MAVLink services may use
+    (autopilot/mavlink/port.py names exactly which); everything else is stepped by the node."""
+
     def __init__(
         self, config: FlightControllerConfig, mission: Sequence[Waypoint] = (), auto_start: bool = False
     ) -> None:
@@ -148,26 +162,46 @@ class FlightController:
         return self.state.position if self.state is not None else ZERO3
 
     @property
-    def mission_started(self) -> bool:
-        return self.commander.mission_started
+    def landed(self) -> LandedState:
+        return self.commander.landed
+
+    @property
+    def home(self) -> GeoPoint:
+        return self.config.home
+
+    @property
+    def commander_params(self) -> CommanderParams:
+        return self.commander.p
+
+    def set_takeoff_altitude(self, altitude: float) -> None:
+        """Metres above the take-off point for the next TAKEOFF (MIS_TAKEOFF_ALT, or a takeoff command's)."""
+        self.commander.takeoff_altitude = altitude
+
+    def reposition(self, target: Vec3, yaw: float) -> tuple[bool, str]:
+        """Fly to the NED ``target`` and hold there (DO_REPOSITION); NaN ``yaw`` keeps the heading."""
+        return self.commander.reposition(target, yaw)
+
+    def set_offboard(self, target: OffboardTarget | None) -> None:
+        """The newest valid offboard setpoint, or None when the stream is lost."""
+        self.commander.offboard = target
+
+    def take_news(self) -> News:
+        """What happened since the last call, for the ground station (one consumer: autopilot/mavlink/interface.py,
+        or the node's log when there is no MAVLink)."""
+        return self.commander.take_news()
+
+    def mission_progress(self) -> MissionProgress:
+        return self.commander.mission_progress()
 
     def load_mission(self, waypoints: tuple[Waypoint, ...], current: int = 0, new: bool = True) -> None:
         """Replace the mission (``new``: an upload or a clear) or move its current item; MISSION mode flies on from
         the vehicle's position, or holds there when the mission is now empty."""
-        com = self.commander
         index = next((i for i, w in enumerate(waypoints) if w.seq >= current), len(waypoints))
-        self.guidance.restart(waypoints, index)
-        com._mission_landing = None  # a landing in progress belongs to the old mission or the old current item
         if new:
-            com.reached.clear()
-            com.speed_request = None
             self.speed_override = None
-            com.mission_started = com.mode is Mode.MISSION  # an upload in MISSION mode is flown at once
-        if com.mode is Mode.MISSION and self.state is not None:
-            if waypoints:
-                com._capture(self.state.position, yaw_from_quat(self.state.q))
-            else:
-                self.set_mode(Mode.HOLD)
+        st = self.state
+        self.commander.load_mission(waypoints, index, new, st.position if st is not None else None,
+                                    yaw_from_quat(st.q) if st is not None else 0.0)  # fmt: skip
 
     def enter_failsafe(self, reason: str) -> None:
         """Loss of the simulator link: with no sensor data there is nothing to fly on, so the motors stop."""
@@ -193,62 +227,100 @@ class FlightController:
     def step(
         self, sensor: HilSensor, gps: HilGps | None = None, truth: Odometry | None = None
     ) -> tuple[ActuatorControls, ControllerState]:
-        cfg = self.config
+        """One control period: state → setpoint → (idle, or position loop → attitude law → allocation)."""
         st = self.estimate(sensor, gps, truth)
         t_us = sensor.time_usec
         if st is None:
-            values = [0.0] * STATE_SIZE
-            values[Slots.flags] = float(FLAG_FAILSAFE if self.failsafe else 0)
-            values[Slots.q_ref] = values[Slots.q_cmd] = values[Slots.q_est] = QUAT_IDENTITY
-            return ActuatorControls(t_us, (0.0, 0.0, 0.0, 0.0), False), ControllerState(t_us, tuple(values))
+            return self._no_state_output(t_us)
         self.state = st
         self.time = t_us * 1e-6
+        self._auto_start()
+        sp = self.commander.setpoint(self.time, st.position, st.velocity, yaw_from_quat(st.q))
+        airborne = st.position[2] < self.commander.ground_z - self.config.airborne_altitude
+        self._follow_setpoint_news(sp)
+        if sp.idle:
+            return self._idle_output(t_us, st, airborne)
+        self._idle = False
+        cmd, rate_ff = self._thrust_attitude(sp, st)
+        law = self._attitude_law(st, airborne)
+        af = self.config.airframe
+        alloc = allocate(af, cmd.thrust, law.torque)
+        self.battery.update(cmd.thrust / af.hover_thrust, self.config.control_period)
+        self.saturated = alloc.saturated
+        ref = self.ref
+        q_cmd = quat_from_dcm(cmd.D_bar)
+        self.ref = reference.step(self.config.reference, ref, q_cmd, self.config.control_period, rate_ff)
+        flags = (
+            FLAG_ARMED
+            | (FLAG_AIRBORNE if airborne else 0)
+            | (FLAG_SATURATED if alloc.saturated else 0)
+            | (FLAG_LARGE_ERROR if law.large else 0)
+            | (FLAG_FINISHED if self.guidance.finished else 0)
+        )
+        # Laid out as messages.Slots (a test checks the order against the slot table).
+        values = (*law.s, *law.Ka, *law.torque, *ref.q, *ref.rate, *ref.accel, *law.gibbs, *q_cmd, cmd.thrust,
+                  float(self.guidance.active), float(flags), law.error_angle, *st.position, *st.q)  # fmt: skip
+        return ActuatorControls(t_us, alloc.commands, True), ControllerState(t_us, values)
+
+    # --- the stages of one step ---------------------------------------------------------------------------------
+
+    def _auto_start(self) -> None:
         if self.auto_start and not self.armed:
             self.auto_start = False
             if self.arm()[0]:
                 self.set_mode(Mode.MISSION)
-        D = dcm_from_quat(st.q)
-        yaw = yaw_from_quat(st.q)
-        com = self.commander
-        sp = com.setpoint(self.time, st.position, st.velocity, yaw)
-        if com.speed_request is not None:
-            self.set_cruise_speed(com.speed_request)
-            com.speed_request = None
-            cfg = self.config
-        airborne = st.position[2] < com._ground_z - cfg.airborne_altitude
-        if com.mode_changed or (self._idle and not sp.idle):
-            com.mode_changed = False
-            self._restart_attitude()  # conventions: on arming and on every mode switch
-        if sp.idle:
-            self._idle = True
-            af = cfg.airframe
-            idle = math.sqrt(af.rotor_thrust_min / af.kf) / af.omega_max if self.armed else 0.0
-            values = [0.0] * STATE_SIZE
-            values[Slots.flags] = float((FLAG_AIRBORNE if airborne else 0) | (FLAG_FAILSAFE if self.failsafe else 0)
-                                        | (FLAG_ARMED if self.armed else 0))  # fmt: skip
-            values[Slots.q_ref] = values[Slots.q_cmd] = values[Slots.q_est] = st.q
-            values[Slots.position_est] = st.position
-            motors = (idle, idle, idle, idle)
-            return ActuatorControls(t_us, motors, self.armed), ControllerState(t_us, tuple(values))
-        self._idle = False
+
+    def _follow_setpoint_news(self, sp: Setpoint) -> None:
+        """A mission's new speed limit, and the attitude reference restart on a mode switch or on leaving idle
+        (conventions: on arming and on every mode switch)."""
+        if sp.speed_limit is not None:
+            self.set_cruise_speed(sp.speed_limit)
+        if sp.mode_changed or (self._idle and not sp.idle):
+            self._restart_attitude()
+
+    def _no_state_output(self, t_us: int) -> tuple[ActuatorControls, ControllerState]:
+        values: list = [0.0] * STATE_SIZE
+        values[Slots.flags] = float(FLAG_FAILSAFE if self.failsafe else 0)
+        values[Slots.q_ref] = values[Slots.q_cmd] = values[Slots.q_est] = QUAT_IDENTITY
+        return ActuatorControls(t_us, (0.0, 0.0, 0.0, 0.0), False), ControllerState(t_us, tuple(values))
+
+    def _idle_output(self, t_us: int, st: VehicleState, airborne: bool) -> tuple[ActuatorControls, ControllerState]:
+        """Armed on the ground: rotors at their minimum, no attitude control (PX4 spins its motors at idle)."""
+        self._idle = True
+        af = self.config.airframe
+        idle = math.sqrt(af.rotor_thrust_min / af.kf) / af.omega_max if self.armed else 0.0
+        values: list = [0.0] * STATE_SIZE
+        values[Slots.flags] = float((FLAG_AIRBORNE if airborne else 0) | (FLAG_FAILSAFE if self.failsafe else 0)
+                                    | (FLAG_ARMED if self.armed else 0))  # fmt: skip
+        values[Slots.q_ref] = values[Slots.q_cmd] = values[Slots.q_est] = st.q
+        values[Slots.position_est] = st.position
+        motors = (idle, idle, idle, idle)
+        return ActuatorControls(t_us, motors, self.armed), ControllerState(t_us, tuple(values))
+
+    def _thrust_attitude(self, sp: Setpoint, st: VehicleState) -> tuple[ThrustAttitude, Vec3]:
+        """The collective thrust and raw attitude command, with the reference model's rate feed-forward."""
+        cfg = self.config
         af = cfg.airframe
-        rate_ff = ZERO3
         if sp.offboard is not None:
             # Offboard attitude: the target replaces the position loop's command as the reference model's input,
             # its body rates become the model's rate feed-forward, and thrust maps linearly (1.0 = 4 × rotor max).
             o = sp.offboard
-            thrust = (o.thrust if o.thrust is not None else af.hover_thrust / af.max_collective_thrust)
+            thrust = o.thrust if o.thrust is not None else af.hover_thrust / af.max_collective_thrust
             cmd = ThrustAttitude(thrust * af.max_collective_thrust,
                                  dcm_from_quat(o.attitude if o.attitude is not None else self.ref.q), 0.0)  # fmt: skip
-            rate_ff = o.rates
-        else:
-            pos = cfg.position
-            if self.speed_override is not None:
-                pos = replace(pos, max_horizontal_speed=min(pos.max_horizontal_speed, self.speed_override))
-            r_bar = position_command(pos, sp.position, st.position)
-            cmd = thrust_attitude(pos, af.mass, af.gravity, r_bar, sp.velocity, st.position, st.velocity, sp.yaw)
+            return cmd, o.rates
+        pos = cfg.position
+        if self.speed_override is not None:
+            pos = replace(pos, max_horizontal_speed=min(pos.max_horizontal_speed, self.speed_override))
+        r_bar = position_command(pos, sp.position, st.position)
+        return thrust_attitude(pos, af.mass, af.gravity, r_bar, sp.velocity, st.position, st.velocity, sp.yaw), ZERO3
 
+    def _attitude_law(self, st: VehicleState, airborne: bool) -> AttitudeOutput:
+        """The torque of the configured law (ASMC or PD) toward the reference model's D̄, Ω̄, dΩ̄/dt."""
+        cfg = self.config
+        af = cfg.airframe
         ref = self.ref
+        D = dcm_from_quat(st.q)
         D_bar = dcm_from_quat(ref.q)
         if cfg.controller == "asmc":
             adapt = not cfg.asmc.gate_adaptation or (airborne and not self.saturated)
@@ -256,28 +328,8 @@ class FlightController:
                 cfg.asmc, af.inertia, self.asmc_state, D, st.rates, D_bar, ref.rate, ref.accel,
                 cfg.control_period, adapt,
             )  # fmt: skip
-            torque, s, g, large = out.torque, out.s, out.gibbs, out.large_error
-            Ka = self.asmc_state.Ka
-            err = out.error_angle
-        else:
-            torque = pd.torque(cfg.pd, af.inertia, D, st.rates, D_bar, ref.rate)
-            D_tilde = asmc.attitude_error(D_bar, D)
-            s, Ka, g, large = _NAN3, _NAN3, gibbs_from_dcm(D_tilde, asmc.GIBBS_MIN_DENOMINATOR), False
-            err = rotation_angle(D_tilde)
-        alloc = allocate(af, cmd.thrust, torque)
-        self.battery.update(cmd.thrust / af.hover_thrust, cfg.control_period)
-        self.saturated = alloc.saturated
-        q_cmd = quat_from_dcm(cmd.D_bar)
-        self.ref = reference.step(cfg.reference, ref, q_cmd, cfg.control_period, rate_ff)
-
-        flags = (
-            FLAG_ARMED
-            | (FLAG_AIRBORNE if airborne else 0)
-            | (FLAG_SATURATED if alloc.saturated else 0)
-            | (FLAG_LARGE_ERROR if large else 0)
-            | (FLAG_FINISHED if self.guidance.finished else 0)
-        )
-        # Laid out as messages.Slots (a test checks the order against the slot table).
-        values = (*s, *Ka, *torque, *ref.q, *ref.rate, *ref.accel, *g, *q_cmd, cmd.thrust,
-                  float(self.guidance.active), float(flags), err, *st.position, *st.q)  # fmt: skip
-        return ActuatorControls(t_us, alloc.commands, True), ControllerState(t_us, values)
+            return AttitudeOutput(out.torque, out.s, self.asmc_state.Ka, out.gibbs, out.large_error, out.error_angle)
+        torque = pd.torque(cfg.pd, af.inertia, D, st.rates, D_bar, ref.rate)
+        D_tilde = asmc.attitude_error(D_bar, D)
+        g = gibbs_from_dcm(D_tilde, asmc.GIBBS_MIN_DENOMINATOR)
+        return AttitudeOutput(torque, _NAN3, _NAN3, g, False, rotation_angle(D_tilde))

@@ -12,7 +12,6 @@ enters its failsafe and says so on the status key and in the log.
 from __future__ import annotations
 
 import contextlib
-import json
 import logging
 import math
 import os
@@ -38,11 +37,13 @@ from autopilot.common.simlink.messages import (
     decode,
     encode,
 )
+from autopilot.common.simlink.peer import PeerWatch, StatusReporter
 from autopilot.common.simlink.runtime import LoopStats, StopFlag
 from autopilot.common.simlink.transport import ZenohSettings, publisher
 from autopilot.flight_controller import FlightController
-from autopilot.mavlink.interface import MavlinkInterface, telemetry_from
+from autopilot.mavlink.interface import MavlinkInterface
 from autopilot.mavlink.link import Endpoint
+from autopilot.mavlink.snapshot import telemetry_from
 from autopilot.params import ParamStore
 
 log = logging.getLogger("autopilot")
@@ -71,50 +72,37 @@ class AutopilotNode:
         self.opts = opts
         self.settings = settings
         self.vid = opts.vehicle_id
-        self.sim_alive = False
-        self.sim_seen = False
+        self.sim = PeerWatch(keys.key(self.vid, keys.ALIVE_SIM))
+        self.reporter = StatusReporter(self.status, log, opts.status_period)
         self.steps = 0
         self.bad_frames = 0
-        self.events: list[dict[str, Any]] = []
         self.stats = LoopStats(fc.config.control_period)
-        self._liveliness: queue.SimpleQueue = queue.SimpleQueue()
-        self._last_status = 0.0
         self._seq = 0
         self._last_time_usec: int | None = None
         self._last_values: tuple[float, ...] | None = None
         self._last_poll = 0.0
         self.mav: MavlinkInterface | None = None
 
-    # --- shared pieces --------------------------------------------------------------------------------------
+    # --- the simulator link ----------------------------------------------------------------------------------
 
-    def _event(self, what: str, **details: Any) -> None:
-        e = {"wall": time.time(), "event": what, **details}
-        self.events.append(e)
-        log.warning("%s %s", what, details if details else "")
-        self._publish_status(force=True)
+    @property
+    def sim_alive(self) -> bool:
+        return self.sim.alive
 
-    def _on_liveliness(self, sample: zenoh.Sample) -> None:
-        # Runs on Zenoh's callback thread: only hand the event over.
-        self._liveliness.put((str(sample.key_expr), sample.kind == zenoh.SampleKind.PUT))
+    @property
+    def events(self) -> list[dict[str, Any]]:
+        return self.reporter.events
 
     def _poll_liveliness(self) -> None:
-        while True:
-            try:
-                key, alive = self._liveliness.get_nowait()
-            except queue.Empty:
-                return
-            if key != keys.key(self.vid, keys.ALIVE_SIM):
-                continue
-            if alive and not self.sim_alive:
-                self.sim_alive = self.sim_seen = True
+        for alive, _ in self.sim.changes():
+            if alive:
                 log.info("simulator link up")
-            elif not alive and self.sim_alive:
-                self.sim_alive = False
-                self.fc.enter_failsafe("simulator link lost")
-                self._event("simulator_lost", sim_time_s=self._sim_time(), action="failsafe: motors stopped")
-                if self.mav is not None:
-                    self.mav.statustext("simulator link lost: failsafe, motors stopped", 2)  # MAV_SEVERITY_CRITICAL
-                    self._poll_mavlink(force=True)
+                continue
+            self.fc.enter_failsafe("simulator link lost")
+            self.reporter.event("simulator_lost", sim_time_s=self._sim_time(), action="failsafe: motors stopped")
+            if self.mav is not None:
+                self.mav.statustext("simulator link lost: failsafe, motors stopped", 2)  # MAV_SEVERITY_CRITICAL
+                self._poll_mavlink(force=True)
 
     def _sim_time(self) -> float | None:
         return self._last_time_usec / 1e6 if self._last_time_usec is not None else None
@@ -133,15 +121,8 @@ class AutopilotNode:
             "mission_finished": fc.guidance.finished,
             "bad_frames": self.bad_frames,
             "loop": self.stats.summary() if self.opts.realtime else None,
-            "events": self.events[-10:],
+            "events": self.reporter.recent(),
         }
-
-    def _publish_status(self, force: bool = False) -> None:
-        now = time.monotonic()
-        if not force and now - self._last_status < self.opts.status_period:
-            return
-        self._last_status = now
-        self._status_pub.put(json.dumps(self.status()).encode())
 
     def _control(self, sensor: HilSensor, gps: HilGps | None, truth: Odometry | None) -> None:
         try:
@@ -156,12 +137,9 @@ class AutopilotNode:
         self._last_time_usec = sensor.time_usec
         step = keys.pack_step(self.steps)
         self._last_values = state.values
-        if self.mav is None:  # nobody to tell: log and drop, so the lists stay bounded
-            com = self.fc.commander
-            for e in com.events:
+        if self.mav is None:  # nobody to tell: log the news (with MAVLink, the interface is its one consumer)
+            for e in self.fc.take_news().events:
                 log.info("%s", e)
-            com.events.clear()
-            com.reached.clear()
         self._state_pub.put(encode(state, self._seq, self.vid), attachment=step)
         self._motor_pub.put(encode(act, self._seq + 1, self.vid), attachment=step)
         self._seq += 2
@@ -202,10 +180,10 @@ class AutopilotNode:
     def _run(self, stop: StopFlag) -> int:
         with self.settings.open() as session:
             lockstep = not self.opts.realtime
-            self._status_pub = session.declare_publisher(keys.key(self.vid, keys.STATUS_AUTOPILOT))
+            self.reporter.attach(session.declare_publisher(keys.key(self.vid, keys.STATUS_AUTOPILOT)))
             self._motor_pub = publisher(session, keys.key(self.vid, keys.ACTUATORS), lockstep, trigger=True)
             self._state_pub = publisher(session, keys.key(self.vid, keys.CONTROLLER_STATE), lockstep)
-            session.liveliness().declare_subscriber(keys.alive_wildcard(self.vid), self._on_liveliness, history=True)
+            self.sim.declare(session, keys.alive_wildcard(self.vid))
             token = session.liveliness().declare_token(keys.key(self.vid, keys.ALIVE_AUTOPILOT))
             if self.opts.mavlink:
                 self.mav = MavlinkInterface(self.fc, self.vid, list(self.opts.mavlink),
@@ -216,14 +194,14 @@ class AutopilotNode:
             try:
                 code = self._run_realtime(session, stop) if self.opts.realtime else self._run_lockstep(session, stop)
             finally:
-                self._publish_status(force=True)
+                self.reporter.publish(force=True)
                 token.undeclare()
                 if self.mav is not None:
                     self.mav.close()
             return code
 
     def _lost_and_leaving(self) -> bool:
-        return self.opts.exit_on_sim_loss and self.sim_seen and not self.sim_alive
+        return self.opts.exit_on_sim_loss and self.sim.seen and not self.sim.alive
 
     def _run_lockstep(self, session: zenoh.Session, stop: StopFlag) -> int:
         inbox: queue.SimpleQueue = queue.SimpleQueue()
@@ -247,7 +225,7 @@ class AutopilotNode:
             self._poll_liveliness()
             if self._lost_and_leaving():
                 return EXIT_LINK_LOST
-            self._publish_status()
+            self.reporter.publish()
             self._poll_mavlink()
             try:
                 payload = inbox.get_nowait()
@@ -300,7 +278,7 @@ class AutopilotNode:
             self._poll_liveliness()
             if self._lost_and_leaving():
                 return EXIT_LINK_LOST
-            self._publish_status()
+            self.reporter.publish()
             self._poll_mavlink(force=True)
             s = gps_sub.try_recv()
             if s is not None and isinstance(m := self._decode(s.payload.to_bytes()), HilGps):

@@ -14,14 +14,11 @@ the vehicle falls (logged).
 
 from __future__ import annotations
 
-import json
 import logging
 import queue
 import time
 from dataclasses import dataclass
 from typing import Any
-
-import zenoh
 
 from autopilot.common.simlink import keys
 from autopilot.common.simlink.mavframe import FrameError
@@ -34,6 +31,7 @@ from autopilot.common.simlink.messages import (
     decode,
     encode,
 )
+from autopilot.common.simlink.peer import PeerWatch, StatusReporter
 from autopilot.common.simlink.runtime import StopFlag, percentiles_ms
 from autopilot.common.simlink.transport import ZenohSettings, publisher
 from sim.scenario import Scenario
@@ -66,54 +64,40 @@ class SimulatorNode:
         self.settings = settings
         self.vid = opts.vehicle_id
         self.sim = Simulation(scenario)
-        self.events: list[dict[str, Any]] = []
-        self.autopilot_alive = False
-        self._liveliness: queue.SimpleQueue = queue.SimpleQueue()
+        self.autopilot = PeerWatch(keys.key(self.vid, keys.ALIVE_AUTOPILOT))
+        self.reporter = StatusReporter(self.status, log, context=lambda: {"sim_time_s": self._sim_time()})
         self._motors: queue.SimpleQueue = queue.SimpleQueue()
         self._states: queue.SimpleQueue = queue.SimpleQueue()
         self.latencies: list[float] = []
         self.wall_seconds = 0.0
         self.outcome = "running"
         self._seq = 0
-        self._status_pub: zenoh.Publisher | None = None
-        self._last_status = 0.0
         self._arrived = 0.0
 
+    @property
+    def events(self) -> list[dict[str, Any]]:
+        return self.reporter.events
+
+    @property
+    def autopilot_alive(self) -> bool:
+        return self.autopilot.alive
+
+    def _sim_time(self) -> float:
+        return self.sim.k * self.scenario.control_period
+
     def _event(self, what: str, level: int = logging.WARNING, **details: Any) -> None:
-        e = {"wall": time.time(), "sim_time_s": self.sim.k * self.scenario.control_period, "event": what, **details}
-        self.events.append(e)
-        log.log(level, "%s at t=%.2f s %s", what, e["sim_time_s"], details if details else "")
-        if self._status_pub is not None:
-            self._status_pub.put(json.dumps(self.status()).encode())
+        self.reporter.event(what, level, **details)
 
     def status(self) -> dict[str, Any]:
         return {"vehicle_id": self.vid, "mode": "realtime" if self.opts.realtime else "lockstep",
-                "sim_time_s": self.sim.k * self.scenario.control_period, "outcome": self.outcome,
-                "autopilot_alive": self.autopilot_alive, "events": self.events[-10:]}  # fmt: skip
-
-    def _publish_status(self) -> None:
-        """About once a second (wall), so monitors and tests can follow the run."""
-        now = time.monotonic()
-        if now - self._last_status >= 1.0 and self._status_pub is not None:
-            self._last_status = now
-            self._status_pub.put(json.dumps(self.status()).encode())
-
-    def _on_liveliness(self, sample: zenoh.Sample) -> None:
-        self._liveliness.put((str(sample.key_expr), sample.kind == zenoh.SampleKind.PUT, time.monotonic()))
+                "sim_time_s": self._sim_time(), "outcome": self.outcome,
+                "autopilot_alive": self.autopilot.alive, "events": self.reporter.recent()}  # fmt: skip
 
     def _poll_liveliness(self) -> None:
-        while True:
-            try:
-                key, alive, at = self._liveliness.get_nowait()
-            except queue.Empty:
-                return
-            if key != keys.key(self.vid, keys.ALIVE_AUTOPILOT):
-                continue
-            if alive and not self.autopilot_alive:
-                self.autopilot_alive = True
+        for alive, at in self.autopilot.changes():
+            if alive:
                 self._event("autopilot_up", logging.INFO)
-            elif not alive and self.autopilot_alive:
-                self.autopilot_alive = False
+            else:
                 self._event("autopilot_lost", detected_after_s=round(time.monotonic() - at, 4))
 
     def _queue_frames(self, q: queue.SimpleQueue):
@@ -161,7 +145,7 @@ class SimulatorNode:
         with self.settings.open() as session:
             self._session = session
             lockstep = not self.opts.realtime
-            self._status_pub = session.declare_publisher(keys.key(self.vid, keys.STATUS_SIM))
+            self.reporter.attach(session.declare_publisher(keys.key(self.vid, keys.STATUS_SIM)))
             self._pubs = {
                 HilSensor: publisher(session, keys.key(self.vid, keys.SENSORS_IMU), lockstep, trigger=True),
                 HilGps: publisher(session, keys.key(self.vid, keys.SENSORS_GPS), lockstep),
@@ -169,7 +153,7 @@ class SimulatorNode:
             }
             session.declare_subscriber(keys.key(self.vid, keys.ACTUATORS), self._queue_frames(self._motors))
             session.declare_subscriber(keys.key(self.vid, keys.CONTROLLER_STATE), self._queue_frames(self._states))
-            session.liveliness().declare_subscriber(keys.alive_wildcard(self.vid), self._on_liveliness, history=True)
+            self.autopilot.declare(session, keys.alive_wildcard(self.vid))
             token = session.liveliness().declare_token(keys.key(self.vid, keys.ALIVE_SIM))
             try:
                 code = self._wait_for_autopilot(stop)
@@ -178,7 +162,7 @@ class SimulatorNode:
                     code = self._run_realtime(stop) if self.opts.realtime else self._run_lockstep(stop)
                     self.wall_seconds = time.monotonic() - t0
             finally:
-                self._status_pub.put(json.dumps(self.status()).encode())
+                self.reporter.publish(force=True)
                 token.undeclare()
         log.info("simulator finished in %.2f s wall: %s", time.monotonic() - t_start, self.outcome)
         return code
@@ -211,7 +195,7 @@ class SimulatorNode:
         try:
             while not sim.done and not stop:
                 self._pace(t0, self.opts.speed)
-                self._publish_status()
+                self.reporter.publish()
                 sent = self._publish_step()
                 deadline = sent + self.opts.lockstep_timeout
                 t_us = sim.time_usec
@@ -256,7 +240,7 @@ class SimulatorNode:
         sent_at: dict[int, float] = {}
         while not sim.done and not stop:
             self._poll_liveliness()
-            self._publish_status()
+            self.reporter.publish()
             sent_at[sim.time_usec] = self._publish_step()
             sim.k += 1
             self._pace(t0, speed)  # until t_{k+1}

@@ -2,24 +2,24 @@
 
 Unused parameters arrive as NaN (MAVSDK) or 0 (MAVProxy) and are accepted either way; retransmissions are
 answered again and change nothing twice; commands this vehicle does not know are answered UNSUPPORTED. A refusal
-carries its reason in a STATUSTEXT.
+carries its reason in a STATUSTEXT. Each command is a function of (port, sender, command) returning a
+:class:`Result`; other services add theirs with :meth:`CommandService.register`. A message sent on request goes out
+right after the ACK (PX4's order for REQUEST_MESSAGE), as the result's ``then``.
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from typing import TYPE_CHECKING, NamedTuple
+from typing import Any, NamedTuple
 
 from autopilot.common.geo import GeoPoint, geodetic_to_ned
 from autopilot.common.modes import LandedState, Mode
+from autopilot.mavlink import identity
+from autopilot.mavlink.port import Handler, Port, Sender
 from autopilot.mavlink.streams import STREAMS
 
 from pymavlink.dialects.v20 import common as m  # isort: skip
-
-if TYPE_CHECKING:
-    from autopilot.mavlink.interface import MavlinkInterface
-    from autopilot.mavlink.link import Link
 
 FORCE_MAGIC = 21196  # COMPONENT_ARM_DISARM param2 that forces arming/disarming (PX4, MAVSDK kill)
 
@@ -34,9 +34,10 @@ class Command(NamedTuple):
 class Result(NamedTuple):
     result: int
     text: str = ""  # STATUSTEXT when not empty
+    then: Callable[[], None] | None = None  # a reply sent right after the COMMAND_ACK
 
 
-Handler = Callable[["MavlinkInterface", "Link", Command], Result]
+CommandHandler = Callable[[Port, Sender, Command], Result]
 
 
 def _ok(ok_why: tuple[bool, str]) -> Result:
@@ -44,47 +45,47 @@ def _ok(ok_why: tuple[bool, str]) -> Result:
     return Result(m.MAV_RESULT_ACCEPTED) if ok else Result(m.MAV_RESULT_DENIED, why)
 
 
-def arm_disarm(ifc: MavlinkInterface, link: Link, c: Command) -> Result:
+def arm_disarm(port: Port, link: Sender, c: Command) -> Result:
     force = round(c.params[1]) == FORCE_MAGIC if math.isfinite(c.params[1]) else False
     if c.params[0] == 1.0:
-        ok, why = ifc.fc.arm(force)
+        ok, why = port.vehicle.arm(force)
         return Result(m.MAV_RESULT_ACCEPTED) if ok else Result(m.MAV_RESULT_TEMPORARILY_REJECTED, why)
     if c.params[0] == 0.0:
-        return _ok(ifc.fc.disarm(force))
+        return _ok(port.vehicle.disarm(force))
     return Result(m.MAV_RESULT_DENIED, f"arm/disarm: param1 must be 0 or 1, not {c.params[0]}")
 
 
-def takeoff(ifc: MavlinkInterface, link: Link, c: Command) -> Result:
-    if not ifc.fc.armed:
+def takeoff(port: Port, link: Sender, c: Command) -> Result:
+    if not port.vehicle.armed:
         return Result(m.MAV_RESULT_TEMPORARILY_REJECTED, "takeoff refused: not armed")
-    if ifc.fc.commander.landed is not LandedState.ON_GROUND:
+    if port.vehicle.landed is not LandedState.ON_GROUND:
         return Result(m.MAV_RESULT_DENIED, "takeoff refused: already flying")
     alt = c.params[6]
     if math.isfinite(alt):
         # PX4 reads param7 as AMSL; MAVProxy's `takeoff N` sends N above home. Accept both.
-        home = ifc.home.alt
+        home = port.vehicle.home.alt
         rel = alt - home if alt > home else alt
         if not 0.5 <= rel <= 100.0:
             return Result(m.MAV_RESULT_DENIED, f"takeoff refused: altitude {rel:.1f} m above home out of 0.5-100 m")
-        ifc.fc.commander.takeoff_altitude = rel
-    return _ok(ifc.fc.set_mode(Mode.TAKEOFF))
+        port.vehicle.set_takeoff_altitude(rel)
+    return _ok(port.vehicle.set_mode(Mode.TAKEOFF))
 
 
-def land(ifc: MavlinkInterface, link: Link, c: Command) -> Result:
-    return _ok(ifc.fc.set_mode(Mode.LAND))
+def land(port: Port, link: Sender, c: Command) -> Result:
+    return _ok(port.vehicle.set_mode(Mode.LAND))
 
 
-def rtl(ifc: MavlinkInterface, link: Link, c: Command) -> Result:
-    return _ok(ifc.fc.set_mode(Mode.RTL))
+def rtl(port: Port, link: Sender, c: Command) -> Result:
+    return _ok(port.vehicle.set_mode(Mode.RTL))
 
 
-def mission_start(ifc: MavlinkInterface, link: Link, c: Command) -> Result:
-    if not ifc.fc.armed:
+def mission_start(port: Port, link: Sender, c: Command) -> Result:
+    if not port.vehicle.armed:
         return Result(m.MAV_RESULT_TEMPORARILY_REJECTED, "mission start refused: not armed")
-    return _ok(ifc.fc.set_mode(Mode.MISSION))
+    return _ok(port.vehicle.set_mode(Mode.MISSION))
 
 
-def set_mode(ifc: MavlinkInterface, link: Link, c: Command) -> Result:
+def set_mode(port: Port, link: Sender, c: Command) -> Result:
     base, main, sub = c.params[0], c.params[1], c.params[2]
     if not (math.isfinite(base) and int(base) & m.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED):
         return Result(m.MAV_RESULT_DENIED, "set mode: only PX4 custom modes (param1 with CUSTOM_MODE_ENABLED)")
@@ -93,53 +94,46 @@ def set_mode(ifc: MavlinkInterface, link: Link, c: Command) -> Result:
     mode = Mode.from_px4(main_i, sub_i)
     if mode is None:
         return Result(m.MAV_RESULT_DENIED, f"set mode: PX4 mode {main_i}/{sub_i} is not supported")
-    return _ok(ifc.fc.set_mode(mode))
+    return _ok(port.vehicle.set_mode(mode))
 
 
-def set_mission_current(ifc: MavlinkInterface, link: Link, c: Command) -> Result:
-    seq = int(c.params[0]) if math.isfinite(c.params[0]) else -1
-    ok = ifc.mission.set_current(ifc, seq)
-    return Result(m.MAV_RESULT_ACCEPTED) if ok else Result(m.MAV_RESULT_DENIED)
-
-
-def reposition(ifc: MavlinkInterface, link: Link, c: Command) -> Result:
+def reposition(port: Port, link: Sender, c: Command) -> Result:
     """DO_REPOSITION: COMMAND_INT (x/y degE7; frame GLOBAL = AMSL, GLOBAL_RELATIVE_ALT = above home) or
     COMMAND_LONG (param5/6 degrees, param7 AMSL)."""
     p = c.params
     lat, lon = (p[4] * 1e-7, p[5] * 1e-7) if c.is_int else (p[4], p[5])
     if not (math.isfinite(lat) and math.isfinite(lon) and -90 <= lat <= 90 and -180 <= lon <= 180):
         return Result(m.MAV_RESULT_DENIED, "reposition: invalid latitude/longitude")
-    home = ifc.home
+    home = port.vehicle.home
     n, e, _ = geodetic_to_ned(home, GeoPoint(lat, lon, home.alt))
-    pos = ifc.fc.position()
+    pos = port.vehicle.position()
     if math.isfinite(p[6]):
         down = -p[6] if c.frame in (m.MAV_FRAME_GLOBAL_RELATIVE_ALT, m.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT) \
             else home.alt - p[6]
     else:
         down = pos[2]
     if math.isfinite(p[0]) and 0 < p[0] <= 100:
-        ifc.fc.set_cruise_speed(p[0])
+        port.vehicle.set_cruise_speed(p[0])
     yaw = math.radians(p[3]) if math.isfinite(p[3]) else math.nan
-    return _ok(ifc.fc.commander.reposition((n, e, down), yaw))
+    return _ok(port.vehicle.reposition((n, e, down), yaw))
 
 
-def change_speed(ifc: MavlinkInterface, link: Link, c: Command) -> Result:
+def change_speed(port: Port, link: Sender, c: Command) -> Result:
     speed = c.params[1]
     if not math.isfinite(speed) or speed < -2:
         return Result(m.MAV_RESULT_DENIED, "change speed: invalid speed")
     if speed > 100:
         return Result(m.MAV_RESULT_DENIED, "change speed: above 100 m/s")
     if speed > 0:  # -1 / -2: no change or default, as PX4
-        ifc.fc.set_cruise_speed(speed)
+        port.vehicle.set_cruise_speed(speed)
     return Result(m.MAV_RESULT_ACCEPTED)
 
 
-def get_home(ifc: MavlinkInterface, link: Link, c: Command) -> Result:
-    ifc.send_stream(link, m.MAVLINK_MSG_ID_HOME_POSITION)
-    return Result(m.MAV_RESULT_ACCEPTED)
+def get_home(port: Port, link: Sender, c: Command) -> Result:
+    return Result(m.MAV_RESULT_ACCEPTED, then=_send_stream(port, link, m.MAVLINK_MSG_ID_HOME_POSITION))
 
 
-def set_message_interval(ifc: MavlinkInterface, link: Link, c: Command) -> Result:
+def set_message_interval(port: Port, link: Sender, c: Command) -> Result:
     msg_id, interval = c.params[0], c.params[1]
     if not (math.isfinite(msg_id) and math.isfinite(interval)):
         return Result(m.MAV_RESULT_DENIED, "set message interval: message id and interval must be numbers")
@@ -148,23 +142,24 @@ def set_message_interval(ifc: MavlinkInterface, link: Link, c: Command) -> Resul
     return Result(m.MAV_RESULT_ACCEPTED)
 
 
-def request_message(ifc: MavlinkInterface, link: Link, c: Command) -> Result:
+def request_message(port: Port, link: Sender, c: Command) -> Result:
     msg_id = int(c.params[0]) if math.isfinite(c.params[0]) else -1
     if msg_id == m.MAVLINK_MSG_ID_AUTOPILOT_VERSION:
-        ifc.send_autopilot_version(link)
-        return Result(m.MAV_RESULT_ACCEPTED)
+        return Result(m.MAV_RESULT_ACCEPTED, then=lambda: identity.send_autopilot_version(link.mav, port.sysid))
     if msg_id in STREAMS:
-        ifc.send_stream(link, msg_id)
-        return Result(m.MAV_RESULT_ACCEPTED)
+        return Result(m.MAV_RESULT_ACCEPTED, then=_send_stream(port, link, msg_id))
     return Result(m.MAV_RESULT_DENIED, f"request message: message {msg_id} is not available")
 
 
-def autopilot_capabilities(ifc: MavlinkInterface, link: Link, c: Command) -> Result:
-    ifc.send_autopilot_version(link)
-    return Result(m.MAV_RESULT_ACCEPTED)
+def autopilot_capabilities(port: Port, link: Sender, c: Command) -> Result:
+    return Result(m.MAV_RESULT_ACCEPTED, then=lambda: identity.send_autopilot_version(link.mav, port.sysid))
 
 
-HANDLERS: dict[int, Handler] = {
+def _send_stream(port: Port, link: Sender, msg_id: int) -> Callable[[], None]:
+    return lambda: STREAMS[msg_id].send(link.mav, port.telemetry())
+
+
+HANDLERS: dict[int, CommandHandler] = {
     m.MAV_CMD_COMPONENT_ARM_DISARM: arm_disarm,
     m.MAV_CMD_NAV_TAKEOFF: takeoff,
     m.MAV_CMD_NAV_LAND: land,
@@ -174,7 +169,6 @@ HANDLERS: dict[int, Handler] = {
     m.MAV_CMD_GET_HOME_POSITION: get_home,
     m.MAV_CMD_DO_REPOSITION: reposition,
     m.MAV_CMD_DO_CHANGE_SPEED: change_speed,
-    m.MAV_CMD_DO_SET_MISSION_CURRENT: set_mission_current,
     m.MAV_CMD_SET_MESSAGE_INTERVAL: set_message_interval,
     m.MAV_CMD_REQUEST_MESSAGE: request_message,
     m.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES: autopilot_capabilities,
@@ -189,13 +183,25 @@ def from_message(msg) -> Command:
     return Command(msg.command, p, False)
 
 
-def handle(ifc: MavlinkInterface, link: Link, msg) -> None:
-    c = from_message(msg)
-    handler = HANDLERS.get(c.command)
-    res = handler(ifc, link, c) if handler is not None else Result(m.MAV_RESULT_UNSUPPORTED)
-    link.mav.command_ack_send(c.command, res.result, 0, 0, msg.get_srcSystem(), msg.get_srcComponent())
-    replies, ifc.after_ack = ifc.after_ack, []
-    for reply in replies:
-        reply()
-    if res.text:
-        ifc.statustext(res.text, m.MAV_SEVERITY_WARNING)
+class CommandService:
+    def __init__(self, port: Port) -> None:
+        self.port = port
+        self._commands: dict[int, CommandHandler] = dict(HANDLERS)
+
+    def register(self, command: int, handler: CommandHandler) -> None:
+        if command in self._commands:
+            raise ValueError(f"command {command} already has a handler")
+        self._commands[command] = handler
+
+    def handlers(self) -> dict[str, Handler]:
+        return {"COMMAND_LONG": self.handle, "COMMAND_INT": self.handle}
+
+    def handle(self, link: Sender, msg: Any) -> None:
+        c = from_message(msg)
+        handler = self._commands.get(c.command)
+        res = handler(self.port, link, c) if handler is not None else Result(m.MAV_RESULT_UNSUPPORTED)
+        link.mav.command_ack_send(c.command, res.result, 0, 0, msg.get_srcSystem(), msg.get_srcComponent())
+        if res.then is not None:
+            res.then()
+        if res.text:
+            self.port.statustext(res.text, m.MAV_SEVERITY_WARNING)

@@ -1,25 +1,28 @@
-"""The MAVLink vehicle interface: links, incoming-message dispatch, telemetry streams and status texts.
+"""The MAVLink vehicle interface: links, a dispatch table to the microservices, telemetry streams, status texts.
 
 Everything runs on the autopilot's main thread. ``poll(now)`` is called from the control loop between steps, so
 commands change the flight controller only between two control steps. Rates and link supervision are on wall
-time; time fields carry simulated time (conventions: Clocks).
+time; time fields carry simulated time (docs/conventions.md, Clocks).
+
+Each service registers the message types it handles (``handlers()``) and sees only its :class:`Port`; this
+module owns the links, routes each message addressed to this vehicle to its one handler, and is the single
+consumer of the vehicle's news (status texts, mission items reached).
 """
 
 from __future__ import annotations
 
 import logging
-import math
 from collections.abc import Callable
+from typing import Any, Protocol
 
-from autopilot.common.geo import GeoPoint
-from autopilot.common.modes import LandedState, Mode
-from autopilot.flight_controller import FlightController
-from autopilot.mavlink import commands
+from autopilot.commander import News
+from autopilot.mavlink.commands import CommandService
+from autopilot.mavlink.gcs_link import GcsLinkService
 from autopilot.mavlink.link import Endpoint, Link
 from autopilot.mavlink.mission_service import MissionService
 from autopilot.mavlink.offboard_service import OffboardService
 from autopilot.mavlink.params_service import ParamService
-from autopilot.mavlink.streams import STREAMS
+from autopilot.mavlink.port import Handler, Port, Vehicle
 from autopilot.mavlink.telemetry import Telemetry
 from autopilot.params import ParamStore
 
@@ -27,42 +30,38 @@ from pymavlink.dialects.v20 import common as m  # isort: skip
 
 log = logging.getLogger("autopilot.mavlink")
 
-FIRMWARE_VERSION = (0 << 24) | (1 << 16) | (0 << 8) | 255  # 0.1.0 official
-# Claim only what is implemented (MAVSDK and QGC act on these bits).
-CAPABILITIES = (
-    m.MAV_PROTOCOL_CAPABILITY_COMMAND_INT
-    | m.MAV_PROTOCOL_CAPABILITY_MAVLINK2
-    | m.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_BYTEWISE
-    | m.MAV_PROTOCOL_CAPABILITY_MISSION_INT
-    | m.MAV_PROTOCOL_CAPABILITY_MISSION_FLOAT
-    | m.MAV_PROTOCOL_CAPABILITY_SET_ATTITUDE_TARGET
-    | m.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_LOCAL_NED
-)
-MISSION_MESSAGES = ("MISSION_COUNT", "MISSION_ITEM_INT", "MISSION_ITEM", "MISSION_REQUEST_LIST", "MISSION_REQUEST_INT",
-                    "MISSION_REQUEST", "MISSION_CLEAR_ALL", "MISSION_SET_CURRENT", "MISSION_ACK")  # fmt: skip
+
+class NewsSource(Vehicle, Protocol):
+    """A vehicle whose news this interface reports (the flight controller)."""
+
+    def take_news(self) -> News: ...
 
 
 class MavlinkInterface:
-    def __init__(self, fc: FlightController, vehicle_id: int, endpoints: list[Endpoint],
-                 snapshot: Callable[[], Telemetry], params: ParamStore | None = None,
+    def __init__(self, vehicle: NewsSource, vehicle_id: int, endpoints: list[Endpoint],
+                 snapshot: Callable[[], Telemetry], params: ParamStore,
                  signing_key: bytes | None = None) -> None:  # fmt: skip
-        self.fc = fc
-        self.params = ParamService(params if params is not None else ParamStore(fc))
-        self.mission = MissionService()
-        self.offboard = OffboardService()
-        self.gcs_seen: float | None = None  # wall time of the last ground-station heartbeat
-        self.gcs_lost = False
-        self._now = 0.0
+        self.vehicle = vehicle
         self.sysid = vehicle_id
         self.links = [Link(e, vehicle_id, signing_key=signing_key) for e in endpoints]
         self.snapshot = snapshot
+        self._now = 0.0
         self._pending_text: list[tuple[int, str]] = []
         self._telemetry: Telemetry | None = None
-        self.after_ack: list[Callable[[], None]] = []  # replies that go out right after a command's ACK
-
-    @property
-    def home(self) -> GeoPoint:
-        return self.fc.config.home
+        port = Port(vehicle_id, vehicle, self.statustext, self._broadcast, self._latest_telemetry, lambda: self._now)
+        self.commands = CommandService(port)
+        self.mission = MissionService(port)
+        self.offboard = OffboardService(port)
+        self.params = ParamService(params, port)
+        self.gcs = GcsLinkService(port)
+        self.commands.register(m.MAV_CMD_DO_SET_MISSION_CURRENT, self.mission.command_set_current)
+        self._polled = (self.mission, self.offboard, self.gcs, self.params)
+        self._table: dict[str, Handler] = {}
+        for service in (self.commands, self.mission, self.offboard, self.params, self.gcs):
+            for kind, handler in service.handlers().items():
+                if kind in self._table:
+                    raise ValueError(f"two services handle {kind}")
+                self._table[kind] = handler
 
     def fileno(self) -> list[int]:
         return [fd for fd in (link.fileno() for link in self.links) if fd is not None]
@@ -70,6 +69,13 @@ class MavlinkInterface:
     def statustext(self, text: str, severity: int = m.MAV_SEVERITY_INFO) -> None:
         log.info("STATUSTEXT %s", text)
         self._pending_text.append((severity, text[:50]))
+
+    def _broadcast(self, send: Callable[[Any], None]) -> None:
+        for link in self.links:
+            send(link.mav)
+
+    def _latest_telemetry(self) -> Telemetry:
+        return self._telemetry or self.snapshot()
 
     # --- one poll ----------------------------------------------------------------------------------------------
 
@@ -82,105 +88,32 @@ class MavlinkInterface:
                 except Exception as exc:  # a bad message must never take the vehicle down
                     log.exception("error handling %s", msg.get_type())
                     self.statustext(f"error handling {msg.get_type()}: {exc}"[:50], m.MAV_SEVERITY_ERROR)
-        for event in self.fc.commander.events:
+        news = self.vehicle.take_news()
+        for event in news.events:
             self.statustext(event)
-        self.fc.commander.events.clear()
-        self.mission.poll(self, now)
-        self.offboard.poll(self, now)
-        self._supervise_gcs(now)
+        self.mission.on_reached(news.reached)
+        for service in self._polled:
+            service.poll(now)
         ms = self.mission
         self._telemetry = t = self.snapshot()._replace(
-            mission_seq=ms.current_seq(self), mission_total=len(ms.items) if ms.items else 0xFFFF,
-            mission_state=ms.state(self))  # fmt: skip
+            mission_seq=ms.current_seq(), mission_total=len(ms.items) if ms.items else 0xFFFF,
+            mission_state=ms.state())  # fmt: skip
         texts, self._pending_text = self._pending_text, []
         for link in self.links:
             for severity, text in texts:
                 link.mav.statustext_send(severity, text.encode())
             for stream in link.due(now):
                 stream.send(link.mav, t)
-            self.params.poll(link)
 
-    def _supervise_gcs(self, now: float) -> None:
-        """GCS link loss (wall time, counted from the first ground-station heartbeat) → the configured action."""
-        p = self.fc.commander.p
-        if self.gcs_seen is None or p.gcs_loss_action == 0 or self.gcs_lost:
+    def _dispatch(self, link: Link, msg: Any) -> None:
+        handler = self._table.get(msg.get_type())
+        if handler is None:
             return
-        if now - self.gcs_seen > p.gcs_loss_timeout:
-            self.gcs_lost = True
-            action = {1: Mode.HOLD, 2: Mode.RTL, 3: Mode.LAND}.get(p.gcs_loss_action, Mode.RTL)
-            if self.fc.armed and self.fc.commander.landed != LandedState.ON_GROUND:
-                self.fc.set_mode(action)
-                self.statustext(f"ground station lost for {p.gcs_loss_timeout:g} s: {action.name}",
-                                m.MAV_SEVERITY_CRITICAL)  # fmt: skip
-            else:
-                self.statustext("ground station lost", m.MAV_SEVERITY_WARNING)
-
-    def _dispatch(self, link: Link, msg) -> None:
-        kind = msg.get_type()
-        if kind == "HEARTBEAT":
-            if msg.type == m.MAV_TYPE_GCS and (not link.signing or msg.get_signed()):
-                self.gcs_seen = self._now
-                if self.gcs_lost:
-                    self.gcs_lost = False
-                    self.statustext("ground station link regained")
-            return
-        # Every service below handles only traffic addressed to this vehicle (or broadcast) and its autopilot.
+        # Only traffic addressed to this vehicle (or broadcast) and its autopilot; HEARTBEAT has no target.
         if getattr(msg, "target_system", 0) not in (0, self.sysid) or getattr(msg, "target_component", 0) not in (0, 1):
             return
-        if kind in ("COMMAND_LONG", "COMMAND_INT"):
-            commands.handle(self, link, msg)
-        elif kind in ("PARAM_REQUEST_LIST", "PARAM_REQUEST_READ", "PARAM_SET"):
-            self.params.handle(self, link, msg)
-        elif kind in MISSION_MESSAGES:
-            self.mission.handle(self, link, msg, self._now)
-        elif kind in ("SET_ATTITUDE_TARGET", "SET_POSITION_TARGET_LOCAL_NED"):
-            self.offboard.handle(self, link, msg, self._now)
-
-    # --- on request ----------------------------------------------------------------------------------------------
-
-    def send_stream(self, link: Link, msg_id: int) -> None:
-        """Send one message of a stream after the pending COMMAND_ACK (PX4's order for REQUEST_MESSAGE)."""
-        self.after_ack.append(lambda: STREAMS[msg_id].send(link.mav, self._telemetry or self.snapshot()))
-
-    def send_autopilot_version(self, link: Link) -> None:
-        def send() -> None:
-            link.mav.autopilot_version_send(CAPABILITIES, FIRMWARE_VERSION, 0, 0, 0, [0] * 8, [0] * 8, [0] * 8, 0, 0,
-                                            self.sysid)  # fmt: skip
-
-        self.after_ack.append(send)
+        handler(link, msg)
 
     def close(self) -> None:
         for link in self.links:
             link.close()
-
-
-def telemetry_from(fc: FlightController, state_values: tuple[float, ...] | None) -> Telemetry:
-    """The snapshot the streams send, from the flight controller and its last published controller state."""
-    from autopilot.common.simlink.messages import Slots
-
-    st = fc.state
-    com = fc.commander
-    nan3 = (math.nan, math.nan, math.nan)
-    v = state_values
-    if st is None:
-        pos = vel = rates = (0.0, 0.0, 0.0)
-        q = (1.0, 0.0, 0.0, 0.0)
-    else:
-        pos, vel, q, rates = st.position, st.velocity, st.q, st.rates
-    af = fc.config.airframe
-    thrust = (v[Slots.thrust] / af.max_collective_thrust) if v else 0.0
-    return Telemetry(
-        time_boot_ms=round(fc.time * 1000),
-        position=pos, velocity=vel, q=q, rates=rates,
-        armed=fc.armed, mode=fc.mode, landed=com.landed,
-        armable=st is not None and not fc.failsafe and com.landed == com.landed.ON_GROUND,
-        failsafe=fc.failsafe, home=fc.config.home,
-        q_ref=tuple(v[Slots.q_ref]) if v else q, rate_ref=tuple(v[Slots.rate_ref]) if v else (0.0, 0.0, 0.0),
-        thrust_normalized=thrust if math.isfinite(thrust) else 0.0,
-        s=tuple(v[Slots.s]) if v else nan3, Ka=tuple(v[Slots.Ka]) if v else nan3,
-        torque=tuple(v[Slots.torque]) if v else nan3, gibbs=tuple(v[Slots.gibbs]) if v else nan3,
-        waypoint=fc.guidance.active, mission_count=len(fc.guidance.waypoints),
-        mission_finished=fc.guidance.finished,
-        battery_voltage=fc.battery.voltage, battery_current=fc.battery.current,
-        battery_remaining=fc.battery.remaining, battery_used_mah=fc.battery.used_mah,
-    )  # fmt: skip

@@ -1,4 +1,4 @@
-"""Mission microservice (vehicle side of the mission protocol, mavlink-compat §2).
+"""Mission microservice: the vehicle side of the mission protocol (docs/px4-compatibility.md §2).
 
 Upload goes into a staging buffer: the active mission stays until the last item arrives and the final
 MISSION_ACK(ACCEPTED) is sent, and any error leaves it untouched. Items are requested with MISSION_REQUEST_INT.
@@ -12,28 +12,30 @@ the service. Only the plain mission type is stored; fence and rally uploads are 
 from __future__ import annotations
 
 import logging
+import math
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING
+from typing import Any
 
 from autopilot import mission as mw
 from autopilot.common import mission as mi
+from autopilot.common.modes import Mode
+from autopilot.mavlink.commands import Command, Result
+from autopilot.mavlink.port import Handler, Port, Sender
 
 from pymavlink.dialects.v20 import common as m  # isort: skip
-
-if TYPE_CHECKING:
-    from autopilot.mavlink.interface import MavlinkInterface
-    from autopilot.mavlink.link import Link
 
 log = logging.getLogger("autopilot.mavlink")
 
 RETRY_S = 0.25
 ABORT_S = 5.0
 MISSION = m.MAV_MISSION_TYPE_MISSION
+MESSAGES = ("MISSION_COUNT", "MISSION_ITEM_INT", "MISSION_ITEM", "MISSION_REQUEST_LIST", "MISSION_REQUEST_INT",
+            "MISSION_REQUEST", "MISSION_CLEAR_ALL", "MISSION_SET_CURRENT", "MISSION_ACK")  # fmt: skip
 
 
 @dataclass
 class Upload:
-    link: Link
+    link: Sender
     partner: tuple[int, int]
     count: int
     items: list[mi.MissionItem] = field(default_factory=list)
@@ -41,24 +43,31 @@ class Upload:
 
 
 class MissionService:
-    def __init__(self) -> None:
+    def __init__(self, port: Port) -> None:
+        self.port = port
         self.items: list[mi.MissionItem] = []
         self.mission_id = 0
         self.current = 0
         self.upload: Upload | None = None
-        self._now = 0.0
+
+    def handlers(self) -> dict[str, Handler]:
+        return dict.fromkeys(MESSAGES, self.handle)
+
+    def command_set_current(self, port: Port, link: Sender, c: Command) -> Result:
+        """MAV_CMD_DO_SET_MISSION_CURRENT (registered with the command service)."""
+        seq = int(c.params[0]) if math.isfinite(c.params[0]) else -1
+        return Result(m.MAV_RESULT_ACCEPTED) if self.set_current(seq) else Result(m.MAV_RESULT_DENIED)
 
     # --- incoming -----------------------------------------------------------------------------------------------
 
-    def handle(self, ifc: MavlinkInterface, link: Link, msg, now: float) -> None:
-        self._now = now
+    def handle(self, link: Sender, msg: Any) -> None:
         partner = (msg.get_srcSystem(), msg.get_srcComponent())
         kind = msg.get_type()
         mtype = getattr(msg, "mission_type", MISSION)
         if kind == "MISSION_COUNT":
-            self._count(ifc, link, partner, msg.count, mtype)
+            self._count(link, partner, msg.count, mtype)
         elif kind in ("MISSION_ITEM_INT", "MISSION_ITEM"):
-            self._item(ifc, link, partner, msg, mtype)
+            self._item(link, partner, msg, mtype)
         elif kind in ("MISSION_REQUEST_LIST",):
             count = len(self.items) if mtype == MISSION else 0
             link.mav.mission_count_send(partner[0], partner[1], count, mtype)
@@ -66,15 +75,15 @@ class MissionService:
             self._send_item(link, partner, msg.seq, mtype, as_int=kind == "MISSION_REQUEST_INT")
         elif kind == "MISSION_CLEAR_ALL":
             if mtype in (MISSION, m.MAV_MISSION_TYPE_ALL):
-                self._replace(ifc, [], 0)
+                self._replace([], 0)
             link.mav.mission_ack_send(partner[0], partner[1], m.MAV_MISSION_ACCEPTED, mtype)
         elif kind == "MISSION_SET_CURRENT":
-            self.set_current(ifc, msg.seq)
+            self.set_current(msg.seq)
         elif kind == "MISSION_ACK" and self.upload is not None and partner == self.upload.partner:
             if msg.type == m.MAV_MISSION_OPERATION_CANCELLED:
                 self.upload = None
 
-    def _count(self, ifc, link, partner, count: int, mtype: int) -> None:
+    def _count(self, link: Sender, partner: tuple[int, int], count: int, mtype: int) -> None:
         up = self.upload
         if up is not None and up.partner == partner and up.count == count and not up.items:
             self._request(up)  # our first request was lost: ask again
@@ -90,17 +99,17 @@ class MissionService:
             return
         if count == 0:
             self.upload = None
-            self._replace(ifc, [], 0)
+            self._replace([], 0)
             link.mav.mission_ack_send(partner[0], partner[1], m.MAV_MISSION_ACCEPTED, mtype)
             return
         self.upload = Upload(link, partner, count)
         self._request(self.upload)
 
     def _request(self, up: Upload) -> None:
-        up.last = self._now
+        up.last = self.port.now()
         up.link.mav.mission_request_int_send(up.partner[0], up.partner[1], len(up.items), MISSION)
 
-    def _item(self, ifc, link, partner, msg, mtype: int) -> None:
+    def _item(self, link: Sender, partner: tuple[int, int], msg: Any, mtype: int) -> None:
         up = self.upload
         if up is None or up.partner != partner:
             if up is None and self.items and msg.seq == len(self.items) - 1:
@@ -116,7 +125,7 @@ class MissionService:
         item = mi.from_message(msg)
         result = mi.validate(item)
         if result != m.MAV_MISSION_ACCEPTED:
-            ifc.statustext(f"mission item {item.seq} refused: {m.enums['MAV_MISSION_RESULT'][result].name}"[:50],
+            self.port.statustext(f"mission item {item.seq} refused: {m.enums['MAV_MISSION_RESULT'][result].name}"[:50],
                            m.MAV_SEVERITY_WARNING)  # fmt: skip
             self._fail(up, result)
             return
@@ -126,36 +135,38 @@ class MissionService:
             return
         result, why = mi.validate_sequence(up.items)
         if result != m.MAV_MISSION_ACCEPTED:
-            ifc.statustext(f"mission refused: {why}"[:50], m.MAV_SEVERITY_WARNING)
+            self.port.statustext(f"mission refused: {why}"[:50], m.MAV_SEVERITY_WARNING)
             self._fail(up, result)
             return
         current = next((it.seq for it in up.items if it.current), 0)
         self.upload = None
-        self._replace(ifc, up.items, current)
+        self._replace(up.items, current)
         link.mav.mission_ack_send(partner[0], partner[1], m.MAV_MISSION_ACCEPTED, MISSION)
-        ifc.statustext(f"mission of {len(self.items)} items accepted")
+        self.port.statustext(f"mission of {len(self.items)} items accepted", m.MAV_SEVERITY_INFO)
 
     def _fail(self, up: Upload, result: int) -> None:
         up.link.mav.mission_ack_send(up.partner[0], up.partner[1], result, MISSION)
         self.upload = None
 
-    def _replace(self, ifc: MavlinkInterface, items: list[mi.MissionItem], current: int) -> None:
+    def _replace(self, items: list[mi.MissionItem], current: int) -> None:
         self.items = list(items)
         self.mission_id = (self.mission_id + 1) & 0xFFFFFFFF
         self.current = current if 0 <= current < max(1, len(items)) else 0
-        ifc.fc.load_mission(mw.to_waypoints(self.items, ifc.home, ifc.fc.position()), self.current)
-        self._broadcast_current(ifc)
+        v = self.port.vehicle
+        v.load_mission(mw.to_waypoints(self.items, v.home, v.position()), self.current)
+        self._broadcast_current()
 
-    def set_current(self, ifc: MavlinkInterface, seq: int) -> bool:
+    def set_current(self, seq: int) -> bool:
         if not 0 <= seq < len(self.items):
-            ifc.statustext(f"set current refused: no mission item {seq}", m.MAV_SEVERITY_WARNING)
+            self.port.statustext(f"set current refused: no mission item {seq}", m.MAV_SEVERITY_WARNING)
             return False
         self.current = seq
-        ifc.fc.load_mission(mw.to_waypoints(self.items, ifc.home, ifc.fc.position()), seq, new=False)
-        self._broadcast_current(ifc)
+        v = self.port.vehicle
+        v.load_mission(mw.to_waypoints(self.items, v.home, v.position()), seq, new=False)
+        self._broadcast_current()
         return True
 
-    def _send_item(self, link, partner, seq: int, mtype: int, as_int: bool) -> None:
+    def _send_item(self, link: Sender, partner: tuple[int, int], seq: int, mtype: int, as_int: bool) -> None:
         items = self.items if mtype == MISSION else []
         if not 0 <= seq < len(items):
             link.mav.mission_ack_send(partner[0], partner[1], m.MAV_MISSION_INVALID_SEQUENCE, mtype)
@@ -174,44 +185,44 @@ class MissionService:
 
     # --- progress -----------------------------------------------------------------------------------------------
 
-    def state(self, ifc: MavlinkInterface) -> int:
+    def state(self) -> int:
         if not self.items:
             return m.MISSION_STATE_NO_MISSION
-        g = ifc.fc.guidance
-        if g.finished and ifc.fc.mission_started:
+        v = self.port.vehicle
+        progress = v.mission_progress()
+        if progress.finished and progress.started:
             return m.MISSION_STATE_COMPLETE
-        if ifc.fc.mode.name == "MISSION":
+        if v.mode is Mode.MISSION:
             return m.MISSION_STATE_ACTIVE
-        return m.MISSION_STATE_PAUSED if ifc.fc.mission_started else m.MISSION_STATE_NOT_STARTED
+        return m.MISSION_STATE_PAUSED if progress.started else m.MISSION_STATE_NOT_STARTED
 
-    def current_seq(self, ifc: MavlinkInterface) -> int:
-        g = ifc.fc.guidance
+    def current_seq(self) -> int:
         if not self.items:
             return 0
-        if g.finished:
+        progress = self.port.vehicle.mission_progress()
+        if progress.finished:
             return len(self.items) - 1
-        # internal waypoints (the point above a LAND) report the item they lead to
-        return next((w.seq for w in g.waypoints[g.active:] if w.seq >= 0), self.current)
+        return progress.next_seq if progress.next_seq is not None else self.current
 
-    def _broadcast_current(self, ifc: MavlinkInterface) -> None:
+    def _broadcast_current(self) -> None:
         total = len(self.items) if self.items else 0xFFFF
-        for link in ifc.links:
-            link.mav.mission_current_send(self.current_seq(ifc), total, self.state(ifc), 0)
+        seq, state = self.current_seq(), self.state()
+        self.port.broadcast(lambda mav: mav.mission_current_send(seq, total, state, 0))
 
-    def poll(self, ifc: MavlinkInterface, now: float) -> None:
-        self._now = now
+    def on_reached(self, reached: tuple[int, ...]) -> None:
+        """Mission items the vehicle completed: MISSION_ITEM_REACHED for each, then the new MISSION_CURRENT."""
+        if not reached:
+            return
+        for seq in reached:
+            self.port.broadcast(lambda mav, seq=seq: mav.mission_item_reached_send(seq))
+        self._broadcast_current()
+
+    def poll(self, now: float) -> None:
         up = self.upload
         if up is not None:
             if now - up.last > ABORT_S:
                 log.warning("mission upload from %s abandoned: no progress for %.0f s", up.partner, ABORT_S)
-                ifc.statustext("mission upload timed out", m.MAV_SEVERITY_WARNING)
+                self.port.statustext("mission upload timed out", m.MAV_SEVERITY_WARNING)
                 self._fail(up, m.MAV_MISSION_OPERATION_CANCELLED)
             elif now - up.last > RETRY_S:
                 self._request(up)
-        reached = ifc.fc.commander.reached
-        for seq in reached:
-            for link in ifc.links:
-                link.mav.mission_item_reached_send(seq)
-        if reached:
-            reached.clear()
-            self._broadcast_current(ifc)

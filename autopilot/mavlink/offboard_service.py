@@ -1,4 +1,5 @@
-"""Offboard microservice: SET_ATTITUDE_TARGET and SET_POSITION_TARGET_LOCAL_NED (PX4 semantics, compat §3).
+"""Offboard microservice: SET_ATTITUDE_TARGET and SET_POSITION_TARGET_LOCAL_NED (PX4 semantics,
+docs/px4-compatibility.md §3).
 
 A valid setpoint becomes the commander's offboard target; the stream must already flow before OFFBOARD is
 accepted, and when it stops for COM_OF_LOSS_T (wall time, on arrival) the vehicle falls back to HOLD. Invalid
@@ -9,16 +10,13 @@ frames) are refused with a STATUSTEXT and do not count as a live stream; a nearl
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING
+from typing import Any
 
 from autopilot.commander import OffboardTarget
 from autopilot.common.modes import Mode
+from autopilot.mavlink.port import Handler, Port, Sender
 
 from pymavlink.dialects.v20 import common as m  # isort: skip
-
-if TYPE_CHECKING:
-    from autopilot.mavlink.interface import MavlinkInterface
-    from autopilot.mavlink.link import Link
 
 IGNORE_ROLL_RATE, IGNORE_PITCH_RATE, IGNORE_YAW_RATE, IGNORE_THRUST, IGNORE_ATTITUDE = 1, 2, 4, 64, 128
 POS_IGNORE = 0b111  # x, y, z
@@ -90,26 +88,31 @@ def position_target(msg) -> OffboardTarget:
 
 
 class OffboardService:
-    def __init__(self) -> None:
+    def __init__(self, port: Port) -> None:
+        self.port = port
         self.last_wall: float | None = None
         self.refused = 0
 
-    def handle(self, ifc: MavlinkInterface, link: Link, msg, now: float) -> None:
+    def handlers(self) -> dict[str, Handler]:
+        return {"SET_ATTITUDE_TARGET": self.handle, "SET_POSITION_TARGET_LOCAL_NED": self.handle}
+
+    def handle(self, link: Sender, msg: Any) -> None:
         try:
             target = attitude_target(msg) if msg.get_type() == "SET_ATTITUDE_TARGET" else position_target(msg)
         except RefusedError as exc:
             self.refused += 1
             if self.refused == 1 or self.refused % 50 == 0:  # say why, without flooding at 20 Hz
-                ifc.statustext(str(exc)[:50], m.MAV_SEVERITY_WARNING)
+                self.port.statustext(str(exc)[:50], m.MAV_SEVERITY_WARNING)
             return
-        ifc.fc.commander.offboard = target
-        self.last_wall = now
+        self.port.vehicle.set_offboard(target)
+        self.last_wall = self.port.now()
 
-    def poll(self, ifc: MavlinkInterface, now: float) -> None:
-        timeout = ifc.fc.commander.p.offboard_loss_timeout
+    def poll(self, now: float) -> None:
+        v = self.port.vehicle
+        timeout = v.commander_params.offboard_loss_timeout
         if self.last_wall is not None and now - self.last_wall > timeout:
             self.last_wall = None
-            ifc.fc.commander.offboard = None
-            if ifc.fc.mode is Mode.OFFBOARD:
-                ifc.fc.set_mode(Mode.HOLD)
-                ifc.statustext(f"offboard setpoints lost for {timeout:g} s: hold", m.MAV_SEVERITY_WARNING)
+            v.set_offboard(None)
+            if v.mode is Mode.OFFBOARD:
+                v.set_mode(Mode.HOLD)
+                self.port.statustext(f"offboard setpoints lost for {timeout:g} s: hold", m.MAV_SEVERITY_WARNING)

@@ -7,60 +7,62 @@ reason in a STATUSTEXT). A read of an unknown name gets no answer, as the protoc
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from typing import Any
 
 from autopilot.common.fields import param_from_wire, param_to_wire, text
+from autopilot.mavlink.port import Handler, Port, Sender
 from autopilot.params import INT32, ParamError, ParamStore
 
 from pymavlink.dialects.v20 import common as m  # isort: skip
-
-if TYPE_CHECKING:
-    from autopilot.mavlink.interface import MavlinkInterface
-    from autopilot.mavlink.link import Link
 
 PER_POLL = 20  # PARAM_VALUEs per poll while streaming the list (polls are ~5 ms apart)
 MAV_TYPE = {INT32: m.MAV_PARAM_TYPE_INT32, "REAL32": m.MAV_PARAM_TYPE_REAL32}
 
 
 class ParamService:
-    def __init__(self, store: ParamStore) -> None:
+    def __init__(self, store: ParamStore, port: Port) -> None:
         self.store = store
-        self._queues: dict[int, list[int]] = {}  # link id → indices still to send
+        self.port = port
+        self._queues: dict[int, tuple[Sender, list[int]]] = {}  # per link: indices still to send
 
-    def send_value(self, link: Link, i: int) -> None:
+    def handlers(self) -> dict[str, Handler]:
+        return dict.fromkeys(("PARAM_REQUEST_LIST", "PARAM_REQUEST_READ", "PARAM_SET"), self.handle)
+
+    def send_value(self, mav: Any, i: int) -> None:
         p = self.store.params[i]
         wire = param_to_wire(p.kind == INT32, self.store.value(i))
-        link.mav.param_value_send(p.name.encode(), wire, MAV_TYPE[p.kind], len(self.store), i)
+        mav.param_value_send(p.name.encode(), wire, MAV_TYPE[p.kind], len(self.store), i)
 
-    def handle(self, ifc: MavlinkInterface, link: Link, msg) -> None:
+    def handle(self, link: Sender, msg: Any) -> None:
         kind = msg.get_type()
         if kind == "PARAM_REQUEST_LIST":
-            self._queues[id(link)] = list(range(len(self.store)))
+            self._queues[id(link)] = (link, list(range(len(self.store))))
         elif kind == "PARAM_REQUEST_READ":
             i = msg.param_index if msg.param_index >= 0 else self.store.index.get(text(msg.param_id), -1)
             if 0 <= i < len(self.store):
-                self.send_value(link, i)
+                self.send_value(link.mav, i)
         elif kind == "PARAM_SET":
             name = text(msg.param_id)
             i = self.store.index.get(name)
             if i is None:
-                ifc.statustext(f"unknown parameter {name}"[:50], m.MAV_SEVERITY_WARNING)
+                self.port.statustext(f"unknown parameter {name}"[:50], m.MAV_SEVERITY_WARNING)
                 return
             p = self.store.params[i]
             if msg.param_type != MAV_TYPE[p.kind]:
-                ifc.statustext(f"{name}: type {msg.param_type} != {MAV_TYPE[p.kind]}"[:50], m.MAV_SEVERITY_WARNING)
+                self.port.statustext(f"{name}: type {msg.param_type} != {MAV_TYPE[p.kind]}"[:50],
+                                     m.MAV_SEVERITY_WARNING)  # fmt: skip
             else:
                 try:
                     self.store.set(name, param_from_wire(msg.param_type, msg.param_value))
                 except ParamError as exc:
-                    ifc.statustext(str(exc)[:50], m.MAV_SEVERITY_WARNING)
-            for other in ifc.links:  # broadcast the value in force
-                self.send_value(other, i)
+                    self.port.statustext(str(exc)[:50], m.MAV_SEVERITY_WARNING)
+            self.port.broadcast(lambda mav: self.send_value(mav, i))  # the value in force, to every link
 
-    def poll(self, link: Link) -> None:
-        q = self._queues.get(id(link))
-        if not q:
-            return
-        for i in q[:PER_POLL]:
-            self.send_value(link, i)
-        del q[:PER_POLL]
+    def poll(self, now: float) -> None:
+        """Stream PER_POLL more values of each requested list."""
+        for key, (link, q) in list(self._queues.items()):
+            for i in q[:PER_POLL]:
+                self.send_value(link.mav, i)
+            del q[:PER_POLL]
+            if not q:
+                del self._queues[key]

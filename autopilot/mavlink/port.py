@@ -1,0 +1,93 @@
+"""What a MAVLink service may see and do: the narrow port between the services and the rest of the vehicle.
+
+A service is built with a :class:`Port` and handed a :class:`Sender` with each message it handles. It never sees
+the MavlinkInterface, the other services or the flight controller object itself, only the operations named by
+:class:`Vehicle` (the flight controller implements them). Unit tests build a Port around a small fake vehicle and a
+sender whose pymavlink encoder writes into a buffer, so each service is tested without sockets
+(tests/unit/autopilot/mavlink/).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any, Protocol
+
+from autopilot.commander import CommanderParams, MissionProgress, OffboardTarget
+from autopilot.common.geo import GeoPoint
+from autopilot.common.linalg3 import Vec3
+from autopilot.common.modes import LandedState, Mode
+from autopilot.control.guidance import Waypoint
+from autopilot.mavlink.telemetry import Telemetry
+
+
+class Sender(Protocol):
+    """The link a message came from (and where its replies go)."""
+
+    @property
+    def mav(self) -> Any:
+        """A pymavlink MAVLink encoder: each ``*_send`` method writes one frame to this peer."""
+        ...
+
+    @property
+    def signing(self) -> bool:
+        """MAVLink 2 signing is on: only signed messages may change the vehicle's state."""
+        ...
+
+    def set_interval(self, msg_id: int, interval_us: float) -> bool:
+        """SET_MESSAGE_INTERVAL for this link; False when there is no such stream."""
+        ...
+
+
+class Vehicle(Protocol):
+    """The flight controller's operations open to the MAVLink services."""
+
+    @property
+    def armed(self) -> bool: ...
+
+    @property
+    def mode(self) -> Mode: ...
+
+    @property
+    def landed(self) -> LandedState: ...
+
+    @property
+    def home(self) -> GeoPoint: ...
+
+    @property
+    def commander_params(self) -> CommanderParams: ...
+
+    def position(self) -> Vec3: ...
+
+    def arm(self, force: bool = False) -> tuple[bool, str]: ...
+
+    def disarm(self, force: bool = False) -> tuple[bool, str]: ...
+
+    def set_mode(self, mode: Mode) -> tuple[bool, str]: ...
+
+    def set_takeoff_altitude(self, altitude: float) -> None: ...
+
+    def reposition(self, target: Vec3, yaw: float) -> tuple[bool, str]: ...
+
+    def set_cruise_speed(self, speed: float | None) -> None: ...
+
+    def load_mission(self, waypoints: tuple[Waypoint, ...], current: int = 0, new: bool = True) -> None: ...
+
+    def mission_progress(self) -> MissionProgress: ...
+
+    def set_offboard(self, target: OffboardTarget | None) -> None: ...
+
+
+Handler = Callable[[Sender, Any], None]  # (the link it came from, the decoded pymavlink message)
+
+
+@dataclass(frozen=True)
+class Port:
+    """Everything a service may use besides the message in hand."""
+
+    sysid: int
+    vehicle: Vehicle
+    statustext: Callable[[str, int], None]  # (text, MAV_SEVERITY): queued, sent on every link
+    broadcast: Callable[[Callable[[Any], None]], None]  # run fn(mav) once per link (messages for every peer)
+    telemetry: Callable[[], Telemetry]  # the newest snapshot, for messages sent on request
+    now: Callable[[], float]  # wall time of the current poll, s (monotonic)

@@ -1,0 +1,39 @@
+"""The telemetry snapshot the streams send, taken from the flight controller and its last controller state."""
+
+from __future__ import annotations
+
+import math
+
+from autopilot.common.simlink.messages import Slots
+from autopilot.flight_controller import FlightController
+from autopilot.mavlink.telemetry import Telemetry
+
+
+def telemetry_from(fc: FlightController, state_values: tuple[float, ...] | None) -> Telemetry:
+    """The snapshot the streams send, from the flight controller and its last published controller state."""
+    st = fc.state
+    com = fc.commander
+    nan3 = (math.nan, math.nan, math.nan)
+    v = state_values
+    if st is None:
+        pos = vel = rates = (0.0, 0.0, 0.0)
+        q = (1.0, 0.0, 0.0, 0.0)
+    else:
+        pos, vel, q, rates = st.position, st.velocity, st.q, st.rates
+    af = fc.config.airframe
+    thrust = (v[Slots.thrust] / af.max_collective_thrust) if v else 0.0
+    return Telemetry(
+        time_boot_ms=round(fc.time * 1000),
+        position=pos, velocity=vel, q=q, rates=rates,
+        armed=fc.armed, mode=fc.mode, landed=com.landed,
+        armable=st is not None and not fc.failsafe and com.landed == com.landed.ON_GROUND,
+        failsafe=fc.failsafe, home=fc.config.home,
+        q_ref=tuple(v[Slots.q_ref]) if v else q, rate_ref=tuple(v[Slots.rate_ref]) if v else (0.0, 0.0, 0.0),
+        thrust_normalized=thrust if math.isfinite(thrust) else 0.0,
+        s=tuple(v[Slots.s]) if v else nan3, Ka=tuple(v[Slots.Ka]) if v else nan3,
+        torque=tuple(v[Slots.torque]) if v else nan3, gibbs=tuple(v[Slots.gibbs]) if v else nan3,
+        waypoint=fc.guidance.active, mission_count=len(fc.guidance.waypoints),
+        mission_finished=fc.guidance.finished,
+        battery_voltage=fc.battery.voltage, battery_current=fc.battery.current,
+        battery_remaining=fc.battery.remaining, battery_used_mah=fc.battery.used_mah,
+    )  # fmt: skip
