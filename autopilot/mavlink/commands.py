@@ -17,7 +17,7 @@ from autopilot.common.geo import GeoPoint, geodetic_to_ned
 from autopilot.common.modes import LandedState, Mode
 from autopilot.mavlink import identity
 from autopilot.mavlink.port import Handler, Port, Sender
-from autopilot.mavlink.streams import STREAMS
+from autopilot.mavlink.streams.registry import STREAMS
 
 from pymavlink.dialects.v20 import common as m  # isort: skip
 

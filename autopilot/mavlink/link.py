@@ -12,7 +12,8 @@ from dataclasses import dataclass
 from pymavlink import mavutil
 
 import autopilot.mavlink  # noqa: F401  (sets MAVLINK20 before pymavlink loads)
-from autopilot.mavlink.streams import STREAMS, Stream
+from autopilot.mavlink.streams.registry import STREAMS
+from autopilot.mavlink.streams.stream import Stream
 
 log = logging.getLogger("autopilot.mavlink")
 

@@ -4,7 +4,7 @@ The names and what each vector means: autopilot/common/asmc_debug.py.
 """
 
 from autopilot.common.asmc_debug import NAMES
-from autopilot.mavlink.streams import Stream
+from autopilot.mavlink.streams.stream import Stream
 
 from pymavlink.dialects.v20 import common as m  # isort: skip
 

@@ -1,6 +1,6 @@
 """ATTITUDE_QUATERNION (31)."""
 
-from autopilot.mavlink.streams import Stream
+from autopilot.mavlink.streams.stream import Stream
 
 from pymavlink.dialects.v20 import common as m  # isort: skip
 

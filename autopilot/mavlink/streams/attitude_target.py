@@ -1,6 +1,6 @@
 """ATTITUDE_TARGET (83): the shaped attitude command D̄, its rate Ω̄ and the normalised collective thrust."""
 
-from autopilot.mavlink.streams import Stream
+from autopilot.mavlink.streams.stream import Stream
 
 from pymavlink.dialects.v20 import common as m  # isort: skip
 

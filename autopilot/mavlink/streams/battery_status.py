@@ -1,6 +1,6 @@
 """BATTERY_STATUS (147): the simple battery model (autopilot/battery.py), voltages per cell."""
 
-from autopilot.mavlink.streams import Stream
+from autopilot.mavlink.streams.stream import Stream
 
 from pymavlink.dialects.v20 import common as m  # isort: skip
 

@@ -1,6 +1,6 @@
 """EXTENDED_SYS_STATE (245): landed state; VTOL state undefined for a multicopter."""
 
-from autopilot.mavlink.streams import Stream
+from autopilot.mavlink.streams.stream import Stream
 
 from pymavlink.dialects.v20 import common as m  # isort: skip
 

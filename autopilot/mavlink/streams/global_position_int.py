@@ -4,7 +4,7 @@ import math
 
 from autopilot.common.geo import ned_to_geodetic
 from autopilot.common.rotations import yaw_from_quat
-from autopilot.mavlink.streams import Stream
+from autopilot.mavlink.streams.stream import Stream
 
 from pymavlink.dialects.v20 import common as m  # isort: skip
 

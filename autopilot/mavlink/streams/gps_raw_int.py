@@ -3,7 +3,7 @@
 import math
 
 from autopilot.common.geo import ned_to_geodetic
-from autopilot.mavlink.streams import Stream
+from autopilot.mavlink.streams.stream import Stream
 
 from pymavlink.dialects.v20 import common as m  # isort: skip
 

@@ -1,6 +1,6 @@
 """HEARTBEAT (0): PX4 identity, custom_mode layout and base_mode flags as PX4's HEARTBEAT.hpp sets them."""
 
-from autopilot.mavlink.streams import Stream
+from autopilot.mavlink.streams.stream import Stream
 
 from pymavlink.dialects.v20 import common as m  # isort: skip
 

@@ -1,7 +1,7 @@
 """HIL_STATE_QUATERNION (115): the state on request only (MAVSDK's ``ground_truth``)."""
 
 from autopilot.common.geo import ned_to_geodetic
-from autopilot.mavlink.streams import Stream
+from autopilot.mavlink.streams.stream import Stream
 
 from pymavlink.dialects.v20 import common as m  # isort: skip
 

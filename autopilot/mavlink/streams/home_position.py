@@ -1,6 +1,6 @@
 """HOME_POSITION (242): the origin of the local frame (also sent on request and when it changes)."""
 
-from autopilot.mavlink.streams import Stream
+from autopilot.mavlink.streams.stream import Stream
 
 from pymavlink.dialects.v20 import common as m  # isort: skip
 

@@ -1,6 +1,6 @@
 """LOCAL_POSITION_NED (32): position and velocity about home."""
 
-from autopilot.mavlink.streams import Stream
+from autopilot.mavlink.streams.stream import Stream
 
 from pymavlink.dialects.v20 import common as m  # isort: skip
 

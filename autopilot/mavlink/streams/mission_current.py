@@ -1,6 +1,6 @@
 """MISSION_CURRENT (42): current item, total and mission state (also sent on every change)."""
 
-from autopilot.mavlink.streams import Stream
+from autopilot.mavlink.streams.stream import Stream
 
 from pymavlink.dialects.v20 import common as m  # isort: skip
 

@@ -1,6 +1,6 @@
 """SYS_STATUS (1): sensor present/enabled/health bits; PREARM_CHECK healthy only while arming is allowed."""
 
-from autopilot.mavlink.streams import Stream
+from autopilot.mavlink.streams.stream import Stream
 
 from pymavlink.dialects.v20 import common as m  # isort: skip
 

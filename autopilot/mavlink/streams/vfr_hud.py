@@ -3,7 +3,7 @@
 import math
 
 from autopilot.common.rotations import yaw_from_quat
-from autopilot.mavlink.streams import Stream
+from autopilot.mavlink.streams.stream import Stream
 
 from pymavlink.dialects.v20 import common as m  # isort: skip
 

@@ -1,0 +1,27 @@
+"""Every telemetry stream by message id: the table links schedule and REQUEST_MESSAGE answers from."""
+
+from __future__ import annotations
+
+from autopilot.mavlink.streams import (
+    asmc_debug,
+    attitude,
+    attitude_quaternion,
+    attitude_target,
+    battery_status,
+    extended_sys_state,
+    global_position_int,
+    gps_raw_int,
+    heartbeat,
+    hil_state_quaternion,
+    home_position,
+    local_position_ned,
+    mission_current,
+    sys_status,
+    vfr_hud,
+)
+from autopilot.mavlink.streams.stream import Stream
+
+_MODULES = (heartbeat, sys_status, attitude, attitude_quaternion, attitude_target, local_position_ned,
+            global_position_int, gps_raw_int, home_position, extended_sys_state, vfr_hud, hil_state_quaternion,
+            asmc_debug, mission_current, battery_status)  # fmt: skip
+STREAMS: dict[int, Stream] = {mod.STREAM.msg_id: mod.STREAM for mod in _MODULES}

@@ -1,0 +1,20 @@
+"""A telemetry stream: its message id, default rates on the two kinds of link, and the function that sends it."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+from autopilot.mavlink.telemetry import Telemetry
+
+SendFn = Callable[[Any, Telemetry], None]
+
+
+@dataclass(frozen=True)
+class Stream:
+    name: str
+    msg_id: int
+    gcs_hz: float  # default rate on the ground-station link (0 = only on request)
+    api_hz: float  # default rate on the API link
+    send: SendFn

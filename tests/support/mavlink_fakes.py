@@ -1,0 +1,135 @@
+"""In-process doubles for testing one MAVLink service without sockets: a sender whose real pymavlink encoder writes
+into a list, a client that encodes what a ground station would send, and a small vehicle implementing the port's
+Vehicle operations with recorded calls."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import autopilot.mavlink  # noqa: F401  (MAVLink 2 before pymavlink loads)
+from autopilot.commander import CommanderParams, MissionProgress, OffboardTarget
+from autopilot.common.geo import DEFAULT_HOME, GeoPoint
+from autopilot.common.modes import LandedState, Mode
+from autopilot.control.guidance import Waypoint
+from autopilot.mavlink.port import Port
+
+from pymavlink.dialects.v20 import common as m  # isort: skip
+
+
+def _parse(frames: list[bytes]) -> list[Any]:
+    parser = m.MAVLink(None)
+    out = []
+    for frame in frames:
+        msgs = parser.parse_buffer(frame) or []
+        out.extend(msgs)
+    return out
+
+
+class FakeSender:
+    """A link whose encoder writes each frame into ``frames``; ``sent()`` decodes them again."""
+
+    def __init__(self, sysid: int = 1, signing: bool = False) -> None:
+        self.frames: list[bytes] = []
+        self.mav = m.MAVLink(self, srcSystem=sysid, srcComponent=1)
+        self.signing = signing
+        self.intervals: dict[int, float] = {}
+
+    def write(self, data: bytes) -> None:  # pymavlink's file interface
+        self.frames.append(bytes(data))
+
+    def set_interval(self, msg_id: int, interval_us: float) -> bool:
+        self.intervals[msg_id] = interval_us
+        return True
+
+    def sent(self, kind: str | None = None) -> list[Any]:
+        """Everything sent so far (or only messages of ``kind``), decoded, and forget it."""
+        msgs, self.frames = _parse(self.frames), []
+        return [x for x in msgs if kind is None or x.get_type() == kind]
+
+
+class Client:
+    """A ground station's encoder: ``client.send(\"command_long\", …)`` returns the message as the vehicle's parser
+    delivers it (header, source ids and all)."""
+
+    def __init__(self, sysid: int = 255, compid: int = 190) -> None:
+        self.mav = m.MAVLink(None, srcSystem=sysid, srcComponent=compid)
+
+    def msg(self, name: str, *args: Any) -> Any:
+        encoded = getattr(self.mav, f"{name}_encode")(*args)
+        (decoded,) = _parse([encoded.pack(self.mav)])
+        return decoded
+
+
+@dataclass
+class FakeVehicle:
+    """The port's Vehicle operations, on plain state, recording what the services asked for."""
+
+    armed: bool = False
+    mode: Mode = Mode.HOLD
+    landed: LandedState = LandedState.ON_GROUND
+    home: GeoPoint = DEFAULT_HOME
+    commander_params: CommanderParams = field(default_factory=CommanderParams)
+    here: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    allow: bool = True  # whether requests succeed
+    calls: list[tuple[str, Any]] = field(default_factory=list)
+    missions: list[tuple[tuple[Waypoint, ...], int, bool]] = field(default_factory=list)
+    offboard: OffboardTarget | None = None
+    progress: MissionProgress = field(default_factory=lambda: MissionProgress(False, False, None))
+
+    def position(self) -> tuple[float, float, float]:
+        return self.here
+
+    def _answer(self, what: str, arg: Any = None) -> tuple[bool, str]:
+        self.calls.append((what, arg))
+        return (True, what) if self.allow else (False, f"{what} refused: test")
+
+    def arm(self, force: bool = False) -> tuple[bool, str]:
+        ok = self._answer("arm", force)
+        self.armed = self.armed or ok[0]
+        return ok
+
+    def disarm(self, force: bool = False) -> tuple[bool, str]:
+        ok = self._answer("disarm", force)
+        self.armed = self.armed and not ok[0]
+        return ok
+
+    def set_mode(self, mode: Mode) -> tuple[bool, str]:
+        ok = self._answer("set_mode", mode)
+        if ok[0]:
+            self.mode = mode
+        return ok
+
+    def set_takeoff_altitude(self, altitude: float) -> None:
+        self.calls.append(("takeoff_altitude", altitude))
+
+    def reposition(self, target: tuple[float, float, float], yaw: float) -> tuple[bool, str]:
+        return self._answer("reposition", (target, None if math.isnan(yaw) else yaw))
+
+    def set_cruise_speed(self, speed: float | None) -> None:
+        self.calls.append(("cruise_speed", speed))
+
+    def load_mission(self, waypoints: tuple[Waypoint, ...], current: int = 0, new: bool = True) -> None:
+        self.missions.append((waypoints, current, new))
+
+    def mission_progress(self) -> MissionProgress:
+        return self.progress
+
+    def set_offboard(self, target: OffboardTarget | None) -> None:
+        self.offboard = target
+
+
+class Rig:
+    """A port around a FakeVehicle, one FakeSender as every link, status texts collected, a settable clock."""
+
+    def __init__(self, vehicle: FakeVehicle | None = None, telemetry: Any = None) -> None:
+        self.vehicle = vehicle or FakeVehicle()
+        self.link = FakeSender()
+        self.texts: list[tuple[str, int]] = []
+        self.clock = 0.0
+        self.port = Port(1, self.vehicle, lambda text, severity: self.texts.append((text, severity)),
+                         lambda send: send(self.link.mav), lambda: telemetry, lambda: self.clock)  # fmt: skip
+
+    def said(self, fragment: str) -> bool:
+        return any(fragment in text for text, _ in self.texts)

@@ -1,0 +1,92 @@
+"""The command service in-process, through the port only: ACKs, refusals with their reason, replies after the ACK."""
+
+import math
+
+import pytest
+
+from autopilot.common.modes import Mode
+from autopilot.mavlink.commands import CommandService, Result
+from tests.support.mavlink_fakes import Client, FakeSender, Rig
+
+from pymavlink.dialects.v20 import common as m  # isort: skip
+
+NAN = math.nan
+
+
+def _long(cmd, *params, target=1):
+    p = list(params) + [NAN] * (7 - len(params))
+    return Client().msg("command_long", target, 1, cmd, 0, *p)
+
+
+def _ack(link: FakeSender):
+    (ack,) = link.sent("COMMAND_ACK")
+    return ack
+
+
+def test_arm_is_acknowledged_to_its_sender_with_the_sender_as_target():
+    rig = Rig()
+    svc = CommandService(rig.port)
+    svc.handle(rig.link, _long(m.MAV_CMD_COMPONENT_ARM_DISARM, 1.0))
+    ack = _ack(rig.link)
+    assert ack.command == m.MAV_CMD_COMPONENT_ARM_DISARM and ack.result == m.MAV_RESULT_ACCEPTED
+    assert (ack.target_system, ack.target_component) == (255, 190)
+    assert rig.vehicle.armed and rig.vehicle.calls == [("arm", False)]
+
+
+def test_refusal_carries_the_vehicles_reason_in_a_statustext():
+    rig = Rig()
+    rig.vehicle.allow = False
+    CommandService(rig.port).handle(rig.link, _long(m.MAV_CMD_COMPONENT_ARM_DISARM, 1.0))
+    assert _ack(rig.link).result == m.MAV_RESULT_TEMPORARILY_REJECTED
+    assert rig.said("arm refused: test")
+
+
+def test_unknown_command_is_unsupported_and_changes_nothing():
+    rig = Rig()
+    CommandService(rig.port).handle(rig.link, _long(m.MAV_CMD_DO_SET_SERVO, 1, 1500))
+    assert _ack(rig.link).result == m.MAV_RESULT_UNSUPPORTED
+    assert rig.vehicle.calls == [] and rig.texts == []
+
+
+def test_set_mode_decodes_px4_custom_modes_and_refuses_others():
+    rig = Rig()
+    svc = CommandService(rig.port)
+    main, sub = Mode.MISSION.value
+    svc.handle(rig.link, _long(m.MAV_CMD_DO_SET_MODE, m.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, main, sub))
+    assert _ack(rig.link).result == m.MAV_RESULT_ACCEPTED and rig.vehicle.mode is Mode.MISSION
+    svc.handle(rig.link, _long(m.MAV_CMD_DO_SET_MODE, 0, main, sub))
+    assert _ack(rig.link).result == m.MAV_RESULT_DENIED and rig.said("only PX4 custom modes")
+
+
+def test_takeoff_reads_amsl_or_above_home_and_refuses_out_of_range():
+    rig = Rig()
+    rig.vehicle.armed = True
+    svc = CommandService(rig.port)
+    svc.handle(rig.link, _long(m.MAV_CMD_NAV_TAKEOFF, NAN, NAN, NAN, NAN, NAN, NAN, rig.vehicle.home.alt + 4.0))
+    assert _ack(rig.link).result == m.MAV_RESULT_ACCEPTED
+    assert ("takeoff_altitude", pytest.approx(4.0)) in rig.vehicle.calls and rig.vehicle.mode is Mode.TAKEOFF
+    svc.handle(rig.link, _long(m.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, 0, 0, 0, 0.2))
+    assert _ack(rig.link).result == m.MAV_RESULT_DENIED and rig.said("out of 0.5-100 m")
+
+
+def test_autopilot_version_goes_out_after_the_ack():
+    rig = Rig()
+    CommandService(rig.port).handle(rig.link, _long(m.MAV_CMD_REQUEST_MESSAGE, m.MAVLINK_MSG_ID_AUTOPILOT_VERSION))
+    kinds = [x.get_type() for x in rig.link.sent()]
+    assert kinds == ["COMMAND_ACK", "AUTOPILOT_VERSION"]
+
+
+def test_set_message_interval_goes_to_the_senders_link():
+    rig = Rig()
+    CommandService(rig.port).handle(rig.link, _long(m.MAV_CMD_SET_MESSAGE_INTERVAL, m.MAVLINK_MSG_ID_ATTITUDE, 20000))
+    assert _ack(rig.link).result == m.MAV_RESULT_ACCEPTED and rig.link.intervals == {m.MAVLINK_MSG_ID_ATTITUDE: 20000}
+
+
+def test_other_services_register_their_commands_once():
+    rig = Rig()
+    svc = CommandService(rig.port)
+    svc.register(m.MAV_CMD_DO_SET_SERVO, lambda port, link, c: Result(m.MAV_RESULT_IN_PROGRESS))
+    svc.handle(rig.link, _long(m.MAV_CMD_DO_SET_SERVO, 1, 1500))
+    assert _ack(rig.link).result == m.MAV_RESULT_IN_PROGRESS
+    with pytest.raises(ValueError, match="already has a handler"):
+        svc.register(m.MAV_CMD_COMPONENT_ARM_DISARM, lambda port, link, c: Result(0))

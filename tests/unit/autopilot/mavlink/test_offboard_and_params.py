@@ -1,0 +1,107 @@
+"""Offboard, parameter and ground-station-link services in-process, through the port only."""
+
+import math
+
+from autopilot.common.fields import text
+from autopilot.common.modes import Mode
+from autopilot.flight_controller import FlightController, FlightControllerConfig
+from autopilot.mavlink.gcs_link import GcsLinkService
+from autopilot.mavlink.offboard_service import OffboardService
+from autopilot.mavlink.params_service import PER_POLL, ParamService
+from autopilot.params import ParamStore
+from tests.support.mavlink_fakes import Client, Rig
+
+from pymavlink.dialects.v20 import common as m  # isort: skip
+
+GCS = Client()
+
+
+def _attitude(q=(1.0, 0.0, 0.0, 0.0), thrust=0.5, mask=0b00000111):
+    return GCS.msg("set_attitude_target", 0, 1, 1, mask, list(q), 0, 0, 0, thrust)
+
+
+def test_a_valid_attitude_setpoint_becomes_the_offboard_target():
+    rig = Rig()
+    svc = OffboardService(rig.port)
+    svc.handle(rig.link, _attitude(q=(0.0, 0.0, 0.0, 1.0001)))
+    assert rig.vehicle.offboard is not None and rig.vehicle.offboard.thrust == 0.5
+    assert math.isclose(sum(c * c for c in rig.vehicle.offboard.attitude), 1.0)
+
+
+def test_an_invalid_setpoint_is_refused_with_a_reason_and_does_not_count_as_a_stream():
+    rig = Rig()
+    svc = OffboardService(rig.port)
+    svc.handle(rig.link, _attitude(q=(math.nan, 0, 0, 0)))
+    assert rig.vehicle.offboard is None and svc.last_wall is None and rig.said("NaN quaternion")
+
+
+def test_losing_the_stream_in_offboard_holds():
+    rig = Rig()
+    rig.vehicle.mode = Mode.OFFBOARD
+    svc = OffboardService(rig.port)
+    svc.handle(rig.link, _attitude())
+    rig.clock = rig.vehicle.commander_params.offboard_loss_timeout + 0.01
+    svc.poll(rig.clock)
+    assert rig.vehicle.offboard is None and rig.vehicle.mode is Mode.HOLD and rig.said("offboard setpoints lost")
+
+
+def _params_rig():
+    rig = Rig()
+    store = ParamStore(FlightController(FlightControllerConfig()))
+    return rig, store, ParamService(store, rig.port)
+
+
+def test_param_list_streams_a_slice_per_poll_to_the_requesting_link():
+    rig, store, svc = _params_rig()
+    svc.handle(rig.link, GCS.msg("param_request_list", 1, 1))
+    svc.poll(0.0)
+    first = rig.link.sent("PARAM_VALUE")
+    assert len(first) == min(PER_POLL, len(store)) and [p.param_index for p in first] == list(range(len(first)))
+    polls = 1
+    got = len(first)
+    while got < len(store):
+        svc.poll(0.0)
+        got += len(rig.link.sent("PARAM_VALUE"))
+        polls += 1
+    assert got == len(store) and polls == math.ceil(len(store) / PER_POLL)
+    svc.poll(0.0)
+    assert rig.link.sent() == []
+
+
+def test_param_set_answers_with_the_value_in_force_and_says_why_when_refused():
+    rig, store, svc = _params_rig()
+    i = store.index["MPC_XY_CRUISE"]
+    svc.handle(rig.link, GCS.msg("param_set", 1, 1, b"MPC_XY_CRUISE", 4.0, m.MAV_PARAM_TYPE_REAL32))
+    (pv,) = rig.link.sent("PARAM_VALUE")
+    assert text(pv.param_id) == "MPC_XY_CRUISE" and pv.param_index == i and pv.param_value == 4.0
+    svc.handle(rig.link, GCS.msg("param_set", 1, 1, b"MPC_XY_CRUISE", -1.0, m.MAV_PARAM_TYPE_REAL32))
+    (pv,) = rig.link.sent("PARAM_VALUE")
+    assert pv.param_value == 4.0 and len(rig.texts) == 1
+    svc.handle(rig.link, GCS.msg("param_set", 1, 1, b"NO_SUCH", 1.0, m.MAV_PARAM_TYPE_REAL32))
+    assert rig.link.sent() == [] and rig.said("unknown parameter NO_SUCH")
+
+
+def _heartbeat(kind=m.MAV_TYPE_GCS):
+    return GCS.msg("heartbeat", kind, m.MAV_AUTOPILOT_INVALID, 0, 0, 0)
+
+
+def test_gcs_loss_flies_the_configured_action_and_a_heartbeat_regains_the_link():
+    rig = Rig()
+    rig.vehicle.armed = True
+    from autopilot.common.modes import LandedState
+
+    rig.vehicle.landed = LandedState.IN_AIR
+    svc = GcsLinkService(rig.port)
+    svc.poll(100.0)
+    assert not svc.lost  # nobody connected yet: no failsafe
+    svc.handle(rig.link, _heartbeat(m.MAV_TYPE_QUADROTOR))
+    assert svc.seen is None  # only ground stations count
+    svc.handle(rig.link, _heartbeat())
+    timeout = rig.vehicle.commander_params.gcs_loss_timeout
+    svc.poll(timeout - 0.1)
+    assert not svc.lost
+    rig.clock = timeout + 0.1
+    svc.poll(rig.clock)
+    assert svc.lost and rig.vehicle.mode is Mode.RTL and rig.said("ground station lost")
+    svc.handle(rig.link, _heartbeat())
+    assert not svc.lost and rig.said("regained")
