@@ -75,7 +75,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_USAGE
     if args.auto_start and not args.gcs_loss_failsafe:
-        # conventions: in a headless auto-start run GCS-loss supervision is off unless asked for
+        # docs/conventions.md, Clocks: in a headless auto-start run GCS-loss supervision is off unless asked for
         fc_config = replace(fc_config, commander=replace(fc_config.commander, gcs_loss_action=0))
     fc = FlightController(fc_config, [enu_to_ned_waypoint(*r) for r in rows], auto_start=args.auto_start)
     settings = transport.settings_from_args(args, default_connect=(transport.default_endpoint(args.vehicle_id),))

@@ -98,6 +98,7 @@ class Commander:
         self._yaw = 0.0
         self._ground_z = 0.0  # NED z of the take-off point
         self._rtl_phase = 0
+        self._rtl_z = 0.0  # NED z RTL flies home at, fixed when RTL starts
         self._mission_landing: int | None = None  # seq of the mission's LAND item while it is being flown
         self._touched_down = False  # landed after flying, not disarmed yet: PX4 disarms after COM_DISARM_LAND
         self._landed_since: float | None = None

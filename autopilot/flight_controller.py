@@ -131,7 +131,8 @@ class FlightController:
         return self.commander.mode
 
     def arm(self, force: bool = False) -> tuple[bool, str]:
-        """Arm at the current state: reference restarted at the current attitude, Ka = K0 (conventions)."""
+        """Arm at the current state: reference restarted at the current attitude, Ka = K0 (docs/conventions.md,
+        Controller)."""
         if self.state is None:
             return False, "arming refused: no state estimate yet"
         if self.failsafe and not force:
@@ -272,7 +273,7 @@ class FlightController:
 
     def _follow_setpoint_news(self, sp: Setpoint) -> None:
         """A mission's new speed limit, and the attitude reference restart on a mode switch or on leaving idle
-        (conventions: on arming and on every mode switch)."""
+        (docs/conventions.md, Controller: on arming and on every mode switch)."""
         if sp.speed_limit is not None:
             self.set_cruise_speed(sp.speed_limit)
         if sp.mode_changed or (self._idle and not sp.idle):

@@ -131,7 +131,8 @@ def _hover_thrust() -> tuple[Callable, Callable]:
         return af.hover_thrust / af.max_collective_thrust
 
     def set_(fc, v):
-        # Thrust maps linearly (conventions: 1.0 = 4 × rotor maximum); the hover value follows from the airframe.
+        # Thrust maps linearly (docs/conventions.md, Thrust: 1.0 = 4 × rotor maximum); the hover value follows from
+        # the airframe.
         raise ParamError("MPC_THR_HOVER is read-only: it follows the airframe (m g / 18.6 N)")
 
     return get, set_

@@ -1,6 +1,6 @@
 """``gcs attitude``: stream SET_ATTITUDE_TARGET with PX4's offboard hand-shake, and leave the vehicle in HOLD.
 
-The hand-shake (mavlink-compat, PX4 offboard): setpoints must already flow (more than 2 Hz) when OFFBOARD is
+The hand-shake (docs/px4-compatibility.md §3): setpoints must already flow (more than 2 Hz) when OFFBOARD is
 requested, and keep flowing, or the vehicle falls back after COM_OF_LOSS_T. So: stream for ``lead_in`` seconds,
 arm if asked, switch to OFFBOARD, follow the profile, and on the way out (end of the profile, Ctrl-C, an error)
 switch to HOLD before the stream stops.

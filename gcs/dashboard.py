@@ -565,7 +565,7 @@ class Dashboard:
         for s in self.statustexts:
             sev = _enum_name("MAV_SEVERITY", s["severity"], "MAV_SEVERITY_")
             style = _SEVERITY_STYLE.get(s["severity"], "")
-            table.add_row(f"{t - s['time']:.0f} s", Text(sev, style=style), Text(s["text"], style=style))
+            table.add_row(f"{t - s['time']:.0f} s", Text(sev or "", style=style), Text(s["text"], style=style))
         if not self.statustexts:
             table.add_row("", DASH, "")
         return _panel(table, "Status texts", stale)

@@ -11,6 +11,7 @@ import json
 import logging
 import time
 from pathlib import Path
+from typing import Any
 
 from rich.console import Console
 from rich.live import Live
@@ -273,7 +274,7 @@ def attitude(args: argparse.Namespace, v: Vehicle, console: Console) -> int:
     except ValueError as exc:
         console.print(f"[red]error:[/] {exc}")
         return ex.USAGE
-    table = {"t": 0.0}
+    table: dict[str, Any] = {"t": 0.0}
 
     def view(t: float, sp, st) -> None:
         table.update(t=t, target=sp, mode=st.mode_name, armed=st.armed)

@@ -133,7 +133,7 @@ def load_plan(path: str | os.PathLike) -> list[MissionItem]:
     if not isinstance(data, dict) or data.get("fileType") != "Plan":
         raise MissionFileError(path, "1", 'not a QGC plan (fileType must be "Plan")')
     items = data.get("mission", {}).get("items", [])
-    out = []
+    out: list[MissionItem] = []
     for i, it in enumerate(items):
         where = f"mission.items[{i}]"
         if it.get("type") != "SimpleItem":
@@ -143,7 +143,7 @@ def load_plan(path: str | os.PathLike) -> list[MissionItem]:
             raise MissionFileError(path, where, "params must be a list of 7 numbers")
         try:
             p = [math.nan if v is None else float(v) for v in params]
-            out.append(_item(len(out), int(it["frame"]), int(it["command"]), *p,
+            out.append(_item(len(out), int(it["frame"]), int(it["command"]), p[0], p[1], p[2], p[3], p[4], p[5], p[6],
                              autocontinue=int(bool(it.get("autoContinue", True)))))  # fmt: skip
         except (KeyError, TypeError, ValueError) as exc:
             raise MissionFileError(path, where, f"bad item: {exc}") from None

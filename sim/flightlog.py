@@ -95,4 +95,4 @@ def _pack(rows: list[tuple]) -> np.ndarray:
 
 
 def save(path: str | os.PathLike, arrays: Mapping[str, np.ndarray], **extra: np.ndarray) -> None:
-    np.savez_compressed(path, **arrays, **extra)
+    np.savez_compressed(path, **arrays, **extra)  # type: ignore[arg-type]  # numpy's stub takes **kw for allow_pickle

@@ -172,7 +172,8 @@ class SimulatorNode:
         imu_pub = self._pubs[HilSensor]
         while not stop:
             self._poll_liveliness()
-            if self.autopilot_alive and imu_pub.matching_status.matching:
+            # zenoh 1.10's stub says bool; the object is a MatchingStatus
+            if self.autopilot_alive and imu_pub.matching_status.matching:  # type: ignore[attr-defined]
                 return None
             if time.monotonic() > deadline:
                 self.outcome = "no autopilot"

@@ -38,7 +38,7 @@ class NoiseStream:
             block = self._rng.standard_normal((BLOCK, 3))
         else:
             block = self._rng.uniform(-1.0, 1.0, (BLOCK, 3))
-        self._rows = [tuple(r) for r in (block * self._scale).tolist()]  # type: ignore[misc]
+        self._rows = [tuple(r) for r in (block * self._scale).tolist()]
         self._i = 0
 
     def next(self) -> Vec3:

@@ -1,6 +1,6 @@
 """Quadrotor plant: 6-DOF rigid body, four rotors with first-order lag, X mixer, gravity and ground contact.
 
-Equations (NED world, FRD body, conventions):
+Equations (NED world, FRD body, docs/conventions.md, Frames and attitude; the equations: docs/vehicle-model.md §7):
     ṙ = v,  v̇ = g e3 − (F/m) R(q) e3 + F_d/m,  q̇ = ½ q ⊗ (0, Ω),  Ω̇ = J⁻¹ (−Ω × JΩ + T + T_d)   (paper eq. 4)
     ω̇_i = (ω̄_i − ω_i) / T_m,  f_i = kf ω_i²,  (F, T) = mixer(f)
 

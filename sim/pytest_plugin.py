@@ -40,6 +40,7 @@ def sitl(request: pytest.FixtureRequest, tmp_path) -> Iterator[SitlStack]:
     with stack:
         pids = stack.pids
         yield stack
+    assert stack.log_dir is not None  # set when the stack starts
     for log in sorted(stack.log_dir.glob("*.log")):
         request.node.add_report_section("teardown", log.stem, log.read_text(errors="replace")[-4000:])
     alive = [pid for pid in pids if _running(pid)]

@@ -9,10 +9,19 @@ from __future__ import annotations
 import logging
 import time
 from dataclasses import replace
-from typing import NamedTuple
+from typing import NamedTuple, TypeVar
 
 from autopilot import config
-from autopilot.common.simlink.messages import HilGps, HilSensor, Message, Odometry, decode, encode
+from autopilot.common.simlink.messages import (
+    ActuatorControls,
+    ControllerState,
+    HilGps,
+    HilSensor,
+    Message,
+    Odometry,
+    decode,
+    encode,
+)
 from autopilot.control.guidance import Waypoint, enu_to_ned_waypoint
 from autopilot.flight_controller import FlightController, FlightControllerConfig
 from sim import scenario
@@ -21,6 +30,7 @@ from sim.scenario import Scenario, ScenarioError
 from sim.simulation import Simulation
 
 log = logging.getLogger(__name__)
+M = TypeVar("M", ActuatorControls, ControllerState)
 
 
 class Inputs(NamedTuple):
@@ -54,11 +64,25 @@ def load(name_or_path: str) -> Scenario:
 
 def through_codec(messages: list[Message], seq: int = 0) -> Inputs:
     """Step k's sensor messages encoded to MAVLink frames and decoded again, as the link delivers them."""
-    got: dict[type, Message] = {}
+    sensor, gps, truth = None, None, None
     for i, msg in enumerate(messages):
         m = decode(encode(msg, seq + i))
-        got[type(m)] = m
-    return Inputs(got[HilSensor], got.get(HilGps), got.get(Odometry))  # type: ignore[arg-type]
+        if isinstance(m, HilSensor):
+            sensor = m
+        elif isinstance(m, HilGps):
+            gps = m
+        elif isinstance(m, Odometry):
+            truth = m
+    if sensor is None:
+        raise ValueError("a simulation step without HIL_SENSOR")
+    return Inputs(sensor, gps, truth)
+
+
+def _through_codec(msg: M, seq: int) -> M:
+    """One autopilot message encoded and decoded again, as the link delivers it."""
+    out = decode(encode(msg, seq))
+    assert isinstance(out, type(msg))
+    return out
 
 
 def fly(sc: Scenario, controller: str | None = None) -> RunResult:
@@ -71,6 +95,6 @@ def fly(sc: Scenario, controller: str | None = None) -> RunResult:
         msgs = sim.sensor_messages()
         act, state = fc.step(*through_codec(msgs, seq))
         seq += len(msgs)
-        sim.apply(decode(encode(act, seq)), decode(encode(state, seq)))  # type: ignore[arg-type]
+        sim.apply(_through_codec(act, seq), _through_codec(state, seq))
         seq += 1
     return result(sim, ctrl, time.perf_counter() - t0)

@@ -1,6 +1,6 @@
 """Sensor models: IMU (gyro with bias and random walk, accelerometer), magnetometer, barometer, GPS.
 
-Noise figures are IMAV-M's (vehicle-reference §2) where it has them; the rest are stated here. Each noise source has
+Noise figures are IMAV-M's (docs/vehicle-model.md §2) where it has them; the rest are stated here. Each noise source has
 its own seeded RNG stream, so adding or disabling one sensor does not change another's samples.
 """
 

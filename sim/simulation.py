@@ -72,9 +72,10 @@ class Simulation:
         wmax = self.scenario.vehicle.omega_max
         motors = act.motors if act.armed else (0.0, 0.0, 0.0, 0.0)
         # NaN or out-of-range commands are clipped to [0, 1] (a NaN reads as 0: the motor stops)
-        cmd = tuple(min(1.0, m) * wmax if m > 0.0 else 0.0 for m in motors)
+        c = [min(1.0, m) * wmax if m > 0.0 else 0.0 for m in motors]
+        cmd = (c[0], c[1], c[2], c[3])
         self.log.append(self.k * self.scenario.control_period, self.current.state, tuple(motors),
                         controller_state.values if controller_state is not None else None)  # fmt: skip
         force, torque = self.disturbances.sample(self.k * self.scenario.control_period)
-        self.current = self.plant.step(self.current.state, cmd, force, torque)  # type: ignore[arg-type]
+        self.current = self.plant.step(self.current.state, cmd, force, torque)
         self.k += 1

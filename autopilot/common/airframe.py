@@ -1,4 +1,4 @@
-"""The quadrotor's physical description: the single home of every vehicle number (vehicle-reference §1–2).
+"""The quadrotor's physical description: the single home of every vehicle number (docs/vehicle-model.md §1–2).
 
 The simulator's plant and the flight controller's model each hold an :class:`Airframe`. They are equal by default;
 a scenario may give the plant a different one to test model uncertainty.
@@ -34,7 +34,7 @@ class Airframe:
         if not (self.mass > 0 and all(j > 0 for j in self.inertia)):
             raise ValueError("mass and inertia must be positive")
         if not 0.0 < self.arm_half_angle_deg < 90.0:
-            # δ = 0 makes the mixer singular (an IMAV-M pitfall, vehicle-reference §5).
+            # δ = 0 makes the mixer singular (an IMAV-M pitfall, docs/vehicle-model.md §5).
             raise ValueError("arm_half_angle_deg must be in (0, 90)")
         if not 0.0 <= self.rotor_thrust_min < self.rotor_thrust_max <= self.kf * self.omega_max**2:
             raise ValueError("rotor thrust limits must satisfy 0 ≤ min < max ≤ kf ω_max²")
@@ -59,7 +59,7 @@ class Airframe:
 
     @property
     def max_collective_thrust(self) -> float:
-        """Normalised thrust 1.0 (conventions: 4 × the allocator's per-rotor maximum)."""
+        """Normalised thrust 1.0 (docs/conventions.md, Thrust: 4 × the allocator's per-rotor maximum)."""
         return 4.0 * self.rotor_thrust_max
 
     @classmethod

@@ -108,11 +108,15 @@ def outer(a: Vec3, b: Vec3) -> Mat3:
 
 
 def mat_add(a: Mat3, b: Mat3) -> Mat3:
-    return tuple(x + y for x, y in zip(a, b))  # type: ignore[return-value]
+    return (
+        a[0] + b[0], a[1] + b[1], a[2] + b[2],
+        a[3] + b[3], a[4] + b[4], a[5] + b[5],
+        a[6] + b[6], a[7] + b[7], a[8] + b[8],
+    )  # fmt: skip
 
 
 def mat_scale(k: float, a: Mat3) -> Mat3:
-    return tuple(k * x for x in a)  # type: ignore[return-value]
+    return (k * a[0], k * a[1], k * a[2], k * a[3], k * a[4], k * a[5], k * a[6], k * a[7], k * a[8])
 
 
 def diag(d: Vec3) -> Mat3:

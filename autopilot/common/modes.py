@@ -1,4 +1,4 @@
-"""Flight modes and their PX4 encoding (mavlink-compat §1.4), the one place that maps one to the other.
+"""Flight modes and their PX4 encoding (docs/px4-compatibility.md §1.4), the one place that maps one to the other.
 
 PX4's ``custom_mode`` is ``(main_mode << 16) | (sub_mode << 24)``; MAVSDK, pymavlink/MAVProxy and QGC decode it
 so only when the heartbeat says autopilot = PX4 and ``base_mode`` has CUSTOM_MODE_ENABLED.

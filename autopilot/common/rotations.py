@@ -1,4 +1,4 @@
-"""Attitude representations: the one module that converts between them (conventions: Frames and attitude).
+"""Attitude representations: the one module that converts between them (docs/conventions.md, Frames and attitude).
 
 Conventions, fixed project-wide:
 - World frame NED, body frame FRD.
@@ -158,7 +158,7 @@ def r3(a: float) -> Mat3:
 
 
 def dcm_from_euler123(phi: float, theta: float, psi: float) -> Mat3:
-    """D = R3(ψ) R2(θ) R1(φ): the 1-2-3 sequence of the guidance law (vehicle-reference §3)."""
+    """D = R3(ψ) R2(θ) R1(φ): the 1-2-3 sequence of the guidance law (docs/vehicle-model.md §3)."""
     cf, sf = math.cos(phi), math.sin(phi)
     ct, st = math.cos(theta), math.sin(theta)
     cp, sp = math.cos(psi), math.sin(psi)

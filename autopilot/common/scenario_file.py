@@ -20,7 +20,7 @@ FEEDBACK = ("truth", "estimated")  # ideal feedback from ground truth, or the au
 
 Row = tuple[float, float, float, float]
 
-# The seed paper's mission: (x, y, z, heading) in ENU (conventions: Frames and attitude).
+# The seed paper's mission: (x, y, z, heading) in ENU (docs/conventions.md, Frames and attitude).
 PAPER_WAYPOINTS: tuple[Row, ...] = (
     (0.0, 0.0, 1.0, math.pi / 6.0),
     (5.0, 0.0, 1.0, math.pi / 6.0),
@@ -47,14 +47,14 @@ def dataclass_from_dict(cls: type, data: dict[str, Any]) -> Any:
 
 
 def waypoint_rows(rows: Any) -> tuple[Row, ...]:
-    out = []
+    out: list[Row] = []
     for i, row in enumerate(rows):
         if not isinstance(row, (list, tuple)) or len(row) != 4:
             raise ValueError(f"waypoint {i}: expected 4 numbers [x, y, z, heading], got {row!r}")
         if not all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in row):
             raise ValueError(f"waypoint {i}: expected 4 finite numbers [x, y, z, heading], got {row!r}")
-        out.append(tuple(float(v) for v in row))
-    return tuple(out)  # type: ignore[return-value]
+        out.append((float(row[0]), float(row[1]), float(row[2]), float(row[3])))
+    return tuple(out)
 
 
 def controller_name(value: Any) -> str:
@@ -101,7 +101,7 @@ def load_scenario_table(name_or_path: str) -> dict[str, Any]:
 def parse_rows(text: str, source: str = "<mission>") -> tuple[Row, ...]:
     """A local mission file: one ``x, y, z, heading`` row per line (ENU metres, heading in radians CCW from
     east), commas or spaces between numbers, ``#`` comments and blank lines ignored."""
-    rows = []
+    rows: list[Row] = []
     for n, raw in enumerate(text.splitlines(), 1):
         line = raw.split("#", 1)[0].strip()
         if not line:
@@ -115,10 +115,10 @@ def parse_rows(text: str, source: str = "<mission>") -> tuple[Row, ...]:
             raise ConfigError(f"{source}:{n}: expected 4 values (x, y, z, heading), got {len(values)}")
         if not all(math.isfinite(v) for v in values):
             raise ConfigError(f"{source}:{n}: values must be finite")
-        rows.append(tuple(values))
+        rows.append((values[0], values[1], values[2], values[3]))
     if not rows:
         raise ConfigError(f"{source}: no waypoints")
-    return tuple(rows)  # type: ignore[return-value]
+    return tuple(rows)
 
 
 def load_rows(name_or_path: str) -> tuple[Row, ...]:

@@ -23,7 +23,7 @@ class Allocation(NamedTuple):
 
 
 def allocate(af: Airframe, thrust: float, torque: Vec3) -> Allocation:
-    """f̄ = G⁻¹ [F̄; T̄], each rotor clipped to its thrust limits, ω̄ = sqrt(f̄ / kf) (vehicle-reference §2)."""
+    """f̄ = G⁻¹ [F̄; T̄], each rotor clipped to its thrust limits, ω̄ = sqrt(f̄ / kf) (docs/vehicle-model.md §2)."""
     lo, hi = af.rotor_thrust_min, af.rotor_thrust_max
     f1, f2, f3, f4 = raw = thrusts_from_wrench(af, thrust, torque)
     clipped = (clip(f1, lo, hi), clip(f2, lo, hi), clip(f3, lo, hi), clip(f4, lo, hi))

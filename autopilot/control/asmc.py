@@ -9,7 +9,7 @@ Options beyond the paper (all off in :meth:`AsmcParams.paper`; see each field):
 - ``switching="boundary_layer"``: sat(s/ε) replaces sign(s), trading exact sliding for less chattering;
 - ``adaptation="dead_zone"``: K̇a = 0 while |s_i| < ε, so sampling noise inside the layer no longer grows the
   gain forever (the paper notes it grows when sampled);
-- ``ka_max``: cap on every Ka_ii (the flight stack's lifecycle, conventions: Controller);
+- ``ka_max``: cap on every Ka_ii (the flight stack's lifecycle, docs/conventions.md, Controller);
 - ``torque_limit``: clip the torque command to what the X frame can deliver;
 - ``large_error_mode``: keeps the Gibbs vector finite near ϑ = π and fixes the turn direction (see
   :func:`step`).
@@ -56,7 +56,7 @@ class AsmcParams:
     adaptation: str = "pure"  # "pure" (paper, eq. 25) or "dead_zone"
     boundary_layer: float = 0.01  # ε of both options above
     ka_max: float = 2.0  # cap on each Ka_ii; math.inf for the pure law
-    gate_adaptation: bool = True  # adapt only when armed, airborne and not saturated (conventions)
+    gate_adaptation: bool = True  # adapt only when armed, airborne and not saturated (docs/conventions.md, Controller)
     torque_limit: Vec3 | None = None  # N m per axis, None = no clip (the allocator still clips rotors)
     large_error_mode: bool = True
     large_error_enter_deg: float = 60.0  # enter when the angle of D̃ exceeds this
@@ -93,7 +93,7 @@ class AsmcOutput(NamedTuple):
 
 
 def initial_state(p: AsmcParams) -> AsmcState:
-    """Ka = K0 (on arming, conventions: Controller)."""
+    """Ka = K0 (on arming, docs/conventions.md, Controller)."""
     return AsmcState(p.K0, None)
 
 
@@ -262,7 +262,7 @@ def step(
         next_slew = reference.step(p.slew, slew, q_bar, dt)
     if p.torque_limit is not None:
         lim = p.torque_limit
-        u = tuple(max(-li, min(li, ui)) for ui, li in zip(u, lim))  # type: ignore[assignment]
+        u = tuple(max(-li, min(li, ui)) for ui, li in zip(u, lim))
     Ka = adapt(p, st.Ka, s, dt) if adapt_gain else st.Ka
     out = AsmcOutput(u, s, g, error_angle, slew is not None)
     return out, AsmcState(Ka, next_slew)

@@ -1,4 +1,4 @@
-"""Waypoint guidance (vehicle-reference §3), in NED with yaw.
+"""Waypoint guidance (docs/vehicle-model.md §3), in NED with yaw.
 
 A waypoint is accepted when the vehicle is within ``acceptance_radius`` of it and its heading is within
 ``heading_tolerance_deg`` (compared on the circle, unlike IMAV-M); the next waypoint becomes active at once and the
@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 from autopilot.common.linalg3 import Vec3, norm, sub
 from autopilot.common.rotations import wrap_pi
@@ -29,9 +30,9 @@ class Waypoint:
     speed: float = math.nan  # ACTION items: a new horizontal speed limit, m/s (DO_CHANGE_SPEED)
 
 
-def enu_to_ned_waypoint(x: float, y: float, z: float, heading: float, **kw: float) -> Waypoint:
-    """A paper-style (x, y, z, heading) ENU row as an NED waypoint (conventions: north = y, east = x, down = −z,
-    yaw = π/2 − heading)."""
+def enu_to_ned_waypoint(x: float, y: float, z: float, heading: float, **kw: Any) -> Waypoint:
+    """A paper-style (x, y, z, heading) ENU row as an NED waypoint (docs/conventions.md, Frames and attitude:
+    north = y, east = x, down = −z, yaw = π/2 − heading)."""
     return Waypoint((y, x, -z), wrap_pi(math.pi / 2.0 - heading), **kw)
 
 

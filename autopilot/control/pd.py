@@ -1,4 +1,4 @@
-"""Baseline PD attitude law of IMAV-M (vehicle-reference §4), kept as the comparison controller.
+"""Baseline PD attitude law of IMAV-M (docs/vehicle-model.md §4), kept as the comparison controller.
 
 T̄ = Ω × (J Ω) + J (K1 e_a + K2 (Ω̄ − Ω)), e_a the 1-2-3 Euler angles of D̄ Dᵀ, then clipped to the torque limits.
 """

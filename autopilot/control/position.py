@@ -1,4 +1,4 @@
-"""Position loop of IMAV-M (vehicle-reference §3), written in NED.
+"""Position loop of IMAV-M (docs/vehicle-model.md §3), written in NED.
 
 r̄ = w + Kpr (w − r);  F_G = m (g e3_up + K3 (r̄ − r) + K4 (v̄ − v)), clipped;  F̄ = ‖F_G‖.
 In NED "up" is −e3, and the body thrust axis is −z_B, so the commanded body z axis in world components is

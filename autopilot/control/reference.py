@@ -1,10 +1,10 @@
 """Attitude reference model: turns a raw attitude command into a smooth, self-consistent D̄, Ω̄ and dΩ̄/dt.
 
 Why it exists: with the paper's K0 = 0.1 the switching term can only move s at 0.1 per second, so any jump of s
-costs seconds (vehicle-reference §6). s jumps whenever D̄ steps or when Ω̄ / dΩ̄/dt disagree with D̄. This model
+costs seconds (docs/vehicle-model.md §6). s jumps whenever D̄ steps or when Ω̄ / dΩ̄/dt disagree with D̄. This model
 integrates a reference attitude whose angular acceleration is continuous (jerk is finite) and reports its exact
 rate and acceleration, so the ASMC's feed-forward terms (f2 contains dΩ̄/dt) match the attitude it is asked to
-track. One instance feeds the ASMC and the PD baseline alike (conventions: Controller).
+track. One instance feeds the ASMC and the PD baseline alike (docs/conventions.md, Controller).
 
 Dynamics, with e the rotation vector from the reference to the command expressed in the reference frame:
 

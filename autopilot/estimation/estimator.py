@@ -43,7 +43,7 @@ from dataclasses import dataclass
 from typing import NamedTuple
 
 from autopilot.common.geo import GRAVITY, MAG_FIELD_NED, GeoPoint, geodetic_to_ned
-from autopilot.common.linalg3 import Vec3, cross, mat_t_vec, mat_vec, norm, outer, scale
+from autopilot.common.linalg3 import Vec3, cross, mat_add, mat_t_vec, mat_vec, norm, outer, scale
 from autopilot.common.rotations import (
     QUAT_IDENTITY,
     Quat,
@@ -155,10 +155,8 @@ def triad(accel: Vec3, mag: Vec3, field: Vec3) -> Quat | None:
     t1w, t2w = (0.0, 0.0, 1.0), scale(1.0 / new, e_w)
     t3b, t3w = cross(t1b, t2b), cross(t1w, t2w)
     # D maps world to body: D t_iw = t_ib for the three orthonormal triad vectors.
-    d = outer(t1b, t1w)
-    for b, w in ((t2b, t2w), (t3b, t3w)):
-        d = tuple(x + y for x, y in zip(d, outer(b, w)))  # type: ignore[assignment]
-    return quat_from_dcm(d)  # type: ignore[arg-type]
+    d = mat_add(mat_add(outer(t1b, t1w), outer(t2b, t2w)), outer(t3b, t3w))
+    return quat_from_dcm(d)
 
 
 class Estimator:

@@ -14,6 +14,7 @@ from __future__ import annotations
 import logging
 import math
 from dataclasses import dataclass, field
+from functools import partial
 from typing import Any
 
 from autopilot import mission as mw
@@ -214,7 +215,7 @@ class MissionService:
         if not reached:
             return
         for seq in reached:
-            self.port.broadcast(lambda mav, seq=seq: mav.mission_item_reached_send(seq))
+            self.port.broadcast(partial(_send_reached, seq=seq))
         self._broadcast_current()
 
     def poll(self, now: float) -> None:
@@ -226,3 +227,7 @@ class MissionService:
                 self._fail(up, m.MAV_MISSION_OPERATION_CANCELLED)
             elif now - up.last > RETRY_S:
                 self._request(up)
+
+
+def _send_reached(mav: Any, seq: int) -> None:
+    mav.mission_item_reached_send(seq)

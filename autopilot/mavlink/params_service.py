@@ -1,4 +1,5 @@
-"""Parameter microservice: PARAM_REQUEST_LIST, PARAM_REQUEST_READ, PARAM_SET → PARAM_VALUE (PX4 conventions).
+"""Parameter microservice: PARAM_REQUEST_LIST, PARAM_REQUEST_READ, PARAM_SET → PARAM_VALUE (PX4 conventions,
+docs/px4-compatibility.md §4).
 
 INT32 values travel byte-wise in the float field (advertised as PARAM_ENCODE_BYTEWISE). The table and its indices
 never change. A PARAM_SET is always answered with the value now in force, also when it was refused (with the

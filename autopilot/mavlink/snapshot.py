@@ -3,10 +3,21 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 
+from autopilot.common.linalg3 import Vec3
+from autopilot.common.rotations import Quat
 from autopilot.common.simlink.messages import Slots
 from autopilot.flight_controller import FlightController
 from autopilot.mavlink.telemetry import Telemetry
+
+
+def _vec3(x: Sequence[float]) -> Vec3:
+    return (x[0], x[1], x[2])
+
+
+def _quat(x: Sequence[float]) -> Quat:
+    return (x[0], x[1], x[2], x[3])
 
 
 def telemetry_from(fc: FlightController, state_values: tuple[float, ...] | None) -> Telemetry:
@@ -28,10 +39,10 @@ def telemetry_from(fc: FlightController, state_values: tuple[float, ...] | None)
         armed=fc.armed, mode=fc.mode, landed=com.landed,
         armable=st is not None and not fc.failsafe and com.landed == com.landed.ON_GROUND,
         failsafe=fc.failsafe, home=fc.config.home,
-        q_ref=tuple(v[Slots.q_ref]) if v else q, rate_ref=tuple(v[Slots.rate_ref]) if v else (0.0, 0.0, 0.0),
+        q_ref=_quat(v[Slots.q_ref]) if v else q, rate_ref=_vec3(v[Slots.rate_ref]) if v else (0.0, 0.0, 0.0),
         thrust_normalized=thrust if math.isfinite(thrust) else 0.0,
-        s=tuple(v[Slots.s]) if v else nan3, Ka=tuple(v[Slots.Ka]) if v else nan3,
-        torque=tuple(v[Slots.torque]) if v else nan3, gibbs=tuple(v[Slots.gibbs]) if v else nan3,
+        s=_vec3(v[Slots.s]) if v else nan3, Ka=_vec3(v[Slots.Ka]) if v else nan3,
+        torque=_vec3(v[Slots.torque]) if v else nan3, gibbs=_vec3(v[Slots.gibbs]) if v else nan3,
         waypoint=fc.guidance.active, mission_count=len(fc.guidance.waypoints),
         mission_finished=fc.guidance.finished,
         battery_voltage=fc.battery.voltage, battery_current=fc.battery.current,

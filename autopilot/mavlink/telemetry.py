@@ -24,7 +24,7 @@ class Telemetry(NamedTuple):
     home: GeoPoint
     q_ref: Quat  # attitude target (D̄)
     rate_ref: Vec3
-    thrust_normalized: float  # collective thrust command, 1.0 = 4 × rotor maximum (conventions)
+    thrust_normalized: float  # collective thrust command, 1.0 = 4 × rotor maximum (docs/conventions.md, Thrust)
     s: Vec3  # ASMC sliding variable (NaN for PD)
     Ka: Vec3
     torque: Vec3

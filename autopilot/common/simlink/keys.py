@@ -1,4 +1,4 @@
-"""Zenoh key expressions of the simulator link: the one place that names them (conventions: Simulator link).
+"""Zenoh key expressions of the simulator link: the one place that names them (docs/conventions.md, Simulator link).
 
     vehicle/<id>/sensors/imu          HIL_SENSOR            sim → autopilot, every step, published last
     vehicle/<id>/sensors/gps          HIL_GPS               sim → autopilot, at the GPS rate
@@ -28,7 +28,7 @@ STATUS_AUTOPILOT = "status/autopilot"
 
 _STEP = struct.Struct("<Q")
 
-MAX_VEHICLE_ID = 244  # conventions: vehicle id = MAVLink sysid, 1–244
+MAX_VEHICLE_ID = 244  # docs/conventions.md, Identity, ports, fleets: vehicle id = MAVLink sysid, 1–244
 
 
 def check_vehicle_id(vehicle_id: int) -> int:

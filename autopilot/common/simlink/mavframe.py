@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import os
 import struct
+from typing import Any
 
 os.environ.setdefault("MAVLINK20", "1")
 
@@ -28,7 +29,7 @@ class FrameError(ValueError):
 class MessageLayout:
     """Wire layout of one MAVLink message type, taken from pymavlink's generated class."""
 
-    def __init__(self, cls: type) -> None:
+    def __init__(self, cls: Any) -> None:  # a pymavlink generated message class (untyped)
         self.cls = cls
         self.msgid: int = cls.id
         self.name: str = cls.msgname

@@ -1,4 +1,4 @@
-"""The typed messages of the simulator link and their one MAVLink encoding (conventions: Simulator link).
+"""The typed messages of the simulator link and their one MAVLink encoding (docs/conventions.md, Simulator link).
 
 sim → autopilot: HIL_SENSOR (IMU, magnetometer, barometer; every step), HIL_GPS (at the GPS rate) and ODOMETRY
 (float ground truth for the ideal-feedback mode). autopilot → sim: HIL_ACTUATOR_CONTROLS (motors in PX4 quad-X
@@ -9,7 +9,7 @@ per-step state for logging). Every message carries simulated time in ``time_usec
 from __future__ import annotations
 
 import math
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 from autopilot.common.linalg3 import Vec3
 from autopilot.common.rotations import Quat
@@ -124,8 +124,9 @@ def encode(msg: Message, seq: int = 0, sysid: int = 1) -> bytes:
     """One MAVLink 2 frame for a link message. Simulator messages carry the simulator's component id."""
     if isinstance(msg, HilSensor):
         a, g, m = msg.accel, msg.gyro, msg.mag
-        values = (msg.time_usec, a[0], a[1], a[2], g[0], g[1], g[2], m[0], m[1], m[2], msg.abs_pressure, 0.0,
-                  msg.pressure_alt, msg.temperature, HIL_SENSOR_ALL_FIELDS, 0)  # fmt: skip
+        values: tuple[Any, ...] = (msg.time_usec, a[0], a[1], a[2], g[0], g[1], g[2], m[0], m[1], m[2],
+                                   msg.abs_pressure, 0.0, msg.pressure_alt, msg.temperature, HIL_SENSOR_ALL_FIELDS,
+                                   0)  # fmt: skip
         return _SENSOR.frame(values, seq, sysid, SIMULATOR_COMPONENT)
     if isinstance(msg, Odometry):
         p, q, v, w = msg.position, msg.q, msg.velocity, msg.rates

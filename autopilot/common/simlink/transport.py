@@ -1,10 +1,10 @@
 """Zenoh sessions for the simulator link: loopback peer mode by default, a config file for anything else.
 
-Defaults follow the Zenoh notes: peer mode, explicit TCP endpoints on 127.0.0.1, multicast scouting off, and a
-1 s link lease (keep-alive 4) so a hung peer is noticed in about a second rather than ten. The simulator listens
-on ``tcp/127.0.0.1:<7446 + vehicle id>`` and the autopilot connects there; ``--listen``/``--connect`` or
-``--zenoh-config FILE`` (JSON5, Zenoh's own format) put the link anywhere, e.g. through a router for a fleet spread
-over machines.
+Defaults (docs/architecture.md §6, docs/conventions.md, Simulator link): peer mode, explicit TCP endpoints on
+127.0.0.1, multicast scouting off, and a 1 s link lease (keep-alive 4) so a hung peer is noticed in about a second
+rather than ten. The simulator listens on ``tcp/127.0.0.1:<7446 + vehicle id>`` and the autopilot connects there;
+``--listen``/``--connect`` or ``--zenoh-config FILE`` (JSON5, Zenoh's own format) put the link anywhere, e.g.
+through a router for a fleet spread over machines.
 """
 
 from __future__ import annotations
