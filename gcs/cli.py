@@ -12,6 +12,7 @@ import json
 import math
 import sys
 from pathlib import Path
+from typing import Any
 
 from rich.console import Console
 from rich.table import Table
@@ -27,14 +28,42 @@ MODES = {mode.name.lower(): mode for mode in Mode}
 BUILTIN = f"(built in: {', '.join(missionfile.builtin_names())})"
 
 
+def _global_options(suppress: bool) -> argparse.ArgumentParser:
+    """The options every command takes, before or after its (sub)command name.
+
+    The top-level parser gets the real defaults; each subcommand parser gets ``argparse.SUPPRESS`` defaults, so
+    it sets an option only when it is given after the subcommand: a value given before it is kept, and given on
+    both sides the later one wins.
+    """
+
+    def default(value):
+        return argparse.SUPPRESS if suppress else value
+
+    parent = argparse.ArgumentParser(add_help=False)
+    g = parent.add_argument_group("global options (before or after the command)")
+    g.add_argument("--url", default=default(DEFAULT_URL), help=f"pymavlink connection string (default {DEFAULT_URL})")
+    g.add_argument("--sysid", type=int, default=default(None),
+                   help="talk to this vehicle only (default: the first autopilot heard)")  # fmt: skip
+    g.add_argument("--timeout", type=float, default=default(10.0), help="seconds to wait for the vehicle (default 10)")
+    g.add_argument("--json", action="store_true", default=default(False), help="machine-readable output")
+    return parent
+
+
+class _Subcommand(argparse.ArgumentParser):
+    """The parser of every subcommand: it also takes the global options (after the subcommand's name).
+
+    Nested subcommands inherit it (``add_subparsers`` makes parsers of its own parser's class).
+    """
+
+    def __init__(self, **kwargs: Any) -> None:
+        super().__init__(parents=[_global_options(suppress=True)], **kwargs)
+
+
 def build_parser() -> argparse.ArgumentParser:
     summary, exits = __doc__.replace("``", "").split("\n\n")[:2]
-    p = argparse.ArgumentParser(prog="python -m gcs", description=summary + " " + exits.replace("\n", " "))
-    p.add_argument("--url", default=DEFAULT_URL, help=f"pymavlink connection string (default {DEFAULT_URL})")
-    p.add_argument("--sysid", type=int, help="talk to this vehicle only (default: the first autopilot heard)")
-    p.add_argument("--timeout", type=float, default=10.0, help="seconds to wait for the vehicle (default 10)")
-    p.add_argument("--json", action="store_true", help="machine-readable output")
-    sub = p.add_subparsers(dest="command", required=True)
+    p = argparse.ArgumentParser(prog="python -m gcs", description=summary + " " + exits.replace("\n", " "),
+                                parents=[_global_options(suppress=False)])  # fmt: skip
+    sub = p.add_subparsers(dest="command", required=True, parser_class=_Subcommand)
     sub.add_parser("heartbeat", help="wait for a vehicle's HEARTBEAT and show who it is")
     mis = sub.add_parser("mission", help="upload, download, clear or show a mission")
     msub = mis.add_subparsers(dest="action", required=True)
