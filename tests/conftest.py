@@ -10,7 +10,7 @@ import pytest
 @pytest.fixture
 def procs(tmp_path):
     """Start project processes with ``procs.start(name, args)``; all are reaped, and none may be left over."""
-    from tests.procs import Proc, project_processes
+    from tests.support.procs import Proc, project_processes
 
     started: list[Proc] = []
     endpoints: set[str] = set()
@@ -28,7 +28,7 @@ def procs(tmp_path):
     for p in started:
         p.stop()
     # children of children (an autopilot spawned by the simulator) carry the same endpoints
-    from tests.procs import wait_for
+    from tests.support.procs import wait_for
 
     def leftovers():
         return [c for c in project_processes() if any(e in c for e in endpoints)]
@@ -40,7 +40,7 @@ def procs(tmp_path):
 @pytest.fixture
 def client(procs):
     """A pymavlink client on the API link of a fresh simulator + autopilot, once the vehicle can arm."""
-    from tests.test_mavlink_params import _start
+    from tests.support.mavlink import _start
 
     c = _start(procs)
     yield c

@@ -27,7 +27,7 @@ ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT))
 
 from tests.bench.bench_inprocess import machine  # noqa: E402
-from tests.procs import free_port, listener_session  # noqa: E402
+from tests.support.procs import free_port, listener_session  # noqa: E402
 
 PY = sys.executable
 

@@ -21,9 +21,8 @@ sys.path.insert(0, str(ROOT))
 os.environ.setdefault("MAVLINK20", "1")
 
 from tests.bench.bench_inprocess import machine  # noqa: E402
-from tests.procs import free_port, udp_port  # noqa: E402
-from tests.test_mavlink_mission import _wp, upload  # noqa: E402
-from tests.test_mavlink_vehicle import Client, m  # noqa: E402
+from tests.support.mavlink import Client, _wp, m, upload  # noqa: E402
+from tests.support.procs import free_port, udp_port  # noqa: E402
 
 
 def cpu_seconds(pid: int) -> float:

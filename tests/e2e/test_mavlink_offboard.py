@@ -5,8 +5,7 @@ import math
 import time
 
 from autopilot.common.rotations import quat_from_euler_zyx
-from tests.test_mavlink_params import _start
-from tests.test_mavlink_vehicle import NAN, m
+from tests.support.mavlink import NAN, _start, m
 
 import pytest  # isort: skip
 

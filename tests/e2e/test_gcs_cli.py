@@ -7,7 +7,7 @@ import threading
 os.environ.setdefault("MAVLINK20", "1")
 from pymavlink import mavutil
 
-from tests.procs import gcs, udp_port
+from tests.support.procs import gcs, udp_port
 
 
 def _gcs(*args, timeout=30):
@@ -54,7 +54,7 @@ def test_no_heartbeat_is_a_clear_error():
 
 
 def test_mission_and_commands_against_the_real_stack(procs, tmp_path):
-    from tests.procs import autopilot_args, free_port, sim_args
+    from tests.support.procs import autopilot_args, free_port, sim_args
 
     zp, up = free_port(), udp_port()
     procs.start("sim", sim_args(zp, "--speed", "3", "--duration", "300", "--no-figure"))
@@ -83,7 +83,7 @@ def test_mission_and_commands_against_the_real_stack(procs, tmp_path):
 
 
 def test_param_commands_against_the_real_stack(procs, tmp_path):
-    from tests.procs import autopilot_args, free_port, sim_args
+    from tests.support.procs import autopilot_args, free_port, sim_args
 
     zp, up = free_port(), udp_port()
     procs.start("sim", sim_args(zp, "--speed", "2", "--duration", "300", "--no-figure"))

@@ -13,9 +13,10 @@ import time
 
 import pytest
 
-from tests.procs import ROOT, gcs, project_processes
+from tests.support.procs import ROOT, gcs, project_processes
 
-PAPER_ACCEPTED = (2.98, 8.76, 14.51)  # in-process paper flight, s after the start (tests/test_paper_flight.py)
+# in-process paper flight, s after the start (tests/unit/autopilot/control/test_paper_flight.py)
+PAPER_ACCEPTED = (2.98, 8.76, 14.51)
 
 
 def gcs_popen(*args: str) -> subprocess.Popen:

@@ -10,7 +10,7 @@ from autopilot.common.airframe import Airframe
 from autopilot.common.mixer import thrusts_from_wrench, wrench_from_thrusts
 from autopilot.common.rotations import quat_from_euler_zyx
 from sim.plant import Plant, PlantState
-from tests.helpers import paper_flight, reference_derivative
+from tests.support.helpers import paper_flight, reference_derivative
 
 AF = Airframe()
 

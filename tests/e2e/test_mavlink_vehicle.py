@@ -1,54 +1,14 @@
 """The MAVLink vehicle interface with a real client (pymavlink) against the real processes (lockstep, 3× speed)."""
 
-import math
 import os
 import time
 
 import pytest
 
 os.environ.setdefault("MAVLINK20", "1")
-from pymavlink import mavutil
 
-from tests.procs import autopilot_args, free_port, sim_args, udp_port
-
-m = mavutil.mavlink
-NAN = math.nan
-
-
-class Client:
-    def __init__(self, port: int) -> None:
-        self.port = port
-        self.conn = mavutil.mavlink_connection(f"udpin:127.0.0.1:{port}", source_system=255, source_component=190)
-        self.texts: list[str] = []
-
-    def recv(self, types, timeout=10.0, cond=lambda msg: True):
-        deadline = time.monotonic() + timeout
-        while time.monotonic() < deadline:
-            msg = self.conn.recv_match(blocking=True, timeout=0.2)
-            if msg is None:
-                continue
-            if msg.get_type() == "STATUSTEXT":
-                self.texts.append(msg.text)
-            if msg.get_type() in types and cond(msg):
-                return msg
-        raise AssertionError(f"no {types} within {timeout} s")
-
-    def command(self, cmd, *params, target_component=1):
-        p = list(params) + [0.0] * (7 - len(params))
-        self.conn.mav.command_long_send(1, target_component, cmd, 0, *p)
-        return self.recv(["COMMAND_ACK"], cond=lambda a: a.command == cmd).result
-
-    def wait_text(self, text, timeout=30.0):
-        if any(text in t for t in self.texts):
-            return
-        self.recv(["STATUSTEXT"], timeout, cond=lambda s: text in s.text)
-
-    def drain(self):
-        while self.conn.recv_match(blocking=False) is not None:
-            pass
-
-    def close(self):
-        self.conn.close()
+from tests.support.mavlink import NAN, Client, m
+from tests.support.procs import autopilot_args, free_port, sim_args, udp_port
 
 
 @pytest.fixture

@@ -1,35 +1,10 @@
 """PARAM protocol with a real client (pymavlink) against the real processes, and parameter persistence."""
 
 import json
-import struct
 
 import pytest
 
-from tests.procs import autopilot_args, free_port, sim_args, udp_port
-from tests.test_mavlink_vehicle import NAN, Client, m
-
-
-def _start(procs, *ap_extra, name="autopilot"):
-    zp, up = free_port(), udp_port()
-    client = Client(up)
-    procs.start(f"sim-{name}", sim_args(zp, "--speed", "3", "--duration", "120", "--no-figure"))
-    procs.start(name, autopilot_args(zp, "--mavlink", f"api=udpout:127.0.0.1:{up}", *ap_extra))
-    client.recv(["SYS_STATUS"], timeout=30,
-                cond=lambda s: s.onboard_control_sensors_health & m.MAV_SYS_STATUS_PREARM_CHECK)  # fmt: skip
-    return client
-
-
-def _name(v):
-    return v.param_id if isinstance(v.param_id, str) else v.param_id.decode()
-
-
-def _set(c, name, value, kind=m.MAV_PARAM_TYPE_REAL32):
-    raw = struct.unpack("<f", struct.pack("<i", int(value)))[0] if kind == m.MAV_PARAM_TYPE_INT32 else value
-    c.conn.mav.param_set_send(1, 1, name.encode(), raw, kind)
-    v = c.recv(["PARAM_VALUE"], cond=lambda p: _name(p) == name)
-    if v.param_type == m.MAV_PARAM_TYPE_INT32:
-        return struct.unpack("<i", struct.pack("<f", v.param_value))[0], v
-    return v.param_value, v
+from tests.support.mavlink import NAN, _name, _set, _start, m
 
 
 def test_list_read_and_indices(client):

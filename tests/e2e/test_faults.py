@@ -11,7 +11,7 @@ import time
 import numpy as np
 import pytest
 
-from tests.procs import autopilot_args, free_port, listener_session, sim_args, wait_for
+from tests.support.procs import autopilot_args, free_port, listener_session, sim_args, wait_for
 
 
 class StatusWatch:

@@ -12,7 +12,7 @@ from mavsdk.asyncio.plugins.mission.mission import MissionAsync  # noqa: E402
 from mavsdk.asyncio.plugins.telemetry.telemetry import TelemetryAsync  # noqa: E402
 from mavsdk.plugins.mission import MissionItem, MissionPlan  # noqa: E402
 
-from tests.procs import (  # noqa: E402
+from tests.support.procs import (  # noqa: E402
     autopilot_args,
     free_port,
     sim_args,
@@ -77,7 +77,7 @@ class KaWatch:
     def __init__(self, port: int) -> None:
         import threading
 
-        from tests.test_mavlink_vehicle import Client
+        from tests.support.mavlink import Client
 
         self.client = Client(port)
         self.latest = None

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import pytest
 
-from tests.procs import autopilot_args, free_port, sim_args, udp_port
+from tests.support.procs import autopilot_args, free_port, sim_args, udp_port
 
 MAVPROXY = shutil.which("mavproxy.py") or str(Path(sys.executable).with_name("mavproxy.py"))
 HOME = (47.397742, 8.545594, 488.0)

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from sim.summary import quat_angle
-from tests.helpers import paper_flight
-from tests.procs import autopilot_args, free_port, sim_args
+from tests.support.helpers import paper_flight
+from tests.support.procs import autopilot_args, free_port, sim_args
 
 
 def _fly_two_process(procs, *extra, spawn=True, name="sim"):

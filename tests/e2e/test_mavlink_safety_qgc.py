@@ -6,9 +6,7 @@ parameters via compid 0, mission download, standard modes). The manual check is 
 
 import time
 
-from tests.test_mavlink_mission import MISSION, download, upload
-from tests.test_mavlink_params import _set, _start
-from tests.test_mavlink_vehicle import NAN, m
+from tests.support.mavlink import MISSION, NAN, _set, _start, download, m, upload
 
 RTL = (4 << 16) | (5 << 24)
 
@@ -101,8 +99,8 @@ def test_change_speed_and_reposition(procs):
 def test_signing_ignores_unsigned_commands(procs):
     import pytest as _pytest
 
-    from tests.procs import autopilot_args, free_port, sim_args, udp_port
-    from tests.test_mavlink_vehicle import Client
+    from tests.support.mavlink import Client
+    from tests.support.procs import autopilot_args, free_port, sim_args, udp_port
 
     key = bytes(range(32))
     zp, up = free_port(), udp_port()
@@ -128,7 +126,7 @@ def test_tcpin_endpoint(procs):
 
     from pymavlink import mavutil
 
-    from tests.procs import autopilot_args, free_port, sim_args
+    from tests.support.procs import autopilot_args, free_port, sim_args
 
     _os.environ.setdefault("MAVLINK20", "1")
     zp, tp = free_port(), free_port()

@@ -4,7 +4,7 @@ import json
 
 import numpy as np
 
-from tests.procs import free_port, listener_session, sim_args, wait_for
+from tests.support.procs import free_port, listener_session, sim_args, wait_for
 
 
 def test_three_vehicles_fly_at_once(procs):

@@ -3,63 +3,11 @@ current, refusals that keep the old mission, and flying a mission with progress 
 
 import math
 
-from tests.test_mavlink_vehicle import NAN, m
-
-HOME = (47.397742, 8.545594)
-
-
-def _wp(seq, n, e, alt, frame=m.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, cmd=m.MAV_CMD_NAV_WAYPOINT, p=(0.0, 0.5, 0.0, NAN)):
-    lat = HOME[0] + n / 111194.9
-    lon = HOME[1] + e / (111194.9 * math.cos(math.radians(HOME[0])))
-    return dict(seq=seq, frame=frame, command=cmd, current=int(seq == 0), autocontinue=1, param1=p[0], param2=p[1],
-                param3=p[2], param4=p[3], x=round(lat * 1e7), y=round(lon * 1e7), z=alt)  # fmt: skip
-
-
-def upload(c, items, use_float=False, mission_type=0):
-    c.conn.mav.mission_count_send(1, 1, len(items), mission_type)
-    sent = 0
-    while True:
-        msg = c.recv(["MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_ACK"], timeout=5)
-        if msg.get_type() == "MISSION_ACK":
-            return msg.type, sent
-        assert msg.get_type() == "MISSION_REQUEST_INT"  # the vehicle always asks with the INT form
-        it = items[msg.seq]
-        if use_float:
-            scale = 1e-4 if it["frame"] == m.MAV_FRAME_LOCAL_NED else 1e-7
-            c.conn.mav.mission_item_send(1, 1, it["seq"], it["frame"], it["command"], it["current"],
-                                         it["autocontinue"], it["param1"], it["param2"], it["param3"], it["param4"],
-                                         it["x"] * scale, it["y"] * scale, it["z"], mission_type)  # fmt: skip
-        else:
-            c.conn.mav.mission_item_int_send(1, 1, *[it[k] for k in ("seq", "frame", "command", "current",
-                                             "autocontinue", "param1", "param2", "param3", "param4", "x", "y", "z")],
-                                             mission_type)  # fmt: skip
-        sent += 1
-
-
-def download(c, use_float=False):
-    c.conn.mav.mission_request_list_send(1, 1, 0)
-    count = c.recv(["MISSION_COUNT"]).count
-    out = []
-    for seq in range(count):
-        if use_float:
-            c.conn.mav.mission_request_send(1, 1, seq, 0)
-            out.append(c.recv(["MISSION_ITEM"], cond=lambda x, s=seq: x.seq == s))
-        else:
-            c.conn.mav.mission_request_int_send(1, 1, seq, 0)
-            out.append(c.recv(["MISSION_ITEM_INT"], cond=lambda x, s=seq: x.seq == s))
-    c.conn.mav.mission_ack_send(1, 1, 0, 0)
-    return out
+from tests.support.mavlink import MISSION, NAN, _wp, download, m, upload
 
 
 def _same(a, b):
     return a == b or (isinstance(a, float) and math.isnan(a) and math.isnan(b))
-
-
-MISSION = [_wp(0, 0, 0, 2.0), _wp(1, 5, 0, 2.0), _wp(2, 5, 5, 3.0),
-           dict(seq=3, frame=m.MAV_FRAME_MISSION, command=m.MAV_CMD_DO_CHANGE_SPEED, current=0, autocontinue=1,
-                param1=1.0, param2=3.0, param3=-1.0, param4=0.0, x=0, y=0, z=NAN),
-           dict(seq=4, frame=m.MAV_FRAME_MISSION, command=m.MAV_CMD_NAV_RETURN_TO_LAUNCH, current=0, autocontinue=1,
-                param1=NAN, param2=NAN, param3=NAN, param4=NAN, x=0, y=0, z=0.0)]  # fmt: skip
 
 
 def test_upload_download_round_trip_field_by_field(client):

@@ -7,7 +7,7 @@ from pathlib import Path
 import pytest
 
 from sim.stack import SitlStack, StackError
-from tests.procs import gcs
+from tests.support.procs import gcs
 
 
 @pytest.mark.sitl(vehicles=2, speed=3)

@@ -16,7 +16,7 @@ from autopilot.common.rotations import (
     rotvec_from_quat,
 )
 from autopilot.control import asmc, reference
-from tests.helpers import paper_flight
+from tests.support.helpers import paper_flight
 
 P = reference.ReferenceParams()
 DT = 0.01

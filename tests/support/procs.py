@@ -15,7 +15,7 @@ import zenoh
 
 from sim.stack import free_ports
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def free_port() -> int:

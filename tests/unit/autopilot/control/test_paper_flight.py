@@ -5,7 +5,7 @@ import math
 import numpy as np
 
 from autopilot.common.simlink.messages import FLAG_FINISHED
-from tests.helpers import paper_flight
+from tests.support.helpers import paper_flight
 
 
 def test_asmc_flies_the_paper_mission():

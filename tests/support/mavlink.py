@@ -1,0 +1,127 @@
+"""MAVLink helpers shared by the tests and the benchmarks: a pymavlink client on a loopback UDP port, a fresh
+simulator + autopilot to talk to, parameter set/read, and mission upload/download."""
+
+import math
+import os
+import struct
+import time
+
+os.environ.setdefault("MAVLINK20", "1")
+from pymavlink import mavutil
+
+from tests.support.procs import autopilot_args, free_port, sim_args, udp_port
+
+m = mavutil.mavlink
+NAN = math.nan
+
+
+class Client:
+    def __init__(self, port: int) -> None:
+        self.port = port
+        self.conn = mavutil.mavlink_connection(f"udpin:127.0.0.1:{port}", source_system=255, source_component=190)
+        self.texts: list[str] = []
+
+    def recv(self, types, timeout=10.0, cond=lambda msg: True):
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            msg = self.conn.recv_match(blocking=True, timeout=0.2)
+            if msg is None:
+                continue
+            if msg.get_type() == "STATUSTEXT":
+                self.texts.append(msg.text)
+            if msg.get_type() in types and cond(msg):
+                return msg
+        raise AssertionError(f"no {types} within {timeout} s")
+
+    def command(self, cmd, *params, target_component=1):
+        p = list(params) + [0.0] * (7 - len(params))
+        self.conn.mav.command_long_send(1, target_component, cmd, 0, *p)
+        return self.recv(["COMMAND_ACK"], cond=lambda a: a.command == cmd).result
+
+    def wait_text(self, text, timeout=30.0):
+        if any(text in t for t in self.texts):
+            return
+        self.recv(["STATUSTEXT"], timeout, cond=lambda s: text in s.text)
+
+    def drain(self):
+        while self.conn.recv_match(blocking=False) is not None:
+            pass
+
+    def close(self):
+        self.conn.close()
+
+
+def _start(procs, *ap_extra, name="autopilot"):
+    zp, up = free_port(), udp_port()
+    client = Client(up)
+    procs.start(f"sim-{name}", sim_args(zp, "--speed", "3", "--duration", "120", "--no-figure"))
+    procs.start(name, autopilot_args(zp, "--mavlink", f"api=udpout:127.0.0.1:{up}", *ap_extra))
+    client.recv(["SYS_STATUS"], timeout=30,
+                cond=lambda s: s.onboard_control_sensors_health & m.MAV_SYS_STATUS_PREARM_CHECK)  # fmt: skip
+    return client
+
+
+def _name(v):
+    return v.param_id if isinstance(v.param_id, str) else v.param_id.decode()
+
+
+def _set(c, name, value, kind=m.MAV_PARAM_TYPE_REAL32):
+    raw = struct.unpack("<f", struct.pack("<i", int(value)))[0] if kind == m.MAV_PARAM_TYPE_INT32 else value
+    c.conn.mav.param_set_send(1, 1, name.encode(), raw, kind)
+    v = c.recv(["PARAM_VALUE"], cond=lambda p: _name(p) == name)
+    if v.param_type == m.MAV_PARAM_TYPE_INT32:
+        return struct.unpack("<i", struct.pack("<f", v.param_value))[0], v
+    return v.param_value, v
+
+
+HOME = (47.397742, 8.545594)
+
+
+def _wp(seq, n, e, alt, frame=m.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, cmd=m.MAV_CMD_NAV_WAYPOINT, p=(0.0, 0.5, 0.0, NAN)):
+    lat = HOME[0] + n / 111194.9
+    lon = HOME[1] + e / (111194.9 * math.cos(math.radians(HOME[0])))
+    return dict(seq=seq, frame=frame, command=cmd, current=int(seq == 0), autocontinue=1, param1=p[0], param2=p[1],
+                param3=p[2], param4=p[3], x=round(lat * 1e7), y=round(lon * 1e7), z=alt)  # fmt: skip
+
+
+def upload(c, items, use_float=False, mission_type=0):
+    c.conn.mav.mission_count_send(1, 1, len(items), mission_type)
+    sent = 0
+    while True:
+        msg = c.recv(["MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_ACK"], timeout=5)
+        if msg.get_type() == "MISSION_ACK":
+            return msg.type, sent
+        assert msg.get_type() == "MISSION_REQUEST_INT"  # the vehicle always asks with the INT form
+        it = items[msg.seq]
+        if use_float:
+            scale = 1e-4 if it["frame"] == m.MAV_FRAME_LOCAL_NED else 1e-7
+            c.conn.mav.mission_item_send(1, 1, it["seq"], it["frame"], it["command"], it["current"],
+                                         it["autocontinue"], it["param1"], it["param2"], it["param3"], it["param4"],
+                                         it["x"] * scale, it["y"] * scale, it["z"], mission_type)  # fmt: skip
+        else:
+            c.conn.mav.mission_item_int_send(1, 1, *[it[k] for k in ("seq", "frame", "command", "current",
+                                             "autocontinue", "param1", "param2", "param3", "param4", "x", "y", "z")],
+                                             mission_type)  # fmt: skip
+        sent += 1
+
+
+def download(c, use_float=False):
+    c.conn.mav.mission_request_list_send(1, 1, 0)
+    count = c.recv(["MISSION_COUNT"]).count
+    out = []
+    for seq in range(count):
+        if use_float:
+            c.conn.mav.mission_request_send(1, 1, seq, 0)
+            out.append(c.recv(["MISSION_ITEM"], cond=lambda x, s=seq: x.seq == s))
+        else:
+            c.conn.mav.mission_request_int_send(1, 1, seq, 0)
+            out.append(c.recv(["MISSION_ITEM_INT"], cond=lambda x, s=seq: x.seq == s))
+    c.conn.mav.mission_ack_send(1, 1, 0, 0)
+    return out
+
+
+MISSION = [_wp(0, 0, 0, 2.0), _wp(1, 5, 0, 2.0), _wp(2, 5, 5, 3.0),
+           dict(seq=3, frame=m.MAV_FRAME_MISSION, command=m.MAV_CMD_DO_CHANGE_SPEED, current=0, autocontinue=1,
+                param1=1.0, param2=3.0, param3=-1.0, param4=0.0, x=0, y=0, z=NAN),
+           dict(seq=4, frame=m.MAV_FRAME_MISSION, command=m.MAV_CMD_NAV_RETURN_TO_LAUNCH, current=0, autocontinue=1,
+                param1=NAN, param2=NAN, param3=NAN, param4=NAN, x=0, y=0, z=0.0)]  # fmt: skip
