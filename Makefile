@@ -15,16 +15,18 @@ $(VENV)/.installed: pyproject.toml
 demo: $(VENV)/.installed
 	$(PY) -m gcs fly paper --sitl --speed 2 --report $(OUT)
 
-test: $(VENV)/.installed
-	$(PY) -m ruff check .
+test: lint
 	$(PY) -m pytest
 
 bench: $(VENV)/.installed
 	$(PY) tests/bench/bench_inprocess.py
 
+# The static checks CI runs before the tests (pinned in pyproject.toml's test extra).
 lint: $(VENV)/.installed
 	$(PY) -m ruff check .
 	$(PY) -m ruff format --check .
+	$(PY) -m mypy
+	$(VENV)/bin/lint-imports
 
 clean:
 	rm -rf $(VENV) out .pytest_cache
