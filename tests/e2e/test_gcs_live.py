@@ -12,8 +12,12 @@ import sys
 import time
 
 import pytest
+from pymavlink import mavutil
 
+from autopilot.common.modes import Mode, px4_mode_name
 from tests.support.procs import ROOT, gcs, project_processes
+
+from pymavlink.dialects.v20 import common as m  # isort: skip
 
 # in-process paper flight, s after the start (tests/unit/autopilot/control/test_paper_flight.py)
 PAPER_ACCEPTED = (2.98, 8.76, 14.51)
@@ -40,6 +44,15 @@ def wait_mode(url: str, mode: str, timeout: float = 60.0) -> None:
     while time.monotonic() < deadline and mode_of(url)[0] != mode:
         time.sleep(0.2)
     assert mode_of(url)[0] == mode
+
+
+def _wait_heartbeat_mode(conn, mode: str, timeout: float = 60.0) -> None:
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        hb = conn.recv_match(type="HEARTBEAT", blocking=True, timeout=1.0)
+        if hb is not None and hb.get_srcSystem() == 1 and px4_mode_name(hb.custom_mode) == mode:
+            return
+    raise AssertionError(f"no heartbeat showed {mode} within {timeout} s")
 
 
 def mode_of(url: str) -> tuple[str, bool]:
@@ -163,10 +176,20 @@ def test_attitude_ctrl_c_leaves_hold_and_a_mode_change_fails_a_mission(sitl, tmp
     assert "HOLD" in out
     assert mode_of(v.api_url) == ("HOLD", True)
     # a mission the vehicle abandons (another ground station switches it to HOLD) is a failed flight: exit 4
-    with running(gcs_popen("--url", v.gcs_url, "--json", "fly", "paper")) as fly:
-        wait_mode(v.api_url, "MISSION")
-        assert gcs("--url", v.api_url, "mode", "hold").returncode == 0
-        out, err = fly.communicate(timeout=60)
+    api = mavutil.mavlink_connection(v.api_url, source_system=254, source_component=190)
+    try:
+        with running(gcs_popen("--url", v.gcs_url, "--json", "fly", "paper")) as fly:
+            # The whole mission takes 5 s of wall time at 3x: switch within milliseconds of MISSION showing up on
+            # a connection already open, not through two more CLI start-ups (that raced the mission's end).
+            _wait_heartbeat_mode(api, "MISSION")
+            hold_main, hold_sub = Mode.HOLD.value
+            api.mav.command_long_send(1, 1, m.MAV_CMD_DO_SET_MODE, 0, m.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED,
+                                      hold_main, hold_sub, 0, 0, 0, 0)  # fmt: skip
+            ack = api.recv_match(type="COMMAND_ACK", blocking=True, timeout=10)
+            assert ack is not None and ack.result == m.MAV_RESULT_ACCEPTED
+            out, err = fly.communicate(timeout=60)
+    finally:
+        api.close()
     assert fly.returncode == 4, out + err[-2000:]
     assert "switched to HOLD" in json.loads(out)["reason"]
 

@@ -19,6 +19,8 @@ class Harness:
         self.sim = Simulation(self.sc)
         self.fc = FlightController(runner.flight_controller_config(self.sc), runner.mission(self.sc))
         self.last_motors = (0.0,) * 4
+        self.events: list[str] = []  # the commander's news, as a ground station would receive it
+        self.reached: list[int] = []
         self.step()
 
     def step(self, seconds: float = 0.01) -> None:
@@ -27,6 +29,9 @@ class Harness:
             act = decode(encode(act))
             self.last_motors = act.motors
             self.sim.apply(act, decode(encode(state)))
+            news = self.fc.take_news()
+            self.events += news.events
+            self.reached += news.reached
 
     def run_until(self, predicate, timeout: float) -> float:
         t0 = self.fc.time
@@ -63,7 +68,7 @@ def test_takeoff_hold_land_and_auto_disarm():
     h.run_until(lambda: h.fc.mode is Mode.HOLD, 20.0)
     assert abs(h.altitude - h.com.p.takeoff_altitude) < 0.3
     assert h.com.landed is LandedState.IN_AIR
-    assert "takeoff complete" in h.com.events
+    assert "takeoff complete" in h.events
     ok, why = h.fc.disarm()
     assert not ok and "in the air" in why  # a plain disarm is refused in flight
     h.step(3.0)
@@ -73,7 +78,7 @@ def test_takeoff_hold_land_and_auto_disarm():
     assert h.com.landed is LandedState.LANDING
     h.run_until(lambda: not h.fc.armed, 15.0)
     assert h.altitude == 0.0 and h.com.landed is LandedState.ON_GROUND
-    assert "landed" in h.com.events and "disarmed after landing" in h.com.events
+    assert "landed" in h.events and "disarmed after landing" in h.events
     assert h.last_motors == (0.0,) * 4
 
 
@@ -140,19 +145,19 @@ def test_mission_land_item_is_flown_in_mission_mode_and_reached_on_touchdown_the
     h.fc.load_mission(_land_mission())
     h.fc.arm()
     assert h.fc.set_mode(Mode.MISSION)[0]
-    h.run_until(lambda: 0 in h.com.reached, 30.0)
+    h.run_until(lambda: 0 in h.reached, 30.0)
     h.run_until(lambda: h.com.landed is LandedState.LANDING, 30.0)
-    assert h.fc.mode is Mode.MISSION and 1 not in h.com.reached  # descending: the LAND item is not done yet
-    h.run_until(lambda: 1 in h.com.reached, 30.0)
+    assert h.fc.mode is Mode.MISSION and 1 not in h.reached  # descending: the LAND item is not done yet
+    h.run_until(lambda: 1 in h.reached, 30.0)
     assert h.altitude < 0.05 and h.fc.mode is Mode.MISSION and h.com.guidance.finished
     h.run_until(lambda: not h.fc.armed, 10.0)
     # flown and landed: arming and MISSION again fly it from the first item (PX4 does the same)
-    h.com.reached.clear()
+    h.reached.clear()
     h.fc.arm()
     assert h.fc.set_mode(Mode.MISSION)[0]
     h.run_until(lambda: h.altitude > 1.5, 20.0)
-    h.run_until(lambda: h.com.reached[-1:] == [1], 60.0)
-    assert h.com.reached == [0, 1]
+    h.run_until(lambda: h.reached[-1:] == [1], 60.0)
+    assert h.reached == [0, 1]
 
 
 def test_auto_disarm_after_touchdown_whatever_the_mode():
@@ -160,10 +165,10 @@ def test_auto_disarm_after_touchdown_whatever_the_mode():
     h.fc.load_mission(_land_mission())
     h.fc.arm()
     h.fc.set_mode(Mode.MISSION)
-    h.run_until(lambda: 1 in h.com.reached, 60.0)
+    h.run_until(lambda: 1 in h.reached, 60.0)
     assert h.fc.set_mode(Mode.HOLD)[0]  # a ground station switches to HOLD on the ground before the disarm
     h.run_until(lambda: not h.fc.armed, 10.0)
-    assert "disarmed after landing" in h.com.events
+    assert "disarmed after landing" in h.events
 
 
 def test_a_land_item_on_the_ground_is_done_at_once():
@@ -174,4 +179,4 @@ def test_a_land_item_on_the_ground_is_done_at_once():
     h.fc.arm()
     h.fc.set_mode(Mode.MISSION)
     h.step(0.5)
-    assert h.com.reached == [0] and h.com.guidance.finished and h.altitude < 0.01
+    assert h.reached == [0] and h.com.guidance.finished and h.altitude < 0.01

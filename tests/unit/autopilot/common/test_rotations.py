@@ -1,7 +1,7 @@
 """rotations.py against scipy's Rotation (used as an oracle in tests only) and against the paper's equations.
 
-Conventions (shared/conventions.md): q = (w, x, y, z) is the body-to-world rotation, D = R(q)ᵀ maps world
-components to body components, Ḋ = −[Ω×] D (paper eq. 1), q̇ = ½ q ⊗ (0, Ω).
+Conventions (docs/conventions.md, Frames and attitude): q = (w, x, y, z) is the body-to-world rotation, D = R(q)ᵀ
+maps world components to body components, Ḋ = −[Ω×] D (paper eq. 1), q̇ = ½ q ⊗ (0, Ω).
 """
 
 from __future__ import annotations
@@ -302,7 +302,7 @@ def test_euler123_from_dcm_reconstructs_any_attitude(q) -> None:
 
 
 def test_euler123_thrust_direction_independent_of_heading() -> None:
-    """vehicle-reference §3: with this sequence D̄ᵀ e3 does not depend on ψ̄."""
+    """docs/vehicle-model.md §3: with this sequence D̄ᵀ e3 does not depend on ψ̄."""
     for psi in np.linspace(-3, 3, 7):
         n = la.mat_t_vec(rot.dcm_from_euler123(0.2, -0.3, psi), (0.0, 0.0, 1.0))
         np.testing.assert_allclose(n, la.mat_t_vec(rot.dcm_from_euler123(0.2, -0.3, 0.0), (0.0, 0.0, 1.0)),

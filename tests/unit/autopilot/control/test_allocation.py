@@ -109,7 +109,7 @@ def test_position_signs_match_px4_layout() -> None:
 
 def test_max_torque_x_frame() -> None:
     tx, ty, tz = al.max_torque(AF)
-    assert tx == pytest.approx(1.556, abs=5e-4)  # vehicle-reference §2
+    assert tx == pytest.approx(1.556, abs=5e-4)  # docs/vehicle-model.md §2
     assert ty == pytest.approx(1.556, abs=5e-4)
     assert tz == pytest.approx(AF.yaw_moment_ratio * 2 * (4.65 - 0.25), rel=1e-12)
     # achievable at mid collective: exactly at the limits, no clipping
@@ -144,7 +144,7 @@ def test_allocate_hover() -> None:
     assert not res.saturated
     np.testing.assert_allclose(res.thrusts, [2.4525] * 4, rtol=1e-12)
     np.testing.assert_allclose(res.commands, [math.sqrt(2.4525 / AF.kf) / AF.omega_max] * 4, rtol=1e-12)
-    assert math.sqrt(2.4525 / AF.kf) == pytest.approx(437.1, abs=0.1)  # vehicle-reference §2
+    assert math.sqrt(2.4525 / AF.kf) == pytest.approx(437.1, abs=0.1)  # docs/vehicle-model.md §2
 
 
 def test_allocate_saturation_examples() -> None:

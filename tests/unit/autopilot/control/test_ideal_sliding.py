@@ -4,7 +4,7 @@ Each |s_i| must enter the band 2·Ka_ii·Ts within |s_i(0)| / K0_ii and stay the
 
 The paper's trace-based reaching-time bound (eqs. 21–22, t_r ≤ Σ|s_i(0)| / tr K with β = √2 tr K) is checked too.
 Its proof needs signᵀ(s) K sign(s) = tr K, true only while no s_i is zero. It therefore fails when a component
-starts at zero (vehicle-reference §6: 5.4 s against a bound of 1.8 s), and more generally as soon as components
+starts at zero (docs/vehicle-model.md §6: 5.4 s against a bound of 1.8 s), and more generally as soon as components
 reach zero at different times: it holds only when every |s_i(0)| / K_ii is the same. The per-axis bound
 |s_i(0)| / K0_ii always holds. These tests record both facts, so a change in behaviour is noticed.
 """
@@ -94,7 +94,7 @@ def test_trace_bound_holds_when_all_components_reach_together():
 
 
 def test_trace_bound_fails_when_a_component_starts_at_zero():
-    # Pure yaw error of 30.2°: s(0) = (0, 0, 0.54), the case of vehicle-reference §6.
+    # Pure yaw error of 30.2°: s(0) = (0, 0, 0.54), the case of docs/vehicle-model.md §6.
     s_hist, ka_hist, p = _fly((0.0, 0.0, 2.0 * math.atan(0.27)), duration=5.7)
     s0 = np.abs(s_hist[0])
     assert s0[0] < 1e-12 and s0[1] < 1e-12 and s0[2] == pytest.approx(0.54, rel=1e-3)

@@ -27,7 +27,7 @@ def test_pure_law_gain_keeps_growing_slowly_as_the_paper_reports():
     s = paper_flight("asmc").summary
     assert s["ka_monotone"]
     ka = np.array(s["ka_final"])
-    # vehicle-reference §6: Γ = 0.01 barely raises Ka (≈ 0.1005 after the flight); it never stops growing
+    # docs/vehicle-model.md §6: Γ = 0.01 barely raises Ka (≈ 0.1005 after the flight); it never stops growing
     assert np.all(ka > 0.1) and np.all(ka < 0.102)
     Ka = paper_flight("asmc").log["Ka"]
     assert np.all(Ka[-1] > Ka[len(Ka) // 2])
