@@ -115,6 +115,11 @@ class Commander:
         nxt = next((w.seq for w in g.waypoints[g.active:] if w.seq >= 0), None)
         return MissionProgress(self.mission_started, g.finished, nxt)
 
+    def report(self, text: str) -> None:
+        """A status text for the ground station (News.events) from outside the state machine, e.g. the flight
+        controller's faults."""
+        self._events.append(text)
+
     def take_news(self) -> News:
         """Everything that happened since the last call (events and reached items), handed over once."""
         if not self._events and not self._reached:

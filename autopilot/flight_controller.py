@@ -114,6 +114,9 @@ class FlightController:
         self.time = 0.0  # s, simulated time of the last step
         self.failsafe: str | None = None  # reason, while a failsafe is active
         self._idle = True
+        self._last_stamp: int | None = None  # µs, the previous step's HilSensor.time_usec (see step)
+        self._law_invalid = 0  # non-finite attitude-law samples not reported yet (see _law_refused)
+        self._law_invalid_reported: float | None = None  # s, the last such report
         self.battery = Battery()
         self.speed_override: float | None = None  # m/s, see set_cruise_speed
         self.estimator = (
@@ -231,6 +234,16 @@ class FlightController:
         """One control period: state → setpoint → (idle, or position loop → attitude law → allocation)."""
         st = self.estimate(sensor, gps, truth)
         t_us = sensor.time_usec
+        # The interval the reference model, Ka and the battery integrate over: the measured one since the previous
+        # step's sample (in real time a sample can be late or lost), clamped to [0.5, 3] Ts; the nominal Ts on the
+        # first step, after a gap (> 10 Ts: a stall, not jitter), when the stamp did not advance, and when within
+        # 1 µs of Ts (so lockstep, 10 000 µs apart exactly, stays bit-identical).
+        ts = self.config.control_period
+        gap_us = t_us - self._last_stamp if self._last_stamp is not None else 0
+        self._last_stamp = t_us
+        dt = min(max(gap_us * 1e-6, 0.5 * ts), 3.0 * ts)
+        if not 0 < gap_us <= 10e6 * ts or abs(gap_us - 1e6 * ts) <= 1.0:
+            dt = ts
         if st is None:
             return self._no_state_output(t_us)
         self.state = st
@@ -243,14 +256,14 @@ class FlightController:
             return self._idle_output(t_us, st, airborne)
         self._idle = False
         cmd, rate_ff = self._thrust_attitude(sp, st)
-        law = self._attitude_law(st, airborne)
+        law = self._attitude_law(st, airborne, dt)
         af = self.config.airframe
         alloc = allocate(af, cmd.thrust, law.torque)
-        self.battery.update(cmd.thrust / af.hover_thrust, self.config.control_period)
+        self.battery.update(cmd.thrust / af.hover_thrust, dt)
         self.saturated = alloc.saturated
         ref = self.ref
         q_cmd = quat_from_dcm(cmd.D_bar)
-        self.ref = reference.step(self.config.reference, ref, q_cmd, self.config.control_period, rate_ff)
+        self.ref = reference.step(self.config.reference, ref, q_cmd, dt, rate_ff)
         flags = (
             FLAG_ARMED
             | (FLAG_AIRBORNE if airborne else 0)
@@ -316,8 +329,9 @@ class FlightController:
         r_bar = position_command(pos, sp.position, st.position)
         return thrust_attitude(pos, af.mass, af.gravity, r_bar, sp.velocity, st.position, st.velocity, sp.yaw), ZERO3
 
-    def _attitude_law(self, st: VehicleState, airborne: bool) -> AttitudeOutput:
-        """The torque of the configured law (ASMC or PD) toward the reference model's D̄, Ω̄, dΩ̄/dt."""
+    def _attitude_law(self, st: VehicleState, airborne: bool, dt: float | None = None) -> AttitudeOutput:
+        """The torque of the configured law (ASMC or PD) toward the reference model's D̄, Ω̄, dΩ̄/dt; ``dt`` is the
+        step's interval (None: the nominal period). A non-finite sample gives zero torque and is reported."""
         cfg = self.config
         af = cfg.airframe
         ref = self.ref
@@ -327,10 +341,25 @@ class FlightController:
             adapt = not cfg.asmc.gate_adaptation or (airborne and not self.saturated)
             out, self.asmc_state = asmc.step(
                 cfg.asmc, af.inertia, self.asmc_state, D, st.rates, D_bar, ref.rate, ref.accel,
-                cfg.control_period, adapt,
+                cfg.control_period if dt is None else dt, adapt,
             )  # fmt: skip
+            if out.invalid:  # zero torque, Ka and the slew kept (asmc.step)
+                self._law_refused()
             return AttitudeOutput(out.torque, out.s, self.asmc_state.Ka, out.gibbs, out.large_error, out.error_angle)
         torque = pd.torque(cfg.pd, af.inertia, D, st.rates, D_bar, ref.rate)
+        if not all(math.isfinite(x) for x in torque):  # as the ASMC does
+            torque = ZERO3
+            self._law_refused()
         D_tilde = asmc.attitude_error(D_bar, D)
         g = gibbs_from_dcm(D_tilde, asmc.GIBBS_MIN_DENOMINATOR)
         return AttitudeOutput(torque, _NAN3, _NAN3, g, False, rotation_angle(D_tilde))
+
+    def _law_refused(self) -> None:
+        """A non-finite attitude-law sample (zero torque, gains kept): reported to the ground station at once, then
+        at most once per 5 s of a persistent fault, with the count since the previous report."""
+        self._law_invalid += 1
+        last = self._law_invalid_reported
+        if last is not None and 0.0 <= self.time - last < 5.0:
+            return
+        n, self._law_invalid, self._law_invalid_reported = self._law_invalid, 0, self.time
+        self.commander.report("attitude law: non-finite input, torque 0" + (f", {n}x" if n > 1 else ""))

@@ -170,6 +170,12 @@ def run(args: argparse.Namespace, console: Console) -> int:
         else:
             console.print(_items_table(items, args.file))
         return ex.OK
+    if args.command == "mission" and args.action == "upload":
+        try:  # a bad file fails before any vehicle is needed (local rows are converted again with its home)
+            missionfile.load(args.file, DEFAULT_HOME)
+        except missionfile.MissionFileError as exc:
+            console.print(f"[red]error:[/] {exc}")
+            return ex.USAGE
     try:
         with console.status(f"waiting for a vehicle on {args.url} …", spinner="dots"):
             v = connect(args.url, args.sysid, args.timeout)

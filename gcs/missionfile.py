@@ -4,6 +4,13 @@ rows (ENU, the paper's format; converted to GLOBAL_RELATIVE_ALT_INT with the veh
 WPL files are read and written with pymavlink's ``mavwp`` (the format MAVProxy and Mission Planner use): row 0
 is the home row, dropped on upload and written from HOME_POSITION on download. Every error names the file, the
 line (or item) and the reason.
+
+Items whose command flies to a position (:data:`POSITION_COMMANDS`) must carry one: a NaN, infinite or
+out-of-range latitude (|lat| > 90°), longitude (|lon| > 180°), local x/y or altitude is refused, since the
+MAVLink integers would silently turn it into 0 (the equator, or "here"). As on the vehicle
+(autopilot/common/mission.py ``validate``, autopilot/mission.py): 0/0 in a global frame means "here" and is
+accepted; a LAND item may have a NaN altitude and a NaN latitude *and* longitude (land where it is; sent as
+0/0). The home row of a WPL file is not checked (it is dropped on upload).
 """
 
 from __future__ import annotations
@@ -25,6 +32,13 @@ from autopilot.common.scenario_file import ConfigError, parse_rows
 m = mavutil.mavlink
 GLOBAL_FRAMES = (m.MAV_FRAME_GLOBAL, m.MAV_FRAME_GLOBAL_RELATIVE_ALT, m.MAV_FRAME_GLOBAL_INT,
                  m.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT)  # fmt: skip
+# Commands whose param5/6/7 (x, y, z) are a position (MAVLink common.xml).
+POSITION_COMMANDS = (m.MAV_CMD_NAV_WAYPOINT, m.MAV_CMD_NAV_LOITER_UNLIM, m.MAV_CMD_NAV_LOITER_TURNS,
+                     m.MAV_CMD_NAV_LOITER_TIME, m.MAV_CMD_NAV_LAND, m.MAV_CMD_NAV_TAKEOFF,
+                     m.MAV_CMD_NAV_LOITER_TO_ALT, m.MAV_CMD_NAV_SPLINE_WAYPOINT, m.MAV_CMD_NAV_VTOL_TAKEOFF,
+                     m.MAV_CMD_NAV_VTOL_LAND, m.MAV_CMD_NAV_PAYLOAD_PLACE, m.MAV_CMD_DO_SET_ROI_LOCATION)  # fmt: skip
+MAX_ALTITUDE = 1.0e5  # m, |z| beyond is absurd in any frame (the estimator's plausibility limit for GPS altitude)
+MAX_LOCAL = 1.0e5  # m, |x|, |y| beyond is absurd in a local frame (and overflows x 1e4 in MISSION_ITEM_INT)
 
 
 class MissionFileError(ValueError):
@@ -64,6 +78,26 @@ def detect(path: str | os.PathLike) -> str:
     return "rows"
 
 
+def position_error(frame: int, command: int, x: float, y: float, z: float) -> str | None:
+    """Why the position of one item is unusable (see the module docstring), or None."""
+    if command not in POSITION_COMMANDS:
+        return None
+    land = command == m.MAV_CMD_NAV_LAND
+    if not (land and math.isnan(x) and math.isnan(y)):  # LAND at NaN/NaN: where it is
+        if frame in GLOBAL_FRAMES:
+            if not -90.0 <= x <= 90.0:
+                return f"latitude {x:g} is not in [-90, 90] degrees"
+            if not -180.0 <= y <= 180.0:
+                return f"longitude {y:g} is not in [-180, 180] degrees"
+        else:
+            for name, v in (("x", x), ("y", y)):
+                if not abs(v) <= MAX_LOCAL:
+                    return f"{name} {v:g} m is not finite or beyond ±{MAX_LOCAL:g} m"
+    if not (land and math.isnan(z)) and not abs(z) <= MAX_ALTITUDE:  # LAND at NaN altitude: where it is
+        return f"altitude {z:g} m is not finite or beyond ±{MAX_ALTITUDE:g} m"
+    return None
+
+
 def _item(seq, frame, command, p1, p2, p3, p4, x, y, z, autocontinue=1) -> MissionItem:
     scale = 1e7 if frame in GLOBAL_FRAMES else 1e4
     xi = round(x * scale) if math.isfinite(x) else 0
@@ -90,6 +124,7 @@ def load(path: str | os.PathLike, home: GeoPoint | None = None) -> list[MissionI
 def load_wpl(path: str | os.PathLike) -> list[MissionItem]:
     text = Path(path).read_text(errors="replace").splitlines()
     # pymavlink's reader reports no line numbers: check the rows first so the user is told which line is wrong.
+    home_row = True
     for n, line in enumerate(text[1:], 2):
         s = line.strip()
         if not s or s.startswith("#"):
@@ -98,10 +133,14 @@ def load_wpl(path: str | os.PathLike) -> list[MissionItem]:
         if len(fields) != 12:
             raise MissionFileError(path, str(n), f"expected 12 values, got {len(fields)}")
         try:
-            [int(fields[i]) for i in (0, 1, 2, 3, 11)]
-            [float(fields[i]) for i in range(4, 11)]
+            ints = [int(fields[i]) for i in (0, 1, 2, 3, 11)]
+            floats = [float(fields[i]) for i in range(4, 11)]
         except ValueError:
             raise MissionFileError(path, str(n), f"not a number in {s!r}") from None
+        why = None if home_row else position_error(ints[2], ints[3], *floats[4:7])
+        if why is not None:
+            raise MissionFileError(path, str(n), why)
+        home_row = False
     loader = mavwp.MAVWPLoader()
     try:
         loader.load(str(path))
@@ -143,6 +182,9 @@ def load_plan(path: str | os.PathLike) -> list[MissionItem]:
             raise MissionFileError(path, where, "params must be a list of 7 numbers")
         try:
             p = [math.nan if v is None else float(v) for v in params]
+            why = position_error(int(it["frame"]), int(it["command"]), p[4], p[5], p[6])
+            if why is not None:
+                raise MissionFileError(path, where, why)
             out.append(_item(len(out), int(it["frame"]), int(it["command"]), p[0], p[1], p[2], p[3], p[4], p[5], p[6],
                              autocontinue=int(bool(it.get("autoContinue", True)))))  # fmt: skip
         except (KeyError, TypeError, ValueError) as exc:
@@ -171,15 +213,22 @@ def save_plan(path: str | os.PathLike, items: list[MissionItem], home: GeoPoint)
 
 def load_rows(path: str | os.PathLike, home: GeoPoint) -> list[MissionItem]:
     """Paper-style ENU rows → NAV_WAYPOINT items in GLOBAL_RELATIVE_ALT_INT (yaw as NED degrees)."""
+    text = Path(path).read_text(errors="replace")
     try:
-        rows = parse_rows(Path(path).read_text(errors="replace"), str(path))
+        rows = parse_rows(text, str(path))
     except ConfigError as exc:
         where, _, reason = str(exc).partition(": ")
         line = where.rsplit(":", 1)[-1] if ":" in where else "0"
         raise MissionFileError(path, line, reason or str(exc)) from None
+    # The line of each row, counted as parse_rows counts them (comments and blank lines skipped).
+    lines = [n for n, raw in enumerate(text.splitlines(), 1) if raw.split("#", 1)[0].strip()]
     out = []
     for i, (x, y, z, heading) in enumerate(rows):
+        why = position_error(m.MAV_FRAME_LOCAL_ENU, m.MAV_CMD_NAV_WAYPOINT, x, y, z)
         g = ned_to_geodetic(home, y, x, -z)
+        why = why or position_error(m.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, m.MAV_CMD_NAV_WAYPOINT, g.lat, g.lon, z)
+        if why is not None:
+            raise MissionFileError(path, str(lines[i]), why)
         yaw = math.degrees(wrap_pi(math.pi / 2.0 - heading))
         out.append(_item(i, m.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, m.MAV_CMD_NAV_WAYPOINT, 0.0, 0.5, 0.0, yaw, g.lat,
                          g.lon, z))  # fmt: skip

@@ -13,6 +13,10 @@ Options beyond the paper (all off in :meth:`AsmcParams.paper`; see each field):
 - ``torque_limit``: clip the torque command to what the X frame can deliver;
 - ``large_error_mode``: keeps the Gibbs vector finite near ϑ = π and fixes the turn direction (see
   :func:`step`).
+
+Non-finite samples (not in the paper): a NaN or infinite attitude, rate or reference, or an s that overflows, is
+flagged ``AsmcOutput.invalid`` and commands zero torque; Ka and the slew keep their last good values (see
+:func:`step` and :func:`adapt`).
 """
 
 from __future__ import annotations
@@ -22,6 +26,7 @@ from dataclasses import dataclass, field
 from typing import NamedTuple
 
 from autopilot.common.linalg3 import (
+    ZERO3,
     Mat3,
     Vec3,
     add,
@@ -90,6 +95,7 @@ class AsmcOutput(NamedTuple):
     gibbs: Vec3  # x1 = g̃ against the target actually tracked
     error_angle: float  # ϑ of D̃ against the D̄ given, rad
     large_error: bool  # the large-error mode is steering
+    invalid: bool = False  # a non-finite input or s: zero torque, state kept (see step)
 
 
 def initial_state(p: AsmcParams) -> AsmcState:
@@ -203,16 +209,31 @@ def control_law(
 
 
 def adapt(p: AsmcParams, Ka: Vec3, s: Vec3, dt: float) -> Vec3:
-    """K̇a = Γ |s|, eq. (25), integrated over one sample; optional dead zone and cap."""
+    """K̇a = Γ |s|, eq. (25), integrated over one sample; optional dead zone and cap.
+
+    A component whose increment Γ |s_i| dt is not finite (NaN or infinite s_i or dt) keeps its last value: the cap
+    cannot guard it, ``min(nan, ka_max)`` is NaN and would stay NaN until the next arming.
+    """
     a1, a2, a3 = abs(s[0]), abs(s[1]), abs(s[2])
     if p.adaptation == "dead_zone":
         eps = p.boundary_layer
         a1, a2, a3 = (a1 if a1 >= eps else 0.0), (a2 if a2 >= eps else 0.0), (a3 if a3 >= eps else 0.0)
     g, cap = p.Gamma, p.ka_max
-    return (min(Ka[0] + g[0] * a1 * dt, cap), min(Ka[1] + g[1] * a2 * dt, cap), min(Ka[2] + g[2] * a3 * dt, cap))
+    d1, d2, d3 = g[0] * a1 * dt, g[1] * a2 * dt, g[2] * a3 * dt
+    return (
+        min(Ka[0] + d1, cap) if math.isfinite(d1) else Ka[0],
+        min(Ka[1] + d2, cap) if math.isfinite(d2) else Ka[1],
+        min(Ka[2] + d3, cap) if math.isfinite(d3) else Ka[2],
+    )
 
 
 # --- one control step -----------------------------------------------------------------------------------------
+
+_NAN3 = (math.nan, math.nan, math.nan)
+
+
+def _finite(*vectors: tuple[float, ...]) -> bool:
+    return all(math.isfinite(x) for v in vectors for x in v)
 
 
 def _law(p: AsmcParams, J: Vec3, Ka: Vec3, D_tilde: Mat3, Omega: Vec3, Omega_bar: Vec3, dOmega_bar: Vec3):
@@ -243,7 +264,16 @@ def step(
     the Gibbs vector stays small), drives that slew towards D̄ with bounded rate and acceleration and a turn
     direction that cannot flip, and tracks the slew with the unchanged law. It hands back to D̄ once the slew is
     within ``large_error_exit_deg`` of it.
+
+    Non-finite sample: when an input (D, Ω, D̄, Ω̄, dΩ̄/dt) or the resulting s or u is NaN or infinite, the output
+    is flagged ``invalid``, the torque is zero and the returned state is ``st`` unchanged (Ka keeps its last good
+    value, the slew does not advance); the next good sample continues from there. Zero rather than the last
+    torque: eq. (24)'s torque switches with sign(s) every few samples, so the last one is one side of the
+    chattering, not an estimate of what is needed, and holding it over a persistent fault would be a constant
+    torque kick; zero torque only leaves the collective thrust for that sample. Reporting is the caller's job.
     """
+    if not _finite(D, Omega, D_bar, Omega_bar, dOmega_bar):
+        return AsmcOutput(ZERO3, _NAN3, _NAN3, math.nan, st.slew is not None, True), st
     D_tilde = attitude_error(D_bar, D)
     error_angle = rotation_angle(D_tilde)
     slew = st.slew
@@ -260,6 +290,8 @@ def step(
     else:
         u, s, g = _law(p, J, st.Ka, attitude_error(dcm_from_quat(slew.q), D), Omega, slew.rate, slew.accel)
         next_slew = reference.step(p.slew, slew, q_bar, dt)
+    if not _finite(s, u):
+        return AsmcOutput(ZERO3, s, g, error_angle, st.slew is not None, True), st
     if p.torque_limit is not None:
         lim = p.torque_limit
         u = tuple(max(-li, min(li, ui)) for ui, li in zip(u, lim))
