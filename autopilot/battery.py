@@ -24,6 +24,7 @@ class Battery:
         self.p = p
         self.used_mah = 0.0
         self.current = p.idle_current
+        self.wrong: float | None = None  # an injected ``battery wrong``: the charge reported instead of the model's
 
     def update(self, thrust_ratio: float, dt: float) -> None:
         """``thrust_ratio``: commanded collective over hover thrust (0 when disarmed)."""
@@ -33,6 +34,8 @@ class Battery:
 
     @property
     def remaining(self) -> float:
+        if self.wrong is not None:
+            return self.wrong
         return max(0.0, 1.0 - self.used_mah / self.p.capacity_mah)
 
     @property

@@ -28,6 +28,8 @@ from autopilot.common.modes import LandedState, Mode
 from autopilot.common.rotations import Quat
 from autopilot.control.guidance import INTERNAL_SEQ, LAND, RTL, Waypoint, WaypointGuidance
 
+SEVERITY_CRITICAL, SEVERITY_WARNING, SEVERITY_INFO = 2, 4, 6  # MAV_SEVERITY
+
 
 @dataclass(frozen=True)
 class CommanderParams:
@@ -71,8 +73,9 @@ class Setpoint:
 class News(NamedTuple):
     """What happened since the last :meth:`Commander.take_news`, for the ground station."""
 
-    events: tuple[str, ...] = ()  # status texts
+    events: tuple[str, ...] = ()  # status texts (MAV_SEVERITY_INFO)
     reached: tuple[int, ...] = ()  # mission items completed (MISSION_ITEM_REACHED)
+    alerts: tuple[tuple[int, str], ...] = ()  # (MAV_SEVERITY, text): failures, failsafes, refusals
 
 
 class MissionProgress(NamedTuple):
@@ -92,6 +95,7 @@ class Commander:
         self.offboard: OffboardTarget | None = None  # set while a fresh setpoint stream exists
         self._events: list[str] = []  # News.events, until taken
         self._reached: list[int] = []  # News.reached, until taken
+        self._alerts: list[tuple[int, str]] = []  # News.alerts, until taken
         self._speed_request: float | None = None  # a mission's DO_CHANGE_SPEED, for the next Setpoint
         self._mode_changed = False  # set on every switch, reported by the next Setpoint
         self._anchor: Vec3 = ZERO3  # position captured on entering HOLD / LAND / TAKEOFF
@@ -115,18 +119,18 @@ class Commander:
         nxt = next((w.seq for w in g.waypoints[g.active:] if w.seq >= 0), None)
         return MissionProgress(self.mission_started, g.finished, nxt)
 
-    def report(self, text: str) -> None:
-        """A status text for the ground station (News.events) from outside the state machine, e.g. the flight
-        controller's faults."""
-        self._events.append(text)
+    def report(self, text: str, severity: int = SEVERITY_WARNING) -> None:
+        """Tell the ground station something that went wrong (a failure, a failsafe), with its MAV_SEVERITY."""
+        self._alerts.append((severity, text))
 
     def take_news(self) -> News:
-        """Everything that happened since the last call (events and reached items), handed over once."""
-        if not self._events and not self._reached:
+        """Everything that happened since the last call (events, reached items, alerts), handed over once."""
+        if not self._events and not self._reached and not self._alerts:
             return _NO_NEWS
-        news = News(tuple(self._events), tuple(self._reached))
+        news = News(tuple(self._events), tuple(self._reached), tuple(self._alerts))
         self._events.clear()
         self._reached.clear()
+        self._alerts.clear()
         return news
 
     def load_mission(self, waypoints: tuple[Waypoint, ...], index: int, new: bool, position: Vec3 | None,

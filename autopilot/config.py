@@ -13,6 +13,7 @@ import math
 from dataclasses import replace
 from typing import Any
 
+from autopilot.common import failures
 from autopilot.common.airframe import Airframe
 from autopilot.common.geo import DEFAULT_HOME
 from autopilot.common.scenario_file import (
@@ -55,6 +56,7 @@ def flight_controller_config(data: dict[str, Any]) -> tuple[FlightControllerConf
         control_period=positive("control_period", data.get("control_period", 0.01)),
         feedback=feedback_name(data.get("feedback", "truth")),
         home=home_point(data["home"]) if "home" in data else DEFAULT_HOME,
+        failures=failures.schedule(data["faults"]) if "faults" in data else (),
     )
     rows = waypoint_rows(data["waypoints"]) if "waypoints" in data else PAPER_WAYPOINTS
     return cfg, rows

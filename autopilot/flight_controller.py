@@ -13,14 +13,26 @@ from dataclasses import dataclass, field, replace
 from typing import NamedTuple
 
 from autopilot.battery import Battery
-from autopilot.commander import Commander, CommanderParams, MissionProgress, News, OffboardTarget, Setpoint
+from autopilot.commander import (
+    SEVERITY_CRITICAL,
+    SEVERITY_INFO,
+    SEVERITY_WARNING,
+    Commander,
+    CommanderParams,
+    MissionProgress,
+    News,
+    OffboardTarget,
+    Setpoint,
+)
 from autopilot.common.airframe import Airframe
+from autopilot.common.failures import AUTOPILOT_UNITS, SIMULATOR_UNITS, Failure, Kind, Scheduled, Unit
 from autopilot.common.geo import DEFAULT_HOME, GeoPoint
 from autopilot.common.linalg3 import ZERO3, Vec3
 from autopilot.common.modes import LandedState, Mode
 from autopilot.common.rotations import (
     QUAT_IDENTITY,
     dcm_from_quat,
+    euler_zyx_from_quat,
     gibbs_from_dcm,
     quat_from_dcm,
     quat_normalize,
@@ -48,6 +60,9 @@ from autopilot.control.allocation import allocate
 from autopilot.control.guidance import Waypoint, WaypointGuidance
 from autopilot.control.position import PositionParams, ThrustAttitude, position_command, thrust_attitude
 from autopilot.estimation.estimator import Estimator, EstimatorParams
+from autopilot.failsafe import TERMINATE, FailsafeParams, Failsafes, VehicleView
+from autopilot.health import NAMES as HEALTH_NAMES
+from autopilot.health import HealthParams, SensorHealth
 
 _NAN3 = (math.nan, math.nan, math.nan)
 
@@ -66,6 +81,9 @@ class FlightControllerConfig:
     home: GeoPoint = DEFAULT_HOME  # origin of the local NED frame
     airborne_altitude: float = 0.05  # m above the take-off point, for the adaptation gating
     commander: CommanderParams = field(default_factory=CommanderParams)
+    failsafe: FailsafeParams = field(default_factory=FailsafeParams)
+    health: HealthParams = field(default_factory=HealthParams)
+    failures: tuple[Scheduled, ...] = ()  # a scenario's [[faults]]; the autopilot applies its own units (battery)
 
     def __post_init__(self) -> None:
         if self.controller not in CONTROLLERS:
@@ -118,6 +136,10 @@ class FlightController:
         self._law_invalid = 0  # non-finite attitude-law samples not reported yet (see _law_refused)
         self._law_invalid_reported: float | None = None  # s, the last such report
         self.battery = Battery()
+        self.health = SensorHealth(config.health)
+        self.failsafes = Failsafes(config.failsafe)
+        self._to_simulator: list[Failure] = []  # failures for the simulator, sent before the next actuator message
+        self._scheduled = [s for s in config.failures if s.failure.unit in AUTOPILOT_UNITS]
         self.speed_override: float | None = None  # m/s, see set_cruise_speed
         self.estimator = (
             Estimator(config.estimator, config.home, config.control_period) if config.feedback == "estimated" else None
@@ -140,10 +162,15 @@ class FlightController:
             return False, "arming refused: no state estimate yet"
         if self.failsafe and not force:
             return False, f"arming refused: {self.failsafe}"
+        failed = self.health.failed()
+        if failed and not force:
+            return False, f"arming refused: {HEALTH_NAMES[failed[0]]} failure"
+        was_armed = self.armed
         ok, why = self.commander.arm(self.state.position, yaw_from_quat(self.state.q), force)
-        if ok:
+        if ok and not was_armed:
             self._restart_attitude()
             self.asmc_state = asmc.initial_state(self.config.asmc)
+            self.failsafes.reset()
         return ok, why
 
     def disarm(self, force: bool = False) -> tuple[bool, str]:
@@ -207,6 +234,35 @@ class FlightController:
         self.commander.load_mission(waypoints, index, new, st.position if st is not None else None,
                                     yaw_from_quat(st.q) if st is not None else 0.0)  # fmt: skip
 
+    # --- failures (MAV_CMD_INJECT_FAILURE, or a scenario's schedule) ------------------------------------------
+
+    @property
+    def failure_injection_enabled(self) -> bool:
+        return self.config.failsafe.failure_injection
+
+    def inject_failure(self, f: Failure) -> tuple[bool, str]:
+        """Put a failure in force where it lives: battery here, sensors, GPS and motors in the simulator (sent with
+        the next step's answer). MAVLink-link failures belong to the MAVLink interface, not here."""
+        if not self.config.failsafe.failure_injection:
+            return False, "failure injection disabled (SYS_FAILURE_EN = 0)"
+        if f.unit in SIMULATOR_UNITS:
+            self._to_simulator.append(f)
+        elif f.unit is Unit.BATTERY:
+            self.battery.wrong = self._wrong_charge() if f.kind is Kind.WRONG else None
+        else:
+            return False, f"{f.name}: not a failure of the flight controller"
+        self.commander.report(f"failure injected: {f.name}", SEVERITY_WARNING)
+        return True, f.name
+
+    def _wrong_charge(self) -> float:
+        """What ``battery wrong`` reports: a charge just below the critical threshold, as PX4 SITL does."""
+        return max(0.0, self.config.failsafe.bat_critical - 0.01)
+
+    def take_simulator_failures(self) -> list[Failure]:
+        """The failures to forward to the simulator, once."""
+        out, self._to_simulator = self._to_simulator, []
+        return out
+
     def enter_failsafe(self, reason: str) -> None:
         """Loss of the simulator link: with no sensor data there is nothing to fly on, so the motors stop."""
         self.failsafe = reason
@@ -248,6 +304,7 @@ class FlightController:
             return self._no_state_output(t_us)
         self.state = st
         self.time = t_us * 1e-6
+        self._watch_health(sensor, gps, st)
         self._auto_start()
         sp = self.commander.setpoint(self.time, st.position, st.velocity, yaw_from_quat(st.q))
         airborne = st.position[2] < self.commander.ground_z - self.config.airborne_altitude
@@ -283,6 +340,43 @@ class FlightController:
             self.auto_start = False
             if self.arm()[0]:
                 self.set_mode(Mode.MISSION)
+
+    def _watch_health(self, sensor: HilSensor, gps: HilGps | None, st: VehicleState) -> None:
+        """Sensor health from the HIL messages (both feedback modes), then the failsafes that follow."""
+        while self._scheduled and self._scheduled[0].at <= self.time + 1e-9:
+            f = self._scheduled.pop(0).failure
+            self.battery.wrong = self._wrong_charge() if f.kind is Kind.WRONG else None
+            self.commander.report(f"failure scheduled: {f.name}", SEVERITY_WARNING)
+        com = self.commander
+        est = self.estimator
+        if est is not None:
+            self.health.rejected = est.rejecting
+        lost_imu: list[str] = []
+        for unit, ok, why in self.health.update(self.time, sensor, gps):
+            name = HEALTH_NAMES[unit]
+            if ok:
+                com.report(f"{name} recovered", SEVERITY_INFO)
+            else:
+                com.report(f"{name} #0 fail: {why}", SEVERITY_CRITICAL)
+            if not ok and unit in (Unit.GYRO, Unit.ACCEL):
+                lost_imu.append(name)
+            if est is not None:  # a sensor judged failed (stuck, off, garbage) is not fused until it recovers
+                est.ignore = frozenset(self.health.failed())
+        fs = self.failsafes
+        fs.p = self.config.failsafe
+        roll, pitch, _ = euler_zyx_from_quat(st.q)
+        airborne = st.position[2] < com.ground_z - self.config.airborne_altitude
+        view = VehicleView(self.time, self.armed, airborne, self.mode, self.health.healthy(Unit.GPS),
+                           self.battery.remaining, roll, pitch)  # fmt: skip
+        reactions = fs.update(view)
+        if lost_imu:
+            reactions += fs.imu_lost(view, " and ".join(lost_imu))
+        for r in reactions:
+            com.report(r.text, r.severity)
+            if r.mode == TERMINATE:
+                com.disarm(force=True)
+            elif isinstance(r.mode, Mode):
+                self.set_mode(r.mode)
 
     def _follow_setpoint_news(self, sp: Setpoint) -> None:
         """A mission's new speed limit, and the attitude reference restart on a mode switch or on leaving idle

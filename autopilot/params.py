@@ -159,6 +159,30 @@ def _ka_max() -> tuple[Callable, Callable]:
     return get, set_
 
 
+def _scaled(group: str, field: str, scale: float) -> tuple[Callable, Callable]:
+    """A parameter in other units than the configuration (e.g. µs on the wire for seconds inside)."""
+
+    def get(fc):
+        return float(round(getattr(getattr(fc.config, group), field) * scale))
+
+    def set_(fc, v):
+        _cfg(fc, **{group: replace(getattr(fc.config, group), **{field: float(v) / scale})})
+
+    return get, set_
+
+
+def _circuit_breaker(group: str, field: str, magic: int) -> tuple[Callable, Callable]:
+    """PX4's circuit breakers: the magic number disables the feature (the configuration's bool is False)."""
+
+    def get(fc):
+        return 0.0 if getattr(getattr(fc.config, group), field) else float(magic)
+
+    def set_(fc, v):
+        _cfg(fc, **{group: replace(getattr(fc.config, group), **{field: int(v) != magic})})
+
+    return get, set_
+
+
 def _bool_field(group: str, field: str) -> tuple[Callable, Callable]:
     def get(fc):
         return 1.0 if getattr(getattr(fc.config, group), field) else 0.0
@@ -248,6 +272,57 @@ def _build() -> list[Param]:
         ),
         Param(
             "COM_DISARM_LAND", REAL32, 0.0, 20.0, "s on the ground before auto-disarm", *_commander("disarm_after_land")
+        ),
+        # failures and failsafes (appended: the table's indices never change)
+        Param(
+            "SYS_FAILURE_EN", INT32, 0, 1, "allow MAV_CMD_INJECT_FAILURE", *_bool_field("failsafe", "failure_injection")
+        ),
+        Param("BAT_LOW_THR", REAL32, 0.0, 0.5, "low battery level (0..1)", *_field("failsafe", "bat_low")),
+        Param("BAT_CRIT_THR", REAL32, 0.0, 0.5, "critical battery level (0..1)", *_field("failsafe", "bat_critical")),
+        Param("BAT_EMERGEN_THR", REAL32, 0.0, 0.5, "emergency battery level", *_field("failsafe", "bat_emergency")),
+        Param(
+            "COM_LOW_BAT_ACT",
+            INT32,
+            0,
+            3,
+            "low battery action: 0 warn, 2 land, 3 RTL at critical, land at emergency",
+            *_field("failsafe", "low_battery_action", int),
+        ),
+        Param(
+            "EKF2_NOAID_TOUT",
+            INT32,
+            500_000,
+            60_000_000,
+            "us of dead reckoning before the position is lost",
+            *_scaled("failsafe", "position_loss_delay", 1e6),
+        ),
+        Param("FD_FAIL_R", REAL32, 0.0, 180.0, "deg of roll that is a loss of control", *_field("failsafe", "fd_roll")),
+        Param(
+            "FD_FAIL_P", REAL32, 0.0, 180.0, "deg of pitch that is a loss of control", *_field("failsafe", "fd_pitch")
+        ),
+        Param(
+            "FD_FAIL_R_TTRI",
+            REAL32,
+            0.02,
+            5.0,
+            "s beyond FD_FAIL_R before it counts",
+            *_field("failsafe", "fd_roll_time"),
+        ),
+        Param(
+            "FD_FAIL_P_TTRI",
+            REAL32,
+            0.02,
+            5.0,
+            "s beyond FD_FAIL_P before it counts",
+            *_field("failsafe", "fd_pitch_time"),
+        ),
+        Param(
+            "CBRK_FLIGHTTERM",
+            INT32,
+            0,
+            999_999,
+            "121212: attitude failure only warns; else it terminates",
+            *_circuit_breaker("failsafe", "flight_termination", 121212),
         ),
     ]
     return out

@@ -159,7 +159,7 @@ def spawn_autopilot(args: argparse.Namespace, settings: transport.ZenohSettings)
 
 def cmd_plant(args: argparse.Namespace, console: Console) -> int:
     from autopilot.common.simlink.runtime import StopFlag
-    from sim import report, runner, scenario
+    from sim import failures, report, runner, scenario
     from sim.node import SimOptions, SimulatorNode
 
     try:
@@ -189,7 +189,8 @@ def cmd_plant(args: argparse.Namespace, console: Console) -> int:
         if child is not None:
             rc = stop_process(child, 3.0)
             log.info("autopilot exited with status %s", rc)
-    result = report.result(node.sim, sc.controller, node.wall_seconds, link=node.link_summary())
+    result = report.result(node.sim, sc.controller, node.wall_seconds, link=node.link_summary(),
+                           failures=failures.report(node.sim.failures.history))  # fmt: skip
     _report(result, args, console)
     if code == EXIT_OK and node.outcome == "completed":
         return EXIT_OK if _flight_ok(result.summary) else EXIT_FLIGHT_FAILED

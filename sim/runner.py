@@ -24,7 +24,7 @@ from autopilot.common.simlink.messages import (
 )
 from autopilot.control.guidance import Waypoint, enu_to_ned_waypoint
 from autopilot.flight_controller import FlightController, FlightControllerConfig
-from sim import scenario
+from sim import failures, scenario
 from sim.report import RunResult, result
 from sim.scenario import Scenario, ScenarioError
 from sim.simulation import Simulation
@@ -44,7 +44,7 @@ def flight_controller_config(sc: Scenario, controller: str | None = None) -> Fli
     reads them, with the scenario's controller, feedback, home, control period and controller model."""
     cfg, _ = config.flight_controller_config(dict(sc.controller_tables))
     return replace(cfg, controller=controller or sc.controller, feedback=sc.feedback, home=sc.home,
-                   airframe=sc.model or sc.vehicle, control_period=sc.control_period)  # fmt: skip
+                   airframe=sc.model or sc.vehicle, control_period=sc.control_period, failures=sc.faults)  # fmt: skip
 
 
 def mission(sc: Scenario) -> tuple[Waypoint, ...]:
@@ -97,4 +97,4 @@ def fly(sc: Scenario, controller: str | None = None) -> RunResult:
         seq += len(msgs)
         sim.apply(_through_codec(act, seq), _through_codec(state, seq))
         seq += 1
-    return result(sim, ctrl, time.perf_counter() - t0)
+    return result(sim, ctrl, time.perf_counter() - t0, failures=failures.report(sim.failures.history))

@@ -26,6 +26,7 @@ import math
 from dataclasses import dataclass, field, fields, replace
 from typing import Any
 
+from autopilot.common import failures as fl
 from autopilot.common import scenario_file as sf
 from autopilot.common.airframe import Airframe
 from autopilot.common.geo import DEFAULT_HOME, GeoPoint
@@ -74,6 +75,8 @@ class Scenario:
     home: GeoPoint = DEFAULT_HOME
     substeps: int = 1  # RK4 sub-steps per control period (test_plant_accuracy shows 1 suffices)
     seed: int = 1
+    # [[faults]]: failures at given times; the simulator applies its units, the autopilot its own
+    faults: tuple[fl.Scheduled, ...] = ()
 
     @property
     def steps(self) -> int:
@@ -132,4 +135,6 @@ def from_dict(data: dict[str, Any]) -> Scenario:
         kw["sensors"] = dataclass_from_dict(SensorParams, data["sensors"])
     if "initial" in data:
         kw["initial"] = dataclass_from_dict(InitialState, data["initial"])
+    if "faults" in data:
+        kw["faults"] = fl.schedule(data["faults"])
     return Scenario(**kw)

@@ -7,9 +7,11 @@ this class, so both integrate exactly the same way.
 
 from __future__ import annotations
 
+from autopilot.common.failures import SIMULATOR_UNITS, Failure
 from autopilot.common.linalg3 import ZERO3
 from autopilot.common.simlink.messages import ActuatorControls, ControllerState, HilGps, HilSensor, Message, Odometry
 from sim.disturbances import Disturbances
+from sim.failures import FailureSet
 from sim.flightlog import FlightLog
 from sim.plant import Plant, PlantState, StepResult
 from sim.scenario import Scenario
@@ -36,6 +38,8 @@ class Simulation:
             st = PlantState(st.position, st.velocity, st.q, st.omega, (w, w, w, w), False)
         self.current = StepResult(st, (0.0, 0.0, -g), ZERO3)
         self.k = 0
+        self.failures = FailureSet(scenario.seed)
+        self._scheduled = [s for s in scenario.faults if s.failure.unit in SIMULATOR_UNITS]
         self.log = FlightLog()
 
     @property
@@ -50,20 +54,30 @@ class Simulation:
     def state(self) -> PlantState:
         return self.current.state
 
+    def inject(self, f: Failure, source: str = "mavlink") -> None:
+        """Put a failure in force from the current step on (sensors from this step's messages, motors from this
+        step's integration)."""
+        self.failures.apply(f, self.k * self.scenario.control_period, source)
+
     def sensor_messages(self) -> list[Message]:
         """Step k's messages in publication order: HIL_GPS when due, ODOMETRY, and HIL_SENSOR last (the
         controller steps when it arrives, so everything else of that step is already there)."""
         r, t_us = self.current, self.time_usec
+        while self._scheduled and self._scheduled[0].at <= self.k * self.scenario.control_period + 1e-9:
+            self.inject(self._scheduled.pop(0).failure, "scenario")
         imu = self.sensors.imu(r)
         msgs: list[Message] = []
+        fs = self.failures
         if self.sensors.gps_due(t_us):
             gps = self.sensors.gps(r)
             p = gps.position
-            msgs.append(HilGps(t_us, p.lat, p.lon, p.alt, gps.velocity, gps.eph, gps.epv))
+            fix = fs.gps_fix(HilGps(t_us, p.lat, p.lon, p.alt, gps.velocity, gps.eph, gps.epv))
+            if fix is not None:
+                msgs.append(fix)
         st = r.state
         msgs.append(Odometry(t_us, st.position, st.q, st.velocity, st.omega))
-        msgs.append(HilSensor(t_us, imu.accel, imu.gyro, imu.mag, imu.abs_pressure, imu.pressure_alt,
-                              imu.temperature))  # fmt: skip
+        msgs.append(fs.sensor(HilSensor(t_us, imu.accel, imu.gyro, imu.mag, imu.abs_pressure, imu.pressure_alt,
+                                        imu.temperature)))  # fmt: skip
         return msgs
 
     def apply(self, act: ActuatorControls, controller_state: ControllerState | None = None) -> None:
@@ -73,7 +87,7 @@ class Simulation:
         motors = act.motors if act.armed else (0.0, 0.0, 0.0, 0.0)
         # NaN or out-of-range commands are clipped to [0, 1] (a NaN reads as 0: the motor stops)
         c = [min(1.0, m) * wmax if m > 0.0 else 0.0 for m in motors]
-        cmd = (c[0], c[1], c[2], c[3])
+        cmd = self.failures.motor_commands((c[0], c[1], c[2], c[3]))
         self.log.append(self.k * self.scenario.control_period, self.current.state, tuple(motors),
                         controller_state.values if controller_state is not None else None)  # fmt: skip
         force, torque = self.disturbances.sample(self.k * self.scenario.control_period)

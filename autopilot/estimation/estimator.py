@@ -42,6 +42,7 @@ import math
 from dataclasses import dataclass
 from typing import NamedTuple
 
+from autopilot.common.failures import Unit
 from autopilot.common.geo import GRAVITY, MAG_FIELD_NED, GeoPoint, geodetic_to_ned
 from autopilot.common.linalg3 import Vec3, cross, mat_add, mat_t_vec, mat_vec, norm, outer, scale
 from autopilot.common.rotations import (
@@ -105,6 +106,20 @@ class EstimatorParams:
     """m, σ of the barometric altitude."""
     initial_accel_error: float = 0.5
     """m/s², initial σ of δa."""
+    # --- innovation gates (PX4's EKF2_BARO_GATE / EKF2_MAG_GATE idea) ---
+    baro_gate: float = 5.0
+    """σ: a barometric altitude whose innovation exceeds this many standard deviations of its prediction is not
+    fused."""
+    mag_gate: float = 0.35
+    """rad: a magnetometer sample whose heading disagrees with the estimate by more than this (or whose strength is
+    off by more than half the known field's) is not fused; in normal flight the heading error stays well under 1°."""
+    reject_report: int = 10
+    """consecutive rejected samples (0.1 s at 100 Hz) before a sensor counts as rejected (reported, health bit
+    cleared); one good sample clears it."""
+    mag_reset: int = 500
+    """consecutive rejected magnetometer samples (5 s) after which the estimate, not the sensor, is taken to be
+    wrong: the gate opens until the heading agrees again (EKF2's yaw reset, in spirit). The gate is also open during
+    the start-up convergence."""
 
 
 class EstimatedState(NamedTuple):
@@ -197,12 +212,23 @@ class Estimator:
         self._mag_h = (fh[0] / nh, fh[1] / nh)
         self._g2 = p.gravity * p.gravity
         self._inv_g2 = 1.0 / self._g2
+        self._field_norm = math.sqrt(sum(c * c for c in p.mag_field))
+        self._mag_cos_gate = math.cos(p.mag_gate)
+        self._rejects = {Unit.BARO: 0, Unit.MAG: 0}  # consecutive rejected samples
+        self._mag_open = False
+        self.ignore: frozenset[Unit] = frozenset()  # sensors the health monitor found failed (stuck): not fused
 
     # --- output -------------------------------------------------------------------------------------------------
 
     @property
     def valid(self) -> bool:
         return self.attitude_ok and self.position_ok
+
+    @property
+    def rejecting(self) -> set[Unit]:
+        """The sensors the innovation gates have refused for ``reject_report`` samples in a row."""
+        n = self.params.reject_report
+        return {u for u, count in self._rejects.items() if count >= n}
 
     def state(self) -> EstimatedState:
         pos, vel = self.pos, self.vel
@@ -263,7 +289,14 @@ class Estimator:
             # --- barometric altitude (down = home.alt − pressure altitude) ---
             alt = sensor.pressure_alt
             if abs(alt) < _ALT_LIMIT:
-                self._update_axis(self._pv, 2, 0, self.home.alt - alt, self._r_baro)
+                z = self.home.alt - alt
+                innov = z - pos[2]
+                if innov * innov <= p.baro_gate * p.baro_gate * (self._pv[0] + self._r_baro):
+                    self._rejects[Unit.BARO] = 0
+                    if Unit.BARO not in self.ignore:
+                        self._update_axis(self._pv, 2, 0, z, self._r_baro)
+                else:
+                    self._rejects[Unit.BARO] += 1
             # --- GPS ---
             if gps is not None and _gps_ok(gps):
                 n, e, d = geodetic_to_ned(self.home, GeoPoint(gps.lat, gps.lon, gps.alt))
@@ -299,11 +332,23 @@ class Estimator:
                 ey = ux * grav * w
         mz = 0.0  # magnetometer error about world down
         if mag_ok:
-            mx, my, _ = mat_t_vec(D, mag)
+            mx, my, mzw = mat_t_vec(D, mag)
             nh = math.sqrt(mx * mx + my * my)
+            strength = math.sqrt(nh * nh + mzw * mzw)
             if nh > 1e-9:
                 hx, hy = self._mag_h
-                mz = (mx * hy - my * hx) / nh
+                agrees = (mx * hx + my * hy) / nh >= self._mag_cos_gate
+                plausible = abs(strength - self._field_norm) <= 0.5 * self._field_norm
+                if agrees:
+                    self._mag_open = False
+                elif self._rejects[Unit.MAG] >= p.mag_reset:
+                    self._mag_open = True
+                if plausible and (agrees or self._mag_open or self.time < p.startup_time):
+                    self._rejects[Unit.MAG] = 0
+                    if Unit.MAG not in self.ignore:
+                        mz = (mx * hy - my * hx) / nh
+                else:
+                    self._rejects[Unit.MAG] += 1
         kpa, kpm = k * p.kp_acc, k * p.kp_mag
         cx, cy, cz = dt * kpa * ex, dt * kpa * ey, dt * (kpa * ez + kpm * mz)
         q = quat_normalize(quat_mul(quat_from_rotvec((cx, cy, cz)), q))

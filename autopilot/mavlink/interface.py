@@ -17,6 +17,7 @@ from typing import Any, Protocol
 
 from autopilot.commander import News
 from autopilot.mavlink.commands import CommandService
+from autopilot.mavlink.failure_injection import inject_failure
 from autopilot.mavlink.gcs_link import GcsLinkService
 from autopilot.mavlink.link import Endpoint, Link
 from autopilot.mavlink.mission_service import MissionService
@@ -48,13 +49,16 @@ class MavlinkInterface:
         self._now = 0.0
         self._pending_text: list[tuple[int, str]] = []
         self._telemetry: Telemetry | None = None
-        port = Port(vehicle_id, vehicle, self.statustext, self._broadcast, self._latest_telemetry, lambda: self._now)
+        self._outage_until: float | None = None
+        port = Port(vehicle_id, vehicle, self.statustext, self._broadcast, self._latest_telemetry, lambda: self._now,
+                    self._link_outage)  # fmt: skip
         self.commands = CommandService(port)
         self.mission = MissionService(port)
         self.offboard = OffboardService(port)
         self.params = ParamService(params, port)
         self.gcs = GcsLinkService(port)
         self.commands.register(m.MAV_CMD_DO_SET_MISSION_CURRENT, self.mission.command_set_current)
+        self.commands.register(m.MAV_CMD_INJECT_FAILURE, inject_failure)
         self._polled = (self.mission, self.offboard, self.gcs, self.params)
         self._table: dict[str, Handler] = {}
         for service in (self.commands, self.mission, self.offboard, self.params, self.gcs):
@@ -74,6 +78,28 @@ class MavlinkInterface:
         for link in self.links:
             send(link.mav)
 
+    def _link_outage(self, seconds: float) -> None:
+        if seconds <= 0:
+            self._outage_until = None if self._outage_until is None else self._now
+            return
+        log.warning("MAVLink outage for %.1f s (injected)", seconds)
+        self._outage_until = self._now + seconds
+
+    def _silent(self, now: float) -> bool:
+        """During an injected outage: read and drop everything, send nothing; the link-loss failsafes still run."""
+        if self._outage_until is None:
+            return False
+        if now < self._outage_until:
+            for link in self.links:
+                for _ in link.receive():
+                    pass
+            self.gcs.poll(now)
+            self.offboard.poll(now)
+            return True
+        self._outage_until = None
+        self.statustext("MAVLink outage over", m.MAV_SEVERITY_INFO)
+        return False
+
     def _latest_telemetry(self) -> Telemetry:
         return self._telemetry or self.snapshot()
 
@@ -81,6 +107,8 @@ class MavlinkInterface:
 
     def poll(self, now: float) -> None:
         self._now = now
+        if self._silent(now):
+            return
         for link in self.links:
             for msg in link.receive():
                 try:
@@ -91,6 +119,8 @@ class MavlinkInterface:
         news = self.vehicle.take_news()
         for event in news.events:
             self.statustext(event)
+        for severity, text in news.alerts:
+            self.statustext(text, severity)
         self.mission.on_reached(news.reached)
         for service in self._polled:
             service.poll(now)

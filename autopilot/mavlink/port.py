@@ -14,6 +14,7 @@ from dataclasses import dataclass
 from typing import Any, Protocol
 
 from autopilot.commander import CommanderParams, MissionProgress, OffboardTarget
+from autopilot.common.failures import Failure
 from autopilot.common.geo import GeoPoint
 from autopilot.common.linalg3 import Vec3
 from autopilot.common.modes import LandedState, Mode
@@ -77,6 +78,11 @@ class Vehicle(Protocol):
 
     def set_offboard(self, target: OffboardTarget | None) -> None: ...
 
+    @property
+    def failure_injection_enabled(self) -> bool: ...
+
+    def inject_failure(self, f: Failure) -> tuple[bool, str]: ...
+
 
 Handler = Callable[[Sender, Any], None]  # (the link it came from, the decoded pymavlink message)
 
@@ -91,3 +97,4 @@ class Port:
     broadcast: Callable[[Callable[[Any], None]], None]  # run fn(mav) once per link (messages for every peer)
     telemetry: Callable[[], Telemetry]  # the newest snapshot, for messages sent on request
     now: Callable[[], float]  # wall time of the current poll, s (monotonic)
+    link_outage: Callable[[float], None]  # drop all MAVLink traffic, in and out, for this many seconds (0: end it)

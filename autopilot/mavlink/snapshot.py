@@ -37,7 +37,8 @@ def telemetry_from(fc: FlightController, state_values: tuple[float, ...] | None)
         time_boot_ms=round(fc.time * 1000),
         position=pos, velocity=vel, q=q, rates=rates,
         armed=fc.armed, mode=fc.mode, landed=com.landed,
-        armable=st is not None and not fc.failsafe and com.landed == com.landed.ON_GROUND,
+        armable=(st is not None and not fc.failsafe and com.landed == com.landed.ON_GROUND
+                 and not fc.health.failed()),
         failsafe=fc.failsafe, home=fc.config.home,
         q_ref=_quat(v[Slots.q_ref]) if v else q, rate_ref=_vec3(v[Slots.rate_ref]) if v else (0.0, 0.0, 0.0),
         thrust_normalized=thrust if math.isfinite(thrust) else 0.0,
@@ -47,4 +48,5 @@ def telemetry_from(fc: FlightController, state_values: tuple[float, ...] | None)
         mission_finished=fc.guidance.finished,
         battery_voltage=fc.battery.voltage, battery_current=fc.battery.current,
         battery_remaining=fc.battery.remaining, battery_used_mah=fc.battery.used_mah,
+        sensors_health=fc.health.bits,
     )  # fmt: skip

@@ -39,3 +39,4 @@ class Telemetry(NamedTuple):
     mission_seq: int = 0  # MISSION_CURRENT fields, filled in by the mission service
     mission_total: int = 0xFFFF
     mission_state: int = 1  # NO_MISSION
+    sensors_health: int = -1  # SYS_STATUS health bits of the sensors (autopilot/health.py); -1: all healthy

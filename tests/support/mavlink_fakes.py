@@ -10,6 +10,7 @@ from typing import Any
 
 import autopilot.mavlink  # noqa: F401  (MAVLink 2 before pymavlink loads)
 from autopilot.commander import CommanderParams, MissionProgress, OffboardTarget
+from autopilot.common.failures import Failure
 from autopilot.common.geo import DEFAULT_HOME, GeoPoint
 from autopilot.common.modes import LandedState, Mode
 from autopilot.control.guidance import Waypoint
@@ -119,6 +120,13 @@ class FakeVehicle:
     def set_offboard(self, target: OffboardTarget | None) -> None:
         self.offboard = target
 
+    failure_injection_enabled: bool = True
+    failures: list[Failure] = field(default_factory=list)
+
+    def inject_failure(self, f: Failure) -> tuple[bool, str]:
+        self.failures.append(f)
+        return self._answer("inject_failure", f)
+
 
 class Rig:
     """A port around a FakeVehicle, one FakeSender as every link, status texts collected, a settable clock."""
@@ -128,8 +136,10 @@ class Rig:
         self.link = FakeSender()
         self.texts: list[tuple[str, int]] = []
         self.clock = 0.0
+        self.outages: list[float] = []
         self.port = Port(1, self.vehicle, lambda text, severity: self.texts.append((text, severity)),
-                         lambda send: send(self.link.mav), lambda: telemetry, lambda: self.clock)  # fmt: skip
+                         lambda send: send(self.link.mav), lambda: telemetry, lambda: self.clock,
+                         self.outages.append)  # fmt: skip
 
     def said(self, fragment: str) -> bool:
         return any(fragment in text for text, _ in self.texts)

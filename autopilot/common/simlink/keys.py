@@ -5,6 +5,8 @@
     vehicle/<id>/sensors/truth        ODOMETRY              sim → autopilot, every step (ideal feedback, logs)
     vehicle/<id>/actuators/motors     HIL_ACTUATOR_CONTROLS autopilot → sim, echoes the sensor time_usec
     vehicle/<id>/controller/state     DEBUG_FLOAT_ARRAY     autopilot → sim, the controller's per-step state
+    vehicle/<id>/failures             COMMAND_LONG          autopilot → sim, MAV_CMD_INJECT_FAILURE, published just
+                                                            before the actuator message of the step it starts at
     vehicle/<id>/alive/{sim,autopilot} liveliness tokens
     vehicle/<id>/status/{sim,autopilot} JSON status (events, failsafes, loop statistics), about 1 Hz
 
@@ -21,6 +23,7 @@ SENSORS_GPS = "sensors/gps"
 SENSORS_TRUTH = "sensors/truth"
 ACTUATORS = "actuators/motors"
 CONTROLLER_STATE = "controller/state"
+FAILURES = "failures"  # autopilot → sim: INJECT_FAILURE frames
 ALIVE_SIM = "alive/sim"
 ALIVE_AUTOPILOT = "alive/autopilot"
 STATUS_SIM = "status/sim"

@@ -2,8 +2,10 @@
 
 sim → autopilot: HIL_SENSOR (IMU, magnetometer, barometer; every step), HIL_GPS (at the GPS rate) and ODOMETRY
 (float ground truth for the ideal-feedback mode). autopilot → sim: HIL_ACTUATOR_CONTROLS (motors in PX4 quad-X
-order, ω_cmd/ω_max in [0, 1], echoing the sensor ``time_usec``) and DEBUG_FLOAT_ARRAY "asmc" (the controller's
-per-step state for logging). Every message carries simulated time in ``time_usec``, the lockstep key.
+order, ω_cmd/ω_max in [0, 1], echoing the sensor ``time_usec``), DEBUG_FLOAT_ARRAY "asmc" (the controller's
+per-step state for logging) and, when a ground station injects one, a failure for the simulator to apply as
+COMMAND_LONG(MAV_CMD_INJECT_FAILURE) addressed to the simulator component. Every periodic message carries simulated
+time in ``time_usec``, the lockstep key; a failure takes effect at the step whose actuator message follows it.
 """
 
 from __future__ import annotations
@@ -31,6 +33,7 @@ class HilSensor(NamedTuple):
     abs_pressure: float  # hPa
     pressure_alt: float  # m
     temperature: float  # °C
+    updated: int = HIL_SENSOR_ALL_FIELDS  # fields_updated: a sensor that is off clears its bits (HIL_SENSOR_UPDATED_*)
 
 
 class HilGps(NamedTuple):
@@ -62,6 +65,16 @@ class ActuatorControls(NamedTuple):
     lockstep: bool = True
 
 
+class InjectFailure(NamedTuple):
+    """A failure for the simulator (autopilot/common/failures.py): PX4's unit, type and instance, and the value
+    extension (param4)."""
+
+    unit: int
+    kind: int
+    instance: int
+    value: float
+
+
 class Slots:
     """Where each quantity sits in the controller-state array (DEBUG_FLOAT_ARRAY.data, 58 float32)."""
 
@@ -90,14 +103,15 @@ class ControllerState(NamedTuple):
     values: tuple[float, ...]  # STATE_SIZE floats laid out as SLOTS
 
 
-Message = HilSensor | HilGps | Odometry | ActuatorControls | ControllerState
+Message = HilSensor | HilGps | Odometry | ActuatorControls | ControllerState | InjectFailure
 
 _SENSOR = MessageLayout(mavlink.MAVLink_hil_sensor_message)
 _GPS = MessageLayout(mavlink.MAVLink_hil_gps_message)
 _ODOM = MessageLayout(mavlink.MAVLink_odometry_message)
 _ACT = MessageLayout(mavlink.MAVLink_hil_actuator_controls_message)
 _DEBUG = MessageLayout(mavlink.MAVLink_debug_float_array_message)
-LAYOUTS = {layout.msgid: layout for layout in (_SENSOR, _GPS, _ODOM, _ACT, _DEBUG)}
+_COMMAND = MessageLayout(mavlink.MAVLink_command_long_message)
+LAYOUTS = {layout.msgid: layout for layout in (_SENSOR, _GPS, _ODOM, _ACT, _DEBUG, _COMMAND)}
 
 # The encoders below write values in these wire orders; fail at import if a pymavlink release ever changes them.
 assert _SENSOR.fieldnames[:15] == ["time_usec", "xacc", "yacc", "zacc", "xgyro", "ygyro", "zgyro", "xmag", "ymag",
@@ -109,6 +123,8 @@ assert _ODOM.fieldnames[:13] == ["time_usec", "x", "y", "z", "q", "vx", "vy", "v
                                  "yawspeed", "pose_covariance", "velocity_covariance"]  # fmt: skip
 assert _ACT.fieldnames == ["time_usec", "flags", "controls", "mode"]
 assert _DEBUG.fieldnames == ["time_usec", "array_id", "name", "data"]
+assert _COMMAND.fieldnames == ["param1", "param2", "param3", "param4", "param5", "param6", "param7", "command",
+                               "target_system", "target_component", "confirmation"]  # fmt: skip
 
 _UNKNOWN_COVARIANCE = (math.nan,) + (0.0,) * 20
 _NED = mavlink.MAV_FRAME_LOCAL_NED
@@ -125,7 +141,7 @@ def encode(msg: Message, seq: int = 0, sysid: int = 1) -> bytes:
     if isinstance(msg, HilSensor):
         a, g, m = msg.accel, msg.gyro, msg.mag
         values: tuple[Any, ...] = (msg.time_usec, a[0], a[1], a[2], g[0], g[1], g[2], m[0], m[1], m[2],
-                                   msg.abs_pressure, 0.0, msg.pressure_alt, msg.temperature, HIL_SENSOR_ALL_FIELDS,
+                                   msg.abs_pressure, 0.0, msg.pressure_alt, msg.temperature, msg.updated,
                                    0)  # fmt: skip
         return _SENSOR.frame(values, seq, sysid, SIMULATOR_COMPONENT)
     if isinstance(msg, Odometry):
@@ -151,6 +167,10 @@ def encode(msg: Message, seq: int = 0, sysid: int = 1) -> bytes:
         data = tuple(msg.values) + (0.0,) * (58 - len(msg.values))
         return _DEBUG.frame((msg.time_usec, 0, CONTROLLER_STATE_NAME.encode(), *data), seq, sysid,
                             AUTOPILOT_COMPONENT)  # fmt: skip
+    if isinstance(msg, InjectFailure):
+        values = (float(msg.unit), float(msg.kind), float(msg.instance), msg.value, 0.0, 0.0, 0.0,
+                  mavlink.MAV_CMD_INJECT_FAILURE, sysid, SIMULATOR_COMPONENT, 0)  # fmt: skip
+        return _COMMAND.frame(values, seq, sysid, AUTOPILOT_COMPONENT)
     raise TypeError(f"not a simulator-link message: {type(msg).__name__}")
 
 
@@ -158,7 +178,7 @@ def decode(frame: bytes) -> Message:
     """The typed message in one frame; FrameError if it is malformed or not a link message."""
     layout, v, _, _ = split(frame, LAYOUTS)
     if layout is _SENSOR:
-        return HilSensor(v[0], v[1:4], v[4:7], v[7:10], v[10], v[12], v[13])
+        return HilSensor(v[0], v[1:4], v[4:7], v[7:10], v[10], v[12], v[13], v[14])
     if layout is _ODOM:
         return Odometry(v[0], v[1:4], v[4:8], v[8:11], v[11:14])
     if layout is _GPS:
@@ -171,4 +191,10 @@ def decode(frame: bytes) -> Message:
         if name != CONTROLLER_STATE_NAME:
             raise FrameError(f"unexpected DEBUG_FLOAT_ARRAY {name!r}")
         return ControllerState(v[0], v[3 : 3 + STATE_SIZE])
+    if layout is _COMMAND:
+        if v[7] != mavlink.MAV_CMD_INJECT_FAILURE:
+            raise FrameError(f"unexpected COMMAND_LONG {v[7]}")
+        if not all(math.isfinite(x) for x in v[:3]):
+            raise FrameError("INJECT_FAILURE with a non-finite unit, type or instance")
+        return InjectFailure(round(v[0]), round(v[1]), round(v[2]), v[3])
     raise FrameError(f"unhandled {layout.name}")  # pragma: no cover - LAYOUTS lists exactly the cases above

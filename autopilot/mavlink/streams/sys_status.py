@@ -12,8 +12,14 @@ SENSORS = (m.MAV_SYS_STATUS_SENSOR_3D_GYRO | m.MAV_SYS_STATUS_SENSOR_3D_ACCEL | 
 PREARM = m.MAV_SYS_STATUS_PREARM_CHECK
 
 
+MONITORED = (m.MAV_SYS_STATUS_SENSOR_3D_GYRO | m.MAV_SYS_STATUS_SENSOR_3D_ACCEL | m.MAV_SYS_STATUS_SENSOR_3D_MAG
+             | m.MAV_SYS_STATUS_SENSOR_ABSOLUTE_PRESSURE | m.MAV_SYS_STATUS_SENSOR_GPS)  # fmt: skip
+
+
 def send(mav, t) -> None:
     health = SENSORS | (PREARM if t.armable else 0)
+    if t.sensors_health != -1:  # the health monitor's judgement of the five sensors it watches
+        health = (health & ~MONITORED) | (t.sensors_health & MONITORED)
     if t.failsafe:
         health &= ~(m.MAV_SYS_STATUS_SENSOR_3D_GYRO | m.MAV_SYS_STATUS_SENSOR_3D_ACCEL | m.MAV_SYS_STATUS_AHRS)
     mav.sys_status_send(SENSORS | PREARM, SENSORS | PREARM, health, 200, round(t.battery_voltage * 1000),

@@ -19,7 +19,14 @@ from hypothesis import strategies as st
 from pymavlink.dialects.v20 import common as mavlink
 
 from autopilot.common.simlink import mavframe, messages
-from autopilot.common.simlink.messages import ActuatorControls, ControllerState, HilGps, HilSensor, Odometry
+from autopilot.common.simlink.messages import (
+    ActuatorControls,
+    ControllerState,
+    HilGps,
+    HilSensor,
+    InjectFailure,
+    Odometry,
+)
 
 SETTINGS = settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 
@@ -43,7 +50,7 @@ time_usec = st.integers(min_value=0, max_value=2**64 - 1)
 seq_st = st.integers(min_value=0, max_value=255)
 sysid_st = st.integers(min_value=1, max_value=255)
 
-hil_sensor = st.builds(HilSensor, time_usec, vec3, vec3, vec3, real, real, real)
+hil_sensor = st.builds(HilSensor, time_usec, vec3, vec3, vec3, real, real, real, st.integers(0, 0x1FFF))
 hil_gps = st.builds(
     HilGps,
     time_usec,
@@ -65,20 +72,27 @@ actuators = st.builds(
     st.booleans(),
 )
 controller_state = st.builds(ControllerState, time_usec, st.tuples(*([real] * messages.STATE_SIZE)))
-any_message = st.one_of(hil_sensor, hil_gps, odometry, actuators, controller_state)
+inject_failure = st.builds(
+    InjectFailure,
+    st.integers(0, 255),
+    st.integers(0, 7),
+    st.integers(0, 8),
+    st.floats(width=32, allow_nan=False, allow_infinity=False),
+)
+any_message = st.one_of(hil_sensor, hil_gps, odometry, actuators, controller_state, inject_failure)
 
 
 # --- the same values through pymavlink ----------------------------------------------------------------------
 
 
-def pymavlink_message(msg):
+def pymavlink_message(msg, sysid: int = 1):
     """(pymavlink message, component id) carrying what messages.py documents for each link message."""
     if isinstance(msg, HilSensor):
         a, g, m = msg.accel, msg.gyro, msg.mag
         return mavlink.MAVLink_hil_sensor_message(
             time_usec=msg.time_usec, xacc=a[0], yacc=a[1], zacc=a[2], xgyro=g[0], ygyro=g[1], zgyro=g[2],
             xmag=m[0], ymag=m[1], zmag=m[2], abs_pressure=msg.abs_pressure, diff_pressure=0.0,
-            pressure_alt=msg.pressure_alt, temperature=msg.temperature, fields_updated=0x1FFF, id=0,
+            pressure_alt=msg.pressure_alt, temperature=msg.temperature, fields_updated=msg.updated, id=0,
         ), SIM  # fmt: skip
     if isinstance(msg, HilGps):
         vn, ve, vd = msg.velocity
@@ -110,11 +124,16 @@ def pymavlink_message(msg):
             time_usec=msg.time_usec, name=b"asmc", array_id=0,
             data=list(msg.values) + [0.0] * (58 - len(msg.values)),
         ), AUTOPILOT  # fmt: skip
+    if isinstance(msg, InjectFailure):
+        return mavlink.MAVLink_command_long_message(
+            target_system=sysid, target_component=SIM, command=mavlink.MAV_CMD_INJECT_FAILURE, confirmation=0,
+            param1=msg.unit, param2=msg.kind, param3=msg.instance, param4=msg.value, param5=0, param6=0, param7=0,
+        ), AUTOPILOT  # fmt: skip
     raise AssertionError(type(msg))
 
 
 def pymavlink_pack(msg, seq: int, sysid: int) -> bytes:
-    pm, comp = pymavlink_message(msg)
+    pm, comp = pymavlink_message(msg, sysid)
     mav = mavlink.MAVLink(None, srcSystem=sysid, srcComponent=comp)
     mav.seq = seq
     return bytes(pm.pack(mav))
@@ -166,7 +185,7 @@ def test_pymavlink_parses_hil_sensor(msg, seq, sysid) -> None:
     assert d.diff_pressure == 0.0
     assert d.pressure_alt == f32(msg.pressure_alt)
     assert d.temperature == f32(msg.temperature)
-    assert d.fields_updated == 0x1FFF
+    assert d.fields_updated == msg.updated
 
 
 @SETTINGS
@@ -286,6 +305,12 @@ def test_round_trip_actuator_controls(msg) -> None:
 
 
 @SETTINGS
+@given(inject_failure)
+def test_round_trip_inject_failure(msg) -> None:
+    assert messages.decode(messages.encode(msg)) == msg
+
+
+@SETTINGS
 @given(controller_state)
 def test_round_trip_controller_state(msg) -> None:
     out = messages.decode(messages.encode(msg))
@@ -300,7 +325,7 @@ def test_round_trip_controller_state(msg) -> None:
 def test_split_reports_ids(msg, seq, sysid) -> None:
     layout, values, sid, cid = mavframe.split(messages.encode(msg, seq, sysid), messages.LAYOUTS)
     assert sid == sysid
-    assert cid == (AUTOPILOT if isinstance(msg, (ActuatorControls, ControllerState)) else SIM)
+    assert cid == (AUTOPILOT if isinstance(msg, (ActuatorControls, ControllerState, InjectFailure)) else SIM)
     assert len(values) == len(layout.struct.unpack(bytes(layout.size)))
 
 
@@ -398,10 +423,14 @@ def test_random_frames_with_valid_header_raise_frame_error_only(msgid, payload, 
     try:
         out = messages.decode(frame)
     except mavframe.FrameError:
-        assert len(payload) > layout.size or msgid == mavlink.MAVLINK_MSG_ID_DEBUG_FLOAT_ARRAY
+        # too long, or a well-formed message of the right id that is not ours (a DEBUG_FLOAT_ARRAY of another
+        # name, a COMMAND_LONG other than INJECT_FAILURE or with non-finite numbers)
+        assert len(payload) > layout.size or msgid in (mavlink.MAVLINK_MSG_ID_DEBUG_FLOAT_ARRAY,
+                                                       mavlink.MAVLINK_MSG_ID_COMMAND_LONG)  # fmt: skip
     else:
         assert len(payload) <= layout.size
-        assert type(out).__name__ in {"HilSensor", "HilGps", "Odometry", "ActuatorControls", "ControllerState"}
+        assert type(out).__name__ in {"HilSensor", "HilGps", "Odometry", "ActuatorControls", "ControllerState",
+                                      "InjectFailure"}  # fmt: skip
     # with garbage appended or the STX replaced it never decodes
     if tail:
         assert_frame_error(frame + tail)

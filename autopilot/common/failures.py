@@ -1,0 +1,174 @@
+"""Injected failures, PX4's way (MAV_CMD_INJECT_FAILURE): units, types, which side applies each, and which
+combinations exist.
+
+A failure is (unit, type, instance, value) with PX4's FAILURE_UNIT and FAILURE_TYPE numbers and PX4's instance
+rule (0 = every instance, n = the n-th, 1-based). ``value`` is this project's extension, carried in the
+command's param4: a motor's remaining effectiveness for motor ``wrong`` (0..1, default 0.7), the outage length in
+seconds for ``mavlink_signal off`` (default 10). The simulator applies sensor, GPS and motor failures (it owns
+them); the autopilot applies battery and MAVLink-link failures (docs/px4-compatibility.md §9 lists every
+combination and what it does).
+"""
+
+from __future__ import annotations
+
+import enum
+import math
+from dataclasses import dataclass
+from typing import Any
+
+from pymavlink.dialects.v20 import common as m  # isort: skip
+
+
+class Unit(enum.IntEnum):
+    GYRO = m.FAILURE_UNIT_SENSOR_GYRO
+    ACCEL = m.FAILURE_UNIT_SENSOR_ACCEL
+    MAG = m.FAILURE_UNIT_SENSOR_MAG
+    BARO = m.FAILURE_UNIT_SENSOR_BARO
+    GPS = m.FAILURE_UNIT_SENSOR_GPS
+    OPTICAL_FLOW = m.FAILURE_UNIT_SENSOR_OPTICAL_FLOW
+    VIO = m.FAILURE_UNIT_SENSOR_VIO
+    DISTANCE_SENSOR = m.FAILURE_UNIT_SENSOR_DISTANCE_SENSOR
+    AIRSPEED = m.FAILURE_UNIT_SENSOR_AIRSPEED
+    BATTERY = m.FAILURE_UNIT_SYSTEM_BATTERY
+    MOTOR = m.FAILURE_UNIT_SYSTEM_MOTOR
+    SERVO = m.FAILURE_UNIT_SYSTEM_SERVO
+    AVOIDANCE = m.FAILURE_UNIT_SYSTEM_AVOIDANCE
+    RC_SIGNAL = m.FAILURE_UNIT_SYSTEM_RC_SIGNAL
+    MAVLINK_SIGNAL = m.FAILURE_UNIT_SYSTEM_MAVLINK_SIGNAL
+
+
+class Kind(enum.IntEnum):
+    OK = m.FAILURE_TYPE_OK
+    OFF = m.FAILURE_TYPE_OFF
+    STUCK = m.FAILURE_TYPE_STUCK
+    GARBAGE = m.FAILURE_TYPE_GARBAGE
+    WRONG = m.FAILURE_TYPE_WRONG
+    SLOW = m.FAILURE_TYPE_SLOW
+    DELAYED = m.FAILURE_TYPE_DELAYED
+    INTERMITTENT = m.FAILURE_TYPE_INTERMITTENT
+
+
+SENSORS = (Unit.GYRO, Unit.ACCEL, Unit.MAG, Unit.BARO)
+SIMULATOR_UNITS = frozenset((*SENSORS, Unit.GPS, Unit.MOTOR))
+AUTOPILOT_UNITS = frozenset((Unit.BATTERY, Unit.MAVLINK_SIGNAL))
+MOTORS = 4
+
+# What PX4 itself implements (its failure-injection module answers UNSUPPORTED for anything else).
+PX4 = {
+    **{(u, k): "px4" for u in SENSORS for k in (Kind.OK, Kind.OFF, Kind.STUCK)},
+    (Unit.GPS, Kind.OK): "px4",
+    (Unit.GPS, Kind.OFF): "px4",
+    (Unit.GPS, Kind.STUCK): "px4",
+    (Unit.GPS, Kind.WRONG): "px4",
+    (Unit.BATTERY, Kind.OK): "px4",
+    (Unit.BATTERY, Kind.WRONG): "px4",
+    (Unit.MOTOR, Kind.OK): "px4",
+    (Unit.MOTOR, Kind.OFF): "px4",
+}
+# This project's extensions (docs/px4-compatibility.md §9): PX4 answers these UNSUPPORTED.
+EXTENSIONS = {
+    **{(u, k): "extension" for u in (*SENSORS, Unit.GPS) for k in (Kind.GARBAGE, Kind.SLOW, Kind.INTERMITTENT)},
+    (Unit.MOTOR, Kind.WRONG): "extension",  # partial loss of effectiveness, value = what remains (0..1)
+    (Unit.MAVLINK_SIGNAL, Kind.OK): "extension",
+    (Unit.MAVLINK_SIGNAL, Kind.OFF): "extension",  # ACK, then silence both ways for value s
+}
+SUPPORTED = {**PX4, **EXTENSIONS}
+
+DEFAULT_MOTOR_EFFECTIVENESS = 0.7
+DEFAULT_OUTAGE_S = 10.0
+
+
+class FailureError(ValueError):
+    """A failure that cannot be injected, with the reason."""
+
+
+@dataclass(frozen=True)
+class Failure:
+    unit: Unit
+    kind: Kind
+    instance: int = 0  # 0 = all instances
+    value: float = math.nan  # extension parameter (see the module docstring)
+
+    @classmethod
+    def from_numbers(cls, unit: float, kind: float, instance: float = 0.0, value: float = math.nan) -> Failure:
+        """Checked: FailureError for unknown numbers, unsupported combinations and bad instances or values."""
+        try:
+            u, k = Unit(int(unit)), Kind(int(kind))
+        except (ValueError, OverflowError):
+            raise FailureError(f"unknown failure unit {unit} or type {kind}") from None
+        if (u, k) not in SUPPORTED:
+            raise FailureError(f"{u.name.lower()} {k.name.lower()} is not supported")
+        inst = int(instance) if math.isfinite(instance) else 0
+        if inst < 0 or (u is Unit.MOTOR and inst > MOTORS) or (u is not Unit.MOTOR and inst > 1):
+            raise FailureError(f"{u.name.lower()} has no instance {inst}")
+        if u is Unit.MOTOR and k is Kind.WRONG:
+            value = DEFAULT_MOTOR_EFFECTIVENESS if not math.isfinite(value) else value
+            if not 0.0 <= value <= 1.0:
+                raise FailureError("motor wrong: effectiveness (param4) must be in [0, 1]")
+        elif u is Unit.MAVLINK_SIGNAL and k is Kind.OFF:
+            value = DEFAULT_OUTAGE_S if not math.isfinite(value) or value == 0 else value
+            if not 0.0 < value <= 3600.0:
+                raise FailureError("mavlink_signal off: outage (param4) must be in (0, 3600] s")
+        else:
+            value = math.nan
+        return cls(u, k, inst, value)
+
+    @property
+    def name(self) -> str:
+        inst = f" {self.instance}" if self.instance else ""
+        extra = f" {self.value:g}" if math.isfinite(self.value) else ""
+        return f"{self.unit.name.lower()}{inst} {self.kind.name.lower()}{extra}"
+
+    def covers(self, instance: int) -> bool:
+        """Does it act on ``instance`` (1-based)?"""
+        return self.instance in (0, instance)
+
+
+def parse(unit: str, kind: str, instance: int = 0, value: float = math.nan) -> Failure:
+    """A failure from names as a scenario file or PX4's ``failure`` shell command writes them (``gps``, ``off``)."""
+    aliases = {"gyro": "GYRO", "accel": "ACCEL", "mag": "MAG", "baro": "BARO", "gps": "GPS", "battery": "BATTERY",
+               "motor": "MOTOR", "mavlink_signal": "MAVLINK_SIGNAL"}  # fmt: skip
+    try:
+        u = Unit[aliases.get(unit.lower(), unit.upper())]
+        k = Kind[kind.upper()]
+    except KeyError:
+        raise FailureError(f"unknown failure {unit!r} {kind!r} (units: {', '.join(aliases)})") from None
+    return Failure.from_numbers(u, k, instance, value)
+
+
+@dataclass(frozen=True)
+class Scheduled:
+    """A failure a scenario file puts in force at simulated time ``at`` (s)."""
+
+    at: float
+    failure: Failure
+
+
+def schedule(rows: Any) -> tuple[Scheduled, ...]:
+    """A scenario's ``[[faults]]`` tables: ``at`` (s), ``unit``, ``type``, and optional ``instance`` and ``value``.
+    Every process reads the whole list and applies the failures of its own units."""
+    if not isinstance(rows, list):
+        raise FailureError("faults must be a list of tables ([[faults]])")
+    out = []
+    for i, row in enumerate(rows):
+        if not isinstance(row, dict):
+            raise FailureError(f"faults[{i}]: expected a table")
+        unknown = set(row) - {"at", "unit", "type", "instance", "value"}
+        if unknown:
+            raise FailureError(f"faults[{i}]: unknown key(s) {', '.join(sorted(unknown))}")
+        try:
+            at = float(row["at"])
+            f = parse(str(row["unit"]), str(row["type"]), int(row.get("instance", 0)),
+                      float(row.get("value", math.nan)))  # fmt: skip
+        except KeyError as exc:
+            raise FailureError(f"faults[{i}]: missing {exc.args[0]!r}") from None
+        except FailureError as exc:
+            raise FailureError(f"faults[{i}]: {exc}") from None
+        except (TypeError, ValueError):
+            raise FailureError(f"faults[{i}]: at, instance and value must be numbers") from None
+        if not (math.isfinite(at) and at >= 0.0):
+            raise FailureError(f"faults[{i}]: at must be a time >= 0 s")
+        if f.unit is Unit.MAVLINK_SIGNAL:
+            raise FailureError(f"faults[{i}]: a MAVLink outage is injected over MAVLink, not scheduled")
+        out.append(Scheduled(at, f))
+    return tuple(sorted(out, key=lambda s: s.at))

@@ -1,0 +1,168 @@
+"""Sensor health from the sensor stream itself, whatever the controller flies on.
+
+With ideal (truth) feedback the controller's state never degrades, yet a GPS that stops must still clear the GPS
+health bit and start the position-loss failsafe, as on a real vehicle: so health is judged here, on the HIL
+messages, in both feedback modes. A sensor is unhealthy while
+
+- its HIL_SENSOR fields_updated bits are missing or its values are not finite, for longer than ``timeout``;
+- its samples repeat bit for bit for ``stuck_time`` (real sensors are never that quiet);
+- its values leave physical bounds, or the estimator rejects it by innovation gating (barometer, magnetometer);
+
+and the GPS while no 3-D fix of finite, plausible values arrived for ``gps_timeout``, or its fix repeats exactly
+for ``gps_stuck_fixes`` fixes, or jumps farther than ``gps_jump`` between fixes. Everything runs on simulated time.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from autopilot.common.failures import Unit
+from autopilot.common.simlink.messages import HilGps, HilSensor
+
+from pymavlink.dialects.v20 import common as m  # isort: skip
+
+BITS = {
+    Unit.GYRO: m.MAV_SYS_STATUS_SENSOR_3D_GYRO,
+    Unit.ACCEL: m.MAV_SYS_STATUS_SENSOR_3D_ACCEL,
+    Unit.MAG: m.MAV_SYS_STATUS_SENSOR_3D_MAG,
+    Unit.BARO: m.MAV_SYS_STATUS_SENSOR_ABSOLUTE_PRESSURE,
+    Unit.GPS: m.MAV_SYS_STATUS_SENSOR_GPS,
+}
+_UPDATED = {
+    Unit.ACCEL: m.HIL_SENSOR_UPDATED_XACC | m.HIL_SENSOR_UPDATED_YACC | m.HIL_SENSOR_UPDATED_ZACC,
+    Unit.GYRO: m.HIL_SENSOR_UPDATED_XGYRO | m.HIL_SENSOR_UPDATED_YGYRO | m.HIL_SENSOR_UPDATED_ZGYRO,
+    Unit.MAG: m.HIL_SENSOR_UPDATED_XMAG | m.HIL_SENSOR_UPDATED_YMAG | m.HIL_SENSOR_UPDATED_ZMAG,
+    Unit.BARO: m.HIL_SENSOR_UPDATED_PRESSURE_ALT,
+}
+# Beyond these a sample is garbage: a ±16 g accelerometer, a ±2000 °/s gyro, a ±4 gauss magnetometer, and a
+# pressure altitude from the Dead Sea to 10 km.
+_LIMIT = {Unit.ACCEL: 157.0, Unit.GYRO: 34.9, Unit.MAG: 4.0, Unit.BARO: 1.0e4}
+# Nor can a sample differ from the last good one by more than this in one step (0.01 s): 3 000 rad/s², 10 000 m/s³,
+# a 0.5-gauss jump, 500 m/s of climb.
+_JUMP = {Unit.ACCEL: 100.0, Unit.GYRO: 30.0, Unit.MAG: 0.5, Unit.BARO: 5.0}
+NAMES = {Unit.GYRO: "Gyro", Unit.ACCEL: "Accel", Unit.MAG: "Compass", Unit.BARO: "Baro", Unit.GPS: "GPS"}  # PX4's
+
+
+@dataclass(frozen=True)
+class HealthParams:
+    timeout: float = 0.2  # s without a valid sample
+    stuck_time: float = 0.5  # s of bit-identical samples
+    gps_timeout: float = 0.5  # s without a valid 3-D fix (5 fixes at 10 Hz)
+    gps_stuck_fixes: int = 10
+    gps_jump: float = 50.0  # m between consecutive fixes
+    recover_time: float = 1.0  # s of valid samples before a failed sensor counts as recovered (no flapping)
+
+
+class _Track:
+    def __init__(self) -> None:
+        self.last_good: float | None = None
+        self.last_value: tuple | None = None
+        self.same_since: float | None = None
+        self.good_since: float | None = None  # start of the current run of valid samples
+        self.why = "TIMEOUT"  # PX4's word for the last way it went bad: TIMEOUT, STALE, ERR, REJECTED
+        self.healthy: bool | None = None  # None until the first sample was judged
+
+
+class SensorHealth:
+    def __init__(self, p: HealthParams = HealthParams()) -> None:
+        self.p = p
+        self._tracks = {u: _Track() for u in BITS}
+        self._gps_repeats = 0
+        self._gps_last: HilGps | None = None
+        self._gps_seen: float | None = None  # when the last fix of any quality arrived
+        self.rejected: set[Unit] = set()  # set by the flight controller from the estimator's innovation gates
+
+    def healthy(self, unit: Unit) -> bool:
+        return self._tracks[unit].healthy is True
+
+    def failed(self) -> list[Unit]:
+        """The sensors judged unhealthy (not merely not judged yet)."""
+        return [u for u, tr in self._tracks.items() if tr.healthy is False]
+
+    @property
+    def bits(self) -> int:
+        """SYS_STATUS health bits of the sensors that are healthy now."""
+        out = 0
+        for u, bit in BITS.items():
+            if self._tracks[u].healthy is True:
+                out |= bit
+        return out
+
+    def update(self, t: float, s: HilSensor, gps: HilGps | None) -> list[tuple[Unit, bool, str]]:
+        """Judge this step's samples; the units whose health changed: (unit, healthy now, why it went bad)."""
+        p = self.p
+        values = {Unit.ACCEL: s.accel, Unit.GYRO: s.gyro, Unit.MAG: s.mag, Unit.BARO: (s.pressure_alt,)}
+        changes = []
+        for u, v in values.items():
+            tr = self._tracks[u]
+            fresh = (s.updated & _UPDATED[u]) == _UPDATED[u]
+            finite = fresh and all(math.isfinite(x) for x in v)
+            valid = finite and all(abs(x) < _LIMIT[u] for x in v) and u not in self.rejected
+            recent = tr.last_good is not None and t - tr.last_good <= p.timeout
+            if valid and recent and tr.last_value is not None:
+                jump = _JUMP[u]
+                valid = all(abs(x - y) < jump for x, y in zip(v, tr.last_value))
+            if not valid:
+                tr.why = "TIMEOUT" if not finite else "REJECTED" if u in self.rejected else "ERR"
+                tr.good_since = None
+            else:
+                if v == tr.last_value:
+                    tr.same_since = tr.same_since if tr.same_since is not None else t
+                else:
+                    tr.same_since = None
+                tr.last_value = v
+                stuck = tr.same_since is not None and t - tr.same_since >= p.stuck_time
+                if not stuck:
+                    tr.last_good = t
+                    tr.good_since = tr.good_since if tr.good_since is not None else t
+                else:
+                    tr.why = "STALE"
+                    tr.good_since = None
+            ok = self._ok(tr, t, p.timeout)
+            if ok != tr.healthy:
+                if tr.healthy is not None:
+                    changes.append((u, ok, tr.why))
+                tr.healthy = ok
+        changes += self._update_gps(t, gps)
+        return changes
+
+    def _ok(self, tr: _Track, t: float, timeout: float) -> bool:
+        if tr.last_good is None or t - tr.last_good > timeout:
+            return False
+        if tr.healthy is False:  # failed: only a steady run of good samples brings it back
+            return tr.good_since is not None and t - tr.good_since >= self.p.recover_time
+        return True
+
+    def _update_gps(self, t: float, g: HilGps | None) -> list[tuple[Unit, bool, str]]:
+        p, tr = self.p, self._tracks[Unit.GPS]
+        if g is not None:
+            self._gps_seen = t
+            valid = (g.fix_type >= 3 and math.isfinite(g.lat) and math.isfinite(g.lon) and math.isfinite(g.alt)
+                     and abs(g.lat) <= 90.0 and abs(g.lon) <= 180.0)  # fmt: skip
+            last = self._gps_last
+            if valid and last is not None:
+                same = (g.lat, g.lon, g.alt, g.velocity) == (last.lat, last.lon, last.alt, last.velocity)
+                self._gps_repeats = self._gps_repeats + 1 if same else 0
+                dn = (g.lat - last.lat) * 111_320.0
+                de = (g.lon - last.lon) * 111_320.0 * math.cos(math.radians(g.lat))
+                if math.hypot(dn, de) > p.gps_jump:
+                    valid, tr.why = False, "ERR"
+            elif not valid:
+                tr.why = "NO FIX"
+            if valid:
+                self._gps_last = g
+                if self._gps_repeats < p.gps_stuck_fixes:
+                    tr.last_good = t
+                    tr.good_since = tr.good_since if tr.good_since is not None else t
+                else:
+                    tr.why, tr.good_since = "STALE", None
+            else:
+                tr.good_since = None
+        elif self._gps_seen is None or t - self._gps_seen > p.gps_timeout:
+            tr.why, tr.good_since = "TIMEOUT", None
+        ok = self._ok(tr, t, p.gps_timeout)
+        if ok == tr.healthy or (tr.healthy is None and not ok):
+            return []  # no fix yet at start-up is not a failure: the GPS is just not healthy yet
+        was, tr.healthy = tr.healthy, ok
+        return [(Unit.GPS, ok, tr.why)] if was is not None else []

@@ -1,0 +1,31 @@
+"""MAV_CMD_INJECT_FAILURE (420), PX4's failure injection: refused while SYS_FAILURE_EN is 0, UNSUPPORTED for the
+combinations neither PX4 nor this project's extensions implement, otherwise ACCEPTED and put in force where the
+failure lives (autopilot/common/failures.py): the battery in the flight controller, sensors, GPS and motors in the
+simulator, and a MAVLink outage (an extension: PX4 answers ``mavlink_signal`` UNSUPPORTED) here, after the ACK.
+"""
+
+from __future__ import annotations
+
+from autopilot.common.failures import Failure, FailureError, Unit
+from autopilot.mavlink.commands import Command, Result
+from autopilot.mavlink.port import Port, Sender
+
+from pymavlink.dialects.v20 import common as m  # isort: skip
+
+DISABLED = "failure injection disabled (SYS_FAILURE_EN = 0)"
+
+
+def inject_failure(port: Port, link: Sender, c: Command) -> Result:
+    p = c.params
+    v = port.vehicle
+    if not v.failure_injection_enabled:
+        return Result(m.MAV_RESULT_DENIED, DISABLED)
+    try:
+        f = Failure.from_numbers(p[0], p[1], p[2], p[3])
+    except FailureError as exc:
+        return Result(m.MAV_RESULT_UNSUPPORTED, f"inject failure: {exc}")
+    if f.unit is Unit.MAVLINK_SIGNAL:
+        seconds = f.value if f.kind.name == "OFF" else 0.0
+        return Result(m.MAV_RESULT_ACCEPTED, then=lambda: port.link_outage(seconds))
+    ok, why = v.inject_failure(f)
+    return Result(m.MAV_RESULT_ACCEPTED) if ok else Result(m.MAV_RESULT_DENIED, f"inject failure: {why}")

@@ -1,0 +1,200 @@
+"""Every row of the failure → failsafe table (docs/px4-compatibility.md §9), flown in lockstep in-process on the real
+plant: the final mode, armed state, status texts, health bit, and the PX4 parameter that selects the reaction.
+
+The failures go in exactly as a ground station's MAV_CMD_INJECT_FAILURE does (the simulator's units through
+Simulation.inject, the flight controller's through FlightController.inject_failure) or from a scenario's schedule.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from autopilot.battery import BatteryParams
+from autopilot.common.failures import Failure, Scheduled, Unit, parse
+from autopilot.common.modes import Mode
+from autopilot.common.rotations import euler_zyx_from_quat, wrap_pi
+from autopilot.common.simlink.messages import decode, encode
+from autopilot.failsafe import LOW_BAT_LAND, LOW_BAT_RETURN_THEN_LAND, LOW_BAT_WARN
+from autopilot.flight_controller import FlightController
+from autopilot.health import BITS
+from sim import runner, scenario
+from sim.runner import through_codec
+from sim.simulation import Simulation
+
+from pymavlink.dialects.v20 import common as m  # isort: skip
+
+HOVER = ((0.0, 0.0, 3.0, 0.0),)
+BOX = ((0.0, 0.0, 2.0, 0.0), (4.0, 0.0, 2.0, 0.0), (4.0, 4.0, 2.0, 0.0), (0.0, 4.0, 2.0, 0.0))
+
+
+class Flight:
+    """One vehicle, plant and flight controller in lockstep; the news collected as a ground station gets it."""
+
+    def __init__(self, waypoints=HOVER, duration=60.0, feedback="truth", faults=(), **failsafe) -> None:
+        sc = replace(scenario.paper(), waypoints=waypoints, duration=duration, feedback=feedback, faults=faults)
+        cfg = runner.flight_controller_config(sc)
+        cfg = replace(cfg, failsafe=replace(cfg.failsafe, **failsafe))
+        self.sc, self.sim = sc, Simulation(sc)
+        self.fc = FlightController(cfg, runner.mission(sc), auto_start=True)
+        self.texts: list[tuple[float, str]] = []
+        self.modes: list[tuple[float, Mode]] = []
+        self.track: list[tuple[float, float, float]] = []  # t, estimated altitude error, heading error (deg)
+
+    @property
+    def t(self) -> float:
+        return self.sim.k * self.sc.control_period
+
+    def run(self, until: float, inject: tuple[float, Failure] | None = None) -> Flight:
+        while self.t < until and not self.sim.done:
+            if inject is not None and self.t >= inject[0]:
+                f = inject[1]
+                if f.unit in (Unit.BATTERY,):
+                    assert self.fc.inject_failure(f)[0]
+                else:
+                    self.sim.inject(f)
+                inject = None
+            act, state = self.fc.step(*through_codec(self.sim.sensor_messages()))
+            self.sim.apply(decode(encode(act)), decode(encode(state)))
+            news = self.fc.take_news()
+            self.texts += [(self.t, e) for e in news.events] + [(self.t, text) for _, text in news.alerts]
+            if not self.modes or self.modes[-1][1] is not self.fc.mode:
+                self.modes.append((self.t, self.fc.mode))
+            st = self.fc.state
+            if st is not None:
+                truth = self.sim.state
+                dz = st.position[2] - truth.position[2]
+                dyaw = math.degrees(wrap_pi(euler_zyx_from_quat(st.q)[2] - euler_zyx_from_quat(truth.q)[2]))
+                self.track.append((self.t, dz, dyaw))
+        return self
+
+    def said(self, fragment: str) -> float | None:
+        """When a status text containing ``fragment`` came, or None."""
+        return next((t for t, text in self.texts if fragment in text), None)
+
+    def healthy(self, unit: Unit) -> bool:
+        return bool(self.fc.health.bits & BITS[unit])
+
+    @property
+    def altitude(self) -> float:
+        return -self.sim.state.position[2]
+
+
+def test_gps_lost_in_a_mission_descends_after_the_dead_reckoning_time_and_disarms_on_the_ground():
+    f = Flight(BOX, duration=60.0).run(6.0, (4.0, parse("gps", "off")))
+    assert not f.healthy(Unit.GPS) and f.said("GPS #0 fail: TIMEOUT") == pytest.approx(4.5, abs=0.1)
+    assert f.fc.mode is Mode.MISSION  # EKF2_NOAID_TOUT = 5 s of dead reckoning first
+    f.run(60.0)
+    t_land = f.said("Failsafe activated: no global position")
+    assert t_land == pytest.approx(4.5 + 5.0, abs=0.1)
+    assert (Mode.LAND in [mode for _, mode in f.modes]) and not f.fc.armed and f.altitude < 0.05
+    assert f.said("disarmed after landing") > t_land
+
+
+def test_gps_loss_delay_is_the_parameter():
+    f = Flight(BOX, duration=20.0, position_loss_delay=1.0).run(20.0, (4.0, parse("gps", "off")))
+    assert f.said("Failsafe activated: no global position") == pytest.approx(4.5 + 1.0, abs=0.1)
+
+
+def test_gps_lost_with_estimated_feedback_too():
+    f = Flight(BOX, duration=40.0, feedback="estimated").run(40.0, (8.0, parse("gps", "off")))
+    assert f.said("GPS #0 fail") and f.said("Failsafe activated: no global position")
+    assert not f.fc.armed and f.altitude < 0.05
+
+
+def test_gps_wrong_reports_a_2d_fix_and_fails_the_gps_health():
+    f = Flight(HOVER, duration=12.0).run(12.0, (4.0, parse("gps", "wrong")))
+    assert f.said("GPS #0 fail: NO FIX") and not f.healthy(Unit.GPS)
+
+
+def test_baro_stuck_with_estimated_feedback_is_rejected_by_the_innovation_gate_and_the_altitude_holds():
+    # stuck on the ground, then the climb: the frozen reading disagrees more and more with the estimate
+    f = Flight(((0.0, 0.0, 4.0, 0.0),), duration=20.0, feedback="estimated")
+    f.run(20.0, (0.5, parse("baro", "stuck")))
+    assert not f.healthy(Unit.BARO) and f.said("Baro #0 fail")
+    assert Unit.BARO in f.fc.estimator.rejecting or Unit.BARO in f.fc.estimator.ignore
+    dz = np.array([row[1] for row in f.track if row[0] > 8.0])
+    assert np.abs(dz).max() < 0.3  # the estimate follows GPS, not the stuck barometer
+    assert f.altitude == pytest.approx(4.0, abs=0.3) and f.fc.armed  # PX4: no failsafe for a bad barometer
+
+
+def test_mag_garbage_with_estimated_feedback_is_rejected_and_the_heading_holds():
+    f = Flight(((0.0, 0.0, 2.0, 0.5),), duration=20.0, feedback="estimated")
+    f.run(20.0, (10.0, parse("mag", "garbage")))
+    assert not f.healthy(Unit.MAG) and f.said("Compass #0 fail")
+    yaw = np.array([abs(row[2]) for row in f.track if row[0] > 10.0])
+    assert yaw.max() < 2.0 and f.fc.armed
+
+
+@pytest.mark.parametrize("unit", ["gyro", "accel"])
+def test_imu_lost_in_flight_terminates(unit):
+    f = Flight(HOVER, duration=10.0).run(10.0, (6.0, parse(unit, "off")))
+    name = "Gyro" if unit == "gyro" else "Accel"
+    assert f.said(f"{name} #0 fail: TIMEOUT") and f.said("flight termination")
+    assert not f.fc.armed and f.altitude < 0.05  # motors off: it fell
+    assert not f.healthy(Unit.GYRO if unit == "gyro" else Unit.ACCEL)
+
+
+def test_motor_off_is_detected_as_an_attitude_failure_and_the_vehicle_comes_down_and_disarms():
+    f = Flight(HOVER, duration=20.0).run(20.0, (6.0, parse("motor", "off", 1)))
+    assert f.said("Preflight Fail: Attitude failure") < 7.0
+    assert not f.fc.armed and f.altitude < 0.05 and f.said("disarmed after landing")
+
+
+def test_motor_off_with_flight_termination_enabled_stops_the_motors_at_once():
+    f = Flight(HOVER, duration=12.0, flight_termination=True).run(12.0, (6.0, parse("motor", "off", 1)))
+    t = f.said("Attitude failure")
+    assert t is not None and f.said("flight termination") == t and not f.fc.armed
+
+
+def test_a_scheduled_motor_failure_takes_effect_at_its_step():
+    f = Flight(HOVER, duration=10.0, faults=(Scheduled(6.0, parse("motor", "off", 2)),)).run(10.0)
+    (applied,) = f.sim.failures.history
+    assert applied.t == pytest.approx(6.0) and applied.source == "scenario" and f.sim.failures.motors[1] == 0.0
+    assert f.said("Attitude failure")
+
+
+@pytest.mark.parametrize(
+    "action, modes",
+    [(LOW_BAT_WARN, [Mode.MISSION]), (LOW_BAT_LAND, [Mode.LAND]), (LOW_BAT_RETURN_THEN_LAND, [Mode.RTL, Mode.LAND])],
+)
+def test_battery_low_critical_emergency_follow_com_low_bat_act(action, modes):
+    f = Flight(((3.0, 3.0, 3.0, 0.0),), duration=75.0, low_battery_action=action)
+    f.fc.battery.p = BatteryParams(capacity_mah=200.0)  # a small pack: low, critical, emergency within a minute
+    f.run(75.0)
+    assert f.said("Low battery") < f.said("Critical battery") <= f.said("Emergency battery level")
+    t_crit = f.said("Critical battery")
+    after = [next(mode for t, mode in reversed(f.modes) if t <= t_crit)] + [mode for t, mode in f.modes if t > t_crit]
+    assert [mm for mm in after if mm is not Mode.HOLD][: len(modes)] == modes, after
+    if action == LOW_BAT_WARN:
+        assert f.fc.armed and f.altitude > 2.5  # PX4's reference default only warns
+    else:
+        assert f.said("Failsafe activated") and not f.fc.armed and f.altitude < 0.05
+
+
+def test_battery_wrong_reports_just_below_critical_and_returns():
+    f = Flight(((3.0, 3.0, 3.0, 0.0),), duration=60.0).run(60.0, (8.0, parse("battery", "wrong")))
+    assert f.fc.battery.remaining == pytest.approx(0.06)
+    assert f.said("Critical battery") and f.said("returning")
+    assert Mode.RTL in [mode for _, mode in f.modes] and not f.fc.armed
+    assert math.hypot(f.sim.state.position[0], f.sim.state.position[1]) < 0.6  # landed at home
+
+
+def test_failure_injection_disabled_is_refused():
+    f = Flight(HOVER, duration=1.0, failure_injection=False)
+    f.run(0.5)
+    ok, why = f.fc.inject_failure(parse("battery", "wrong"))
+    assert not ok and "SYS_FAILURE_EN" in why
+
+
+def test_health_bits_in_sys_status_follow_the_sensors():
+    from autopilot.mavlink.snapshot import telemetry_from
+
+    f = Flight(HOVER, duration=8.0).run(4.0)
+    t = telemetry_from(f.fc, None)
+    assert t.sensors_health & m.MAV_SYS_STATUS_SENSOR_GPS and t.armable is False  # armed and flying
+    f.run(8.0, (4.0, parse("gps", "off")))
+    assert not telemetry_from(f.fc, None).sensors_health & m.MAV_SYS_STATUS_SENSOR_GPS
