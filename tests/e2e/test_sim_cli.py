@@ -57,3 +57,18 @@ def test_failed_flight_exit_code(tmp_path):
     f.write_text("duration = 2.0\n")  # the paper mission cannot finish in 2 s
     r = _run("run", str(f), "--no-figure")
     assert r.returncode == 1
+
+
+def test_scheduled_failures_apply_in_process_and_across_the_two_processes(tmp_path):
+    f = tmp_path / "faults.toml"
+    f.write_text('duration = 8.0\n[[faults]]\nat = 4.0\nunit = "gps"\ntype = "off"\n'
+                 '[[faults]]\nat = 5.0\nunit = "battery"\ntype = "wrong"\n')  # fmt: skip
+    r = _run("run", str(f), "--json", "--no-figure")
+    s = json.loads(r.stdout)
+    assert [(x["t_s"], x["failure"], x["source"]) for x in s["failures"]] == [(4.0, "gps off", "scenario")]
+    out = tmp_path / "two"
+    r = _run("--scenario", str(f), "--spawn-autopilot", "--out", str(out), "--no-figure", "-v")
+    s = json.loads((out / "summary.json").read_text())
+    assert [(x["t_s"], x["failure"]) for x in s["failures"]] == [(4.0, "gps off")], r.stdout + r.stderr
+    # the autopilot process read the same file and applied its own unit, the battery
+    assert "failure scheduled: battery wrong" in r.stderr and "GPS #0 fail" in r.stderr

@@ -1,0 +1,106 @@
+"""What each injected failure does to the simulator's messages and commands (sim/failures.py)."""
+
+import math
+
+import pytest
+
+from autopilot.common.failures import FailureError, parse, schedule
+from autopilot.common.simlink.messages import HIL_SENSOR_ALL_FIELDS, HilGps, HilSensor
+from sim.failures import SLOW_EVERY, FailureSet
+
+from pymavlink.dialects.v20 import common as m  # isort: skip
+
+
+def _sensor(k: int) -> HilSensor:
+    return HilSensor(k * 10_000, (0.1 * k, 0.0, -9.8), (0.01 * k, 0.0, 0.0), (0.2, 0.0, 0.4 + 0.001 * k),
+                     955.0 - 0.01 * k, 488.0 + 0.1 * k, 15.0)  # fmt: skip
+
+
+def _gps(k: int) -> HilGps:
+    return HilGps(k * 100_000, 47.0 + 1e-6 * k, 8.0, 500.0, (0.0, 0.0, 0.0), 0.5, 0.8)
+
+
+def test_sensor_off_publishes_nan_with_its_bits_cleared_and_ok_restores_it():
+    fs = FailureSet()
+    fs.apply(parse("gyro", "off"), 1.0, "test")
+    s = fs.sensor(_sensor(1))
+    gyro_bits = m.HIL_SENSOR_UPDATED_XGYRO | m.HIL_SENSOR_UPDATED_YGYRO | m.HIL_SENSOR_UPDATED_ZGYRO
+    assert all(math.isnan(x) for x in s.gyro) and s.updated == HIL_SENSOR_ALL_FIELDS & ~gyro_bits
+    assert s.accel == _sensor(1).accel  # the others untouched
+    fs.apply(parse("gyro", "ok"), 2.0, "test")
+    assert fs.sensor(_sensor(2)) == _sensor(2)
+
+
+def test_stuck_repeats_the_sample_from_before_the_failure():
+    fs = FailureSet()
+    fs.sensor(_sensor(1))
+    fs.apply(parse("baro", "stuck"), 0.01, "test")
+    for k in (2, 3, 4):
+        s = fs.sensor(_sensor(k))
+        assert s.pressure_alt == _sensor(1).pressure_alt and s.gyro == _sensor(k).gyro
+
+
+def test_slow_updates_one_step_in_ten_and_garbage_leaves_the_range():
+    fs = FailureSet(seed=3)
+    fs.apply(parse("mag", "slow"), 0.0, "test")
+    fresh = [fs.sensor(_sensor(k)).updated & m.HIL_SENSOR_UPDATED_XMAG for k in range(1, 1 + 3 * SLOW_EVERY)]
+    assert sum(1 for b in fresh if b) == 3
+    fs = FailureSet(seed=3)
+    fs.apply(parse("accel", "garbage"), 0.0, "test")
+    values = [abs(x) for k in range(50) for x in fs.sensor(_sensor(k)).accel]
+    assert max(values) > 157.0  # beyond a ±16 g sensor: the health monitor calls it garbage
+
+
+def test_random_failures_repeat_with_the_seed():
+    def run(seed):
+        fs = FailureSet(seed)
+        fs.apply(parse("gps", "intermittent"), 0.0, "test")
+        return [fs.gps_fix(_gps(k)) is None for k in range(100)]
+
+    assert run(1) == run(1) and run(1) != run(2) and 20 < sum(run(1)) < 80
+
+
+def test_gps_off_stuck_wrong():
+    fs = FailureSet()
+    fs.gps_fix(_gps(1))
+    fs.apply(parse("gps", "stuck"), 0.1, "test")
+    stuck = fs.gps_fix(_gps(5))
+    assert stuck is not None and stuck.lat == _gps(1).lat and stuck.time_usec == _gps(5).time_usec
+    fs.apply(parse("gps", "wrong"), 0.2, "test")
+    wrong = fs.gps_fix(_gps(6))
+    assert wrong is not None and wrong.fix_type == 2 and wrong.lat == _gps(6).lat  # PX4: bad fix, position kept
+    fs.apply(parse("gps", "off"), 0.3, "test")
+    assert fs.gps_fix(_gps(7)) is None
+
+
+def test_motor_off_and_partial_loss_scale_the_speed_command_by_the_root_of_the_thrust_left():
+    fs = FailureSet()
+    fs.apply(parse("motor", "wrong", 2, 0.49), 0.0, "test")
+    assert fs.motor_commands((100.0, 100.0, 100.0, 100.0)) == pytest.approx((100.0, 70.0, 100.0, 100.0))
+    fs.apply(parse("motor", "off", 0), 0.0, "test")  # instance 0: every motor
+    assert fs.motor_commands((100.0,) * 4) == (0.0, 0.0, 0.0, 0.0)
+    assert [a.failure.name for a in fs.history] == ["motor 2 wrong 0.49", "motor off"]
+
+
+@pytest.mark.parametrize(
+    "rows, message",
+    [
+        ([{"at": 1, "unit": "gps"}], "missing 'type'"),
+        ([{"at": -1, "unit": "gps", "type": "off"}], "at must be"),
+        ([{"at": 1, "unit": "airspeed", "type": "off"}], "airspeed off is not supported"),
+        ([{"at": 1, "unit": "wheel", "type": "off"}], "unknown failure"),
+        ([{"at": 1, "unit": "mag", "type": "wrong"}], "not supported"),
+        ([{"at": 1, "unit": "motor", "type": "off", "instance": 5}], "no instance 5"),
+        ([{"at": 1, "unit": "motor", "type": "wrong", "value": 2}], "[0, 1]"),
+        ([{"at": 1, "unit": "mavlink_signal", "type": "off"}], "over MAVLink"),
+        ([{"at": 1, "unit": "gps", "type": "off", "when": 3}], "unknown key"),
+    ],
+)
+def test_bad_schedules_are_refused_with_the_reason(rows, message):
+    with pytest.raises(FailureError, match=message.replace("[", r"\[").replace("]", r"\]")):
+        schedule(rows)
+
+
+def test_schedule_sorts_by_time():
+    s = schedule([{"at": 5, "unit": "gps", "type": "off"}, {"at": 2, "unit": "motor", "type": "wrong", "instance": 1}])
+    assert [x.at for x in s] == [2.0, 5.0] and s[0].failure.value == 0.7
