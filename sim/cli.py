@@ -53,7 +53,8 @@ def build_parser() -> argparse.ArgumentParser:
         prog="python -m sim",
         description="Quadrotor plant simulator for one vehicle, connected to an autopilot over Zenoh "
         "(lockstep by default). 'python -m sim run SCENARIO' instead flies a scenario in one process "
-        "(see 'python -m sim run --help'). Exit status: 0 flight completed, 1 mission not completed, "
+        "(see 'python -m sim run --help'); 'python -m sim compare' runs controller campaigns and "
+        "'python -m sim sitl' starts a fleet that waits for a ground station (each with --help). Exit status: 0 flight completed, 1 mission not completed, "
         "2 bad arguments or scenario, 3 autopilot lost or never seen, 128+N stopped by signal N.",
     )
     p.add_argument("--scenario", default="paper", help="built-in scenario ('paper') or a TOML file (default paper)")
@@ -197,8 +198,19 @@ def cmd_plant(args: argparse.Namespace, console: Console) -> int:
     return code
 
 
+# Commands with a module of their own: ``python -m sim NAME ...`` hands the rest of the line to ``module.main``.
+SUBCOMMANDS = {
+    "compare": "sim.campaign.cli",  # controller campaigns over seeds and variations
+    "sitl": "sim.fleet",  # a PX4-style SITL fleet that waits for ground software
+}
+
+
 def main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
+    if argv and argv[0] in SUBCOMMANDS:
+        import importlib
+
+        return int(importlib.import_module(SUBCOMMANDS[argv[0]]).main(argv[1:]))
     run_mode = bool(argv) and argv[0] == "run"
     args = build_run_parser().parse_args(argv[1:]) if run_mode else build_parser().parse_args(argv)
     logging.basicConfig(level=logging.WARNING - 10 * min(args.verbose, 2),
