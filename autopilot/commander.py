@@ -25,8 +25,18 @@ from typing import NamedTuple
 
 from autopilot.common.linalg3 import ZERO3, Vec3
 from autopilot.common.modes import LandedState, Mode
-from autopilot.common.rotations import Quat
-from autopilot.control.guidance import INTERNAL_SEQ, LAND, RTL, Waypoint, WaypointGuidance
+from autopilot.common.rotations import Quat, wrap_pi
+from autopilot.control.guidance import (
+    INTERNAL_SEQ,
+    JUMP,
+    LAND,
+    ROI,
+    ROI_NONE,
+    RTL,
+    WAYPOINT,
+    Waypoint,
+    WaypointGuidance,
+)
 
 SEVERITY_CRITICAL, SEVERITY_WARNING, SEVERITY_INFO = 2, 4, 6  # MAV_SEVERITY
 
@@ -57,6 +67,9 @@ class OffboardTarget:
     position: Vec3 | None = None  # SET_POSITION_TARGET_LOCAL_NED (NED, m)
     velocity: Vec3 = ZERO3
     yaw: float | None = None
+    yaw_rate: float | None = None  # rad/s with ``yaw`` None: the yaw setpoint turns at this rate (controller clock)
+    body: bool = False  # velocity (and an offset position) in the frame turned by the yaw on first use (BODY_NED)
+    offset: bool = False  # position relative to the vehicle's position on first use (LOCAL/BODY_OFFSET_NED)
 
 
 @dataclass(frozen=True)
@@ -104,6 +117,11 @@ class Commander:
         self._rtl_phase = 0
         self._rtl_z = 0.0  # NED z RTL flies home at, fixed when RTL starts
         self._mission_landing: int | None = None  # seq of the mission's LAND item while it is being flown
+        self._offboard_src: OffboardTarget | None = None  # the target as it arrived, and as resolved (_resolve)
+        self._offboard_local: OffboardTarget | None = None
+        self._offboard_t: float | None = None  # controller time of the last OFFBOARD setpoint (yaw-rate clock)
+        self._roi: Vec3 | None = None  # a mission's DO_SET_ROI_LOCATION: NaN-yaw items face it
+        self._noted: set[int] = set()  # mission items whose "acts on nothing" text was said
         self._touched_down = False  # landed after flying, not disarmed yet: PX4 disarms after COM_DISARM_LAND
         self._landed_since: float | None = None
         self._airborne = False
@@ -116,7 +134,7 @@ class Commander:
 
     def mission_progress(self) -> MissionProgress:
         g = self.guidance
-        nxt = next((w.seq for w in g.waypoints[g.active:] if w.seq >= 0), None)
+        nxt = next((w.seq for w in g.waypoints[g.active :] if w.seq >= 0 and w.kind != JUMP), None)
         return MissionProgress(self.mission_started, g.finished, nxt)
 
     def report(self, text: str, severity: int = SEVERITY_WARNING) -> None:
@@ -137,11 +155,13 @@ class Commander:
                      yaw: float) -> None:  # fmt: skip
         """Replace the mission (``new``: an upload or a clear) or move its current item to ``index``; MISSION mode
         flies on from ``position`` (None: no state yet), or holds there when the mission is now empty."""
-        self.guidance.restart(waypoints, index)
+        self.guidance.restart(waypoints, index, keep_jumps=not new)
         self._mission_landing = None  # a landing in progress belongs to the old mission or the old current item
         if new:
             self._reached.clear()
             self._speed_request = None
+            self._roi = None
+            self._noted.clear()
             self.mission_started = self.mode is Mode.MISSION  # an upload in MISSION mode is flown at once
         if self.mode is Mode.MISSION and position is not None:
             if waypoints:
@@ -186,12 +206,14 @@ class Commander:
             if self.guidance.finished and self.landed is LandedState.ON_GROUND:
                 self.guidance.restart(self.guidance.waypoints, 0)  # flown and landed: fly it again, as PX4 does
                 self._reached.clear()
+                self._roi = None
             self.mission_started = True
         self.mode = mode
         self._mode_changed = True
         self._capture(position, yaw)
         self._rtl_phase = 0
         self._mission_landing = None
+        self._offboard_t = None
         return True, f"mode {mode.name}"
 
     def reposition(self, target: Vec3, yaw: float) -> tuple[bool, str]:
@@ -249,6 +271,7 @@ class Commander:
                     self._reached.append(seq if seq >= 0 else done)
                 if not math.isnan(g.waypoints[done].speed):
                     self._speed_request = g.waypoints[done].speed
+                self._act(g.waypoints[done])
                 if g.finished:
                     self._events.append("mission finished, holding")
             wp = g.target
@@ -270,7 +293,7 @@ class Commander:
                 self._reached.append(wp.seq)
                 self.set_mode(Mode.RTL, position, yaw)
                 return self._setpoint(t, position, velocity, yaw)
-            return Setpoint(wp.position, ZERO3, self._yaw if math.isnan(wp.yaw) else wp.yaw)
+            return Setpoint(wp.position, ZERO3, self._mission_yaw(wp, position))
         if mode is Mode.LAND:
             return Setpoint((self._anchor[0], self._anchor[1], position[2]), (0.0, 0.0, p.land_speed), self._yaw)
         if mode is Mode.RTL:
@@ -280,10 +303,59 @@ class Commander:
             if o is None:  # the stream stopped between two checks: hold
                 return Setpoint(self._anchor, ZERO3, self._yaw)
             if o.position is not None or (o.attitude is None and o.thrust is None and o.rates == ZERO3):
+                o = self._resolve(o, position, yaw)
+                dt = 0.0 if self._offboard_t is None else min(max(t - self._offboard_t, 0.0), 0.1)
+                self._offboard_t = t
+                if o.yaw is not None:
+                    self._yaw = o.yaw
+                elif o.yaw_rate is not None:  # integrated on the controller's clock, as PX4 integrates yawspeed
+                    self._yaw = wrap_pi(self._yaw + o.yaw_rate * dt)
                 target = o.position if o.position is not None else position
-                return Setpoint(target, o.velocity, self._yaw if o.yaw is None else o.yaw)
+                return Setpoint(target, o.velocity, self._yaw)
             return Setpoint(position, ZERO3, yaw, offboard=o)
         return Setpoint(self._anchor, ZERO3, self._yaw)  # pragma: no cover - every mode is handled above
+
+    def _act(self, wp: Waypoint) -> None:
+        """What a passed mission item does besides moving on: the region of interest, its status text (once)."""
+        if wp.action == ROI:
+            self._roi = wp.roi
+        elif wp.action == ROI_NONE:
+            self._roi = None
+        if wp.note and wp.seq not in self._noted:
+            self._noted.add(wp.seq)
+            self._events.append(wp.note)
+
+    def _mission_yaw(self, wp: Waypoint, position: Vec3) -> float:
+        """The item's yaw; NaN: PX4's MPC_YAW_MODE 0 (its default), face the waypoint flown to, or the region of
+        interest while one is set; within max(acceptance radius, 1 m) horizontally the heading is kept."""
+        if not math.isnan(wp.yaw):
+            return wp.yaw
+        point = self._roi if self._roi is not None else (wp.position if wp.kind == WAYPOINT else None)
+        if point is not None:
+            dn, de = point[0] - position[0], point[1] - position[1]
+            if math.hypot(dn, de) > max(min(wp.acceptance_radius, 1e3), 1.0):
+                self._yaw = math.atan2(de, dn)
+        return self._yaw
+
+    def _resolve(self, o: OffboardTarget, position: Vec3, yaw: float) -> OffboardTarget:
+        """A body-frame or offset target in local NED, resolved once, at the vehicle's yaw and position when the
+        commander first sees it (PX4 rotates a BODY_NED setpoint on arrival)."""
+        if not (o.body or o.offset):
+            return o
+        if o is not self._offboard_src:
+            c, s = math.cos(yaw), math.sin(yaw)
+
+            def turn(v: Vec3) -> Vec3:
+                return (c * v[0] - s * v[1], s * v[0] + c * v[1], v[2]) if o.body else v
+
+            pos = o.position
+            if pos is not None:
+                d = turn(pos)
+                pos = (position[0] + d[0], position[1] + d[1], position[2] + d[2]) if o.offset else d
+            self._offboard_src = o
+            self._offboard_local = replace(o, position=pos, velocity=turn(o.velocity), body=False, offset=False)
+        assert self._offboard_local is not None
+        return self._offboard_local
 
     def _rtl(self, position: Vec3) -> Setpoint:
         p = self.p
@@ -315,8 +387,11 @@ class Commander:
         if not near_ground:
             self._landed_since = None
             if self.armed and self._airborne:
-                self.landed = LandedState.LANDING if self._landing else (
-                    LandedState.TAKEOFF if self.mode is Mode.TAKEOFF else LandedState.IN_AIR)
+                self.landed = (
+                    LandedState.LANDING
+                    if self._landing
+                    else (LandedState.TAKEOFF if self.mode is Mode.TAKEOFF else LandedState.IN_AIR)
+                )
             return
         if self._landed_since is None:
             self._landed_since = t

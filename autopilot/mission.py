@@ -3,10 +3,11 @@
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 from autopilot.common.geo import GeoPoint, geodetic_to_ned
-from autopilot.common.mission import RELATIVE_FRAMES, MissionItem, float_xy
-from autopilot.control.guidance import ACTION, INTERNAL_SEQ, LAND, RTL, WAYPOINT, Waypoint
+from autopilot.common.mission import PAYLOAD_COMMANDS, RELATIVE_FRAMES, MissionItem, float_xy
+from autopilot.control.guidance import ACTION, INTERNAL_SEQ, JUMP, LAND, ROI, ROI_NONE, RTL, WAYPOINT, Waypoint
 
 from pymavlink.dialects.v20 import common as m  # isort: skip
 
@@ -29,8 +30,10 @@ def _ned(item: MissionItem, home: GeoPoint, prev: tuple[float, float, float]) ->
 def to_waypoints(items: list[MissionItem], home: GeoPoint, start: tuple[float, float, float]) -> tuple[Waypoint, ...]:
     """Guidance waypoints for a validated mission; ``start`` is where a 0/0 position means "here"."""
     out: list[Waypoint] = []
+    first: dict[int, int] = {}  # item seq → index of its first waypoint (DO_JUMP targets)
     prev = start
     for it in items:
+        first[it.seq] = len(out)
         yaw = math.radians(it.param4) if math.isfinite(it.param4) else math.nan
         if it.command == m.MAV_CMD_NAV_WAYPOINT:
             pos = _ned(it, home, prev)
@@ -55,7 +58,33 @@ def to_waypoints(items: list[MissionItem], home: GeoPoint, start: tuple[float, f
             out.append(Waypoint(over, yaw, DEFAULT_ACCEPTANCE_RADIUS, 5.0, 0.0, LAND, it.seq))
         elif it.command == m.MAV_CMD_NAV_RETURN_TO_LAUNCH:
             out.append(Waypoint(prev, math.nan, DEFAULT_ACCEPTANCE_RADIUS, 5.0, 0.0, RTL, it.seq))
-        else:  # DO_CHANGE_SPEED: a new speed limit from here on (-1/-2: unchanged)
+        elif it.command == m.MAV_CMD_NAV_LOITER_UNLIM:  # held until the mission is moved on (PX4: never reached)
+            pos = _ned(it, home, prev)
+            out.append(Waypoint(pos, yaw, DEFAULT_ACCEPTANCE_RADIUS, 5.0, math.inf, WAYPOINT, it.seq))
+            prev = pos
+        elif it.command == m.MAV_CMD_NAV_DELAY:  # PX4: reached at once where the vehicle is, then waits param1 s
+            out.append(Waypoint(prev, math.nan, math.inf, 5.0, it.param1, WAYPOINT, it.seq))
+        elif it.command == m.MAV_CMD_DO_JUMP:  # targets resolved below, once every item has its index
+            out.append(Waypoint(prev, math.nan, DEFAULT_ACCEPTANCE_RADIUS, 5.0, 0.0, JUMP, it.seq,
+                                jump_to=int(it.param1), repeat=int(it.param2)))  # fmt: skip
+        elif it.command == m.MAV_CMD_DO_CHANGE_SPEED:  # a new speed limit from here on (-1/-2: unchanged)
             speed = it.param2 if math.isfinite(it.param2) and it.param2 > 0 else math.nan
             out.append(Waypoint(prev, math.nan, DEFAULT_ACCEPTANCE_RADIUS, 5.0, 0.0, ACTION, it.seq, speed))
-    return tuple(out)
+        else:
+            out.append(_action(it, home, prev))
+    return tuple(replace(w, jump_to=first[w.jump_to]) if w.kind == JUMP else w for w in out)
+
+
+def _action(it: MissionItem, home: GeoPoint, prev: tuple[float, float, float]) -> Waypoint:
+    """An item passed at once (PX4 sequences it and goes on): region of interest, VTOL transition, payload."""
+    action, roi, note = "", None, ""
+    if it.command == m.MAV_CMD_DO_SET_ROI_LOCATION:  # a multicopter faces it (NaN-yaw items) until ROI_NONE
+        action, roi = ROI, _ned(it, home, prev)
+    elif it.command == m.MAV_CMD_DO_SET_ROI_NONE:
+        action = ROI_NONE
+    elif it.command == m.MAV_CMD_DO_VTOL_TRANSITION:  # PX4 passes it on a vehicle that is not a VTOL
+        note = f"item {it.seq}: not a VTOL, transition skipped"
+    else:
+        note = f"item {it.seq}: no payload, {PAYLOAD_COMMANDS[it.command]} skipped"
+    return Waypoint(prev, math.nan, DEFAULT_ACCEPTANCE_RADIUS, 5.0, 0.0, ACTION, it.seq, action=action, roi=roi,
+                    note=note[:50])  # fmt: skip

@@ -16,8 +16,25 @@ GLOBAL_FRAMES = (m.MAV_FRAME_GLOBAL, m.MAV_FRAME_GLOBAL_INT, m.MAV_FRAME_GLOBAL_
                  m.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT)  # fmt: skip
 RELATIVE_FRAMES = (m.MAV_FRAME_GLOBAL_RELATIVE_ALT, m.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT)
 NAV_FRAMES = (*GLOBAL_FRAMES, m.MAV_FRAME_LOCAL_NED)
-NAV_COMMANDS = (m.MAV_CMD_NAV_WAYPOINT, m.MAV_CMD_NAV_TAKEOFF, m.MAV_CMD_NAV_LAND, m.MAV_CMD_NAV_LOITER_TIME)
-OTHER_COMMANDS = (m.MAV_CMD_NAV_RETURN_TO_LAUNCH, m.MAV_CMD_DO_CHANGE_SPEED)
+# Items with a position (PX4's mavlink_mission.cpp takes these in global frames; NAV_LOITER_TURNS and every other
+# positional command are UNSUPPORTED there, and here).
+NAV_COMMANDS = (m.MAV_CMD_NAV_WAYPOINT, m.MAV_CMD_NAV_TAKEOFF, m.MAV_CMD_NAV_LAND, m.MAV_CMD_NAV_LOITER_TIME,
+                m.MAV_CMD_NAV_LOITER_UNLIM, m.MAV_CMD_DO_SET_ROI_LOCATION)  # fmt: skip
+# Payload items PX4 sequences (sent to a camera or gimbal component, passed at once): this vehicle has neither, so
+# each is passed with a status text saying what it did not do. Name for that text.
+PAYLOAD_COMMANDS = {
+    m.MAV_CMD_IMAGE_START_CAPTURE: "image capture", m.MAV_CMD_IMAGE_STOP_CAPTURE: "image capture stop",
+    m.MAV_CMD_VIDEO_START_CAPTURE: "video capture", m.MAV_CMD_VIDEO_STOP_CAPTURE: "video capture stop",
+    m.MAV_CMD_DO_SET_CAM_TRIGG_DIST: "camera trigger distance",
+    m.MAV_CMD_DO_SET_CAM_TRIGG_INTERVAL: "camera trigger interval", m.MAV_CMD_DO_TRIGGER_CONTROL: "camera trigger",
+    m.MAV_CMD_DO_DIGICAM_CONTROL: "camera control", m.MAV_CMD_SET_CAMERA_MODE: "camera mode",
+    m.MAV_CMD_DO_GIMBAL_MANAGER_PITCHYAW: "gimbal pitch/yaw", m.MAV_CMD_DO_GIMBAL_MANAGER_CONFIGURE: "gimbal config",
+    m.MAV_CMD_DO_MOUNT_CONTROL: "mount control", m.MAV_CMD_DO_MOUNT_CONFIGURE: "mount config",
+}  # fmt: skip
+# Items without a position (PX4: frame MAV_FRAME_MISSION; their frame is not checked here).
+OTHER_COMMANDS = (m.MAV_CMD_NAV_RETURN_TO_LAUNCH, m.MAV_CMD_DO_CHANGE_SPEED, m.MAV_CMD_NAV_DELAY, m.MAV_CMD_DO_JUMP,
+                  m.MAV_CMD_DO_SET_ROI_NONE, m.MAV_CMD_DO_VTOL_TRANSITION, *PAYLOAD_COMMANDS)  # fmt: skip
+MAX_JUMP_REPEAT = 10000
 MAX_ITEMS = 1000
 
 
@@ -77,6 +94,13 @@ def validate(item: MissionItem) -> int:
             return m.MAV_MISSION_INVALID_PARAM2
     elif item.command == m.MAV_CMD_DO_CHANGE_SPEED and not (math.isfinite(item.param2) and -2 <= item.param2 <= 100):
         return m.MAV_MISSION_INVALID_PARAM2
+    elif item.command == m.MAV_CMD_NAV_DELAY and not (math.isfinite(item.param1) and item.param1 >= 0):
+        return m.MAV_MISSION_INVALID_PARAM1  # −1 (a time of day) is not kept: there is no clock of day here
+    elif item.command == m.MAV_CMD_DO_JUMP:
+        if not (math.isfinite(item.param1) and item.param1 >= 0 and item.param1 == int(item.param1)):
+            return m.MAV_MISSION_INVALID_PARAM1
+        if not (math.isfinite(item.param2) and 0 <= item.param2 <= MAX_JUMP_REPEAT):
+            return m.MAV_MISSION_INVALID_PARAM2
     return m.MAV_MISSION_ACCEPTED
 
 
@@ -85,6 +109,7 @@ def validate_sequence(items: list[MissionItem]) -> tuple[int, str]:
     for it in items[:-1]:
         if it.command == m.MAV_CMD_NAV_LAND:
             return m.MAV_MISSION_INVALID, f"item {it.seq} LAND must be the last item"
+    for it in items:  # PX4 refuses a jump to nowhere (or to itself) when the mission is checked
+        if it.command == m.MAV_CMD_DO_JUMP and (int(it.param1) >= len(items) or int(it.param1) == it.seq):
+            return m.MAV_MISSION_INVALID, f"item {it.seq} DO_JUMP to item {int(it.param1)}"
     return m.MAV_MISSION_ACCEPTED, ""
-
-

@@ -8,13 +8,15 @@ last one is held.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 from autopilot.common.linalg3 import Vec3, norm, sub
 from autopilot.common.rotations import wrap_pi
 
-WAYPOINT, LAND, RTL, ACTION = "waypoint", "land", "rtl", "action"
+WAYPOINT, LAND, RTL, ACTION, JUMP = "waypoint", "land", "rtl", "action", "jump"
+ROI, ROI_NONE = "roi", "roi_none"  # Waypoint.action of DO_SET_ROI_LOCATION / DO_SET_ROI_NONE
+MAX_JUMPS_PER_STEP = 10  # PX4: "DO JUMP is cycling, giving up" after 10 jumps without a navigation item
 INTERNAL_SEQ = -2  # seq of a waypoint a mission conversion adds: not a mission item, never reported
 
 
@@ -25,9 +27,15 @@ class Waypoint:
     acceptance_radius: float = 0.5  # m
     heading_tolerance_deg: float = 5.0
     hold_time: float = 0.0  # s to stay once reached, before the next item
-    kind: str = WAYPOINT  # WAYPOINT; LAND or RTL end the mission with that mode; ACTION is passed at once
+    kind: str = WAYPOINT  # WAYPOINT; LAND or RTL end the mission with that mode; ACTION is passed at once;
+    #                       JUMP (DO_JUMP) moves to ``jump_to`` ``repeat`` times, then on, never reported
     seq: int = -1  # mission item this comes from (MISSION_ITEM_REACHED), -1 for local missions
     speed: float = math.nan  # ACTION items: a new horizontal speed limit, m/s (DO_CHANGE_SPEED)
+    jump_to: int = -1  # JUMP: index of the waypoint to go back (or on) to
+    repeat: int = 0  # JUMP: how many times
+    action: str = ""  # ACTION: ROI or ROI_NONE (the commander's region of interest), else nothing
+    roi: Vec3 | None = None  # ACTION with ROI: the point NaN-yaw items face, NED
+    note: str = ""  # ACTION: a status text for the ground station when passed (said once per mission)
 
 
 def enu_to_ned_waypoint(x: float, y: float, z: float, heading: float, **kw: Any) -> Waypoint:
@@ -51,8 +59,23 @@ class WaypointGuidance:
     waypoints: tuple[Waypoint, ...]
     active: int = 0
     reached_at: float | None = None  # when the active waypoint was reached (its hold time runs from there)
+    jumps: dict[int, int] = field(default_factory=dict)  # JUMP index → jumps done (PX4's do_jump_current_count)
+
+    def _jump(self) -> None:
+        """Leave the JUMP waypoints at ``active``: back to their target while repeats are left, else on."""
+        hops = 0
+        while self.active < len(self.waypoints) and self.waypoints[self.active].kind == JUMP:
+            wp = self.waypoints[self.active]
+            done = self.jumps.get(self.active, 0)
+            if done < wp.repeat and hops < MAX_JUMPS_PER_STEP:
+                self.jumps[self.active] = done + 1
+                self.active = wp.jump_to
+                hops += 1
+            else:
+                self.active += 1
 
     def update(self, position: Vec3, yaw: float, t: float = 0.0) -> int | None:
+        self._jump()
         if self.active >= len(self.waypoints):
             return None
         wp = self.waypoints[self.active]
@@ -62,14 +85,17 @@ class WaypointGuidance:
             done = self.active
             self.active += 1
             self.reached_at = None
+            self._jump()
             return done
         return None
 
-    def restart(self, waypoints: tuple[Waypoint, ...], active: int = 0) -> None:
-        """A new mission (or a new current item) replaces the old one."""
+    def restart(self, waypoints: tuple[Waypoint, ...], active: int = 0, keep_jumps: bool = False) -> None:
+        """A new mission (or a new current item: ``keep_jumps``, the DO_JUMP counts stay) replaces the old one."""
         self.waypoints = waypoints
         self.active = active
         self.reached_at = None
+        if not keep_jumps:
+            self.jumps = {}
 
     @property
     def target(self) -> Waypoint | None:

@@ -5,6 +5,12 @@ A valid setpoint becomes the commander's offboard target; the stream must alread
 accepted, and when it stops for COM_OF_LOSS_T (wall time, on arrival) the vehicle falls back to HOLD. Invalid
 setpoints (NaN in a used field, a zero or far-from-unit quaternion, thrust outside [0, 1], unsupported masks or
 frames) are refused with a STATUSTEXT and do not count as a live stream; a nearly-unit quaternion is normalised.
+
+SET_POSITION_TARGET_LOCAL_NED frames, as PX4's mavlink_receiver.cpp takes them: LOCAL_NED, and BODY_NED for velocity
+(rotated by the vehicle's yaw when the commander first uses the target; PX4 drops a BODY_NED position, so it is
+refused here). LOCAL_OFFSET_NED and BODY_OFFSET_NED (which PX4 refuses) are taken with their MAVLink meaning:
+position relative to the vehicle's position on arrival, BODY_OFFSET_NED rotated by the yaw. A yaw rate (bit 2048
+clear) with the yaw ignored turns the vehicle at that rate; with a yaw as well it must be 0.
 """
 
 from __future__ import annotations
@@ -23,6 +29,11 @@ POS_IGNORE = 0b111  # x, y, z
 VEL_IGNORE = 0b111 << 3
 ACC_IGNORE = 0b111 << 6
 YAW_IGNORE = 1 << 10
+YAW_RATE_IGNORE = 1 << 11
+MAX_YAW_RATE = 20.0  # rad/s, as for SET_ATTITUDE_TARGET's body rates
+# frame → (rotated by the yaw, position relative to the vehicle's); docs/px4-compatibility.md §3.2
+FRAMES = {m.MAV_FRAME_LOCAL_NED: (False, False), m.MAV_FRAME_BODY_NED: (True, False),
+          m.MAV_FRAME_LOCAL_OFFSET_NED: (False, True), m.MAV_FRAME_BODY_OFFSET_NED: (True, True)}  # fmt: skip
 
 
 class RefusedError(ValueError):
@@ -70,8 +81,10 @@ def _triple(mask: int, ignore: int, values: tuple[float, float, float], what: st
 
 
 def position_target(msg) -> OffboardTarget:
-    if msg.coordinate_frame != m.MAV_FRAME_LOCAL_NED:
-        raise RefusedError(f"position target: frame {msg.coordinate_frame} unsupported (LOCAL_NED only)")
+    frame = msg.coordinate_frame
+    if frame not in FRAMES:
+        raise RefusedError(f"position target: frame {frame} unsupported")
+    body, offset = FRAMES[frame]
     mask = msg.type_mask
     if mask & ACC_IGNORE != ACC_IGNORE:
         raise RefusedError("position target: acceleration setpoints unsupported")
@@ -79,12 +92,21 @@ def position_target(msg) -> OffboardTarget:
     vel = _triple(mask, VEL_IGNORE, (msg.vx, msg.vy, msg.vz), "velocity", "vx, vy, vz") or (0.0, 0.0, 0.0)
     if pos is None and mask & VEL_IGNORE:
         raise RefusedError("position target: neither position nor velocity")
+    if pos is not None and frame == m.MAV_FRAME_BODY_NED:  # PX4 drops it; BODY_OFFSET_NED is the body offset
+        raise RefusedError("position target: frame 8 takes no position")
     yaw = None
     if not mask & YAW_IGNORE:
         if not math.isfinite(msg.yaw):
             raise RefusedError("position target: NaN yaw")
         yaw = msg.yaw
-    return OffboardTarget(position=pos, velocity=vel, yaw=yaw)
+    yaw_rate = None
+    if not mask & YAW_RATE_IGNORE:
+        if not (math.isfinite(msg.yaw_rate) and abs(msg.yaw_rate) <= MAX_YAW_RATE):
+            raise RefusedError("position target: yaw rate NaN or beyond 20 rad/s")
+        if yaw is not None and msg.yaw_rate != 0.0:  # no yaw-rate feed-forward on the position loop's yaw
+            raise RefusedError("position target: yaw and a yaw rate together")
+        yaw_rate = None if yaw is not None else msg.yaw_rate
+    return OffboardTarget(position=pos, velocity=vel, yaw=yaw, yaw_rate=yaw_rate, body=body, offset=offset)
 
 
 class OffboardService:
