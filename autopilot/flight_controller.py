@@ -131,6 +131,8 @@ class FlightController:
         self.state: VehicleState | None = None
         self.time = 0.0  # s, simulated time of the last step
         self.failsafe: str | None = None  # reason, while a failsafe is active
+        self.last_sensor: HilSensor | None = None  # the HIL_SENSOR of the last step (telemetry: HIGHRES_IMU, ...)
+        self.last_actuators: ActuatorControls | None = None  # the motor outputs of the last step (SERVO_OUTPUT_RAW)
         self._idle = True
         self._last_stamp: int | None = None  # µs, the previous step's HilSensor.time_usec (see step)
         self._law_invalid = 0  # non-finite attitude-law samples not reported yet (see _law_refused)
@@ -288,6 +290,7 @@ class FlightController:
         self, sensor: HilSensor, gps: HilGps | None = None, truth: Odometry | None = None
     ) -> tuple[ActuatorControls, ControllerState]:
         """One control period: state → setpoint → (idle, or position loop → attitude law → allocation)."""
+        self.last_sensor = sensor
         st = self.estimate(sensor, gps, truth)
         t_us = sensor.time_usec
         # The interval the reference model, Ka and the battery integrate over: the measured one since the previous
@@ -331,7 +334,8 @@ class FlightController:
         # Laid out as messages.Slots (a test checks the order against the slot table).
         values = (*law.s, *law.Ka, *law.torque, *ref.q, *ref.rate, *ref.accel, *law.gibbs, *q_cmd, cmd.thrust,
                   float(self.guidance.active), float(flags), law.error_angle, *st.position, *st.q)  # fmt: skip
-        return ActuatorControls(t_us, alloc.commands, True), ControllerState(t_us, values)
+        self.last_actuators = ActuatorControls(t_us, alloc.commands, True)
+        return self.last_actuators, ControllerState(t_us, values)
 
     # --- the stages of one step ---------------------------------------------------------------------------------
 
@@ -390,7 +394,8 @@ class FlightController:
         values: list = [0.0] * STATE_SIZE
         values[Slots.flags] = float(FLAG_FAILSAFE if self.failsafe else 0)
         values[Slots.q_ref] = values[Slots.q_cmd] = values[Slots.q_est] = QUAT_IDENTITY
-        return ActuatorControls(t_us, (0.0, 0.0, 0.0, 0.0), False), ControllerState(t_us, tuple(values))
+        self.last_actuators = ActuatorControls(t_us, (0.0, 0.0, 0.0, 0.0), False)
+        return self.last_actuators, ControllerState(t_us, tuple(values))
 
     def _idle_output(self, t_us: int, st: VehicleState, airborne: bool) -> tuple[ActuatorControls, ControllerState]:
         """Armed on the ground: rotors at their minimum, no attitude control (PX4 spins its motors at idle)."""
@@ -403,7 +408,8 @@ class FlightController:
         values[Slots.q_ref] = values[Slots.q_cmd] = values[Slots.q_est] = st.q
         values[Slots.position_est] = st.position
         motors = (idle, idle, idle, idle)
-        return ActuatorControls(t_us, motors, self.armed), ControllerState(t_us, tuple(values))
+        self.last_actuators = ActuatorControls(t_us, motors, self.armed)
+        return self.last_actuators, ControllerState(t_us, tuple(values))
 
     def _thrust_attitude(self, sp: Setpoint, st: VehicleState) -> tuple[ThrustAttitude, Vec3]:
         """The collective thrust and raw attitude command, with the reference model's rate feed-forward."""

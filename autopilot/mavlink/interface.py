@@ -5,8 +5,9 @@ commands change the flight controller only between two control steps. Rates and 
 time; time fields carry simulated time (docs/conventions.md, Clocks).
 
 Each service registers the message types it handles (``handlers()``) and sees only its :class:`Port`; this
-module owns the links, routes each message addressed to this vehicle to its one handler, and is the single
-consumer of the vehicle's news (status texts, mission items reached).
+module owns the links, routes each message addressed to this vehicle to its one handler, forwards what is not
+for this vehicle alone to its other links (PX4's rule, ``_forward``), and is the single consumer of the vehicle's
+news (status texts, mission items reached).
 """
 
 from __future__ import annotations
@@ -19,7 +20,7 @@ from autopilot.commander import News
 from autopilot.mavlink.commands import CommandService
 from autopilot.mavlink.failure_injection import inject_failure
 from autopilot.mavlink.gcs_link import GcsLinkService
-from autopilot.mavlink.link import Endpoint, Link
+from autopilot.mavlink.link import Endpoint, Link, accepted_when_signing, frame_source
 from autopilot.mavlink.mission_service import MissionService
 from autopilot.mavlink.offboard_service import OffboardService
 from autopilot.mavlink.params_service import ParamService
@@ -30,6 +31,8 @@ from autopilot.params import ParamStore
 from pymavlink.dialects.v20 import common as m  # isort: skip
 
 log = logging.getLogger("autopilot.mavlink")
+
+COMPID = 1  # this vehicle's one component, the autopilot (MAV_COMP_ID_AUTOPILOT1)
 
 
 class NewsSource(Vehicle, Protocol):
@@ -116,6 +119,7 @@ class MavlinkInterface:
                 except Exception as exc:  # a bad message must never take the vehicle down
                     log.exception("error handling %s", msg.get_type())
                     self.statustext(f"error handling {msg.get_type()}: {exc}"[:50], m.MAV_SEVERITY_ERROR)
+                self._forward(link, msg)
         news = self.vehicle.take_news()
         for event in news.events:
             self.statustext(event)
@@ -143,6 +147,31 @@ class MavlinkInterface:
         if getattr(msg, "target_system", 0) not in (0, self.sysid) or getattr(msg, "target_component", 0) not in (0, 1):
             return
         handler(link, msg)
+
+    def _forward(self, source: Link, msg: Any) -> None:
+        """PX4's forwarding between MAVLink instances (mavlink_main.cpp ``Mavlink::forward_message``, every instance
+        started with ``-f`` as in PX4 SITL), docs/px4-compatibility.md §6: a message for this vehicle alone (target
+        system ours and target component 1) is kept; anything else (broadcasts, no target, other systems, other
+        components) goes, as received, to every other link that has heard its target (PX4's component_was_seen:
+        system 0 needs anyone heard there), never back to the link it came from. Heartbeats too (PX4's
+        MAV_HB_FORW_EN default). Unlike PX4, a message whose source is this vehicle's sysid is never forwarded nor
+        remembered as heard: this vehicle has no other components, so it can only be its own traffic coming back
+        (a loop, or a fleet's shared ground-station port). With signing, only what the link accepts is forwarded:
+        signed messages, and unsigned ones of the read-only list (link.UNSIGNED_ALLOWED)."""
+        buf = bytes(msg.get_msgbuf())
+        src = frame_source(buf)
+        if src[0] == self.sysid:
+            return
+        accepted = accepted_when_signing(msg)
+        if source.signing and not accepted:
+            return
+        source.heard(*src)
+        target = (getattr(msg, "target_system", 0), getattr(msg, "target_component", 0))
+        if target == (self.sysid, COMPID):
+            return
+        for link in self.links:
+            if link is not source and link.has_seen(*target) and (accepted or not link.signing):
+                link.send_raw(buf)
 
     def close(self) -> None:
         for link in self.links:

@@ -2,6 +2,9 @@
 
 Kinds follow PX4 SITL: ``gcs`` (UDP 14550, PX4's NORMAL stream set) and ``api`` (UDP 14540 + id − 1, ONBOARD).
 Endpoints are pymavlink connection strings: ``udpout:HOST:PORT``, ``udpin:HOST:PORT``, ``tcpin:HOST:PORT``.
+
+Each link also remembers which (sysid, compid) it has heard from and can send a received frame on unchanged, for
+the forwarding between links (autopilot/mavlink/interface.py, PX4's Mavlink::forward_message).
 """
 
 from __future__ import annotations
@@ -57,6 +60,19 @@ UNSIGNED_ALLOWED = frozenset({
 })  # fmt: skip
 
 
+def accepted_when_signing(msg) -> bool:
+    """With signing on, whether a received message counts: signed (the parser checked the signature), or an unsigned
+    one of UNSIGNED_ALLOWED. pymavlink returns types it does not know before any signature check: those fail here."""
+    return bool(msg.get_signed()) or msg.get_msgId() in UNSIGNED_ALLOWED
+
+
+def frame_source(buf: bytes) -> tuple[int, int]:
+    """(sysid, compid) from a frame's header, for any message id (pymavlink leaves them 0 for unknown types)."""
+    if len(buf) < 7:
+        return 0, 0
+    return (buf[5], buf[6]) if buf[0] == mavutil.mavlink.PROTOCOL_MARKER_V2 else (buf[3], buf[4])
+
+
 def parse_signing_key(text: str) -> bytes:
     key = bytes.fromhex(text)
     if len(key) != 32:
@@ -83,6 +99,8 @@ class Link:
             self._default[sid] = 1.0 / hz if hz > 0 else None
         self.intervals = dict(self._default)
         self._next: dict[int, float] = {}
+        self.seen: set[tuple[int, int]] = set()  # (sysid, compid) of every sender heard on this link
+        self.forwarded = 0  # frames sent on this link for another link's sender
 
     def fileno(self) -> int | None:
         """The socket to wait on, or None (a tcpin endpoint before its client connects); it may change."""
@@ -113,6 +131,24 @@ class Link:
                 self.bad_frames += 1
                 continue
             yield msg
+
+    def heard(self, sysid: int, compid: int) -> None:
+        self.seen.add((sysid, compid))
+
+    def has_seen(self, sysid: int, compid: int) -> bool:
+        """PX4's MavlinkReceiver::component_was_seen: system 0 (broadcast) if anyone was heard here; component 0 any
+        component of that system; otherwise exactly that component."""
+        if sysid == 0:
+            return bool(self.seen)
+        return any(s == sysid and (compid == 0 or c == compid) for s, c in self.seen)
+
+    def send_raw(self, buf: bytes) -> None:
+        """One received frame, unchanged (header, sequence, signature), to this link's peer."""
+        try:
+            self.conn.write(buf)
+            self.forwarded += 1
+        except OSError as exc:  # a tcpin link without a client, a peer that went away
+            log.debug("forward on %s failed: %s", self.endpoint.url, exc)
 
     def set_interval(self, msg_id: int, interval_us: float) -> bool:
         """SET_MESSAGE_INTERVAL semantics: −1 disables, 0 restores the default, > 0 sets the interval."""

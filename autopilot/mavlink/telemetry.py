@@ -8,6 +8,7 @@ from autopilot.common.geo import GeoPoint
 from autopilot.common.linalg3 import Vec3
 from autopilot.common.modes import LandedState, Mode
 from autopilot.common.rotations import Quat
+from autopilot.common.simlink.messages import ActuatorControls, HilSensor
 
 
 class Telemetry(NamedTuple):
@@ -40,3 +41,5 @@ class Telemetry(NamedTuple):
     mission_total: int = 0xFFFF
     mission_state: int = 1  # NO_MISSION
     sensors_health: int = -1  # SYS_STATUS health bits of the sensors (autopilot/health.py); -1: all healthy
+    imu: HilSensor | None = None  # the last HIL_SENSOR stepped with (HIGHRES_IMU, SCALED_IMU, SCALED_PRESSURE)
+    actuators: ActuatorControls | None = None  # the last step's motor outputs (SERVO_OUTPUT_RAW)

@@ -12,10 +12,14 @@ from autopilot.mavlink.streams import (
     global_position_int,
     gps_raw_int,
     heartbeat,
+    highres_imu,
     hil_state_quaternion,
     home_position,
     local_position_ned,
     mission_current,
+    scaled_imu,
+    scaled_pressure,
+    servo_output_raw,
     sys_status,
     vfr_hud,
 )
@@ -23,5 +27,6 @@ from autopilot.mavlink.streams.stream import Stream
 
 _MODULES = (heartbeat, sys_status, attitude, attitude_quaternion, attitude_target, local_position_ned,
             global_position_int, gps_raw_int, home_position, extended_sys_state, vfr_hud, hil_state_quaternion,
-            asmc_debug, mission_current, battery_status)  # fmt: skip
+            asmc_debug, mission_current, battery_status, highres_imu, scaled_imu, scaled_pressure,
+            servo_output_raw)  # fmt: skip
 STREAMS: dict[int, Stream] = {mod.STREAM.msg_id: mod.STREAM for mod in _MODULES}

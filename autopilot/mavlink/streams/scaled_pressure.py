@@ -1,0 +1,21 @@
+"""SCALED_PRESSURE (29): the barometer of the last HIL_SENSOR (PX4's SCALED_PRESSURE.hpp).
+
+Absolute pressure hPa (ISA at the vehicle's altitude: about 955 hPa at the default home, 488 m AMSL), differential
+pressure 0 hPa (a multicopter has no airspeed sensor), temperature cdegC. Nothing is sent before the first sample.
+"""
+
+from autopilot.mavlink.streams.scaled_imu import i16
+from autopilot.mavlink.streams.stream import Stream
+
+from pymavlink.dialects.v20 import common as m  # isort: skip
+
+
+def send(mav, t) -> None:
+    s = t.imu
+    if s is None:
+        return
+    mav.scaled_pressure_send(s.time_usec // 1000, s.abs_pressure, 0.0, i16(s.temperature * 100.0))
+
+
+# Not in any of PX4's default stream sets: on request only.
+STREAM = Stream("SCALED_PRESSURE", m.MAVLINK_MSG_ID_SCALED_PRESSURE, 0.0, 0.0, send)
