@@ -69,6 +69,13 @@ class MavProxy:
                 self.p.wait()
 
 
+def _parameter_count() -> int:
+    from autopilot.flight_controller import FlightController, FlightControllerConfig
+    from autopilot.params import ParamStore
+
+    return len(ParamStore(FlightController(FlightControllerConfig())))
+
+
 @pytest.mark.skipif(not Path(MAVPROXY).exists(), reason="MAVProxy is not installed (test extra)")
 def test_mavproxy_params_wp_load_mission_and_land(procs, tmp_path):
     zp, up = free_port(), udp_port()
@@ -78,7 +85,8 @@ def test_mavproxy_params_wp_load_mission_and_land(procs, tmp_path):
     mp = MavProxy(up, tmp_path)
     try:
         mp.wait_for("online system 1", 30)
-        mp.wait_for("Received 3", 40)  # the parameter download (after MAVProxy's FTP attempt times out)
+        # the whole parameter table (after MAVProxy's FTP attempt times out)
+        mp.wait_for(f"Received {_parameter_count()} parameters", 40)
         mp.send("param show ASMC_K0_R")
         assert "0.1" in mp.wait_for("ASMC_K0_R", 10)
         mp.send(f"wp load {tmp_path / 'mission.txt'}")
