@@ -43,7 +43,7 @@ def _global_options(suppress: bool) -> argparse.ArgumentParser:
     g = parent.add_argument_group("global options (before or after the command)")
     g.add_argument("--url", default=default(DEFAULT_URL), help=f"pymavlink connection string (default {DEFAULT_URL})")
     g.add_argument("--sysid", type=int, default=default(None),
-                   help="talk to this vehicle only (default: the first autopilot heard)")  # fmt: skip
+                   help="talk to this vehicle only (default: the first autopilot heard; monitor: all)")  # fmt: skip
     g.add_argument("--timeout", type=float, default=default(10.0), help="seconds to wait for the vehicle (default 10)")
     g.add_argument("--json", action="store_true", default=default(False), help="machine-readable output")
     return parent
@@ -110,7 +110,8 @@ def build_parser() -> argparse.ArgumentParser:
                      help="write mission.json, flight.tlog and telemetry.png (with --sitl also the simulator's "
                      "summary.json, log.npz and figure.png) to DIR")  # fmt: skip
     fly.add_argument("--mission-timeout", type=float, default=900.0, help="wall seconds for the flight (900)")
-    mon = sub.add_parser("monitor", help="live dashboard: mode, link, attitude vs target, position, mission, ASMC")
+    mon = sub.add_parser("monitor", help="live dashboard: mode, link, attitude vs target, position, mission, ASMC; "
+                         "a row per vehicle when several share the link (--sysid N: one's dashboard)")  # fmt: skip
     mon.add_argument("--duration", type=float, help="stop after this many seconds (default: Ctrl-C)")
     att = sub.add_parser("attitude", help="stream SET_ATTITUDE_TARGET in OFFBOARD; Ctrl-C or the end → HOLD")
     att.add_argument("--roll", type=float, default=0.0, help="deg (default 0)")

@@ -230,8 +230,10 @@ def _result_table(out: dict, report: Path | None) -> Table:
 
 def monitor(args: argparse.Namespace, v: Vehicle, console: Console) -> int:
     from gcs.dashboard import Dashboard
+    from gcs.fleet_dashboard import FleetDashboard
 
-    dash = Dashboard(v.sysid)
+    # --sysid: that vehicle's dashboard; else every vehicle heard on the link (one heard: its dashboard)
+    dash = Dashboard(v.sysid) if args.sysid is not None else FleetDashboard(v.sysid)
     deadline = None if args.duration is None else time.monotonic() + args.duration
     try:
         with Live(dash.render(), console=console, refresh_per_second=4, transient=False) as live:

@@ -9,6 +9,8 @@ Each vehicle is two processes talking over Zenoh on ``tcp/127.0.0.1:<free port>`
 ground-station link to one free UDP port and its API link to another, like PX4 SITL's 14550 and 14540 but chosen
 by the kernel (all of a stack's at once, so they are distinct) so that parallel stacks do not collide. A port
 taken by someone else between that choice and the child's bind shows up as a process that fails to start.
+Fixed ports (``gcs_port``, ``api_port``, ``zenoh_port``: PX4 SITL's 14550 and 14540 + id − 1 for ``python -m sim
+sitl``) replace the free ones, and ``zenoh_router`` puts every process behind one Zenoh router as a client.
 "Healthy" means what a ground station waits for before arming: a PX4 heartbeat, SYS_STATUS with the pre-arm
 check passing, and a HOME_POSITION.
 """
@@ -16,6 +18,7 @@ check passing, and a HOME_POSITION.
 from __future__ import annotations
 
 import ctypes
+import json
 import logging
 import os
 import signal
@@ -89,7 +92,7 @@ class VehicleEndpoints:
     vehicle_id: int
     gcs_port: int
     api_port: int
-    zenoh_endpoint: str
+    zenoh_endpoint: str  # the simulator's (or, through a router, the router's)
 
     @property
     def gcs_url(self) -> str:
@@ -109,20 +112,29 @@ class VehicleEndpoints:
 
 @dataclass
 class SitlStack:
-    """Simulator + autopilot for ``vehicles`` vehicles (ids 1…n), lockstep unless ``realtime``.
+    """Simulator + autopilot for ``vehicles`` vehicles (ids 1…n, or ``first_id``…), lockstep unless ``realtime``.
 
     ``speed`` paces lockstep at that multiple of real time (ground software with wall-clock timeouts wants ≤ 5);
-    ``duration`` is the simulated time after which the simulator ends the flight. ``shared_gcs_port`` sends
-    every vehicle's ground-station link to one port (tell them apart by sysid, ``gcs --sysid``). ``out`` makes
-    each simulator write its report (summary.json, log.npz, figure.png) there at the end, in ``vehicle-<id>/``
-    when there are several. Process output goes to ``log_dir`` (a temporary directory unless given).
+    ``duration`` is the simulated time after which the simulator ends the flight (None: never, it runs until
+    stopped). ``shared_gcs_port`` sends every vehicle's ground-station link to one port (tell them apart by sysid,
+    ``gcs --sysid``). ``out`` makes each simulator write its report (summary.json, log.npz, figure.png) there at
+    the end, in ``vehicle-<id>/`` when there are several. Process output goes to ``log_dir`` (a temporary
+    directory unless given).
+
+    ``gcs_port`` sends every vehicle's ground-station link to that fixed port, ``api_port`` vehicle i's API link
+    to ``api_port + i − 1``, and ``zenoh_port`` has vehicle i's simulator listen on ``tcp/127.0.0.1:<zenoh_port +
+    i − 1>`` (i the vehicle id, as PX4 SITL numbers them); each left None is a free port. ``zenoh_router`` makes
+    every simulator and autopilot a Zenoh client of that router only (``zenoh_config``: their JSON5 file; default
+    one written to ``log_dir``). ``monitor`` gives every autopilot a third link (NORMAL rates) to one private free
+    port, ``monitor_url``, where :meth:`wait_healthy` listens, so the ground-station and API ports stay free for
+    the user's clients.
     """
 
     vehicles_count: int = 1
     speed: float | None = 3.0
     realtime: bool = False
     scenario: str = "paper"
-    duration: float = 3600.0
+    duration: float | None = 3600.0
     controller: str | None = None
     feedback: str | None = None
     out: Path | None = None
@@ -131,7 +143,15 @@ class SitlStack:
     healthy_timeout: float = 60.0
     shared_gcs_port: bool = False  # every vehicle's GCS link to one port, as PX4 SITL fleets all use 14550
     autopilot_args: tuple[str, ...] = ()
+    gcs_port: int | None = None  # fixed GCS port for every vehicle (PX4 SITL: 14550)
+    api_port: int | None = None  # fixed API port of vehicle 1, then + 1 per vehicle (PX4 SITL: 14540)
+    zenoh_port: int | None = None  # fixed Zenoh port of vehicle 1's simulator, then + 1 per vehicle
+    zenoh_router: str | None = None  # every process a Zenoh client of this router, e.g. "tcp/127.0.0.1:7447"
+    zenoh_config: Path | None = None  # the clients' Zenoh JSON5 with zenoh_router (default: written by the stack)
+    monitor: bool = False  # a third link per autopilot to one private port (monitor_url); health is checked there
+    first_id: int = 1  # vehicle ids first_id … first_id + vehicles_count − 1 (unique across a routed fleet)
     vehicles: list[VehicleEndpoints] = field(default_factory=list, init=False)
+    monitor_port: int | None = field(default=None, init=False)
     _procs: list[tuple[str, subprocess.Popen]] = field(default_factory=list, init=False, repr=False)
     _tmp: tempfile.TemporaryDirectory | None = field(default=None, init=False, repr=False)
     _logs: list = field(default_factory=list, init=False, repr=False)
@@ -150,28 +170,49 @@ class SitlStack:
 
     # --- lifecycle ---------------------------------------------------------------------------------------------
 
-    def start(self) -> None:
-        if not 1 <= self.vehicles_count <= 244:
-            raise ValueError("vehicles must be 1-244")
+    def check(self) -> None:
+        """ValueError for options that cannot work (``start`` checks them first)."""
+        if not 1 <= self.vehicles_count <= 244 or not 1 <= self.first_id <= 245 - self.vehicles_count:
+            raise ValueError("vehicles must be 1-244, their ids (first_id + index) too")
         if self.speed is not None and not self.speed > 0:
             raise ValueError("speed must be positive")
+        last = self.first_id + self.vehicles_count - 1
+        for name, port in (("gcs_port", self.gcs_port), ("api_port", self.api_port), ("zenoh_port", self.zenoh_port)):
+            if port is not None and not 1 <= port <= 65536 - (1 if name == "gcs_port" else last):
+                raise ValueError(f"{name} {port}: the ports of vehicles {self.first_id}-{last} must lie within 1-65535")
+
+    def start(self) -> None:
+        self.check()
         self.vehicles.clear()
         if self.log_dir is None:
             self._tmp = tempfile.TemporaryDirectory(prefix="sitl-")
             self.log_dir = Path(self._tmp.name)
         self.log_dir.mkdir(parents=True, exist_ok=True)
-        n = self.vehicles_count
-        ports = free_ports(*[socket.SOCK_DGRAM] * (2 * n), *[socket.SOCK_STREAM] * n)
-        for i, vid in enumerate(range(1, n + 1)):
-            gcs = ports[0] if self.shared_gcs_port else ports[2 * i]
-            ep = VehicleEndpoints(vid, gcs, ports[2 * i + 1], f"tcp/127.0.0.1:{ports[2 * n + i]}")
+        n, last = self.vehicles_count, self.first_id + self.vehicles_count - 1
+        if self.zenoh_router and self.zenoh_config is None:
+            self.zenoh_config = self.log_dir / "zenoh-client.json5"
+            self.zenoh_config.write_text(client_config() + "\n")
+        n_gcs = 0 if self.gcs_port is not None else 1 if self.shared_gcs_port else n
+        n_api = 0 if self.api_port is not None else n
+        n_zenoh = 0 if self.zenoh_port is not None or self.zenoh_router else n
+        udp = free_ports(*[socket.SOCK_DGRAM] * (n_gcs + n_api + self.monitor), *[socket.SOCK_STREAM] * n_zenoh)
+        tcp = [udp.pop() for _ in range(n_zenoh)][::-1]
+        gcs_ports = [self.gcs_port] * n if self.gcs_port is not None else udp[:1] * n if n_gcs == 1 else udp[:n]
+        ids = range(self.first_id, last + 1)
+        api_ports = [self.api_port + v - 1 for v in ids] if self.api_port is not None else udp[n_gcs : n_gcs + n]
+        zenoh_ports = tcp or [(self.zenoh_port or 0) + v - 1 for v in ids]
+        self.monitor_port = udp[-1] if self.monitor else None
+        for i, vid in enumerate(ids):
+            zenoh = self.zenoh_router or f"tcp/127.0.0.1:{zenoh_ports[i]}"
+            ep = VehicleEndpoints(vid, gcs_ports[i], api_ports[i], zenoh)
             self.vehicles.append(ep)
             self._spawn(f"sim-{vid}", self._sim_command(ep))
             self._spawn(f"autopilot-{vid}", self._autopilot_command(ep))
 
     def _sim_command(self, ep: VehicleEndpoints) -> list[str]:
-        cmd = ["-m", "sim", "--vehicle-id", str(ep.vehicle_id), "--scenario", self.scenario, "--listen",
-               ep.zenoh_endpoint, "--duration", f"{self.duration:g}"]  # fmt: skip
+        duration = UNLIMITED_S if self.duration is None else self.duration
+        cmd = ["-m", "sim", "--vehicle-id", str(ep.vehicle_id), "--scenario", self.scenario, *self._zenoh_flags(ep),
+               "--duration", f"{duration:g}"]  # fmt: skip
         if self.realtime:
             cmd.append("--realtime")
         if self.speed is not None:
@@ -185,12 +226,21 @@ class SitlStack:
         return cmd
 
     def _autopilot_command(self, ep: VehicleEndpoints) -> list[str]:
-        cmd = ["-m", "autopilot", "--vehicle-id", str(ep.vehicle_id), "--scenario", self.scenario, "--connect",
-               ep.zenoh_endpoint, "--exit-on-sim-loss", "--mavlink", f"gcs=udpout:127.0.0.1:{ep.gcs_port}",
-               "--mavlink", f"api=udpout:127.0.0.1:{ep.api_port}"]  # fmt: skip
+        cmd = ["-m", "autopilot", "--vehicle-id", str(ep.vehicle_id), "--scenario", self.scenario,
+               *self._zenoh_flags(ep, autopilot=True), "--exit-on-sim-loss", "--mavlink",
+               f"gcs=udpout:127.0.0.1:{ep.gcs_port}", "--mavlink", f"api=udpout:127.0.0.1:{ep.api_port}"]  # fmt: skip
+        if self.monitor_port is not None:
+            cmd += ["--mavlink", f"gcs=udpout:127.0.0.1:{self.monitor_port}"]
         if self.realtime:
             cmd.append("--realtime")
         return cmd + self._shared_flags() + list(self.autopilot_args)
+
+    def _zenoh_flags(self, ep: VehicleEndpoints, autopilot: bool = False) -> list[str]:
+        if self.zenoh_router:  # clients of the router, which they connect to: no direct link, nothing listens
+            return ["--zenoh-config", str(self.zenoh_config), "--connect", self.zenoh_router]
+        if autopilot:  # a peer listens on every interface unless told where: loopback only
+            return ["--connect", ep.zenoh_endpoint, "--listen", "tcp/127.0.0.1:0"]
+        return ["--listen", ep.zenoh_endpoint]
 
     def _shared_flags(self) -> list[str]:
         flags = []
@@ -228,7 +278,12 @@ class SitlStack:
         """Block until every vehicle is armable with a home position (raises StackError after ``timeout``)."""
         deadline = time.monotonic() + (self.healthy_timeout if timeout is None else timeout)
         for ep in self.vehicles:
-            wait_vehicle_healthy(ep.gcs_url, ep.vehicle_id, deadline, self.check_alive)
+            wait_vehicle_healthy(self.monitor_url or ep.gcs_url, ep.vehicle_id, deadline, self.check_alive)
+
+    @property
+    def monitor_url(self) -> str | None:
+        """pymavlink connection string of the private monitor link (every vehicle, by sysid), with ``monitor``."""
+        return None if self.monitor_port is None else f"udpin:127.0.0.1:{self.monitor_port}"
 
     def close(self) -> dict[str, int]:
         """Stop every process (simulators first, so they write their reports) and reap them; their exit codes.
@@ -240,8 +295,10 @@ class SitlStack:
         try:
             sims = [(n, p) for n, p in self._procs if n.startswith("sim")]
             others = [(n, p) for n, p in self._procs if not n.startswith("sim")]
-            # a simulator writes summary, log and figure after SIGTERM: give it time on a busy machine
-            for group, timeout in ((sims, 60.0 if self.out else 10.0), (others, 10.0)):
+            # a simulator writes summary, log and figure after SIGTERM (summarises hours of a session without an
+            # end, about 1.3 s per simulated quarter hour): give it time on a busy machine
+            slow = self.out is not None or self.duration is None
+            for group, timeout in ((sims, 60.0 if slow else 10.0), (others, 10.0)):
                 for (name, _), code in zip(group, stop_processes([p for _, p in group], timeout)):
                     codes[name] = code
         finally:
@@ -259,6 +316,22 @@ class SitlStack:
     @property
     def pids(self) -> list[int]:
         return [p.pid for _, p in self._procs]
+
+    @property
+    def processes(self) -> dict[str, subprocess.Popen]:
+        """The running processes by name (``sim-1``, ``autopilot-1``, …)."""
+        return dict(self._procs)
+
+
+UNLIMITED_S = 1e9  # simulated seconds given as the duration of a stack without an end (32 years)
+
+
+def client_config(lease_ms: int = 1000) -> str:
+    """Zenoh JSON5 of a simulator or autopilot that reaches its peer only through a router (``--connect`` adds the
+    router): client mode, no scouting, and the loopback defaults' 1 s lease (docs/architecture.md §6)."""
+    return json.dumps({"mode": "client", "scouting": {"multicast": {"enabled": False}},
+                       "transport": {"unicast": {"open_timeout": lease_ms, "accept_timeout": lease_ms},
+                                     "link": {"tx": {"lease": lease_ms, "keep_alive": 4}}}})  # fmt: skip
 
 
 def wait_vehicle_healthy(url: str, sysid: int, deadline: float, check=lambda: None) -> None:
