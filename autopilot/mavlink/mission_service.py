@@ -3,16 +3,27 @@
 Upload goes into a staging buffer: the active mission stays until the last item arrives and the final
 MISSION_ACK(ACCEPTED) is sent, and any error leaves it untouched. Items are requested with MISSION_REQUEST_INT.
 Both MISSION_ITEM and MISSION_ITEM_INT are accepted. Items are re-requested after 250 ms and the upload is
-abandoned after 5 s without progress (PX4's timings). Download echoes the items unchanged, answering
+abandoned after 5 s in which the client sent nothing for it (PX4's timings; our own re-requests do not keep it
+alive, so a client that gave up does not hold the vehicle busy). Download echoes the items unchanged, answering
 MISSION_REQUEST with MISSION_ITEM and MISSION_REQUEST_INT with MISSION_ITEM_INT. Clear (also type ALL), set
 current (the message and DO_SET_MISSION_CURRENT), and progress (MISSION_CURRENT, MISSION_ITEM_REACHED) complete
 the service. Only the plain mission type is stored; fence and rally uploads are refused as UNSUPPORTED.
+
+The final MISSION_ACK(ACCEPTED) of an upload is sent again by itself, ACK_REPEATS more times ACK_REPEAT_S apart
+(on the poll's clock), to that client only, and no more as soon as that client sends anything but the last item
+again: a client that never re-sends the last item when the ACK is lost (MAVSDK) would otherwise fail the upload
+over a lossy link. A client that does re-send it is acknowledged again at once, as before. The ACK of a clear or
+a count-0 upload is not repeated: clients re-send MISSION_CLEAR_ALL / MISSION_COUNT when it is lost (MAVSDK,
+QGC), and a stray ACCEPTED arriving during the client's next upload would end that one (MAVSDK takes any ACK there
+as the answer). The environment variable AUTOPILOT_MISSION_ACK_REPEATS sets the number of repeats (0: off, as
+before; for tests/bench/bench_lossy_link.py's comparison).
 """
 
 from __future__ import annotations
 
 import logging
 import math
+import os
 from dataclasses import dataclass, field
 from functools import partial
 from typing import Any
@@ -29,6 +40,9 @@ log = logging.getLogger("autopilot.mavlink")
 
 RETRY_S = 0.25
 ABORT_S = 5.0
+ACK_REPEATS = 3  # extra copies of an upload's final ACK (AUTOPILOT_MISSION_ACK_REPEATS overrides; 0: off)
+ACK_REPEAT_S = 0.15  # between them; all within MAVSDK's 5 × 0.5 s wait for that ACK
+ACK_REPEATS_ENV = "AUTOPILOT_MISSION_ACK_REPEATS"
 MISSION = m.MAV_MISSION_TYPE_MISSION
 MESSAGES = ("MISSION_COUNT", "MISSION_ITEM_INT", "MISSION_ITEM", "MISSION_REQUEST_LIST", "MISSION_REQUEST_INT",
             "MISSION_REQUEST", "MISSION_CLEAR_ALL", "MISSION_SET_CURRENT", "MISSION_ACK")  # fmt: skip
@@ -40,16 +54,37 @@ class Upload:
     partner: tuple[int, int]
     count: int
     items: list[mi.MissionItem] = field(default_factory=list)
-    last: float = 0.0  # wall time of the last progress or request
+    last: float = 0.0  # wall time of our last request (the retry timer)
+    heard: float = 0.0  # wall time the client last sent this upload anything (the abandon timer)
+
+
+@dataclass
+class AckRepeat:
+    """An upload's final ACK still to be sent again: ``left`` more times, the next at ``due``."""
+
+    link: Sender
+    left: int
+    due: float
+
+
+def _env_repeats() -> int:
+    text = os.environ.get(ACK_REPEATS_ENV, "")
+    try:
+        return max(0, int(text)) if text else ACK_REPEATS
+    except ValueError:
+        log.warning("%s=%r is not a number: %d repeats", ACK_REPEATS_ENV, text, ACK_REPEATS)
+        return ACK_REPEATS
 
 
 class MissionService:
-    def __init__(self, port: Port) -> None:
+    def __init__(self, port: Port, ack_repeats: int | None = None) -> None:
         self.port = port
         self.items: list[mi.MissionItem] = []
         self.mission_id = 0
         self.current = 0
         self.upload: Upload | None = None
+        self.ack_repeats = _env_repeats() if ack_repeats is None else ack_repeats
+        self.acks: dict[tuple[int, int], AckRepeat] = {}  # by client (sysid, compid)
 
     def handlers(self) -> dict[str, Handler]:
         return dict.fromkeys(MESSAGES, self.handle)
@@ -65,6 +100,8 @@ class MissionService:
         partner = (msg.get_srcSystem(), msg.get_srcComponent())
         kind = msg.get_type()
         mtype = getattr(msg, "mission_type", MISSION)
+        if partner in self.acks and not (kind in ("MISSION_ITEM_INT", "MISSION_ITEM") and self._is_last(msg)):
+            del self.acks[partner]  # the client has moved on: a late ACK could end its next operation
         if kind == "MISSION_COUNT":
             self._count(link, partner, msg.count, mtype)
         elif kind in ("MISSION_ITEM_INT", "MISSION_ITEM"):
@@ -87,6 +124,7 @@ class MissionService:
     def _count(self, link: Sender, partner: tuple[int, int], count: int, mtype: int) -> None:
         up = self.upload
         if up is not None and up.partner == partner and up.count == count and not up.items:
+            up.heard = self.port.now()
             self._request(up)  # our first request was lost: ask again
             return
         if up is not None and up.partner != partner:
@@ -103,7 +141,7 @@ class MissionService:
             self._replace([], 0)
             link.mav.mission_ack_send(partner[0], partner[1], m.MAV_MISSION_ACCEPTED, mtype)
             return
-        self.upload = Upload(link, partner, count)
+        self.upload = Upload(link, partner, count, heard=self.port.now())
         self._request(self.upload)
 
     def _request(self, up: Upload) -> None:
@@ -113,10 +151,11 @@ class MissionService:
     def _item(self, link: Sender, partner: tuple[int, int], msg: Any, mtype: int) -> None:
         up = self.upload
         if up is None or up.partner != partner:
-            if up is None and self.items and msg.seq == len(self.items) - 1:
+            if up is None and self._is_last(msg):
                 # the final ACK was lost and the client re-sent the last item: acknowledge again
                 link.mav.mission_ack_send(partner[0], partner[1], m.MAV_MISSION_ACCEPTED, mtype)
             return
+        up.heard = self.port.now()
         if mtype != MISSION:
             self._fail(up, m.MAV_MISSION_ERROR)
             return
@@ -143,7 +182,12 @@ class MissionService:
         self.upload = None
         self._replace(up.items, current)
         link.mav.mission_ack_send(partner[0], partner[1], m.MAV_MISSION_ACCEPTED, MISSION)
+        if self.ack_repeats > 0:
+            self.acks[partner] = AckRepeat(link, self.ack_repeats, self.port.now() + ACK_REPEAT_S)
         self.port.statustext(f"mission of {len(self.items)} items accepted", m.MAV_SEVERITY_INFO)
+
+    def _is_last(self, msg: Any) -> bool:
+        return bool(self.items) and msg.seq == len(self.items) - 1
 
     def _fail(self, up: Upload, result: int) -> None:
         up.link.mav.mission_ack_send(up.partner[0], up.partner[1], result, MISSION)
@@ -221,12 +265,19 @@ class MissionService:
     def poll(self, now: float) -> None:
         up = self.upload
         if up is not None:
-            if now - up.last > ABORT_S:
-                log.warning("mission upload from %s abandoned: no progress for %.0f s", up.partner, ABORT_S)
+            if now - up.heard > ABORT_S:  # a client that gave up: free the vehicle for the next upload
+                log.warning("mission upload from %s abandoned: nothing from it for %.0f s", up.partner, ABORT_S)
                 self.port.statustext("mission upload timed out", m.MAV_SEVERITY_WARNING)
                 self._fail(up, m.MAV_MISSION_OPERATION_CANCELLED)
             elif now - up.last > RETRY_S:
                 self._request(up)
+        for partner, rep in list(self.acks.items()):
+            if now >= rep.due:
+                rep.link.mav.mission_ack_send(partner[0], partner[1], m.MAV_MISSION_ACCEPTED, MISSION)
+                rep.left -= 1
+                rep.due = now + ACK_REPEAT_S
+                if rep.left <= 0:
+                    del self.acks[partner]
 
 
 def _send_reached(mav: Any, seq: int) -> None:

@@ -6,8 +6,15 @@ import math
 from autopilot.commander import MissionProgress
 from autopilot.common.modes import Mode
 from autopilot.mavlink.commands import Command
-from autopilot.mavlink.mission_service import ABORT_S, RETRY_S, MissionService
-from tests.support.mavlink_fakes import Client, Rig
+from autopilot.mavlink.mission_service import (
+    ABORT_S,
+    ACK_REPEAT_S,
+    ACK_REPEATS,
+    ACK_REPEATS_ENV,
+    RETRY_S,
+    MissionService,
+)
+from tests.support.mavlink_fakes import Client, FakeSender, Rig
 
 from pymavlink.dialects.v20 import common as m  # isort: skip
 
@@ -118,3 +125,129 @@ def test_reached_items_and_progress_go_to_every_link():
     assert sent[0].seq == 0 and (sent[1].seq, sent[1].total, sent[1].mission_state) == (1, 3, m.MISSION_STATE_ACTIVE)
     rig.vehicle.progress = MissionProgress(True, True, None)
     assert svc.state() == m.MISSION_STATE_COMPLETE and svc.current_seq() == 2
+
+
+# --- the final ACK, sent again by itself (MAVSDK never re-sends the last item when that ACK is lost) -----------
+
+
+def _acks_until(rig, svc, until, step=0.01):
+    """Poll on the fake clock every ``step`` up to ``until``: the times at which an ACK went out, and the ACKs."""
+    times, acks = [], []
+    while rig.clock < until - 1e-9:
+        rig.clock = round(rig.clock + step, 6)
+        svc.poll(rig.clock)
+        sent = rig.link.sent("MISSION_ACK")
+        times += [rig.clock] * len(sent)
+        acks += sent
+    return times, acks
+
+
+def test_the_final_ack_is_repeated_at_the_spacing_then_stops():
+    rig = Rig()
+    svc = MissionService(rig.port, ack_repeats=3)
+    rig.clock = 10.0
+    (first,) = _upload(rig, svc, 3)
+    times, acks = _acks_until(rig, svc, 10.0 + 10 * ACK_REPEAT_S)
+    gaps = [b - a for a, b in zip((10.0, *times), times)]
+    assert len(gaps) == 3 and all(ACK_REPEAT_S - 1e-9 <= g <= ACK_REPEAT_S + 0.01 + 1e-9 for g in gaps)  # ≤ 1 poll late
+    for ack in (first, *acks):
+        assert (ack.type, ack.mission_type) == (m.MAV_MISSION_ACCEPTED, m.MAV_MISSION_TYPE_MISSION)
+        assert (ack.target_system, ack.target_component) == (255, 190)
+    assert 0.1 <= ACK_REPEAT_S <= 0.25 and svc.acks == {}
+    rig.clock += ABORT_S
+    svc.poll(rig.clock)
+    assert rig.link.sent() == []  # nothing more, ever
+
+
+def test_the_default_is_three_repeats_and_the_environment_can_turn_them_off(monkeypatch):
+    rig = Rig()
+    monkeypatch.delenv(ACK_REPEATS_ENV, raising=False)
+    assert MissionService(rig.port).ack_repeats == ACK_REPEATS == 3
+    monkeypatch.setenv(ACK_REPEATS_ENV, "0")
+    svc = MissionService(rig.port)
+    assert svc.ack_repeats == 0
+    _upload(rig, svc, 2)
+    assert _acks_until(rig, svc, 1.0)[1] == []  # off: one ACK only, as before
+    monkeypatch.setenv(ACK_REPEATS_ENV, "many")
+    assert MissionService(rig.port).ack_repeats == ACK_REPEATS  # a bad value: the default
+
+
+def test_anything_new_from_that_client_stops_the_repeats_at_once():
+    starts = {
+        "count": lambda: GCS.msg("mission_count", 1, 1, 2, 0),
+        "request list": lambda: GCS.msg("mission_request_list", 1, 1, 0),
+        "clear": lambda: GCS.msg("mission_clear_all", 1, 1, 0),
+        "request int": lambda: GCS.msg("mission_request_int", 1, 1, 0, 0),
+        "request": lambda: GCS.msg("mission_request", 1, 1, 0, 0),
+        "set current": lambda: GCS.msg("mission_set_current", 1, 1, 0),
+    }
+    for name, msg in starts.items():
+        rig = Rig()
+        svc = MissionService(rig.port, ack_repeats=3)
+        _upload(rig, svc, 2)
+        rig.clock = ACK_REPEAT_S  # the first repeat is due, but the client has already moved on
+        svc.handle(rig.link, msg())
+        rig.link.sent()
+        assert _acks_until(rig, svc, 10 * ACK_REPEAT_S)[1] == [], name
+
+
+def test_a_new_upload_after_a_repeat_gets_only_its_own_requests_and_ack():
+    rig = Rig()
+    svc = MissionService(rig.port, ack_repeats=3)
+    _upload(rig, svc, 2)
+    assert len(_acks_until(rig, svc, ACK_REPEAT_S * 1.5)[1]) == 1  # one repeat went out
+    (ack,) = _upload(rig, svc, 3)  # the client starts again: MISSION_COUNT
+    assert ack.type == m.MAV_MISSION_ACCEPTED and len(svc.items) == 3
+    times, acks = _acks_until(rig, svc, rig.clock + 10 * ACK_REPEAT_S)
+    assert len(acks) == 3  # the new upload's own repeats, not the old one's leftovers
+
+
+def test_a_resent_last_item_is_acknowledged_at_once_and_the_repeats_go_on():
+    rig = Rig()
+    svc = MissionService(rig.port, ack_repeats=3)
+    _upload(rig, svc, 2)
+    rig.clock = ACK_REPEAT_S / 2
+    svc.handle(rig.link, _item(1))  # the client's ACK was lost and it re-sent the last item (QGC, PX4's clients)
+    assert [a.type for a in rig.link.sent("MISSION_ACK")] == [m.MAV_MISSION_ACCEPTED]
+    assert len(_acks_until(rig, svc, 10 * ACK_REPEAT_S)[1]) == 3
+
+
+def test_repeats_go_to_the_uploading_client_on_its_link_only():
+    rig = Rig()
+    svc = MissionService(rig.port, ack_repeats=2)
+    other, qgc = FakeSender(), Client(sysid=254, compid=191)
+    _upload(rig, svc, 2)
+    svc.handle(other, qgc.msg("mission_request_list", 1, 1, 0))  # another client, on another link, downloads
+    assert other.sent("MISSION_COUNT")[0].count == 2
+    _, acks = _acks_until(rig, svc, 10 * ACK_REPEAT_S)
+    assert [(a.target_system, a.target_component) for a in acks] == [(255, 190)] * 2
+    assert other.sent() == []
+
+
+def test_the_ack_of_a_clear_or_an_empty_upload_is_not_repeated():
+    rig = Rig()
+    svc = MissionService(rig.port, ack_repeats=3)
+    svc.handle(rig.link, GCS.msg("mission_clear_all", 1, 1, 0))
+    svc.handle(rig.link, GCS.msg("mission_count", 1, 1, 0, 0))
+    assert [a.type for a in rig.link.sent("MISSION_ACK")] == [m.MAV_MISSION_ACCEPTED] * 2
+    assert _acks_until(rig, svc, 10 * ACK_REPEAT_S)[1] == []
+
+
+def test_an_upload_the_client_gave_up_is_abandoned_although_we_keep_re_requesting():
+    rig = Rig()
+    svc = MissionService(rig.port)
+    svc.handle(rig.link, GCS.msg("mission_count", 1, 1, 3, 0))
+    svc.handle(rig.link, _item(0))
+    rig.link.sent()
+    requests = 0
+    while svc.upload is not None and rig.clock < 3 * ABORT_S:  # polled as the vehicle does, every 10 ms
+        rig.clock = round(rig.clock + 0.01, 6)
+        svc.poll(rig.clock)
+        sent = rig.link.sent()
+        requests += sum(x.get_type() == "MISSION_REQUEST_INT" for x in sent)
+    assert ABORT_S < rig.clock <= ABORT_S + 0.02 and requests >= ABORT_S / RETRY_S - 2
+    assert [a.type for a in sent if a.get_type() == "MISSION_ACK"] == [m.MAV_MISSION_OPERATION_CANCELLED]
+    other = Client(sysid=254, compid=191)  # and the vehicle is free for the next client
+    svc.handle(rig.link, other.msg("mission_count", 1, 1, 1, 0))
+    (req,) = rig.link.sent("MISSION_REQUEST_INT")
+    assert (req.seq, req.target_system) == (0, 254)
