@@ -15,8 +15,11 @@ again: a client that never re-sends the last item when the ACK is lost (MAVSDK) 
 over a lossy link. A client that does re-send it is acknowledged again at once, as before. The ACK of a clear or
 a count-0 upload is not repeated: clients re-send MISSION_CLEAR_ALL / MISSION_COUNT when it is lost (MAVSDK,
 QGC), and a stray ACCEPTED arriving during the client's next upload would end that one (MAVSDK takes any ACK there
-as the answer). The environment variable AUTOPILOT_MISSION_ACK_REPEATS sets the number of repeats (0: off, as
-before; for tests/bench/bench_lossy_link.py's comparison).
+as the answer). A download is helped the same way: the answer to a MISSION_REQUEST_LIST (the COUNT) or to an item
+request goes out once more after ACK_REPEAT_S unless that client has asked for anything since (MAVSDK asks for
+each item at most 5 times, which a 20 %-loss link in both directions defeats about once per 20-item download).
+The environment variable AUTOPILOT_MISSION_ACK_REPEATS sets the number of ACK repeats (0: off, and no download
+repeats either, as before; for tests/bench/bench_lossy_link.py's comparison).
 """
 
 from __future__ import annotations
@@ -24,6 +27,7 @@ from __future__ import annotations
 import logging
 import math
 import os
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from functools import partial
 from typing import Any
@@ -67,6 +71,14 @@ class AckRepeat:
     due: float
 
 
+@dataclass
+class ReplyRepeat:
+    """A download answer to send once more at ``due`` unless its client speaks first."""
+
+    send: Callable[[], None]
+    due: float
+
+
 def _env_repeats() -> int:
     text = os.environ.get(ACK_REPEATS_ENV, "")
     try:
@@ -85,6 +97,7 @@ class MissionService:
         self.upload: Upload | None = None
         self.ack_repeats = _env_repeats() if ack_repeats is None else ack_repeats
         self.acks: dict[tuple[int, int], AckRepeat] = {}  # by client (sysid, compid)
+        self.replies: dict[tuple[int, int], ReplyRepeat] = {}  # by client
 
     def handlers(self) -> dict[str, Handler]:
         return dict.fromkeys(MESSAGES, self.handle)
@@ -102,15 +115,18 @@ class MissionService:
         mtype = getattr(msg, "mission_type", MISSION)
         if partner in self.acks and not (kind in ("MISSION_ITEM_INT", "MISSION_ITEM") and self._is_last(msg)):
             del self.acks[partner]  # the client has moved on: a late ACK could end its next operation
+        self.replies.pop(partner, None)  # it heard the last answer (or asks again itself)
         if kind == "MISSION_COUNT":
             self._count(link, partner, msg.count, mtype)
         elif kind in ("MISSION_ITEM_INT", "MISSION_ITEM"):
             self._item(link, partner, msg, mtype)
         elif kind in ("MISSION_REQUEST_LIST",):
             count = len(self.items) if mtype == MISSION else 0
-            link.mav.mission_count_send(partner[0], partner[1], count, mtype)
+            self._answer(partner, partial(link.mav.mission_count_send, partner[0], partner[1], count, mtype))
         elif kind in ("MISSION_REQUEST_INT", "MISSION_REQUEST"):
-            self._send_item(link, partner, msg.seq, mtype, as_int=kind == "MISSION_REQUEST_INT")
+            self._answer(
+                partner, partial(self._send_item, link, partner, msg.seq, mtype, kind == "MISSION_REQUEST_INT")
+            )
         elif kind == "MISSION_CLEAR_ALL":
             if mtype in (MISSION, m.MAV_MISSION_TYPE_ALL):
                 self._replace([], 0)
@@ -185,6 +201,12 @@ class MissionService:
         if self.ack_repeats > 0:
             self.acks[partner] = AckRepeat(link, self.ack_repeats, self.port.now() + ACK_REPEAT_S)
         self.port.statustext(f"mission of {len(self.items)} items accepted", m.MAV_SEVERITY_INFO)
+
+    def _answer(self, partner: tuple[int, int], send: Callable[[], None]) -> None:
+        """Send a download answer now, and once more later unless the client speaks first."""
+        send()
+        if self.ack_repeats > 0:
+            self.replies[partner] = ReplyRepeat(send, self.port.now() + ACK_REPEAT_S)
 
     def _is_last(self, msg: Any) -> bool:
         return bool(self.items) and msg.seq == len(self.items) - 1
@@ -278,6 +300,10 @@ class MissionService:
                 rep.due = now + ACK_REPEAT_S
                 if rep.left <= 0:
                     del self.acks[partner]
+        for partner, reply in list(self.replies.items()):
+            if now >= reply.due:
+                del self.replies[partner]
+                reply.send()
 
 
 def _send_reached(mav: Any, seq: int) -> None:

@@ -221,7 +221,28 @@ def test_repeats_go_to_the_uploading_client_on_its_link_only():
     assert other.sent("MISSION_COUNT")[0].count == 2
     _, acks = _acks_until(rig, svc, 10 * ACK_REPEAT_S)
     assert [(a.target_system, a.target_component) for a in acks] == [(255, 190)] * 2
-    assert other.sent() == []
+    # the other client gets no ACK, only its own download answer once more (it never asked for anything else)
+    assert [x.get_type() for x in other.sent()] == ["MISSION_COUNT"]
+
+
+def test_a_download_answer_is_sent_once_more_unless_the_client_asks_first():
+    rig = Rig()
+    svc = MissionService(rig.port, ack_repeats=3)
+    _upload(rig, svc, 3)
+    _acks_until(rig, svc, 10 * ACK_REPEAT_S)
+    svc.handle(rig.link, GCS.msg("mission_request_int", 1, 1, 0, 0))
+    assert [x.seq for x in rig.link.sent("MISSION_ITEM_INT")] == [0]
+    rig.clock += ACK_REPEAT_S / 2
+    svc.poll(rig.clock)
+    svc.handle(rig.link, GCS.msg("mission_request_int", 1, 1, 1, 0))  # it heard item 0 and moved on
+    rig.clock += ACK_REPEAT_S
+    svc.poll(rig.clock)
+    assert [x.seq for x in rig.link.sent("MISSION_ITEM_INT")] == [1, 1]  # item 1 again (silence), never item 0
+    rig.clock += 10 * ACK_REPEAT_S
+    svc.poll(rig.clock)
+    assert rig.link.sent() == []  # once only
+    off = MissionService(Rig().port, ack_repeats=0)
+    assert off.ack_repeats == 0  # the benchmark's "before": no repeats of either kind
 
 
 def test_the_ack_of_a_clear_or_an_empty_upload_is_not_repeated():
