@@ -54,8 +54,9 @@ def build_parser() -> argparse.ArgumentParser:
         description="Quadrotor plant simulator for one vehicle, connected to an autopilot over Zenoh "
         "(lockstep by default). 'python -m sim run SCENARIO' instead flies a scenario in one process "
         "(see 'python -m sim run --help'); 'python -m sim compare' runs controller campaigns and "
-        "'python -m sim sitl' starts a fleet that waits for a ground station (each with --help). Exit status: 0 flight completed, 1 mission not completed, "
-        "2 bad arguments or scenario, 3 autopilot lost or never seen, 128+N stopped by signal N.",
+        "'python -m sim sitl' starts a fleet that waits for a ground station (each with --help). Exit status: "
+        "0 flight completed, 1 mission not completed, 2 bad arguments or scenario, 3 autopilot lost or never seen, "
+        "128+N stopped by signal N.",
     )
     p.add_argument("--scenario", default="paper", help="built-in scenario ('paper') or a TOML file (default paper)")
     p.add_argument("--vehicle-id", type=int, default=1, help="vehicle id = MAVLink sysid, 1-244 (default 1)")

@@ -47,7 +47,8 @@ class ZenohSettings:
             # never comes, and session.close() waits for that handshake. Bound it to the lease.
             cfg.insert_json5("transport/unicast/open_timeout", str(self.lease_ms))
             cfg.insert_json5("transport/unicast/accept_timeout", str(self.lease_ms))
-        if self.listen:
+        if self.listen or not self.config_file:
+            # Zenoh's peer default listens on every interface (tcp/[::]:0): a side that only connects listens nowhere
             cfg.insert_json5("listen/endpoints", json.dumps(list(self.listen)))
         if self.connect:
             cfg.insert_json5("connect/endpoints", json.dumps(list(self.connect)))
