@@ -3,9 +3,13 @@
 from __future__ import annotations
 
 import os
-from collections.abc import Mapping
+import tempfile
+import zipfile
+from collections.abc import Iterator, Mapping
+from typing import IO
 
 import numpy as np
+from numpy.lib import format as npy
 
 from autopilot.common.simlink.messages import STATE_SIZE, Slots
 from sim.plant import PlantState
@@ -40,21 +44,59 @@ _STATE_KEYS = ("q_ref", "q_cmd", "rate_ref", "accel_ref", "s", "Ka", "torque", "
 
 
 _PLANT_KEYS = (("position", 3), ("velocity", 3), ("q", 4), ("omega", 3), ("rotors", 4), ("motor_cmd", 4))
-_CHUNK = 8192  # rows kept as tuples (82 s of flight, 23 MB) before they are packed into one float64 array
+_STATE_AT = 1 + sum(w for _, w in _PLANT_KEYS)  # the first column of the controller state in a packed row
+WIDTH = _STATE_AT + STATE_SIZE  # float64 columns in a packed row (472 bytes)
+_CHUNK = 1024  # rows kept as tuples (10 s of flight, 2.9 MB) before they are packed and written to disk
+
+
+def _columns() -> Iterator[tuple[str, int, int, bool]]:
+    """(key, first column, end column, one-dimensional) of every key, in :data:`SCHEMA` order for log.npz."""
+    yield "t", 0, 1, True
+    col = 1
+    for key, width in _PLANT_KEYS:
+        yield key, col, col + width, False
+        col += width
+    for key in _STATE_KEYS:
+        slot = getattr(Slots, key)
+        if isinstance(slot, slice):
+            yield key, _STATE_AT + slot.start, _STATE_AT + slot.stop, False
+        else:
+            yield key, _STATE_AT + slot, _STATE_AT + slot + 1, True
+
+
+_INT_KEYS = ("waypoint", "flags")
 
 
 class FlightLog:
-    """Rows are appended as tuples (0.1 µs in the 100 Hz loop) and packed into float64 arrays every ``_CHUNK``
-    rows: 470 bytes a row instead of the tuples' 2.8 kB, so an hour-long SITL session stays under 200 MB.
-    Packing costs 3 µs a row, the same conversion ``arrays()`` does once at the end of a short flight."""
+    """The whole flight, one row per step, in bounded memory however long the session runs.
 
-    def __init__(self) -> None:
+    Rows are appended as tuples (0.1 µs in the 100 Hz loop). Every ``_CHUNK`` rows they are packed into one
+    float64 block (3 µs a row) and written to an unnamed temporary file (in ``spill_dir``, default the system's
+    temporary directory; the file has no name, so it goes when the log is closed or the process ends, even by
+    SIGKILL): 472 bytes a row, 170 MB on disk per simulated hour, while memory holds at most ``_CHUNK`` + 1 rows.
+    Blocks are stored column by column, so one key of the whole flight reads without the others: :meth:`save`
+    writes log.npz one key at a time and :meth:`blocks` feeds the summary block by block, both in bounded memory.
+    Only :meth:`arrays` holds the whole flight at once (short flights, tests, the in-process runner).
+    """
+
+    def __init__(self, spill_dir: str | None = None) -> None:
+        self._chunk = _CHUNK  # every block on disk has exactly this many rows, so block i starts at i × its size
         self._rows: list[tuple] = []
-        self._chunks: list[np.ndarray] = []
+        self._spill_dir = spill_dir
+        self._file: IO[bytes] | None = None
         self._packed = 0
 
     def __len__(self) -> int:
         return self._packed + len(self._rows)
+
+    @property
+    def rows_in_memory(self) -> int:
+        """Rows held in memory (at most ``_CHUNK`` + 1); the others are on disk."""
+        return len(self._rows)
+
+    @property
+    def bytes_on_disk(self) -> int:
+        return self._packed * WIDTH * 8
 
     def append(
         self, t: float, st: PlantState, motor_cmd: tuple[float, ...], controller_state: tuple[float, ...] | None
@@ -62,8 +104,8 @@ class FlightLog:
         """One step; the state is the one the controller saw, the command what it answered."""
         values = controller_state if controller_state is not None else (np.nan,) * STATE_SIZE
         self._rows.append((t, st.position, st.velocity, st.q, st.omega, st.rotors, motor_cmd, values))
-        if len(self._rows) > _CHUNK:  # the newest row stays a tuple: set_last_state may still fill it in
-            self._chunks.append(_pack(self._rows[:-1]))
+        if len(self._rows) > self._chunk:  # the newest row stays a tuple: set_last_state may still fill it in
+            self._spill(_pack(self._rows[:-1]))
             self._packed += len(self._rows) - 1
             del self._rows[:-1]
 
@@ -72,22 +114,90 @@ class FlightLog:
         row = self._rows[-1]
         self._rows[-1] = (*row[:7], controller_state)
 
-    def arrays(self) -> dict[str, np.ndarray]:
-        n = len(self)
-        if n == 0:
+    def close(self) -> None:
+        """Drop every row and the file on disk (the log is empty afterwards)."""
+        if self._file is not None:
+            self._file.close()
+            self._file = None
+        self._rows.clear()
+        self._packed = 0
+
+    def _spill(self, table: np.ndarray) -> None:
+        if self._file is None:
+            self._file = tempfile.TemporaryFile(prefix="flightlog-", dir=self._spill_dir)
+        self._file.write(np.ascontiguousarray(table.T).tobytes())  # column by column
+
+    def _blocks(self, lo: int = 0, hi: int = WIDTH) -> Iterator[np.ndarray]:
+        """Columns ``lo:hi`` of every row, block by block in time order (disk, then memory): (rows, hi − lo)."""
+        if self._packed:
+            assert self._file is not None
+            self._file.flush()
+            fd, rows = self._file.fileno(), self._chunk
+            for b in range(self._packed // rows):
+                offset = (b * WIDTH + lo) * rows * 8
+                raw = _read_exactly(fd, (hi - lo) * rows * 8, offset)
+                yield np.frombuffer(raw, dtype=float).reshape(hi - lo, rows).T
+        if self._rows:
+            yield _pack(self._rows)[:, lo:hi]
+
+    def blocks(self) -> Iterator[dict[str, np.ndarray]]:
+        """The log as consecutive blocks of at most ``_CHUNK`` + 1 rows, each a dict like :meth:`arrays`."""
+        for table in self._blocks():
+            yield _split(table)
+
+    def arrays(self, step: int = 1) -> dict[str, np.ndarray]:
+        """The whole log, one array per key; with ``step``, only every step-th row (rows 0, step, 2 step, …)."""
+        if len(self) == 0:
             return {k: np.zeros((0,) if c == 1 else (0, c)) for k, (c, _) in SCHEMA.items()}
-        table = np.concatenate([*self._chunks, _pack(self._rows)]) if self._rows else np.concatenate(self._chunks)
-        out: dict[str, np.ndarray] = {"t": table[:, 0].copy()}
-        col = 1
-        for key, width in _PLANT_KEYS:
-            out[key] = table[:, col : col + width].copy()
-            col += width
-        state = table[:, col:]
-        for key in _STATE_KEYS:
-            out[key] = state[:, getattr(Slots, key)]
-        out["waypoint"] = out["waypoint"].astype(int)
-        out["flags"] = out["flags"].astype(int)
+        n = -(-len(self) // step)
+        out = {key: np.empty((n,) if flat else (n, hi - lo), dtype=int if key in _INT_KEYS else float)
+               for key, lo, hi, flat in _columns()}  # fmt: skip
+        start = done = 0
+        for table in self._blocks():
+            rows = table[(-start) % step :: step]
+            start += len(table)
+            for key, part in _split(rows).items():
+                out[key][done : done + len(rows)] = part
+            done += len(rows)
         return out
+
+    def save(self, path: str | os.PathLike, **extra: np.ndarray) -> None:
+        """Write the whole log as ``save(path, self.arrays(), **extra)`` would (same keys, order, shapes, dtypes
+        and values), one key at a time and one block of it in memory at a time."""
+        n = len(self)
+        with zipfile.ZipFile(path, mode="w", compression=zipfile.ZIP_DEFLATED, allowZip64=True) as zf:
+            for key, lo, hi, flat in _columns():
+                dtype = np.dtype(int) if key in _INT_KEYS else np.dtype(float)
+                shape = (n,) if flat else (n, hi - lo)
+                with zf.open(key + ".npy", "w", force_zip64=True) as fid:
+                    npy.write_array_header_1_0(fid, {"descr": npy.dtype_to_descr(dtype), "fortran_order": False,
+                                                     "shape": shape})  # fmt: skip
+                    for block in self._blocks(lo, hi):
+                        fid.write((block[:, 0] if flat else block).astype(dtype).tobytes())
+            for key, value in extra.items():
+                with zf.open(key + ".npy", "w", force_zip64=True) as fid:
+                    npy.write_array(fid, np.asanyarray(value), allow_pickle=False)
+
+
+def _split(table: np.ndarray) -> dict[str, np.ndarray]:
+    """A (rows, WIDTH) table as one array per key."""
+    out: dict[str, np.ndarray] = {}
+    for key, lo, hi, flat in _columns():
+        out[key] = table[:, lo] if flat else table[:, lo:hi]
+        out[key] = out[key].astype(int) if key in _INT_KEYS else out[key].copy()
+    return out
+
+
+def _read_exactly(fd: int, size: int, offset: int) -> bytes:
+    chunks = []
+    while size > 0:
+        data = os.pread(fd, size, offset)
+        if not data:
+            raise OSError(f"flight log spill file ends {size} bytes early")
+        chunks.append(data)
+        size -= len(data)
+        offset += len(data)
+    return b"".join(chunks) if len(chunks) > 1 else chunks[0]
 
 
 def _pack(rows: list[tuple]) -> np.ndarray:

@@ -32,7 +32,7 @@ from autopilot.common.simlink.messages import (
     encode,
 )
 from autopilot.common.simlink.peer import PeerWatch, StatusReporter
-from autopilot.common.simlink.runtime import StopFlag, percentiles_ms
+from autopilot.common.simlink.runtime import SampleWindow, StopFlag, percentiles_ms
 from autopilot.common.simlink.transport import ZenohSettings, publisher
 from sim.scenario import Scenario
 from sim.simulation import Simulation
@@ -68,7 +68,7 @@ class SimulatorNode:
         self.reporter = StatusReporter(self.status, log, context=lambda: {"sim_time_s": self._sim_time()})
         self._motors: queue.SimpleQueue = queue.SimpleQueue()
         self._states: queue.SimpleQueue = queue.SimpleQueue()
-        self.latencies: list[float] = []
+        self.latencies = SampleWindow()  # sensor → actuator round trips: the newest hour, in fixed memory
         self.wall_seconds = 0.0
         self.outcome = "running"
         self._seq = 0

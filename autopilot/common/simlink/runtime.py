@@ -2,9 +2,10 @@
 
 from __future__ import annotations
 
+import math
 import signal
 import threading
-from collections import deque
+from collections.abc import Iterable, Iterator
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -38,15 +39,56 @@ class StopFlag:
         return 128 + self.signum if self.signum is not None else None
 
 
-WINDOW = 360_000
+WINDOW = 360_000  # samples a SampleWindow keeps: an hour at 100 Hz
 
 
-def percentiles_ms(samples) -> dict[str, float] | None:
-    a = np.fromiter(samples, dtype=float) * 1e3
+class SampleWindow:
+    """The newest ``size`` samples of a per-step quantity, in one float64 array allocated and written in full at
+    the first sample: 2.9 MB for an hour at 100 Hz, the same after the first step as after a day (and nothing if
+    the quantity is never sampled). Also counts every sample and keeps the largest, so the whole run's count and
+    maximum survive the window."""
+
+    def __init__(self, size: int = WINDOW) -> None:
+        self.size = size
+        self._a = np.zeros(0)
+        self._next = 0
+        self.count = 0  # samples appended in all
+        self.max = -math.inf  # the largest of them
+
+    def append(self, x: float) -> None:
+        if not self._a.size:
+            self._a = np.full(self.size, np.nan)  # every page written now, not one by one over the next hour
+        self._a[self._next] = x
+        self._next = (self._next + 1) % self.size
+        self.count += 1
+        if x > self.max:
+            self.max = x
+
+    def __len__(self) -> int:
+        return min(self.count, self.size)
+
+    def values(self) -> np.ndarray:
+        """The samples in the window, oldest first (a copy)."""
+        if self.count <= self.size:
+            return self._a[: self.count].copy()
+        return np.concatenate([self._a[self._next :], self._a[: self._next]])
+
+    def __iter__(self) -> Iterator[float]:
+        return iter(self.values().tolist())
+
+
+def percentiles_ms(samples: SampleWindow | Iterable[float]) -> dict[str, float] | None:
+    """p50, p99 and max in ms, and n, of the samples (a window's: its newest ones, and then ``n_total`` and
+    ``max`` cover all it was given)."""
+    a = (samples.values() if isinstance(samples, SampleWindow) else np.fromiter(samples, dtype=float)) * 1e3
     if a.size == 0:
         return None
-    return {"p50": float(np.percentile(a, 50)), "p99": float(np.percentile(a, 99)), "max": float(a.max()),
-            "n": int(a.size)}  # fmt: skip
+    out = {"p50": float(np.percentile(a, 50)), "p99": float(np.percentile(a, 99)), "max": float(a.max()),
+           "n": int(a.size)}  # fmt: skip
+    if isinstance(samples, SampleWindow) and samples.count > a.size:
+        out["n_total"] = samples.count
+        out["max"] = samples.max * 1e3
+    return out
 
 
 @dataclass
@@ -55,13 +97,13 @@ class LoopStats:
 
     period: float
     # the newest samples only (an hour at 100 Hz), so long flights keep memory and summary cost bounded
-    periods: deque[float] = field(default_factory=lambda: deque(maxlen=WINDOW))
-    latencies: deque[float] = field(default_factory=lambda: deque(maxlen=WINDOW))
+    periods: SampleWindow = field(default_factory=SampleWindow)
+    latencies: SampleWindow = field(default_factory=SampleWindow)
     deadline_misses: int = 0
     stale_inputs: int = 0
 
     def summary(self) -> dict[str, object]:
-        errors = np.abs(np.fromiter(self.periods, dtype=float) - self.period)
+        errors = np.abs(self.periods.values() - self.period)
         return {
             "target_period_ms": self.period * 1e3,
             "period_ms": percentiles_ms(self.periods),
