@@ -33,6 +33,7 @@ from autopilot.common.simlink.messages import (
     ControllerState,
     HilGps,
     HilSensor,
+    InjectFailure,
     Odometry,
     decode,
     encode,
@@ -138,8 +139,18 @@ class AutopilotNode:
         step = keys.pack_step(self.steps)
         self._last_values = state.values
         if self.mav is None:  # nobody to tell: log the news (with MAVLink, the interface is its one consumer)
-            for e in self.fc.take_news().events:
+            news = self.fc.take_news()
+            for e in news.events:
                 log.info("%s", e)
+            for _, text in news.alerts:
+                log.warning("%s", text)
+        for f in self.fc.take_simulator_failures():
+            # before this step's answer, on the same session: the simulator has it when the answer arrives and
+            # applies it from this step on
+            frame = encode(InjectFailure(f.unit, f.kind, f.instance, f.value), self._seq, self.vid)
+            self._failure_pub.put(frame, attachment=step)
+            self._seq += 1
+            self.reporter.event("failure_forwarded", logging.INFO, failure=f.name, sim_time_s=self._sim_time())
         self._state_pub.put(encode(state, self._seq, self.vid), attachment=step)
         self._motor_pub.put(encode(act, self._seq + 1, self.vid), attachment=step)
         self._seq += 2
@@ -183,6 +194,7 @@ class AutopilotNode:
             self.reporter.attach(session.declare_publisher(keys.key(self.vid, keys.STATUS_AUTOPILOT)))
             self._motor_pub = publisher(session, keys.key(self.vid, keys.ACTUATORS), lockstep, trigger=True)
             self._state_pub = publisher(session, keys.key(self.vid, keys.CONTROLLER_STATE), lockstep)
+            self._failure_pub = publisher(session, keys.key(self.vid, keys.FAILURES), lockstep)
             self.sim.declare(session, keys.alive_wildcard(self.vid))
             token = session.liveliness().declare_token(keys.key(self.vid, keys.ALIVE_AUTOPILOT))
             if self.opts.mavlink:

@@ -20,6 +20,7 @@ import time
 from dataclasses import dataclass
 from typing import Any
 
+from autopilot.common.failures import Failure, FailureError
 from autopilot.common.simlink import keys
 from autopilot.common.simlink.mavframe import FrameError
 from autopilot.common.simlink.messages import (
@@ -27,6 +28,7 @@ from autopilot.common.simlink.messages import (
     ControllerState,
     HilGps,
     HilSensor,
+    InjectFailure,
     Odometry,
     decode,
     encode,
@@ -67,6 +69,7 @@ class SimulatorNode:
         self.autopilot = PeerWatch(keys.key(self.vid, keys.ALIVE_AUTOPILOT))
         self.reporter = StatusReporter(self.status, log, context=lambda: {"sim_time_s": self._sim_time()})
         self._motors: queue.SimpleQueue = queue.SimpleQueue()
+        self._failures: queue.SimpleQueue = queue.SimpleQueue()
         self._states: queue.SimpleQueue = queue.SimpleQueue()
         self.latencies = SampleWindow()  # sensor → actuator round trips: the newest hour, in fixed memory
         self.wall_seconds = 0.0
@@ -153,6 +156,7 @@ class SimulatorNode:
             }
             session.declare_subscriber(keys.key(self.vid, keys.ACTUATORS), self._queue_frames(self._motors))
             session.declare_subscriber(keys.key(self.vid, keys.CONTROLLER_STATE), self._queue_frames(self._states))
+            session.declare_subscriber(keys.key(self.vid, keys.FAILURES), self._queue_frames(self._failures))
             self.autopilot.declare(session, keys.alive_wildcard(self.vid))
             token = session.liveliness().declare_token(keys.key(self.vid, keys.ALIVE_SIM))
             try:
@@ -208,6 +212,7 @@ class SimulatorNode:
                 self.latencies.append(self._arrived - sent)
                 # Integrate first: the controller state (published just before the motors) is only for the log,
                 # and fetching it afterwards overlaps its delivery with the plant's step.
+                self._take_failures()  # published just before this step's answer, so already queued
                 sim.apply(act, None)
                 if self.opts.want_controller_state:
                     state = self._next(self._states, ControllerState, deadline, stop)
@@ -227,6 +232,24 @@ class SimulatorNode:
             return stop.exit_code or EXIT_OK
         self.outcome = "completed"
         return EXIT_OK
+
+    def _take_failures(self) -> None:
+        """Failures the autopilot forwarded (MAV_CMD_INJECT_FAILURE), in force from the step about to be integrated."""
+        while True:
+            try:
+                frame, _ = self._failures.get_nowait()
+            except queue.Empty:
+                return
+            try:
+                msg = decode(frame)
+                if not isinstance(msg, InjectFailure):
+                    raise FrameError(f"{type(msg).__name__} on the failures key")
+                f = Failure.from_numbers(msg.unit, msg.kind, msg.instance, msg.value)
+                self.sim.inject(f)
+            except (FrameError, FailureError, ValueError) as exc:
+                log.warning("dropped a failure frame: %s", exc)
+                continue
+            self._event("failure_injected", logging.INFO, failure=f.name, step=self.sim.k)
 
     def _run_realtime(self, stop: StopFlag) -> int:
         """Each period: publish step k's sensors at t_k, wait for t_k + dt, then integrate [t_k, t_k + dt] with
@@ -280,6 +303,7 @@ class SimulatorNode:
                             note="no actuator command: held the last one, now cutting the motors")  # fmt: skip
             motors = (0.0, 0.0, 0.0, 0.0) if (cut or last is None) else last.motors
             armed = bool(last is not None and last.armed and not cut)
+            self._take_failures()
             sim.apply(ActuatorControls(sim.time_usec, motors, armed, False), state)
         self.outcome = "interrupted" if stop else "completed"
         return (stop.exit_code or EXIT_OK) if stop else EXIT_OK
