@@ -69,8 +69,11 @@ def main(argv: list[str] | None = None) -> int:
         if args.feedback:
             fc_config = replace(fc_config, feedback=args.feedback)
         signing_key = parse_signing_key(args.signing_key) if args.signing_key else None
-        endpoints = () if args.no_mavlink else tuple(Endpoint.parse(e) for e in args.mavlink) or tuple(
-            default_endpoints(args.vehicle_id))
+        endpoints = (
+            ()
+            if args.no_mavlink
+            else tuple(Endpoint.parse(e) for e in args.mavlink) or tuple(default_endpoints(args.vehicle_id))
+        )
     except (scenario_file.ConfigError, ValueError, KeyError, TypeError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_USAGE

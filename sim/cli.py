@@ -1,7 +1,7 @@
 """``python -m sim``: the simulator process, its autopilot launcher, and the in-process scenario runner.
 
-    python -m sim [--scenario paper] [--spawn-autopilot] [--out DIR] ...   plant process over Zenoh
-    python -m sim run SCENARIO [--controller asmc|pd] [--out DIR]          plant + controller in one process
+python -m sim [--scenario paper] [--spawn-autopilot] [--out DIR] ...   plant process over Zenoh
+python -m sim run SCENARIO [--controller asmc|pd] [--out DIR]          plant + controller in one process
 """
 
 from __future__ import annotations

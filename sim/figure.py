@@ -107,8 +107,7 @@ def _equal_aspect_limits(ax, pos: np.ndarray | None, wps: np.ndarray) -> None:
 
 
 def _no_data(ax, text: str = "no data") -> None:
-    ax.text(0.5, 0.5, text, transform=ax.transAxes, ha="center", va="center",
-            fontsize=11, color="0.4")
+    ax.text(0.5, 0.5, text, transform=ax.transAxes, ha="center", va="center", fontsize=11, color="0.4")
 
 
 def write_figure(
@@ -153,11 +152,11 @@ def write_figure(
         if n:
             ax.plot(pos[0, 1], pos[0, 0], "o", color="C2", ms=5, label="start")
     if len(wps):
-        ax.plot(wps[:, 0], wps[:, 1], "s--", color="C3", ms=6, lw=0.8,
-                mfc="none", label="waypoints")
+        ax.plot(wps[:, 0], wps[:, 1], "s--", color="C3", ms=6, lw=0.8, mfc="none", label="waypoints")
         for i, (wx, wy) in enumerate(wps[:, :2]):
-            ax.annotate(str(i), (wx, wy), textcoords="offset points", xytext=(5, 5),
-                        fontsize=9, color="C3", fontweight="bold")
+            ax.annotate(
+                str(i), (wx, wy), textcoords="offset points", xytext=(5, 5), fontsize=9, color="C3", fontweight="bold"
+            )
     if pos is None and not len(wps):
         _no_data(ax)
     else:
@@ -173,8 +172,7 @@ def write_figure(
     if pos is not None:
         ax.plot(t, -pos[:, 2], color="C0", lw=1.2, label="z (up)")
     for i, wz in enumerate(np.unique(wps[:, 2]) if len(wps) else []):
-        ax.axhline(wz, ls="--", color="C3", lw=0.9,
-                   label="waypoint alt" if i == 0 else None)
+        ax.axhline(wz, ls="--", color="C3", lw=0.9, label="waypoint alt" if i == 0 else None)
     if pos is None and not len(wps):
         _no_data(ax)
     else:
@@ -244,11 +242,9 @@ def write_figure(
         if q is not None:
             ax.plot(t, _unwrap_deg(_quat_to_euler(q)[2]), color="C0", lw=1.2, label="yaw")
         if q_ref is not None:
-            ax.plot(t, _unwrap_deg(_quat_to_euler(q_ref)[2]), color="C1", lw=1.0,
-                    ls="--", label="yaw ref (shaped)")
+            ax.plot(t, _unwrap_deg(_quat_to_euler(q_ref)[2]), color="C1", lw=1.0, ls="--", label="yaw ref (shaped)")
         if q_cmd is not None:
-            ax.plot(t, _unwrap_deg(_quat_to_euler(q_cmd)[2]), color="C2", lw=1.0,
-                    ls=":", label="yaw cmd (raw)")
+            ax.plot(t, _unwrap_deg(_quat_to_euler(q_cmd)[2]), color="C2", lw=1.0, ls=":", label="yaw cmd (raw)")
         ax.legend(loc="best", fontsize=8)
     else:
         _no_data(ax)

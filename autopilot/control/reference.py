@@ -77,9 +77,7 @@ def error_rotvec(q_ref: Quat, q_cmd: Quat, previous: Quat | None) -> tuple[Vec3,
     return (k * x, k * y, k * z), e
 
 
-def step(
-    p: ReferenceParams, st: ReferenceState, q_cmd: Quat, dt: float, rate_ff: Vec3 = ZERO3
-) -> ReferenceState:
+def step(p: ReferenceParams, st: ReferenceState, q_cmd: Quat, dt: float, rate_ff: Vec3 = ZERO3) -> ReferenceState:
     """Advance the reference by dt towards the command ``q_cmd`` (with optional body-rate feed-forward)."""
     e, eq = error_rotvec(st.q, q_cmd, st.error_quat)
     ke, kw, ka = p.bandwidth / 3.0, p.bandwidth, 3.0 * p.bandwidth

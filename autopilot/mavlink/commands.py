@@ -108,8 +108,11 @@ def reposition(port: Port, link: Sender, c: Command) -> Result:
     n, e, _ = geodetic_to_ned(home, GeoPoint(lat, lon, home.alt))
     pos = port.vehicle.position()
     if math.isfinite(p[6]):
-        down = -p[6] if c.frame in (m.MAV_FRAME_GLOBAL_RELATIVE_ALT, m.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT) \
+        down = (
+            -p[6]
+            if c.frame in (m.MAV_FRAME_GLOBAL_RELATIVE_ALT, m.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT)
             else home.alt - p[6]
+        )
     else:
         down = pos[2]
     if math.isfinite(p[0]) and 0 < p[0] <= 100:

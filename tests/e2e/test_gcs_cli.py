@@ -51,8 +51,6 @@ def test_no_heartbeat_is_a_clear_error():
     assert f"udpin:127.0.0.1:{port}" in r.stdout and "14550" in r.stdout
 
 
-
-
 def test_mission_and_commands_against_the_real_stack(procs, tmp_path):
     from tests.support.procs import autopilot_args, free_port, sim_args
 

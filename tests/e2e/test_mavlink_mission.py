@@ -54,9 +54,23 @@ def test_out_of_order_item_is_re_requested(client):
 
 def test_float_items_in_local_ned_and_clear_all(client):
     c = client
-    local = [dict(seq=i, frame=m.MAV_FRAME_LOCAL_NED, command=m.MAV_CMD_NAV_WAYPOINT, current=int(i == 0),
-                  autocontinue=1, param1=0.0, param2=0.5, param3=0.0, param4=0.0, x=x, y=y, z=-1.0)
-             for i, (x, y) in enumerate(((0, 0), (50_000, 0), (50_000, 50_000)))]  # fmt: skip (m × 1e4)
+    local = [
+        dict(
+            seq=i,
+            frame=m.MAV_FRAME_LOCAL_NED,
+            command=m.MAV_CMD_NAV_WAYPOINT,
+            current=int(i == 0),
+            autocontinue=1,
+            param1=0.0,
+            param2=0.5,
+            param3=0.0,
+            param4=0.0,
+            x=x,
+            y=y,
+            z=-1.0,
+        )
+        for i, (x, y) in enumerate(((0, 0), (50_000, 0), (50_000, 50_000)))
+    ]  # fmt: skip (m × 1e4)
     assert upload(c, local, use_float=True)[0] == m.MAV_MISSION_ACCEPTED
     got = download(c, use_float=True)
     assert [(g.frame, round(g.x, 3), round(g.y, 3), g.z) for g in got] == [(1, 0.0, 0.0, -1.0), (1, 5.0, 0.0, -1.0),

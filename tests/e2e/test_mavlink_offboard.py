@@ -77,8 +77,9 @@ def test_position_setpoints(flying):
     c = flying
 
     def goto():
-        c.conn.mav.set_position_target_local_ned_send(0, 1, 1, m.MAV_FRAME_LOCAL_NED, 2552, 2.0, -1.0, -3.0,
-                                                      0, 0, 0, 0, 0, 0, 0.0, 0)  # fmt: skip (MAVSDK's mask)
+        c.conn.mav.set_position_target_local_ned_send(
+            0, 1, 1, m.MAV_FRAME_LOCAL_NED, 2552, 2.0, -1.0, -3.0, 0, 0, 0, 0, 0, 0, 0.0, 0
+        )  # fmt: skip (MAVSDK's mask)
 
     _stream(c, 0.5, goto)
     c.conn.mav.command_long_send(1, 1, m.MAV_CMD_DO_SET_MODE, 0, 1, 6, 0, 0, 0, 0, 0)

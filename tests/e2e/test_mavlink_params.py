@@ -19,8 +19,18 @@ def test_list_read_and_indices(client):
     count = next(iter(seen.values()))[1]
     assert sorted(seen) == list(range(count)) and count >= 30
     names = {n for n, _, _ in seen.values()}
-    for required in ("ASMC_C_R", "ASMC_K0_R", "ASMC_GAM_Y", "ASMC_KA_MAX", "ATT_CTRL", "MPC_THR_HOVER",
-                     "MIS_TAKEOFF_ALT", "RTL_RETURN_ALT", "PD_K1_R", "POS_K3_XY"):
+    for required in (
+        "ASMC_C_R",
+        "ASMC_K0_R",
+        "ASMC_GAM_Y",
+        "ASMC_KA_MAX",
+        "ATT_CTRL",
+        "MPC_THR_HOVER",
+        "MIS_TAKEOFF_ALT",
+        "RTL_RETURN_ALT",
+        "PD_K1_R",
+        "POS_K3_XY",
+    ):
         assert required in names  # fmt: skip
     by_name = {n: (i, t) for i, (n, _, t) in seen.items()}
     assert by_name["ATT_CTRL"][1] == m.MAV_PARAM_TYPE_INT32 and by_name["ASMC_C_R"][1] == m.MAV_PARAM_TYPE_REAL32

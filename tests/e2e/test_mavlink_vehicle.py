@@ -44,9 +44,21 @@ def test_identity_is_a_px4_quadrotor_speaking_mavlink2(vehicle):
 
 def test_telemetry_set_carries_simulated_time_and_health(vehicle):
     c, _, _ = vehicle
-    for kind in ("SYS_STATUS", "ATTITUDE", "ATTITUDE_QUATERNION", "LOCAL_POSITION_NED", "GLOBAL_POSITION_INT",
-                 "GPS_RAW_INT", "EXTENDED_SYS_STATE", "VFR_HUD", "HOME_POSITION", "ATTITUDE_TARGET", "DEBUG_VECT",
-                 "BATTERY_STATUS", "MISSION_CURRENT"):
+    for kind in (
+        "SYS_STATUS",
+        "ATTITUDE",
+        "ATTITUDE_QUATERNION",
+        "LOCAL_POSITION_NED",
+        "GLOBAL_POSITION_INT",
+        "GPS_RAW_INT",
+        "EXTENDED_SYS_STATE",
+        "VFR_HUD",
+        "HOME_POSITION",
+        "ATTITUDE_TARGET",
+        "DEBUG_VECT",
+        "BATTERY_STATUS",
+        "MISSION_CURRENT",
+    ):
         c.recv([kind], timeout=10)  # fmt: skip
     st = c.recv(["SYS_STATUS"])
     prearm = m.MAV_SYS_STATUS_PREARM_CHECK

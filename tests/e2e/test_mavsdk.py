@@ -31,6 +31,7 @@ async def _first(gen, pred, timeout):
         async for v in gen:
             if pred(v):
                 return v
+
     return await asyncio.wait_for(run(), timeout)
 
 

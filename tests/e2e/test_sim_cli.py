@@ -25,8 +25,19 @@ def test_run_paper_writes_the_report(tmp_path):
     r = _run("run", "paper", "--out", str(out))
     assert r.returncode == 0, r.stdout + r.stderr
     summary = json.loads((out / "summary.json").read_text())
-    for key in ("scenario", "controller", "sim_seconds", "wall_seconds", "real_time_factor", "waypoints",
-                "final_position", "attitude_error_deg", "ka_final", "ka_monotone", "torque_total_variation"):
+    for key in (
+        "scenario",
+        "controller",
+        "sim_seconds",
+        "wall_seconds",
+        "real_time_factor",
+        "waypoints",
+        "final_position",
+        "attitude_error_deg",
+        "ka_final",
+        "ka_monotone",
+        "torque_total_variation",
+    ):
         assert key in summary  # fmt: skip
     assert summary["scenario"] == "paper" and summary["controller"] == "asmc" and summary["sim_seconds"] == 30.0
     assert set(summary["attitude_error_deg"]) == {"rms", "max"}

@@ -9,7 +9,6 @@ from autopilot.mavlink.streams.stream import Stream
 from pymavlink.dialects.v20 import common as m  # isort: skip
 
 
-
 def send(mav, t) -> None:
     us = t.time_boot_ms * 1000
     for name, v in zip(NAMES, (t.s, t.Ka, t.gibbs, t.torque)):

@@ -85,9 +85,7 @@ def _synthetic_log(n: int = 500, pd: bool = False) -> dict[str, np.ndarray]:
         "waypoint": np.where(s < 0.5, 1, 2).astype(float),
         "flags": np.zeros(n),
         "error_angle": np.abs(yaw - yaw_ref),
-        "waypoints_enu": np.array(
-            [[0.0, 0.0, 1.0, 0.5236], [5.0, 0.0, 1.0, 0.5236], [5.0, 5.0, 1.0, 0.0]]
-        ),
+        "waypoints_enu": np.array([[0.0, 0.0, 1.0, 0.5236], [5.0, 0.0, 1.0, 0.5236], [5.0, 5.0, 1.0, 0.0]]),
     }
 
 
@@ -104,8 +102,7 @@ def _check_png(path) -> None:
 
 def test_write_figure_smc_log(tmp_path):
     out = tmp_path / "fig2.png"
-    titles = write_figure(_synthetic_log(), out, title="synthetic flight",
-                          telemetry_rate_note="(telemetry rate)")
+    titles = write_figure(_synthetic_log(), out, title="synthetic flight", telemetry_rate_note="(telemetry rate)")
     assert titles == EXPECTED_TITLES
     _check_png(out)
 
