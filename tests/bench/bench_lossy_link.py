@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import argparse
 import asyncio
-import math
 import os
 import platform
 import statistics
@@ -34,16 +33,16 @@ sys.path.insert(0, str(ROOT))
 from mavsdk.asyncio import ComponentType, Configuration, Mavsdk  # noqa: E402
 from mavsdk.asyncio.plugins.mission.mission import MissionAsync  # noqa: E402
 from mavsdk.logging import LogLevel, log_subscribe  # noqa: E402
-from mavsdk.plugins.mission import MissionError, MissionItem, MissionPlan  # noqa: E402
+from mavsdk.plugins.mission import MissionError, MissionPlan  # noqa: E402
 
 from autopilot.mavlink.mission_service import ABORT_S, ACK_REPEATS, ACK_REPEATS_ENV  # noqa: E402
 from sim.stack import SitlStack  # noqa: E402
 from tests.bench.bench_inprocess import machine  # noqa: E402
 from tests.support.lossy_proxy import TO_CLIENT, LossyProxy  # noqa: E402
+from tests.support.mavsdk_missions import grid_plan, same_mission  # noqa: E402
 
 from pymavlink.dialects.v20 import common as m  # noqa: E402  # isort: skip
 
-HOME = (47.397742, 8.545594)
 SETTLE_S = 1.0  # between runs: any ACK repeats of the run before have ended (3 × 0.15 s)
 AFTER_FAILURE_S = ABORT_S + 0.5  # after a failed run: the vehicle has abandoned that upload, so runs are independent
 CALL_TIMEOUT_S = 60.0  # a call that hangs counts as failed; MAVSDK's own give up after a few seconds
@@ -58,21 +57,7 @@ def _quiet(level: LogLevel, message: str, file: str | None, line: int) -> bool:
 
 def plan(items: int, run: int) -> MissionPlan:
     """A plan of its own for each run (altitudes differ), so the download must be this run's upload."""
-    out = []
-    for k in range(items):
-        north, east = 3.0 * (k // 5), 3.0 * (k % 5)
-        lat = HOME[0] + north / 111194.9
-        lon = HOME[1] + east / (111194.9 * math.cos(math.radians(HOME[0])))
-        out.append(MissionItem(latitude_deg=lat, longitude_deg=lon, relative_altitude_m=2.0 + 0.1 * k + 0.01 * run,
-                               is_fly_through=True, acceptance_radius_m=0.5))  # fmt: skip
-    return MissionPlan(out)
-
-
-def same_mission(a: MissionPlan, b: MissionPlan) -> bool:
-    return len(a.mission_items) == len(b.mission_items) and all(
-        abs(x.latitude_deg - y.latitude_deg) < 1e-7 and abs(x.longitude_deg - y.longitude_deg) < 1e-7
-        and abs(x.relative_altitude_m - y.relative_altitude_m) < 1e-3
-        for x, y in zip(a.mission_items, b.mission_items))  # fmt: skip
+    return grid_plan(items, 0.01 * run)
 
 
 @dataclass

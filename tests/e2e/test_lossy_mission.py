@@ -8,42 +8,26 @@ not a proxy that dropped nothing. Timeouts are generous; nothing is timed.
 """
 
 import asyncio
-import math
 
 import pytest
 
 mavsdk = pytest.importorskip("mavsdk")
 from mavsdk.asyncio import ComponentType, Configuration, Mavsdk  # noqa: E402
 from mavsdk.asyncio.plugins.mission.mission import MissionAsync  # noqa: E402
-from mavsdk.plugins.mission import MissionError, MissionItem, MissionPlan, MissionResult  # noqa: E402
+from mavsdk.plugins.mission import MissionError, MissionPlan, MissionResult  # noqa: E402
 
 from autopilot.mavlink.mission_service import ACK_REPEATS_ENV  # noqa: E402
 from sim.stack import SitlStack  # noqa: E402
 from tests.support.lossy_proxy import LossyProxy  # noqa: E402
+from tests.support.mavsdk_missions import grid_plan, same_mission  # noqa: E402
 
 from pymavlink.dialects.v20 import common as m  # noqa: E402  # isort: skip
 
-HOME = (47.397742, 8.545594)
 ITEMS = 20
 
 
 def plan(n: int = ITEMS) -> MissionPlan:
-    """``n`` fly-through waypoints on a 3 m grid near home (the Mission plugin maps each to one NAV_WAYPOINT)."""
-    items = []
-    for k in range(n):
-        north, east = 3.0 * (k // 5), 3.0 * (k % 5)
-        lat = HOME[0] + north / 111194.9
-        lon = HOME[1] + east / (111194.9 * math.cos(math.radians(HOME[0])))
-        items.append(MissionItem(latitude_deg=lat, longitude_deg=lon, relative_altitude_m=2.0 + 0.1 * k,
-                                 is_fly_through=True, acceptance_radius_m=0.5))  # fmt: skip
-    return MissionPlan(items)
-
-
-def same_mission(a: MissionPlan, b: MissionPlan) -> bool:
-    return len(a.mission_items) == len(b.mission_items) and all(
-        abs(x.latitude_deg - y.latitude_deg) < 1e-7 and abs(x.longitude_deg - y.longitude_deg) < 1e-7
-        and abs(x.relative_altitude_m - y.relative_altitude_m) < 1e-3
-        for x, y in zip(a.mission_items, b.mission_items))  # fmt: skip
+    return grid_plan(n)
 
 
 async def upload_with_the_final_ack_lost(proxy: LossyProxy, mission_plan: MissionPlan) -> MissionPlan:
