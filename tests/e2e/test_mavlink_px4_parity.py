@@ -66,6 +66,24 @@ def test_sensor_and_motor_messages_come_on_request_with_plausible_values(client)
     assert all(1000 <= p < 1200 for p in pwm)  # armed on the ground: idling, far below hover
 
 
+def _until_forwarded(sender, receiver, timeout: float = 20.0) -> None:
+    """Heartbeat and probe until one probe from ``sender`` comes out on ``receiver``'s link: the vehicle has heard
+    both clients (a loaded machine can take a while before the first one is processed)."""
+    deadline = time.monotonic() + timeout
+    n = 0
+    while time.monotonic() < deadline:
+        _heartbeat(sender)
+        _heartbeat(receiver)
+        sender.conn.mav.statustext_send(m.MAV_SEVERITY_DEBUG, f"probe {n}".encode())
+        n += 1
+        end = time.monotonic() + 0.5
+        while time.monotonic() < end:
+            x = receiver.conn.recv_match(type="STATUSTEXT", blocking=True, timeout=0.1)
+            if x is not None and x.text.startswith("probe"):
+                return
+    raise AssertionError("the vehicle never forwarded between its links")
+
+
 @pytest.fixture
 def links(procs):
     """A vehicle with both PX4 SITL links: a ground station (255) on one, an API client (245) on the other."""
@@ -79,7 +97,8 @@ def links(procs):
         c.recv(["SYS_STATUS"], timeout=30,
                cond=lambda s: s.onboard_control_sensors_health & m.MAV_SYS_STATUS_PREARM_CHECK)  # fmt: skip
         _heartbeat(c)  # each link has heard its client (PX4 forwards only to links that have)
-    time.sleep(0.2)
+    _until_forwarded(gcs, api)
+    _until_forwarded(api, gcs)
     yield gcs, api
     gcs.close()
     api.close()
