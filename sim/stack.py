@@ -269,10 +269,15 @@ class SitlStack:
         return path.read_text(errors="replace") if path.exists() else ""
 
     def check_alive(self) -> None:
-        for name, p in self._procs:
-            if p.poll() is not None:
-                tail = "\n".join(self.output(name).splitlines()[-15:])
-                raise StackError(f"{name} exited with status {p.returncode}:\n{tail}")
+        """StackError naming every process that has exited (a simulator follows its dead autopilot within the
+        link lease, so the first to die is not always the first in the list), each with its last output."""
+        dead = [(name, p) for name, p in self._procs if p.poll() is not None]
+        reports = []
+        for name, p in dead:
+            tail = "\n".join(self.output(name).splitlines()[-15:])
+            reports.append(f"{name} exited with status {p.returncode}:\n{tail}")
+        if reports:
+            raise StackError("\n".join(reports))
 
     def wait_healthy(self, timeout: float | None = None) -> None:
         """Block until every vehicle is armable with a home position (raises StackError after ``timeout``)."""
