@@ -20,24 +20,12 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
 
+from sim.campaign.output import machine
 from sim.campaign.run import default_workers, run_campaign
 from sim.campaign.spec import CampaignSpec, expand_variations, parse_config, seed_list
 
 CONFIGS = ("pure", "bl:0.01", "bl:0.05", "dz:0.01", "pd")
 TARGET_S = 60.0
-
-
-def machine() -> str:
-    cpu = platform.processor() or platform.machine()
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
-    cores = f"{os.cpu_count()} CPUs ({default_workers()} usable)"
-    return f"{platform.platform()}, {cpu}, {cores}, Python {platform.python_version()}"
 
 
 def main() -> None:
@@ -49,7 +37,7 @@ def main() -> None:
     a = p.parse_args()
     spec = CampaignSpec("paper", tuple(parse_config(c) for c in CONFIGS), expand_variations(["nominal"]),
                         seed_list(a.seeds))  # fmt: skip
-    print(f"machine: {machine()}")
+    print(f"machine: {platform.platform()}; {machine()}; {default_workers()} CPUs usable")
     load0 = os.getloadavg()[0]
     t0 = time.perf_counter()
     r = run_campaign(spec, a.workers, a.out, progress=sys.stderr.isatty(), process_per_flight=a.process_per_flight)
