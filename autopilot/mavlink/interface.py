@@ -114,12 +114,16 @@ class MavlinkInterface:
             return
         for link in self.links:
             for msg in link.receive():
+                if self._outage_until is not None:  # the rest of this read falls into the outage
+                    continue
                 try:
                     self._dispatch(link, msg)
                 except Exception as exc:  # a bad message must never take the vehicle down
                     log.exception("error handling %s", msg.get_type())
                     self.statustext(f"error handling {msg.get_type()}: {exc}"[:50], m.MAV_SEVERITY_ERROR)
                 self._forward(link, msg)
+        if self._outage_until is not None:  # injected by a command just handled: its ACK was the last frame out
+            return
         news = self.vehicle.take_news()
         for event in news.events:
             self.statustext(event)

@@ -211,3 +211,24 @@ def test_has_seen_follows_px4s_component_was_seen():
         assert not link.has_seen(255, 1) and not link.has_seen(254, 0)
     finally:
         link.close()
+
+
+def test_an_injected_outage_lets_its_ack_out_last_and_then_sends_nothing(vehicle):
+    vehicle.hello(vehicle.gcs, vehicle.api)
+    for peer in (vehicle.gcs, vehicle.api):
+        peer.from_vehicle.clear()
+    vehicle.gcs.conn.mav.command_long_send(1, 1, m.MAV_CMD_INJECT_FAILURE, 0, m.FAILURE_UNIT_SYSTEM_MAVLINK_SIGNAL,
+                                           m.FAILURE_TYPE_OFF, 0, 5.0, 0, 0, 0)  # fmt: skip
+    time.sleep(0.05)
+    later = time.monotonic() + 10  # every stream is due in this poll, the one that takes the command
+    vehicle.iface.poll(later)
+    vehicle.iface.poll(later + 1)
+    time.sleep(0.05)
+    vehicle.gcs.read()
+    vehicle.api.read()
+    assert [x.get_type() for x in vehicle.gcs.from_vehicle][-1:] == ["COMMAND_ACK"]
+    assert vehicle.api.from_vehicle == []
+    vehicle.iface.poll(later + 6)  # over: the vehicle talks again
+    time.sleep(0.05)
+    vehicle.gcs.read()
+    assert any(getattr(x, "text", "") == "MAVLink outage over" for x in vehicle.gcs.from_vehicle)
