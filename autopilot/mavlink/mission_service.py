@@ -16,8 +16,10 @@ over a lossy link. A client that does re-send it is acknowledged again at once, 
 a count-0 upload is not repeated: clients re-send MISSION_CLEAR_ALL / MISSION_COUNT when it is lost (MAVSDK,
 QGC), and a stray ACCEPTED arriving during the client's next upload would end that one (MAVSDK takes any ACK there
 as the answer). A download is helped the same way: the answer to a MISSION_REQUEST_LIST (the COUNT) or to an item
-request goes out once more after ACK_REPEAT_S unless that client has asked for anything since (MAVSDK asks for
-each item at most 5 times, which a 20 %-loss link in both directions defeats about once per 20-item download).
+request goes out REPLY_REPEATS more times, ACK_REPEAT_S apart, unless that client has asked for anything since
+(MAVSDK asks for each item at most 5 times, 0.5 s apart: with one copy of each answer, a request and its answer
+both get through a 20 %-loss link 64 % of the time, and five misses in a row defeat about one 20-item download in
+70; with three copies, 79 %, and one in 130).
 The environment variable AUTOPILOT_MISSION_ACK_REPEATS sets the number of ACK repeats (0: off, and no download
 repeats either, as before; for tests/bench/bench_lossy_link.py's comparison).
 """
@@ -46,6 +48,7 @@ RETRY_S = 0.25
 ABORT_S = 5.0
 ACK_REPEATS = 3  # extra copies of an upload's final ACK (AUTOPILOT_MISSION_ACK_REPEATS overrides; 0: off)
 ACK_REPEAT_S = 0.15  # between them; all within MAVSDK's 5 × 0.5 s wait for that ACK
+REPLY_REPEATS = 2  # extra copies of a download answer, ACK_REPEAT_S apart: both before MAVSDK asks again (0.5 s)
 ACK_REPEATS_ENV = "AUTOPILOT_MISSION_ACK_REPEATS"
 MISSION = m.MAV_MISSION_TYPE_MISSION
 MESSAGES = ("MISSION_COUNT", "MISSION_ITEM_INT", "MISSION_ITEM", "MISSION_REQUEST_LIST", "MISSION_REQUEST_INT",
@@ -73,9 +76,10 @@ class AckRepeat:
 
 @dataclass
 class ReplyRepeat:
-    """A download answer to send once more at ``due`` unless its client speaks first."""
+    """A download answer to send again, ``left`` more times, the next at ``due``, unless its client speaks first."""
 
     send: Callable[[], None]
+    left: int
     due: float
 
 
@@ -176,7 +180,10 @@ class MissionService:
             self._fail(up, m.MAV_MISSION_ERROR)
             return
         if msg.seq != len(up.items):
-            self._request(up)  # out of order: drop it and ask for the one we need
+            # Dropped, as PX4 does (mavlink_mission.cpp: "Item sequence not expected, ignore item"); the retry
+            # timer asks again. Asking at once would answer the duplicate of an item that crossed our re-request
+            # with a second request for the next one, which MAVSDK counts against that item's five tries, and
+            # the duplicate answer to that makes the next item's pair, and so on to the end of the upload.
             return
         item = mi.from_message(msg)
         result = mi.validate(item)
@@ -206,7 +213,7 @@ class MissionService:
         """Send a download answer now, and once more later unless the client speaks first."""
         send()
         if self.ack_repeats > 0:
-            self.replies[partner] = ReplyRepeat(send, self.port.now() + ACK_REPEAT_S)
+            self.replies[partner] = ReplyRepeat(send, REPLY_REPEATS, self.port.now() + ACK_REPEAT_S)
 
     def _is_last(self, msg: Any) -> bool:
         return bool(self.items) and msg.seq == len(self.items) - 1
@@ -302,8 +309,11 @@ class MissionService:
                     del self.acks[partner]
         for partner, reply in list(self.replies.items()):
             if now >= reply.due:
-                del self.replies[partner]
                 reply.send()
+                reply.left -= 1
+                reply.due = now + ACK_REPEAT_S
+                if reply.left <= 0:
+                    del self.replies[partner]
 
 
 def _send_reached(mav: Any, seq: int) -> None:

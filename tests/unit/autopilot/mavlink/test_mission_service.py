@@ -11,6 +11,7 @@ from autopilot.mavlink.mission_service import (
     ACK_REPEAT_S,
     ACK_REPEATS,
     ACK_REPEATS_ENV,
+    REPLY_REPEATS,
     RETRY_S,
     MissionService,
 )
@@ -61,6 +62,23 @@ def test_a_lost_request_is_repeated_after_the_retry_time_and_the_upload_abandone
     svc.poll(rig.clock)
     (ack,) = rig.link.sent("MISSION_ACK")
     assert ack.type == m.MAV_MISSION_OPERATION_CANCELLED and svc.upload is None and rig.said("timed out")
+
+
+def test_a_duplicate_or_out_of_order_item_is_dropped_without_a_new_request():
+    rig = Rig()
+    svc = MissionService(rig.port)
+    svc.handle(rig.link, GCS.msg("mission_count", 1, 1, 3, 0))
+    svc.handle(rig.link, _item(0))
+    assert [r.seq for r in rig.link.sent("MISSION_REQUEST_INT")] == [0, 1]
+    svc.handle(rig.link, _item(0))  # crossed our re-request of item 0: PX4 ignores it, so does the vehicle
+    svc.handle(rig.link, _item(2))
+    assert rig.link.sent() == []  # a request now would cost MAVSDK one of item 1's five tries
+    rig.clock = RETRY_S * 1.5
+    svc.poll(rig.clock)
+    assert [r.seq for r in rig.link.sent("MISSION_REQUEST_INT")] == [1]  # the timer asks again
+    svc.handle(rig.link, _item(1))
+    svc.handle(rig.link, _item(2))
+    assert rig.link.sent("MISSION_ACK")[0].type == m.MAV_MISSION_ACCEPTED and len(svc.items) == 3
 
 
 def test_a_refused_item_keeps_the_stored_mission():
@@ -221,11 +239,11 @@ def test_repeats_go_to_the_uploading_client_on_its_link_only():
     assert other.sent("MISSION_COUNT")[0].count == 2
     _, acks = _acks_until(rig, svc, 10 * ACK_REPEAT_S)
     assert [(a.target_system, a.target_component) for a in acks] == [(255, 190)] * 2
-    # the other client gets no ACK, only its own download answer once more (it never asked for anything else)
-    assert [x.get_type() for x in other.sent()] == ["MISSION_COUNT"]
+    # the other client gets no ACK, only its own download answer again (it never asked for anything else)
+    assert [x.get_type() for x in other.sent()] == ["MISSION_COUNT"] * REPLY_REPEATS
 
 
-def test_a_download_answer_is_sent_once_more_unless_the_client_asks_first():
+def test_a_download_answer_is_sent_again_twice_unless_the_client_asks_first():
     rig = Rig()
     svc = MissionService(rig.port, ack_repeats=3)
     _upload(rig, svc, 3)
@@ -238,9 +256,13 @@ def test_a_download_answer_is_sent_once_more_unless_the_client_asks_first():
     rig.clock += ACK_REPEAT_S
     svc.poll(rig.clock)
     assert [x.seq for x in rig.link.sent("MISSION_ITEM_INT")] == [1, 1]  # item 1 again (silence), never item 0
+    rig.clock += ACK_REPEAT_S
+    svc.poll(rig.clock)
+    assert [x.seq for x in rig.link.sent("MISSION_ITEM_INT")] == [1]  # and once more, still before 0.5 s
+    assert REPLY_REPEATS * ACK_REPEAT_S < 0.5  # all before MAVSDK asks again
     rig.clock += 10 * ACK_REPEAT_S
     svc.poll(rig.clock)
-    assert rig.link.sent() == []  # once only
+    assert rig.link.sent() == []  # twice only
     off = MissionService(Rig().port, ack_repeats=0)
     assert off.ack_repeats == 0  # the benchmark's "before": no repeats of either kind
 
