@@ -39,7 +39,7 @@ from autopilot.common.simlink.messages import (
     encode,
 )
 from autopilot.common.simlink.peer import PeerWatch, StatusReporter
-from autopilot.common.simlink.runtime import LoopStats, StopFlag
+from autopilot.common.simlink.runtime import RECENT, LoopStats, StopFlag, freeze_startup_objects
 from autopilot.common.simlink.transport import ZenohSettings, publisher
 from autopilot.flight_controller import FlightController
 from autopilot.mavlink.interface import MavlinkInterface
@@ -121,7 +121,7 @@ class AutopilotNode:
             "waypoint": fc.guidance.active,
             "mission_finished": fc.guidance.finished,
             "bad_frames": self.bad_frames,
-            "loop": self.stats.summary() if self.opts.realtime else None,
+            "loop": self.stats.summary(RECENT) if self.opts.realtime else None,  # the last 30 s
             "events": self.reporter.recent(),
         }
 
@@ -151,8 +151,9 @@ class AutopilotNode:
             self._failure_pub.put(frame, attachment=step)
             self._seq += 1
             self.reporter.event("failure_forwarded", logging.INFO, failure=f.name, sim_time_s=self._sim_time())
-        self._state_pub.put(encode(state, self._seq, self.vid), attachment=step)
-        self._motor_pub.put(encode(act, self._seq + 1, self.vid), attachment=step)
+        # The motors first: the simulator integrates them while the controller state (for its log) follows.
+        self._motor_pub.put(encode(act, self._seq, self.vid), attachment=step)
+        self._state_pub.put(encode(state, self._seq + 1, self.vid), attachment=step)
         self._seq += 2
         self.steps += 1
 
@@ -204,6 +205,7 @@ class AutopilotNode:
                                             self.opts.signing_key)  # fmt: skip
             log.info("autopilot for vehicle %d up (%s)", self.vid, "real time" if self.opts.realtime else "lockstep")
             try:
+                freeze_startup_objects()
                 code = self._run_realtime(session, stop) if self.opts.realtime else self._run_lockstep(session, stop)
             finally:
                 self.reporter.publish(force=True)

@@ -34,7 +34,7 @@ from autopilot.common.simlink.messages import (
     encode,
 )
 from autopilot.common.simlink.peer import PeerWatch, StatusReporter
-from autopilot.common.simlink.runtime import SampleWindow, StopFlag, percentiles_ms
+from autopilot.common.simlink.runtime import SampleWindow, StopFlag, freeze_startup_objects, percentiles_ms
 from autopilot.common.simlink.transport import ZenohSettings, publisher
 from sim.scenario import Scenario
 from sim.simulation import Simulation
@@ -162,6 +162,7 @@ class SimulatorNode:
             try:
                 code = self._wait_for_autopilot(stop)
                 if code is None:
+                    freeze_startup_objects()
                     t0 = time.monotonic()
                     code = self._run_realtime(stop) if self.opts.realtime else self._run_lockstep(stop)
                     self.wall_seconds = time.monotonic() - t0
@@ -210,7 +211,7 @@ class SimulatorNode:
                 if act is None:
                     break
                 self.latencies.append(self._arrived - sent)
-                # Integrate first: the controller state (published just before the motors) is only for the log,
+                # Integrate first: the controller state (published just after the motors) is only for the log,
                 # and fetching it afterwards overlaps its delivery with the plant's step.
                 self._take_failures()  # published just before this step's answer, so already queued
                 sim.apply(act, None)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import gc
 import math
 import signal
 import threading
@@ -39,7 +40,17 @@ class StopFlag:
         return 128 + self.signum if self.signum is not None else None
 
 
+def freeze_startup_objects() -> None:
+    """Move everything allocated at start-up (pymavlink's dialect, numpy, zenoh: some 50 000 objects) out of the
+    garbage collector's reach before a loop starts. A full collection over them takes ~15 ms on the CI-class VM,
+    longer than a control period; afterwards it sees only what the loop itself keeps (tests/bench/
+    bench_fleet_capacity.py shows the period error it removes)."""
+    gc.collect()
+    gc.freeze()
+
+
 WINDOW = 360_000  # samples a SampleWindow keeps: an hour at 100 Hz
+RECENT = 3_000  # samples a live status summarises: the last 30 s at 100 Hz
 
 
 class SampleWindow:
@@ -67,20 +78,21 @@ class SampleWindow:
     def __len__(self) -> int:
         return min(self.count, self.size)
 
-    def values(self) -> np.ndarray:
-        """The samples in the window, oldest first (a copy)."""
-        if self.count <= self.size:
-            return self._a[: self.count].copy()
-        return np.concatenate([self._a[self._next :], self._a[: self._next]])
+    def values(self, last: int | None = None) -> np.ndarray:
+        """The samples in the window, oldest first (a copy); only the newest ``last`` of them if given."""
+        n = len(self) if last is None else max(0, min(last, len(self)))
+        if n <= self._next:
+            return self._a[self._next - n : self._next].copy()
+        return np.concatenate([self._a[self.size - (n - self._next) :], self._a[: self._next]])
 
     def __iter__(self) -> Iterator[float]:
         return iter(self.values().tolist())
 
 
-def percentiles_ms(samples: SampleWindow | Iterable[float]) -> dict[str, float] | None:
-    """p50, p99 and max in ms, and n, of the samples (a window's: its newest ones, and then ``n_total`` and
-    ``max`` cover all it was given)."""
-    a = (samples.values() if isinstance(samples, SampleWindow) else np.fromiter(samples, dtype=float)) * 1e3
+def percentiles_ms(samples: SampleWindow | Iterable[float], last: int | None = None) -> dict[str, float] | None:
+    """p50, p99 and max in ms, and n, of the samples (a window's: its newest ones, or its newest ``last``, and
+    then ``n_total`` and ``max`` cover all it was given)."""
+    a = (samples.values(last) if isinstance(samples, SampleWindow) else np.fromiter(samples, dtype=float)) * 1e3
     if a.size == 0:
         return None
     out = {"p50": float(np.percentile(a, 50)), "p99": float(np.percentile(a, 99)), "max": float(a.max()),
@@ -102,13 +114,15 @@ class LoopStats:
     deadline_misses: int = 0
     stale_inputs: int = 0
 
-    def summary(self) -> dict[str, object]:
-        errors = np.abs(self.periods.values() - self.period)
+    def summary(self, last: int | None = None) -> dict[str, object]:
+        """Percentiles over the window, or over its newest ``last`` samples: a live status wants the recent
+        figures, and sorting an hour's window every second would itself make the loop late."""
+        errors = np.abs(self.periods.values(last) - self.period)
         return {
             "target_period_ms": self.period * 1e3,
-            "period_ms": percentiles_ms(self.periods),
+            "period_ms": percentiles_ms(self.periods, last),
             "period_error_ms": percentiles_ms(errors),
             "deadline_misses": self.deadline_misses,
             "stale_inputs": self.stale_inputs,
-            "sensor_to_actuator_latency_ms": percentiles_ms(self.latencies),
+            "sensor_to_actuator_latency_ms": percentiles_ms(self.latencies, last),
         }

@@ -273,3 +273,24 @@ def test_loop_stats_summary_from_windows():
     s = stats.summary()
     assert s["period_ms"]["n"] == 1000 and s["period_error_ms"]["max"] == pytest.approx(1.0)
     assert s["sensor_to_actuator_latency_ms"]["p50"] == pytest.approx(2.0)
+
+
+def test_a_window_gives_its_newest_samples_in_order_before_and_after_it_wraps():
+    w = SampleWindow(5)
+    for x in range(3):
+        w.append(float(x))
+    assert w.values(2).tolist() == [1.0, 2.0] and w.values(9).tolist() == [0.0, 1.0, 2.0]
+    for x in range(3, 8):
+        w.append(float(x))
+    assert w.values().tolist() == [3.0, 4.0, 5.0, 6.0, 7.0]
+    assert [w.values(n).tolist() for n in (0, 1, 3, 5)] == [[], [7.0], [5.0, 6.0, 7.0], [3.0, 4.0, 5.0, 6.0, 7.0]]
+
+
+def test_loop_stats_summary_of_the_newest_samples_only():
+    stats = LoopStats(0.01)
+    for i in range(1000):
+        stats.periods.append(0.02 if i < 500 else 0.01)  # late at first, on time for the newest 500
+    recent, whole = stats.summary(500), stats.summary()
+    assert recent["period_error_ms"]["max"] == pytest.approx(0.0) and recent["period_ms"]["n"] == 500
+    assert recent["period_ms"]["n_total"] == 1000 and recent["period_ms"]["max"] == pytest.approx(20.0)
+    assert whole["period_error_ms"]["p50"] == pytest.approx(5.0)
