@@ -151,9 +151,10 @@ class AutopilotNode:
             self._failure_pub.put(frame, attachment=step)
             self._seq += 1
             self.reporter.event("failure_forwarded", logging.INFO, failure=f.name, sim_time_s=self._sim_time())
-        # The motors first: the simulator integrates them while the controller state (for its log) follows.
-        self._motor_pub.put(encode(act, self._seq, self.vid), attachment=step)
-        self._state_pub.put(encode(state, self._seq + 1, self.vid), attachment=step)
+        # The state first: a batched put costs ~1 µs, and the express motors after it flush both at once (the
+        # other order would leave the state in the batch until the next step's motors).
+        self._state_pub.put(encode(state, self._seq, self.vid), attachment=step)
+        self._motor_pub.put(encode(act, self._seq + 1, self.vid), attachment=step)
         self._seq += 2
         self.steps += 1
 

@@ -211,7 +211,7 @@ class SimulatorNode:
                 if act is None:
                     break
                 self.latencies.append(self._arrived - sent)
-                # Integrate first: the controller state (published just after the motors) is only for the log,
+                # Integrate first: the controller state (published just before the motors) is only for the log,
                 # and fetching it afterwards overlaps its delivery with the plant's step.
                 self._take_failures()  # published just before this step's answer, so already queued
                 sim.apply(act, None)
