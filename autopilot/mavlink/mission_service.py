@@ -2,9 +2,10 @@
 
 Upload goes into a staging buffer: the active mission stays until the last item arrives and the final
 MISSION_ACK(ACCEPTED) is sent, and any error leaves it untouched. Items are requested with MISSION_REQUEST_INT.
-Both MISSION_ITEM and MISSION_ITEM_INT are accepted. Items are re-requested after 250 ms and the upload is
-abandoned after 5 s in which the client sent nothing for it (PX4's timings; our own re-requests do not keep it
-alive, so a client that gave up does not hold the vehicle busy). Download echoes the items unchanged, answering
+Both MISSION_ITEM and MISSION_ITEM_INT are accepted. Items are re-requested after 4 × the client's measured round
+trip, between 100 and 250 ms (PX4: 250 ms; see ``retry_time``), and the upload is abandoned after 5 s in which the
+client sent nothing for it (PX4's timing; our own re-requests do not keep it alive, so a client that gave up does
+not hold the vehicle busy). Download echoes the items unchanged, answering
 MISSION_REQUEST with MISSION_ITEM and MISSION_REQUEST_INT with MISSION_ITEM_INT. Clear (also type ALL), set
 current (the message and DO_SET_MISSION_CURRENT), and progress (MISSION_CURRENT, MISSION_ITEM_REACHED) complete
 the service. Only the plain mission type is stored; fence and rally uploads are refused as UNSUPPORTED.
@@ -44,7 +45,8 @@ from pymavlink.dialects.v20 import common as m  # isort: skip
 
 log = logging.getLogger("autopilot.mavlink")
 
-RETRY_S = 0.25
+RETRY_S = 0.25  # PX4's re-request time (MAVLINK_MISSION_RETRY_TIMEOUT_DEFAULT), and ours until we know the link
+RETRY_MIN_S = 0.1  # the shortest: on loopback, 4 × the round trip would be a few ms
 ABORT_S = 5.0
 ACK_REPEATS = 3  # extra copies of an upload's final ACK (AUTOPILOT_MISSION_ACK_REPEATS overrides; 0: off)
 ACK_REPEAT_S = 0.15  # between them; all within MAVSDK's 5 × 0.5 s wait for that ACK
@@ -62,6 +64,7 @@ class Upload:
     count: int
     items: list[mi.MissionItem] = field(default_factory=list)
     last: float = 0.0  # wall time of our last request (the retry timer)
+    asked: int = 0  # requests sent for the item we wait for (a round trip is measured only when it was one)
     heard: float = 0.0  # wall time the client last sent this upload anything (the abandon timer)
 
 
@@ -102,6 +105,7 @@ class MissionService:
         self.ack_repeats = _env_repeats() if ack_repeats is None else ack_repeats
         self.acks: dict[tuple[int, int], AckRepeat] = {}  # by client (sysid, compid)
         self.replies: dict[tuple[int, int], ReplyRepeat] = {}  # by client
+        self.rtt: dict[tuple[int, int], float] = {}  # smoothed request → item round trip, s, by client
 
     def handlers(self) -> dict[str, Handler]:
         return dict.fromkeys(MESSAGES, self.handle)
@@ -166,7 +170,24 @@ class MissionService:
 
     def _request(self, up: Upload) -> None:
         up.last = self.port.now()
+        up.asked += 1
         up.link.mav.mission_request_int_send(up.partner[0], up.partner[1], len(up.items), MISSION)
+
+    def _measure(self, up: Upload) -> None:
+        """The round trip of a request answered at the first try (Karn's rule: not when it was asked again)."""
+        if up.asked == 1:
+            sample = self.port.now() - up.last
+            old = self.rtt.get(up.partner)
+            self.rtt[up.partner] = sample if old is None else 0.875 * old + 0.125 * sample
+        up.asked = 0
+
+    def retry_time(self, partner: tuple[int, int]) -> float:
+        """How long to wait for an item before asking again: 4 × that client's smoothed round trip, within
+        [RETRY_MIN_S, RETRY_S] (PX4 always waits RETRY_S). Over loopback that is RETRY_MIN_S: MAVSDK counts the
+        vehicle's re-requests against its five tries per item, and also counts each 0.5 s in which none
+        arrived, which a 250 ms timer with one request lost in between reaches."""
+        rtt = self.rtt.get(partner)
+        return RETRY_S if rtt is None else min(RETRY_S, max(RETRY_MIN_S, 4 * rtt))
 
     def _item(self, link: Sender, partner: tuple[int, int], msg: Any, mtype: int) -> None:
         up = self.upload
@@ -185,6 +206,7 @@ class MissionService:
             # with a second request for the next one, which MAVSDK counts against that item's five tries, and
             # the duplicate answer to that makes the next item's pair, and so on to the end of the upload.
             return
+        self._measure(up)
         item = mi.from_message(msg)
         result = mi.validate(item)
         if result != m.MAV_MISSION_ACCEPTED:
@@ -298,7 +320,7 @@ class MissionService:
                 log.warning("mission upload from %s abandoned: nothing from it for %.0f s", up.partner, ABORT_S)
                 self.port.statustext("mission upload timed out", m.MAV_SEVERITY_WARNING)
                 self._fail(up, m.MAV_MISSION_OPERATION_CANCELLED)
-            elif now - up.last > RETRY_S:
+            elif now - up.last > self.retry_time(up.partner):
                 self._request(up)
         for partner, rep in list(self.acks.items()):
             if now >= rep.due:

@@ -12,6 +12,7 @@ from autopilot.mavlink.mission_service import (
     ACK_REPEATS,
     ACK_REPEATS_ENV,
     REPLY_REPEATS,
+    RETRY_MIN_S,
     RETRY_S,
     MissionService,
 )
@@ -62,6 +63,28 @@ def test_a_lost_request_is_repeated_after_the_retry_time_and_the_upload_abandone
     svc.poll(rig.clock)
     (ack,) = rig.link.sent("MISSION_ACK")
     assert ack.type == m.MAV_MISSION_OPERATION_CANCELLED and svc.upload is None and rig.said("timed out")
+
+
+def test_the_retry_time_follows_the_measured_round_trip_within_its_bounds():
+    rig = Rig()
+    svc = MissionService(rig.port)
+    assert svc.retry_time((255, 190)) == RETRY_S  # nothing known yet: PX4's
+    svc.handle(rig.link, GCS.msg("mission_count", 1, 1, 4, 0))
+    for seq, rtt in ((0, 0.002), (1, 0.002)):  # loopback: a few ms
+        rig.clock += rtt
+        svc.handle(rig.link, _item(seq))
+    assert svc.retry_time((255, 190)) == RETRY_MIN_S
+    rig.clock += RETRY_MIN_S * 1.5
+    svc.poll(rig.clock)  # item 2 lost: asked again at the short timer
+    assert [r.seq for r in rig.link.sent("MISSION_REQUEST_INT")] == [0, 1, 2, 2]
+    rig.clock += 1.0
+    svc.handle(rig.link, _item(2))  # answered late, but it was asked twice: not a round trip (Karn)
+    assert svc.retry_time((255, 190)) == RETRY_MIN_S
+    other = MissionService(rig.port)
+    other.rtt[(255, 190)] = 0.05  # a slow link: 4 × its round trip
+    assert abs(other.retry_time((255, 190)) - 0.2) < 1e-12
+    other.rtt[(255, 190)] = 1.0
+    assert other.retry_time((255, 190)) == RETRY_S
 
 
 def test_a_duplicate_or_out_of_order_item_is_dropped_without_a_new_request():
