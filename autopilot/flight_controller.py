@@ -157,6 +157,11 @@ class FlightController:
     def mode(self) -> Mode:
         return self.commander.mode
 
+    @property
+    def available_modes(self) -> tuple[Mode, ...]:
+        """The modes this vehicle flies, as AVAILABLE_MODES lists them: every :class:`Mode`."""
+        return tuple(Mode)
+
     def arm(self, force: bool = False) -> tuple[bool, str]:
         """Arm at the current state: reference restarted at the current attitude, Ka = K0 (docs/conventions.md,
         Controller)."""

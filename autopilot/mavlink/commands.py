@@ -190,11 +190,24 @@ class CommandService:
     def __init__(self, port: Port) -> None:
         self.port = port
         self._commands: dict[int, CommandHandler] = dict(HANDLERS)
+        self._commands[m.MAV_CMD_REQUEST_MESSAGE] = self._request_message
+        self._requests: dict[int, CommandHandler] = {}
 
     def register(self, command: int, handler: CommandHandler) -> None:
         if command in self._commands:
             raise ValueError(f"command {command} already has a handler")
         self._commands[command] = handler
+
+    def register_request(self, msg_id: int, handler: CommandHandler) -> None:
+        """REQUEST_MESSAGE(msg_id) answered by another service, which reads the request's other parameters (PX4's
+        MavlinkStream::request_message)."""
+        if msg_id in self._requests or msg_id in STREAMS or msg_id == m.MAVLINK_MSG_ID_AUTOPILOT_VERSION:
+            raise ValueError(f"message {msg_id} already answers REQUEST_MESSAGE")
+        self._requests[msg_id] = handler
+
+    def _request_message(self, port: Port, link: Sender, c: Command) -> Result:
+        handler = self._requests.get(int(c.params[0])) if math.isfinite(c.params[0]) else None
+        return handler(port, link, c) if handler is not None else request_message(port, link, c)
 
     def handlers(self) -> dict[str, Handler]:
         return {"COMMAND_LONG": self.handle, "COMMAND_INT": self.handle}

@@ -17,6 +17,7 @@ from collections.abc import Callable
 from typing import Any, Protocol
 
 from autopilot.commander import News
+from autopilot.mavlink import dialect
 from autopilot.mavlink.commands import CommandService
 from autopilot.mavlink.failure_injection import inject_failure
 from autopilot.mavlink.gcs_link import GcsLinkService
@@ -25,6 +26,7 @@ from autopilot.mavlink.mission_service import MissionService
 from autopilot.mavlink.offboard_service import OffboardService
 from autopilot.mavlink.params_service import ParamService
 from autopilot.mavlink.port import Handler, Port, Vehicle
+from autopilot.mavlink.standard_modes import StandardModesService, request_available_modes, set_standard_mode
 from autopilot.mavlink.telemetry import Telemetry
 from autopilot.params import ParamStore
 
@@ -60,11 +62,14 @@ class MavlinkInterface:
         self.offboard = OffboardService(port)
         self.params = ParamService(params, port)
         self.gcs = GcsLinkService(port)
+        self.standard_modes = StandardModesService(port)
         self.commands.register(m.MAV_CMD_DO_SET_MISSION_CURRENT, self.mission.command_set_current)
         self.commands.register(m.MAV_CMD_INJECT_FAILURE, inject_failure)
-        self._polled = (self.mission, self.offboard, self.gcs, self.params)
+        self.commands.register(m.MAV_CMD_DO_SET_STANDARD_MODE, set_standard_mode)
+        self.commands.register_request(dialect.MAVLINK_MSG_ID_AVAILABLE_MODES, request_available_modes)
+        self._polled = (self.mission, self.offboard, self.gcs, self.params, self.standard_modes)
         self._table: dict[str, Handler] = {}
-        for service in (self.commands, self.mission, self.offboard, self.params, self.gcs):
+        for service in (self.commands, self.mission, self.offboard, self.params, self.gcs, self.standard_modes):
             for kind, handler in service.handlers().items():
                 if kind in self._table:
                     raise ValueError(f"two services handle {kind}")
@@ -135,7 +140,7 @@ class MavlinkInterface:
         ms = self.mission
         self._telemetry = t = self.snapshot()._replace(
             mission_seq=ms.current_seq(), mission_total=len(ms.items) if ms.items else 0xFFFF,
-            mission_state=ms.state())  # fmt: skip
+            mission_state=ms.state(), modes_seq=self.standard_modes.monitor_seq)  # fmt: skip
         texts, self._pending_text = self._pending_text, []
         for link in self.links:
             for severity, text in texts:

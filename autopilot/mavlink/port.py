@@ -50,6 +50,11 @@ class Vehicle(Protocol):
     def mode(self) -> Mode: ...
 
     @property
+    def available_modes(self) -> tuple[Mode, ...]:
+        """The modes it flies (AVAILABLE_MODES); a change bumps AVAILABLE_MODES_MONITOR's seq."""
+        ...
+
+    @property
     def landed(self) -> LandedState: ...
 
     @property

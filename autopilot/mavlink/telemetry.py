@@ -43,3 +43,4 @@ class Telemetry(NamedTuple):
     sensors_health: int = -1  # SYS_STATUS health bits of the sensors (autopilot/health.py); -1: all healthy
     imu: HilSensor | None = None  # the last HIL_SENSOR stepped with (HIGHRES_IMU, SCALED_IMU, SCALED_PRESSURE)
     actuators: ActuatorControls | None = None  # the last step's motor outputs (SERVO_OUTPUT_RAW)
+    modes_seq: int | None = None  # AVAILABLE_MODES_MONITOR seq (standard-modes service); None: never changed

@@ -16,11 +16,14 @@ from autopilot.common.modes import LandedState, Mode
 from autopilot.control.guidance import Waypoint
 from autopilot.mavlink.port import Port
 
+from pymavlink.dialects.v20 import all as all_dialect  # isort: skip
 from pymavlink.dialects.v20 import common as m  # isort: skip
 
 
 def _parse(frames: list[bytes]) -> list[Any]:
-    parser = m.MAVLink(None)
+    """Decoded with pymavlink's ``all`` dialect: an independent decoder of everything the vehicle sends, the
+    messages beyond ``common`` (autopilot/mavlink/dialect.py) included."""
+    parser = all_dialect.MAVLink(None)
     out = []
     for frame in frames:
         msgs = parser.parse_buffer(frame) or []
@@ -78,6 +81,7 @@ class FakeVehicle:
     missions: list[tuple[tuple[Waypoint, ...], int, bool]] = field(default_factory=list)
     offboard: OffboardTarget | None = None
     progress: MissionProgress = field(default_factory=lambda: MissionProgress(False, False, None))
+    available_modes: tuple[Mode, ...] = tuple(Mode)
 
     def position(self) -> tuple[float, float, float]:
         return self.here

@@ -1,0 +1,40 @@
+"""The MAVLink messages this vehicle sends beyond pymavlink's ``common`` dialect (docs/px4-compatibility.md §1.6).
+
+The links speak pymavlink 2.4.50's common dialect, the one every client decodes. The standard-modes messages
+AVAILABLE_MODES (435), CURRENT_MODE (436) and AVAILABLE_MODES_MONITOR (437) are only in its ``development`` (and
+``all``) dialect, so they are built from that dialect's generated classes, which carry the standard definitions'
+field order and CRC extras, and sent through the link's own common-dialect encoder: ``MAVLink.send`` packs any
+message object with that object's CRC extra and the link's sequence number, ids and signing. Nothing received
+needs them (DO_SET_STANDARD_MODE arrives as COMMAND_LONG/COMMAND_INT, AVAILABLE_MODES is asked for with
+REQUEST_MESSAGE), so the links' parsers and message-id table stay common.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import autopilot.mavlink  # noqa: F401  (sets MAVLINK20 before pymavlink loads)
+
+from pymavlink.dialects.v20 import development as dev  # isort: skip
+
+MAVLINK_MSG_ID_AVAILABLE_MODES: int = dev.MAVLINK_MSG_ID_AVAILABLE_MODES
+MAVLINK_MSG_ID_CURRENT_MODE: int = dev.MAVLINK_MSG_ID_CURRENT_MODE
+MAVLINK_MSG_ID_AVAILABLE_MODES_MONITOR: int = dev.MAVLINK_MSG_ID_AVAILABLE_MODES_MONITOR
+MAV_MODE_PROPERTY_ADVANCED: int = dev.MAV_MODE_PROPERTY_ADVANCED
+MAV_MODE_PROPERTY_NOT_USER_SELECTABLE: int = dev.MAV_MODE_PROPERTY_NOT_USER_SELECTABLE
+MODE_NAME_LEN = 35  # AVAILABLE_MODES.mode_name, char[35]
+
+
+def send_available_modes(mav: Any, count: int, index: int, standard: int, custom_mode: int, properties: int,
+                         name: str) -> None:  # fmt: skip
+    """One AVAILABLE_MODES; ``name`` is cut to the field (MAVLink leaves it unterminated at full length)."""
+    encoded = name.encode()[:MODE_NAME_LEN]
+    mav.send(dev.MAVLink_available_modes_message(count, index, standard, custom_mode, properties, encoded))
+
+
+def send_current_mode(mav: Any, standard: int, custom_mode: int, intended_custom_mode: int) -> None:
+    mav.send(dev.MAVLink_current_mode_message(standard, custom_mode, intended_custom_mode))
+
+
+def send_available_modes_monitor(mav: Any, seq: int) -> None:
+    mav.send(dev.MAVLink_available_modes_monitor_message(seq & 0xFF))
