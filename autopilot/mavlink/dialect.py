@@ -1,12 +1,13 @@
 """The MAVLink messages this vehicle sends beyond pymavlink's ``common`` dialect (docs/px4-compatibility.md §1.6).
 
-The links speak pymavlink 2.4.50's common dialect, the one every client decodes. The standard-modes messages
-AVAILABLE_MODES (435), CURRENT_MODE (436) and AVAILABLE_MODES_MONITOR (437) are only in its ``development`` (and
-``all``) dialect, so they are built from that dialect's generated classes, which carry the standard definitions'
-field order and CRC extras, and sent through the link's own common-dialect encoder: ``MAVLink.send`` packs any
-message object with that object's CRC extra and the link's sequence number, ids and signing. Nothing received
-needs them (DO_SET_STANDARD_MODE arrives as COMMAND_LONG/COMMAND_INT, AVAILABLE_MODES is asked for with
-REQUEST_MESSAGE), so the links' parsers and message-id table stay common.
+AVAILABLE_MODES (435), CURRENT_MODE (436) and AVAILABLE_MODES_MONITOR (437) are not in pymavlink 2.4.50's
+``common`` dialect, only in ``development`` (and ``all``). The services use common's constants, and a link's encoder
+is whatever mavutil's dialect is (``all`` by default at 2.4.50, ``MAVLINK_DIALECT`` can make it anything), so these
+three are built from the ``development`` dialect's generated classes, which carry the standard definitions' field
+order and CRC extras, and sent with the link encoder's ``send``: it packs any message object with that object's CRC
+extra and the link's sequence number, ids and signing. They go out byte for byte the same whatever the links'
+dialect. Nothing received needs them: DO_SET_STANDARD_MODE arrives as COMMAND_LONG/COMMAND_INT and AVAILABLE_MODES
+is asked for with REQUEST_MESSAGE.
 """
 
 from __future__ import annotations

@@ -49,8 +49,10 @@ def test_qgc_connect_sequence(procs):
         v = c.recv(["AUTOPILOT_VERSION"])
         assert v.capabilities & m.MAV_PROTOCOL_CAPABILITY_MISSION_INT
         assert v.capabilities & m.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_BYTEWISE
-        # 2. standard modes: not advertised (no AVAILABLE_MODES); QGC then uses PX4's custom modes
-        assert c.command(m.MAV_CMD_REQUEST_MESSAGE, 435) == m.MAV_RESULT_DENIED
+        # 2. standard modes: QGC requests every AVAILABLE_MODES (param2 0) and names the modes from them
+        assert c.command(m.MAV_CMD_REQUEST_MESSAGE, 435, 0) == m.MAV_RESULT_ACCEPTED
+        first = c.recv_beyond_common(["AVAILABLE_MODES"])
+        assert first.mode_index == 1 and first.number_modes >= 6
         # 3. all parameters, addressed to compid 0
         c.conn.mav.param_request_list_send(1, 0)
         first = c.recv(["PARAM_VALUE"])

@@ -8,11 +8,26 @@ import time
 
 os.environ.setdefault("MAVLINK20", "1")
 from pymavlink import mavutil
+from pymavlink.dialects.v20 import all as all_dialect
+from pymavlink.dialects.v20 import common
 
 from tests.support.procs import autopilot_args, free_port, sim_args, udp_port
 
 m = mavutil.mavlink
 NAN = math.nan
+_ALL = all_dialect.MAVLink(None)
+
+
+def beyond_common(msg):
+    """A message of a type pymavlink's common dialect lacks (e.g. the standard-modes messages), decoded: as it came
+    when the client's dialect knows it (mavutil's default, ``all``), else (UNKNOWN_<id>, with MAVLINK_DIALECT=common)
+    decoded with the ``all`` dialect; None for a common message or what ``all`` cannot read either."""
+    if msg.get_type().startswith("UNKNOWN_"):
+        decoded = _ALL.parse_buffer(bytes(msg.get_msgbuf())) or []
+        return decoded[0] if decoded else None
+    if msg.get_type() == "BAD_DATA" or msg.get_msgId() in common.mavlink_map:
+        return None
+    return msg
 
 
 class Client:
@@ -20,6 +35,7 @@ class Client:
         self.port = port
         self.conn = mavutil.mavlink_connection(f"udpin:127.0.0.1:{port}", source_system=255, source_component=190)
         self.texts: list[str] = []
+        self.seen_beyond_common: set[str] = set()
 
     def recv(self, types, timeout=10.0, cond=lambda msg: True):
         deadline = time.monotonic() + timeout
@@ -31,6 +47,23 @@ class Client:
                 self.texts.append(msg.text)
             if msg.get_type() in types and cond(msg):
                 return msg
+        raise AssertionError(f"no {types} within {timeout} s")
+
+    def recv_beyond_common(self, types, timeout=10.0, cond=lambda msg: True):
+        """Like recv, for messages beyond the common dialect (``beyond_common``); remembers every such type seen."""
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            msg = self.conn.recv_match(blocking=True, timeout=0.2)
+            if msg is None:
+                continue
+            if msg.get_type() == "STATUSTEXT":
+                self.texts.append(msg.text)
+            extra = beyond_common(msg)
+            if extra is None:
+                continue
+            self.seen_beyond_common.add(extra.get_type())
+            if extra.get_type() in types and cond(extra):
+                return extra
         raise AssertionError(f"no {types} within {timeout} s")
 
     def command(self, cmd, *params, target_component=1):

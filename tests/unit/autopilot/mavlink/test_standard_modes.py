@@ -205,3 +205,27 @@ def test_frames_keep_the_links_sequence_and_ids():
     msgs = link.sent()
     assert [x.get_seq() for x in msgs] == [0, 1, 2]
     assert {(x.get_srcSystem(), x.get_srcComponent()) for x in msgs} == {(7, 1)}
+
+
+def test_frames_are_the_same_from_a_common_and_an_all_dialect_encoder():
+    # The real links' encoder is mavutil's dialect (`all` by default), the fake sender's is common: same bytes.
+    frames = []
+    for module in (m, a):
+        out = []
+
+        class File:
+            def write(self, data, out=out):
+                out.append(bytes(data))
+
+        mav = module.MAVLink(File(), srcSystem=3, srcComponent=1)
+        dialect.send_available_modes(mav, 6, 2, 6, Mode.MISSION.custom_mode, ADVANCED, "")
+        current_mode.send_mode(mav, Mode.HOLD)
+        dialect.send_available_modes_monitor(mav, 300)  # seq is a uint8: wraps
+        frames.append(out)
+    assert frames[0] == frames[1]
+    all_native = a.MAVLink(None, srcSystem=3, srcComponent=1).available_modes_encode(
+        6, 2, 6, Mode.MISSION.custom_mode, ADVANCED, b""
+    )
+    assert frames[1][0] == bytes(all_native.pack(a.MAVLink(None, srcSystem=3, srcComponent=1)))
+    parser = a.MAVLink(None)
+    assert parser.parse_buffer(frames[0][2])[0].seq == 300 & 0xFF
