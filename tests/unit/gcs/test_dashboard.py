@@ -302,3 +302,22 @@ def test_in_a_rich_live(flying):
     with Live(dash.render(1.0), console=console, auto_refresh=False) as live:
         live.update(dash.render(1.5), refresh=True)
     assert "MISSION" in console.file.getvalue()
+
+
+def test_the_standard_modes_messages_are_decoded_and_cost_no_phantom_loss():
+    # The vehicle sends CURRENT_MODE and AVAILABLE_MODES beyond the common dialect (autopilot/mavlink/dialect.py);
+    # the gcs decodes with mavutil's dialect, so they count as received and their sequence numbers as no gap.
+    from autopilot.mavlink import dialect
+    from autopilot.mavlink.streams.current_mode import send_mode
+
+    dash, wire = Dashboard(1, clock=None), Wire()
+    dash.update(wire.send(heartbeat()), 0.0)
+    send_mode(wire.tx, Mode.MISSION)
+    dialect.send_available_modes(wire.tx, 6, 1, 6, Mode.MISSION.custom_mode, 1, "")
+    data, wire.out = bytes(wire.out), bytearray()
+    extra = wire.rx.parse_buffer(data)
+    assert [x.get_type() for x in extra] == ["CURRENT_MODE", "AVAILABLE_MODES"]
+    for x in extra:
+        dash.update(x, 0.5)
+    dash.update(wire.send(heartbeat()), 1.0)
+    assert dash.lost == 0 and dash.received == 4 and dash.ignored == 0
