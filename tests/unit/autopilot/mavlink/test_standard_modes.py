@@ -229,3 +229,51 @@ def test_frames_are_the_same_from_a_common_and_an_all_dialect_encoder():
     assert frames[1][0] == bytes(all_native.pack(a.MAVLink(None, srcSystem=3, srcComponent=1)))
     parser = a.MAVLink(None)
     assert parser.parse_buffer(frames[0][2])[0].seq == 300 & 0xFF
+
+
+class _ChangingModes(FlightController):
+    """A flight controller whose set of modes a test can change (the real one always flies every Mode)."""
+
+    modes: tuple = tuple(Mode)
+
+    @property
+    def available_modes(self):
+        return self.modes
+
+
+def test_the_interface_streams_current_mode_and_the_monitor_once_the_set_changed():
+    import time
+
+    from autopilot.mavlink.interface import MavlinkInterface
+    from autopilot.mavlink.link import Endpoint
+    from autopilot.params import ParamStore
+    from tests.unit.autopilot.mavlink.test_forwarding import Peer
+
+    peer = Peer(255)
+    fc = _ChangingModes(FlightControllerConfig())
+    iface = MavlinkInterface(fc, 1, [Endpoint(f"udpout:127.0.0.1:{peer.port}", "gcs")],
+                             lambda: telemetry_from(fc, None), ParamStore(fc))  # fmt: skip
+
+    def received(kind, n):
+        deadline = time.monotonic() + 5.0  # delivery over loopback, not a timing check
+        while time.monotonic() < deadline:
+            peer.read()
+            got = [x for x in peer.from_vehicle if x.get_type() == kind]
+            if len(got) >= n:
+                return got
+            time.sleep(0.01)
+        raise AssertionError(f"fewer than {n} {kind}")
+
+    try:
+        iface.poll(100.0)  # every stream is due at first: CURRENT_MODE, not yet the monitor
+        (cur,) = received("CURRENT_MODE", 1)
+        assert cur.custom_mode == Mode.HOLD.custom_mode and cur.standard_mode == StandardMode.NON_STANDARD
+        fc.modes = (Mode.HOLD, Mode.LAND)
+        iface.poll(100.1)  # the change: broadcast at once
+        iface.poll(104.0)  # the 0.3 Hz stream, now with the seq in the telemetry
+        monitors = received("AVAILABLE_MODES_MONITOR", 2)
+        assert [x.seq for x in monitors] == [1, 1]
+        assert len(received("CURRENT_MODE", 2)) == 2  # and the 0.5 Hz stream again
+    finally:
+        iface.close()
+        peer.conn.close()
