@@ -10,6 +10,8 @@ minimum, no attitude control, as PX4 spins its motors at idle before take-off).
 - LAND: descend at ``land_speed`` over the position captured on entry; landed → disarm after
   ``disarm_after_land``.
 - RTL: climb to ``rtl_altitude`` if lower, fly home at that altitude, then LAND.
+- ORBIT: circle a centre (DO_ORBIT; setpoints from autopilot/control/orbit.py).
+- FOLLOW_TARGET: follow the FOLLOW_TARGET stream's target (autopilot/control/follow.py); without a target, hold.
 
 Refusals return a reason a ground station can show (STATUSTEXT). What happened for the ground station (status
 texts, mission items reached) collects in one :class:`News` value that its single consumer takes with
@@ -20,12 +22,14 @@ switch, a mission's new speed limit) travels in the step's :class:`Setpoint`.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from typing import NamedTuple
 
 from autopilot.common.linalg3 import ZERO3, Vec3
 from autopilot.common.modes import LandedState, Mode
 from autopilot.common.rotations import Quat, wrap_pi
+from autopilot.control import follow, orbit
+from autopilot.control.follow import FollowParams
 from autopilot.control.guidance import (
     INTERNAL_SEQ,
     JUMP,
@@ -37,6 +41,7 @@ from autopilot.control.guidance import (
     Waypoint,
     WaypointGuidance,
 )
+from autopilot.control.orbit import OrbitParams
 
 SEVERITY_CRITICAL, SEVERITY_WARNING, SEVERITY_INFO = 2, 4, 6  # MAV_SEVERITY
 
@@ -55,6 +60,8 @@ class CommanderParams:
     offboard_loss_timeout: float = 1.0  # s wall without offboard setpoints before falling back to HOLD
     gcs_loss_timeout: float = 10.0  # s wall without a ground-station heartbeat (PX4 COM_DL_LOSS_T)
     gcs_loss_action: int = 2  # 0 off, 1 hold, 2 RTL, 3 land (PX4 NAV_DLL_ACT numbering)
+    orbit: OrbitParams = field(default_factory=OrbitParams)  # MC_ORBIT_*
+    follow: FollowParams = field(default_factory=FollowParams)  # FLW_TGT_*
 
 
 @dataclass(frozen=True)
@@ -81,6 +88,7 @@ class Setpoint:
     offboard: OffboardTarget | None = None  # attitude offboard: bypasses the position loop
     mode_changed: bool = False  # the mode switched since the last setpoint: restart the attitude reference
     speed_limit: float | None = None  # a mission item asked for this horizontal speed limit, m/s
+    acceleration: Vec3 = ZERO3  # NED feed-forward, m/s² (an orbit's centripetal acceleration)
 
 
 class News(NamedTuple):
@@ -126,6 +134,11 @@ class Commander:
         self._landed_since: float | None = None
         self._airborne = False
         self.takeoff_altitude = params.takeoff_altitude  # m; MIS_TAKEOFF_ALT or a takeoff command changes it
+        self.orbit: orbit.Orbit | None = None  # the orbit flown in ORBIT mode
+        self.target: follow.TargetEstimate | None = None  # the FOLLOW_TARGET estimate; None: no (or a lost) target
+        self._follow: follow.FollowState | None = None  # while following a target in FOLLOW_TARGET
+        self._follow_z = 0.0  # NED z when FOLLOW_TARGET started (its 2D altitude keeps at least this height)
+        self._follow_t = 0.0
 
     @property
     def ground_z(self) -> float:
@@ -200,6 +213,8 @@ class Commander:
             return False, "mission mode refused: no mission"
         if mode is Mode.OFFBOARD and self.offboard is None:
             return False, "offboard refused: no setpoint stream"
+        if mode in (Mode.ORBIT, Mode.FOLLOW_TARGET) and not (self.armed and self._airborne):
+            return False, f"{mode.name.lower().replace('_', ' ')} refused: not flying"
         if mode is self.mode:
             return True, f"already in {mode.name}"
         if mode is Mode.MISSION:
@@ -214,7 +229,53 @@ class Commander:
         self._rtl_phase = 0
         self._mission_landing = None
         self._offboard_t = None
+        if mode is Mode.ORBIT:  # PX4 FlightTaskOrbit::activate: 1 m around the vehicle's position at 1 m/s
+            r, v = orbit.sanitize(orbit.RADIUS_MIN, orbit.DEFAULT_VELOCITY, self.p.orbit.radius_max)
+            self.orbit = orbit.Orbit(position, r, v, self.p.orbit.yaw_mode, yaw)
+        self._follow = None
+        self._follow_z = position[2]
         return True, f"mode {mode.name}"
+
+    def start_orbit(self, center: tuple[float, float] | None, z: float, radius: float, velocity: float,
+                    yaw_behaviour: float, position: Vec3, yaw: float) -> tuple[bool, str]:  # fmt: skip
+        """DO_ORBIT: switch to ORBIT (or change the orbit flown) as PX4's FlightTaskOrbit::applyCommandParameters
+        does: NaN radius, velocity, yaw behaviour, centre (north, east) or altitude (NED z) keep the current value
+        (on a new orbit: 1 m at 1 m/s around the vehicle, MC_ORBIT_YAW_MOD); a radius's sign is the direction
+        (> 0 clockwise). Returns (ok, text): the text says what was clipped, if anything."""
+        if self.mode is not Mode.ORBIT or self.orbit is None:
+            ok, why = self.set_mode(Mode.ORBIT, position, yaw)
+            if not ok:
+                return ok, why
+        assert self.orbit is not None
+        o = self.orbit
+        clockwise = o.velocity > 0
+        r, v = o.radius, abs(o.velocity)
+        if math.isfinite(radius):
+            clockwise = radius > 0
+            r = abs(radius)
+        if math.isfinite(velocity):
+            v = velocity
+        r2, v2 = orbit.sanitize(r, v if clockwise else -v, self.p.orbit.radius_max)
+        c = o.center
+        if center is not None:
+            c = (center[0], center[1], c[2])
+        if math.isfinite(z):
+            c = (c[0], c[1], z)
+        behaviour = int(yaw_behaviour) if math.isfinite(yaw_behaviour) else o.yaw_behaviour
+        self.orbit = orbit.Orbit(c, r2, v2, behaviour, yaw)
+        notes = []
+        if r2 != r:
+            notes.append(f"radius {r2:g} m")
+        if abs(v2) != abs(v):
+            notes.append(f"speed {abs(v2):.2f} m/s")
+        return True, ("orbit: " + ", ".join(notes) + " (limits)") if notes else "orbit"
+
+    def set_target(self, position: Vec3 | None, velocity: Vec3 | None, t: float) -> None:
+        """A FOLLOW_TARGET measurement (NED) at controller time ``t``; None: the stream is lost."""
+        if position is None:
+            self.target = None
+            return
+        self.target = follow.fuse(self.target, position, velocity, t, self.p.follow.responsiveness)
 
     def reposition(self, target: Vec3, yaw: float) -> tuple[bool, str]:
         """Fly to ``target`` and hold there (DO_REPOSITION); armed and airborne only."""
@@ -298,6 +359,11 @@ class Commander:
             return Setpoint((self._anchor[0], self._anchor[1], position[2]), (0.0, 0.0, p.land_speed), self._yaw)
         if mode is Mode.RTL:
             return self._rtl(position)
+        if mode is Mode.ORBIT and self.orbit is not None:
+            osp = orbit.setpoint(self.orbit, position, yaw)
+            return Setpoint(osp.position, osp.velocity, osp.yaw, acceleration=osp.acceleration)
+        if mode is Mode.FOLLOW_TARGET:
+            return self._follow_setpoint(t, position, yaw)
         if mode is Mode.OFFBOARD:
             o = self.offboard
             if o is None:  # the stream stopped between two checks: hold
@@ -314,6 +380,24 @@ class Commander:
                 return Setpoint(target, o.velocity, self._yaw)
             return Setpoint(position, ZERO3, yaw, offboard=o)
         return Setpoint(self._anchor, ZERO3, self._yaw)  # pragma: no cover - every mode is handled above
+
+    def _follow_setpoint(self, t: float, position: Vec3, yaw: float) -> Setpoint:
+        """Follow the target; with none (never seen, or lost) hold where the vehicle was, as PX4 does."""
+        est, fp = self.target, self.p.follow
+        if est is None:
+            if self._follow is not None:  # just lost: hold here
+                self._follow = None
+                self._capture(position, yaw)
+            return Setpoint(self._anchor, ZERO3, self._yaw)
+        if self._follow is None:
+            self._follow = follow.start(est, t, position, fp)
+            self._follow_t = t
+        dt = min(max(t - self._follow_t, 0.0), 0.1)
+        self._follow_t = t
+        f = follow.setpoint(fp, est, t, dt, position, self._yaw, self._follow_z, 0.0, self._follow)
+        self._follow = f.state
+        self._yaw = f.yaw
+        return Setpoint(f.position, f.velocity, f.yaw)
 
     def _act(self, wp: Waypoint) -> None:
         """What a passed mission item does besides moving on: the region of interest, its status text (once)."""

@@ -58,6 +58,7 @@ from autopilot.common.simlink.messages import (
 from autopilot.control import asmc, pd, reference
 from autopilot.control.allocation import allocate
 from autopilot.control.guidance import Waypoint, WaypointGuidance
+from autopilot.control.orbit import Orbit
 from autopilot.control.position import PositionParams, ThrustAttitude, position_command, thrust_attitude
 from autopilot.estimation.estimator import Estimator, EstimatorParams
 from autopilot.failsafe import TERMINATE, FailsafeParams, Failsafes, VehicleView
@@ -213,6 +214,24 @@ class FlightController:
     def reposition(self, target: Vec3, yaw: float) -> tuple[bool, str]:
         """Fly to the NED ``target`` and hold there (DO_REPOSITION); NaN ``yaw`` keeps the heading."""
         return self.commander.reposition(target, yaw)
+
+    def start_orbit(self, center: tuple[float, float] | None, z: float, radius: float, velocity: float,
+                    yaw_behaviour: float) -> tuple[bool, str]:  # fmt: skip
+        """DO_ORBIT (centre north/east and NED z; NaN or None: keep, see Commander.start_orbit)."""
+        if self.state is None:
+            return False, "no state estimate yet"
+        return self.commander.start_orbit(center, z, radius, velocity, yaw_behaviour, self.state.position,
+                                          yaw_from_quat(self.state.q))  # fmt: skip
+
+    @property
+    def orbit(self) -> Orbit | None:
+        """The orbit flown, while in ORBIT mode (ORBIT_EXECUTION_STATUS)."""
+        return self.commander.orbit if self.commander.mode is Mode.ORBIT else None
+
+    def follow_target(self, position: Vec3 | None, velocity: Vec3 | None) -> None:
+        """A FOLLOW_TARGET position (and velocity, if it has one), NED, stamped with the controller's time; None
+        when the stream is lost."""
+        self.commander.set_target(position, velocity, self.time)
 
     def set_offboard(self, target: OffboardTarget | None) -> None:
         """The newest valid offboard setpoint, or None when the stream is lost."""
@@ -427,7 +446,8 @@ class FlightController:
         if self.speed_override is not None:
             pos = replace(pos, max_horizontal_speed=min(pos.max_horizontal_speed, self.speed_override))
         r_bar = position_command(pos, sp.position, st.position)
-        return thrust_attitude(pos, af.mass, af.gravity, r_bar, sp.velocity, st.position, st.velocity, sp.yaw), ZERO3
+        return thrust_attitude(pos, af.mass, af.gravity, r_bar, sp.velocity, st.position, st.velocity, sp.yaw,
+                               sp.acceleration), ZERO3  # fmt: skip
 
     def _attitude_law(self, st: VehicleState, airborne: bool, dt: float | None = None) -> AttitudeOutput:
         """The torque of the configured law (ASMC or PD) toward the reference model's D̄, Ω̄, dΩ̄/dt; ``dt`` is the

@@ -82,6 +82,8 @@ def _action(it: MissionItem, home: GeoPoint, prev: tuple[float, float, float]) -
         action, roi = ROI, _ned(it, home, prev)
     elif it.command == m.MAV_CMD_DO_SET_ROI_NONE:
         action = ROI_NONE
+    elif it.command == m.MAV_CMD_DO_LAND_START:  # only a marker (PX4 MissionBlock::issue_command)
+        pass
     elif it.command == m.MAV_CMD_DO_VTOL_TRANSITION:  # PX4 passes it on a vehicle that is not a VTOL
         note = f"item {it.seq}: not a VTOL, transition skipped"
     else:

@@ -18,6 +18,8 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from autopilot.common.rotations import wrap_pi
+
 if TYPE_CHECKING:
     from autopilot.flight_controller import FlightController
 
@@ -92,6 +94,26 @@ def _commander(field: str, cast: Callable[[float], float] = float) -> tuple[Call
         _cfg(fc, commander=fc.commander.p)
 
     return get, set_
+
+
+def _commander_group(group: str, field: str, cast: Callable[[float], float] = float) -> tuple[Callable, Callable]:
+    """Getter/setter for a field of a parameter group inside the commander's parameters (orbit, follow)."""
+
+    def get(fc):
+        return float(getattr(getattr(fc.commander.p, group), field))
+
+    def set_(fc, v):
+        sub = replace(getattr(fc.commander.p, group), **{field: cast(v)})
+        fc.commander.p = replace(fc.commander.p, **{group: sub})
+        _cfg(fc, commander=fc.commander.p)
+
+    return get, set_
+
+
+def _follow_angle() -> tuple[Callable, Callable]:
+    """FLW_TGT_FA: PX4 wraps an out-of-range angle into [-180, 180] (480 → 120) instead of refusing it."""
+    get, set_ = _commander_group("follow", "angle")
+    return get, lambda fc, v: set_(fc, math.degrees(wrap_pi(math.radians(v))) if not -180 <= v <= 180 else v)
 
 
 def _controller() -> tuple[Callable, Callable]:
@@ -323,6 +345,61 @@ def _build() -> list[Param]:
             999_999,
             "121212: attitude failure only warns; else it terminates",
             *_circuit_breaker("failsafe", "flight_termination", 121212),
+        ),
+        # orbit (PX4 flight_task_orbit_params.yaml) and follow target (follow_target_params.yaml)
+        Param(
+            "MC_ORBIT_RAD_MAX",
+            REAL32,
+            1.0,
+            10000.0,
+            "maximum orbit radius, m",
+            *_commander_group("orbit", "radius_max"),
+        ),
+        Param(
+            "MC_ORBIT_YAW_MOD",
+            INT32,
+            0,
+            4,
+            "orbit yaw: 0 centre, 1 initial heading, 2 uncontrolled, 3 tangent, 4 RC",
+            *_commander_group("orbit", "yaw_mode", int),
+        ),
+        Param(
+            "FLW_TGT_HT",
+            REAL32,
+            8.0,
+            1e4,
+            "follow height above home (3D: the target), m",
+            *_commander_group("follow", "height"),
+        ),
+        Param(
+            "FLW_TGT_DST", REAL32, 1.0, 1e4, "follow distance to the target, m", *_commander_group("follow", "distance")
+        ),
+        Param(
+            "FLW_TGT_FA", REAL32, -1e4, 1e4, "follow angle from the target's course, deg clockwise", *_follow_angle()
+        ),
+        Param(
+            "FLW_TGT_RS",
+            REAL32,
+            0.0,
+            1.0,
+            "target estimator responsiveness (lower follows faster)",
+            *_commander_group("follow", "responsiveness"),
+        ),
+        Param(
+            "FLW_TGT_ALT_M",
+            INT32,
+            0,
+            2,
+            "follow altitude: 0 2D, 1 2D + terrain, 2 3D",
+            *_commander_group("follow", "altitude_mode", int),
+        ),
+        Param(
+            "FLW_TGT_MAX_VEL",
+            REAL32,
+            0.0,
+            20.0,
+            "max tangential speed around the target, m/s",
+            *_commander_group("follow", "max_velocity"),
         ),
     ]
     return out

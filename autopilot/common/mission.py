@@ -33,7 +33,8 @@ PAYLOAD_COMMANDS = {
 }  # fmt: skip
 # Items without a position (PX4: frame MAV_FRAME_MISSION; their frame is not checked here).
 OTHER_COMMANDS = (m.MAV_CMD_NAV_RETURN_TO_LAUNCH, m.MAV_CMD_DO_CHANGE_SPEED, m.MAV_CMD_NAV_DELAY, m.MAV_CMD_DO_JUMP,
-                  m.MAV_CMD_DO_SET_ROI_NONE, m.MAV_CMD_DO_VTOL_TRANSITION, *PAYLOAD_COMMANDS)  # fmt: skip
+                  m.MAV_CMD_DO_SET_ROI_NONE, m.MAV_CMD_DO_VTOL_TRANSITION, m.MAV_CMD_DO_LAND_START,
+                  *PAYLOAD_COMMANDS)  # fmt: skip
 MAX_JUMP_REPEAT = 10000
 MAX_ITEMS = 1000
 
@@ -104,11 +105,28 @@ def validate(item: MissionItem) -> int:
     return m.MAV_MISSION_ACCEPTED
 
 
+def land_start_index(items: list[MissionItem]) -> int | None:
+    """The seq of the DO_LAND_START marker DO_LAND_START flies from, or None (PX4
+    PlannedMissionInterface::findLandStartItem: the last marker before the first LAND, searched from item 1)."""
+    found = None
+    for it in items[1:]:
+        if it.command == m.MAV_CMD_DO_LAND_START:
+            found = it.seq
+        if it.command == m.MAV_CMD_NAV_LAND:
+            break
+    return found
+
+
 def validate_sequence(items: list[MissionItem]) -> tuple[int, str]:
     """MAV_MISSION_RESULT for a whole mission and why: nothing may follow a LAND item (it ends on the ground)."""
     for it in items[:-1]:
         if it.command == m.MAV_CMD_NAV_LAND:
             return m.MAV_MISSION_INVALID, f"item {it.seq} LAND must be the last item"
+    starts = [it for it in items if it.command == m.MAV_CMD_DO_LAND_START]
+    if len(starts) > 1:  # PX4 FeasibilityChecker::checkLandPatternValidity
+        return m.MAV_MISSION_INVALID, "more than one land start"
+    if starts and not any(it.command == m.MAV_CMD_NAV_LAND and it.seq > starts[0].seq for it in items):
+        return m.MAV_MISSION_INVALID, f"item {starts[0].seq} land start without a landing"
     for it in items:  # PX4 refuses a jump to nowhere (or to itself) when the mission is checked
         if it.command == m.MAV_CMD_DO_JUMP and (int(it.param1) >= len(items) or int(it.param1) == it.seq):
             return m.MAV_MISSION_INVALID, f"item {it.seq} DO_JUMP to item {int(it.param1)}"

@@ -11,6 +11,8 @@ import enum
 # PX4 main modes and AUTO sub-modes
 MAIN_MANUAL, MAIN_ALTCTL, MAIN_POSCTL, MAIN_AUTO, MAIN_ACRO, MAIN_OFFBOARD, MAIN_STABILIZED = 1, 2, 3, 4, 5, 6, 7
 AUTO_READY, AUTO_TAKEOFF, AUTO_LOITER, AUTO_MISSION, AUTO_RTL, AUTO_LAND = 1, 2, 3, 4, 5, 6
+AUTO_FOLLOW_TARGET = 8  # PX4 px4_custom_mode.h PX4_CUSTOM_SUB_MODE_AUTO_FOLLOW_TARGET
+POSCTL_ORBIT = 1  # PX4 px4_custom_mode.h PX4_CUSTOM_SUB_MODE_POSCTL_ORBIT (sub-mode of POSCTL)
 
 
 class Mode(enum.Enum):
@@ -20,6 +22,8 @@ class Mode(enum.Enum):
     RTL = (MAIN_AUTO, AUTO_RTL)
     LAND = (MAIN_AUTO, AUTO_LAND)
     OFFBOARD = (MAIN_OFFBOARD, 0)
+    ORBIT = (MAIN_POSCTL, POSCTL_ORBIT)
+    FOLLOW_TARGET = (MAIN_AUTO, AUTO_FOLLOW_TARGET)
 
     @property
     def custom_mode(self) -> int:

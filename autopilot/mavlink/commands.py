@@ -21,6 +21,7 @@ from autopilot.mavlink.streams.registry import STREAMS
 
 from pymavlink.dialects.v20 import common as m  # isort: skip
 
+INT32_MAX = 2**31 - 1  # COMMAND_INT x/y "not set"
 FORCE_MAGIC = 21196  # COMPONENT_ARM_DISARM param2 that forces arming/disarming (PX4, MAVSDK kill)
 
 
@@ -121,6 +122,39 @@ def reposition(port: Port, link: Sender, c: Command) -> Result:
     return _ok(port.vehicle.reposition((n, e, down), yaw))
 
 
+def orbit(port: Port, link: Sender, c: Command) -> Result:
+    """DO_ORBIT (PX4 Commander.cpp switches to ORBIT, FlightTaskOrbit applies the parameters): p1 radius m (sign:
+    > 0 clockwise), p2 speed m/s, p3 ORBIT_YAW_BEHAVIOUR, p5/p6 centre (COMMAND_INT x/y degE7, INT32_MAX unset),
+    p7 altitude (AMSL; COMMAND_INT in GLOBAL_RELATIVE_ALT frames above home); NaN keeps the current value, on a new
+    orbit the vehicle's position and altitude. Out-of-range radius and speed are clipped as PX4 does (and said)."""
+    v = port.vehicle
+    if not v.armed or v.landed is LandedState.ON_GROUND:
+        return Result(m.MAV_RESULT_TEMPORARILY_REJECTED, "orbit refused: not flying")
+    p = c.params
+    if c.is_int:
+        lat = p[4] * 1e-7 if p[4] != INT32_MAX else math.nan
+        lon = p[5] * 1e-7 if p[5] != INT32_MAX else math.nan
+    else:
+        lat, lon = p[4], p[5]
+    center = None
+    if math.isfinite(lat) and math.isfinite(lon):
+        if not (-90 <= lat <= 90 and -180 <= lon <= 180):
+            return Result(m.MAV_RESULT_DENIED, "orbit: invalid centre latitude/longitude")
+        n, e, _ = geodetic_to_ned(v.home, GeoPoint(lat, lon, v.home.alt))
+        center = (n, e)
+    z = math.nan
+    if math.isfinite(p[6]):
+        relative = c.is_int and c.frame in (m.MAV_FRAME_GLOBAL_RELATIVE_ALT, m.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT)
+        z = -p[6] if relative else v.home.alt - p[6]
+    yaw_behaviour = p[2]
+    if math.isfinite(yaw_behaviour) and yaw_behaviour not in (0, 1, 2, 3, 4):
+        return Result(m.MAV_RESULT_DENIED, f"orbit: yaw behaviour {yaw_behaviour:g} is not 0-4")
+    ok, why = v.start_orbit(center, z, p[0], p[1], yaw_behaviour)
+    if not ok:
+        return Result(m.MAV_RESULT_TEMPORARILY_REJECTED, why)
+    return Result(m.MAV_RESULT_ACCEPTED, why if why != "orbit" else "")
+
+
 def change_speed(port: Port, link: Sender, c: Command) -> Result:
     speed = c.params[1]
     if not math.isfinite(speed) or speed < -2:
@@ -172,6 +206,7 @@ HANDLERS: dict[int, CommandHandler] = {
     m.MAV_CMD_GET_HOME_POSITION: get_home,
     m.MAV_CMD_DO_REPOSITION: reposition,
     m.MAV_CMD_DO_CHANGE_SPEED: change_speed,
+    m.MAV_CMD_DO_ORBIT: orbit,
     m.MAV_CMD_SET_MESSAGE_INTERVAL: set_message_interval,
     m.MAV_CMD_REQUEST_MESSAGE: request_message,
     m.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES: autopilot_capabilities,

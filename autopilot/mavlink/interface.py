@@ -19,6 +19,7 @@ from typing import Any, Protocol
 from autopilot.commander import News
 from autopilot.mavlink.commands import CommandService
 from autopilot.mavlink.failure_injection import inject_failure
+from autopilot.mavlink.follow_target_service import FollowTargetService
 from autopilot.mavlink.gcs_link import GcsLinkService
 from autopilot.mavlink.link import Endpoint, Link, accepted_when_signing, frame_source
 from autopilot.mavlink.mission_service import MissionService
@@ -60,11 +61,13 @@ class MavlinkInterface:
         self.offboard = OffboardService(port)
         self.params = ParamService(params, port)
         self.gcs = GcsLinkService(port)
+        self.follow = FollowTargetService(port)
         self.commands.register(m.MAV_CMD_DO_SET_MISSION_CURRENT, self.mission.command_set_current)
+        self.commands.register(m.MAV_CMD_DO_LAND_START, self.mission.command_land_start)
         self.commands.register(m.MAV_CMD_INJECT_FAILURE, inject_failure)
-        self._polled = (self.mission, self.offboard, self.gcs, self.params)
+        self._polled = (self.mission, self.offboard, self.gcs, self.params, self.follow)
         self._table: dict[str, Handler] = {}
-        for service in (self.commands, self.mission, self.offboard, self.params, self.gcs):
+        for service in (self.commands, self.mission, self.offboard, self.params, self.gcs, self.follow):
             for kind, handler in service.handlers().items():
                 if kind in self._table:
                     raise ValueError(f"two services handle {kind}")
@@ -98,6 +101,7 @@ class MavlinkInterface:
                     pass
             self.gcs.poll(now)
             self.offboard.poll(now)
+            self.follow.poll(now)
             return True
         self._outage_until = None
         self.statustext("MAVLink outage over", m.MAV_SEVERITY_INFO)

@@ -102,6 +102,20 @@ class MissionService:
     def handlers(self) -> dict[str, Handler]:
         return dict.fromkeys(MESSAGES, self.handle)
 
+    def command_land_start(self, port: Port, link: Sender, c: Command) -> Result:
+        """MAV_CMD_DO_LAND_START (registered with the command service), as PX4 navigator_main.cpp: fly the mission
+        from its DO_LAND_START marker (a MISSION_START at the land start index) in MISSION mode; a mission without
+        one → CANCELLED, "planned mission landing not available"."""
+        seq = mi.land_start_index(self.items)
+        if seq is None:
+            return Result(m.MAV_RESULT_CANCELLED, "planned mission landing not available")
+        v = port.vehicle
+        if not v.armed:
+            return Result(m.MAV_RESULT_TEMPORARILY_REJECTED, "land start refused: not armed")
+        self.set_current(seq)
+        ok, why = v.set_mode(Mode.MISSION)
+        return Result(m.MAV_RESULT_ACCEPTED) if ok else Result(m.MAV_RESULT_TEMPORARILY_REJECTED, why)
+
     def command_set_current(self, port: Port, link: Sender, c: Command) -> Result:
         """MAV_CMD_DO_SET_MISSION_CURRENT (registered with the command service)."""
         seq = int(c.params[0]) if math.isfinite(c.params[0]) else -1

@@ -49,5 +49,5 @@ def telemetry_from(fc: FlightController, state_values: tuple[float, ...] | None)
         battery_voltage=fc.battery.voltage, battery_current=fc.battery.current,
         battery_remaining=fc.battery.remaining, battery_used_mah=fc.battery.used_mah,
         sensors_health=fc.health.bits,
-        imu=fc.last_sensor, actuators=fc.last_actuators,
+        imu=fc.last_sensor, actuators=fc.last_actuators, orbit=fc.orbit,
     )  # fmt: skip

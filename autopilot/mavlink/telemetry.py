@@ -9,6 +9,7 @@ from autopilot.common.linalg3 import Vec3
 from autopilot.common.modes import LandedState, Mode
 from autopilot.common.rotations import Quat
 from autopilot.common.simlink.messages import ActuatorControls, HilSensor
+from autopilot.control.orbit import Orbit
 
 
 class Telemetry(NamedTuple):
@@ -43,3 +44,4 @@ class Telemetry(NamedTuple):
     sensors_health: int = -1  # SYS_STATUS health bits of the sensors (autopilot/health.py); -1: all healthy
     imu: HilSensor | None = None  # the last HIL_SENSOR stepped with (HIGHRES_IMU, SCALED_IMU, SCALED_PRESSURE)
     actuators: ActuatorControls | None = None  # the last step's motor outputs (SERVO_OUTPUT_RAW)
+    orbit: Orbit | None = None  # the orbit flown, in ORBIT mode (ORBIT_EXECUTION_STATUS)

@@ -120,6 +120,15 @@ class FakeVehicle:
     def set_offboard(self, target: OffboardTarget | None) -> None:
         self.offboard = target
 
+    def start_orbit(self, center: tuple[float, float] | None, z: float, radius: float, velocity: float,
+                    yaw_behaviour: float) -> tuple[bool, str]:  # fmt: skip
+        return self._answer("orbit", (center, z, radius, velocity, yaw_behaviour))
+
+    targets: list[Any] = field(default_factory=list)
+
+    def follow_target(self, position: tuple[float, float, float] | None, velocity: Any) -> None:
+        self.targets.append((position, velocity))
+
     failure_injection_enabled: bool = True
     failures: list[Failure] = field(default_factory=list)
 

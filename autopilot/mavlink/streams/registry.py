@@ -17,6 +17,7 @@ from autopilot.mavlink.streams import (
     home_position,
     local_position_ned,
     mission_current,
+    orbit_execution_status,
     scaled_imu,
     scaled_pressure,
     servo_output_raw,
@@ -28,5 +29,5 @@ from autopilot.mavlink.streams.stream import Stream
 _MODULES = (heartbeat, sys_status, attitude, attitude_quaternion, attitude_target, local_position_ned,
             global_position_int, gps_raw_int, home_position, extended_sys_state, vfr_hud, hil_state_quaternion,
             asmc_debug, mission_current, battery_status, highres_imu, scaled_imu, scaled_pressure,
-            servo_output_raw)  # fmt: skip
+            servo_output_raw, orbit_execution_status)  # fmt: skip
 STREAMS: dict[int, Stream] = {mod.STREAM.msg_id: mod.STREAM for mod in _MODULES}

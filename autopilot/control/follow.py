@@ -1,0 +1,114 @@
+"""Follow-target setpoints (PX4's AUTO.FOLLOW_TARGET), pure computation on NED floats and controller time.
+
+After PX4 src/modules/flight_mode_manager/tasks/AutoFollowTarget/ (FlightTaskAutoFollowTarget.cpp and
+follow_target_estimator/TargetEstimator.cpp), simplified where noted in docs/px4-compatibility.md §7:
+
+- the target estimate: each FOLLOW_TARGET position is blended with the prediction by the gain 1 − FLW_TGT_RS
+  (lower responsiveness values follow the measurements more closely, as PX4's parameter says); the velocity is
+  the message's own when it carries one, else the change of the blended position; between messages the estimate
+  is extrapolated with its velocity;
+- the vehicle stands FLW_TGT_DST from the target at the follow angle FLW_TGT_FA measured clockwise from the
+  target's course (180: behind it); the course is frozen while the target moves slower than 1 m/s, and the angle
+  around the target turns no faster than FLW_TGT_MAX_VEL / FLW_TGT_DST;
+- altitude (FLW_TGT_ALT_M): 0 and 1 (2D, and 2D over terrain: the ground here is flat) at least FLW_TGT_HT above
+  home, 2 (3D) FLW_TGT_HT above the target; more than 3 m from that altitude the vehicle only climbs or sinks;
+- the yaw faces the target when it is more than 1 m away; the target velocity is the velocity feed-forward.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import NamedTuple
+
+from autopilot.common.linalg3 import Vec3
+from autopilot.common.rotations import wrap_pi
+
+TARGET_TIMEOUT = 3.0  # s without FOLLOW_TARGET before the target is lost (TargetEstimator GPS_MESSAGE_STALE_TIMEOUT_MS)
+ALT_ACCEPTANCE = 3.0  # m, FlightTaskAutoFollowTarget ALT_ACCEPTANCE_THRESHOLD
+MIN_YAW_DISTANCE = 1.0  # m, MINIMUM_DISTANCE_TO_TARGET_FOR_YAW_CONTROL
+COURSE_DEADZONE = 1.0  # m/s, TARGET_VELOCITY_DEADZONE_FOR_ORIENTATION_TRACKING
+ALT_2D, ALT_2D_TERRAIN, ALT_3D = 0, 1, 2  # FLW_TGT_ALT_M
+
+
+@dataclass(frozen=True)
+class FollowParams:
+    height: float = 8.0  # m, PX4 FLW_TGT_HT
+    distance: float = 8.0  # m, PX4 FLW_TGT_DST
+    angle: float = 180.0  # deg, PX4 FLW_TGT_FA: 0 in front of the target's course, clockwise
+    responsiveness: float = 0.1  # PX4 FLW_TGT_RS, 0..1
+    altitude_mode: int = ALT_2D  # PX4 FLW_TGT_ALT_M
+    max_velocity: float = 5.0  # m/s, PX4 FLW_TGT_MAX_VEL: tangential speed limit around the target
+
+
+class TargetEstimate(NamedTuple):
+    position: Vec3  # NED, m, at time t
+    velocity: Vec3  # NED, m/s
+    t: float  # controller time of the last measurement, s
+
+    def at(self, t: float) -> Vec3:
+        dt = max(t - self.t, 0.0)
+        p, v = self.position, self.velocity
+        return (p[0] + v[0] * dt, p[1] + v[1] * dt, p[2] + v[2] * dt)
+
+
+def fuse(est: TargetEstimate | None, position: Vec3, velocity: Vec3 | None, t: float,
+         responsiveness: float) -> TargetEstimate:  # fmt: skip
+    """The estimate after one FOLLOW_TARGET measurement at controller time ``t``."""
+    if est is None:
+        return TargetEstimate(position, velocity if velocity is not None else (0.0, 0.0, 0.0), t)
+    g = 1.0 - min(max(responsiveness, 0.0), 1.0)
+    pred = est.at(t)
+    pos = (pred[0] + g * (position[0] - pred[0]), pred[1] + g * (position[1] - pred[1]),
+           pred[2] + g * (position[2] - pred[2]))  # fmt: skip
+    if velocity is None:
+        dt = t - est.t
+        velocity = est.velocity if dt <= 1e-6 else tuple((pos[i] - est.position[i]) / dt for i in range(3))  # type: ignore[assignment]
+    assert velocity is not None
+    return TargetEstimate(pos, (velocity[0], velocity[1], velocity[2]), t)
+
+
+class FollowState(NamedTuple):
+    orbit_angle: float  # rad, bearing target → vehicle flown now
+    course: float  # rad, the target's course last seen above the dead zone
+
+
+class FollowSetpoint(NamedTuple):
+    position: Vec3
+    velocity: Vec3
+    yaw: float
+    state: FollowState
+
+
+def start(est: TargetEstimate, t: float, position: Vec3, p: FollowParams) -> FollowState:
+    """The follow state when the mode starts: the orbit angle where the vehicle is, the course from the target's
+    motion (or, standing still, the one that puts the vehicle at the follow angle from where it is)."""
+    tgt = est.at(t)
+    bearing = math.atan2(position[1] - tgt[1], position[0] - tgt[0])
+    v = est.velocity
+    course = math.atan2(v[1], v[0]) if math.hypot(v[0], v[1]) >= COURSE_DEADZONE else bearing - math.radians(p.angle)
+    return FollowState(bearing, wrap_pi(course))
+
+
+def setpoint(p: FollowParams, est: TargetEstimate, t: float, dt: float, position: Vec3, yaw: float, entry_z: float,
+             home_z: float, s: FollowState) -> FollowSetpoint:  # fmt: skip
+    """The follow setpoint for this step; ``entry_z`` is the NED z when the mode started, ``home_z`` home's."""
+    tgt = est.at(t)
+    v = est.velocity
+    course = math.atan2(v[1], v[0]) if math.hypot(v[0], v[1]) >= COURSE_DEADZONE else s.course
+    wanted = wrap_pi(course + math.radians(p.angle))
+    err = wrap_pi(wanted - s.orbit_angle)
+    step = p.max_velocity / max(p.distance, 1e-3) * max(dt, 0.0)
+    angle = wanted if abs(err) <= step else wrap_pi(s.orbit_angle + math.copysign(step, err))
+    if p.altitude_mode == ALT_3D:
+        z = tgt[2] - p.height
+    else:
+        z = min(entry_z, home_z - p.height)
+    desired = (tgt[0] + p.distance * math.cos(angle), tgt[1] + p.distance * math.sin(angle), z)
+    dn, de = tgt[0] - position[0], tgt[1] - position[1]
+    if math.hypot(dn, de) > MIN_YAW_DISTANCE:
+        yaw = math.atan2(de, dn)
+    state = FollowState(angle, course)
+    if abs(z - position[2]) < ALT_ACCEPTANCE:
+        return FollowSetpoint(desired, (v[0], v[1], 0.0 if p.altitude_mode != ALT_3D else v[2]), yaw, state)
+    return FollowSetpoint((position[0], position[1], z), (0.0, 0.0, 0.0), yaw, state)
