@@ -21,6 +21,7 @@ from autopilot.mavlink.streams.registry import STREAMS
 
 from pymavlink.dialects.v20 import common as m  # isort: skip
 
+MAV_RESULT_CANCELLED = 6  # MAVLink common; pymavlink 2.4.50's dialect predates it
 INT32_MAX = 2**31 - 1  # COMMAND_INT x/y "not set"
 FORCE_MAGIC = 21196  # COMPONENT_ARM_DISARM param2 that forces arming/disarming (PX4, MAVSDK kill)
 
@@ -125,8 +126,9 @@ def reposition(port: Port, link: Sender, c: Command) -> Result:
 def orbit(port: Port, link: Sender, c: Command) -> Result:
     """DO_ORBIT (PX4 Commander.cpp switches to ORBIT, FlightTaskOrbit applies the parameters): p1 radius m (sign:
     > 0 clockwise), p2 speed m/s, p3 ORBIT_YAW_BEHAVIOUR, p5/p6 centre (COMMAND_INT x/y degE7, INT32_MAX unset),
-    p7 altitude (AMSL; COMMAND_INT in GLOBAL_RELATIVE_ALT frames above home); NaN keeps the current value, on a new
-    orbit the vehicle's position and altitude. Out-of-range radius and speed are clipped as PX4 does (and said)."""
+    p7 altitude AMSL whatever COMMAND_INT's frame (FlightTaskOrbit takes param7 as AMSL; MAVSDK's do_orbit sends
+    an AMSL altitude in GLOBAL_RELATIVE_ALT_INT); NaN keeps the current value, on a new orbit the vehicle's
+    position and altitude. Out-of-range radius and speed are clipped as PX4 does (and said)."""
     v = port.vehicle
     if not v.armed or v.landed is LandedState.ON_GROUND:
         return Result(m.MAV_RESULT_TEMPORARILY_REJECTED, "orbit refused: not flying")
@@ -144,8 +146,7 @@ def orbit(port: Port, link: Sender, c: Command) -> Result:
         center = (n, e)
     z = math.nan
     if math.isfinite(p[6]):
-        relative = c.is_int and c.frame in (m.MAV_FRAME_GLOBAL_RELATIVE_ALT, m.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT)
-        z = -p[6] if relative else v.home.alt - p[6]
+        z = v.home.alt - p[6]
     yaw_behaviour = p[2]
     if math.isfinite(yaw_behaviour) and yaw_behaviour not in (0, 1, 2, 3, 4):
         return Result(m.MAV_RESULT_DENIED, f"orbit: yaw behaviour {yaw_behaviour:g} is not 0-4")

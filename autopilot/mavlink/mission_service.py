@@ -35,7 +35,7 @@ from typing import Any
 from autopilot import mission as mw
 from autopilot.common import mission as mi
 from autopilot.common.modes import Mode
-from autopilot.mavlink.commands import Command, Result
+from autopilot.mavlink.commands import MAV_RESULT_CANCELLED, Command, Result
 from autopilot.mavlink.port import Handler, Port, Sender
 
 from pymavlink.dialects.v20 import common as m  # isort: skip
@@ -108,7 +108,7 @@ class MissionService:
         one → CANCELLED, "planned mission landing not available"."""
         seq = mi.land_start_index(self.items)
         if seq is None:
-            return Result(m.MAV_RESULT_CANCELLED, "planned mission landing not available")
+            return Result(MAV_RESULT_CANCELLED, "planned mission landing not available")
         v = port.vehicle
         if not v.armed:
             return Result(m.MAV_RESULT_TEMPORARILY_REJECTED, "land start refused: not armed")

@@ -101,3 +101,40 @@ def test_mavproxy_params_wp_load_mission_and_land(procs, tmp_path):
         mp.wait_for("disarmed after landing", 60)
     finally:
         mp.close()
+
+
+def _wpl_with_landing(path: Path) -> None:
+    """Home row, a near and a far waypoint, then the landing sequence: DO_LAND_START, a waypoint, LAND."""
+    rows = [(0, 1, 0, 16, HOME[0], HOME[1], HOME[2] + 2.0)]
+    for i, (cmd, n, e, alt) in enumerate(((16, 4.0, 0.0, 2.0), (16, 40.0, 0.0, 2.0), (189, 0.0, 0.0, 0.0),
+                                          (16, 4.0, 4.0, 2.5), (21, 4.0, 4.0, 0.0)), 1):  # fmt: skip
+        lat, lon = _ll(n, e) if cmd != 189 else (0.0, 0.0)
+        rows.append((i, 0, 3 if cmd != 189 else 2, cmd, lat, lon, alt))
+    lines = ["QGC WPL 110"]
+    for seq, cur, frame, cmd, lat, lon, alt in rows:
+        lines.append(f"{seq}\t{cur}\t{frame}\t{cmd}\t0\t0.5\t0\t0\t{lat:.8f}\t{lon:.8f}\t{alt:.3f}\t1")
+    path.write_text("\n".join(lines) + "\n")
+
+
+@pytest.mark.skipif(not Path(MAVPROXY).exists(), reason="MAVProxy is not installed (test extra)")
+def test_mavproxy_land_jumps_to_the_missions_landing_sequence(procs, tmp_path):
+    zp, up = free_port(), udp_port()
+    procs.start("sim", sim_args(zp, "--speed", "3", "--duration", "900", "--no-figure"))
+    procs.start("autopilot", autopilot_args(zp, "--mavlink", f"udpout:127.0.0.1:{up}"))
+    _wpl_with_landing(tmp_path / "mission.txt")
+    mp = MavProxy(up, tmp_path)
+    try:
+        mp.wait_for("online system 1", 30)
+        mp.send(f"wp load {tmp_path / 'mission.txt'}")
+        mp.wait_for("mission of 6 items accepted", 40)
+        mp.send("arm throttle")
+        mp.wait_for("armed", 10)
+        mp.send("long DO_SET_MODE 1 4 4")
+        mp.wait_for("waypoint 2", 60)  # on the way to the far waypoint
+        mp.send("land")  # MAV_CMD_DO_LAND_START
+        mp.wait_for("DO_LAND_START: ACCEPTED", 10)
+        mp.wait_for("waypoint 4", 20)  # to the marker (3), passed at once, then the item after it
+        mp.wait_for("mission finished: landed", 60)
+        mp.wait_for("disarmed after landing", 30)
+    finally:
+        mp.close()
