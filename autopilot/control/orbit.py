@@ -5,7 +5,8 @@ As PX4 src/modules/flight_mode_manager/tasks/Orbit/FlightTaskOrbit.cpp: the radi
 than a high speed); a positive velocity (a positive MAVLink radius) turns clockwise seen from above. Off the
 circle (more than 1 m radially, or more than NAV_MC_ALT_RAD vertically) the vehicle first flies to the closest
 point of the circle at the orbit's altitude, facing the centre; on it, the setpoint is the point of the circle at
-the vehicle's bearing from the centre, the tangential velocity and the centripetal acceleration as feed-forward,
+the vehicle's bearing from the centre, the tangential velocity plus PX4's radial correction (r − d, 1/s) and the
+centripetal acceleration as feed-forward,
 and the yaw of the ORBIT_YAW_BEHAVIOUR (MC_ORBIT_YAW_MOD when the command leaves it unset).
 """
 
@@ -84,7 +85,8 @@ def setpoint(o: Orbit, position: Vec3, yaw: float) -> OrbitSetpoint:
         face = math.atan2(-ue, -un) if d > 1e-6 else yaw
         return OrbitSetpoint(point, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), face, False)
     v = o.velocity
-    vel = (-ue * v, un * v, 0.0)
+    radial = o.radius - d  # PX4 adds this radial velocity to stay on the radius (1/s gain)
+    vel = (-ue * v + radial * un, un * v + radial * ue, 0.0)
     a = v * v / o.radius
     acc = (-un * a, -ue * a, 0.0)
     return OrbitSetpoint(point, vel, acc, _yaw(o, un, ue, yaw), True)

@@ -3,6 +3,8 @@ orbit, the refusals on the ground, a moving target followed and a lost one held.
 
 import math
 
+import pytest
+
 from autopilot.common.modes import Mode
 from tests.unit.autopilot.test_commander import Harness
 
@@ -94,3 +96,22 @@ def test_follow_target_trails_a_moving_target_and_holds_when_it_is_lost():
     h.step(10.0)
     assert h.fc.mode is Mode.FOLLOW_TARGET
     assert math.hypot(h.sim.state.position[0] - here[0], h.sim.state.position[1] - here[1]) < 1.5  # holds
+
+
+def test_set_mode_orbit_circles_one_metre_around_the_vehicle_with_the_parameter_yaw_mode():
+    from dataclasses import replace
+
+    from autopilot.control.orbit import YAW_TANGENT
+
+    h = Harness()
+    _airborne(h)
+    h.com.p = replace(h.com.p, orbit=replace(h.com.p.orbit, yaw_mode=YAW_TANGENT))  # MC_ORBIT_YAW_MOD 3
+    c = h.sim.state.position
+    assert h.fc.set_mode(Mode.ORBIT) == (True, "mode ORBIT")
+    o = h.fc.orbit
+    assert o is not None and (o.radius, o.velocity, o.yaw_behaviour) == (1.0, 1.0, YAW_TANGENT)
+    assert o.center == pytest.approx(c, abs=0.01)  # where the vehicle was
+    h.step(15.0)
+    radii, _, swept = _lap(h, c, 6.3)  # one lap of 1 m at 1 m/s
+    # a steady circle round the vehicle's old position; at 1 rad/s the loops' lag widens it to about 1.4 m
+    assert max(radii) - min(radii) < 0.1 and abs(sum(radii) / len(radii) - 1.0) < 0.5 and swept > 2 * math.pi

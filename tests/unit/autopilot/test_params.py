@@ -48,3 +48,22 @@ def test_persistence_and_broken_files(tmp_path, caplog):
     path.write_text(json.dumps({"ASMC_K0_R": 0.2, "ASMC_C_R": 1e9, "GONE": 1}))
     s3 = _store(path)
     assert s3.fc.config.asmc.K0[0] == pytest.approx(0.2) and s3.fc.config.asmc.C[0] == 2.0  # bad entry skipped
+
+
+def test_orbit_and_follow_target_parameters_have_px4s_defaults_and_reach_the_commander():
+    s = _store()
+    defaults = {"MC_ORBIT_RAD_MAX": 1000.0, "MC_ORBIT_YAW_MOD": 0, "FLW_TGT_HT": 8.0, "FLW_TGT_DST": 8.0,
+                "FLW_TGT_FA": 180.0, "FLW_TGT_RS": 0.1, "FLW_TGT_ALT_M": 0, "FLW_TGT_MAX_VEL": 5.0}  # fmt: skip
+    for name, value in defaults.items():
+        assert s.value(s.index[name]) == pytest.approx(value), name
+    s.set("MC_ORBIT_RAD_MAX", 50.0)
+    s.set("FLW_TGT_DST", 12.0)
+    s.set("FLW_TGT_ALT_M", 2)
+    p = s.fc.commander.p
+    assert p.orbit.radius_max == 50.0 and p.follow.distance == 12.0 and p.follow.altitude_mode == 2
+    assert s.fc.config.commander == p  # kept with the configuration too
+    assert s.set("FLW_TGT_FA", 480.0) == pytest.approx(120.0)  # PX4 wraps an out-of-range follow angle
+    with pytest.raises(ParamError, match="out of range"):
+        s.set("FLW_TGT_HT", 5.0)  # PX4's minimum is 8 m
+    with pytest.raises(ParamError, match="out of range"):
+        s.set("MC_ORBIT_YAW_MOD", 5)

@@ -29,7 +29,10 @@ def test_on_the_circle_the_setpoint_turns_with_the_sign_and_pulls_to_the_centre(
     assert math.atan2(e, n) == pytest.approx(math.atan2(10.4, 0.3))
     # clockwise seen from above: east of the centre means southward (north component < 0)
     assert math.copysign(1.0, -sp.velocity[0]) == math.copysign(1.0, velocity)
-    assert math.hypot(sp.velocity[0], sp.velocity[1]) == pytest.approx(2.0)
+    d = math.hypot(0.3, 10.4)
+    un, ue = 0.3 / d, 10.4 / d
+    assert sp.velocity[0] * -ue + sp.velocity[1] * un == pytest.approx(velocity)  # tangential: the speed
+    assert sp.velocity[0] * un + sp.velocity[1] * ue == pytest.approx(10.0 - d)  # radial: PX4's (r - d) back in
     assert sp.acceleration[1] == pytest.approx(-0.4, abs=0.02)  # v²/r towards the centre (west)
     assert sp.yaw == pytest.approx(-math.pi / 2, abs=0.05)  # default: front to the centre
 
