@@ -175,3 +175,16 @@ def test_follow_target_without_a_position_is_refused_once():
     svc.handle(rig.link, _target(lat=95.0))
     assert rig.vehicle.targets == []
     assert [t for t, _ in rig.texts] == ["follow target: message without a position"]
+
+
+def test_set_mode_reaches_orbit_and_follow_target_by_px4s_numbers():
+    from autopilot.common.modes import px4_mode_name
+
+    rig = _flying()
+    svc = CommandService(rig.port)
+    for (main, sub), mode in (((3, 1), Mode.ORBIT), ((4, 8), Mode.FOLLOW_TARGET)):
+        svc.handle(rig.link, GCS.msg("command_long", 1, 1, m.MAV_CMD_DO_SET_MODE, 0, 1, main, sub, 0, 0, 0, 0))
+        assert _ack(rig.link).result == m.MAV_RESULT_ACCEPTED and rig.vehicle.mode is mode
+        assert mode.custom_mode == (main << 16) | (sub << 24) and px4_mode_name(mode.custom_mode) == mode.name
+    svc.handle(rig.link, GCS.msg("command_long", 1, 1, m.MAV_CMD_DO_SET_MODE, 0, 1, 3, 0, 0, 0, 0, 0))
+    assert _ack(rig.link).result == m.MAV_RESULT_DENIED  # plain POSCTL is still not flown
