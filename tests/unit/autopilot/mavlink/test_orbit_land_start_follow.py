@@ -186,5 +186,5 @@ def test_set_mode_reaches_orbit_and_follow_target_by_px4s_numbers():
         svc.handle(rig.link, GCS.msg("command_long", 1, 1, m.MAV_CMD_DO_SET_MODE, 0, 1, main, sub, 0, 0, 0, 0))
         assert _ack(rig.link).result == m.MAV_RESULT_ACCEPTED and rig.vehicle.mode is mode
         assert mode.custom_mode == (main << 16) | (sub << 24) and px4_mode_name(mode.custom_mode) == mode.name
-    svc.handle(rig.link, GCS.msg("command_long", 1, 1, m.MAV_CMD_DO_SET_MODE, 0, 1, 3, 0, 0, 0, 0, 0))
-    assert _ack(rig.link).result == m.MAV_RESULT_DENIED  # plain POSCTL is still not flown
+    svc.handle(rig.link, GCS.msg("command_long", 1, 1, m.MAV_CMD_DO_SET_MODE, 0, 1, 3, 7, 0, 0, 0, 0))
+    assert _ack(rig.link).result == m.MAV_RESULT_DENIED  # a POSCTL sub-mode PX4 does not have
