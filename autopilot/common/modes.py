@@ -24,6 +24,8 @@ class Mode(enum.Enum):
     RTL = (MAIN_AUTO, AUTO_RTL)
     LAND = (MAIN_AUTO, AUTO_LAND)
     OFFBOARD = (MAIN_OFFBOARD, 0)
+    ORBIT = (MAIN_POSCTL, POSCTL_ORBIT)
+    FOLLOW_TARGET = (MAIN_AUTO, AUTO_FOLLOW_TARGET)
 
     @property
     def custom_mode(self) -> int:

@@ -38,7 +38,7 @@ from typing import Any
 from autopilot import mission as mw
 from autopilot.common import mission as mi
 from autopilot.common.modes import Mode
-from autopilot.mavlink.commands import Command, Result
+from autopilot.mavlink.commands import MAV_RESULT_CANCELLED, Command, Result
 from autopilot.mavlink.port import Handler, Port, Sender
 
 from pymavlink.dialects.v20 import common as m  # isort: skip
@@ -109,6 +109,20 @@ class MissionService:
 
     def handlers(self) -> dict[str, Handler]:
         return dict.fromkeys(MESSAGES, self.handle)
+
+    def command_land_start(self, port: Port, link: Sender, c: Command) -> Result:
+        """MAV_CMD_DO_LAND_START (registered with the command service), as PX4 navigator_main.cpp: fly the mission
+        from its DO_LAND_START marker (a MISSION_START at the land start index) in MISSION mode; a mission without
+        one → CANCELLED, "planned mission landing not available"."""
+        seq = mi.land_start_index(self.items)
+        if seq is None:
+            return Result(MAV_RESULT_CANCELLED, "planned mission landing not available")
+        v = port.vehicle
+        if not v.armed:
+            return Result(m.MAV_RESULT_TEMPORARILY_REJECTED, "land start refused: not armed")
+        self.set_current(seq)
+        ok, why = v.set_mode(Mode.MISSION)
+        return Result(m.MAV_RESULT_ACCEPTED) if ok else Result(m.MAV_RESULT_TEMPORARILY_REJECTED, why)
 
     def command_set_current(self, port: Port, link: Sender, c: Command) -> Result:
         """MAV_CMD_DO_SET_MISSION_CURRENT (registered with the command service)."""

@@ -9,6 +9,7 @@ from autopilot.common.linalg3 import Vec3
 from autopilot.common.modes import LandedState, Mode
 from autopilot.common.rotations import Quat
 from autopilot.common.simlink.messages import ActuatorControls, HilSensor
+from autopilot.control.orbit import Orbit
 
 
 class Telemetry(NamedTuple):
@@ -44,3 +45,4 @@ class Telemetry(NamedTuple):
     imu: HilSensor | None = None  # the last HIL_SENSOR stepped with (HIGHRES_IMU, SCALED_IMU, SCALED_PRESSURE)
     actuators: ActuatorControls | None = None  # the last step's motor outputs (SERVO_OUTPUT_RAW)
     modes_seq: int | None = None  # AVAILABLE_MODES_MONITOR seq (standard-modes service); None: never changed
+    orbit: Orbit | None = None  # the orbit flown, in ORBIT mode (ORBIT_EXECUTION_STATUS)
