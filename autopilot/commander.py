@@ -20,12 +20,14 @@ switch, a mission's new speed limit) travels in the step's :class:`Setpoint`.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from typing import NamedTuple
 
+from autopilot.common.geo import GRAVITY
 from autopilot.common.linalg3 import ZERO3, Vec3
 from autopilot.common.modes import LandedState, Mode
 from autopilot.common.rotations import Quat, wrap_pi
+from autopilot.control import sticks as stick_law
 from autopilot.control.guidance import (
     INTERNAL_SEQ,
     JUMP,
@@ -37,8 +39,12 @@ from autopilot.control.guidance import (
     Waypoint,
     WaypointGuidance,
 )
+from autopilot.control.sticks import CENTRED, StickParams, Sticks
 
 SEVERITY_CRITICAL, SEVERITY_WARNING, SEVERITY_INFO = 2, 4, 6  # MAV_SEVERITY
+MAVLINK_MANUAL_MODES = (1, 2, 3)  # COM_RC_IN_MODE values under which MAVLink manual control counts
+RC_LOSS_ACTIONS = {1: Mode.HOLD, 2: Mode.RTL, 3: Mode.LAND}  # NAV_RCL_ACT (0: warn only)
+MAX_YAW_LEAD = 0.5  # rad, how far the manual yaw setpoint may run ahead of the heading
 
 
 @dataclass(frozen=True)
@@ -55,6 +61,10 @@ class CommanderParams:
     offboard_loss_timeout: float = 1.0  # s wall without offboard setpoints before falling back to HOLD
     gcs_loss_timeout: float = 10.0  # s wall without a ground-station heartbeat (PX4 COM_DL_LOSS_T)
     gcs_loss_action: int = 2  # 0 off, 1 hold, 2 RTL, 3 land (PX4 NAV_DLL_ACT numbering)
+    rc_loss_timeout: float = 0.5  # s simulated without manual control input before it counts as lost (COM_RC_LOSS_T)
+    rc_loss_action: int = 2  # 0 off, 1 hold, 2 RTL, 3 land (PX4 NAV_RCL_ACT)
+    rc_in_mode: int = 3  # COM_RC_IN_MODE: 0 RC only, 1 MAVLink only, 2 and 3 RC or MAVLink, 4 none
+    sticks: StickParams = field(default_factory=StickParams)  # the manual modes' stick law (MPC_* parameters)
 
 
 @dataclass(frozen=True)
@@ -81,6 +91,7 @@ class Setpoint:
     offboard: OffboardTarget | None = None  # attitude offboard: bypasses the position loop
     mode_changed: bool = False  # the mode switched since the last setpoint: restart the attitude reference
     speed_limit: float | None = None  # a mission item asked for this horizontal speed limit, m/s
+    acceleration: Vec3 = ZERO3  # feed-forward, m/s² NED (altitude mode: the tilt the sticks ask for)
 
 
 class News(NamedTuple):
@@ -126,6 +137,13 @@ class Commander:
         self._landed_since: float | None = None
         self._airborne = False
         self.takeoff_altitude = params.takeoff_altitude  # m; MIS_TAKEOFF_ALT or a takeoff command changes it
+        self.manual_sticks: Sticks | None = None  # the newest MANUAL_CONTROL input (already checked)
+        self._manual_t: float | None = None  # simulated time it arrived
+        self._manual_lost = False  # no input for COM_RC_LOSS_T since the last one
+        self._manual_clock: float | None = None  # time of the last manual-mode step (yaw-rate clock)
+        self._xy_lock: tuple[float, float] | None = None  # position mode's held position (None: flying the sticks)
+        self._z_lock: float | None = None  # the manual modes' held altitude (None: climbing or descending)
+        self._yawing = False  # the yaw stick is turning the heading
 
     @property
     def ground_z(self) -> float:
@@ -200,6 +218,8 @@ class Commander:
             return False, "mission mode refused: no mission"
         if mode is Mode.OFFBOARD and self.offboard is None:
             return False, "offboard refused: no setpoint stream"
+        if mode.manual and not self.manual_present:
+            return False, f"{mode.name.lower()} refused: no manual control input"
         if mode is self.mode:
             return True, f"already in {mode.name}"
         if mode is Mode.MISSION:
@@ -214,6 +234,10 @@ class Commander:
         self._rtl_phase = 0
         self._mission_landing = None
         self._offboard_t = None
+        if mode.manual:  # PX4 FlightTaskManualAltitude/Position::activate: hold where the switch happened
+            self._xy_lock, self._z_lock = (position[0], position[1]), position[2]
+            self._manual_clock = None
+            self._yawing = False
         return True, f"mode {mode.name}"
 
     def reposition(self, target: Vec3, yaw: float) -> tuple[bool, str]:
@@ -227,6 +251,23 @@ class Commander:
         if not math.isnan(yaw):
             self._yaw = yaw
         return True, "repositioning"
+
+    def manual_input(self, sticks: Sticks, t: float) -> bool:
+        """The newest valid stick input (MANUAL_CONTROL) at simulated time ``t``; False when COM_RC_IN_MODE takes no
+        MAVLink manual control (0 RC only, 4 none), as PX4's manual control selector."""
+        if self.p.rc_in_mode not in MAVLINK_MANUAL_MODES:
+            return False
+        self.manual_sticks = sticks
+        if self._manual_lost and self._manual_t is not None:
+            self._manual_lost = False
+            self._events.append(f"Manual control regained after {t - self._manual_t:.1f}s")  # PX4 commander's text
+        self._manual_t = t
+        return True
+
+    @property
+    def manual_present(self) -> bool:
+        """Manual control input exists and has not timed out (PX4's manual_control_signal_lost is clear)."""
+        return self.manual_sticks is not None and not self._manual_lost
 
     def _capture(self, position: Vec3, yaw: float) -> None:
         self._anchor = position
@@ -247,9 +288,12 @@ class Commander:
         p = self.p
         height = self._ground_z - position[2]
         self._update_landed(t, height, velocity)
+        self._watch_manual(t, position, yaw)
         if not self.armed:
             return Setpoint(position, ZERO3, yaw, idle=True)
         mode = self.mode
+        if mode.manual:
+            return self._manual(t, position, velocity, yaw)
         if mode is Mode.HOLD:
             if not self._airborne:
                 return Setpoint(position, ZERO3, yaw, idle=True)
@@ -356,6 +400,72 @@ class Commander:
             self._offboard_local = replace(o, position=pos, velocity=turn(o.velocity), body=False, offset=False)
         assert self._offboard_local is not None
         return self._offboard_local
+
+    def _watch_manual(self, t: float, position: Vec3, yaw: float) -> None:
+        """PX4's manual-control loss: COM_RC_LOSS_T without input → "Manual control lost" and NAV_RCL_ACT's mode.
+        As with PX4's COM_RCL_EXCEPT = 0 (its default) the loss acts in every mode once input was seen; on the
+        ground a manual mode falls back to HOLD (idle) instead, so RTL never takes off."""
+        p = self.p
+        if self._manual_t is None or self._manual_lost or t - self._manual_t <= p.rc_loss_timeout:
+            return
+        self._manual_lost = True
+        self._alerts.append((SEVERITY_CRITICAL, "Manual control lost"))
+        action = RC_LOSS_ACTIONS.get(p.rc_loss_action)
+        if not self.armed or action is None:
+            return
+        if not self._airborne:
+            if self.mode.manual:
+                self.set_mode(Mode.HOLD, position, yaw)
+            return
+        if self.mode is action or self.mode is Mode.LAND:  # already there, or landing (as the battery failsafe)
+            return
+        self.set_mode(action, position, yaw)
+        verb = {Mode.HOLD: "holding", Mode.RTL: "returning", Mode.LAND: "landing"}[action]
+        self._alerts.append((SEVERITY_CRITICAL, f"Failsafe activated: manual control lost, {verb}"))
+
+    def _manual(self, t: float, position: Vec3, velocity: Vec3, yaw: float) -> Setpoint:
+        """POSCTL and ALTCTL (PX4 FlightTaskManualPosition / FlightTaskManualAltitude with the stick law of
+        autopilot/control/sticks.py): velocity from the sticks, position and altitude locked once the sticks are
+        centred and the vehicle has slowed below MPC_HOLD_MAX_XY / _Z; in ALTCTL the pitch/roll sticks set the tilt
+        and nothing holds the horizontal position."""
+        law = self.p.sticks
+        s = self.manual_sticks if self.manual_present and self.manual_sticks is not None else CENTRED
+        dt = 0.0 if self._manual_clock is None else min(max(t - self._manual_clock, 0.0), 0.1)
+        self._manual_clock = t
+        if not self._airborne and not stick_law.wants_takeoff(s):
+            # armed on the ground: idle until the throttle asks for a take-off (PX4 _checkTakeoff)
+            self._xy_lock, self._z_lock, self._yaw = (position[0], position[1]), position[2], yaw
+            return Setpoint(position, ZERO3, yaw, idle=True)
+        rate = stick_law.yaw_rate(s, law)
+        if rate != 0.0:
+            # the setpoint leads the heading by at most MAX_YAW_LEAD, so a turn faster than the attitude loop
+            # follows never winds the error past half a turn (which would reverse it)
+            lead = wrap_pi(self._yaw + rate * dt - yaw)
+            self._yaw = wrap_pi(yaw + max(-MAX_YAW_LEAD, min(MAX_YAW_LEAD, lead)))
+            self._yawing = True
+        elif self._yawing:  # PX4 StickYaw::updateYawLock: hold the heading where the turn stopped
+            self._yaw, self._yawing = yaw, False
+        accel = ZERO3
+        if self.mode is Mode.ALTCTL:
+            an, ae = stick_law.tilt_acceleration(s, law, self._yaw, GRAVITY)
+            accel = (an, ae, 0.0)
+            # position and velocity setpoints equal to the state: the loop adds no horizontal correction
+            xy, vxy = (position[0], position[1]), (velocity[0], velocity[1])
+        else:
+            vn, ve = stick_law.horizontal_velocity(s, law, self._yaw)
+            if vn != 0.0 or ve != 0.0:
+                self._xy_lock = None
+            elif self._xy_lock is None and math.hypot(velocity[0], velocity[1]) < law.hold_max_xy:
+                self._xy_lock = (position[0], position[1])
+            xy = self._xy_lock if self._xy_lock is not None else (position[0], position[1])
+            vxy = (vn, ve)  # centred and still fast: velocity 0 at the current position, i.e. brake
+        vz = stick_law.climb_velocity(s, law)
+        if vz != 0.0:
+            self._z_lock = None
+        elif self._z_lock is None and abs(velocity[2]) < law.hold_max_z:
+            self._z_lock = position[2]
+        z = self._z_lock if self._z_lock is not None else position[2]
+        return Setpoint((xy[0], xy[1], z), (vxy[0], vxy[1], vz), self._yaw, acceleration=accel)
 
     def _rtl(self, position: Vec3) -> Setpoint:
         p = self.p

@@ -59,6 +59,7 @@ from autopilot.control import asmc, pd, reference
 from autopilot.control.allocation import allocate
 from autopilot.control.guidance import Waypoint, WaypointGuidance
 from autopilot.control.position import PositionParams, ThrustAttitude, position_command, thrust_attitude
+from autopilot.control.sticks import Sticks
 from autopilot.estimation.estimator import Estimator, EstimatorParams
 from autopilot.failsafe import TERMINATE, FailsafeParams, Failsafes, VehicleView
 from autopilot.health import NAMES as HEALTH_NAMES
@@ -217,6 +218,11 @@ class FlightController:
     def set_offboard(self, target: OffboardTarget | None) -> None:
         """The newest valid offboard setpoint, or None when the stream is lost."""
         self.commander.offboard = target
+
+    def set_manual_control(self, sticks: Sticks) -> bool:
+        """The newest valid MANUAL_CONTROL input, stamped with the simulated time of the last step (the loss timer
+        COM_RC_LOSS_T runs on it); False when COM_RC_IN_MODE takes no MAVLink manual control."""
+        return self.commander.manual_input(sticks, self.time)
 
     def take_news(self) -> News:
         """What happened since the last call, for the ground station (one consumer: autopilot/mavlink/interface.py,
@@ -427,7 +433,9 @@ class FlightController:
         if self.speed_override is not None:
             pos = replace(pos, max_horizontal_speed=min(pos.max_horizontal_speed, self.speed_override))
         r_bar = position_command(pos, sp.position, st.position)
-        return thrust_attitude(pos, af.mass, af.gravity, r_bar, sp.velocity, st.position, st.velocity, sp.yaw), ZERO3
+        cmd = thrust_attitude(pos, af.mass, af.gravity, r_bar, sp.velocity, st.position, st.velocity, sp.yaw,
+                              sp.acceleration)  # fmt: skip
+        return cmd, ZERO3
 
     def _attitude_law(self, st: VehicleState, airborne: bool, dt: float | None = None) -> AttitudeOutput:
         """The torque of the configured law (ASMC or PD) toward the reference model's D̄, Ω̄, dΩ̄/dt; ``dt`` is the

@@ -94,6 +94,20 @@ def _commander(field: str, cast: Callable[[float], float] = float) -> tuple[Call
     return get, set_
 
 
+def _stick(field: str) -> tuple[Callable, Callable]:
+    """The manual modes' stick law (autopilot/control/sticks.py StickParams), inside the commander's parameters."""
+
+    def get(fc):
+        return float(getattr(fc.commander.p.sticks, field))
+
+    def set_(fc, v):
+        sticks = replace(fc.commander.p.sticks, **{field: float(v)})
+        fc.commander.p = replace(fc.commander.p, sticks=sticks)
+        _cfg(fc, commander=fc.commander.p)
+
+    return get, set_
+
+
 def _controller() -> tuple[Callable, Callable]:
     names = ("asmc", "pd")
     return (lambda fc: float(names.index(fc.config.controller)), lambda fc, v: _cfg(fc, controller=names[int(v)]))
@@ -323,6 +337,44 @@ def _build() -> list[Param]:
             999_999,
             "121212: attitude failure only warns; else it terminates",
             *_circuit_breaker("failsafe", "flight_termination", 121212),
+        ),
+        # manual control: position and altitude modes (appended, as above); PX4's names, ranges and SITL defaults
+        Param(
+            "COM_RC_LOSS_T",
+            REAL32,
+            0.0,
+            35.0,
+            "s (simulated) without manual control before it is lost",
+            *_commander("rc_loss_timeout"),
+        ),
+        Param(
+            "NAV_RCL_ACT",
+            INT32,
+            0,
+            3,
+            "manual control loss action: 0 warn, 1 hold, 2 RTL, 3 land",
+            *_commander("rc_loss_action", int),
+        ),
+        Param(
+            "COM_RC_IN_MODE",
+            INT32,
+            0,
+            4,
+            "manual input: 0 RC, 1 MAVLink, 2/3 RC or MAVLink, 4 none",
+            *_commander("rc_in_mode", int),
+        ),
+        Param("MPC_HOLD_DZ", REAL32, 0.0, 1.0, "stick deadzone (manual modes)", *_stick("hold_deadzone")),
+        Param("MPC_XY_MAN_EXPO", REAL32, 0.0, 1.0, "pitch/roll stick expo", *_stick("xy_expo")),
+        Param("MPC_Z_MAN_EXPO", REAL32, 0.0, 1.0, "throttle stick expo", *_stick("z_expo")),
+        Param("MPC_YAW_EXPO", REAL32, 0.0, 1.0, "yaw stick expo", *_stick("yaw_expo")),
+        Param("MPC_VEL_MANUAL", REAL32, 3.0, 20.0, "position mode speed at full stick, m/s", *_stick("vel_manual")),
+        Param("MPC_Z_VEL_MAX_UP", REAL32, 0.5, 8.0, "climb rate at full throttle, m/s", *_stick("z_vel_max_up")),
+        Param("MPC_Z_VEL_MAX_DN", REAL32, 0.5, 4.0, "descent rate at zero throttle, m/s", *_stick("z_vel_max_dn")),
+        Param("MPC_MAN_Y_MAX", REAL32, 0.0, 400.0, "yaw rate at full yaw stick, deg/s", *_stick("yaw_rate_max")),
+        Param("MPC_MAN_TILT_MAX", REAL32, 1.0, 90.0, "altitude mode tilt at full stick, deg", *_stick("tilt_max")),
+        Param("MPC_HOLD_MAX_XY", REAL32, 0.0, 3.0, "speed below which the position locks, m/s", *_stick("hold_max_xy")),
+        Param(
+            "MPC_HOLD_MAX_Z", REAL32, 0.0, 3.0, "climb rate below which the altitude locks, m/s", *_stick("hold_max_z")
         ),
     ]
     return out

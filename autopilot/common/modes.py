@@ -20,6 +20,13 @@ class Mode(enum.Enum):
     RTL = (MAIN_AUTO, AUTO_RTL)
     LAND = (MAIN_AUTO, AUTO_LAND)
     OFFBOARD = (MAIN_OFFBOARD, 0)
+    POSCTL = (MAIN_POSCTL, 0)  # position mode flown with MANUAL_CONTROL sticks
+    ALTCTL = (MAIN_ALTCTL, 0)  # altitude mode: sticks tilt, the altitude holds
+
+    @property
+    def manual(self) -> bool:
+        """Flown with manual control input (PX4's mode_req_manual_control)."""
+        return self in (Mode.POSCTL, Mode.ALTCTL)
 
     @property
     def custom_mode(self) -> int:

@@ -21,6 +21,7 @@ from autopilot.mavlink.commands import CommandService
 from autopilot.mavlink.failure_injection import inject_failure
 from autopilot.mavlink.gcs_link import GcsLinkService
 from autopilot.mavlink.link import Endpoint, Link, accepted_when_signing, frame_source
+from autopilot.mavlink.manual_control_service import ManualControlService
 from autopilot.mavlink.mission_service import MissionService
 from autopilot.mavlink.offboard_service import OffboardService
 from autopilot.mavlink.params_service import ParamService
@@ -60,11 +61,12 @@ class MavlinkInterface:
         self.offboard = OffboardService(port)
         self.params = ParamService(params, port)
         self.gcs = GcsLinkService(port)
+        self.manual = ManualControlService(port)
         self.commands.register(m.MAV_CMD_DO_SET_MISSION_CURRENT, self.mission.command_set_current)
         self.commands.register(m.MAV_CMD_INJECT_FAILURE, inject_failure)
         self._polled = (self.mission, self.offboard, self.gcs, self.params)
         self._table: dict[str, Handler] = {}
-        for service in (self.commands, self.mission, self.offboard, self.params, self.gcs):
+        for service in (self.commands, self.mission, self.offboard, self.params, self.gcs, self.manual):
             for kind, handler in service.handlers().items():
                 if kind in self._table:
                     raise ValueError(f"two services handle {kind}")

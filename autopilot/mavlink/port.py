@@ -19,6 +19,7 @@ from autopilot.common.geo import GeoPoint
 from autopilot.common.linalg3 import Vec3
 from autopilot.common.modes import LandedState, Mode
 from autopilot.control.guidance import Waypoint
+from autopilot.control.sticks import Sticks
 from autopilot.mavlink.telemetry import Telemetry
 
 
@@ -77,6 +78,8 @@ class Vehicle(Protocol):
     def mission_progress(self) -> MissionProgress: ...
 
     def set_offboard(self, target: OffboardTarget | None) -> None: ...
+
+    def set_manual_control(self, sticks: Sticks) -> bool: ...
 
     @property
     def failure_injection_enabled(self) -> bool: ...

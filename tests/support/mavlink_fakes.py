@@ -14,6 +14,7 @@ from autopilot.common.failures import Failure
 from autopilot.common.geo import DEFAULT_HOME, GeoPoint
 from autopilot.common.modes import LandedState, Mode
 from autopilot.control.guidance import Waypoint
+from autopilot.control.sticks import Sticks
 from autopilot.mavlink.port import Port
 
 from pymavlink.dialects.v20 import common as m  # isort: skip
@@ -119,6 +120,13 @@ class FakeVehicle:
 
     def set_offboard(self, target: OffboardTarget | None) -> None:
         self.offboard = target
+
+    sticks: list[Sticks] = field(default_factory=list)  # every manual control input taken
+
+    def set_manual_control(self, s: Sticks) -> bool:
+        if self.allow:
+            self.sticks.append(s)
+        return self.allow
 
     failure_injection_enabled: bool = True
     failures: list[Failure] = field(default_factory=list)
