@@ -10,6 +10,9 @@ minimum, no attitude control, as PX4 spins its motors at idle before take-off).
 - LAND: descend at ``land_speed`` over the position captured on entry; landed → disarm after
   ``disarm_after_land``.
 - RTL: climb to ``rtl_altitude`` if lower, fly home at that altitude, then LAND.
+- POSCTL / ALTCTL: flown with MANUAL_CONTROL sticks (autopilot/control/sticks.py), PX4's position and altitude
+  modes; armed on the ground they idle until the throttle passes 65 %. Without sticks for COM_RC_LOSS_T
+  (simulated time) NAV_RCL_ACT's failsafe runs.
 
 Refusals return a reason a ground station can show (STATUSTEXT). What happened for the ground station (status
 texts, mission items reached) collects in one :class:`News` value that its single consumer takes with
@@ -63,7 +66,7 @@ class CommanderParams:
     gcs_loss_action: int = 2  # 0 off, 1 hold, 2 RTL, 3 land (PX4 NAV_DLL_ACT numbering)
     rc_loss_timeout: float = 0.5  # s simulated without manual control input before it counts as lost (COM_RC_LOSS_T)
     rc_loss_action: int = 2  # 0 off, 1 hold, 2 RTL, 3 land (PX4 NAV_RCL_ACT)
-    rc_in_mode: int = 3  # COM_RC_IN_MODE: 0 RC only, 1 MAVLink only, 2 and 3 RC or MAVLink, 4 none
+    rc_in_mode: int = 1  # COM_RC_IN_MODE: 0 RC, 1 MAVLink (PX4 SITL's rcS), 2/3 RC or MAVLink, 4 none
     sticks: StickParams = field(default_factory=StickParams)  # the manual modes' stick law (MPC_* parameters)
 
 
@@ -144,6 +147,7 @@ class Commander:
         self._xy_lock: tuple[float, float] | None = None  # position mode's held position (None: flying the sticks)
         self._z_lock: float | None = None  # the manual modes' held altitude (None: climbing or descending)
         self._yawing = False  # the yaw stick is turning the heading
+        self._manual_lost_at_arming = False  # armed without sticks: their loss is no failsafe (PX4 failsafe.cpp)
 
     @property
     def ground_z(self) -> float:
@@ -200,6 +204,7 @@ class Commander:
         self._capture(position, yaw)
         self._landed_since = None
         self._airborne = False
+        self._manual_lost_at_arming = not self.manual_present
         self._events.append("armed")
         return True, "armed"
 
@@ -219,7 +224,7 @@ class Commander:
         if mode is Mode.OFFBOARD and self.offboard is None:
             return False, "offboard refused: no setpoint stream"
         if mode.manual and not self.manual_present:
-            return False, f"{mode.name.lower()} refused: no manual control input"
+            return False, f"{mode.name} refused: No manual control input"  # PX4's check_modes_manual_control
         if mode is self.mode:
             return True, f"already in {mode.name}"
         if mode is Mode.MISSION:
@@ -260,6 +265,7 @@ class Commander:
         self.manual_sticks = sticks
         if self._manual_lost and self._manual_t is not None:
             self._manual_lost = False
+            self._manual_lost_at_arming = False
             self._events.append(f"Manual control regained after {t - self._manual_t:.1f}s")  # PX4 commander's text
         self._manual_t = t
         return True
@@ -403,7 +409,8 @@ class Commander:
 
     def _watch_manual(self, t: float, position: Vec3, yaw: float) -> None:
         """PX4's manual-control loss: COM_RC_LOSS_T without input → "Manual control lost" and NAV_RCL_ACT's mode.
-        As with PX4's COM_RCL_EXCEPT = 0 (its default) the loss acts in every mode once input was seen; on the
+        As with PX4's COM_RCL_EXCEPT = 0 (its default) the loss acts in every mode, unless the vehicle was armed
+        without manual control (PX4 failsafe.cpp: then the sticks are optional until they come back); on the
         ground a manual mode falls back to HOLD (idle) instead, so RTL never takes off."""
         p = self.p
         if self._manual_t is None or self._manual_lost or t - self._manual_t <= p.rc_loss_timeout:
@@ -411,7 +418,7 @@ class Commander:
         self._manual_lost = True
         self._alerts.append((SEVERITY_CRITICAL, "Manual control lost"))
         action = RC_LOSS_ACTIONS.get(p.rc_loss_action)
-        if not self.armed or action is None:
+        if not self.armed or action is None or self._manual_lost_at_arming:
             return
         if not self._airborne:
             if self.mode.manual:

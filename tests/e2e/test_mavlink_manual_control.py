@@ -69,7 +69,7 @@ def test_position_mode_with_pymavlink_sticks(procs):
     js = Joystick(c, target=2)  # sticks for another vehicle do not count
     js.run(0.5)
     assert c.command(m.MAV_CMD_DO_SET_MODE, 1, 3, 0) == m.MAV_RESULT_DENIED
-    c.wait_text("posctl refused: no manual control input")
+    c.wait_text("POSCTL refused: No manual control input")
     js.target = 1
     js.run(0.5)
     assert c.command(m.MAV_CMD_DO_SET_MODE, 1, 3, 0) == m.MAV_RESULT_ACCEPTED

@@ -72,12 +72,12 @@ class Flight:
 def test_switch_needs_manual_control_input_and_com_rc_in_mode():
     f = Flight()
     ok, why = f.fc.set_mode(Mode.POSCTL)
-    assert not ok and why == "posctl refused: no manual control input"
-    assert f.fc.set_mode(Mode.ALTCTL) == (False, "altctl refused: no manual control input")
+    assert not ok and why == "POSCTL refused: No manual control input"
+    assert f.fc.set_mode(Mode.ALTCTL) == (False, "ALTCTL refused: No manual control input")
     f.fc.commander.p = replace(f.fc.commander.p, rc_in_mode=0)  # RC only: MAVLink sticks do not count
     assert not f.fc.set_manual_control(CENTRE)
     assert not f.fc.set_mode(Mode.POSCTL)[0]
-    f.fc.commander.p = replace(f.fc.commander.p, rc_in_mode=3)
+    f.fc.commander.p = replace(f.fc.commander.p, rc_in_mode=1)
     assert f.fc.set_manual_control(CENTRE)
     assert f.fc.set_mode(Mode.POSCTL) == (True, "mode POSCTL")
     assert f.fc.mode is Mode.POSCTL
@@ -194,3 +194,19 @@ def test_loss_action_parameter_and_ground_fallback():
     assert g.fc.set_mode(Mode.POSCTL)[0] and g.fc.arm()[0]
     g.fly(1.0, None)
     assert g.fc.mode is Mode.HOLD and g.fc.armed and -g.pos[2] < 0.02
+
+
+def test_armed_without_sticks_their_loss_is_no_failsafe_until_they_come_back():
+    f = Flight()
+    f.fly(0.1)
+    f.fly(0.2)  # sticks seen once ...
+    f.fly(1.0, None)  # ... and lost on the ground
+    assert (SEVERITY_CRITICAL, "Manual control lost") in f.alerts
+    assert f.fc.arm()[0] and f.fc.set_mode(Mode.TAKEOFF)[0]
+    f.fly(8.0, None)
+    assert f.fc.mode is Mode.HOLD and "takeoff complete" in f.events  # no failsafe: armed while lost
+    f.fly(0.5)  # the sticks are back: from now on their loss counts (PX4 failsafe.cpp)
+    assert any(e.startswith("Manual control regained") for e in f.events)
+    f.fly(0.6, None)
+    assert f.fc.mode is Mode.RTL
+    assert (SEVERITY_CRITICAL, "Failsafe activated: manual control lost, returning") in f.alerts

@@ -48,3 +48,23 @@ def test_persistence_and_broken_files(tmp_path, caplog):
     path.write_text(json.dumps({"ASMC_K0_R": 0.2, "ASMC_C_R": 1e9, "GONE": 1}))
     s3 = _store(path)
     assert s3.fc.config.asmc.K0[0] == pytest.approx(0.2) and s3.fc.config.asmc.C[0] == 2.0  # bad entry skipped
+
+
+def test_manual_control_parameters_have_px4_sitl_defaults_and_reach_the_commander():
+    s = _store()
+    want = {"COM_RC_LOSS_T": 0.5, "NAV_RCL_ACT": 2, "COM_RC_IN_MODE": 1, "MPC_HOLD_DZ": 0.1, "MPC_XY_MAN_EXPO": 0.6,
+            "MPC_Z_MAN_EXPO": 0.6, "MPC_YAW_EXPO": 0.6, "MPC_VEL_MANUAL": 10.0, "MPC_Z_VEL_MAX_UP": 3.0,
+            "MPC_Z_VEL_MAX_DN": 1.5, "MPC_MAN_Y_MAX": 150.0, "MPC_MAN_TILT_MAX": 35.0, "MPC_HOLD_MAX_XY": 0.8,
+            "MPC_HOLD_MAX_Z": 0.6}  # fmt: skip
+    for name, value in want.items():
+        assert s.value(s.index[name]) == pytest.approx(value), name
+    assert s.params[s.index["NAV_RCL_ACT"]].kind == "INT32" and s.params[s.index["COM_RC_IN_MODE"]].kind == "INT32"
+    s.set("MPC_VEL_MANUAL", 5.0)
+    s.set("COM_RC_LOSS_T", 2.0)
+    s.set("NAV_RCL_ACT", 3)
+    p = s.fc.commander.p
+    assert p.sticks.vel_manual == 5.0 and p.rc_loss_timeout == 2.0 and p.rc_loss_action == 3
+    assert s.fc.config.commander == p
+    with pytest.raises(ParamError, match="out of range"):
+        s.set("MPC_VEL_MANUAL", 50.0)
+    assert s.fc.commander.p.sticks.vel_manual == 5.0
