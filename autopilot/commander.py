@@ -147,6 +147,7 @@ class Commander:
         self._xy_lock: tuple[float, float] | None = None  # position mode's held position (None: flying the sticks)
         self._z_lock: float | None = None  # the manual modes' held altitude (None: climbing or descending)
         self._yawing = False  # the yaw stick is turning the heading
+        self._accel_xy = stick_law.acceleration_start((0.0, 0.0))  # MPC_POS_MODE 4's state
         self._manual_lost_at_arming = False  # armed without sticks: their loss is no failsafe (PX4 failsafe.cpp)
 
     @property
@@ -437,11 +438,14 @@ class Commander:
         and nothing holds the horizontal position."""
         law = self.p.sticks
         s = self.manual_sticks if self.manual_present and self.manual_sticks is not None else CENTRED
+        if self._manual_clock is None:  # just switched: the velocity setpoint starts at the vehicle's
+            self._accel_xy = stick_law.acceleration_start((velocity[0], velocity[1]))
         dt = 0.0 if self._manual_clock is None else min(max(t - self._manual_clock, 0.0), 0.1)
         self._manual_clock = t
         if not self._airborne and not stick_law.wants_takeoff(s):
             # armed on the ground: idle until the throttle asks for a take-off (PX4 _checkTakeoff)
             self._xy_lock, self._z_lock, self._yaw = (position[0], position[1]), position[2], yaw
+            self._accel_xy = stick_law.acceleration_start((0.0, 0.0))
             return Setpoint(position, ZERO3, yaw, idle=True)
         rate = stick_law.yaw_rate(s, law)
         if rate != 0.0:
@@ -458,7 +462,19 @@ class Commander:
             accel = (an, ae, 0.0)
             # position and velocity setpoints equal to the state: the loop adds no horizontal correction
             xy, vxy = (position[0], position[1]), (velocity[0], velocity[1])
-        else:
+        elif law.pos_mode == stick_law.POS_MODE_ACCELERATION:
+            # PX4's default (FlightTaskManualAcceleration): the position locks as soon as the braked velocity
+            # setpoint is zero, and opens again when the sticks move it (StickAccelerationXY::lockPosition)
+            self._accel_xy, (an, ae) = stick_law.acceleration_step(self._accel_xy, s, law, self._yaw, dt, GRAVITY)
+            vxy = self._accel_xy.velocity
+            moving = vxy[0] ** 2 + vxy[1] ** 2 > 1e-7
+            if not moving and self._xy_lock is None:
+                self._xy_lock = (position[0], position[1])
+            elif moving:
+                self._xy_lock = None
+            accel = (an, ae, 0.0)
+            xy = self._xy_lock if self._xy_lock is not None else (position[0], position[1])
+        else:  # MPC_POS_MODE 0, FlightTaskManualPosition
             vn, ve = stick_law.horizontal_velocity(s, law, self._yaw)
             if vn != 0.0 or ve != 0.0:
                 self._xy_lock = None

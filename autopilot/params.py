@@ -94,14 +94,14 @@ def _commander(field: str, cast: Callable[[float], float] = float) -> tuple[Call
     return get, set_
 
 
-def _stick(field: str) -> tuple[Callable, Callable]:
+def _stick(field: str, cast: Callable[[float], float] = float) -> tuple[Callable, Callable]:
     """The manual modes' stick law (autopilot/control/sticks.py StickParams), inside the commander's parameters."""
 
     def get(fc):
         return float(getattr(fc.commander.p.sticks, field))
 
     def set_(fc, v):
-        sticks = replace(fc.commander.p.sticks, **{field: float(v)})
+        sticks = replace(fc.commander.p.sticks, **{field: cast(v)})
         fc.commander.p = replace(fc.commander.p, sticks=sticks)
         _cfg(fc, commander=fc.commander.p)
 
@@ -373,6 +373,17 @@ def _build() -> list[Param]:
         Param("MPC_MAN_Y_MAX", REAL32, 0.0, 400.0, "yaw rate at full yaw stick, deg/s", *_stick("yaw_rate_max")),
         Param("MPC_MAN_TILT_MAX", REAL32, 1.0, 90.0, "altitude mode tilt at full stick, deg", *_stick("tilt_max")),
         Param("MPC_HOLD_MAX_XY", REAL32, 0.0, 3.0, "speed below which the position locks, m/s", *_stick("hold_max_xy")),
+        Param(
+            "MPC_POS_MODE",
+            INT32,
+            0,
+            4,
+            "position mode: 0 direct velocity, 4 acceleration based",
+            *_stick("pos_mode", int),
+        ),
+        Param("MPC_ACC_HOR", REAL32, 2.0, 15.0, "position mode acceleration, m/s²", *_stick("acc_hor")),
+        Param("MPC_JERK_MAX", REAL32, 0.5, 500.0, "position mode jerk limit, m/s³", *_stick("jerk_max")),
+        Param("MPC_TILTMAX_AIR", REAL32, 20.0, 89.0, "position mode tilt limit, deg", *_stick("tilt_max_air")),
         Param(
             "MPC_HOLD_MAX_Z", REAL32, 0.0, 3.0, "climb rate below which the altitude locks, m/s", *_stick("hold_max_z")
         ),

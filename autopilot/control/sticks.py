@@ -6,7 +6,9 @@ As PX4's flight_mode_manager/tasks/Utility/Sticks.cpp, each stick gets a deadzon
 pair, limited to unit length, by MPC_VEL_MANUAL and turns it into the heading frame; FlightTaskManualAltitude
 scales the zero-centred throttle by MPC_Z_VEL_MAX_UP / MPC_Z_VEL_MAX_DN; StickYaw scales yaw by MPC_MAN_Y_MAX;
 StickTiltXY maps the raw pitch/roll pair (no expo, no deadzone) to a horizontal acceleration of
-tan(MPC_MAN_TILT_MAX) g at full deflection. Pure functions, no state.
+tan(MPC_MAN_TILT_MAX) g at full deflection. PX4's default position mode (MPC_POS_MODE 4,
+FlightTaskManualAcceleration) runs StickAccelerationXY instead of the direct velocity mapping:
+:func:`acceleration_step`. Pure functions; the one stateful law takes and returns its state.
 """
 
 from __future__ import annotations
@@ -15,6 +17,7 @@ import math
 from dataclasses import dataclass
 from typing import NamedTuple
 
+POS_MODE_VELOCITY, POS_MODE_ACCELERATION = 0, 4  # MPC_POS_MODE values flown here
 TAKEOFF_THROTTLE = 0.3  # zero-centred throttle above which the manual modes take off (65 % stick), PX4 _checkTakeoff
 
 
@@ -33,6 +36,14 @@ class StickParams:
     tilt_max: float = 35.0  # MPC_MAN_TILT_MAX, deg at full pitch/roll in altitude mode
     hold_max_xy: float = 0.8  # MPC_HOLD_MAX_XY, m/s: below this with centred sticks the position is locked
     hold_max_z: float = 0.6  # MPC_HOLD_MAX_Z, m/s: the same for the altitude
+    pos_mode: int = 4  # MPC_POS_MODE: 4 acceleration based (PX4's default), 0 direct velocity
+    acc_hor: float = 3.0  # MPC_ACC_HOR, m/s²: the acceleration-based mode's acceleration scale
+    jerk_max: float = 8.0  # MPC_JERK_MAX, m/s³: its acceleration slew rate
+    tilt_max_air: float = 45.0  # MPC_TILTMAX_AIR, deg: its acceleration limit
+
+    def __post_init__(self) -> None:
+        if self.pos_mode not in (POS_MODE_VELOCITY, POS_MODE_ACCELERATION):
+            raise ValueError("MPC_POS_MODE must be 0 or 4 (PX4's 1 to 3 are not flown here)")
 
 
 class Sticks(NamedTuple):
@@ -92,6 +103,60 @@ def horizontal_velocity(s: Sticks, p: StickParams, yaw: float) -> tuple[float, f
     right = expo_deadzone(s.roll, p.xy_expo, p.hold_deadzone)
     fwd, right = _unit_limited(fwd, right)
     return _heading(fwd * p.vel_manual, right * p.vel_manual, yaw)
+
+
+BRAKE_BOOST_TAU = 0.8  # s, StickAccelerationXY's brake boost filter
+
+
+class AccelerationXY(NamedTuple):
+    """StickAccelerationXY's state: the slew-limited stick acceleration, the integrated velocity setpoint and the
+    brake boost filter, all NED."""
+
+    accel: tuple[float, float]
+    velocity: tuple[float, float]
+    boost: float = 1.0
+
+
+def acceleration_start(velocity: tuple[float, float]) -> AccelerationXY:
+    """The state on entering position mode: the velocity setpoint starts at the vehicle's velocity."""
+    return AccelerationXY((0.0, 0.0), velocity, 1.0)
+
+
+def _sqrt_linear(x: float) -> float:
+    """PX4 math::sqrt_linear: √x below 1, x above (more drag at low speed, so the setpoint reaches zero)."""
+    return math.sqrt(x) if x < 1.0 else x
+
+
+def acceleration_step(
+    st: AccelerationXY, s: Sticks, p: StickParams, yaw: float, dt: float, gravity: float
+) -> tuple[AccelerationXY, tuple[float, float]]:
+    """One step of position mode with MPC_POS_MODE 4 (StickAccelerationXY::generateSetpoints): the sticks (expo,
+    deadzone, unit length, heading frame) ask for 2 MPC_ACC_HOR, slewed at MPC_JERK_MAX; a drag of
+    2 MPC_ACC_HOR / MPC_VEL_MANUAL (boosted up to max(2, √MPC_VEL_MANUAL) with centred sticks) limits the speed to
+    MPC_VEL_MANUAL and brakes; the result, tilt-limited, integrates into the velocity setpoint. Returns the new
+    state and the acceleration setpoint (the velocity setpoint is in the state)."""
+    fwd = expo_deadzone(s.pitch, p.xy_expo, p.hold_deadzone)
+    right = expo_deadzone(s.roll, p.xy_expo, p.hold_deadzone)
+    sn, se = _heading(*_unit_limited(fwd, right), yaw)
+    scale = 2.0 * p.acc_hor  # "because of drag the average acceleration is half"
+    step = p.jerk_max * dt
+    ax = st.accel[0] + max(-step, min(step, sn * scale - st.accel[0]))
+    ay = st.accel[1] + max(-step, min(step, se * scale - st.accel[1]))
+    centred = sn == 0.0 and se == 0.0
+    boost_target = max(2.0, math.sqrt(p.vel_manual)) if centred else 1.0
+    boost = st.boost + dt / (BRAKE_BOOST_TAU + dt) * (boost_target - st.boost)
+    vx, vy = st.velocity
+    speed = math.hypot(vx, vy)
+    k = scale / p.vel_manual * boost * (_sqrt_linear(speed) / speed if speed > 0.0 else 0.0)
+    dx, dy = k * vx, k * vy
+    if ax * ax + ay * ay < 1e-7 and speed * speed < (dx * dx + dy * dy) * dt * dt:
+        dx = dy = vx = vy = 0.0  # drag must not reverse the velocity (oscillation around zero)
+    out_x, out_y = ax - dx, ay - dy
+    limit = math.tan(math.radians(p.tilt_max_air)) * gravity
+    norm = math.hypot(out_x, out_y)
+    if norm > limit:
+        out_x, out_y = out_x * limit / norm, out_y * limit / norm
+    return AccelerationXY((ax, ay), (vx + out_x * dt, vy + out_y * dt), boost), (out_x, out_y)
 
 
 def climb_velocity(s: Sticks, p: StickParams) -> float:

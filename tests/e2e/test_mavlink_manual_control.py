@@ -108,7 +108,7 @@ def test_position_mode_with_pymavlink_sticks(procs):
 
     # fly north with 60 % pitch: MPC_VEL_MANUAL x the curve, 3.25 m/s along the heading
     js.sticks = (600, 0, 500, 0)
-    js.run(2.5)
+    js.run(4.0)  # MPC_POS_MODE 4: the velocity setpoint settles with a 1.7 s time constant (12 s simulated)
     vel = []
     js.run(0.8, sample=lambda x: vel.append((x.vx, x.vy)) if x.get_type() == "LOCAL_POSITION_NED" else None)
     vn, ve = sum(v[0] for v in vel) / len(vel), sum(v[1] for v in vel) / len(vel)

@@ -110,7 +110,7 @@ def test_position_mode_flies_the_stick_speed_along_the_heading_then_brakes_and_h
     f.fly(0.1)
     f.airborne_in_posctl()
     heading = f.yaw
-    f.fly(6.0, Sticks(0.6, 0.0, 0.0, 0.0))
+    f.fly(10.0, Sticks(0.6, 0.0, 0.0, 0.0))  # MPC_POS_MODE 4: the velocity setpoint's time constant is 1.7 s
     want = 10.0 * curve(0.6)  # MPC_VEL_MANUAL × the curve: 3.25 m/s
     speed = math.hypot(f.vel[0], f.vel[1])
     assert speed == pytest.approx(want, abs=0.05)
@@ -122,6 +122,21 @@ def test_position_mode_flies_the_stick_speed_along_the_heading_then_brakes_and_h
     assert math.dist(centred_at[:2], stop[:2]) < 5.0  # braked within 5 m from 3.25 m/s
     f.fly(5.0)
     assert math.dist(stop, f.pos) < 0.1  # and holds
+
+
+def test_direct_velocity_position_mode_mpc_pos_mode_0():
+    f = Flight()
+    f.fly(0.1)
+    f.fc.commander.p = replace(f.fc.commander.p, sticks=replace(f.fc.commander.p.sticks, pos_mode=0))
+    f.airborne_in_posctl()
+    f.fly(6.0, Sticks(0.0, 0.6, 0.0, 0.0))  # roll right: the velocity loop's own time constant only (1 s)
+    assert math.hypot(f.vel[0], f.vel[1]) == pytest.approx(10.0 * curve(0.6), abs=0.05)
+    centred_at = f.pos
+    f.fly(8.0)
+    stop = f.pos
+    assert math.dist(centred_at[:2], stop[:2]) < 5.0
+    f.fly(5.0)
+    assert math.dist(stop, f.pos) < 0.1
 
 
 def test_yaw_stick_turns_at_the_stick_rate_and_the_heading_holds_where_it_stops():

@@ -97,3 +97,51 @@ def test_takeoff_above_65_percent_throttle():
     # MANUAL_CONTROL z 650 ↔ zero-centred throttle 0.3
     assert not law.wants_takeoff(Sticks(0, 0, 0.3, 0))
     assert law.wants_takeoff(Sticks(0, 0, 0.302, 0))
+
+
+def _accel_run(sticks, seconds, st=None, dt=0.01):
+    st = st or law.acceleration_start((0.0, 0.0))
+    out = []
+    for _ in range(round(seconds / dt)):
+        st, a = law.acceleration_step(st, sticks, P, 0.0, dt, 9.81)
+        out.append((st, a))
+    return st, out
+
+
+def test_acceleration_mode_defaults_are_px4s():
+    assert (P.pos_mode, P.acc_hor, P.jerk_max, P.tilt_max_air) == (4, 3.0, 8.0, 45.0)
+    with pytest.raises(ValueError, match="MPC_POS_MODE"):
+        StickParams(pos_mode=3)
+
+
+def test_acceleration_mode_one_step_by_hand():
+    # from rest, full forward, dt 0.1: the stick asks 2 × 3 = 6 m/s², the jerk limit lets 0.8 through; no drag yet
+    st, (ax, ay) = law.acceleration_step(law.acceleration_start((0.0, 0.0)), Sticks(1.0, 0, 0, 0), P, 0.0, 0.1, 9.81)
+    assert (ax, ay) == pytest.approx((0.8, 0.0)) and st.velocity == pytest.approx((0.08, 0.0))
+    # moving at 4 m/s north with centred sticks: boost 1 + 0.1/0.9 (√10 − 1), drag 6/10 × boost × 4
+    st0 = law.AccelerationXY((0.0, 0.0), (4.0, 0.0), 1.0)
+    st, (ax, _) = law.acceleration_step(st0, CENTRE, P, 0.0, 0.1, 9.81)
+    boost = 1.0 + 0.1 / 0.9 * (math.sqrt(10.0) - 1.0)
+    assert st.boost == pytest.approx(boost)
+    assert ax == pytest.approx(-0.6 * boost * 4.0) and st.velocity[0] == pytest.approx(4.0 - 0.06 * boost * 4.0)
+
+
+CENTRE = Sticks(0.0, 0.0, 0.0, 0.0)
+
+
+@pytest.mark.parametrize("stick", [0.3, 0.6, 1.0])
+def test_acceleration_mode_settles_at_mpc_vel_manual_times_the_curve(stick):
+    st, _ = _accel_run(Sticks(stick, 0.0, 0.0, 0.0), 40.0)
+    # drag balances the stick: 6 c = 0.6 sqrt_linear(v), so v = 10 c, or (10 c)² below 1 m/s (square-root drag)
+    x = 10.0 * px4_curve(stick, 0.6, 0.1)
+    assert st.velocity[0] == pytest.approx(x if x >= 1.0 else x * x, rel=1e-3)
+    assert st.velocity[1] == pytest.approx(0.0, abs=1e-9)
+
+
+def test_acceleration_mode_brakes_to_exactly_zero_within_the_tilt_limit():
+    st, _ = _accel_run(Sticks(1.0, 0.0, 0.0, 0.0), 20.0)
+    st, out = _accel_run(CENTRE, 10.0, st)
+    assert st.velocity == (0.0, 0.0) and st.accel == pytest.approx((0.0, 0.0))
+    assert max(math.hypot(*a) for _, a in out) <= math.tan(math.radians(45.0)) * 9.81 + 1e-9
+    stopped = next(i for i, (s, _) in enumerate(out) if s.velocity == (0.0, 0.0))
+    assert stopped * 0.01 < 3.0  # the brake boost stops a 10 m/s setpoint in under 3 s
