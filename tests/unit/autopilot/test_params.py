@@ -55,7 +55,8 @@ def test_manual_control_parameters_have_px4_sitl_defaults_and_reach_the_commande
     want = {"COM_RC_LOSS_T": 0.5, "NAV_RCL_ACT": 2, "COM_RC_IN_MODE": 1, "MPC_HOLD_DZ": 0.1, "MPC_XY_MAN_EXPO": 0.6,
             "MPC_Z_MAN_EXPO": 0.6, "MPC_YAW_EXPO": 0.6, "MPC_VEL_MANUAL": 10.0, "MPC_Z_VEL_MAX_UP": 3.0,
             "MPC_Z_VEL_MAX_DN": 1.5, "MPC_MAN_Y_MAX": 150.0, "MPC_MAN_TILT_MAX": 35.0, "MPC_HOLD_MAX_XY": 0.8,
-            "MPC_HOLD_MAX_Z": 0.6}  # fmt: skip
+            "MPC_HOLD_MAX_Z": 0.6, "MPC_POS_MODE": 4, "MPC_ACC_HOR": 3.0, "MPC_JERK_MAX": 8.0,
+            "MPC_TILTMAX_AIR": 45.0}  # fmt: skip
     for name, value in want.items():
         assert s.value(s.index[name]) == pytest.approx(value), name
     assert s.params[s.index["NAV_RCL_ACT"]].kind == "INT32" and s.params[s.index["COM_RC_IN_MODE"]].kind == "INT32"
@@ -68,3 +69,8 @@ def test_manual_control_parameters_have_px4_sitl_defaults_and_reach_the_commande
     with pytest.raises(ParamError, match="out of range"):
         s.set("MPC_VEL_MANUAL", 50.0)
     assert s.fc.commander.p.sticks.vel_manual == 5.0
+    with pytest.raises(ParamError, match="MPC_POS_MODE must be 0 or 4"):
+        s.set("MPC_POS_MODE", 2)
+    assert s.value(s.index["MPC_POS_MODE"]) == 4
+    s.set("MPC_POS_MODE", 0)
+    assert s.fc.commander.p.sticks.pos_mode == 0
