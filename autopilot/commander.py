@@ -47,7 +47,7 @@ from autopilot.control.sticks import CENTRED, StickParams, Sticks
 SEVERITY_CRITICAL, SEVERITY_WARNING, SEVERITY_INFO = 2, 4, 6  # MAV_SEVERITY
 MAVLINK_MANUAL_MODES = (1, 2, 3)  # COM_RC_IN_MODE values under which MAVLink manual control counts
 RC_LOSS_ACTIONS = {1: Mode.HOLD, 2: Mode.RTL, 3: Mode.LAND}  # NAV_RCL_ACT (0: warn only)
-MAX_YAW_LEAD = 0.5  # rad, how far the manual yaw setpoint may run ahead of the heading
+MAX_YAW_LEAD = 1.0  # rad, how far the manual yaw setpoint may run ahead of the heading
 
 
 @dataclass(frozen=True)

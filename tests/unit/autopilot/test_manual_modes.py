@@ -154,6 +154,17 @@ def test_yaw_stick_turns_at_the_stick_rate_and_the_heading_holds_where_it_stops(
     assert abs(wrap_pi(f.yaw - held)) < math.radians(1.0)
 
 
+def test_full_yaw_stick_turns_at_the_attitude_reference_limit():
+    # PX4 would turn at MPC_MAN_Y_MAX (150 deg/s); the reference model caps yaw at 2 rad/s (px4-compatibility §10.4)
+    f = Flight()
+    f.fly(0.1)
+    f.airborne_in_posctl()
+    rates = []
+    f.fly(2.0, Sticks(0.0, 0.0, 0.0, 1.0))
+    f.fly(2.0, Sticks(0.0, 0.0, 0.0, 1.0), watch=lambda s: rates.append(s.rates[2]))
+    assert sum(rates) / len(rates) == pytest.approx(f.fc.config.reference.rate_max[2], rel=0.03)
+
+
 def test_altitude_mode_tilts_with_the_stick_holds_altitude_but_not_position():
     f = Flight()
     f.fly(0.1)
