@@ -90,9 +90,11 @@ class Failsafes:
             self._gps_lost_since = v.t
         if self._position_failsafe or v.t - self._gps_lost_since < self.p.position_loss_delay:
             return []
-        if not (v.armed and v.airborne and v.mode in NEEDS_POSITION):
+        if not (v.armed and v.airborne and v.mode in (*NEEDS_POSITION, Mode.POSCTL)):
             return []
         self._position_failsafe = True
+        if v.mode is Mode.POSCTL:  # PX4's mode fallback: position → altitude mode, the pilot's sticks fly on
+            return [Reaction(Mode.ALTCTL, "Failsafe activated: no global position, altitude mode", SEVERITY_CRITICAL)]
         return [Reaction(Mode.LAND, "Failsafe activated: no global position, descending", SEVERITY_CRITICAL)]
 
     def _battery(self, v: VehicleView) -> list[Reaction]:

@@ -236,3 +236,17 @@ def test_armed_without_sticks_their_loss_is_no_failsafe_until_they_come_back():
     f.fly(0.6, None)
     assert f.fc.mode is Mode.RTL
     assert (SEVERITY_CRITICAL, "Failsafe activated: manual control lost, returning") in f.alerts
+
+
+def test_gps_lost_in_position_mode_falls_back_to_altitude_mode():
+    from autopilot.common.failures import parse
+
+    f = Flight()
+    f.fly(0.1)
+    f.airborne_in_posctl()
+    f.sim.inject(parse("gps", "off"))
+    f.fly(5.0)  # EKF2_NOAID_TOUT (5 s) after the GPS is judged failed
+    assert f.fc.mode is Mode.POSCTL
+    f.fly(1.0)
+    assert f.fc.mode is Mode.ALTCTL and f.fc.armed
+    assert (SEVERITY_CRITICAL, "Failsafe activated: no global position, altitude mode") in f.alerts
