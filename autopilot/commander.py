@@ -261,12 +261,12 @@ class Commander:
     def manual_input(self, sticks: Sticks, t: float) -> bool:
         """The newest valid stick input (MANUAL_CONTROL) at simulated time ``t``; False when COM_RC_IN_MODE takes no
         MAVLink manual control (0 RC only, 4 none), as PX4's manual control selector."""
-        if self.p.rc_in_mode not in MAVLINK_MANUAL_MODES:
+        if self.p.rc_in_mode not in MAVLINK_MANUAL_MODES or not sticks.finite:  # never fly NaN
             return False
         self.manual_sticks = sticks
+        self._manual_lost_at_arming = False  # PX4 failsafe.cpp clears it whenever the signal is present
         if self._manual_lost and self._manual_t is not None:
             self._manual_lost = False
-            self._manual_lost_at_arming = False
             self._events.append(f"Manual control regained after {t - self._manual_t:.1f}s")  # PX4 commander's text
         self._manual_t = t
         return True
@@ -432,10 +432,11 @@ class Commander:
         self._alerts.append((SEVERITY_CRITICAL, f"Failsafe activated: manual control lost, {verb}"))
 
     def _manual(self, t: float, position: Vec3, velocity: Vec3, yaw: float) -> Setpoint:
-        """POSCTL and ALTCTL (PX4 FlightTaskManualPosition / FlightTaskManualAltitude with the stick law of
-        autopilot/control/sticks.py): velocity from the sticks, position and altitude locked once the sticks are
-        centred and the vehicle has slowed below MPC_HOLD_MAX_XY / _Z; in ALTCTL the pitch/roll sticks set the tilt
-        and nothing holds the horizontal position."""
+        """POSCTL and ALTCTL (PX4 FlightTaskManualAcceleration, FlightTaskManualPosition and
+        FlightTaskManualAltitude with the stick law of autopilot/control/sticks.py): velocity from the sticks,
+        position locked once the sticks are centred and the velocity setpoint has braked to zero (MPC_POS_MODE 4)
+        or the speed is below MPC_HOLD_MAX_XY (mode 0), altitude locked below MPC_HOLD_MAX_Z; in ALTCTL the
+        pitch/roll sticks set the tilt and nothing holds the horizontal position."""
         law = self.p.sticks
         s = self.manual_sticks if self.manual_present and self.manual_sticks is not None else CENTRED
         if self._manual_clock is None:  # just switched: the velocity setpoint starts at the vehicle's

@@ -250,3 +250,16 @@ def test_gps_lost_in_position_mode_falls_back_to_altitude_mode():
     f.fly(1.0)
     assert f.fc.mode is Mode.ALTCTL and f.fc.armed
     assert (SEVERITY_CRITICAL, "Failsafe activated: no global position, altitude mode") in f.alerts
+
+
+def test_sticks_first_seen_in_flight_count_for_the_loss_and_nan_never_flies():
+    f = Flight()
+    f.fly(0.1, None)
+    assert f.fc.arm()[0] and f.fc.set_mode(Mode.TAKEOFF)[0]  # armed before any stick input
+    f.fly(8.0, None)
+    assert not f.fc.set_manual_control(Sticks(math.nan, 0.0, 0.0, 0.0))  # refused, not stored
+    assert not f.fc.set_mode(Mode.POSCTL)[0]
+    f.fly(0.5)  # the joystick connects in flight ...
+    assert f.fc.set_mode(Mode.POSCTL)[0]
+    f.fly(0.6, None)  # ... and goes quiet: that loss counts
+    assert f.fc.mode is Mode.RTL
