@@ -190,8 +190,8 @@ async def _mavsdk_flight(port):
         await mc.start_position_control()  # DO_SET_MODE POSCTL; MAVSDK needs input flowing first
         await _first(telemetry.subscribe_flight_mode(), lambda f: f == FlightMode.POSCTL, 10)
         await action.arm()
-        sticks.value = (0.0, 0.0, 0.9, 0.0)  # throttle 0.8 zero-centred
-        await _first(telemetry.subscribe_position(), lambda p: p.relative_altitude_m > 3.0, 30)
+        sticks.value = (0.0, 0.0, 0.9, 0.0)  # throttle 0.8 zero-centred; the rate is read past the climb transient
+        await _first(telemetry.subscribe_position(), lambda p: p.relative_altitude_m > 5.0, 30)
         vz = await _first(telemetry.subscribe_position_velocity_ned(), lambda pv: True, 5)
         assert -vz.velocity.down_m_s == pytest.approx(3.0 * curve(0.8), abs=0.15)
         sticks.value = (0.0, -0.6, 0.5, 0.0)  # roll left at 60 %
