@@ -12,6 +12,7 @@ from tests.support.mavlink import _set, _start, m
 
 POSCTL = 3 << 16
 RTL = (4 << 16) | (5 << 24)
+ALTCTL = 2 << 16
 LOSS_T = 3.0  # s simulated: COM_RC_LOSS_T for these tests (PX4's 0.5 s is 0.17 s of wall time at speed 3)
 
 
@@ -137,6 +138,19 @@ def test_position_mode_with_pymavlink_sticks(procs):
     assert js.run(5.0, until=lambda j: j.latest["HEARTBEAT"].custom_mode == RTL)
     js.sticks, js.sending = (0, 0, 500, 0), True
     assert js.run(5.0, until=lambda j: j.said("Manual control regained after"))
+
+    # altitude mode: half pitch stick tilts the nose down by atan(0.5 tan MPC_MAN_TILT_MAX) = 19.3 deg
+    assert c.command(m.MAV_CMD_DO_SET_MODE, 1, 2, 0) == m.MAV_RESULT_ACCEPTED
+    assert js.run(5.0, until=lambda j: j.latest["HEARTBEAT"].custom_mode == ALTCTL)
+    js.run(2.0)  # RTL's climb braked and the altitude locked
+    z0 = js.pos.z
+    js.sticks = (500, 0, 500, 0)
+    js.run(0.5)
+    pitch = []
+    js.run(0.3, sample=lambda x: pitch.append(x.pitch) if x.get_type() == "ATTITUDE" else None)
+    want = math.degrees(math.atan(0.5 * math.tan(math.radians(35.0))))
+    assert -math.degrees(sum(pitch) / len(pitch)) == pytest.approx(want, abs=1.5)
+    assert abs(js.pos.z - z0) < 0.5
     c.close()
 
 
