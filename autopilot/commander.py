@@ -12,6 +12,9 @@ minimum, no attitude control, as PX4 spins its motors at idle before take-off).
 - RTL: climb to ``rtl_altitude`` if lower, fly home at that altitude, then LAND.
 - ORBIT: circle a centre (DO_ORBIT; setpoints from autopilot/control/orbit.py).
 - FOLLOW_TARGET: follow the FOLLOW_TARGET stream's target (autopilot/control/follow.py); without a target, hold.
+- POSCTL / ALTCTL: flown with MANUAL_CONTROL sticks (autopilot/control/sticks.py), PX4's position and altitude
+  modes; armed on the ground they idle until the throttle passes 65 %. Without sticks for COM_RC_LOSS_T
+  (simulated time) NAV_RCL_ACT's failsafe runs.
 
 Refusals return a reason a ground station can show (STATUSTEXT). What happened for the ground station (status
 texts, mission items reached) collects in one :class:`News` value that its single consumer takes with
@@ -25,10 +28,12 @@ import math
 from dataclasses import dataclass, field, replace
 from typing import NamedTuple
 
+from autopilot.common.geo import GRAVITY
 from autopilot.common.linalg3 import ZERO3, Vec3
 from autopilot.common.modes import LandedState, Mode
 from autopilot.common.rotations import Quat, wrap_pi
 from autopilot.control import follow, orbit
+from autopilot.control import sticks as stick_law
 from autopilot.control.follow import FollowParams
 from autopilot.control.guidance import (
     INTERNAL_SEQ,
@@ -42,8 +47,12 @@ from autopilot.control.guidance import (
     WaypointGuidance,
 )
 from autopilot.control.orbit import OrbitParams
+from autopilot.control.sticks import CENTRED, StickParams, Sticks
 
 SEVERITY_CRITICAL, SEVERITY_WARNING, SEVERITY_INFO = 2, 4, 6  # MAV_SEVERITY
+MAVLINK_MANUAL_MODES = (1, 2, 3)  # COM_RC_IN_MODE values under which MAVLink manual control counts
+RC_LOSS_ACTIONS = {1: Mode.HOLD, 2: Mode.RTL, 3: Mode.LAND}  # NAV_RCL_ACT (0: warn only)
+MAX_YAW_LEAD = 1.0  # rad, how far the manual yaw setpoint may run ahead of the heading
 
 
 @dataclass(frozen=True)
@@ -62,6 +71,10 @@ class CommanderParams:
     gcs_loss_action: int = 2  # 0 off, 1 hold, 2 RTL, 3 land (PX4 NAV_DLL_ACT numbering)
     orbit: OrbitParams = field(default_factory=OrbitParams)  # MC_ORBIT_*
     follow: FollowParams = field(default_factory=FollowParams)  # FLW_TGT_*
+    rc_loss_timeout: float = 0.5  # s simulated without manual control input before it counts as lost (COM_RC_LOSS_T)
+    rc_loss_action: int = 2  # 0 off, 1 hold, 2 RTL, 3 land (PX4 NAV_RCL_ACT)
+    rc_in_mode: int = 1  # COM_RC_IN_MODE: 0 RC, 1 MAVLink (PX4 SITL's rcS), 2/3 RC or MAVLink, 4 none
+    sticks: StickParams = field(default_factory=StickParams)  # the manual modes' stick law (MPC_* parameters)
 
 
 @dataclass(frozen=True)
@@ -88,7 +101,7 @@ class Setpoint:
     offboard: OffboardTarget | None = None  # attitude offboard: bypasses the position loop
     mode_changed: bool = False  # the mode switched since the last setpoint: restart the attitude reference
     speed_limit: float | None = None  # a mission item asked for this horizontal speed limit, m/s
-    acceleration: Vec3 = ZERO3  # NED feed-forward, m/s² (an orbit's centripetal acceleration)
+    acceleration: Vec3 = ZERO3  # NED feed-forward, m/s² (orbit: centripetal; altitude mode: the stick tilt)
 
 
 class News(NamedTuple):
@@ -139,6 +152,15 @@ class Commander:
         self._follow: follow.FollowState | None = None  # while following a target in FOLLOW_TARGET
         self._follow_z = 0.0  # NED z when FOLLOW_TARGET started (its 2D altitude keeps at least this height)
         self._follow_t = 0.0
+        self.manual_sticks: Sticks | None = None  # the newest MANUAL_CONTROL input (already checked)
+        self._manual_t: float | None = None  # simulated time it arrived
+        self._manual_lost = False  # no input for COM_RC_LOSS_T since the last one
+        self._manual_clock: float | None = None  # time of the last manual-mode step (yaw-rate clock)
+        self._xy_lock: tuple[float, float] | None = None  # position mode's held position (None: flying the sticks)
+        self._z_lock: float | None = None  # the manual modes' held altitude (None: climbing or descending)
+        self._yawing = False  # the yaw stick is turning the heading
+        self._accel_xy = stick_law.acceleration_start((0.0, 0.0))  # MPC_POS_MODE 4's state
+        self._manual_lost_at_arming = False  # armed without sticks: their loss is no failsafe (PX4 failsafe.cpp)
 
     @property
     def ground_z(self) -> float:
@@ -195,6 +217,7 @@ class Commander:
         self._capture(position, yaw)
         self._landed_since = None
         self._airborne = False
+        self._manual_lost_at_arming = not self.manual_present
         self._events.append("armed")
         return True, "armed"
 
@@ -215,6 +238,8 @@ class Commander:
             return False, "offboard refused: no setpoint stream"
         if mode in (Mode.ORBIT, Mode.FOLLOW_TARGET) and not (self.armed and self._airborne):
             return False, f"{mode.name.lower().replace('_', ' ')} refused: not flying"
+        if mode.manual and not self.manual_present:
+            return False, f"{mode.name} refused: No manual control input"  # PX4's check_modes_manual_control
         if mode is self.mode:
             return True, f"already in {mode.name}"
         if mode is Mode.MISSION:
@@ -234,6 +259,10 @@ class Commander:
             self.orbit = orbit.Orbit(position, r, v, self.p.orbit.yaw_mode, yaw)
         self._follow = None
         self._follow_z = position[2]
+        if mode.manual:  # PX4 FlightTaskManualAltitude/Position::activate: hold where the switch happened
+            self._xy_lock, self._z_lock = (position[0], position[1]), position[2]
+            self._manual_clock = None
+            self._yawing = False
         return True, f"mode {mode.name}"
 
     def start_orbit(self, center: tuple[float, float] | None, z: float, radius: float, velocity: float,
@@ -289,6 +318,24 @@ class Commander:
             self._yaw = yaw
         return True, "repositioning"
 
+    def manual_input(self, sticks: Sticks, t: float) -> bool:
+        """The newest valid stick input (MANUAL_CONTROL) at simulated time ``t``; False when COM_RC_IN_MODE takes no
+        MAVLink manual control (0 RC only, 4 none), as PX4's manual control selector."""
+        if self.p.rc_in_mode not in MAVLINK_MANUAL_MODES or not sticks.finite:  # never fly NaN
+            return False
+        self.manual_sticks = sticks
+        self._manual_lost_at_arming = False  # PX4 failsafe.cpp clears it whenever the signal is present
+        if self._manual_lost and self._manual_t is not None:
+            self._manual_lost = False
+            self._events.append(f"Manual control regained after {t - self._manual_t:.1f}s")  # PX4 commander's text
+        self._manual_t = t
+        return True
+
+    @property
+    def manual_present(self) -> bool:
+        """Manual control input exists and has not timed out (PX4's manual_control_signal_lost is clear)."""
+        return self.manual_sticks is not None and not self._manual_lost
+
     def _capture(self, position: Vec3, yaw: float) -> None:
         self._anchor = position
         self._yaw = yaw
@@ -308,9 +355,12 @@ class Commander:
         p = self.p
         height = self._ground_z - position[2]
         self._update_landed(t, height, velocity)
+        self._watch_manual(t, position, yaw)
         if not self.armed:
             return Setpoint(position, ZERO3, yaw, idle=True)
         mode = self.mode
+        if mode.manual:
+            return self._manual(t, position, velocity, yaw)
         if mode is Mode.HOLD:
             if not self._airborne:
                 return Setpoint(position, ZERO3, yaw, idle=True)
@@ -440,6 +490,89 @@ class Commander:
             self._offboard_local = replace(o, position=pos, velocity=turn(o.velocity), body=False, offset=False)
         assert self._offboard_local is not None
         return self._offboard_local
+
+    def _watch_manual(self, t: float, position: Vec3, yaw: float) -> None:
+        """PX4's manual-control loss: COM_RC_LOSS_T without input → "Manual control lost" and NAV_RCL_ACT's mode.
+        As with PX4's COM_RCL_EXCEPT = 0 (its default) the loss acts in every mode, unless the vehicle was armed
+        without manual control (PX4 failsafe.cpp: then the sticks are optional until they come back); on the
+        ground a manual mode falls back to HOLD (idle) instead, so RTL never takes off."""
+        p = self.p
+        if self._manual_t is None or self._manual_lost or t - self._manual_t <= p.rc_loss_timeout:
+            return
+        self._manual_lost = True
+        self._alerts.append((SEVERITY_CRITICAL, "Manual control lost"))
+        action = RC_LOSS_ACTIONS.get(p.rc_loss_action)
+        if not self.armed or action is None or self._manual_lost_at_arming:
+            return
+        if not self._airborne:
+            if self.mode.manual:
+                self.set_mode(Mode.HOLD, position, yaw)
+            return
+        if self.mode is action or self.mode is Mode.LAND:  # already there, or landing (as the battery failsafe)
+            return
+        self.set_mode(action, position, yaw)
+        verb = {Mode.HOLD: "holding", Mode.RTL: "returning", Mode.LAND: "landing"}[action]
+        self._alerts.append((SEVERITY_CRITICAL, f"Failsafe activated: manual control lost, {verb}"))
+
+    def _manual(self, t: float, position: Vec3, velocity: Vec3, yaw: float) -> Setpoint:
+        """POSCTL and ALTCTL (PX4 FlightTaskManualAcceleration, FlightTaskManualPosition and
+        FlightTaskManualAltitude with the stick law of autopilot/control/sticks.py): velocity from the sticks,
+        position locked once the sticks are centred and the velocity setpoint has braked to zero (MPC_POS_MODE 4)
+        or the speed is below MPC_HOLD_MAX_XY (mode 0), altitude locked below MPC_HOLD_MAX_Z; in ALTCTL the
+        pitch/roll sticks set the tilt and nothing holds the horizontal position."""
+        law = self.p.sticks
+        s = self.manual_sticks if self.manual_present and self.manual_sticks is not None else CENTRED
+        if self._manual_clock is None:  # just switched: the velocity setpoint starts at the vehicle's
+            self._accel_xy = stick_law.acceleration_start((velocity[0], velocity[1]))
+        dt = 0.0 if self._manual_clock is None else min(max(t - self._manual_clock, 0.0), 0.1)
+        self._manual_clock = t
+        if not self._airborne and not stick_law.wants_takeoff(s):
+            # armed on the ground: idle until the throttle asks for a take-off (PX4 _checkTakeoff)
+            self._xy_lock, self._z_lock, self._yaw = (position[0], position[1]), position[2], yaw
+            self._accel_xy = stick_law.acceleration_start((0.0, 0.0))
+            return Setpoint(position, ZERO3, yaw, idle=True)
+        rate = stick_law.yaw_rate(s, law)
+        if rate != 0.0:
+            # the setpoint leads the heading by at most MAX_YAW_LEAD, so a turn faster than the attitude loop
+            # follows never winds the error past half a turn (which would reverse it)
+            lead = wrap_pi(self._yaw + rate * dt - yaw)
+            self._yaw = wrap_pi(yaw + max(-MAX_YAW_LEAD, min(MAX_YAW_LEAD, lead)))
+            self._yawing = True
+        elif self._yawing:  # PX4 StickYaw::updateYawLock: hold the heading where the turn stopped
+            self._yaw, self._yawing = yaw, False
+        accel = ZERO3
+        if self.mode is Mode.ALTCTL:
+            an, ae = stick_law.tilt_acceleration(s, law, self._yaw, GRAVITY)
+            accel = (an, ae, 0.0)
+            # position and velocity setpoints equal to the state: the loop adds no horizontal correction
+            xy, vxy = (position[0], position[1]), (velocity[0], velocity[1])
+        elif law.pos_mode == stick_law.POS_MODE_ACCELERATION:
+            # PX4's default (FlightTaskManualAcceleration): the position locks as soon as the braked velocity
+            # setpoint is zero, and opens again when the sticks move it (StickAccelerationXY::lockPosition)
+            self._accel_xy, (an, ae) = stick_law.acceleration_step(self._accel_xy, s, law, self._yaw, dt, GRAVITY)
+            vxy = self._accel_xy.velocity
+            moving = vxy[0] ** 2 + vxy[1] ** 2 > 1e-7
+            if not moving and self._xy_lock is None:
+                self._xy_lock = (position[0], position[1])
+            elif moving:
+                self._xy_lock = None
+            accel = (an, ae, 0.0)
+            xy = self._xy_lock if self._xy_lock is not None else (position[0], position[1])
+        else:  # MPC_POS_MODE 0, FlightTaskManualPosition
+            vn, ve = stick_law.horizontal_velocity(s, law, self._yaw)
+            if vn != 0.0 or ve != 0.0:
+                self._xy_lock = None
+            elif self._xy_lock is None and math.hypot(velocity[0], velocity[1]) < law.hold_max_xy:
+                self._xy_lock = (position[0], position[1])
+            xy = self._xy_lock if self._xy_lock is not None else (position[0], position[1])
+            vxy = (vn, ve)  # centred and still fast: velocity 0 at the current position, i.e. brake
+        vz = stick_law.climb_velocity(s, law)
+        if vz != 0.0:
+            self._z_lock = None
+        elif self._z_lock is None and abs(velocity[2]) < law.hold_max_z:
+            self._z_lock = position[2]
+        z = self._z_lock if self._z_lock is not None else position[2]
+        return Setpoint((xy[0], xy[1], z), (vxy[0], vxy[1], vz), self._yaw, acceleration=accel)
 
     def _rtl(self, position: Vec3) -> Setpoint:
         p = self.p

@@ -60,6 +60,7 @@ from autopilot.control.allocation import allocate
 from autopilot.control.guidance import Waypoint, WaypointGuidance
 from autopilot.control.orbit import Orbit
 from autopilot.control.position import PositionParams, ThrustAttitude, position_command, thrust_attitude
+from autopilot.control.sticks import Sticks
 from autopilot.estimation.estimator import Estimator, EstimatorParams
 from autopilot.failsafe import TERMINATE, FailsafeParams, Failsafes, VehicleView
 from autopilot.health import NAMES as HEALTH_NAMES
@@ -241,6 +242,11 @@ class FlightController:
     def set_offboard(self, target: OffboardTarget | None) -> None:
         """The newest valid offboard setpoint, or None when the stream is lost."""
         self.commander.offboard = target
+
+    def set_manual_control(self, sticks: Sticks) -> bool:
+        """The newest valid MANUAL_CONTROL input, stamped with the simulated time of the last step (the loss timer
+        COM_RC_LOSS_T runs on it); False when COM_RC_IN_MODE takes no MAVLink manual control."""
+        return self.commander.manual_input(sticks, self.time)
 
     def take_news(self) -> News:
         """What happened since the last call, for the ground station (one consumer: autopilot/mavlink/interface.py,

@@ -97,7 +97,7 @@ def _commander(field: str, cast: Callable[[float], float] = float) -> tuple[Call
 
 
 def _commander_group(group: str, field: str, cast: Callable[[float], float] = float) -> tuple[Callable, Callable]:
-    """Getter/setter for a field of a parameter group inside the commander's parameters (orbit, follow)."""
+    """Getter/setter for a field of a parameter group inside the commander's parameters (orbit, follow, sticks)."""
 
     def get(fc):
         return float(getattr(getattr(fc.commander.p, group), field))
@@ -108,6 +108,11 @@ def _commander_group(group: str, field: str, cast: Callable[[float], float] = fl
         _cfg(fc, commander=fc.commander.p)
 
     return get, set_
+
+
+def _stick(field: str, cast: Callable[[float], float] = float) -> tuple[Callable, Callable]:
+    """The manual modes' stick law (autopilot/control/sticks.py StickParams), inside the commander's parameters."""
+    return _commander_group("sticks", field, cast)
 
 
 def _follow_angle() -> tuple[Callable, Callable]:
@@ -400,6 +405,55 @@ def _build() -> list[Param]:
             20.0,
             "max tangential speed around the target, m/s",
             *_commander_group("follow", "max_velocity"),
+        ),
+        # manual control: position and altitude modes (appended, as above); PX4's names, ranges and SITL defaults
+        Param(
+            "COM_RC_LOSS_T",
+            REAL32,
+            0.0,
+            35.0,
+            "s (simulated) without manual control before it is lost",
+            *_commander("rc_loss_timeout"),
+        ),
+        Param(
+            "NAV_RCL_ACT",
+            INT32,
+            0,
+            3,
+            "manual control loss action: 0 warn, 1 hold, 2 RTL, 3 land",
+            *_commander("rc_loss_action", int),
+        ),
+        Param(
+            "COM_RC_IN_MODE",
+            INT32,
+            0,
+            4,
+            "manual input: 0 RC, 1 MAVLink, 2/3 RC or MAVLink, 4 none",
+            *_commander("rc_in_mode", int),
+        ),
+        Param("MPC_HOLD_DZ", REAL32, 0.0, 1.0, "stick deadzone (manual modes)", *_stick("hold_deadzone")),
+        Param("MPC_XY_MAN_EXPO", REAL32, 0.0, 1.0, "pitch/roll stick expo", *_stick("xy_expo")),
+        Param("MPC_Z_MAN_EXPO", REAL32, 0.0, 1.0, "throttle stick expo", *_stick("z_expo")),
+        Param("MPC_YAW_EXPO", REAL32, 0.0, 1.0, "yaw stick expo", *_stick("yaw_expo")),
+        Param("MPC_VEL_MANUAL", REAL32, 3.0, 20.0, "position mode speed at full stick, m/s", *_stick("vel_manual")),
+        Param("MPC_Z_VEL_MAX_UP", REAL32, 0.5, 8.0, "climb rate at full throttle, m/s", *_stick("z_vel_max_up")),
+        Param("MPC_Z_VEL_MAX_DN", REAL32, 0.5, 4.0, "descent rate at zero throttle, m/s", *_stick("z_vel_max_dn")),
+        Param("MPC_MAN_Y_MAX", REAL32, 0.0, 400.0, "yaw rate at full yaw stick, deg/s", *_stick("yaw_rate_max")),
+        Param("MPC_MAN_TILT_MAX", REAL32, 1.0, 90.0, "altitude mode tilt at full stick, deg", *_stick("tilt_max")),
+        Param("MPC_HOLD_MAX_XY", REAL32, 0.0, 3.0, "speed below which the position locks, m/s", *_stick("hold_max_xy")),
+        Param(
+            "MPC_POS_MODE",
+            INT32,
+            0,
+            4,
+            "position mode: 0 direct velocity, 4 acceleration based",
+            *_stick("pos_mode", int),
+        ),
+        Param("MPC_ACC_HOR", REAL32, 2.0, 15.0, "position mode acceleration, m/s²", *_stick("acc_hor")),
+        Param("MPC_JERK_MAX", REAL32, 0.5, 500.0, "position mode jerk limit, m/s³", *_stick("jerk_max")),
+        Param("MPC_TILTMAX_AIR", REAL32, 20.0, 89.0, "position mode tilt limit, deg", *_stick("tilt_max_air")),
+        Param(
+            "MPC_HOLD_MAX_Z", REAL32, 0.0, 3.0, "climb rate below which the altitude locks, m/s", *_stick("hold_max_z")
         ),
     ]
     return out

@@ -26,6 +26,13 @@ class Mode(enum.Enum):
     OFFBOARD = (MAIN_OFFBOARD, 0)
     ORBIT = (MAIN_POSCTL, POSCTL_ORBIT)
     FOLLOW_TARGET = (MAIN_AUTO, AUTO_FOLLOW_TARGET)
+    POSCTL = (MAIN_POSCTL, 0)  # position mode flown with MANUAL_CONTROL sticks
+    ALTCTL = (MAIN_ALTCTL, 0)  # altitude mode: sticks tilt, the altitude holds
+
+    @property
+    def manual(self) -> bool:
+        """Flown with manual control input (PX4's mode_req_manual_control)."""
+        return self in (Mode.POSCTL, Mode.ALTCTL)
 
     @property
     def custom_mode(self) -> int:

@@ -23,6 +23,7 @@ from autopilot.mavlink.failure_injection import inject_failure
 from autopilot.mavlink.follow_target_service import FollowTargetService
 from autopilot.mavlink.gcs_link import GcsLinkService
 from autopilot.mavlink.link import Endpoint, Link, accepted_when_signing, frame_source
+from autopilot.mavlink.manual_control_service import ManualControlService
 from autopilot.mavlink.mission_service import MissionService
 from autopilot.mavlink.offboard_service import OffboardService
 from autopilot.mavlink.params_service import ParamService
@@ -65,6 +66,7 @@ class MavlinkInterface:
         self.gcs = GcsLinkService(port)
         self.standard_modes = StandardModesService(port)
         self.follow = FollowTargetService(port)
+        self.manual = ManualControlService(port)
         self.commands.register(m.MAV_CMD_DO_SET_MISSION_CURRENT, self.mission.command_set_current)
         self.commands.register(m.MAV_CMD_DO_LAND_START, self.mission.command_land_start)
         self.commands.register(m.MAV_CMD_INJECT_FAILURE, inject_failure)
@@ -73,7 +75,7 @@ class MavlinkInterface:
         self._polled = (self.mission, self.offboard, self.gcs, self.params, self.standard_modes, self.follow)
         self._table: dict[str, Handler] = {}
         for service in (self.commands, self.mission, self.offboard, self.params, self.gcs, self.standard_modes,
-                        self.follow):  # fmt: skip
+                        self.follow, self.manual):  # fmt: skip
             for kind, handler in service.handlers().items():
                 if kind in self._table:
                     raise ValueError(f"two services handle {kind}")

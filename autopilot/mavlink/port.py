@@ -19,6 +19,7 @@ from autopilot.common.geo import GeoPoint
 from autopilot.common.linalg3 import Vec3
 from autopilot.common.modes import LandedState, Mode
 from autopilot.control.guidance import Waypoint
+from autopilot.control.sticks import Sticks
 from autopilot.mavlink.telemetry import Telemetry
 
 
@@ -87,6 +88,8 @@ class Vehicle(Protocol):
                     yaw_behaviour: float) -> tuple[bool, str]: ...  # fmt: skip
 
     def follow_target(self, position: Vec3 | None, velocity: Vec3 | None) -> None: ...
+
+    def set_manual_control(self, sticks: Sticks) -> bool: ...
 
     @property
     def failure_injection_enabled(self) -> bool: ...

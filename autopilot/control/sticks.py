@@ -1,0 +1,182 @@
+"""Stick law of PX4's manual position and altitude modes: normalised sticks to velocity, climb rate, yaw rate
+and tilt (docs/px4-compatibility.md §10).
+
+As PX4's flight_mode_manager/tasks/Utility/Sticks.cpp, each stick gets a deadzone and then an expo curve
+(mathlib ``expo_deadzone``, deadzone MPC_HOLD_DZ for every axis). FlightTaskManualPosition scales the pitch/roll
+pair, limited to unit length, by MPC_VEL_MANUAL and turns it into the heading frame; FlightTaskManualAltitude
+scales the zero-centred throttle by MPC_Z_VEL_MAX_UP / MPC_Z_VEL_MAX_DN; StickYaw scales yaw by MPC_MAN_Y_MAX;
+StickTiltXY maps the raw pitch/roll pair (no expo, no deadzone) to a horizontal acceleration of
+tan(MPC_MAN_TILT_MAX) g at full deflection. PX4's default position mode (MPC_POS_MODE 4,
+FlightTaskManualAcceleration) runs StickAccelerationXY instead of the direct velocity mapping:
+:func:`acceleration_step`. Pure functions; the one stateful law takes and returns its state.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import NamedTuple
+
+POS_MODE_VELOCITY, POS_MODE_ACCELERATION = 0, 4  # MPC_POS_MODE values flown here
+TAKEOFF_THROTTLE = 0.3  # zero-centred throttle above which the manual modes take off (65 % stick), PX4 _checkTakeoff
+
+
+@dataclass(frozen=True)
+class StickParams:
+    """PX4's parameters, with PX4 SITL's defaults (mc_pos_control's multicopter_position_mode_params)."""
+
+    hold_deadzone: float = 0.1  # MPC_HOLD_DZ: deadzone of every stick, fraction of full deflection
+    xy_expo: float = 0.6  # MPC_XY_MAN_EXPO
+    z_expo: float = 0.6  # MPC_Z_MAN_EXPO
+    yaw_expo: float = 0.6  # MPC_YAW_EXPO
+    vel_manual: float = 10.0  # MPC_VEL_MANUAL, m/s at full pitch/roll in position mode
+    z_vel_max_up: float = 3.0  # MPC_Z_VEL_MAX_UP, m/s at full throttle
+    z_vel_max_dn: float = 1.5  # MPC_Z_VEL_MAX_DN, m/s at zero throttle
+    yaw_rate_max: float = 150.0  # MPC_MAN_Y_MAX, deg/s at full yaw stick
+    tilt_max: float = 35.0  # MPC_MAN_TILT_MAX, deg at full pitch/roll in altitude mode
+    hold_max_xy: float = 0.8  # MPC_HOLD_MAX_XY, m/s: below this with centred sticks the position is locked
+    hold_max_z: float = 0.6  # MPC_HOLD_MAX_Z, m/s: the same for the altitude
+    pos_mode: int = 4  # MPC_POS_MODE: 4 acceleration based (PX4's default), 0 direct velocity
+    acc_hor: float = 3.0  # MPC_ACC_HOR, m/s²: the acceleration-based mode's acceleration scale
+    jerk_max: float = 8.0  # MPC_JERK_MAX, m/s³: its acceleration slew rate
+    tilt_max_air: float = 45.0  # MPC_TILTMAX_AIR, deg: its acceleration limit
+
+    def __post_init__(self) -> None:
+        if self.pos_mode not in (POS_MODE_VELOCITY, POS_MODE_ACCELERATION):
+            raise ValueError("MPC_POS_MODE must be 0 or 4 (PX4's 1 to 3 are not flown here)")
+
+
+class Sticks(NamedTuple):
+    """One MANUAL_CONTROL input, normalised as PX4's manual_control_setpoint: all in [-1, 1]."""
+
+    pitch: float  # x: forward positive
+    roll: float  # y: right positive
+    throttle: float  # z mapped from [0, 1000] to [-1, 1]: 0 is the centre (hold altitude)
+    yaw: float  # r: clockwise positive
+
+    @property
+    def finite(self) -> bool:
+        return all(math.isfinite(v) for v in self)
+
+
+CENTRED = Sticks(0.0, 0.0, 0.0, 0.0)
+
+
+def _clip1(x: float) -> float:
+    return max(-1.0, min(1.0, x))
+
+
+def deadzone(x: float, dz: float) -> float:
+    """PX4 math::deadzone: zero inside ±dz, then linear so that ±1 still maps to ±1."""
+    x = _clip1(x)
+    dz = max(0.0, min(0.99, dz))
+    if abs(x) <= dz:
+        return 0.0
+    return (x - math.copysign(dz, x)) / (1.0 - dz)
+
+
+def expo(x: float, e: float) -> float:
+    """PX4 math::expo: (1 − e) x + e x³ on the clipped input, e in [0, 1]."""
+    x = _clip1(x)
+    e = max(0.0, min(1.0, e))
+    return (1.0 - e) * x + e * x * x * x
+
+
+def expo_deadzone(x: float, e: float, dz: float) -> float:
+    return expo(deadzone(x, dz), e)
+
+
+def _heading(n: float, e: float, yaw: float) -> tuple[float, float]:
+    """A stick pair (forward, right) turned from the heading frame into NED north/east."""
+    c, s = math.cos(yaw), math.sin(yaw)
+    return c * n - s * e, s * n + c * e
+
+
+def _unit_limited(a: float, b: float) -> tuple[float, float]:
+    length = math.hypot(a, b)
+    return (a / length, b / length) if length > 1.0 else (a, b)
+
+
+def horizontal_velocity(s: Sticks, p: StickParams, yaw: float) -> tuple[float, float]:
+    """Position mode: the NED north/east velocity setpoint, m/s (FlightTaskManualPosition::_scaleSticks)."""
+    fwd = expo_deadzone(s.pitch, p.xy_expo, p.hold_deadzone)
+    right = expo_deadzone(s.roll, p.xy_expo, p.hold_deadzone)
+    fwd, right = _unit_limited(fwd, right)
+    return _heading(fwd * p.vel_manual, right * p.vel_manual, yaw)
+
+
+BRAKE_BOOST_TAU = 0.8  # s, StickAccelerationXY's brake boost filter
+
+
+class AccelerationXY(NamedTuple):
+    """StickAccelerationXY's state: the slew-limited stick acceleration, the integrated velocity setpoint and the
+    brake boost filter, all NED."""
+
+    accel: tuple[float, float]
+    velocity: tuple[float, float]
+    boost: float = 1.0
+
+
+def acceleration_start(velocity: tuple[float, float]) -> AccelerationXY:
+    """The state on entering position mode: the velocity setpoint starts at the vehicle's velocity."""
+    return AccelerationXY((0.0, 0.0), velocity, 1.0)
+
+
+def _sqrt_linear(x: float) -> float:
+    """PX4 math::sqrt_linear: √x below 1, x above (more drag at low speed, so the setpoint reaches zero)."""
+    return math.sqrt(x) if x < 1.0 else x
+
+
+def acceleration_step(
+    st: AccelerationXY, s: Sticks, p: StickParams, yaw: float, dt: float, gravity: float
+) -> tuple[AccelerationXY, tuple[float, float]]:
+    """One step of position mode with MPC_POS_MODE 4 (StickAccelerationXY::generateSetpoints): the sticks (expo,
+    deadzone, unit length, heading frame) ask for 2 MPC_ACC_HOR, slewed at MPC_JERK_MAX; a drag of
+    2 MPC_ACC_HOR / MPC_VEL_MANUAL (boosted up to max(2, √MPC_VEL_MANUAL) with centred sticks) limits the speed to
+    MPC_VEL_MANUAL and brakes; the result, tilt-limited, integrates into the velocity setpoint. Returns the new
+    state and the acceleration setpoint (the velocity setpoint is in the state)."""
+    fwd = expo_deadzone(s.pitch, p.xy_expo, p.hold_deadzone)
+    right = expo_deadzone(s.roll, p.xy_expo, p.hold_deadzone)
+    sn, se = _heading(*_unit_limited(fwd, right), yaw)
+    scale = 2.0 * p.acc_hor  # "because of drag the average acceleration is half"
+    step = p.jerk_max * dt
+    ax = st.accel[0] + max(-step, min(step, sn * scale - st.accel[0]))
+    ay = st.accel[1] + max(-step, min(step, se * scale - st.accel[1]))
+    centred = sn == 0.0 and se == 0.0
+    boost_target = max(2.0, math.sqrt(p.vel_manual)) if centred else 1.0
+    boost = st.boost + dt / (BRAKE_BOOST_TAU + dt) * (boost_target - st.boost)
+    vx, vy = st.velocity
+    speed = math.hypot(vx, vy)
+    k = scale / p.vel_manual * boost * (_sqrt_linear(speed) / speed if speed > 0.0 else 0.0)
+    dx, dy = k * vx, k * vy
+    if ax * ax + ay * ay < 1e-7 and speed * speed < (dx * dx + dy * dy) * dt * dt:
+        dx = dy = vx = vy = 0.0  # drag must not reverse the velocity (oscillation around zero)
+    out_x, out_y = ax - dx, ay - dy
+    limit = math.tan(math.radians(p.tilt_max_air)) * gravity
+    norm = math.hypot(out_x, out_y)
+    if norm > limit:
+        out_x, out_y = out_x * limit / norm, out_y * limit / norm
+    return AccelerationXY((ax, ay), (vx + out_x * dt, vy + out_y * dt), boost), (out_x, out_y)
+
+
+def climb_velocity(s: Sticks, p: StickParams) -> float:
+    """The NED down velocity setpoint, m/s (negative: climb; FlightTaskManualAltitude::_scaleSticks)."""
+    vmax = p.z_vel_max_dn if s.throttle < 0.0 else p.z_vel_max_up
+    return -vmax * expo_deadzone(s.throttle, p.z_expo, p.hold_deadzone)
+
+
+def yaw_rate(s: Sticks, p: StickParams) -> float:
+    """The yaw-rate setpoint, rad/s (StickYaw, without its MPC_MAN_Y_TAU filter)."""
+    return expo_deadzone(s.yaw, p.yaw_expo, p.hold_deadzone) * math.radians(p.yaw_rate_max)
+
+
+def tilt_acceleration(s: Sticks, p: StickParams, yaw: float, gravity: float) -> tuple[float, float]:
+    """Altitude mode: the NED north/east acceleration the sticks ask for, m/s² (StickTiltXY)."""
+    fwd, right = _unit_limited(_clip1(s.pitch), _clip1(s.roll))
+    scale = math.tan(math.radians(p.tilt_max)) * gravity
+    return _heading(fwd * scale, right * scale, yaw)
+
+
+def wants_takeoff(s: Sticks) -> bool:
+    """FlightTaskManualAltitude::_checkTakeoff: the throttle stick above 65 %."""
+    return s.throttle > TAKEOFF_THROTTLE
