@@ -9,7 +9,8 @@ minimum, no attitude control, as PX4 spins its motors at idle before take-off).
 - MISSION: fly the waypoints (guidance); the last one is held when all are accepted.
 - LAND: descend at ``land_speed`` over the position captured on entry; landed → disarm after
   ``disarm_after_land``.
-- RTL: climb to ``rtl_altitude`` if lower, fly home at that altitude, then LAND.
+- RTL: climb to ``rtl_altitude`` if lower, fly at that altitude to home or to the closest rally point if one is
+  nearer (PX4 navigator/rtl.cpp with RTL_TYPE 0), then LAND there.
 
 Refusals return a reason a ground station can show (STATUSTEXT). What happened for the ground station (status
 texts, mission items reached) collects in one :class:`News` value that its single consumer takes with
@@ -97,6 +98,18 @@ class MissionProgress(NamedTuple):
     next_seq: int | None  # the mission item flown to (an internal waypoint reports the item it leads to)
 
 
+def rtl_destination(position: Vec3, rally_points: tuple[Vec3, ...]) -> tuple[tuple[float, float], bool]:
+    """Where RTL goes: home (the origin) or the closest rally point when it is nearer, horizontally (PX4 RTL_TYPE 0,
+    "closest safe point"); True when it is a rally point."""
+    best, rally = (0.0, 0.0), False
+    d_best = math.hypot(position[0], position[1])
+    for r in rally_points:
+        d = math.hypot(position[0] - r[0], position[1] - r[1])
+        if d < d_best:
+            best, rally, d_best = (r[0], r[1]), True, d
+    return best, rally
+
+
 class Commander:
     def __init__(self, params: CommanderParams, guidance: WaypointGuidance) -> None:
         self.p = params
@@ -116,6 +129,9 @@ class Commander:
         self._ground_z = 0.0  # NED z of the take-off point
         self._rtl_phase = 0
         self._rtl_z = 0.0  # NED z RTL flies home at, fixed when RTL starts
+        self._rtl_xy = (0.0, 0.0)  # where RTL goes (home or a rally point), fixed when RTL starts
+        self._rtl_rally = False
+        self.rally_points: tuple[Vec3, ...] = ()  # NED, from a rally upload
         self._mission_landing: int | None = None  # seq of the mission's LAND item while it is being flown
         self._offboard_src: OffboardTarget | None = None  # the target as it arrived, and as resolved (_resolve)
         self._offboard_local: OffboardTarget | None = None
@@ -363,16 +379,18 @@ class Commander:
         if self._rtl_phase == 0:
             self._rtl_z = z_rtl
             self._rtl_phase = 1
+            self._rtl_xy, self._rtl_rally = rtl_destination(position, self.rally_points)
+        x, y = self._rtl_xy
         if self._rtl_phase == 1:
             if abs(position[2] - self._rtl_z) < p.reached_altitude:
                 self._rtl_phase = 2
             return Setpoint((self._anchor[0], self._anchor[1], self._rtl_z), ZERO3, self._yaw)
-        if math.hypot(position[0], position[1]) < p.reached_radius:
+        if math.hypot(position[0] - x, position[1] - y) < p.reached_radius:
             self.mode = Mode.LAND
             self._mode_changed = True
-            self._capture((0.0, 0.0, position[2]), self._yaw)
-            self._events.append("home reached, landing")
-        return Setpoint((0.0, 0.0, self._rtl_z), ZERO3, self._yaw)
+            self._capture((x, y, position[2]), self._yaw)
+            self._events.append("rally point reached, landing" if self._rtl_rally else "home reached, landing")
+        return Setpoint((x, y, self._rtl_z), ZERO3, self._yaw)
 
     @property
     def _landing(self) -> bool:

@@ -26,6 +26,7 @@ from autopilot.commander import (
 )
 from autopilot.common.airframe import Airframe
 from autopilot.common.failures import AUTOPILOT_UNITS, SIMULATOR_UNITS, Failure, Kind, Scheduled, Unit
+from autopilot.common.fence import Geofence
 from autopilot.common.geo import DEFAULT_HOME, GeoPoint
 from autopilot.common.linalg3 import ZERO3, Vec3
 from autopilot.common.modes import LandedState, Mode
@@ -61,6 +62,7 @@ from autopilot.control.guidance import Waypoint, WaypointGuidance
 from autopilot.control.position import PositionParams, ThrustAttitude, position_command, thrust_attitude
 from autopilot.estimation.estimator import Estimator, EstimatorParams
 from autopilot.failsafe import TERMINATE, FailsafeParams, Failsafes, VehicleView
+from autopilot.geofence import GF_NONE, GeofenceParams, GeofenceWatch
 from autopilot.health import NAMES as HEALTH_NAMES
 from autopilot.health import HealthParams, SensorHealth
 
@@ -82,6 +84,7 @@ class FlightControllerConfig:
     airborne_altitude: float = 0.05  # m above the take-off point, for the adaptation gating
     commander: CommanderParams = field(default_factory=CommanderParams)
     failsafe: FailsafeParams = field(default_factory=FailsafeParams)
+    geofence: GeofenceParams = field(default_factory=GeofenceParams)
     health: HealthParams = field(default_factory=HealthParams)
     failures: tuple[Scheduled, ...] = ()  # a scenario's [[faults]]; the autopilot applies its own units (battery)
 
@@ -140,6 +143,7 @@ class FlightController:
         self.battery = Battery()
         self.health = SensorHealth(config.health)
         self.failsafes = Failsafes(config.failsafe)
+        self.geofence = GeofenceWatch(config.geofence)
         self._to_simulator: list[Failure] = []  # failures for the simulator, sent before the next actuator message
         self._scheduled = [s for s in config.failures if s.failure.unit in AUTOPILOT_UNITS]
         self.speed_override: float | None = None  # m/s, see set_cruise_speed
@@ -167,6 +171,10 @@ class FlightController:
         failed = self.health.failed()
         if failed and not force:
             return False, f"arming refused: {HEALTH_NAMES[failed[0]]} failure"
+        gf = self.geofence
+        gf.p = self.config.geofence
+        if gf.p.action != GF_NONE and gf.outside(self.state.position) is not None and not force:
+            return False, "arming refused: vehicle outside geofence"  # PX4's geofence arming check
         was_armed = self.armed
         ok, why = self.commander.arm(self.state.position, yaw_from_quat(self.state.q), force)
         if ok and not was_armed:
@@ -235,6 +243,14 @@ class FlightController:
         st = self.state
         self.commander.load_mission(waypoints, index, new, st.position if st is not None else None,
                                     yaw_from_quat(st.q) if st is not None else 0.0)  # fmt: skip
+
+    def load_geofence(self, fence: Geofence) -> None:
+        """The fence to enforce from the next step (an empty one: only GF_MAX_HOR_DIST / GF_MAX_VER_DIST)."""
+        self.geofence.fence = fence
+
+    def load_rally_points(self, points: tuple[Vec3, ...]) -> None:
+        """NED rally points: RTL goes to the closest of them and home."""
+        self.commander.rally_points = tuple(points)
 
     # --- failures (MAV_CMD_INJECT_FAILURE, or a scenario's schedule) ------------------------------------------
 
@@ -375,6 +391,8 @@ class FlightController:
         reactions = fs.update(view)
         if lost_imu:
             reactions += fs.imu_lost(view, " and ".join(lost_imu))
+        self.geofence.p = self.config.geofence
+        reactions += self.geofence.update(self.armed, self.mode, st.position)
         for r in reactions:
             com.report(r.text, r.severity)
             if r.mode == TERMINATE:

@@ -324,6 +324,30 @@ def _build() -> list[Param]:
             "121212: attitude failure only warns; else it terminates",
             *_circuit_breaker("failsafe", "flight_termination", 121212),
         ),
+        Param(
+            "GF_ACTION",
+            INT32,
+            0,
+            5,
+            "geofence breach: 0 none, 1 warn, 2 hold, 3 RTL, 4 terminate, 5 land",
+            *_field("geofence", "action", int),
+        ),
+        Param(
+            "GF_MAX_HOR_DIST",
+            REAL32,
+            0.0,
+            10000.0,
+            "max horizontal distance from home, m (0: off)",
+            *_field("geofence", "max_hor_dist"),
+        ),
+        Param(
+            "GF_MAX_VER_DIST",
+            REAL32,
+            0.0,
+            10000.0,
+            "max height above home, m (0: off)",
+            *_field("geofence", "max_ver_dist"),
+        ),
     ]
     return out
 

@@ -7,7 +7,12 @@ abandoned after 5 s in which the client sent nothing for it (PX4's timings; our 
 alive, so a client that gave up does not hold the vehicle busy). Download echoes the items unchanged, answering
 MISSION_REQUEST with MISSION_ITEM and MISSION_REQUEST_INT with MISSION_ITEM_INT. Clear (also type ALL), set
 current (the message and DO_SET_MISSION_CURRENT), and progress (MISSION_CURRENT, MISSION_ITEM_REACHED) complete
-the service. Only the plain mission type is stored; fence and rally uploads are refused as UNSUPPORTED.
+the service.
+
+The three mission types, MISSION, FENCE and RALLY, go through this one transfer engine (MAVSDK's
+MavlinkMissionTransferServer is the model; PX4's mavlink_mission.cpp does the same with one state machine): each
+has a :class:`Store` with its item limit, its validation and what applying it means (the mission to the guidance,
+the fence to the geofence check, the rally points to RTL). One transfer runs at a time, whatever its type.
 
 The final MISSION_ACK(ACCEPTED) of an upload is sent again by itself, ACK_REPEATS more times ACK_REPEAT_S apart
 (on the poll's clock), to that client only, and no more as soon as that client sends anything but the last item
@@ -33,6 +38,7 @@ from functools import partial
 from typing import Any
 
 from autopilot import mission as mw
+from autopilot.common import fence as fe
 from autopilot.common import mission as mi
 from autopilot.common.modes import Mode
 from autopilot.mavlink.commands import Command, Result
@@ -48,8 +54,32 @@ ACK_REPEATS = 3  # extra copies of an upload's final ACK (AUTOPILOT_MISSION_ACK_
 ACK_REPEAT_S = 0.15  # between them; all within MAVSDK's 5 × 0.5 s wait for that ACK
 ACK_REPEATS_ENV = "AUTOPILOT_MISSION_ACK_REPEATS"
 MISSION = m.MAV_MISSION_TYPE_MISSION
+FENCE = m.MAV_MISSION_TYPE_FENCE
+RALLY = m.MAV_MISSION_TYPE_RALLY
+ALL = m.MAV_MISSION_TYPE_ALL
 MESSAGES = ("MISSION_COUNT", "MISSION_ITEM_INT", "MISSION_ITEM", "MISSION_REQUEST_LIST", "MISSION_REQUEST_INT",
             "MISSION_REQUEST", "MISSION_CLEAR_ALL", "MISSION_SET_CURRENT", "MISSION_ACK")  # fmt: skip
+
+
+@dataclass
+class Store:
+    """One mission type: its name in status texts, PX4's item limit, and its item and whole-list checks."""
+
+    name: str
+    max_items: int
+    validate_item: Callable[[mi.MissionItem], int]
+    validate_all: Callable[[list[mi.MissionItem]], tuple[int, str]]
+    items: list[mi.MissionItem] = field(default_factory=list)
+
+
+def _validate_mission_item(item: mi.MissionItem) -> int:
+    if item.command in fe.FENCE_COMMANDS + fe.RALLY_COMMANDS:
+        return m.MAV_MISSION_ERROR  # PX4 refuses fence and rally items in a mission ("wrong item" hardening)
+    return mi.validate(item)
+
+
+def _no_check(items: list[mi.MissionItem]) -> tuple[int, str]:
+    return m.MAV_MISSION_ACCEPTED, ""
 
 
 @dataclass
@@ -57,6 +87,7 @@ class Upload:
     link: Sender
     partner: tuple[int, int]
     count: int
+    mtype: int
     items: list[mi.MissionItem] = field(default_factory=list)
     last: float = 0.0  # wall time of our last request (the retry timer)
     heard: float = 0.0  # wall time the client last sent this upload anything (the abandon timer)
@@ -69,6 +100,7 @@ class AckRepeat:
     link: Sender
     left: int
     due: float
+    mtype: int
 
 
 @dataclass
@@ -91,13 +123,22 @@ def _env_repeats() -> int:
 class MissionService:
     def __init__(self, port: Port, ack_repeats: int | None = None) -> None:
         self.port = port
-        self.items: list[mi.MissionItem] = []
+        self.stores = {
+            MISSION: Store("mission", mi.MAX_ITEMS, _validate_mission_item, mi.validate_sequence),
+            FENCE: Store("fence", fe.MAX_FENCE_ITEMS, fe.validate_fence_item, fe.validate_fence),
+            RALLY: Store("rally", fe.MAX_RALLY_ITEMS, fe.validate_rally_item, _no_check),
+        }
         self.mission_id = 0
         self.current = 0
         self.upload: Upload | None = None
         self.ack_repeats = _env_repeats() if ack_repeats is None else ack_repeats
         self.acks: dict[tuple[int, int], AckRepeat] = {}  # by client (sysid, compid)
         self.replies: dict[tuple[int, int], ReplyRepeat] = {}  # by client
+
+    @property
+    def items(self) -> list[mi.MissionItem]:
+        """The stored mission (the plain mission type)."""
+        return self.stores[MISSION].items
 
     def handlers(self) -> dict[str, Handler]:
         return dict.fromkeys(MESSAGES, self.handle)
@@ -113,7 +154,7 @@ class MissionService:
         partner = (msg.get_srcSystem(), msg.get_srcComponent())
         kind = msg.get_type()
         mtype = getattr(msg, "mission_type", MISSION)
-        if partner in self.acks and not (kind in ("MISSION_ITEM_INT", "MISSION_ITEM") and self._is_last(msg)):
+        if partner in self.acks and not (kind in ("MISSION_ITEM_INT", "MISSION_ITEM") and self._is_last(msg, mtype)):
             del self.acks[partner]  # the client has moved on: a late ACK could end its next operation
         self.replies.pop(partner, None)  # it heard the last answer (or asks again itself)
         if kind == "MISSION_COUNT":
@@ -121,16 +162,15 @@ class MissionService:
         elif kind in ("MISSION_ITEM_INT", "MISSION_ITEM"):
             self._item(link, partner, msg, mtype)
         elif kind in ("MISSION_REQUEST_LIST",):
-            count = len(self.items) if mtype == MISSION else 0
+            store = self.stores.get(mtype)
+            count = len(store.items) if store is not None else 0
             self._answer(partner, partial(link.mav.mission_count_send, partner[0], partner[1], count, mtype))
         elif kind in ("MISSION_REQUEST_INT", "MISSION_REQUEST"):
             self._answer(
                 partner, partial(self._send_item, link, partner, msg.seq, mtype, kind == "MISSION_REQUEST_INT")
             )
         elif kind == "MISSION_CLEAR_ALL":
-            if mtype in (MISSION, m.MAV_MISSION_TYPE_ALL):
-                self._replace([], 0)
-            link.mav.mission_ack_send(partner[0], partner[1], m.MAV_MISSION_ACCEPTED, mtype)
+            self._clear(link, partner, mtype)
         elif kind == "MISSION_SET_CURRENT":
             self.set_current(msg.seq)
         elif kind == "MISSION_ACK" and self.upload is not None and partner == self.upload.partner:
@@ -146,61 +186,73 @@ class MissionService:
         if up is not None and up.partner != partner:
             link.mav.mission_ack_send(partner[0], partner[1], m.MAV_MISSION_DENIED, mtype)  # busy with another
             return
-        if mtype != MISSION:
+        store = self.stores.get(mtype)
+        if store is None:
             link.mav.mission_ack_send(partner[0], partner[1], m.MAV_MISSION_UNSUPPORTED, mtype)
             return
-        if count > mi.MAX_ITEMS:
+        if count > store.max_items:
             link.mav.mission_ack_send(partner[0], partner[1], m.MAV_MISSION_NO_SPACE, mtype)
             return
         if count == 0:
             self.upload = None
-            self._replace([], 0)
+            self._replace(mtype, [], 0)
             link.mav.mission_ack_send(partner[0], partner[1], m.MAV_MISSION_ACCEPTED, mtype)
             return
-        self.upload = Upload(link, partner, count, heard=self.port.now())
+        self.upload = Upload(link, partner, count, mtype, heard=self.port.now())
         self._request(self.upload)
+
+    def _clear(self, link: Sender, partner: tuple[int, int], mtype: int) -> None:
+        types = tuple(self.stores) if mtype == ALL else (mtype,) if mtype in self.stores else ()
+        if not types:
+            link.mav.mission_ack_send(partner[0], partner[1], m.MAV_MISSION_UNSUPPORTED, mtype)
+            return
+        for t in types:
+            self._replace(t, [], 0)
+        link.mav.mission_ack_send(partner[0], partner[1], m.MAV_MISSION_ACCEPTED, mtype)
 
     def _request(self, up: Upload) -> None:
         up.last = self.port.now()
-        up.link.mav.mission_request_int_send(up.partner[0], up.partner[1], len(up.items), MISSION)
+        up.link.mav.mission_request_int_send(up.partner[0], up.partner[1], len(up.items), up.mtype)
 
     def _item(self, link: Sender, partner: tuple[int, int], msg: Any, mtype: int) -> None:
         up = self.upload
         if up is None or up.partner != partner:
-            if up is None and self._is_last(msg):
+            if up is None and self._is_last(msg, mtype):
                 # the final ACK was lost and the client re-sent the last item: acknowledge again
                 link.mav.mission_ack_send(partner[0], partner[1], m.MAV_MISSION_ACCEPTED, mtype)
             return
         up.heard = self.port.now()
-        if mtype != MISSION:
-            self._fail(up, m.MAV_MISSION_ERROR)
+        store = self.stores[up.mtype]
+        if mtype != up.mtype:
+            self.port.statustext(f"{store.name} upload: item of another mission type"[:50], m.MAV_SEVERITY_WARNING)
+            self._fail(up, m.MAV_MISSION_ERROR)  # PX4: "Unexpected mission type"
             return
         if msg.seq != len(up.items):
             self._request(up)  # out of order: drop it and ask for the one we need
             return
         item = mi.from_message(msg)
-        result = mi.validate(item)
+        result = store.validate_item(item)
         if result != m.MAV_MISSION_ACCEPTED:
-            self.port.statustext(f"mission item {item.seq} refused: {m.enums['MAV_MISSION_RESULT'][result].name}"[:50],
-                           m.MAV_SEVERITY_WARNING)  # fmt: skip
+            reason = m.enums["MAV_MISSION_RESULT"][result].name
+            self.port.statustext(f"{store.name} item {item.seq} refused: {reason}"[:50], m.MAV_SEVERITY_WARNING)
             self._fail(up, result)
             return
         up.items.append(item)
         if len(up.items) < up.count:
             self._request(up)
             return
-        result, why = mi.validate_sequence(up.items)
+        result, why = store.validate_all(up.items)
         if result != m.MAV_MISSION_ACCEPTED:
-            self.port.statustext(f"mission refused: {why}"[:50], m.MAV_SEVERITY_WARNING)
+            self.port.statustext(f"{store.name} refused: {why}"[:50], m.MAV_SEVERITY_WARNING)
             self._fail(up, result)
             return
         current = next((it.seq for it in up.items if it.current), 0)
         self.upload = None
-        self._replace(up.items, current)
-        link.mav.mission_ack_send(partner[0], partner[1], m.MAV_MISSION_ACCEPTED, MISSION)
+        self._replace(up.mtype, up.items, current)
+        link.mav.mission_ack_send(partner[0], partner[1], m.MAV_MISSION_ACCEPTED, up.mtype)
         if self.ack_repeats > 0:
-            self.acks[partner] = AckRepeat(link, self.ack_repeats, self.port.now() + ACK_REPEAT_S)
-        self.port.statustext(f"mission of {len(self.items)} items accepted", m.MAV_SEVERITY_INFO)
+            self.acks[partner] = AckRepeat(link, self.ack_repeats, self.port.now() + ACK_REPEAT_S, up.mtype)
+        self.port.statustext(f"{store.name} of {len(store.items)} items accepted", m.MAV_SEVERITY_INFO)
 
     def _answer(self, partner: tuple[int, int], send: Callable[[], None]) -> None:
         """Send a download answer now, and once more later unless the client speaks first."""
@@ -208,18 +260,27 @@ class MissionService:
         if self.ack_repeats > 0:
             self.replies[partner] = ReplyRepeat(send, self.port.now() + ACK_REPEAT_S)
 
-    def _is_last(self, msg: Any) -> bool:
-        return bool(self.items) and msg.seq == len(self.items) - 1
+    def _is_last(self, msg: Any, mtype: int) -> bool:
+        store = self.stores.get(mtype)
+        return store is not None and bool(store.items) and msg.seq == len(store.items) - 1
 
     def _fail(self, up: Upload, result: int) -> None:
-        up.link.mav.mission_ack_send(up.partner[0], up.partner[1], result, MISSION)
+        up.link.mav.mission_ack_send(up.partner[0], up.partner[1], result, up.mtype)
         self.upload = None
 
-    def _replace(self, items: list[mi.MissionItem], current: int) -> None:
-        self.items = list(items)
+    def _replace(self, mtype: int, items: list[mi.MissionItem], current: int) -> None:
+        """Swap a type's stored items for new ones (validated) and apply them to the vehicle."""
+        store = self.stores[mtype]
+        store.items = list(items)
+        v = self.port.vehicle
+        if mtype == FENCE:
+            v.load_geofence(fe.build_fence(store.items, v.home))
+            return
+        if mtype == RALLY:
+            v.load_rally_points(fe.rally_points(store.items, v.home))
+            return
         self.mission_id = (self.mission_id + 1) & 0xFFFFFFFF
         self.current = current if 0 <= current < max(1, len(items)) else 0
-        v = self.port.vehicle
         v.load_mission(mw.to_waypoints(self.items, v.home, v.position()), self.current)
         self._broadcast_current()
 
@@ -234,12 +295,13 @@ class MissionService:
         return True
 
     def _send_item(self, link: Sender, partner: tuple[int, int], seq: int, mtype: int, as_int: bool) -> None:
-        items = self.items if mtype == MISSION else []
+        store = self.stores.get(mtype)
+        items = store.items if store is not None else []
         if not 0 <= seq < len(items):
             link.mav.mission_ack_send(partner[0], partner[1], m.MAV_MISSION_INVALID_SEQUENCE, mtype)
             return
         it = items[seq]
-        current = 1 if seq == self.current else 0
+        current = 1 if mtype == MISSION and seq == self.current else 0
         if as_int:
             link.mav.mission_item_int_send(partner[0], partner[1], it.seq, it.frame, it.command, current,
                                            it.autocontinue, it.param1, it.param2, it.param3, it.param4, it.x, it.y,
@@ -288,14 +350,15 @@ class MissionService:
         up = self.upload
         if up is not None:
             if now - up.heard > ABORT_S:  # a client that gave up: free the vehicle for the next upload
-                log.warning("mission upload from %s abandoned: nothing from it for %.0f s", up.partner, ABORT_S)
-                self.port.statustext("mission upload timed out", m.MAV_SEVERITY_WARNING)
+                name = self.stores[up.mtype].name
+                log.warning("%s upload from %s abandoned: nothing from it for %.0f s", name, up.partner, ABORT_S)
+                self.port.statustext(f"{name} upload timed out", m.MAV_SEVERITY_WARNING)
                 self._fail(up, m.MAV_MISSION_OPERATION_CANCELLED)
             elif now - up.last > RETRY_S:
                 self._request(up)
         for partner, rep in list(self.acks.items()):
             if now >= rep.due:
-                rep.link.mav.mission_ack_send(partner[0], partner[1], m.MAV_MISSION_ACCEPTED, MISSION)
+                rep.link.mav.mission_ack_send(partner[0], partner[1], m.MAV_MISSION_ACCEPTED, rep.mtype)
                 rep.left -= 1
                 rep.due = now + ACK_REPEAT_S
                 if rep.left <= 0:

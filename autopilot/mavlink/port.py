@@ -15,6 +15,7 @@ from typing import Any, Protocol
 
 from autopilot.commander import CommanderParams, MissionProgress, OffboardTarget
 from autopilot.common.failures import Failure
+from autopilot.common.fence import Geofence
 from autopilot.common.geo import GeoPoint
 from autopilot.common.linalg3 import Vec3
 from autopilot.common.modes import LandedState, Mode
@@ -75,6 +76,10 @@ class Vehicle(Protocol):
     def load_mission(self, waypoints: tuple[Waypoint, ...], current: int = 0, new: bool = True) -> None: ...
 
     def mission_progress(self) -> MissionProgress: ...
+
+    def load_geofence(self, fence: Geofence) -> None: ...
+
+    def load_rally_points(self, points: tuple[Vec3, ...]) -> None: ...
 
     def set_offboard(self, target: OffboardTarget | None) -> None: ...
 

@@ -6,7 +6,7 @@ parameters via compid 0, mission download, standard modes). The manual check is 
 
 import time
 
-from tests.support.mavlink import MISSION, NAN, _set, _start, download, m, upload
+from tests.support.mavlink import MISSION, NAN, _set, _start, download, fence_square, m, rally_point, upload
 
 RTL = (4 << 16) | (5 << 24)
 
@@ -49,6 +49,8 @@ def test_qgc_connect_sequence(procs):
         v = c.recv(["AUTOPILOT_VERSION"])
         assert v.capabilities & m.MAV_PROTOCOL_CAPABILITY_MISSION_INT
         assert v.capabilities & m.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_BYTEWISE
+        fence_and_rally = m.MAV_PROTOCOL_CAPABILITY_MISSION_FENCE | m.MAV_PROTOCOL_CAPABILITY_MISSION_RALLY
+        assert v.capabilities & fence_and_rally == fence_and_rally  # so QGC's plan manager loads all three
         # 2. standard modes: not advertised (no AVAILABLE_MODES); QGC then uses PX4's custom modes
         assert c.command(m.MAV_CMD_REQUEST_MESSAGE, 435) == m.MAV_RESULT_DENIED
         # 3. all parameters, addressed to compid 0
@@ -57,10 +59,21 @@ def test_qgc_connect_sequence(procs):
         got = {first.param_index}
         while len(got) < first.param_count:
             got.add(c.recv(["PARAM_VALUE"], timeout=5).param_index)
-        # 4. mission download (empty, then after an upload)
-        assert download(c) == []
+        # 4. QGC's plan manager downloads the mission, then the geofence, then the rally points (the last two
+        # because of the capability bits): empty, then after uploads
+        for mtype in (m.MAV_MISSION_TYPE_MISSION, m.MAV_MISSION_TYPE_FENCE, m.MAV_MISSION_TYPE_RALLY):
+            assert download(c, mission_type=mtype) == []
+        fence, rally = fence_square(30.0), [rally_point(0, 10.0, 5.0), rally_point(1, -8.0, 0.0)]
         assert upload(c, MISSION)[0] == m.MAV_MISSION_ACCEPTED
+        assert upload(c, fence, mission_type=m.MAV_MISSION_TYPE_FENCE)[0] == m.MAV_MISSION_ACCEPTED
+        assert upload(c, rally, mission_type=m.MAV_MISSION_TYPE_RALLY)[0] == m.MAV_MISSION_ACCEPTED
         assert len(download(c)) == len(MISSION)
+        got = download(c, mission_type=m.MAV_MISSION_TYPE_FENCE)
+        assert [(i.command, i.x, i.y, i.param1) for i in got] == [(f["command"], f["x"], f["y"], 4.0) for f in fence]
+        got = download(c, mission_type=m.MAV_MISSION_TYPE_RALLY)
+        assert [(i.command, i.x, i.y, i.z, i.mission_type) for i in got] == [
+            (r["command"], r["x"], r["y"], r["z"], m.MAV_MISSION_TYPE_RALLY) for r in rally
+        ]
         # 5. home position via the command QGC and MAVProxy use (target component 0)
         assert c.command(m.MAV_CMD_GET_HOME_POSITION, target_component=0) == m.MAV_RESULT_ACCEPTED
         c.recv(["HOME_POSITION"])

@@ -105,19 +105,33 @@ def upload(c, items, use_float=False, mission_type=0):
         sent += 1
 
 
-def download(c, use_float=False):
-    c.conn.mav.mission_request_list_send(1, 1, 0)
-    count = c.recv(["MISSION_COUNT"]).count
+def download(c, use_float=False, mission_type=0):
+    c.conn.mav.mission_request_list_send(1, 1, mission_type)
+    count = c.recv(["MISSION_COUNT"], cond=lambda x: x.mission_type == mission_type).count
     out = []
     for seq in range(count):
         if use_float:
-            c.conn.mav.mission_request_send(1, 1, seq, 0)
+            c.conn.mav.mission_request_send(1, 1, seq, mission_type)
             out.append(c.recv(["MISSION_ITEM"], cond=lambda x, s=seq: x.seq == s))
         else:
-            c.conn.mav.mission_request_int_send(1, 1, seq, 0)
+            c.conn.mav.mission_request_int_send(1, 1, seq, mission_type)
             out.append(c.recv(["MISSION_ITEM_INT"], cond=lambda x, s=seq: x.seq == s))
-    c.conn.mav.mission_ack_send(1, 1, 0, 0)
+    c.conn.mav.mission_ack_send(1, 1, 0, mission_type)
     return out
+
+
+def fence_vertex(seq, n, e, count, command=m.MAV_CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION):
+    """A fence polygon vertex n, e metres from home (param1: the polygon's vertex count)."""
+    return _wp(seq, n, e, 0.0, cmd=command, p=(float(count), 0.0, 0.0, 0.0)) | {"current": 0}
+
+
+def fence_square(half, seq0=0, command=m.MAV_CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION):
+    corners = ((half, half), (half, -half), (-half, -half), (-half, half))
+    return [fence_vertex(seq0 + i, n, e, 4, command) for i, (n, e) in enumerate(corners)]
+
+
+def rally_point(seq, n, e, alt=10.0):
+    return _wp(seq, n, e, alt, cmd=m.MAV_CMD_NAV_RALLY_POINT, p=(0.0, 0.0, 0.0, 0.0)) | {"current": 0}
 
 
 MISSION = [_wp(0, 0, 0, 2.0), _wp(1, 5, 0, 2.0), _wp(2, 5, 5, 3.0),

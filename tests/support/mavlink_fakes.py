@@ -11,6 +11,7 @@ from typing import Any
 import autopilot.mavlink  # noqa: F401  (MAVLink 2 before pymavlink loads)
 from autopilot.commander import CommanderParams, MissionProgress, OffboardTarget
 from autopilot.common.failures import Failure
+from autopilot.common.fence import Geofence
 from autopilot.common.geo import DEFAULT_HOME, GeoPoint
 from autopilot.common.modes import LandedState, Mode
 from autopilot.control.guidance import Waypoint
@@ -116,6 +117,15 @@ class FakeVehicle:
 
     def mission_progress(self) -> MissionProgress:
         return self.progress
+
+    fences: list[Geofence] = field(default_factory=list)
+    rally: list[tuple[tuple[float, float, float], ...]] = field(default_factory=list)
+
+    def load_geofence(self, fence: Geofence) -> None:
+        self.fences.append(fence)
+
+    def load_rally_points(self, points: tuple[tuple[float, float, float], ...]) -> None:
+        self.rally.append(points)
 
     def set_offboard(self, target: OffboardTarget | None) -> None:
         self.offboard = target

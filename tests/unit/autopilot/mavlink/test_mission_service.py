@@ -76,14 +76,6 @@ def test_a_refused_item_keeps_the_stored_mission():
     assert rig.said("mission item 0 refused")
 
 
-def test_fence_upload_is_unsupported():
-    rig = Rig()
-    svc = MissionService(rig.port)
-    svc.handle(rig.link, GCS.msg("mission_count", 1, 1, 3, m.MAV_MISSION_TYPE_FENCE))
-    (ack,) = rig.link.sent("MISSION_ACK")
-    assert ack.type == m.MAV_MISSION_UNSUPPORTED and ack.mission_type == m.MAV_MISSION_TYPE_FENCE
-
-
 def test_download_echoes_items_as_int_or_float_as_asked():
     rig = Rig()
     svc = MissionService(rig.port)

@@ -1,0 +1,173 @@
+"""Geofence enforcement and RTL to rally points, flown in-process on the lockstep simulation: each GF_ACTION's
+reaction and report when a mission leaves the fence, PX4's home cylinder, the arming check, the closest safe
+point of RTL."""
+
+import math
+from dataclasses import replace
+
+import pytest
+
+from autopilot.commander import SEVERITY_CRITICAL, rtl_destination
+from autopilot.common.fence import Circle, Geofence, Polygon
+from autopilot.common.modes import Mode
+from autopilot.common.simlink.messages import decode, encode
+from autopilot.geofence import (
+    GF_HOLD,
+    GF_LAND,
+    GF_NONE,
+    GF_RETURN,
+    GF_TERMINATE,
+    GF_WARN,
+    GeofenceParams,
+    GeofenceWatch,
+    breach,
+)
+from sim.runner import through_codec
+from tests.unit.autopilot.test_commander import Harness
+
+CIRCLE10 = Geofence(circles=(Circle(True, (0.0, 0.0), 10.0),))
+
+
+class FenceHarness(Harness):
+    def __init__(self, action, fence=CIRCLE10, waypoints=((0.0, 20.0, 3.0, 0.0),), **gf):  # ENU: 20 m north
+        self.alerts: list[tuple[int, str]] = []
+        super().__init__(waypoints=waypoints)
+        self.fc.config = replace(self.fc.config, geofence=GeofenceParams(action=action, **gf))
+        self.fc.load_geofence(fence)
+
+    def step(self, seconds: float = 0.01) -> None:
+        for _ in range(max(1, round(seconds / self.sc.control_period))):
+            act, state = self.fc.step(*through_codec(self.sim.sensor_messages()))
+            act = decode(encode(act))
+            self.last_motors = act.motors
+            self.sim.apply(act, decode(encode(state)))
+            news = self.fc.take_news()
+            self.events += news.events
+            self.alerts += news.alerts
+
+    def said(self, text):
+        return any(text in t for _, t in self.alerts)
+
+    @property
+    def north(self):
+        return self.sim.state.position[0]
+
+
+def _fly_mission(h, seconds=25.0):
+    assert h.fc.arm()[0]
+    assert h.fc.set_mode(Mode.MISSION)[0]
+    h.step(seconds)
+
+
+def test_the_watch_reacts_once_per_breach_and_again_after_coming_back():
+    w = GeofenceWatch(GeofenceParams(action=GF_RETURN))
+    w.fence = CIRCLE10
+    assert w.update(True, Mode.MISSION, (5.0, 0.0, -3.0)) == []
+    first = w.update(True, Mode.MISSION, (10.5, 0.0, -3.0))
+    assert [r.mode for r in first] == [None, Mode.RTL] and first[0].text == "Geofence violated"
+    assert first[1].text == "Failsafe activated: geofence violated, returning"
+    assert first[1].severity == SEVERITY_CRITICAL
+    assert w.update(True, Mode.RTL, (11.0, 0.0, -3.0)) == []  # still out: no repeat
+    assert w.update(True, Mode.RTL, (9.0, 0.0, -3.0)) == []
+    assert len(w.update(True, Mode.MISSION, (12.0, 0.0, -3.0))) == 2  # a new breach
+    assert w.update(False, Mode.HOLD, (50.0, 0.0, 0.0)) == []  # disarmed: nothing is enforced
+
+
+def test_breach_reasons_with_px4s_texts():
+    p = GeofenceParams(max_hor_dist=30.0, max_ver_dist=20.0)
+    assert breach(Geofence(), p, (10.0, 10.0, -10.0)) is None
+    assert breach(Geofence(), p, (31.5, 0.0, -1.0)) == "Geofence exceeded max horizontal distance by 1.5 m"
+    assert breach(Geofence(), p, (0.0, 0.0, -22.0)) == "Geofence exceeded max vertical distance by 2.0 m"
+    assert breach(CIRCLE10, GeofenceParams(), (0.0, 11.0, 0.0)) == "Geofence violated"
+    excl = Geofence(polygons=(Polygon(False, ((5.0, 5.0), (5.0, -5.0), (-5.0, -5.0), (-5.0, 5.0))),))
+    assert breach(excl, GeofenceParams(), (0.0, 0.0, 0.0)) == "Geofence violated"
+
+
+def test_gf_action_none_flies_on_silently():
+    h = FenceHarness(GF_NONE)
+    _fly_mission(h)
+    assert h.north > 19.0 and h.fc.mode is Mode.MISSION and not h.said("Geofence")
+
+
+def test_gf_action_warning_reports_and_flies_on():
+    h = FenceHarness(GF_WARN)
+    _fly_mission(h)
+    assert h.north > 19.0 and h.fc.mode is Mode.MISSION
+    assert (SEVERITY_CRITICAL, "Geofence violated") in h.alerts and not h.said("Failsafe")
+
+
+def test_gf_action_hold_stops_at_the_fence():
+    h = FenceHarness(GF_HOLD)
+    _fly_mission(h)
+    assert h.fc.mode is Mode.HOLD and h.fc.armed
+    assert 10.0 < h.north < 12.5  # stopped just past the boundary, from cruise speed
+    assert h.said("Geofence violated") and h.said("Failsafe activated: geofence violated, holding")
+
+
+def test_gf_action_return_flies_home_and_lands():
+    h = FenceHarness(GF_RETURN)
+    _fly_mission(h, 5.0)
+    h.run_until(lambda: not h.fc.armed, 60.0)
+    n, e, _ = h.sim.state.position
+    assert math.hypot(n, e) < 0.6 and h.said("geofence violated, returning") and "home reached, landing" in h.events
+
+
+def test_gf_action_land_lands_where_it_is():
+    h = FenceHarness(GF_LAND)
+    _fly_mission(h, 5.0)
+    h.run_until(lambda: not h.fc.armed, 60.0)
+    assert 10.0 < h.north < 12.5 and h.altitude == 0.0 and h.said("geofence violated, landing")
+
+
+def test_gf_action_terminate_stops_the_motors():
+    h = FenceHarness(GF_TERMINATE)
+    _fly_mission(h, 8.0)
+    assert not h.fc.armed and h.last_motors == (0.0,) * 4
+    assert h.said("geofence violated, flight termination")
+    h.step(3.0)
+    assert h.altitude == 0.0  # it fell
+
+
+def test_px4s_home_cylinder_without_an_uploaded_fence():
+    h = FenceHarness(GF_HOLD, fence=Geofence(), max_hor_dist=6.0)
+    _fly_mission(h)
+    assert h.fc.mode is Mode.HOLD and 6.0 < h.north < 8.5
+    assert h.said("Geofence exceeded max horizontal distance by")
+    v = FenceHarness(GF_HOLD, fence=Geofence(), waypoints=((0.0, 0.0, 6.0, 0.0),), max_ver_dist=3.0)
+    _fly_mission(v, 15.0)
+    assert v.fc.mode is Mode.HOLD and 3.0 < v.altitude < 4.5 and v.said("max vertical distance")
+
+
+def test_arming_outside_the_fence_is_refused_unless_the_action_is_none():
+    outside = Geofence(circles=(Circle(True, (50.0, 0.0), 10.0),))
+    h = FenceHarness(GF_WARN, fence=outside)
+    ok, why = h.fc.arm()
+    assert not ok and why == "arming refused: vehicle outside geofence"
+    h.fc.config = replace(h.fc.config, geofence=GeofenceParams(action=GF_NONE))
+    assert h.fc.arm()[0]
+
+
+def test_rtl_destination_is_the_closest_of_home_and_the_rally_points():
+    rally = ((30.0, 0.0, -10.0), (0.0, -40.0, -10.0))
+    assert rtl_destination((25.0, 0.0, -5.0), rally) == ((30.0, 0.0), True)
+    assert rtl_destination((5.0, -5.0, -5.0), rally) == ((0.0, 0.0), False)
+    assert rtl_destination((1.0, -35.0, -5.0), rally) == ((0.0, -40.0), True)
+    assert rtl_destination((25.0, 0.0, -5.0), ()) == ((0.0, 0.0), False)
+
+
+NEAR_RALLY = (((26.0, 4.0, -10.0),), (26.0, 4.0))
+FAR_RALLY = (((-30.0, 0.0, -10.0),), (0.0, 0.0))  # farther than home: home it is
+
+
+@pytest.mark.parametrize(("rally", "landing"), [NEAR_RALLY, FAR_RALLY])
+def test_rtl_lands_at_the_closest_rally_point_when_it_is_nearer_than_home(rally, landing):
+    h = Harness(waypoints=((0.0, 20.0, 3.0, 0.0),))  # ENU: 20 m north
+    h.fc.load_rally_points(rally)
+    h.fc.arm()
+    h.fc.set_mode(Mode.MISSION)
+    h.run_until(lambda: h.fc.guidance.finished, 30.0)
+    assert h.fc.set_mode(Mode.RTL)[0]
+    h.run_until(lambda: not h.fc.armed, 90.0)
+    n, e, _ = h.sim.state.position
+    assert math.hypot(n - landing[0], e - landing[1]) < 0.6 and h.altitude == 0.0
+    assert ("rally point reached, landing" in h.events) == (landing != (0.0, 0.0))
