@@ -36,7 +36,7 @@ def test_refused_uploads_leave_the_old_mission(client):
     assert upload(c, [MISSION[0], body])[0] == m.MAV_MISSION_UNSUPPORTED_FRAME
     bad_lat = dict(_wp(1, 1, 1, 2.0), x=950_000_000)
     assert upload(c, [MISSION[0], bad_lat])[0] == m.MAV_MISSION_INVALID_PARAM5_X
-    assert upload(c, MISSION, mission_type=m.MAV_MISSION_TYPE_FENCE)[0] == m.MAV_MISSION_UNSUPPORTED
+    assert upload(c, MISSION, mission_type=m.MAV_MISSION_TYPE_FENCE)[0] == m.MAV_MISSION_UNSUPPORTED  # waypoints
     got = download(c)
     assert [g.x for g in got] == [MISSION[0]["x"], MISSION[1]["x"]]  # still the first mission
 

@@ -1,0 +1,88 @@
+"""Geofence and rally points with pymavlink against the real processes: ITEM and ITEM_INT uploads, download, clear
+by type, staging on error; lockstep flights into the fence (GF_ACTION hold, the default, and return) with the
+STATUSTEXT reports, and RTL to the closest rally point."""
+
+import math
+
+from tests.support.mavlink import (
+    _set,
+    _wp,
+    download,
+    fence_square,
+    fence_vertex,
+    m,
+    rally_point,
+    upload,
+)
+
+FENCE, RALLY = m.MAV_MISSION_TYPE_FENCE, m.MAV_MISSION_TYPE_RALLY
+HOLD = (4 << 16) | (3 << 24)
+RTL = (4 << 16) | (5 << 24)
+
+
+def _circle(seq, n, e, radius, command=m.MAV_CMD_NAV_FENCE_CIRCLE_INCLUSION):
+    return fence_vertex(seq, n, e, 0, command) | {"param1": float(radius)}
+
+
+def test_fence_and_rally_transfers_item_and_item_int_clear_and_staging(client):
+    c = client
+    square = fence_square(25.0)
+    assert upload(c, square, mission_type=FENCE) == (m.MAV_MISSION_ACCEPTED, 4)
+    got = download(c, mission_type=FENCE)
+    assert [(g.command, g.frame, g.x, g.y, g.param1) for g in got] == [
+        (s["command"], s["frame"], s["x"], s["y"], 4.0) for s in square
+    ]
+    mixed = [*fence_square(3.0, command=m.MAV_CMD_NAV_FENCE_POLYGON_VERTEX_EXCLUSION), _circle(4, 0.0, 0.0, 40.0)]
+    assert upload(c, mixed, use_float=True, mission_type=FENCE) == (m.MAV_MISSION_ACCEPTED, 5)
+    got = download(c, use_float=True, mission_type=FENCE)
+    assert [g.command for g in got] == [x["command"] for x in mixed] and got[4].param1 == 40.0
+    assert all(abs(g.x - x["x"] * 1e-7) < 1e-5 and abs(g.y - x["y"] * 1e-7) < 1e-5 for g, x in zip(got, mixed))
+    # staging: a refused upload (a 4-vertex polygon with 3 vertices; a waypoint) leaves the stored fence
+    assert upload(c, fence_square(10.0)[:3], mission_type=FENCE)[0] == m.MAV_MISSION_ERROR
+    c.wait_text("fence refused: polygon at item 0 incomplete")
+    assert upload(c, [_wp(0, 1, 1, 2.0)], mission_type=FENCE)[0] == m.MAV_MISSION_UNSUPPORTED
+    assert [g.command for g in download(c, mission_type=FENCE)] == [x["command"] for x in mixed]
+    rally = [rally_point(0, 10.0, 5.0, 12.0), rally_point(1, -20.0, 0.0)]
+    assert upload(c, rally, mission_type=RALLY) == (m.MAV_MISSION_ACCEPTED, 2)
+    assert [(g.x, g.y, g.z) for g in download(c, mission_type=RALLY)] == [(r["x"], r["y"], r["z"]) for r in rally]
+    # clear: the fence alone, then everything
+    c.conn.mav.mission_clear_all_send(1, 1, FENCE)
+    ack = c.recv(["MISSION_ACK"], cond=lambda a: a.mission_type == FENCE)
+    assert ack.type == m.MAV_MISSION_ACCEPTED
+    assert download(c, mission_type=FENCE) == [] and len(download(c, mission_type=RALLY)) == 2
+    c.conn.mav.mission_clear_all_send(1, 1, m.MAV_MISSION_TYPE_ALL)
+    assert c.recv(["MISSION_ACK"], cond=lambda a: a.mission_type == m.MAV_MISSION_TYPE_ALL).type == 0
+    assert download(c, mission_type=RALLY) == []
+
+
+def _fly_north(c, north):
+    assert upload(c, [_wp(0, north, 0.0, 3.0)])[0] == m.MAV_MISSION_ACCEPTED
+    assert c.command(m.MAV_CMD_COMPONENT_ARM_DISARM, 1) == m.MAV_RESULT_ACCEPTED
+    assert c.command(m.MAV_CMD_DO_SET_MODE, 1, 4, 4) == m.MAV_RESULT_ACCEPTED
+
+
+def test_flying_into_the_fence_holds_there_with_px4s_default_action(client):
+    c = client
+    assert upload(c, [_circle(0, 0.0, 0.0, 8.0)], mission_type=FENCE)[0] == m.MAV_MISSION_ACCEPTED
+    _fly_north(c, 20.0)
+    c.wait_text("Geofence violated", timeout=60)
+    c.wait_text("Failsafe activated: geofence violated, holding")
+    c.recv(["HEARTBEAT"], cond=lambda h: h.custom_mode == HOLD)
+    for _ in range(3):  # it stays held just past the fence, armed
+        p = c.recv(["LOCAL_POSITION_NED"], timeout=5)
+    assert 8.0 < math.hypot(p.x, p.y) < 13.0 and abs(p.vx) < 0.5  # stopped from cruise speed
+    assert c.recv(["HEARTBEAT"]).base_mode & m.MAV_MODE_FLAG_SAFETY_ARMED
+
+
+def test_gf_action_return_lands_at_the_closer_rally_point(client):
+    c = client
+    assert _set(c, "GF_ACTION", 3, m.MAV_PARAM_TYPE_INT32)[0] == 3
+    assert upload(c, [_circle(0, 0.0, 0.0, 12.0)], mission_type=FENCE)[0] == m.MAV_MISSION_ACCEPTED
+    assert upload(c, [rally_point(0, 8.0, 4.0)], mission_type=RALLY)[0] == m.MAV_MISSION_ACCEPTED
+    _fly_north(c, 25.0)
+    c.wait_text("Failsafe activated: geofence violated, returning", timeout=60)
+    c.recv(["HEARTBEAT"], cond=lambda h: h.custom_mode == RTL)
+    c.wait_text("rally point reached, landing", timeout=60)
+    c.wait_text("disarmed after landing", timeout=60)
+    p = c.recv(["LOCAL_POSITION_NED"])
+    assert math.hypot(p.x - 8.0, p.y - 4.0) < 0.7 and p.z > -0.2
