@@ -1,5 +1,6 @@
 """The real MAVProxy 1.8.75, driven on stdin: parameter download, `wp load` of a QGC WPL 110 file, PX4 mode
-change with `long DO_SET_MODE 1 4 4`, arm, fly the mission, land."""
+change with `long DO_SET_MODE 1 4 4`, arm, fly the mission, land; its `fence` and `rally` modules (load, list,
+clear)."""
 
 import math
 import shutil
@@ -99,5 +100,49 @@ def test_mavproxy_params_wp_load_mission_and_land(procs, tmp_path):
         mp.wait_for("mission finished", 60)
         mp.send("long DO_SET_MODE 1 4 6")
         mp.wait_for("disarmed after landing", 60)
+    finally:
+        mp.close()
+
+
+def _fence_and_rally_files(fence: Path, rally: Path) -> None:
+    """QGC WPL 110 files as MAVProxy's `fence save` / `rally save` write them: a 4-vertex inclusion polygon and
+    an exclusion circle; two rally points."""
+    rows = []
+    for seq, (n, e) in enumerate(((30, 30), (30, -30), (-30, -30), (-30, 30))):
+        rows.append((seq, 3, 5001, 4.0, *_ll(n, e), 0.0))
+    rows.append((4, 3, 5004, 6.0, *_ll(-15, 0), 0.0))
+    lines = ["QGC WPL 110"] + [f"{s}\t0\t{f}\t{c}\t{p1}\t0\t0\t0\t{lat:.8f}\t{lon:.8f}\t{z}\t1"
+                               for s, f, c, p1, lat, lon, z in rows]  # fmt: skip
+    fence.write_text("\n".join(lines) + "\n")
+    points = [(0, *_ll(10, 5), 15.0), (1, *_ll(-10, 0), 12.0)]
+    lines = ["QGC WPL 110"] + [
+        f"{s}\t0\t3\t5100\t0\t0\t0\t0\t{lat:.8f}\t{lon:.8f}\t{z}\t1" for s, lat, lon, z in points
+    ]
+    rally.write_text("\n".join(lines) + "\n")
+
+
+@pytest.mark.skipif(not Path(MAVPROXY).exists(), reason="MAVProxy is not installed (test extra)")
+def test_mavproxy_fence_and_rally_modules(procs, tmp_path):
+    zp, up = free_port(), udp_port()
+    procs.start("sim", sim_args(zp, "--speed", "3", "--duration", "900", "--no-figure"))
+    procs.start("autopilot", autopilot_args(zp, "--mavlink", f"udpout:127.0.0.1:{up}"))
+    _fence_and_rally_files(tmp_path / "fence.txt", tmp_path / "rally.txt")
+    mp = MavProxy(up, tmp_path)
+    try:
+        mp.wait_for("online system 1", 30)
+        mp.send(f"fence load {tmp_path / 'fence.txt'}")
+        mp.wait_for("fence of 5 items accepted", 30)
+        mp.send("fence list")
+        lat, _ = _ll(30, 30)
+        mp.wait_for(f"5001 3 {lat:.5f}", 20)  # the first vertex, as MAVProxy prints the downloaded items
+        mp.wait_for("5004 3", 20)
+        mp.send(f"rally load {tmp_path / 'rally.txt'}")
+        mp.wait_for("rally of 2 items accepted", 30)
+        mp.send("rally list")
+        mp.wait_for("5100 3", 20)
+        mp.send("fence clear")
+        time.sleep(1.0)
+        mp.send("fence list")
+        mp.wait_for("Requesting 0 fence items", 20)
     finally:
         mp.close()
