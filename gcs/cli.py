@@ -11,6 +11,7 @@ import argparse
 import json
 import math
 import sys
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -20,12 +21,21 @@ from rich.table import Table
 from autopilot.common.geo import DEFAULT_HOME, GeoPoint
 from autopilot.common.modes import Mode
 from gcs import exitcodes as ex
-from gcs import live, missionfile
+from gcs import fencefile, live, missionfile
 from gcs.link import CommandError, NoVehicleError, Vehicle, connect, m
 
 DEFAULT_URL = "udpin:127.0.0.1:14550"
 MODES = {mode.name.lower(): mode for mode in Mode}
 BUILTIN = f"(built in: {', '.join(missionfile.builtin_names())})"
+TYPES = {"mission": m.MAV_MISSION_TYPE_MISSION, "fence": m.MAV_MISSION_TYPE_FENCE, "rally": m.MAV_MISSION_TYPE_RALLY,
+         "all": m.MAV_MISSION_TYPE_ALL}  # fmt: skip
+AREAS_HELP = (
+    "A .plan's geoFence (polygons with inclusion, circles, breachReturn) and rallyPoints go up with its mission "
+    "(QGC writes both, empty ones clear the vehicle's). A plain-text areas file holds only a geofence and rally "
+    "points, one per line: 'polygon inclusion|exclusion LAT LON LAT LON LAT LON ...' (3 or more vertices), "
+    "'circle inclusion|exclusion LAT LON RADIUS_M', 'return LAT LON ALT_M', 'rally LAT LON ALT_M' (altitudes above "
+    "home, '#' comments); it replaces the kinds it mentions. Bad lines are reported as file:line and the reason."
+)
 
 
 def _global_options(suppress: bool) -> argparse.ArgumentParser:
@@ -65,15 +75,19 @@ def build_parser() -> argparse.ArgumentParser:
                                 parents=[_global_options(suppress=False)])  # fmt: skip
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Subcommand)
     sub.add_parser("heartbeat", help="wait for a vehicle's HEARTBEAT and show who it is")
-    mis = sub.add_parser("mission", help="upload, download, clear or show a mission")
+    mis = sub.add_parser("mission", help="upload, download, clear or show a mission, geofence and rally points")
     msub = mis.add_subparsers(dest="action", required=True)
-    up = msub.add_parser("upload", help=f"upload a WPL 110, .plan or local x,y,z,heading file {BUILTIN}")
+    up = msub.add_parser("upload", help=f"upload a WPL 110, .plan (mission, geoFence, rallyPoints), areas or local "
+                         f"x,y,z,heading file {BUILTIN}", description=AREAS_HELP)  # fmt: skip
     up.add_argument("file")
-    down = msub.add_parser("download", help="download the vehicle's mission (print it, or write FILE)")
+    down = msub.add_parser("download", help="download the vehicle's mission, geofence and rally points (print "
+                           "them, or write FILE)", description=AREAS_HELP)  # fmt: skip
     down.add_argument("file", nargs="?")
-    down.add_argument("--format", choices=("wpl", "plan"), default="wpl")
-    msub.add_parser("clear", help="clear the vehicle's mission")
-    show = msub.add_parser("show", help="show a mission file without a vehicle")
+    down.add_argument("--format", choices=("wpl", "plan", "areas"), default="wpl",
+                      help="wpl: the mission only; plan: all three; areas: the geofence and rally points")  # fmt: skip
+    clr = msub.add_parser("clear", help="clear the vehicle's mission (or --type fence, rally, all)")
+    clr.add_argument("--type", choices=tuple(TYPES), default="mission")
+    show = msub.add_parser("show", help="show a mission, fence or rally file without a vehicle")
     show.add_argument("file")
     show.add_argument("--home", default=f"{DEFAULT_HOME.lat},{DEFAULT_HOME.lon},{DEFAULT_HOME.alt}",
                       help="lat,lon,alt for local files (default PX4 SITL's)")  # fmt: skip
@@ -163,17 +177,29 @@ def run(args: argparse.Namespace, console: Console) -> int:
         try:
             lat, lon, alt = (float(v) for v in args.home.split(","))
             items = missionfile.load(args.file, GeoPoint(lat, lon, alt))
+            fr = missionfile.load_fence_rally(args.file)
         except ValueError as exc:  # MissionFileError is a ValueError
             console.print(f"[red]error:[/] {exc}")
             return ex.USAGE
         if args.json:
-            print(json.dumps([_item_json(it) for it in items]))
+            # a plain list for a file with a mission only (as before); an object when it carries a fence or rally
+            if not fr.fence and not fr.rally:
+                print(json.dumps([_item_json(it) for it in items]))
+            else:
+                print(json.dumps({"mission": [_item_json(it) for it in items],
+                                  "fence": [_item_json(it) for it in fr.fence or []],
+                                  "rally": [_item_json(it) for it in fr.rally or []]}))  # fmt: skip
         else:
-            console.print(_items_table(items, args.file))
+            if items or not (fr.fence or fr.rally):
+                console.print(_items_table(items, args.file))
+            for name, part in (("geofence", fr.fence), ("rally points", fr.rally)):
+                if part:
+                    console.print(_items_table(part, f"{args.file} {name}"))
         return ex.OK
     if args.command == "mission" and args.action == "upload":
         try:  # a bad file fails before any vehicle is needed (local rows are converted again with its home)
             missionfile.load(args.file, DEFAULT_HOME)
+            missionfile.load_fence_rally(args.file)
         except missionfile.MissionFileError as exc:
             console.print(f"[red]error:[/] {exc}")
             return ex.USAGE
@@ -210,34 +236,61 @@ def _heartbeat(v: Vehicle) -> dict:
     }
 
 
+def _progress(bar: Any, task: Any) -> Callable[[int, int], None]:
+    def update(done: int, n: int) -> None:
+        bar.update(task, completed=done, total=n)
+
+    return update
+
+
 def _mission(args: argparse.Namespace, v: Vehicle, console: Console, out: dict) -> int | None:
     from gcs import mission_transfer as mt
 
     try:
         if args.action == "upload":
             try:
-                home = v.home() if missionfile.detect_name(args.file) == "rows" else None
-                items = missionfile.load(args.file, home)
+                kind = missionfile.detect_name(args.file)
+                items = missionfile.load(args.file, v.home() if kind == "rows" else None)
+                fr = missionfile.load_fence_rally(args.file)
             except missionfile.MissionFileError as exc:
                 console.print(f"[red]error:[/] {exc}")
                 return ex.USAGE
+            parts = [] if kind == "areas" else [("mission", items, m.MAV_MISSION_TYPE_MISSION)]
+            parts += [(name, part, TYPES[name]) for name, part in (("fence", fr.fence), ("rally", fr.rally))
+                      if part is not None]  # fmt: skip
             with live.progress_bar(console) as bar:
-                task = bar.add_task("uploading mission", total=len(items))
-                mt.upload(v, items, lambda done, n: bar.update(task, completed=done, total=n))
-            out["uploaded"] = len(items)
+                for name, part, mtype in parts:
+                    task = bar.add_task(f"uploading {name}", total=len(part))
+                    mt.upload(v, part, _progress(bar, task), mtype)
+            for name, part, _ in parts:
+                out["uploaded" if name == "mission" else f"{name}_uploaded"] = len(part)
         elif args.action == "download":
+            got = {}
             with live.progress_bar(console) as bar:
-                task = bar.add_task("downloading mission", total=None)
-                items = mt.download(v, lambda done, n: bar.update(task, completed=done, total=n))
+                for name in ("mission", "fence", "rally"):
+                    task = bar.add_task(f"downloading {name}", total=None)
+                    got[name] = mt.download(v, _progress(bar, task), TYPES[name])
+            items, fence, rally = got["mission"], got["fence"], got["rally"]
             if args.file:
-                save = missionfile.save_wpl if args.format == "wpl" else missionfile.save_plan
-                save(args.file, items, v.home())
-            out.update(downloaded=len(items), items=[_item_json(it) for it in items])
+                if args.format == "wpl":
+                    missionfile.save_wpl(args.file, items, v.home())
+                    if fence or rally:
+                        console.print(f"note: {len(fence)} fence items and {len(rally)} rally points are not in "
+                                      "a WPL file (use --format plan or areas)")  # fmt: skip
+                elif args.format == "plan":
+                    missionfile.save_plan(args.file, items, v.home(), fence, rally)
+                else:
+                    fencefile.save_areas(args.file, fence, rally)
+            out.update(downloaded=len(items), items=[_item_json(it) for it in items],
+                       fence=[_item_json(it) for it in fence], rally=[_item_json(it) for it in rally])  # fmt: skip
             if not args.json and not args.file:
                 console.print(_items_table(items, f"vehicle {v.sysid} mission"))
+                for title, part in (("geofence", fence), ("rally points", rally)):
+                    if part:
+                        console.print(_items_table(part, f"vehicle {v.sysid} {title}"))
         else:
-            mt.clear(v)
-            out["cleared"] = True
+            mt.clear(v, TYPES[args.type])
+            out["cleared"] = args.type
     except mt.MissionTransferError as exc:
         console.print(f"[red]refused:[/] {exc}")
         return ex.REFUSED

@@ -1,5 +1,7 @@
 """Mission files for the ground station: QGC WPL 110 text, QGC ``.plan`` JSON, and local ``x, y, z, heading``
-rows (ENU, the paper's format; converted to GLOBAL_RELATIVE_ALT_INT with the vehicle's home).
+rows (ENU, the paper's format; converted to GLOBAL_RELATIVE_ALT_INT with the vehicle's home). A .plan's
+``geoFence`` and ``rallyPoints``, and the plain-text areas file for them, are read in gcs/fencefile.py
+(:func:`load_fence_rally`).
 
 WPL files are read and written with pymavlink's ``mavwp`` (the format MAVProxy and Mission Planner use): row 0
 is the home row, dropped on upload and written from HOME_POSITION on download. Every error names the file, the
@@ -18,6 +20,7 @@ from __future__ import annotations
 import json
 import math
 import os
+from collections.abc import Sequence
 from pathlib import Path
 
 os.environ.setdefault("MAVLINK20", "1")
@@ -28,6 +31,7 @@ from autopilot.common.geo import GeoPoint, ned_to_geodetic
 from autopilot.common.mission import MissionItem
 from autopilot.common.rotations import wrap_pi
 from autopilot.common.scenario_file import ConfigError, parse_rows
+from gcs import fencefile
 
 m = mavutil.mavlink
 GLOBAL_FRAMES = (m.MAV_FRAME_GLOBAL, m.MAV_FRAME_GLOBAL_RELATIVE_ALT, m.MAV_FRAME_GLOBAL_INT,
@@ -66,15 +70,18 @@ def detect_name(path: str | os.PathLike) -> str:
 
 
 def detect(path: str | os.PathLike) -> str:
-    """'wpl', 'plan' or 'rows', from the content (not the name)."""
+    """'wpl', 'plan', 'areas' (fence and rally, gcs/fencefile.py) or 'rows', from the content (not the name)."""
     try:
-        head = Path(path).read_text(errors="replace").lstrip()[:200]
+        text = Path(path).read_text(errors="replace")
     except OSError as exc:
         raise MissionFileError(path, "0", f"cannot read: {exc.strerror}") from None
+    head = text.lstrip()[:200]
     if head.startswith("QGC WPL"):
         return "wpl"
     if head.startswith("{"):
         return "plan"
+    if fencefile.is_areas_file(text):
+        return "areas"
     return "rows"
 
 
@@ -116,9 +123,36 @@ def load(path: str | os.PathLike, home: GeoPoint | None = None) -> list[MissionI
         return load_wpl(path)
     if kind == "plan":
         return load_plan(path)
+    if kind == "areas":
+        return []  # fence and rally only: load_fence_rally
     if home is None:
         raise MissionFileError(path, "0", "a local x, y, z, heading file needs the vehicle's home position")
     return load_rows(path, home)
+
+
+def load_fence_rally(path: str | os.PathLike) -> fencefile.FenceRally:
+    """The fence and rally points a file carries: a .plan's ``geoFence`` / ``rallyPoints``, an areas file's lines;
+    None for a kind the file does not carry (WPL and local rows carry neither)."""
+    path = resolve(path)
+    kind = detect(path)
+    try:
+        if kind == "areas":
+            return fencefile.load_areas(path)
+        if kind == "plan":
+            return fencefile.from_plan(path, _read_plan(path))
+    except fencefile.FenceFileError as exc:
+        raise MissionFileError(exc.path, exc.where, exc.reason) from None
+    return fencefile.FenceRally()
+
+
+def _read_plan(path: str | os.PathLike) -> dict:
+    try:
+        data = json.loads(Path(path).read_text())
+    except json.JSONDecodeError as exc:
+        raise MissionFileError(path, str(exc.lineno), f"not valid JSON: {exc.msg}") from None
+    if not isinstance(data, dict) or data.get("fileType") != "Plan":
+        raise MissionFileError(path, "1", 'not a QGC plan (fileType must be "Plan")')
+    return data
 
 
 def load_wpl(path: str | os.PathLike) -> list[MissionItem]:
@@ -165,12 +199,7 @@ def save_wpl(path: str | os.PathLike, items: list[MissionItem], home: GeoPoint) 
 
 
 def load_plan(path: str | os.PathLike) -> list[MissionItem]:
-    try:
-        data = json.loads(Path(path).read_text())
-    except json.JSONDecodeError as exc:
-        raise MissionFileError(path, str(exc.lineno), f"not valid JSON: {exc.msg}") from None
-    if not isinstance(data, dict) or data.get("fileType") != "Plan":
-        raise MissionFileError(path, "1", 'not a QGC plan (fileType must be "Plan")')
+    data = _read_plan(path)
     items = data.get("mission", {}).get("items", [])
     out: list[MissionItem] = []
     for i, it in enumerate(items):
@@ -192,7 +221,8 @@ def load_plan(path: str | os.PathLike) -> list[MissionItem]:
     return out
 
 
-def save_plan(path: str | os.PathLike, items: list[MissionItem], home: GeoPoint) -> None:
+def save_plan(path: str | os.PathLike, items: list[MissionItem], home: GeoPoint,
+              fence: Sequence[MissionItem] = (), rally: Sequence[MissionItem] = ()) -> None:  # fmt: skip
     def p(v: float):
         return None if math.isnan(v) else v
 
@@ -206,8 +236,7 @@ def save_plan(path: str | os.PathLike, items: list[MissionItem], home: GeoPoint)
     doc = {"fileType": "Plan", "version": 1, "groundStation": "asmc-sitl gcs",
            "mission": {"version": 2, "firmwareType": 12, "vehicleType": 2, "cruiseSpeed": 5, "hoverSpeed": 5,
                        "items": plan_items, "plannedHomePosition": [home.lat, home.lon, home.alt]},
-           "geoFence": {"version": 2, "circles": [], "polygons": []},
-           "rallyPoints": {"version": 2, "points": []}}  # fmt: skip
+           **fencefile.to_plan(list(fence), list(rally))}  # fmt: skip
     Path(path).write_text(json.dumps(doc, indent=2) + "\n")
 
 

@@ -105,3 +105,43 @@ def test_param_commands_against_the_real_stack(procs, tmp_path):
     bad.write_text("ASMC_C_R 1 2\n")
     r = _gcs(*url, "param", "load", str(bad))
     assert r.returncode == 2 and ":1:" in r.stderr
+
+
+def test_mission_fence_and_rally_through_the_cli(procs, tmp_path):
+    from tests.support.procs import autopilot_args, free_port, sim_args
+
+    zp, up = free_port(), udp_port()
+    procs.start("sim", sim_args(zp, "--speed", "3", "--duration", "300", "--no-figure"))
+    procs.start("autopilot", autopilot_args(zp, "--mavlink", f"udpout:127.0.0.1:{up}"))
+    url = ["--url", f"udpin:127.0.0.1:{up}", "--timeout", "20", "--json"]
+    plan = {"fileType": "Plan", "mission": {"items": [
+        {"type": "SimpleItem", "command": 16, "frame": 3, "params": [0, 0.5, 0, None, 47.3978, 8.5456, 5]}]},
+        "geoFence": {"version": 2, "polygons": [{"inclusion": True, "version": 1, "polygon": [
+            [47.3985, 8.5450], [47.3985, 8.5462], [47.3970, 8.5462], [47.3970, 8.5450]]}],
+            "circles": [{"inclusion": False, "version": 1, "circle": {"center": [47.3977, 8.5456], "radius": 5}}]},
+        "rallyPoints": {"version": 2, "points": [[47.3979, 8.5457, 20], [47.3975, 8.5455, 15]]}}  # fmt: skip
+    f = tmp_path / "field.plan"
+    f.write_text(json.dumps(plan))
+    r = _gcs(*url, "mission", "upload", str(f))
+    assert r.returncode == 0, r.stdout + r.stderr
+    up_ = json.loads(r.stdout)
+    assert (up_["uploaded"], up_["fence_uploaded"], up_["rally_uploaded"]) == (1, 5, 2)
+    out = tmp_path / "down.plan"
+    r = _gcs(*url, "mission", "download", str(out), "--format", "plan")
+    got = json.loads(r.stdout)
+    assert r.returncode == 0 and [it["command"] for it in got["fence"]] == [5001] * 4 + [5004]
+    assert [it["z"] for it in got["rally"]] == [20.0, 15.0]
+    doc = json.loads(out.read_text())
+    assert doc["geoFence"]["polygons"][0]["polygon"][0] == [47.3985, 8.545] and doc["rallyPoints"]["points"][1][2] == 15
+    # an areas file replaces only the rally points; then clear the fence alone
+    areas = tmp_path / "rally.txt"
+    areas.write_text("# one rally point\nrally 47.3980 8.5460 12\n")
+    r = _gcs(*url, "mission", "upload", str(areas))
+    assert r.returncode == 0 and json.loads(r.stdout)["rally_uploaded"] == 1 and "uploaded" not in json.loads(r.stdout)
+    assert _gcs(*url, "mission", "clear", "--type", "fence").returncode == 0
+    got = json.loads(_gcs(*url, "mission", "download").stdout)
+    assert got["downloaded"] == 1 and got["fence"] == [] and [it["z"] for it in got["rally"]] == [12.0]
+    bad = tmp_path / "bad.txt"
+    bad.write_text("rally 47.3980 8.5460 12\ncircle inclusion 47.39 8.54 -3\n")
+    r = _gcs(*url, "mission", "upload", str(bad))
+    assert r.returncode == 2 and ":2:" in r.stderr and "radius -3 m" in r.stderr
