@@ -23,7 +23,7 @@ GF_NONE, GF_WARN, GF_HOLD, GF_RETURN, GF_TERMINATE, GF_LAND = range(6)
 _ACTIONS: dict[int, tuple[Mode | str, str]] = {
     GF_HOLD: (Mode.HOLD, "holding"),
     GF_RETURN: (Mode.RTL, "returning"),
-    GF_TERMINATE: (TERMINATE, "flight termination"),
+    GF_TERMINATE: (TERMINATE, "terminating"),  # the 50 characters of a STATUSTEXT
     GF_LAND: (Mode.LAND, "landing"),
 }
 
@@ -38,13 +38,14 @@ class GeofenceParams:
 
 
 def breach(fence: Geofence, p: GeofenceParams, position: Vec3) -> str | None:
-    """Why the NED ``position`` (home at the origin) is outside, or None when it is inside everything."""
+    """Why the NED ``position`` (home at the origin) is outside, or None when it is inside everything. The
+    distance texts are PX4's (geofence.cpp) with whole metres, so they fit one 50-character STATUSTEXT."""
     north, east, down = position
     if p.max_ver_dist > 0 and -down > p.max_ver_dist:
-        return f"Geofence exceeded max vertical distance by {-down - p.max_ver_dist:.1f} m"
+        return f"Geofence exceeded max vertical distance by {-down - p.max_ver_dist:.0f} m"
     dist = math.hypot(north, east)
     if p.max_hor_dist > 0 and dist > p.max_hor_dist:
-        return f"Geofence exceeded max horizontal distance by {dist - p.max_hor_dist:.1f} m"
+        return f"Geofence exceeded max horizontal distance by {dist - p.max_hor_dist:.0f} m"
     if not fence.empty and not inside(fence, (north, east)):
         return "Geofence violated"
     return None

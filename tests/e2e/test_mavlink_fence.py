@@ -4,6 +4,8 @@ STATUSTEXT reports, and RTL to the closest rally point."""
 
 import math
 
+import pytest
+
 from tests.support.mavlink import (
     _set,
     _wp,
@@ -68,9 +70,9 @@ def test_flying_into_the_fence_holds_there_with_px4s_default_action(client):
     c.wait_text("Geofence violated", timeout=60)
     c.wait_text("Failsafe activated: geofence violated, holding")
     c.recv(["HEARTBEAT"], cond=lambda h: h.custom_mode == HOLD)
-    for _ in range(3):  # it stays held just past the fence, armed
-        p = c.recv(["LOCAL_POSITION_NED"], timeout=5)
-    assert 8.0 < math.hypot(p.x, p.y) < 13.0 and abs(p.vx) < 0.5  # stopped from cruise speed
+    # it settles where the hold began, just past the fence (stopping from cruise speed), and stays there armed
+    p = c.recv(["LOCAL_POSITION_NED"], timeout=20, cond=lambda p: math.hypot(p.vx, p.vy) < 0.1)
+    assert 8.0 < math.hypot(p.x, p.y) < 12.0
     assert c.recv(["HEARTBEAT"]).base_mode & m.MAV_MODE_FLAG_SAFETY_ARMED
 
 
@@ -86,3 +88,32 @@ def test_gf_action_return_lands_at_the_closer_rally_point(client):
     c.wait_text("disarmed after landing", timeout=60)
     p = c.recv(["LOCAL_POSITION_NED"])
     assert math.hypot(p.x - 8.0, p.y - 4.0) < 0.7 and p.z > -0.2
+
+
+LAND = (4 << 16) | (6 << 24)
+
+
+@pytest.mark.parametrize("action", [0, 1, 4, 5])
+def test_each_other_gf_action_in_a_lockstep_flight(client, action):
+    """0 none: flies on silently; 1 warning: reports and flies on; 4 terminate: motors off, disarmed; 5 land."""
+    c = client
+    assert _set(c, "GF_ACTION", action, m.MAV_PARAM_TYPE_INT32)[0] == action
+    assert upload(c, [_circle(0, 0.0, 0.0, 6.0)], mission_type=FENCE)[0] == m.MAV_MISSION_ACCEPTED
+    _fly_north(c, 12.0)
+    if action in (0, 1):
+        c.wait_text("mission finished", timeout=60)  # reached the waypoint 6 m outside the fence
+        assert ("Geofence violated" in c.texts) == (action == 1) and not any("Failsafe" in t for t in c.texts)
+        p = c.recv(["LOCAL_POSITION_NED"])
+        assert p.x > 11.0
+        return
+    c.wait_text("Geofence violated", timeout=60)
+    if action == 4:
+        c.wait_text("Failsafe activated: geofence violated, terminating")
+        c.recv(["HEARTBEAT"], cond=lambda h: not h.base_mode & m.MAV_MODE_FLAG_SAFETY_ARMED)
+        c.recv(["LOCAL_POSITION_NED"], timeout=20, cond=lambda p: p.z > -0.05)  # it fell
+        return
+    c.wait_text("Failsafe activated: geofence violated, landing")
+    c.recv(["HEARTBEAT"], cond=lambda h: h.custom_mode == LAND)
+    c.wait_text("disarmed after landing", timeout=60)
+    p = c.recv(["LOCAL_POSITION_NED"])
+    assert 6.0 < math.hypot(p.x, p.y) < 10.0 and p.z > -0.2  # landed where the breach stopped it

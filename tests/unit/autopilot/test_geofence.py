@@ -76,11 +76,20 @@ def test_the_watch_reacts_once_per_breach_and_again_after_coming_back():
 def test_breach_reasons_with_px4s_texts():
     p = GeofenceParams(max_hor_dist=30.0, max_ver_dist=20.0)
     assert breach(Geofence(), p, (10.0, 10.0, -10.0)) is None
-    assert breach(Geofence(), p, (31.5, 0.0, -1.0)) == "Geofence exceeded max horizontal distance by 1.5 m"
-    assert breach(Geofence(), p, (0.0, 0.0, -22.0)) == "Geofence exceeded max vertical distance by 2.0 m"
+    assert breach(Geofence(), p, (31.6, 0.0, -1.0)) == "Geofence exceeded max horizontal distance by 2 m"
+    assert breach(Geofence(), p, (0.0, 0.0, -22.0)) == "Geofence exceeded max vertical distance by 2 m"
+    assert len(breach(Geofence(), p, (130.0, 0.0, -1.0))) <= 50  # one STATUSTEXT, not cut
     assert breach(CIRCLE10, GeofenceParams(), (0.0, 11.0, 0.0)) == "Geofence violated"
     excl = Geofence(polygons=(Polygon(False, ((5.0, 5.0), (5.0, -5.0), (-5.0, -5.0), (-5.0, 5.0))),))
     assert breach(excl, GeofenceParams(), (0.0, 0.0, 0.0)) == "Geofence violated"
+
+
+@pytest.mark.parametrize("action", [GF_WARN, GF_HOLD, GF_RETURN, GF_TERMINATE, GF_LAND])
+def test_every_report_fits_one_statustext(action):
+    w = GeofenceWatch(GeofenceParams(action=action))
+    w.fence = CIRCLE10
+    reactions = w.update(True, Mode.MISSION, (20.0, 0.0, -3.0))
+    assert reactions and all(len(r.text) <= 50 for r in reactions)  # cut beyond 50, the client would miss the end
 
 
 def test_gf_action_none_flies_on_silently():
@@ -123,7 +132,7 @@ def test_gf_action_terminate_stops_the_motors():
     h = FenceHarness(GF_TERMINATE)
     _fly_mission(h, 8.0)
     assert not h.fc.armed and h.last_motors == (0.0,) * 4
-    assert h.said("geofence violated, flight termination")
+    assert h.said("geofence violated, terminating")
     h.step(3.0)
     assert h.altitude == 0.0  # it fell
 
