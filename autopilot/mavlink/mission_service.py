@@ -179,7 +179,7 @@ class MissionService:
 
     def _count(self, link: Sender, partner: tuple[int, int], count: int, mtype: int) -> None:
         up = self.upload
-        if up is not None and up.partner == partner and up.count == count and not up.items:
+        if up is not None and up.partner == partner and up.mtype == mtype and up.count == count and not up.items:
             up.heard = self.port.now()
             self._request(up)  # our first request was lost: ask again
             return

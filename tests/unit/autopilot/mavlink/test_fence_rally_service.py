@@ -195,3 +195,16 @@ def test_a_lost_request_is_repeated_and_an_abandoned_fence_upload_keeps_the_old_
     assert ack.type == m.MAV_MISSION_OPERATION_CANCELLED and ack.mission_type == FENCE
     assert rig.said("fence upload timed out") and len(rig.vehicle.fences) == 1
     assert abs(svc.stores[FENCE].items[0].x - square()[0][4]) == 0
+
+
+def test_a_repeated_count_re_requests_only_for_the_same_type():
+    rig = Rig()
+    svc = MissionService(rig.port)
+    svc.handle(rig.link, GCS.msg("mission_count", 1, 1, 2, FENCE))
+    rig.link.sent()
+    svc.handle(rig.link, GCS.msg("mission_count", 1, 1, 2, FENCE))  # our request was lost: ask again
+    (req,) = rig.link.sent("MISSION_REQUEST_INT")
+    assert req.seq == 0 and req.mission_type == FENCE
+    svc.handle(rig.link, GCS.msg("mission_count", 1, 1, 2, RALLY))  # the same client starts a rally upload
+    (req,) = rig.link.sent("MISSION_REQUEST_INT")
+    assert req.mission_type == RALLY and svc.upload.mtype == RALLY
