@@ -10,7 +10,7 @@ from pathlib import Path
 
 from autopilot import config
 from autopilot.common import scenario_file
-from autopilot.common.scenario_file import CONTROLLERS, FEEDBACK
+from autopilot.common.scenario_file import CONTROLLERS, DEFAULT_PROFILE, FEEDBACK, PROFILES
 from autopilot.common.simlink import keys, transport
 from autopilot.common.simlink.runtime import StopFlag
 from autopilot.control.guidance import enu_to_ned_waypoint
@@ -32,6 +32,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--vehicle-id", type=int, default=1, help="vehicle id = MAVLink sysid, 1-244 (default 1)")
     p.add_argument("--scenario", default="paper",
                    help="scenario with the controller settings: 'paper' or a TOML file (default paper)")  # fmt: skip
+    p.add_argument("--profile", choices=PROFILES, default=DEFAULT_PROFILE,
+                   help="px4: PX4 SITL's flight envelope and defaults, flight-stack ASMC, estimated feedback; "
+                   "paper: the scenario as the paper flies it (default %(default)s)")  # fmt: skip
     p.add_argument("--mission", help="local mission file of 'x, y, z, heading' ENU rows, or 'paper' "
                    "(default: the scenario's waypoints)")  # fmt: skip
     p.add_argument("--auto-start", action="store_true", help="arm and fly the mission at the first sensor data")
@@ -61,7 +64,9 @@ def main(argv: list[str] | None = None) -> int:
                         format="%(asctime)s autopilot[%(process)d] %(levelname)s: %(message)s")  # fmt: skip
     try:
         keys.check_vehicle_id(args.vehicle_id)
-        fc_config, rows = config.flight_controller_config(scenario_file.load_scenario_table(args.scenario))
+        table = scenario_file.load_scenario_table(args.scenario)
+        fc_config, rows = config.flight_controller_config(table)
+        fc_config = config.apply_profile(fc_config, table, args.profile)
         if args.mission:
             rows = scenario_file.load_rows(args.mission)
         if args.controller:

@@ -26,6 +26,7 @@ from typing import NamedTuple
 from autopilot.common.linalg3 import ZERO3, Vec3
 from autopilot.common.modes import LandedState, Mode
 from autopilot.common.rotations import Quat, wrap_pi
+from autopilot.control.envelope import EnvelopeParams, landing_speed
 from autopilot.control.guidance import (
     INTERNAL_SEQ,
     JUMP,
@@ -33,6 +34,7 @@ from autopilot.control.guidance import (
     ROI,
     ROI_NONE,
     RTL,
+    TAKEOFF,
     WAYPOINT,
     Waypoint,
     WaypointGuidance,
@@ -81,6 +83,8 @@ class Setpoint:
     offboard: OffboardTarget | None = None  # attitude offboard: bypasses the position loop
     mode_changed: bool = False  # the mode switched since the last setpoint: restart the attitude reference
     speed_limit: float | None = None  # a mission item asked for this horizontal speed limit, m/s
+    leg_start: Vec3 | None = None  # start of the straight leg to ``position`` (PX4's envelope keeps to the line)
+    takeoff: bool = False  # a mission's take-off item: PX4's take-off climb rate (MPC_TKO_SPEED)
 
 
 class News(NamedTuple):
@@ -126,6 +130,14 @@ class Commander:
         self._landed_since: float | None = None
         self._airborne = False
         self.takeoff_altitude = params.takeoff_altitude  # m; MIS_TAKEOFF_ALT or a takeoff command changes it
+        self.envelope: EnvelopeParams | None = None  # PX4's envelope (the flight controller's configuration)
+        self._t = 0.0  # controller time of the last setpoint
+        self._position: Vec3 = ZERO3  # vehicle position at the last setpoint
+        self._leg: tuple[int, Vec3] | None = None  # (guidance index, start) of the mission leg flown
+        self._hold_leg: Vec3 | None = None  # start of a DO_REPOSITION's leg
+        self._rtl_leg: Vec3 = ZERO3  # where RTL's return leg started
+        self._rtl_wait: float | None = None  # when RTL reached RTL_DESCEND_ALT over home
+        self._armed_at: float | None = None  # controller time of arming (COM_DISARM_PRFLT)
 
     @property
     def ground_z(self) -> float:
@@ -177,6 +189,7 @@ class Commander:
         if not force and self.landed != LandedState.ON_GROUND:
             return False, "arming refused: not on the ground"
         self.armed = True
+        self._armed_at = self._t
         self._touched_down = False
         self._ground_z = position[2]
         self._capture(position, yaw)
@@ -214,6 +227,8 @@ class Commander:
         self._rtl_phase = 0
         self._mission_landing = None
         self._offboard_t = None
+        self._leg = None
+        self._hold_leg = None
         return True, f"mode {mode.name}"
 
     def reposition(self, target: Vec3, yaw: float) -> tuple[bool, str]:
@@ -224,6 +239,7 @@ class Commander:
             self.mode = Mode.HOLD
             self._mode_changed = True
         self._anchor = target
+        self._hold_leg = self._position
         if not math.isnan(yaw):
             self._yaw = yaw
         return True, "repositioning"
@@ -245,15 +261,17 @@ class Commander:
 
     def _setpoint(self, t: float, position: Vec3, velocity: Vec3, yaw: float) -> Setpoint:
         p = self.p
+        self._t, self._position = t, position
         height = self._ground_z - position[2]
         self._update_landed(t, height, velocity)
+        self._preflight_disarm(t)
         if not self.armed:
             return Setpoint(position, ZERO3, yaw, idle=True)
         mode = self.mode
         if mode is Mode.HOLD:
             if not self._airborne:
                 return Setpoint(position, ZERO3, yaw, idle=True)
-            return Setpoint(self._anchor, ZERO3, self._yaw)
+            return Setpoint(self._anchor, ZERO3, self._yaw, leg_start=self._hold_leg)
         if mode is Mode.TAKEOFF:
             target_z = self._ground_z - self.takeoff_altitude
             if abs(position[2] - target_z) < p.reached_altitude:
@@ -284,7 +302,7 @@ class Commander:
                 self._mission_landing = wp.seq
                 self._anchor = position if math.isnan(wp.position[0]) else wp.position
             if self._mission_landing is not None:  # descending, or landed and waiting for the disarm
-                return Setpoint((self._anchor[0], self._anchor[1], position[2]), (0.0, 0.0, p.land_speed), self._yaw)
+                return self._land_setpoint(position)
             if wp is None:
                 return Setpoint(self._anchor, ZERO3, self._yaw)
             if wp.kind == RTL and not g.finished:
@@ -293,9 +311,10 @@ class Commander:
                 self._reached.append(wp.seq)
                 self.set_mode(Mode.RTL, position, yaw)
                 return self._setpoint(t, position, velocity, yaw)
-            return Setpoint(wp.position, ZERO3, self._mission_yaw(wp, position))
+            return Setpoint(wp.position, ZERO3, self._mission_yaw(wp, position), leg_start=self._leg_start(position),
+                            takeoff=wp.action == TAKEOFF)  # fmt: skip
         if mode is Mode.LAND:
-            return Setpoint((self._anchor[0], self._anchor[1], position[2]), (0.0, 0.0, p.land_speed), self._yaw)
+            return self._land_setpoint(position)
         if mode is Mode.RTL:
             return self._rtl(position)
         if mode is Mode.OFFBOARD:
@@ -315,6 +334,37 @@ class Commander:
             return Setpoint(position, ZERO3, yaw, offboard=o)
         return Setpoint(self._anchor, ZERO3, self._yaw)  # pragma: no cover - every mode is handled above
 
+    def _land_setpoint(self, position: Vec3) -> Setpoint:
+        """Descend over the landing point: at MPC_LAND_SPEED, or with PX4's envelope by its height profile."""
+        speed = self.p.land_speed
+        if self.envelope is not None:
+            speed = landing_speed(self._ground_z - position[2], self.envelope, speed)
+        return Setpoint((self._anchor[0], self._anchor[1], position[2]), (0.0, 0.0, speed), self._yaw)
+
+    def _leg_start(self, position: Vec3) -> Vec3:
+        """Where the mission leg to the active waypoint starts: the previous waypoint, or where the vehicle was
+        when the leg began (the first leg, or after an item without a position)."""
+        g = self.guidance
+        if self._leg is None or self._leg[0] != g.active:
+            prev = g.waypoints[g.active - 1] if 0 < g.active <= len(g.waypoints) else None
+            near = prev is not None and prev.kind == WAYPOINT and math.dist(prev.position, position) < 10.0
+            self._leg = (g.active, prev.position if near and prev is not None else position)
+        return self._leg[1]
+
+    def _preflight_disarm(self, t: float) -> None:
+        """PX4's COM_DISARM_PRFLT: armed on the ground and no take-off within that time → disarm."""
+        e = self.envelope
+        if e is None or e.disarm_preflight <= 0 or not self.armed or self._armed_at is None:
+            return
+        if self._airborne or self._touched_down or self.mode is Mode.TAKEOFF:
+            self._armed_at = None  # it took off (or is taking off): landing has its own disarm
+            return
+        if t - self._armed_at >= e.disarm_preflight:
+            self.armed = False
+            self.mode = Mode.HOLD
+            self._armed_at = None
+            self._events.append("disarmed: no take-off (COM_DISARM_PRFLT)")
+
     def _act(self, wp: Waypoint) -> None:
         """What a passed mission item does besides moving on: the region of interest, its status text (once)."""
         if wp.action == ROI:
@@ -330,9 +380,16 @@ class Commander:
         interest while one is set; within max(acceptance radius, 1 m) horizontally the heading is kept."""
         if not math.isnan(wp.yaw):
             return wp.yaw
+        mode = self.envelope.yaw_mode if self.envelope is not None else 0
         point = self._roi if self._roi is not None else (wp.position if wp.kind == WAYPOINT else None)
+        if point is not None and self._roi is None and mode in (1, 2):  # towards / away from home
+            point = (0.0, 0.0, 0.0)
         if point is not None:
             dn, de = point[0] - position[0], point[1] - position[1]
+            if mode == 2:
+                dn, de = -dn, -de
+            if mode == 3 and self._roi is None and self._leg is not None:  # along the leg flown
+                dn, de = point[0] - self._leg[1][0], point[1] - self._leg[1][1]
             if math.hypot(dn, de) > max(min(wp.acceptance_radius, 1e3), 1.0):
                 self._yaw = math.atan2(de, dn)
         return self._yaw
@@ -367,12 +424,28 @@ class Commander:
             if abs(position[2] - self._rtl_z) < p.reached_altitude:
                 self._rtl_phase = 2
             return Setpoint((self._anchor[0], self._anchor[1], self._rtl_z), ZERO3, self._yaw)
+        if self._rtl_phase == 2:
+            self._rtl_leg, self._rtl_phase, self._rtl_wait = position, 3, None
+        e = self.envelope
+        if e is not None and self._rtl_phase == 4:  # over home: down to RTL_DESCEND_ALT, wait RTL_LAND_DELAY
+            z = self._ground_z - e.rtl_descend_alt
+            if self._rtl_wait is None and abs(position[2] - z) < p.reached_altitude:
+                self._rtl_wait = self._t
+            if self._rtl_wait is not None and 0 <= e.rtl_land_delay <= self._t - self._rtl_wait:
+                self._land_home(position)
+            return Setpoint((0.0, 0.0, z), ZERO3, self._yaw)
         if math.hypot(position[0], position[1]) < p.reached_radius:
-            self.mode = Mode.LAND
-            self._mode_changed = True
-            self._capture((0.0, 0.0, position[2]), self._yaw)
-            self._events.append("home reached, landing")
-        return Setpoint((0.0, 0.0, self._rtl_z), ZERO3, self._yaw)
+            if e is not None and self._ground_z - position[2] > e.rtl_descend_alt + p.reached_altitude:
+                self._rtl_phase = 4
+                return self._rtl(position)
+            self._land_home(position)
+        return Setpoint((0.0, 0.0, self._rtl_z), ZERO3, self._yaw, leg_start=self._rtl_leg)
+
+    def _land_home(self, position: Vec3) -> None:
+        self.mode = Mode.LAND
+        self._mode_changed = True
+        self._capture((0.0, 0.0, position[2]), self._yaw)
+        self._events.append("home reached, landing")
 
     @property
     def _landing(self) -> bool:

@@ -18,6 +18,7 @@ from autopilot.common.airframe import Airframe
 from autopilot.common.geo import DEFAULT_HOME
 from autopilot.common.scenario_file import (
     PAPER_WAYPOINTS,
+    PROFILES,
     Row,
     controller_name,
     dataclass_from_dict,
@@ -27,6 +28,7 @@ from autopilot.common.scenario_file import (
     table_fields,
     waypoint_rows,
 )
+from autopilot.control import envelope
 from autopilot.control.asmc import AsmcParams
 from autopilot.control.reference import ReferenceParams
 from autopilot.flight_controller import FlightControllerConfig
@@ -60,3 +62,31 @@ def flight_controller_config(data: dict[str, Any]) -> tuple[FlightControllerConf
     )
     rows = waypoint_rows(data["waypoints"]) if "waypoints" in data else PAPER_WAYPOINTS
     return cfg, rows
+
+
+def apply_profile(cfg: FlightControllerConfig, data: dict[str, Any], profile: str) -> FlightControllerConfig:
+    """The vehicle the autopilot flies as (docs/px4-compatibility.md §10), on top of a scenario's configuration.
+
+    - ``paper``: the scenario as it is: the paper's guidance, gains, pure ASMC and (unless the scenario says
+      otherwise) ideal feedback; no speed or tilt envelope.
+    - ``px4``: PX4 multicopter SITL's envelope and defaults (EnvelopeParams, MPC_XY_CRUISE, RTL_RETURN_ALT), the
+      flight-stack ASMC preset unless the scenario has an ``[asmc]`` table, and estimated feedback unless the
+      scenario names one."""
+    if profile not in PROFILES:
+        raise ValueError(f"profile must be one of {PROFILES}, not {profile!r}")
+    if profile == "paper":
+        return cfg
+    return replace(
+        cfg,
+        asmc=cfg.asmc if "asmc" in data else AsmcParams(),
+        feedback=cfg.feedback if "feedback" in data else "estimated",
+        position=replace(
+            cfg.position,
+            max_horizontal_speed=envelope.XY_CRUISE,
+            Kpr=envelope.PX4_KPR,
+            K3=envelope.PX4_K3,
+            K4=envelope.PX4_K4,
+        ),
+        commander=replace(cfg.commander, rtl_altitude=envelope.RTL_RETURN_ALT),
+        envelope=envelope.EnvelopeParams(),
+    )

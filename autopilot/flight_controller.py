@@ -55,14 +55,21 @@ from autopilot.common.simlink.messages import (
     Odometry,
     Slots,
 )
-from autopilot.control import asmc, pd, reference
+from autopilot.control import asmc, envelope, pd, reference
 from autopilot.control.allocation import allocate
 from autopilot.control.guidance import Waypoint, WaypointGuidance
-from autopilot.control.position import PositionParams, ThrustAttitude, position_command, thrust_attitude
+from autopilot.control.position import (
+    PositionParams,
+    ThrustAttitude,
+    position_command,
+    thrust_attitude,
+    thrust_attitude_envelope,
+)
 from autopilot.estimation.estimator import Estimator, EstimatorParams
 from autopilot.failsafe import TERMINATE, FailsafeParams, Failsafes, VehicleView
 from autopilot.health import NAMES as HEALTH_NAMES
 from autopilot.health import HealthParams, SensorHealth
+from autopilot.mission import DEFAULT_ACCEPTANCE_RADIUS
 
 _NAN3 = (math.nan, math.nan, math.nan)
 
@@ -84,6 +91,7 @@ class FlightControllerConfig:
     failsafe: FailsafeParams = field(default_factory=FailsafeParams)
     health: HealthParams = field(default_factory=HealthParams)
     failures: tuple[Scheduled, ...] = ()  # a scenario's [[faults]]; the autopilot applies its own units (battery)
+    envelope: envelope.EnvelopeParams | None = None  # PX4's flight envelope (the px4 profile); None: the paper's
 
     def __post_init__(self) -> None:
         if self.controller not in CONTROLLERS:
@@ -143,6 +151,7 @@ class FlightController:
         self._to_simulator: list[Failure] = []  # failures for the simulator, sent before the next actuator message
         self._scheduled = [s for s in config.failures if s.failure.unit in AUTOPILOT_UNITS]
         self.speed_override: float | None = None  # m/s, see set_cruise_speed
+        self._v_sp: Vec3 | None = None  # the envelope's last velocity setpoint (None: start at the vehicle's)
         self.estimator = (
             Estimator(config.estimator, config.home, config.control_period) if config.feedback == "estimated" else None
         )
@@ -193,6 +202,12 @@ class FlightController:
 
     def position(self) -> Vec3:
         return self.state.position if self.state is not None else ZERO3
+
+    @property
+    def acceptance_radius(self) -> float:
+        """Default acceptance radius of uploaded mission items, m: NAV_ACC_RAD in PX4's envelope."""
+        e = self.config.envelope
+        return e.acceptance_radius if e is not None else DEFAULT_ACCEPTANCE_RADIUS
 
     @property
     def landed(self) -> LandedState:
@@ -309,13 +324,14 @@ class FlightController:
         self.time = t_us * 1e-6
         self._watch_health(sensor, gps, st)
         self._auto_start()
+        self.commander.envelope = self.config.envelope
         sp = self.commander.setpoint(self.time, st.position, st.velocity, yaw_from_quat(st.q))
         airborne = st.position[2] < self.commander.ground_z - self.config.airborne_altitude
         self._follow_setpoint_news(sp)
         if sp.idle:
             return self._idle_output(t_us, st, airborne)
         self._idle = False
-        cmd, rate_ff = self._thrust_attitude(sp, st)
+        cmd, rate_ff = self._thrust_attitude(sp, st, dt)
         law = self._attitude_law(st, airborne, dt)
         af = self.config.airframe
         alloc = allocate(af, cmd.thrust, law.torque)
@@ -389,6 +405,7 @@ class FlightController:
             self.set_cruise_speed(sp.speed_limit)
         if sp.mode_changed or (self._idle and not sp.idle):
             self._restart_attitude()
+            self._v_sp = None  # PX4 starts a new trajectory at the vehicle's velocity
 
     def _no_state_output(self, t_us: int) -> tuple[ActuatorControls, ControllerState]:
         values: list = [0.0] * STATE_SIZE
@@ -411,7 +428,7 @@ class FlightController:
         self.last_actuators = ActuatorControls(t_us, motors, self.armed)
         return self.last_actuators, ControllerState(t_us, tuple(values))
 
-    def _thrust_attitude(self, sp: Setpoint, st: VehicleState) -> tuple[ThrustAttitude, Vec3]:
+    def _thrust_attitude(self, sp: Setpoint, st: VehicleState, dt: float) -> tuple[ThrustAttitude, Vec3]:
         """The collective thrust and raw attitude command, with the reference model's rate feed-forward."""
         cfg = self.config
         af = cfg.airframe
@@ -427,7 +444,30 @@ class FlightController:
         if self.speed_override is not None:
             pos = replace(pos, max_horizontal_speed=min(pos.max_horizontal_speed, self.speed_override))
         r_bar = position_command(pos, sp.position, st.position)
+        env = cfg.envelope
+        if env is not None:
+            limits = self._limits(env, pos, sp)
+            v0 = self._v_sp if self._v_sp is not None else st.velocity
+            out = thrust_attitude_envelope(pos, env, limits, af.mass, af.gravity, r_bar, sp.velocity, st.position,
+                                           st.velocity, sp.yaw, v0, dt, sp.leg_start)  # fmt: skip
+            self._v_sp = out.velocity_setpoint
+            return out.command, ZERO3
         return thrust_attitude(pos, af.mass, af.gravity, r_bar, sp.velocity, st.position, st.velocity, sp.yaw), ZERO3
+
+    def _limits(self, env: envelope.EnvelopeParams, pos: PositionParams, sp: Setpoint) -> envelope.Limits:
+        """The mode's speeds (PX4: MPC_XY_CRUISE and MPC_Z_V_AUTO_* in autonomous modes, MPC_TKO_SPEED in a
+        take-off, the MPC_*_VEL_MAX_* limits offboard; a landing's descent rate is the commander's)."""
+        mode = self.mode
+        if mode is Mode.OFFBOARD:
+            xy, up, down = env.xy_vel_max, env.z_vel_max_up, env.z_vel_max_dn
+        else:
+            xy = min(pos.max_horizontal_speed, env.xy_vel_max)
+            height = self.commander.ground_z - self.position()[2]
+            up = envelope.takeoff_speed(height, env) if mode is Mode.TAKEOFF or sp.takeoff else env.z_v_auto_up
+            down = env.z_v_auto_dn
+        down = max(down, sp.velocity[2])
+        af = self.config.airframe
+        return envelope.Limits(xy, up, down, math.radians(env.tilt_max_deg), af.max_collective_thrust)
 
     def _attitude_law(self, st: VehicleState, airborne: bool, dt: float | None = None) -> AttitudeOutput:
         """The torque of the configured law (ASMC or PD) toward the reference model's D̄, Ω̄, dΩ̄/dt; ``dt`` is the

@@ -7,7 +7,18 @@ from dataclasses import replace
 
 from autopilot.common.geo import GeoPoint, geodetic_to_ned
 from autopilot.common.mission import PAYLOAD_COMMANDS, RELATIVE_FRAMES, MissionItem, float_xy
-from autopilot.control.guidance import ACTION, INTERNAL_SEQ, JUMP, LAND, ROI, ROI_NONE, RTL, WAYPOINT, Waypoint
+from autopilot.control.guidance import (
+    ACTION,
+    INTERNAL_SEQ,
+    JUMP,
+    LAND,
+    ROI,
+    ROI_NONE,
+    RTL,
+    TAKEOFF,
+    WAYPOINT,
+    Waypoint,
+)
 
 from pymavlink.dialects.v20 import common as m  # isort: skip
 
@@ -27,8 +38,10 @@ def _ned(item: MissionItem, home: GeoPoint, prev: tuple[float, float, float]) ->
     return (n, e, down)
 
 
-def to_waypoints(items: list[MissionItem], home: GeoPoint, start: tuple[float, float, float]) -> tuple[Waypoint, ...]:
-    """Guidance waypoints for a validated mission; ``start`` is where a 0/0 position means "here"."""
+def to_waypoints(items: list[MissionItem], home: GeoPoint, start: tuple[float, float, float],
+                 radius: float = DEFAULT_ACCEPTANCE_RADIUS) -> tuple[Waypoint, ...]:  # fmt: skip
+    """Guidance waypoints for a validated mission; ``start`` is where a 0/0 position means "here"; ``radius`` the
+    acceptance radius of items that give none (PX4: NAV_ACC_RAD)."""
     out: list[Waypoint] = []
     first: dict[int, int] = {}  # item seq → index of its first waypoint (DO_JUMP targets)
     prev = start
@@ -37,30 +50,30 @@ def to_waypoints(items: list[MissionItem], home: GeoPoint, start: tuple[float, f
         yaw = math.radians(it.param4) if math.isfinite(it.param4) else math.nan
         if it.command == m.MAV_CMD_NAV_WAYPOINT:
             pos = _ned(it, home, prev)
-            radius = it.param2 if math.isfinite(it.param2) and it.param2 > 0 else DEFAULT_ACCEPTANCE_RADIUS
+            r = it.param2 if math.isfinite(it.param2) and it.param2 > 0 else radius
             hold = it.param1 if math.isfinite(it.param1) else 0.0
-            out.append(Waypoint(pos, yaw, radius, 5.0, hold, WAYPOINT, it.seq))
+            out.append(Waypoint(pos, yaw, r, 5.0, hold, WAYPOINT, it.seq))
             prev = pos
         elif it.command == m.MAV_CMD_NAV_TAKEOFF:
             pos = _ned(it, home, prev)
             pos = (prev[0], prev[1], pos[2])  # PX4 climbs over the current position
-            out.append(Waypoint(pos, math.nan, DEFAULT_ACCEPTANCE_RADIUS, 5.0, 0.0, WAYPOINT, it.seq))
+            out.append(Waypoint(pos, math.nan, radius, 5.0, 0.0, WAYPOINT, it.seq, action=TAKEOFF))
             prev = pos
         elif it.command == m.MAV_CMD_NAV_LOITER_TIME:
             pos = _ned(it, home, prev)
             hold = it.param1 if math.isfinite(it.param1) else 0.0
-            out.append(Waypoint(pos, math.nan, DEFAULT_ACCEPTANCE_RADIUS, 5.0, hold, WAYPOINT, it.seq))
+            out.append(Waypoint(pos, math.nan, radius, 5.0, hold, WAYPOINT, it.seq))
             prev = pos
         elif it.command == m.MAV_CMD_NAV_LAND:
             pos = _ned(it, home, prev) if math.isfinite(it.z) else prev
             over = (pos[0], pos[1], prev[2])  # fly over the landing point first (PX4 does), then descend
-            out.append(Waypoint(over, math.nan, DEFAULT_ACCEPTANCE_RADIUS, 5.0, 0.0, WAYPOINT, INTERNAL_SEQ))
+            out.append(Waypoint(over, math.nan, radius, 5.0, 0.0, WAYPOINT, INTERNAL_SEQ))
             out.append(Waypoint(over, yaw, DEFAULT_ACCEPTANCE_RADIUS, 5.0, 0.0, LAND, it.seq))
         elif it.command == m.MAV_CMD_NAV_RETURN_TO_LAUNCH:
             out.append(Waypoint(prev, math.nan, DEFAULT_ACCEPTANCE_RADIUS, 5.0, 0.0, RTL, it.seq))
         elif it.command == m.MAV_CMD_NAV_LOITER_UNLIM:  # held until the mission is moved on (PX4: never reached)
             pos = _ned(it, home, prev)
-            out.append(Waypoint(pos, yaw, DEFAULT_ACCEPTANCE_RADIUS, 5.0, math.inf, WAYPOINT, it.seq))
+            out.append(Waypoint(pos, yaw, radius, 5.0, math.inf, WAYPOINT, it.seq))
             prev = pos
         elif it.command == m.MAV_CMD_NAV_DELAY:  # PX4: reached at once where the vehicle is, then waits param1 s
             out.append(Waypoint(prev, math.nan, math.inf, 5.0, it.param1, WAYPOINT, it.seq))

@@ -18,6 +18,8 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from autopilot.control.envelope import EnvelopeParams
+
 if TYPE_CHECKING:
     from autopilot.flight_controller import FlightController
 
@@ -193,6 +195,21 @@ def _bool_field(group: str, field: str) -> tuple[Callable, Callable]:
     return get, set_
 
 
+def _envelope(field: str, cast: Callable[[float], float] = float) -> tuple[Callable, Callable]:
+    """A field of PX4's envelope (autopilot/control/envelope.py); the paper profile flies without one, so there
+    the value is PX4's default for reading and a change is refused."""
+
+    def get(fc):
+        return float(getattr(fc.config.envelope or EnvelopeParams(), field))
+
+    def set_(fc, v):
+        if fc.config.envelope is None:
+            raise ParamError("the paper profile flies without PX4's envelope (start with --profile px4)")
+        _cfg(fc, envelope=replace(fc.config.envelope, **{field: cast(v)}))
+
+    return get, set_
+
+
 def _build() -> list[Param]:
     out: list[Param] = []
     axes = (("R", 0), ("P", 1), ("Y", 2))
@@ -325,6 +342,28 @@ def _build() -> list[Param]:
             *_circuit_breaker("failsafe", "flight_termination", 121212),
         ),
     ]
+    # PX4's flight envelope (the px4 profile; appended, the table's indices never change)
+    for name, field, lo, hi, doc in (
+        ("MPC_XY_VEL_MAX", "xy_vel_max", 0.0, 20.0, "maximum horizontal speed, m/s"),
+        ("MPC_Z_VEL_MAX_UP", "z_vel_max_up", 0.5, 8.0, "maximum climb rate (offboard), m/s"),
+        ("MPC_Z_VEL_MAX_DN", "z_vel_max_dn", 0.5, 4.0, "maximum descent rate (offboard), m/s"),
+        ("MPC_Z_V_AUTO_UP", "z_v_auto_up", 0.5, 8.0, "climb rate in autonomous modes, m/s"),
+        ("MPC_Z_V_AUTO_DN", "z_v_auto_dn", 0.5, 4.0, "descent rate in autonomous modes, m/s"),
+        ("MPC_ACC_HOR", "acc_hor", 2.0, 15.0, "horizontal acceleration of the velocity setpoint, m/s^2"),
+        ("MPC_ACC_UP_MAX", "acc_up_max", 2.0, 15.0, "upward acceleration of the velocity setpoint, m/s^2"),
+        ("MPC_ACC_DOWN_MAX", "acc_down_max", 2.0, 15.0, "downward acceleration of the velocity setpoint, m/s^2"),
+        ("MPC_TILTMAX_AIR", "tilt_max_deg", 20.0, 89.0, "maximum tilt in the air, deg"),
+        ("MPC_TKO_SPEED", "tko_speed", 1.0, 5.0, "take-off climb rate, m/s"),
+        ("MPC_LAND_ALT1", "land_alt1", 0.0, 122.0, "landing: MPC_Z_V_AUTO_DN above this height, m"),
+        ("MPC_LAND_ALT2", "land_alt2", 0.0, 122.0, "landing: MPC_LAND_SPEED below this height, m"),
+        ("NAV_ACC_RAD", "acceptance_radius", 0.05, 200.0, "acceptance radius of mission items without one, m"),
+        ("RTL_DESCEND_ALT", "rtl_descend_alt", 0.0, 200.0, "RTL: height over home before landing, m"),
+        ("RTL_LAND_DELAY", "rtl_land_delay", -1.0, 300.0, "RTL: s at RTL_DESCEND_ALT before landing (-1 forever)"),
+        ("COM_DISARM_PRFLT", "disarm_preflight", -1.0, 20.0, "s armed without a take-off before disarm (<=0 off)"),
+    ):
+        out.append(Param(name, REAL32, lo, hi, doc, *_envelope(field)))
+    out.append(Param("MPC_YAW_MODE", INT32, 0, 3, "heading: 0 to waypoint, 1 to home, 2 away from home, 3 along "
+                     "trajectory", *_envelope("yaw_mode", int)))  # fmt: skip
     return out
 
 

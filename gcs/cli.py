@@ -19,6 +19,7 @@ from rich.table import Table
 
 from autopilot.common.geo import DEFAULT_HOME, GeoPoint
 from autopilot.common.modes import Mode
+from autopilot.common.scenario_file import PROFILES
 from gcs import exitcodes as ex
 from gcs import live, missionfile
 from gcs.link import CommandError, NoVehicleError, Vehicle, connect, m
@@ -106,6 +107,11 @@ def build_parser() -> argparse.ArgumentParser:
                      help="with --sitl: lockstep pace, multiple of real time (default 1; keep ≤ 5)")  # fmt: skip
     fly.add_argument("--realtime", action="store_true", help="with --sitl: wall-clock simulation, not lockstep")
     fly.add_argument("--controller", choices=("asmc", "pd"), help="with --sitl: attitude controller")
+    fly.add_argument(
+        "--profile",
+        choices=PROFILES,
+        help="with --sitl: the vehicle's profile (default paper for the paper's mission, else px4)",
+    )
     fly.add_argument("--report", type=Path, metavar="DIR",
                      help="write mission.json, flight.tlog and telemetry.png (with --sitl also the simulator's "
                      "summary.json, log.npz and figure.png) to DIR")  # fmt: skip

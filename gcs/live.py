@@ -113,10 +113,13 @@ def _fly(args: argparse.Namespace, console: Console, state: dict) -> int:
         except OSError as exc:
             raise _Stop(ex.USAGE, f"cannot write the report to {report}: {exc.strerror}") from None
     if args.sitl:
+        from autopilot.common.scenario_file import DEFAULT_PROFILE
         from sim.stack import SitlStack, StackError
 
+        # the paper's mission is flown as the paper flies it (make demo); anything else as PX4 SITL would
+        profile = args.profile or ("paper" if args.file == "paper" else DEFAULT_PROFILE)
         stack = SitlStack(speed=args.speed, realtime=args.realtime, controller=args.controller, out=report,
-                          log_dir=report / "processes" if report else None)  # fmt: skip
+                          log_dir=report / "processes" if report else None, profile=profile)  # fmt: skip
         state["stack"] = stack
         try:
             with console.status("starting simulator and autopilot (" +

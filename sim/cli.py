@@ -140,8 +140,9 @@ def cmd_run(args: argparse.Namespace, console: Console) -> int:
 
 
 def spawn_autopilot(args: argparse.Namespace, settings: transport.ZenohSettings) -> subprocess.Popen:
+    # the simulator's own run reproduces its scenario as the paper flies it; --autopilot-arg --profile px4 changes it
     cmd = [sys.executable, "-m", "autopilot", "--vehicle-id", str(args.vehicle_id), "--scenario", args.scenario,
-           "--auto-start", "--exit-on-sim-loss"]  # fmt: skip
+           "--auto-start", "--exit-on-sim-loss", "--profile", "paper"]  # fmt: skip
     if args.zenoh_config:
         cmd += ["--zenoh-config", str(args.zenoh_config)]
     for ep in settings.listen:

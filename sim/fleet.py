@@ -44,7 +44,7 @@ from rich.table import Table
 from rich.text import Text
 
 from autopilot.common.modes import px4_mode_name
-from autopilot.common.scenario_file import CONTROLLERS, FEEDBACK
+from autopilot.common.scenario_file import CONTROLLERS, DEFAULT_PROFILE, FEEDBACK, PROFILES
 from autopilot.common.simlink import transport
 from sim.stack import SitlStack, StackError, VehicleEndpoints
 
@@ -76,6 +76,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--scenario", default="paper", help="built-in scenario ('paper') or a TOML file (default paper)")
     p.add_argument("--controller", choices=CONTROLLERS, help="attitude controller (default: the scenario's)")
     p.add_argument("--feedback", choices=FEEDBACK, help="state feedback (default: the scenario's)")
+    p.add_argument(
+        "--profile",
+        choices=PROFILES,
+        default=DEFAULT_PROFILE,
+        help="px4: PX4 SITL's envelope and defaults; paper: as the paper flies (default %(default)s)",
+    )
     ports = p.add_argument_group("ports (default PX4 SITL's)")
     ports.add_argument(
         "--gcs-port",
@@ -166,6 +172,7 @@ def stack_from_args(args: argparse.Namespace) -> SitlStack:
         duration=None,
         controller=args.controller,
         feedback=args.feedback,
+        profile=args.profile,
         out=args.out,
         log_dir=args.log_dir,
         healthy_timeout=args.healthy_timeout or 30.0 + 10.0 * args.vehicles,
@@ -213,6 +220,7 @@ def endpoints(stack: SitlStack) -> dict[str, Any]:
         "mode": "realtime" if stack.realtime else "lockstep",
         "speed": stack.speed,
         "scenario": stack.scenario,
+        "profile": stack.profile,
         "router": stack.zenoh_router,
         "monitor": stack.monitor_url,
         "log_dir": str(stack.log_dir),

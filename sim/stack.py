@@ -31,6 +31,8 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from autopilot.common.scenario_file import DEFAULT_PROFILE, PROFILES
+
 os.environ.setdefault("MAVLINK20", "1")
 
 log = logging.getLogger(__name__)
@@ -137,6 +139,7 @@ class SitlStack:
     duration: float | None = 3600.0
     controller: str | None = None
     feedback: str | None = None
+    profile: str = DEFAULT_PROFILE  # the autopilots' --profile: px4 (PX4 SITL's envelope) or paper
     out: Path | None = None
     figure: bool = True
     log_dir: Path | None = None
@@ -176,6 +179,8 @@ class SitlStack:
             raise ValueError("vehicles must be 1-244, their ids (first_id + index) too")
         if self.speed is not None and not self.speed > 0:
             raise ValueError("speed must be positive")
+        if self.profile not in PROFILES:
+            raise ValueError(f"profile must be one of {PROFILES}, not {self.profile!r}")
         last = self.first_id + self.vehicles_count - 1
         for name, port in (("gcs_port", self.gcs_port), ("api_port", self.api_port), ("zenoh_port", self.zenoh_port)):
             if port is not None and not 1 <= port <= 65536 - (1 if name == "gcs_port" else last):
@@ -227,7 +232,7 @@ class SitlStack:
 
     def _autopilot_command(self, ep: VehicleEndpoints) -> list[str]:
         cmd = ["-m", "autopilot", "--vehicle-id", str(ep.vehicle_id), "--scenario", self.scenario,
-               *self._zenoh_flags(ep, autopilot=True), "--exit-on-sim-loss", "--mavlink",
+               "--profile", self.profile, *self._zenoh_flags(ep, autopilot=True), "--exit-on-sim-loss", "--mavlink",
                f"gcs=udpout:127.0.0.1:{ep.gcs_port}", "--mavlink", f"api=udpout:127.0.0.1:{ep.api_port}"]  # fmt: skip
         if self.monitor_port is not None:
             cmd += ["--mavlink", f"gcs=udpout:127.0.0.1:{self.monitor_port}"]

@@ -17,6 +17,8 @@ from autopilot.common.geo import GeoPoint
 
 CONTROLLERS = ("asmc", "pd")  # the paper's ASMC, or IMAV-M's PD baseline
 FEEDBACK = ("truth", "estimated")  # ideal feedback from ground truth, or the autopilot's estimator on the sensors
+PROFILES = ("px4", "paper")  # the vehicle the autopilot flies as (autopilot/config.py apply_profile)
+DEFAULT_PROFILE = "px4"  # python -m autopilot, SitlStack, the sitl fixture and the fleet; the paper's runs: "paper"
 
 Row = tuple[float, float, float, float]
 

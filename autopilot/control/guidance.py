@@ -16,6 +16,7 @@ from autopilot.common.rotations import wrap_pi
 
 WAYPOINT, LAND, RTL, ACTION, JUMP = "waypoint", "land", "rtl", "action", "jump"
 ROI, ROI_NONE = "roi", "roi_none"  # Waypoint.action of DO_SET_ROI_LOCATION / DO_SET_ROI_NONE
+TAKEOFF = "takeoff"  # Waypoint.action of a NAV_TAKEOFF item (a WAYPOINT climbed at the take-off rate)
 MAX_JUMPS_PER_STEP = 10  # PX4: "DO JUMP is cycling, giving up" after 10 jumps without a navigation item
 INTERNAL_SEQ = -2  # seq of a waypoint a mission conversion adds: not a mission item, never reported
 

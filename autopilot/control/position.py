@@ -14,6 +14,7 @@ from typing import NamedTuple
 
 from autopilot.common.linalg3 import Mat3, Vec3, clip
 from autopilot.common.rotations import dcm_from_euler123
+from autopilot.control import envelope
 
 
 @dataclass(frozen=True)
@@ -71,3 +72,53 @@ def thrust_attitude(
     phi = -math.atan2(n2, n3)
     theta = math.asin(max(-1.0, min(1.0, n1)))
     return ThrustAttitude(thrust, dcm_from_euler123(phi, theta, yaw_bar), math.acos(n3))
+
+
+class EnvelopeOutput(NamedTuple):
+    command: ThrustAttitude
+    velocity_setpoint: Vec3  # NED m/s, after the speed limits and the acceleration slew (the next step's start)
+
+
+def thrust_attitude_envelope(
+    p: PositionParams,
+    e: envelope.EnvelopeParams,
+    limits: envelope.Limits,
+    mass: float,
+    gravity: float,
+    r_bar: Vec3,
+    v_ff: Vec3,
+    position: Vec3,
+    velocity: Vec3,
+    yaw_bar: float,
+    previous_v_sp: Vec3,
+    dt: float,
+    leg_start: Vec3 | None = None,
+) -> EnvelopeOutput:
+    """The paper's gains as PX4's cascade inside PX4's envelope (autopilot/control/envelope.py).
+
+    v_sp = (K3/K4) (r̄ − r) + v_ff: horizontally capped at ``limits.xy`` with its direction kept (along the leg
+    from ``leg_start`` when given), vertically within [−up, down]; moved from ``previous_v_sp`` at most
+    MPC_ACC_HOR / MPC_ACC_UP_MAX / MPC_ACC_DOWN_MAX per second. F_G = m (K4 (v_sp − v) − g e3), the vertical part
+    clipped as the paper's, the horizontal part saturated in the tilt cone. Without limits (infinite speeds and
+    rates, a flat cone) it is the paper's law with one cone instead of two axis clips."""
+    k3, k4 = p.K3, p.K4
+    kxy = k3[0] / k4[0] if k4[0] > 0 else 0.0
+    kz = k3[2] / k4[2] if k4[2] > 0 else 0.0
+    err = (r_bar[0] - position[0], r_bar[1] - position[1])
+    vx, vy = envelope.horizontal_velocity(err, kxy, limits.xy, envelope.leg_direction(leg_start, r_bar))
+    vx, vy = envelope.cap((vx + v_ff[0], vy + v_ff[1]), limits.xy)
+    vz = clip(kz * (r_bar[2] - position[2]) + v_ff[2], -limits.up, limits.down)
+    vx, vy = envelope.slew_xy((previous_v_sp[0], previous_v_sp[1]), (vx, vy), e.acc_hor, dt)
+    # NED: a growing climb rate is a falling vz, limited by MPC_ACC_UP_MAX; a growing descent by MPC_ACC_DOWN_MAX
+    vz = envelope.slew(previous_v_sp[2], vz, e.acc_down_max, e.acc_up_max, dt)
+    fx = mass * k4[0] * (vx - velocity[0])
+    fy = mass * k4[1] * (vy - velocity[1])
+    fz = mass * (k4[2] * (vz - velocity[2]) - gravity)
+    fz = clip(fz, -p.vertical_force_max, -p.vertical_force_min)
+    fx, fy, fz = envelope.limit_force(fx, fy, fz, limits.tilt, limits.thrust)
+    thrust = math.sqrt(fx * fx + fy * fy + fz * fz)
+    n1, n2, n3 = -fx / thrust, -fy / thrust, -fz / thrust
+    phi = -math.atan2(n2, n3)
+    theta = math.asin(max(-1.0, min(1.0, n1)))
+    cmd = ThrustAttitude(thrust, dcm_from_euler123(phi, theta, yaw_bar), math.acos(max(-1.0, min(1.0, n3))))
+    return EnvelopeOutput(cmd, (vx, vy, vz))

@@ -220,7 +220,7 @@ class MissionService:
         self.mission_id = (self.mission_id + 1) & 0xFFFFFFFF
         self.current = current if 0 <= current < max(1, len(items)) else 0
         v = self.port.vehicle
-        v.load_mission(mw.to_waypoints(self.items, v.home, v.position()), self.current)
+        v.load_mission(mw.to_waypoints(self.items, v.home, v.position(), v.acceptance_radius), self.current)
         self._broadcast_current()
 
     def set_current(self, seq: int) -> bool:
@@ -229,7 +229,7 @@ class MissionService:
             return False
         self.current = seq
         v = self.port.vehicle
-        v.load_mission(mw.to_waypoints(self.items, v.home, v.position()), seq, new=False)
+        v.load_mission(mw.to_waypoints(self.items, v.home, v.position(), v.acceptance_radius), seq, new=False)
         self._broadcast_current()
         return True
 

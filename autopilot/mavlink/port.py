@@ -60,6 +60,9 @@ class Vehicle(Protocol):
 
     def position(self) -> Vec3: ...
 
+    @property
+    def acceptance_radius(self) -> float: ...  # m, NAV_ACC_RAD: for mission items without one
+
     def arm(self, force: bool = False) -> tuple[bool, str]: ...
 
     def disarm(self, force: bool = False) -> tuple[bool, str]: ...

@@ -73,6 +73,7 @@ class FakeVehicle:
     home: GeoPoint = DEFAULT_HOME
     commander_params: CommanderParams = field(default_factory=CommanderParams)
     here: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    acceptance_radius: float = 0.5  # m, NAV_ACC_RAD of the paper profile (autopilot/mission.py)
     allow: bool = True  # whether requests succeed
     calls: list[tuple[str, Any]] = field(default_factory=list)
     missions: list[tuple[tuple[Waypoint, ...], int, bool]] = field(default_factory=list)

@@ -1,0 +1,169 @@
+"""PX4's multicopter flight envelope as pure functions of values (docs/px4-compatibility.md §10).
+
+The paper's position loop (autopilot/control/position.py) clips each horizontal force axis on its own and has no
+speed limits. With an :class:`EnvelopeParams` the same gains become PX4's cascade: a velocity setpoint from the
+position error (gain K3/K4), limited to the mode's horizontal speed with its direction kept (along a leg the
+cross-track part first, PX4 FlightTaskAuto's line following), a vertical speed within the mode's climb and descent
+limits, an acceleration K4 (v_sp − v) whose horizontal part is saturated inside PX4's tilt cone
+(ControlMath::limitTilt, MPC_TILTMAX_AIR) and within the thrust left after the vertical part (PositionControl's
+thrust priority), and the landing descent speed of FlightTaskAuto (math::gradual between MPC_LAND_ALT2 and
+MPC_LAND_ALT1).
+
+The defaults are what a PX4 multicopter SITL runs with after boot (v1.15, airframe 4001_gz_x500 with
+rc.mc_defaults): the table with each value's source is in docs/px4-compatibility.md §10.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import NamedTuple
+
+from autopilot.common.linalg3 import Vec3
+
+XY_CRUISE = 5.0  # m/s, MPC_XY_CRUISE (the position loop's max_horizontal_speed in the px4 profile)
+# PX4's position and velocity gains as the paper's K3 = MPC_*_P × MPC_*_VEL_P_ACC and K4 = MPC_*_VEL_P_ACC
+# (mc_pos_control: MPC_XY_P 0.95, MPC_XY_VEL_P_ACC 1.8, MPC_Z_P 1.0, MPC_Z_VEL_P_ACC 4.0), without the paper's
+# waypoint overshoot term Kpr (PX4 has none)
+PX4_KPR: Vec3 = (0.0, 0.0, 0.0)
+PX4_K3: Vec3 = (0.95 * 1.8, 0.95 * 1.8, 1.0 * 4.0)
+PX4_K4: Vec3 = (1.8, 1.8, 4.0)
+RTL_RETURN_ALT = 30.0  # m, RTL_RETURN_ALT (rc.mc_defaults; 60 in rtl_params; the commander's rtl_altitude)
+
+
+@dataclass(frozen=True)
+class EnvelopeParams:
+    """PX4 SITL values after boot (module.yaml defaults, then rc.mc_defaults)."""
+
+    xy_vel_max: float = 12.0  # m/s, MPC_XY_VEL_MAX: hard limit of every velocity-controlled mode
+    z_vel_max_up: float = 3.0  # m/s, MPC_Z_VEL_MAX_UP (offboard)
+    z_vel_max_dn: float = 1.5  # m/s, MPC_Z_VEL_MAX_DN (offboard)
+    z_v_auto_up: float = 3.0  # m/s, MPC_Z_V_AUTO_UP (mission, RTL, hold)
+    z_v_auto_dn: float = 1.5  # m/s, MPC_Z_V_AUTO_DN (mission, RTL, hold; landing above MPC_LAND_ALT1)
+    acc_hor: float = 3.0  # m/s², MPC_ACC_HOR: how fast the horizontal velocity setpoint may change
+    acc_up_max: float = 4.0  # m/s², MPC_ACC_UP_MAX: how fast the climb-rate setpoint may grow
+    acc_down_max: float = 3.0  # m/s², MPC_ACC_DOWN_MAX: how fast the descent-rate setpoint may grow
+    tilt_max_deg: float = 45.0  # deg, MPC_TILTMAX_AIR: cone around the vertical the thrust stays in
+    tko_speed: float = 1.5  # m/s, MPC_TKO_SPEED: climb rate of a take-off
+    land_alt1: float = 10.0  # m, MPC_LAND_ALT1: above it the landing descends at MPC_Z_V_AUTO_DN
+    land_alt2: float = 5.0  # m, MPC_LAND_ALT2: below it at MPC_LAND_SPEED (linear in between)
+    yaw_mode: int = 0  # MPC_YAW_MODE: 0 towards waypoint, 1 towards home, 2 away from home, 3 along trajectory
+    acceptance_radius: float = 2.0  # m, NAV_ACC_RAD (rc.mc_defaults; 10 in navigator's module.yaml)
+    rtl_descend_alt: float = 10.0  # m, RTL_DESCEND_ALT (rc.mc_defaults; 30 in rtl_params)
+    rtl_land_delay: float = 0.0  # s, RTL_LAND_DELAY: hover at RTL_DESCEND_ALT before landing (< 0: forever)
+    disarm_preflight: float = 10.0  # s, COM_DISARM_PRFLT: armed without taking off, then disarm (≤ 0: off)
+
+    def __post_init__(self) -> None:
+        if not 0.0 < self.tilt_max_deg < 90.0:
+            raise ValueError("MPC_TILTMAX_AIR must lie in (0, 90) degrees")
+        if self.land_alt2 > self.land_alt1:
+            raise ValueError("MPC_LAND_ALT2 must not exceed MPC_LAND_ALT1")
+
+
+class Limits(NamedTuple):
+    """The speed envelope of one step (the flight controller picks it by mode)."""
+
+    xy: float  # m/s, horizontal speed
+    up: float  # m/s, climb rate
+    down: float  # m/s, descent rate
+    tilt: float  # rad, tilt cone half-angle
+    thrust: float  # N, collective thrust available
+
+
+def gradual(x: float, x_low: float, x_high: float, y_low: float, y_high: float) -> float:
+    """PX4 mathlib's math::gradual: y_low below x_low, y_high above x_high, linear in between."""
+    if x <= x_low:
+        return y_low
+    if x >= x_high:
+        return y_high
+    return y_low + (x - x_low) / (x_high - x_low) * (y_high - y_low)
+
+
+def landing_speed(height: float, e: EnvelopeParams, land_speed: float) -> float:
+    """Descent rate of an automatic landing at ``height`` m above the ground (PX4 FlightTaskAuto's land setpoint:
+    gradual(height, MPC_LAND_ALT2, MPC_LAND_ALT1, MPC_LAND_SPEED, MPC_Z_V_AUTO_DN) in
+    FlightTaskAuto::_prepareLandSetpoints)."""
+    return gradual(height, e.land_alt2, e.land_alt1, land_speed, e.z_v_auto_dn)
+
+
+def takeoff_speed(height: float, e: EnvelopeParams) -> float:
+    """Climb rate of a take-off at ``height`` m above the ground: MPC_TKO_SPEED up to MPC_LAND_ALT1, then
+    MPC_Z_V_AUTO_UP (FlightTaskAuto::_prepareTakeoffSetpoints)."""
+    return e.z_v_auto_up if height > e.land_alt1 else e.tko_speed
+
+
+def cap(v: tuple[float, float], limit: float) -> tuple[float, float]:
+    """Scale a horizontal vector down to ``limit`` keeping its direction."""
+    n = math.hypot(v[0], v[1])
+    if n <= limit or n == 0.0:
+        return v
+    return v[0] * limit / n, v[1] * limit / n
+
+
+def horizontal_velocity(error: tuple[float, float], gain: float, limit: float,
+                        direction: tuple[float, float] | None = None) -> tuple[float, float]:  # fmt: skip
+    """Velocity setpoint toward a horizontal position ``error`` (target − position) at most ``limit`` m/s.
+
+    With a leg ``direction`` (unit vector from the leg's start to its end) the error splits into its cross-track
+    part, flown first (the vehicle returns to the line), and its along-track part, given the speed that is left:
+    the vehicle keeps to the line however far the end is. Without one the direction to the target is kept."""
+    if direction is None:
+        return cap((gain * error[0], gain * error[1]), limit)
+    ux, uy = direction
+    along = error[0] * ux + error[1] * uy
+    cross = cap((gain * (error[0] - along * ux), gain * (error[1] - along * uy)), limit)
+    left = math.sqrt(max(limit * limit - cross[0] ** 2 - cross[1] ** 2, 0.0))
+    va = max(-left, min(left, gain * along))
+    return cross[0] + va * ux, cross[1] + va * uy
+
+
+def leg_direction(start: Vec3 | None, end: Vec3) -> tuple[float, float] | None:
+    """Unit horizontal vector of the leg ``start`` → ``end``; None without a start or for a (nearly) vertical leg."""
+    if start is None:
+        return None
+    dx, dy = end[0] - start[0], end[1] - start[1]
+    n = math.hypot(dx, dy)
+    return None if n < 1e-3 else (dx / n, dy / n)
+
+
+def cross_track(start: Vec3, end: Vec3, position: Vec3) -> float:
+    """Horizontal distance of ``position`` from the line through ``start`` and ``end``, m."""
+    d = leg_direction(start, end)
+    ex, ey = position[0] - start[0], position[1] - start[1]
+    if d is None:
+        return math.hypot(ex, ey)
+    return abs(ex * d[1] - ey * d[0])
+
+
+def slew(previous: float, target: float, rate_up: float, rate_down: float, dt: float) -> float:
+    """``target`` reached from ``previous`` at most ``rate_up`` dt higher or ``rate_down`` dt lower."""
+    return max(previous - rate_down * dt, min(previous + rate_up * dt, target))
+
+
+def slew_xy(previous: tuple[float, float], target: tuple[float, float], rate: float,
+            dt: float) -> tuple[float, float]:  # fmt: skip
+    """A horizontal setpoint moved toward ``target`` by at most ``rate`` dt (a change of direction counts); slowing
+    down along its own direction is free, so the position loop brakes as hard as its gain asks (gain × speed:
+    4.75 m/s² from 5 m/s at MPC_XY_P 0.95, where PX4's trajectory plans its braking at MPC_ACC_HOR)."""
+    n = math.hypot(previous[0], previous[1])
+    if n > 0.0:
+        ux, uy = previous[0] / n, previous[1] / n
+        along = target[0] * ux + target[1] * uy
+        if 0.0 <= along < n:  # the braking part is taken at once, the rest within the rate
+            previous = (along * ux, along * uy)
+    d = cap((target[0] - previous[0], target[1] - previous[1]), rate * dt)
+    return previous[0] + d[0], previous[1] + d[1]
+
+
+def limit_force(fx: float, fy: float, fz: float, tilt: float, thrust_max: float) -> Vec3:
+    """The force (NED, fz < 0 up) with its horizontal part scaled down, direction kept, into the tilt cone and into
+    the thrust left after the vertical part (PX4 PositionControl: vertical first, ControlMath::limitTilt)."""
+    up = -fz
+    h = math.hypot(fx, fy)
+    room = up * math.tan(tilt)
+    if thrust_max < math.inf:
+        room = min(room, math.sqrt(max(thrust_max * thrust_max - up * up, 0.0)))
+    if h > room:
+        s = room / h if h > 0.0 else 0.0
+        fx, fy = fx * s, fy * s
+    return fx, fy, fz
