@@ -9,7 +9,8 @@
         ...
 
 The marker takes :class:`sim.stack.SitlStack`'s arguments (``vehicles`` for ``vehicles_count``, ``speed``,
-``realtime``, ``scenario``, ``duration``, ``controller``, ``feedback``, ``healthy_timeout``, ``shared_gcs_port``,
+``realtime``, ``scenario``, ``duration``, ``controller``, ``feedback``, ``profile`` (default ``px4``, PX4 SITL's
+envelope; ``paper`` flies as the paper), ``healthy_timeout``, ``shared_gcs_port``,
 ``autopilot_args``, ``first_id``, ``zenoh_router``, ``zenoh_config``, ``monitor``; keep the ports free, the default,
 so that tests never collide with a ground station on 14550).
 The fixture yields once every vehicle is armable with a home position, keeps the processes' output in the test's
