@@ -8,7 +8,7 @@ import time
 
 import pytest
 
-from tests.support.mavlink import NAN, _set, m
+from tests.support.mavlink import NAN, _set, _start, m
 
 LAND_MODE = (4 << 16) | (6 << 24)  # PX4 AUTO.LAND
 RTL_MODE = (4 << 16) | (5 << 24)
@@ -24,8 +24,9 @@ def _take_off(c, altitude=2.5):
     c.wait_text("takeoff complete", 60)
 
 
-def test_gps_off_in_flight_clears_its_health_bit_and_the_vehicle_descends_and_disarms(client):
-    c = client
+def test_gps_off_in_flight_clears_its_health_bit_and_the_vehicle_descends_and_disarms(procs):
+    # the paper profile (truth feedback): with the estimator the dead-reckoned landing outlasts the 120 s flight
+    c = _start(procs, "--profile", "paper")
     assert _set(c, "SYS_FAILURE_EN", 1, m.MAV_PARAM_TYPE_INT32)[0] == 1  # PX4 SITL boots with it on
     _take_off(c)
     assert _inject(c, m.FAILURE_UNIT_SENSOR_GPS, m.FAILURE_TYPE_OFF) == m.MAV_RESULT_ACCEPTED

@@ -91,7 +91,7 @@ def test_change_speed_and_reposition(procs):
         assert 0.5 < fastest < 1.3  # the 1 m/s cruise limit held (K3/K4 steady state, small overshoot)
         c.conn.mav.param_request_read_send(1, 1, b"MPC_XY_CRUISE", -1)
         v = c.recv(["PARAM_VALUE"], cond=lambda x: x.param_id.startswith("MPC_XY"))
-        assert v.param_value == 1e6  # a temporary limit: the configured cruise speed is unchanged
+        assert v.param_value == 5.0  # a temporary limit: the configured cruise speed (PX4 SITL's) is unchanged
     finally:
         c.close()
 

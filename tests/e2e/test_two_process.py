@@ -17,7 +17,9 @@ def _fly_two_process(procs, *extra, spawn=True, name="sim"):
     if spawn:
         sim = procs.start(name, [*args, "--spawn-autopilot"])
     else:
-        ap = procs.start(f"{name}-autopilot", autopilot_args(port, "--auto-start", "--exit-on-sim-loss"))
+        # the paper's flight, as the simulator's own --spawn-autopilot flies it
+        ap = procs.start(f"{name}-autopilot", autopilot_args(port, "--auto-start", "--exit-on-sim-loss",
+                                                             "--profile", "paper"))  # fmt: skip
         sim = procs.start(name, args)
     code = sim.wait(120)
     if not spawn:

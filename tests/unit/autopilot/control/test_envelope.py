@@ -63,7 +63,9 @@ def test_speed_is_capped_along_the_line_and_the_line_comes_first(error, limit, h
     along = error[0] * d[0] + error[1] * d[1]
     cross = (error[0] - along * d[0], error[1] - along * d[1])
     c = 0.3 * math.hypot(*cross)
-    if c > 1e-9:  # the velocity's cross-track part points back to the line, as fast as the limit allows
+    # the velocity's cross-track part points back to the line, as fast as the limit allows (where the cross-track
+    # direction is numerically meaningful: more than 1e-6 of the error)
+    if math.hypot(*cross) > 1e-6 * max(1.0, math.hypot(*error)):
         vc = (vx * cross[0] + vy * cross[1]) / math.hypot(*cross)
         assert vc == pytest.approx(min(c, limit), rel=1e-6, abs=1e-9)
 
