@@ -19,6 +19,7 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, SpinnerColumn
 from rich.table import Table
 
 from autopilot.common.geo import DEFAULT_HOME
+from autopilot.common.scenario_file import DEFAULT_PROFILE
 from gcs import exitcodes as ex
 from gcs import missionfile
 from gcs.link import CommandError, NoVehicleError, Vehicle, connect, m
@@ -91,6 +92,12 @@ def fly(args: argparse.Namespace, console: Console) -> int:
     return code
 
 
+def sitl_profile(args: argparse.Namespace) -> str:
+    """The profile of ``fly --sitl``'s vehicle: the paper's mission is flown as the paper flies it (``make demo``),
+    anything else as PX4 SITL would, unless ``--profile`` says."""
+    return args.profile or ("paper" if args.file == "paper" else DEFAULT_PROFILE)
+
+
 def _fly(args: argparse.Namespace, console: Console, state: dict) -> int:
     from gcs import flight
 
@@ -113,13 +120,10 @@ def _fly(args: argparse.Namespace, console: Console, state: dict) -> int:
         except OSError as exc:
             raise _Stop(ex.USAGE, f"cannot write the report to {report}: {exc.strerror}") from None
     if args.sitl:
-        from autopilot.common.scenario_file import DEFAULT_PROFILE
         from sim.stack import SitlStack, StackError
 
-        # the paper's mission is flown as the paper flies it (make demo); anything else as PX4 SITL would
-        profile = args.profile or ("paper" if args.file == "paper" else DEFAULT_PROFILE)
         stack = SitlStack(speed=args.speed, realtime=args.realtime, controller=args.controller, out=report,
-                          log_dir=report / "processes" if report else None, profile=profile)  # fmt: skip
+                          log_dir=report / "processes" if report else None, profile=sitl_profile(args))  # fmt: skip
         state["stack"] = stack
         try:
             with console.status("starting simulator and autopilot (" +
