@@ -342,8 +342,10 @@ class Commander:
         return Setpoint((self._anchor[0], self._anchor[1], position[2]), (0.0, 0.0, speed), self._yaw)
 
     def _leg_start(self, position: Vec3) -> Vec3:
-        """Where the mission leg to the active waypoint starts: the previous waypoint, or where the vehicle was
-        when the leg began (the first leg, or after an item without a position)."""
+        """Where the mission leg to the active waypoint starts: the previous waypoint when the vehicle left it
+        (within 10 m: it was just accepted there), else where the vehicle was when the leg began (the first leg, a
+        new current item, a jump, an item without a position), so a leg never pulls the vehicle back to a line it
+        never flew."""
         g = self.guidance
         if self._leg is None or self._leg[0] != g.active:
             prev = g.waypoints[g.active - 1] if 0 < g.active <= len(g.waypoints) else None
