@@ -144,8 +144,9 @@ def test_two_vehicles_on_explicit_ports_answer_and_stop_on_sigint(tmp_path):
     gcs = consecutive_free_ports(socket.SOCK_DGRAM, 1)
     api = consecutive_free_ports(socket.SOCK_DGRAM, 2)
     zenoh = consecutive_free_ports(socket.SOCK_STREAM, 2)
+    # the paper profile: vehicle 2 stays armed on the ground (px4 disarms it after COM_DISARM_PRFLT, 10 s)
     with fleet(tmp_path, "--vehicles", "2", "--speed", "2", "--gcs-port", str(gcs), "--api-port", str(api),
-               "--zenoh-port", str(zenoh)) as f:  # fmt: skip
+               "--zenoh-port", str(zenoh), "--profile", "paper") as f:  # fmt: skip
         info = f.endpoints()
         one, two = info["vehicles"]
         assert (one["sysid"], two["sysid"]) == (1, 2)
