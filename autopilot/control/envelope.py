@@ -9,8 +9,9 @@ limits, an acceleration K4 (v_sp − v) whose horizontal part is saturated insid
 thrust priority), and the landing descent speed of FlightTaskAuto (math::gradual between MPC_LAND_ALT2 and
 MPC_LAND_ALT1).
 
-The defaults are what a PX4 multicopter SITL runs with after boot (v1.15, airframe 4001_gz_x500 with
-rc.mc_defaults): the table with each value's source is in docs/px4-compatibility.md §10.
+The defaults are what a PX4 multicopter SITL runs with after boot (PX4-Autopilot main, airframe 4001_gz_x500,
+which sources ROMFS rc.mc_defaults): the table with each value's source file and commit is in
+docs/px4-compatibility.md §10.2.
 """
 
 from __future__ import annotations
