@@ -19,6 +19,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from autopilot.common.rotations import wrap_pi
+from autopilot.control.envelope import EnvelopeParams
 
 if TYPE_CHECKING:
     from autopilot.flight_controller import FlightController
@@ -216,6 +217,34 @@ def _bool_field(group: str, field: str) -> tuple[Callable, Callable]:
 
     def set_(fc, v):
         _cfg(fc, **{group: replace(getattr(fc.config, group), **{field: bool(int(v))})})
+
+    return get, set_
+
+
+def _envelope(field: str, cast: Callable[[float], float] = float) -> tuple[Callable, Callable]:
+    """A field of PX4's envelope (autopilot/control/envelope.py); the paper profile flies without one, so there
+    the value is PX4's default for reading and a change is refused."""
+
+    def get(fc):
+        return float(getattr(fc.config.envelope or EnvelopeParams(), field))
+
+    def set_(fc, v):
+        if fc.config.envelope is None:
+            raise ParamError("the paper profile flies without PX4's envelope (start with --profile px4)")
+        _cfg(fc, envelope=replace(fc.config.envelope, **{field: cast(v)}))
+
+    return get, set_
+
+
+def _stick_and_envelope(stick_field: str, envelope_field: str) -> tuple[Callable, Callable]:
+    """One PX4 parameter that both the stick modes and the envelope read (PX4 has one value for both): read from the
+    stick law, written to both (to the envelope only where the profile has one)."""
+    get, set_stick = _stick(stick_field)
+
+    def set_(fc, v):
+        set_stick(fc, v)
+        if fc.config.envelope is not None:
+            _cfg(fc, envelope=replace(fc.config.envelope, **{envelope_field: float(v)}))
 
     return get, set_
 
@@ -436,8 +465,22 @@ def _build() -> list[Param]:
         Param("MPC_Z_MAN_EXPO", REAL32, 0.0, 1.0, "throttle stick expo", *_stick("z_expo")),
         Param("MPC_YAW_EXPO", REAL32, 0.0, 1.0, "yaw stick expo", *_stick("yaw_expo")),
         Param("MPC_VEL_MANUAL", REAL32, 3.0, 20.0, "position mode speed at full stick, m/s", *_stick("vel_manual")),
-        Param("MPC_Z_VEL_MAX_UP", REAL32, 0.5, 8.0, "climb rate at full throttle, m/s", *_stick("z_vel_max_up")),
-        Param("MPC_Z_VEL_MAX_DN", REAL32, 0.5, 4.0, "descent rate at zero throttle, m/s", *_stick("z_vel_max_dn")),
+        Param(
+            "MPC_Z_VEL_MAX_UP",
+            REAL32,
+            0.5,
+            8.0,
+            "climb rate at full throttle, m/s",
+            *_stick_and_envelope("z_vel_max_up", "z_vel_max_up"),
+        ),
+        Param(
+            "MPC_Z_VEL_MAX_DN",
+            REAL32,
+            0.5,
+            4.0,
+            "descent rate at zero throttle, m/s",
+            *_stick_and_envelope("z_vel_max_dn", "z_vel_max_dn"),
+        ),
         Param("MPC_MAN_Y_MAX", REAL32, 0.0, 400.0, "yaw rate at full yaw stick, deg/s", *_stick("yaw_rate_max")),
         Param("MPC_MAN_TILT_MAX", REAL32, 1.0, 90.0, "altitude mode tilt at full stick, deg", *_stick("tilt_max")),
         Param("MPC_HOLD_MAX_XY", REAL32, 0.0, 3.0, "speed below which the position locks, m/s", *_stick("hold_max_xy")),
@@ -449,9 +492,23 @@ def _build() -> list[Param]:
             "position mode: 0 direct velocity, 4 acceleration based",
             *_stick("pos_mode", int),
         ),
-        Param("MPC_ACC_HOR", REAL32, 2.0, 15.0, "position mode acceleration, m/s²", *_stick("acc_hor")),
+        Param(
+            "MPC_ACC_HOR",
+            REAL32,
+            2.0,
+            15.0,
+            "position mode acceleration, m/s²",
+            *_stick_and_envelope("acc_hor", "acc_hor"),
+        ),
         Param("MPC_JERK_MAX", REAL32, 0.5, 500.0, "position mode jerk limit, m/s³", *_stick("jerk_max")),
-        Param("MPC_TILTMAX_AIR", REAL32, 20.0, 89.0, "position mode tilt limit, deg", *_stick("tilt_max_air")),
+        Param(
+            "MPC_TILTMAX_AIR",
+            REAL32,
+            20.0,
+            89.0,
+            "position mode tilt limit, deg",
+            *_stick_and_envelope("tilt_max_air", "tilt_max_deg"),
+        ),
         Param(
             "MPC_HOLD_MAX_Z", REAL32, 0.0, 3.0, "climb rate below which the altitude locks, m/s", *_stick("hold_max_z")
         ),
@@ -480,6 +537,25 @@ def _build() -> list[Param]:
             *_field("geofence", "max_ver_dist"),
         ),
     ]
+    # PX4's flight envelope (the px4 profile; appended, the table's indices never change). MPC_Z_VEL_MAX_UP/DN,
+    # MPC_ACC_HOR and MPC_TILTMAX_AIR are above, shared with the stick modes as in PX4.
+    for name, field, lo, hi, doc in (
+        ("MPC_XY_VEL_MAX", "xy_vel_max", 0.0, 20.0, "maximum horizontal speed, m/s"),
+        ("MPC_Z_V_AUTO_UP", "z_v_auto_up", 0.5, 8.0, "climb rate in autonomous modes, m/s"),
+        ("MPC_Z_V_AUTO_DN", "z_v_auto_dn", 0.5, 4.0, "descent rate in autonomous modes, m/s"),
+        ("MPC_ACC_UP_MAX", "acc_up_max", 2.0, 15.0, "upward acceleration of the velocity setpoint, m/s^2"),
+        ("MPC_ACC_DOWN_MAX", "acc_down_max", 2.0, 15.0, "downward acceleration of the velocity setpoint, m/s^2"),
+        ("MPC_TKO_SPEED", "tko_speed", 1.0, 5.0, "take-off climb rate, m/s"),
+        ("MPC_LAND_ALT1", "land_alt1", 0.0, 122.0, "landing: MPC_Z_V_AUTO_DN above this height, m"),
+        ("MPC_LAND_ALT2", "land_alt2", 0.0, 122.0, "landing: MPC_LAND_SPEED below this height, m"),
+        ("NAV_ACC_RAD", "acceptance_radius", 0.05, 200.0, "acceptance radius of mission items without one, m"),
+        ("RTL_DESCEND_ALT", "rtl_descend_alt", 0.0, 200.0, "RTL: height over home before landing, m"),
+        ("RTL_LAND_DELAY", "rtl_land_delay", -1.0, 300.0, "RTL: s at RTL_DESCEND_ALT before landing (-1 forever)"),
+        ("COM_DISARM_PRFLT", "disarm_preflight", -1.0, 20.0, "s armed without a take-off before disarm (<=0 off)"),
+    ):
+        out.append(Param(name, REAL32, lo, hi, doc, *_envelope(field)))
+    out.append(Param("MPC_YAW_MODE", INT32, 0, 3, "heading: 0 to waypoint, 1 to home, 2 away from home, 3 along "
+                     "trajectory", *_envelope("yaw_mode", int)))  # fmt: skip
     return out
 
 

@@ -30,6 +30,12 @@ class Mode(enum.Enum):
     ALTCTL = (MAIN_ALTCTL, 0)  # altitude mode: sticks tilt, the altitude holds
 
     @property
+    def own_shaping(self) -> bool:
+        """Its setpoint generator shapes speed and acceleration itself (and feeds the acceleration forward), so
+        PX4's auto-mode envelope does not shape it again."""
+        return self in (Mode.ORBIT, Mode.FOLLOW_TARGET, Mode.POSCTL, Mode.ALTCTL)
+
+    @property
     def manual(self) -> bool:
         """Flown with manual control input (PX4's mode_req_manual_control)."""
         return self in (Mode.POSCTL, Mode.ALTCTL)
