@@ -3,7 +3,7 @@ vehicle's common-dialect links carry AVAILABLE_MODES and CURRENT_MODE, decoded h
 dialect; DO_SET_STANDARD_MODE switches the vehicle, and CURRENT_MODE and HEARTBEAT follow."""
 
 from autopilot.common.modes import Mode, StandardMode
-from tests.support.mavlink import NAN, _start, m
+from tests.support.mavlink import NAN, _set, _start, m
 
 CMD = m.MAV_CMD_DO_SET_STANDARD_MODE
 AVAILABLE_MODES = 435
@@ -48,6 +48,8 @@ def test_available_modes_current_mode_and_set_standard_mode(procs):
         c.wait_text("no mission")
         c.recv(["HEARTBEAT"], timeout=5, cond=lambda h: h.custom_mode == Mode.HOLD.custom_mode)
 
+        # PX4's take-off climbs at 1.5 m/s (px4 profile): 10 m lasts long enough for a 1 Hz HEARTBEAT to show it
+        assert _set(c, "MIS_TAKEOFF_ALT", 10.0)[0] == 10.0
         assert c.command(m.MAV_CMD_COMPONENT_ARM_DISARM, 1) == m.MAV_RESULT_ACCEPTED
         assert _standard(c, StandardMode.TAKEOFF) == m.MAV_RESULT_ACCEPTED
         _follow(c, Mode.TAKEOFF)
