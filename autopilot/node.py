@@ -39,7 +39,7 @@ from autopilot.common.simlink.messages import (
     encode,
 )
 from autopilot.common.simlink.peer import PeerWatch, StatusReporter
-from autopilot.common.simlink.runtime import RECENT, LoopStats, StopFlag, freeze_startup_objects
+from autopilot.common.simlink.runtime import RECENT, LoopStats, StopFlag, freeze_startup_objects, realtime_priority
 from autopilot.common.simlink.transport import ZenohSettings, publisher
 from autopilot.flight_controller import FlightController
 from autopilot.mavlink.interface import MavlinkInterface
@@ -77,6 +77,7 @@ class AutopilotNode:
         self.reporter = StatusReporter(self.status, log, opts.status_period)
         self.steps = 0
         self.bad_frames = 0
+        self.scheduler: str | None = None  # real time: "fifo" (PX4 posix's SCHED_FIFO) or "normal" (no privilege)
         self.stats = LoopStats(fc.config.control_period)
         self._seq = 0
         self._last_time_usec: int | None = None
@@ -122,6 +123,7 @@ class AutopilotNode:
             "mission_finished": fc.guidance.finished,
             "bad_frames": self.bad_frames,
             "loop": self.stats.summary(RECENT) if self.opts.realtime else None,  # the last 30 s
+            "scheduler": self.scheduler,
             "events": self.reporter.recent(),
         }
 
@@ -279,6 +281,8 @@ class AutopilotNode:
         last_imu_time: int | None = None
         gps: HilGps | None = None
         truth: Odometry | None = None
+        self.scheduler = "fifo" if realtime_priority() else "normal"
+        log.info("real-time loop on the %s scheduler", self.scheduler)
         next_tick = time.perf_counter()
         last_start: float | None = None
         while not stop:

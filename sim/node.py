@@ -34,7 +34,13 @@ from autopilot.common.simlink.messages import (
     encode,
 )
 from autopilot.common.simlink.peer import PeerWatch, StatusReporter
-from autopilot.common.simlink.runtime import SampleWindow, StopFlag, freeze_startup_objects, percentiles_ms
+from autopilot.common.simlink.runtime import (
+    SampleWindow,
+    StopFlag,
+    freeze_startup_objects,
+    percentiles_ms,
+    realtime_priority,
+)
 from autopilot.common.simlink.transport import ZenohSettings, publisher
 from sim.scenario import Scenario
 from sim.simulation import Simulation
@@ -263,6 +269,8 @@ class SimulatorNode:
         last_at = t0
         cut = False
         sent_at: dict[int, float] = {}
+        if realtime_priority():
+            log.info("real-time loop on the fifo scheduler")
         while not sim.done and not stop:
             self._poll_liveliness()
             self.reporter.publish()

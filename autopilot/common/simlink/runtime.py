@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import gc
 import math
+import os
 import signal
 import threading
 from collections.abc import Iterable, Iterator
@@ -47,6 +48,22 @@ def freeze_startup_objects() -> None:
     bench_fleet_capacity.py shows the period error it removes)."""
     gc.collect()
     gc.freeze()
+
+
+RT_PRIORITY = 50  # PX4 posix's SCHED_PRIORITY_DEFAULT: the middle of SCHED_FIFO's 1-99
+
+
+def realtime_priority() -> bool:
+    """Run the calling thread (a real-time control loop) under SCHED_FIFO, as PX4's posix build starts its tasks
+    (platforms/posix/src/px4/common/tasks.cpp), and like it fall back to the normal scheduler without the
+    privilege (EPERM: not root and no CAP_SYS_NICE). Only this thread: Zenoh's threads, started earlier, keep
+    the normal policy, and the loop sleeps every period, so they are not starved. Never for lockstep loops, which
+    run flat out. Returns whether it took effect."""
+    try:
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(RT_PRIORITY))
+    except (AttributeError, OSError):  # not Linux, or no privilege
+        return False
+    return True
 
 
 WINDOW = 360_000  # samples a SampleWindow keeps: an hour at 100 Hz
