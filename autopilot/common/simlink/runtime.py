@@ -51,6 +51,7 @@ def freeze_startup_objects() -> None:
 
 
 RT_PRIORITY = 50  # PX4 posix's SCHED_PRIORITY_DEFAULT: the middle of SCHED_FIFO's 1-99
+RT_PRIORITY_ENV = "SITL_RT_PRIORITY"  # "0": keep the normal scheduler (e.g. to compare, or on a shared machine)
 
 
 def realtime_priority() -> bool:
@@ -59,6 +60,8 @@ def realtime_priority() -> bool:
     privilege (EPERM: not root and no CAP_SYS_NICE). Only this thread: Zenoh's threads, started earlier, keep
     the normal policy, and the loop sleeps every period, so they are not starved. Never for lockstep loops, which
     run flat out. Returns whether it took effect."""
+    if os.environ.get(RT_PRIORITY_ENV, "1").strip() == "0":
+        return False
     try:
         os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(RT_PRIORITY))
     except (AttributeError, OSError):  # not Linux, or no privilege
