@@ -9,10 +9,13 @@ import pytest
 
 @pytest.fixture
 def procs(tmp_path):
-    """Start project processes with ``procs.start(name, args)``; all are reaped, and none may be left over."""
+    """Start project processes with ``procs.start(name, args)`` and MAVSDK gRPC servers with
+    ``procs.mavsdk_server(url)``; all are reaped, and none may be left over."""
+    from tests.support.mavsdk_grpc import MavsdkServer, running_servers
     from tests.support.procs import Proc, project_processes
 
     started: list[Proc] = []
+    servers: list[MavsdkServer] = []
     endpoints: set[str] = set()
 
     class Starter:
@@ -24,9 +27,19 @@ def procs(tmp_path):
             started.append(p)
             return p
 
+        def mavsdk_server(self, mavlink_url: str) -> MavsdkServer:
+            """MAVSDK's gRPC server on ``mavlink_url`` (tests/support/mavsdk_grpc.py), stopped before the rest."""
+            server = MavsdkServer(mavlink_url, tmp_path / f"mavsdk_server-{len(servers)}.log")
+            servers.append(server)
+            return server
+
     yield Starter()
+    for server in servers:  # the clients first: a server outliving its vehicle would only log reconnects
+        server.stop()
     for p in started:
         p.stop()
+    left = [pid for server in servers for pid in running_servers(server.mavlink_url)]
+    assert not left, f"mavsdk_server left behind: {left}"
     # children of children (an autopilot spawned by the simulator) carry the same endpoints
     from tests.support.procs import wait_for
 

@@ -453,6 +453,27 @@ def test_mavsdk_server_without_a_vehicle_times_out_and_is_reaped(tmp_path):
     assert server.popen.returncode is not None and not running_servers(url)
 
 
+def test_a_test_of_its_own_with_the_procs_fixture(procs):
+    """One vehicle and server for a single test through ``procs``, which stops the server and fails the test if
+    one is left: a take-off altitude set with action is MIS_TAKEOFF_ALT for param, and the vehicle climbs to it."""
+    from tests.support.procs import autopilot_args, free_port, sim_args, udp_port
+
+    zp, up = free_port(), udp_port()
+    procs.start("sim", sim_args(zp, "--speed", str(SPEED), "--duration", "300", "--no-figure"))
+    procs.start("autopilot", autopilot_args(zp, "--mavlink", f"api=udpout:127.0.0.1:{up}"))
+    server = procs.mavsdk_server(f"udpin://127.0.0.1:{up}")
+
+    async def body(drone: System) -> None:
+        await drone.action.set_takeoff_altitude(4.0)
+        assert abs(await drone.param.get_param_float("MIS_TAKEOFF_ALT") - 4.0) < 1e-6
+        await drone.action.arm()
+        await drone.action.takeoff()
+        await first(drone.telemetry.position(), lambda p: abs(p.relative_altitude_m - 4.0) < 0.2, 40)
+        await land_and_disarm(drone)
+
+    fly(server.wait_grpc_port(60), body)
+
+
 def test_mavsdk_server_dies_with_the_process_that_started_it(tmp_path):
     """A test process killed outright (SIGKILL, no teardown) takes its mavsdk_server with it (PR_SET_PDEATHSIG)."""
     import subprocess
