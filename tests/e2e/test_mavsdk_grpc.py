@@ -12,6 +12,7 @@ from __future__ import annotations
 import asyncio
 import math
 from collections.abc import AsyncIterator, Callable, Iterator
+from dataclasses import dataclass
 from typing import Any
 
 import pytest
@@ -32,9 +33,15 @@ SPEED = 3.0  # lockstep; MAVSDK's timeouts are wall-clock, so keep it at 5 or be
 M_PER_DEG_LAT = 111194.9
 
 
+@dataclass
+class GrpcVehicle:
+    stack: SitlStack
+    grpc_port: int
+
+
 @pytest.fixture(scope="module")
-def grpc_vehicle(tmp_path_factory) -> Iterator[int]:
-    """One simulator + autopilot for the module and a ``mavsdk_server`` on its API link; yields the gRPC port.
+def grpc_vehicle(tmp_path_factory) -> Iterator[GrpcVehicle]:
+    """One simulator + autopilot for the module and a ``mavsdk_server`` on its API link.
 
     Every process is reaped at the end, and one still running afterwards fails the module's last test."""
     log_dir = tmp_path_factory.mktemp("grpc")
@@ -44,7 +51,7 @@ def grpc_vehicle(tmp_path_factory) -> Iterator[int]:
         url = stack.vehicles[0].mavsdk_url
         server = MavsdkServer(url, log_dir / "mavsdk_server.log")
         try:
-            yield server.wait_grpc_port(60)
+            yield GrpcVehicle(stack, server.wait_grpc_port(60))
         finally:
             server.stop()
     assert not running_servers(url), f"mavsdk_server left behind: {running_servers(url)}"
@@ -60,9 +67,14 @@ def _running(pid: int) -> bool:
         return False
 
 
-def fly(grpc_port: int, body: Callable[[System], Any], timeout: float = 240) -> None:
-    """Connect a System to the module's server as the examples do, wait for the vehicle to be on the ground and
-    disarmed (the previous test's end), then run ``body``."""
+def fly(vehicle: GrpcVehicle | int, body: Callable[[System], Any], timeout: float = 240) -> None:
+    """Connect a System to the server (the module's, or the one on that gRPC port) as the examples do, make sure
+    the vehicle is on the ground and disarmed (where every test leaves it; one that failed in the air is landed
+    first), then run ``body``. A module vehicle whose processes have exited fails the test at once, with their
+    last output, rather than after the timeout."""
+    if isinstance(vehicle, GrpcVehicle):
+        vehicle.stack.check_alive()
+    grpc_port = vehicle.grpc_port if isinstance(vehicle, GrpcVehicle) else vehicle
 
     async def run() -> None:
         drone = System(mavsdk_server_address="127.0.0.1", port=grpc_port)
@@ -70,7 +82,8 @@ def fly(grpc_port: int, body: Callable[[System], Any], timeout: float = 240) -> 
         async for state in drone.core.connection_state():
             if state.is_connected:
                 break
-        await first(drone.telemetry.armed(), lambda armed: not armed, 60)
+        if await first(drone.telemetry.armed(), lambda armed: True, 10):
+            await land_and_disarm(drone)
         await first(drone.telemetry.landed_state(), lambda s: s == LandedState.ON_GROUND, 60)
         async for health in drone.telemetry.health():
             if health.is_global_position_ok and health.is_home_position_ok:
@@ -80,7 +93,12 @@ def fly(grpc_port: int, body: Callable[[System], Any], timeout: float = 240) -> 
         finally:
             del drone  # System.__del__ imports at interpreter exit otherwise, and fails noisily
 
-    asyncio.run(asyncio.wait_for(run(), timeout))
+    try:
+        asyncio.run(asyncio.wait_for(run(), timeout))
+    except Exception:
+        if isinstance(vehicle, GrpcVehicle):
+            vehicle.stack.check_alive()  # a process that died under the test is the failure worth reporting
+        raise
 
 
 async def first(stream: AsyncIterator[Any], pred: Callable[[Any], bool], timeout: float) -> Any:
@@ -158,9 +176,10 @@ def test_connection_health_and_telemetry_on_the_ground(grpc_vehicle):
         assert battery.remaining_percent > 90 and 14.0 < battery.voltage_v < 17.0  # a full 4S pack
         gps = await first(drone.telemetry.gps_info(), lambda g: True, 10)
         assert gps.num_satellites >= 6 and gps.fix_type.name == "FIX_3D"
-        # the streams are live: the attitude's timestamp advances
-        a, b = [await first(drone.telemetry.attitude_euler(), lambda a: True, 10) for _ in range(2)]
-        assert b.timestamp_us > a.timestamp_us or a.timestamp_us == 0
+        # the streams are live: the attitude's timestamp (the vehicle's time_boot_ms) advances
+        stamps: list[int] = []
+        await first(drone.telemetry.attitude_euler(), lambda a: stamps.append(a.timestamp_us) or len(stamps) == 5, 10)
+        assert stamps[0] > 0 and stamps[-1] > stamps[0], stamps
 
     fly(grpc_vehicle, body)
 
@@ -358,6 +377,7 @@ def test_goto_and_return_to_launch(grpc_vehicle):
 
     async def body(drone: System) -> None:
         home = await first(drone.telemetry.home(), lambda h: True, 10)
+        default_rtl_altitude = await drone.action.get_return_to_launch_altitude()
         await drone.action.set_return_to_launch_altitude(6.0)
         assert abs(await drone.action.get_return_to_launch_altitude() - 6.0) < 1e-6
         await drone.action.arm()
@@ -383,6 +403,7 @@ def test_goto_and_return_to_launch(grpc_vehicle):
         await first(drone.telemetry.armed(), lambda armed: not armed, 30)
         assert 5.5 < peak[0] < 6.8, peak[0]  # climbed to RTL_RETURN_ALT before flying home
         assert FlightMode.RETURN_TO_LAUNCH in modes.stop()
+        await drone.action.set_return_to_launch_altitude(default_rtl_altitude)
 
     fly(grpc_vehicle, body)
 
