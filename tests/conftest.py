@@ -1,5 +1,10 @@
+import os
 import pathlib
 import sys
+
+# gRPC (MAVSDK's gRPC API in tests/e2e/test_mavsdk_grpc.py) must not run its at-fork handlers in the children the
+# tests fork with a preexec_fn: they exec at once and never use gRPC. Read when gRPC starts, so set before that.
+os.environ.setdefault("GRPC_ENABLE_FORK_SUPPORT", "false")
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1]))
 

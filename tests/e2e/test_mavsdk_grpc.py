@@ -27,7 +27,7 @@ from mavsdk_grpc.param import ParamError  # noqa: E402
 from mavsdk_grpc.telemetry import FlightMode, LandedState  # noqa: E402
 
 from sim.stack import SitlStack  # noqa: E402
-from tests.support.mavsdk_grpc import MavsdkServer, running_servers  # noqa: E402
+from tests.support.mavsdk_grpc import MavsdkServer, close_grpc_channels, running_servers  # noqa: E402
 
 SPEED = 3.0  # lockstep; MAVSDK's timeouts are wall-clock, so keep it at 5 or below
 M_PER_DEG_LAT = 111194.9
@@ -92,6 +92,7 @@ def fly(vehicle: GrpcVehicle | int, body: Callable[[System], Any], timeout: floa
             await body(drone)
         finally:
             del drone  # System.__del__ imports at interpreter exit otherwise, and fails noisily
+            await close_grpc_channels()
 
     try:
         asyncio.run(asyncio.wait_for(run(), timeout))

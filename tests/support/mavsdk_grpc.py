@@ -78,6 +78,20 @@ class MavsdkServer:
         return code
 
 
+async def close_grpc_channels() -> None:
+    """Close every gRPC channel still open in this process (``System`` has no close of its own).
+
+    An open channel whose server has gone keeps gRPC's threads busy reconnecting, and a later fork with a
+    ``preexec_fn`` (every SITL process the tests start) then runs gRPC's at-fork handlers amid them: a child was
+    seen to abort in gRPC's poller before it could exec."""
+    import gc
+
+    from grpc import aio
+
+    for channel in [obj for obj in gc.get_objects() if isinstance(obj, aio.Channel)]:
+        await channel.close()
+
+
 def running_servers(mavlink_url: str) -> list[int]:
     """Pids of ``mavsdk_server`` processes on ``mavlink_url`` still running (there must be none after a test)."""
     pids = []
