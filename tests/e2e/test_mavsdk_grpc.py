@@ -150,6 +150,7 @@ def north_east(lat: float, lon: float, home: Any) -> tuple[float, float]:
 async def land_and_disarm(drone: System) -> list[Any]:
     """action.land(), then the landed states seen until the vehicle is down and has disarmed itself."""
     landed = Seen(drone.telemetry.landed_state())
+    await landed.until(lambda s: s == LandedState.IN_AIR, 10)  # subscribed before the descent begins
     await drone.action.land()
     await first(drone.telemetry.in_air(), lambda air: not air, 90)
     await first(drone.telemetry.armed(), lambda armed: not armed, 30)  # COM_DISARM_LAND
@@ -226,6 +227,7 @@ def test_takeoff_and_land_example(grpc_vehicle):
     async def body(drone: System) -> None:
         modes = Seen(drone.telemetry.flight_mode())
         texts = Seen(drone.telemetry.status_text())
+        await modes.until(lambda m: m == FlightMode.HOLD, 10)  # subscribed before the take-off
         await drone.action.arm()
         assert await first(drone.telemetry.armed(), lambda a: True, 10) is True
         await drone.action.takeoff()
@@ -297,7 +299,8 @@ def test_mission_example_upload_fly_download_and_clear(grpc_vehicle):
         assert math.hypot(*north_east(position.latitude_deg, position.longitude_deg, home)) < 1.5
         seen = modes.stop()
         assert FlightMode.MISSION in seen and seen.index(FlightMode.MISSION) < seen.index(FlightMode.RETURN_TO_LAUNCH)
-        assert [(p.current, p.total) for p in progress.stop()] == [(0, 3), (1, 3), (2, 3), (3, 3)]
+        steps = [(p.current, p.total) for p in progress.stop()]  # (0, 3) may precede the subscription's start
+        assert len(steps) >= 3 and steps == [(0, 3), (1, 3), (2, 3), (3, 3)][-len(steps) :], steps
         await drone.mission.clear_mission()
         assert (await drone.mission.download_mission()).mission_items == []
 
