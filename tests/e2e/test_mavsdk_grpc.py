@@ -228,13 +228,16 @@ def test_takeoff_and_land_example(grpc_vehicle):
         modes = Seen(drone.telemetry.flight_mode())
         texts = Seen(drone.telemetry.status_text())
         await modes.until(lambda m: m == FlightMode.HOLD, 10)  # subscribed before the take-off
+        # PX4's take-off climbs at 1.5 m/s: to 2.5 m that is over between two 1 Hz heartbeats at 3x, so the
+        # flight-mode stream could never show TAKEOFF; 6 m lasts long enough
+        await drone.param.set_param_float("MIS_TAKEOFF_ALT", 6.0)
         await drone.action.arm()
         assert await first(drone.telemetry.armed(), lambda a: True, 10) is True
         await drone.action.takeoff()
         await first(drone.telemetry.in_air(), lambda air: air, 20)
         await asyncio.sleep(10)
         position = await first(drone.telemetry.position(), lambda p: True, 10)
-        assert abs(position.relative_altitude_m - 2.5) < 0.3  # MIS_TAKEOFF_ALT
+        assert abs(position.relative_altitude_m - 6.0) < 0.3  # MIS_TAKEOFF_ALT
         assert await first(drone.telemetry.landed_state(), lambda s: True, 10) == LandedState.IN_AIR
         attitude = await first(drone.telemetry.attitude_euler(), lambda a: True, 10)
         assert abs(attitude.roll_deg) < 3 and abs(attitude.pitch_deg) < 3  # hovering level
@@ -244,6 +247,7 @@ def test_takeoff_and_land_example(grpc_vehicle):
         order = iter(seen)  # TAKEOFF, then HOLD at the take-off altitude (PX4's loiter), then LAND, in that order
         assert all(mode in order for mode in (FlightMode.TAKEOFF, FlightMode.HOLD, FlightMode.LAND)), seen
         assert texts.stop(), "no STATUSTEXT reached status_text()"
+        await drone.param.set_param_float("MIS_TAKEOFF_ALT", 2.5)  # the module's vehicle flies on
 
     fly(grpc_vehicle, body)
 
