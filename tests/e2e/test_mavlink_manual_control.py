@@ -162,16 +162,8 @@ from mavsdk.asyncio.plugins.param.param import ParamAsync  # noqa: E402
 from mavsdk.asyncio.plugins.telemetry.telemetry import TelemetryAsync  # noqa: E402
 from mavsdk.plugins.telemetry import FlightMode  # noqa: E402
 
+from tests.support.aio import first as _first  # noqa: E402
 from tests.support.procs import autopilot_args, free_port, sim_args, udp_port  # noqa: E402
-
-
-async def _first(gen, pred, timeout):
-    async def run():
-        async for v in gen:
-            if pred(v):
-                return v
-
-    return await asyncio.wait_for(run(), timeout)
 
 
 class Sticks:

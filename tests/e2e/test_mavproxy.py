@@ -2,7 +2,6 @@
 change with `long DO_SET_MODE 1 4 4`, arm, fly the mission, land; its `fence` and `rally` modules (load, list,
 clear)."""
 
-import math
 import shutil
 import subprocess
 import sys
@@ -12,14 +11,11 @@ from pathlib import Path
 
 import pytest
 
+from tests.support.geo import HOME
+from tests.support.geo import near_home as _ll
 from tests.support.procs import autopilot_args, free_port, sim_args, udp_port
 
 MAVPROXY = shutil.which("mavproxy.py") or str(Path(sys.executable).with_name("mavproxy.py"))
-HOME = (47.397742, 8.545594, 488.0)
-
-
-def _ll(n, e):
-    return HOME[0] + n / 111194.9, HOME[1] + e / (111194.9 * math.cos(math.radians(HOME[0])))
 
 
 def _wpl(path: Path) -> None:

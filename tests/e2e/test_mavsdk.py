@@ -12,27 +12,14 @@ from mavsdk.asyncio.plugins.mission.mission import MissionAsync  # noqa: E402
 from mavsdk.asyncio.plugins.telemetry.telemetry import TelemetryAsync  # noqa: E402
 from mavsdk.plugins.mission import MissionItem, MissionPlan  # noqa: E402
 
+from tests.support.aio import first as _first  # noqa: E402
+from tests.support.geo import near_home as _ll  # noqa: E402
 from tests.support.procs import (  # noqa: E402
     autopilot_args,
     free_port,
     sim_args,
     udp_port,
 )
-
-HOME = (47.397742, 8.545594)
-
-
-def _ll(n, e):
-    return HOME[0] + n / 111194.9, HOME[1] + e / (111194.9 * math.cos(math.radians(HOME[0])))
-
-
-async def _first(gen, pred, timeout):
-    async def run():
-        async for v in gen:
-            if pred(v):
-                return v
-
-    return await asyncio.wait_for(run(), timeout)
 
 
 def _item(n, e, alt):

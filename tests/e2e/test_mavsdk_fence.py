@@ -4,7 +4,6 @@ uploaded with its own call and read back."""
 
 import asyncio
 import json
-import math
 
 import pytest
 
@@ -16,13 +15,10 @@ from mavsdk.asyncio.plugins.telemetry.telemetry import TelemetryAsync  # noqa: E
 from mavsdk.plugins.geofence import Circle, FenceType, GeofenceData, Point, Polygon  # noqa: E402
 
 from pymavlink.dialects.v20 import common as m  # noqa: E402  # isort: skip
+from tests.support.aio import first as _first  # noqa: E402
+from tests.support.geo import HOME  # noqa: E402
+from tests.support.geo import near_home as _ll  # noqa: E402
 from tests.support.procs import autopilot_args, free_port, sim_args, udp_port  # noqa: E402
-
-HOME = (47.397742, 8.545594)
-
-
-def _ll(n, e):
-    return HOME[0] + n / 111194.9, HOME[1] + e / (111194.9 * math.cos(math.radians(HOME[0])))
 
 
 def _plan():
@@ -43,15 +39,6 @@ def _plan():
                      "polygons": [{"inclusion": True, "polygon": square, "version": 1}]},
         "rallyPoints": {"version": 2, "points": [[*_ll(10, 5), 15.0], [*_ll(-10, 0), 12.0]]},
     }  # fmt: skip
-
-
-async def _first(gen, pred, timeout):
-    async def run():
-        async for v in gen:
-            if pred(v):
-                return v
-
-    return await asyncio.wait_for(run(), timeout)
 
 
 async def _session(port, plan_path):

@@ -27,6 +27,7 @@ from mavsdk_grpc.param import ParamError  # noqa: E402
 from mavsdk_grpc.telemetry import FlightMode, LandedState  # noqa: E402
 
 from sim.stack import SitlStack  # noqa: E402
+from tests.support.aio import first  # noqa: E402
 from tests.support.mavsdk_grpc import MavsdkServer, close_grpc_channels, running_servers  # noqa: E402
 
 SPEED = 3.0  # lockstep; MAVSDK's timeouts are wall-clock, so keep it at 5 or below
@@ -100,17 +101,6 @@ def fly(vehicle: GrpcVehicle | int, body: Callable[[System], Any], timeout: floa
         if isinstance(vehicle, GrpcVehicle):
             vehicle.stack.check_alive()  # a process that died under the test is the failure worth reporting
         raise
-
-
-async def first(stream: AsyncIterator[Any], pred: Callable[[Any], bool], timeout: float) -> Any:
-    """The first value of ``stream`` that satisfies ``pred``, within ``timeout`` wall-clock seconds."""
-
-    async def scan() -> Any:
-        async for value in stream:
-            if pred(value):
-                return value
-
-    return await asyncio.wait_for(scan(), timeout)
 
 
 class Seen:

@@ -15,6 +15,7 @@ from mavsdk.asyncio.plugins.telemetry.telemetry import TelemetryAsync  # noqa: E
 from mavsdk.plugins.action import OrbitYawBehavior  # noqa: E402
 from mavsdk.plugins.follow_me import Config, TargetLocation  # noqa: E402
 
+from tests.support.aio import first as _first  # noqa: E402
 from tests.support.procs import autopilot_args, free_port, sim_args, udp_port  # noqa: E402
 
 HOME = (47.397742, 8.545594, 488.0)
@@ -23,15 +24,6 @@ M_PER_DEG = 111194.9
 
 def _ne(lat, lon):
     return (lat - HOME[0]) * M_PER_DEG, (lon - HOME[1]) * M_PER_DEG * math.cos(math.radians(HOME[0]))
-
-
-async def _first(gen, pred, timeout):
-    async def run():
-        async for v in gen:
-            if pred(v):
-                return v
-
-    return await asyncio.wait_for(run(), timeout)
 
 
 async def _connect(sdk, port):

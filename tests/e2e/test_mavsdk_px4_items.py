@@ -16,7 +16,8 @@ from mavsdk.asyncio.plugins.telemetry.telemetry import TelemetryAsync  # noqa: E
 from mavsdk.plugins.mission import MissionItem, MissionPlan  # noqa: E402
 from mavsdk.plugins.offboard import VelocityBodyYawspeed  # noqa: E402
 
-from tests.e2e.test_mavsdk import _first, _ll  # noqa: E402
+from tests.support.aio import first as _first  # noqa: E402
+from tests.support.geo import near_home as _ll  # noqa: E402
 from tests.support.procs import autopilot_args, free_port, sim_args, udp_port  # noqa: E402
 
 

@@ -63,3 +63,12 @@ def test_the_check_finds_a_cycle():
     for a, b in (("p.a", "p.b"), ("p.b", "p.c"), ("p.c", "p.a"), ("p.c", "p.d")):
         graph.add_import(importer=a, imported=b)
     assert _cycles(graph) == [["p.a", "p.b", "p.c"]]
+
+
+def test_no_test_module_imports_another():
+    """Shared helpers and fixtures live in tests/support (and conftest.py); a test file is nobody's library."""
+    graph = grimp.build_graph("tests", exclude_type_checking_imports=False)
+    tests = {mod for mod in graph.modules if mod.rsplit(".", 1)[-1].startswith("test_")}
+    assert len(tests) > 50
+    offenders = sorted((importer, mod) for mod in tests for importer in graph.find_modules_that_directly_import(mod))
+    assert offenders == []

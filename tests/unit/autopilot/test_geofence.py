@@ -10,7 +10,6 @@ import pytest
 from autopilot.commander import SEVERITY_CRITICAL, rtl_destination
 from autopilot.common.fence import Circle, Geofence, Polygon
 from autopilot.common.modes import Mode
-from autopilot.common.simlink.messages import decode, encode
 from autopilot.geofence import (
     GF_HOLD,
     GF_LAND,
@@ -22,28 +21,16 @@ from autopilot.geofence import (
     GeofenceWatch,
     breach,
 )
-from sim.runner import through_codec
-from tests.unit.autopilot.test_commander import Harness
+from tests.support.harness import Harness
 
 CIRCLE10 = Geofence(circles=(Circle(True, (0.0, 0.0), 10.0),))
 
 
 class FenceHarness(Harness):
     def __init__(self, action, fence=CIRCLE10, waypoints=((0.0, 20.0, 3.0, 0.0),), **gf):  # ENU: 20 m north
-        self.alerts: list[tuple[int, str]] = []
         super().__init__(waypoints=waypoints)
         self.fc.config = replace(self.fc.config, geofence=GeofenceParams(action=action, **gf))
         self.fc.load_geofence(fence)
-
-    def step(self, seconds: float = 0.01) -> None:
-        for _ in range(max(1, round(seconds / self.sc.control_period))):
-            act, state = self.fc.step(*through_codec(self.sim.sensor_messages()))
-            act = decode(encode(act))
-            self.last_motors = act.motors
-            self.sim.apply(act, decode(encode(state)))
-            news = self.fc.take_news()
-            self.events += news.events
-            self.alerts += news.alerts
 
     def said(self, text):
         return any(text in t for _, t in self.alerts)

@@ -12,7 +12,7 @@ from autopilot.common.mission import MissionItem, validate, validate_sequence
 from autopilot.common.modes import Mode
 from autopilot.control.guidance import ACTION, JUMP, LAND, WAYPOINT, Waypoint, WaypointGuidance
 from autopilot.mission import to_waypoints
-from tests.unit.autopilot.test_commander import Harness
+from tests.support.harness import Harness
 
 from pymavlink.dialects.v20 import common as m  # isort: skip
 

@@ -9,8 +9,8 @@ from autopilot.commander import OffboardTarget
 from autopilot.common.modes import Mode
 from autopilot.common.rotations import yaw_from_quat
 from autopilot.mavlink.offboard_service import OffboardService, attitude_target, position_target
+from tests.support.harness import Harness
 from tests.support.mavlink_fakes import Client, Rig
-from tests.unit.autopilot.test_commander import Harness
 
 from pymavlink.dialects.v20 import common as m  # isort: skip
 

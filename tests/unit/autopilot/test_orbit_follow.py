@@ -6,7 +6,7 @@ import math
 import pytest
 
 from autopilot.common.modes import Mode
-from tests.unit.autopilot.test_commander import Harness
+from tests.support.harness import Harness
 
 
 def _airborne(h: Harness) -> None:

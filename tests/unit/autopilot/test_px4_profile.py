@@ -17,7 +17,7 @@ from autopilot.flight_controller import FlightController, FlightControllerConfig
 from autopilot.mission import to_waypoints
 from autopilot.params import ParamError, ParamStore
 from sim import runner, scenario
-from tests.unit.autopilot.test_commander import Harness
+from tests.support.harness import Harness
 
 from pymavlink.dialects.v20 import common as m  # isort: skip
 
@@ -26,16 +26,11 @@ class Px4(Harness):
     """The commander harness with the px4 profile applied to the scenario's configuration."""
 
     def __init__(self, duration: float = 200.0, **env) -> None:
-        self.sc = replace(scenario.paper(), waypoints=((0.0, 0.0, 1.0, 0.0),), duration=duration)
-        from sim.simulation import Simulation
+        def px4(cfg):
+            cfg = config.apply_profile(cfg, {}, "px4")
+            return replace(cfg, envelope=replace(cfg.envelope, **env))
 
-        self.sim = Simulation(self.sc)
-        cfg = config.apply_profile(runner.flight_controller_config(self.sc), {}, "px4")
-        cfg = replace(cfg, envelope=replace(cfg.envelope, **env))
-        self.fc = FlightController(cfg, runner.mission(self.sc))
-        self.last_motors = (0.0,) * 4
-        self.events, self.reached = [], []
-        self.step()
+        super().__init__(duration=duration, configure=px4)
 
     def climb_to(self, altitude: float) -> None:
         self.fc.set_takeoff_altitude(altitude)

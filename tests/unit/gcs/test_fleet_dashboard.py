@@ -13,7 +13,7 @@ from gcs import live
 from gcs.dashboard import DASH, Dashboard
 from gcs.fleet_dashboard import COLUMNS, FleetDashboard
 from gcs.link import m
-from tests.unit.gcs.test_dashboard import Wire, feed, heartbeat, text
+from tests.support.gcs_wire import Wire, feed, heartbeat, text
 
 
 def flying_messages(yaw_error_deg: float, mission_seq: int, ka: float, north: float):

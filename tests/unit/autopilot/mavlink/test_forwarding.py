@@ -8,54 +8,16 @@ import pytest
 import autopilot.mavlink  # noqa: F401  (MAVLink 2 before pymavlink loads)
 from autopilot.flight_controller import FlightController, FlightControllerConfig
 from autopilot.mavlink.interface import MavlinkInterface
-from autopilot.mavlink.link import Endpoint, Link, frame_source
+from autopilot.mavlink.link import Endpoint, Link
 from autopilot.mavlink.snapshot import telemetry_from
 from autopilot.params import ParamStore
+from tests.support.loopback_peer import Peer
 from tests.support.procs import udp_port
 
 from pymavlink import mavutil  # isort: skip
 
 m = mavutil.mavlink
 KEY = bytes(range(32))
-
-
-class Peer:
-    """A client on one of the vehicle's links (udpin, as QGC and MAVSDK listen): what it received from others."""
-
-    def __init__(self, sysid: int, compid: int = 190, key: bytes | None = None) -> None:
-        self.port = udp_port()
-        self.conn = mavutil.mavlink_connection(f"udpin:127.0.0.1:{self.port}", source_system=sysid,
-                                               source_component=compid)  # fmt: skip
-        if key is not None:
-            # signs what it sends; as an observer it takes everything in (and reports get_signed() as checked)
-            self.conn.setup_signing(key, sign_outgoing=True, allow_unsigned_callback=lambda _mav, _msg_id: True)
-        self.got: list = []
-        self.from_vehicle: list = []
-
-    def read(self) -> None:
-        while (msg := self.conn.recv_match(blocking=False)) is not None:
-            if msg.get_type() == "BAD_DATA":
-                continue
-            mine = frame_source(bytes(msg.get_msgbuf()))[0] == 1
-            (self.from_vehicle if mine else self.got).append(msg)  # the vehicle's own traffic apart
-
-    def received(self, kind: str) -> list:
-        return [x for x in self.got if x.get_type() == kind]
-
-    def send_as(self, sysid: int, name: str, *args, signed: bool | None = None) -> bytes:
-        """Send a message with this source sysid (and signing on or off); return its frame."""
-        mav = self.conn.mav
-        old_sys, old_sign = mav.srcSystem, mav.signing.sign_outgoing
-        mav.srcSystem = sysid
-        if signed is not None:
-            mav.signing.sign_outgoing = signed and mav.signing.secret_key is not None
-        try:
-            msg = getattr(mav, f"{name}_encode")(*args)
-            buf = bytes(msg.pack(mav))
-        finally:
-            mav.srcSystem, mav.signing.sign_outgoing = old_sys, old_sign
-        self.conn.write(buf)
-        return buf
 
 
 class Vehicle:

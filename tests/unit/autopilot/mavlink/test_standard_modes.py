@@ -247,7 +247,7 @@ def test_the_interface_streams_current_mode_and_the_monitor_once_the_set_changed
     from autopilot.mavlink.interface import MavlinkInterface
     from autopilot.mavlink.link import Endpoint
     from autopilot.params import ParamStore
-    from tests.unit.autopilot.mavlink.test_forwarding import Peer
+    from tests.support.loopback_peer import Peer
 
     peer = Peer(255)
     fc = _ChangingModes(FlightControllerConfig())
