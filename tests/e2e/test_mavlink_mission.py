@@ -97,14 +97,18 @@ def test_fly_a_mission_with_progress_then_land_and_disarm(client):
     assert upload(c, items)[0] == m.MAV_MISSION_ACCEPTED
     assert c.command(m.MAV_CMD_COMPONENT_ARM_DISARM, 1) == m.MAV_RESULT_ACCEPTED
     assert c.command(m.MAV_CMD_MISSION_START, 0, 0) == m.MAV_RESULT_ACCEPTED
-    reached = []
+    reached, mode = [], None
     while len(reached) < 3:
-        reached.append(c.recv(["MISSION_ITEM_REACHED"], timeout=40).seq)
+        msg = c.recv(["MISSION_ITEM_REACHED", "HEARTBEAT"], timeout=40)
+        if msg.get_type() == "HEARTBEAT":
+            mode = msg.custom_mode  # the mode flown until touchdown (a 1 Hz heartbeat after it may follow the disarm)
+        else:
+            reached.append(msg.seq)
     assert reached == [0, 1, 2]
     # like PX4: the LAND item is flown in AUTO.MISSION and is reached on touchdown, so a client's "mission
     # finished" means on the ground
+    assert mode == (4 << 16) | (4 << 24)
     assert abs(c.recv(["LOCAL_POSITION_NED"]).z) < 0.1
-    assert c.recv(["HEARTBEAT"]).custom_mode == (4 << 16) | (4 << 24)
     c.recv(["MISSION_CURRENT"], cond=lambda x: x.mission_state == m.MISSION_STATE_COMPLETE)
     c.wait_text("disarmed after landing", timeout=40)
     pos = c.recv(["LOCAL_POSITION_NED"])
