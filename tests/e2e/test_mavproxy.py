@@ -56,6 +56,20 @@ class MavProxy:
             time.sleep(0.1)
         raise AssertionError(f"MAVProxy never printed {text!r}; last lines:\n" + "\n".join(self.lines[-30:]))
 
+    def arm(self, timeout: float = 30.0) -> None:
+        """`arm throttle` until the vehicle takes it: like PX4, it refuses while its estimator has no state yet
+        (the px4 profile flies on estimated feedback), and an operator simply tries again."""
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            mark = len(self.lines)
+            self.send("arm throttle")
+            retry = min(deadline, time.monotonic() + 2.0)
+            while time.monotonic() < retry:
+                if any("armed" in line for line in self.lines[mark:]):
+                    return
+                time.sleep(0.1)
+        raise AssertionError("MAVProxy never armed the vehicle; last lines:\n" + "\n".join(self.lines[-30:]))
+
     def close(self) -> None:
         if self.p.poll() is None:
             self.p.terminate()
@@ -88,8 +102,7 @@ def test_mavproxy_params_wp_load_mission_and_land(procs, tmp_path):
         assert "0.1" in mp.wait_for("ASMC_K0_R", 10)
         mp.send(f"wp load {tmp_path / 'mission.txt'}")
         mp.wait_for("mission of 3 items accepted", 20)
-        mp.send("arm throttle")
-        mp.wait_for("armed", 10)
+        mp.arm()
         mp.send("long DO_SET_MODE 1 4 4")
         mp.wait_for("MISSION", 10)
         mp.wait_for("waypoint 2", 60)  # MISSION_CURRENT as MAVProxy shows it
@@ -124,8 +137,7 @@ def test_mavproxy_land_jumps_to_the_missions_landing_sequence(procs, tmp_path):
         mp.wait_for("online system 1", 30)
         mp.send(f"wp load {tmp_path / 'mission.txt'}")
         mp.wait_for("mission of 6 items accepted", 40)
-        mp.send("arm throttle")
-        mp.wait_for("armed", 10)
+        mp.arm()
         mp.send("long DO_SET_MODE 1 4 4")
         mp.wait_for("waypoint 2", 60)  # on the way to the far waypoint
         mp.send("land")  # MAV_CMD_DO_LAND_START
