@@ -38,19 +38,22 @@ class Client:
         self.seen_beyond_common: set[str] = set()
 
     def recv(self, types, timeout=10.0, cond=lambda msg: True):
-        deadline = time.monotonic() + timeout
-        while time.monotonic() < deadline:
-            msg = self.conn.recv_match(blocking=True, timeout=0.2)
-            if msg is None:
-                continue
-            if msg.get_type() == "STATUSTEXT":
-                self.texts.append(msg.text)
-            if msg.get_type() in types and cond(msg):
-                return msg
-        raise AssertionError(f"no {types} within {timeout} s")
+        return self._recv(types, timeout, cond, lambda msg: msg)
 
     def recv_beyond_common(self, types, timeout=10.0, cond=lambda msg: True):
         """Like recv, for messages beyond the common dialect (``beyond_common``); remembers every such type seen."""
+
+        def extra(msg):
+            found = beyond_common(msg)
+            if found is not None:
+                self.seen_beyond_common.add(found.get_type())
+            return found
+
+        return self._recv(types, timeout, cond, extra)
+
+    def _recv(self, types, timeout, cond, view):
+        """The first message, as ``view`` sees it (None: skip), of one of ``types`` that satisfies ``cond``;
+        every STATUSTEXT on the way is kept in ``texts``."""
         deadline = time.monotonic() + timeout
         while time.monotonic() < deadline:
             msg = self.conn.recv_match(blocking=True, timeout=0.2)
@@ -58,12 +61,9 @@ class Client:
                 continue
             if msg.get_type() == "STATUSTEXT":
                 self.texts.append(msg.text)
-            extra = beyond_common(msg)
-            if extra is None:
-                continue
-            self.seen_beyond_common.add(extra.get_type())
-            if extra.get_type() in types and cond(extra):
-                return extra
+            msg = view(msg)
+            if msg is not None and msg.get_type() in types and cond(msg):
+                return msg
         raise AssertionError(f"no {types} within {timeout} s")
 
     def command(self, cmd, *params, target_component=1):
