@@ -9,8 +9,6 @@ cost of its parts, with the machine it ran on. Target: ≥ 100× real time on on
 from __future__ import annotations
 
 import argparse
-import os
-import platform
 import statistics
 import sys
 import time
@@ -21,20 +19,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
 from autopilot.common.simlink.messages import decode, encode
 from autopilot.flight_controller import FlightController
 from sim import runner, scenario
+from sim.campaign.output import machine
 from sim.simulation import Simulation
-
-
-def machine() -> str:
-    cpu = "unknown CPU"
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
-    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
-    return f"{cpu}, {os.cpu_count()} cores, Python {platform.python_version()}, load(1 min) {load:.2f}"
 
 
 def parts(sc: scenario.Scenario) -> dict[str, float]:
