@@ -11,12 +11,8 @@ enters its failsafe and says so on the status key and in the log.
 
 from __future__ import annotations
 
-import contextlib
 import logging
 import math
-import os
-import queue
-import select
 import time
 from dataclasses import dataclass
 from datetime import UTC, datetime
@@ -26,6 +22,7 @@ from typing import Any
 import zenoh
 
 from autopilot.common.simlink import keys
+from autopilot.common.simlink.inbox import Inbox, Waker
 from autopilot.common.simlink.mavframe import FrameError
 from autopilot.common.simlink.messages import (
     STATE_SIZE,
@@ -52,6 +49,7 @@ log = logging.getLogger("autopilot")
 EXIT_OK, EXIT_LINK_LOST = 0, 3
 PHASE_TARGET = 0.0015  # s after a sensor sample's publication at which the real-time loop aims to run
 PHASE_GAIN = 0.2
+IDLE_WAKE = 0.05  # s wall: how often a lockstep loop without MAVLink looks at its stop flag and the simulator
 PHASE_STEP = 0.0002  # s, largest phase correction per tick (keeps the period error far below 1 ms)
 
 
@@ -84,6 +82,7 @@ class AutopilotNode:
         self._last_values: tuple[float, ...] | None = None
         self._last_poll = 0.0
         self.mav: MavlinkInterface | None = None
+        self._waker: Waker | None = None
 
     # --- the simulator link ----------------------------------------------------------------------------------
 
@@ -167,6 +166,8 @@ class AutopilotNode:
         if force or now - self._last_poll >= self.opts.mavlink_poll:
             self._last_poll = now
             self.mav.poll(now)
+            if self._waker is not None:
+                self._waker.served()
 
     def _decode(self, payload: bytes):
         try:
@@ -180,19 +181,6 @@ class AutopilotNode:
     # --- main ------------------------------------------------------------------------------------------------
 
     def run(self, stop: StopFlag) -> int:
-        # A self-pipe lets one select() wait for simulator data and MAVLink traffic at once, so commands are
-        # answered as they arrive instead of at the next control step. It outlives the session, whose callback
-        # threads write to it.
-        self._wake = os.pipe()
-        for fd in self._wake:
-            os.set_blocking(fd, False)
-        try:
-            return self._run(stop)
-        finally:
-            for fd in self._wake:
-                os.close(fd)
-
-    def _run(self, stop: StopFlag) -> int:
         with self.settings.open() as session:
             lockstep = not self.opts.realtime
             self.reporter.attach(session.declare_publisher(keys.key(self.vid, keys.STATUS_AUTOPILOT)))
@@ -221,54 +209,39 @@ class AutopilotNode:
         return self.opts.exit_on_sim_loss and self.sim.seen and not self.sim.alive
 
     def _run_lockstep(self, session: zenoh.Session, stop: StopFlag) -> int:
-        inbox: queue.SimpleQueue = queue.SimpleQueue()
-        wake_r, wake_w = self._wake
-
-        imu_key = keys.key(self.vid, keys.SENSORS_IMU)
-
-        def on_sensor(sample: zenoh.Sample) -> None:
-            inbox.put(sample.payload.to_bytes())
-            if str(sample.key_expr) != imu_key:
-                return  # GPS and truth precede the IMU sample of their step: only that one wakes the loop
-            try:
-                os.write(wake_w, b"\0")
-            except OSError:
-                pass  # full (the main loop is awake anyway), or the node is shutting down
-
-        session.declare_subscriber(keys.sensors_wildcard(self.vid), on_sensor)
+        # One FIFO for the step's frames (GPS and truth before the HIL_SENSOR that completes it), woken by the
+        # MAVLink sockets too, so commands are answered as they arrive rather than at the next control step.
+        inbox = Inbox(session, keys.sensors_wildcard(self.vid), keys.key(self.vid, keys.SENSORS_IMU))
+        fds, period = (self.mav.fileno, self.opts.mavlink_poll) if self.mav is not None else (None, IDLE_WAKE)
         gps: HilGps | None = None
         truth: Odometry | None = None
-        while not stop:
-            self._poll_liveliness()
-            if self._lost_and_leaving():
-                return EXIT_LINK_LOST
-            self.reporter.publish()
-            self._poll_mavlink()
-            try:
-                payload = inbox.get_nowait()
-            except queue.Empty:
-                timeout = 0.05 if self.mav is None else self.opts.mavlink_poll
-                mav_fds = self.mav.fileno() if self.mav is not None else []  # a tcpin socket comes and goes
-                ready, _, _ = select.select([wake_r, *mav_fds], [], [], timeout)
-                if wake_r in ready:
-                    with contextlib.suppress(BlockingIOError):
-                        os.read(wake_r, 65536)
-                if any(fd in ready for fd in mav_fds):
-                    self._poll_mavlink(force=True)
-                continue
-            msg = self._decode(payload)
-            if isinstance(msg, HilGps):
-                gps = msg
-            elif isinstance(msg, Odometry):
-                truth = msg
-            elif isinstance(msg, HilSensor):
-                if self.fc.failsafe and self.sim_alive:
-                    # a (new) simulator is back: a fresh start, like a physics reset
-                    log.warning("simulator is back; failsafe cleared, vehicle stays disarmed")
-                    self.fc.failsafe = None
-                t = msg.time_usec
-                self._control(msg, gps if gps is not None and gps.time_usec == t else None,
-                              truth if truth is not None and truth.time_usec == t else None)  # fmt: skip
+        with Waker([inbox], period, fds) as self._waker:
+            while not stop:
+                # between steps: the simulator is integrating the answer just sent
+                self._poll_liveliness()
+                if self._lost_and_leaving():
+                    return EXIT_LINK_LOST
+                self.reporter.publish()
+                self._poll_mavlink()
+                payload = inbox.get()
+                while payload:  # WAKE is empty
+                    msg = self._decode(payload)
+                    if isinstance(msg, HilSensor):
+                        if self.fc.failsafe and self.sim_alive:
+                            # a (new) simulator is back: a fresh start, like a physics reset
+                            log.warning("simulator is back; failsafe cleared, vehicle stays disarmed")
+                            self.fc.failsafe = None
+                        t = msg.time_usec
+                        self._control(msg, gps if gps is not None and gps.time_usec == t else None,
+                                      truth if truth is not None and truth.time_usec == t else None)  # fmt: skip
+                        break
+                    if isinstance(msg, HilGps):
+                        gps = msg
+                    elif isinstance(msg, Odometry):
+                        truth = msg
+                    payload = inbox.get()  # the rest of the step is on its way
+                else:
+                    self._poll_mavlink(force=True)  # woken: a MAVLink socket is readable, or the period is up
         return stop.exit_code or EXIT_OK
 
     def _run_realtime(self, session: zenoh.Session, stop: StopFlag) -> int:

@@ -22,6 +22,7 @@ from typing import Any
 
 from autopilot.common.failures import Failure, FailureError
 from autopilot.common.simlink import keys
+from autopilot.common.simlink.inbox import Inbox, Waker
 from autopilot.common.simlink.mavframe import FrameError
 from autopilot.common.simlink.messages import (
     ActuatorControls,
@@ -47,6 +48,7 @@ from sim.simulation import Simulation
 
 log = logging.getLogger("sim")
 
+WAKE_PERIOD = 0.05  # s wall: how often a wait for the autopilot looks at the clock, the stop flag and liveliness
 EXIT_OK, EXIT_FLIGHT_FAILED, EXIT_USAGE, EXIT_LINK_LOST = 0, 1, 2, 3
 
 
@@ -74,9 +76,6 @@ class SimulatorNode:
         self.sim = Simulation(scenario)
         self.autopilot = PeerWatch(keys.key(self.vid, keys.ALIVE_AUTOPILOT))
         self.reporter = StatusReporter(self.status, log, context=lambda: {"sim_time_s": self._sim_time()})
-        self._motors: queue.SimpleQueue = queue.SimpleQueue()
-        self._failures: queue.SimpleQueue = queue.SimpleQueue()
-        self._states: queue.SimpleQueue = queue.SimpleQueue()
         self.latencies = SampleWindow()  # sensor → actuator round trips: the newest hour, in fixed memory
         self.wall_seconds = 0.0
         self.outcome = "running"
@@ -109,8 +108,9 @@ class SimulatorNode:
             else:
                 self._event("autopilot_lost", detected_after_s=round(time.monotonic() - at, 4))
 
-    def _queue_frames(self, q: queue.SimpleQueue):
-        """Callback handing (frame, arrival time) to the main loop: Zenoh's thread does nothing else."""
+    @staticmethod
+    def _stamp_into(q: queue.SimpleQueue):
+        """A callback handing (frame, arrival time) to the main loop: Zenoh's thread does nothing else."""
         return lambda s: q.put((s.payload.to_bytes(), time.monotonic()))
 
     def _publish_step(self) -> float:
@@ -127,19 +127,18 @@ class SimulatorNode:
                 pub.put(frame, attachment=step)
         return time.monotonic()
 
-    def _next(self, q: queue.SimpleQueue, kind: type, deadline: float, stop: StopFlag):
-        """The next well-formed message of ``kind`` from ``q``, waiting until ``deadline`` (monotonic)."""
+    def _next(self, inbox: Inbox, kind: type, deadline: float, stop: StopFlag):
+        """The next well-formed message of ``kind`` from ``inbox``, waiting until ``deadline`` (monotonic)."""
         while not stop:
             self._poll_liveliness()
             if not self.autopilot_alive:
                 raise AutopilotLostError("autopilot liveliness lost")
-            remaining = deadline - time.monotonic()
-            if remaining <= 0:
+            if time.monotonic() >= deadline:
                 raise AutopilotLostError(f"no answer within {self.opts.lockstep_timeout:.1f} s")
-            try:
-                frame, self._arrived = q.get(timeout=min(0.05, remaining))
-            except queue.Empty:
-                continue
+            frame = inbox.get()
+            if not frame:
+                continue  # woken to look at the clock, the stop flag and the autopilot's liveliness
+            self._arrived = time.monotonic()
             try:
                 msg = decode(frame)
             except FrameError as exc:
@@ -160,9 +159,15 @@ class SimulatorNode:
                 HilGps: publisher(session, keys.key(self.vid, keys.SENSORS_GPS), lockstep),
                 Odometry: publisher(session, keys.key(self.vid, keys.SENSORS_TRUTH), lockstep),
             }
-            session.declare_subscriber(keys.key(self.vid, keys.ACTUATORS), self._queue_frames(self._motors))
-            session.declare_subscriber(keys.key(self.vid, keys.CONTROLLER_STATE), self._queue_frames(self._states))
-            session.declare_subscriber(keys.key(self.vid, keys.FAILURES), self._queue_frames(self._failures))
+            self._failures = Inbox(session, keys.key(self.vid, keys.FAILURES))  # read when a step's answer is in
+            if lockstep:  # the main loop waits on these (see autopilot.common.simlink.inbox)
+                self._motors = Inbox(session, keys.key(self.vid, keys.ACTUATORS))
+                self._states = Inbox(session, keys.key(self.vid, keys.CONTROLLER_STATE))
+            else:  # the loop paces itself and reads what has come; callbacks stamp each arrival for the latency
+                self._rt_motors: queue.SimpleQueue[tuple[bytes, float]] = queue.SimpleQueue()
+                self._rt_states: queue.SimpleQueue[tuple[bytes, float]] = queue.SimpleQueue()
+                for k, q in ((keys.ACTUATORS, self._rt_motors), (keys.CONTROLLER_STATE, self._rt_states)):
+                    session.declare_subscriber(keys.key(self.vid, k), self._stamp_into(q))
             self.autopilot.declare(session, keys.alive_wildcard(self.vid))
             token = session.liveliness().declare_token(keys.key(self.vid, keys.ALIVE_SIM))
             try:
@@ -170,7 +175,11 @@ class SimulatorNode:
                 if code is None:
                     freeze_startup_objects()
                     t0 = time.monotonic()
-                    code = self._run_realtime(stop) if self.opts.realtime else self._run_lockstep(stop)
+                    if lockstep:
+                        with Waker([self._motors, self._states], WAKE_PERIOD):
+                            code = self._run_lockstep(stop)
+                    else:
+                        code = self._run_realtime(stop)
                     self.wall_seconds = time.monotonic() - t0
             finally:
                 self.reporter.publish(force=True)
@@ -243,9 +252,8 @@ class SimulatorNode:
     def _take_failures(self) -> None:
         """Failures the autopilot forwarded (MAV_CMD_INJECT_FAILURE), in force from the step about to be integrated."""
         while True:
-            try:
-                frame, _ = self._failures.get_nowait()
-            except queue.Empty:
+            frame = self._failures.try_get()
+            if frame is None:
                 return
             try:
                 msg = decode(frame)
@@ -280,7 +288,7 @@ class SimulatorNode:
             sim.k -= 1
             while True:
                 try:
-                    frame, arrived = self._motors.get_nowait()
+                    frame, arrived = self._rt_motors.get_nowait()
                     msg = decode(frame)
                 except queue.Empty:
                     break
@@ -296,7 +304,7 @@ class SimulatorNode:
                         self._event("motor_commands_resumed", logging.INFO)
             while True:
                 try:
-                    m = decode(self._states.get_nowait()[0])
+                    m = decode(self._rt_states.get_nowait()[0])
                 except queue.Empty:
                     break
                 except FrameError:

@@ -6,10 +6,10 @@ Each run, interleaved so that the machine's load falls alike on all four:
 - **lockstep, direct**: ``python -m sim --spawn-autopilot`` flies the paper mission (30 s simulated) as fast as the
   link allows; its summary gives the real-time factor and the simulator's round trip per step;
 - **ping-pong, direct**: two Python processes with the same Zenoh set-up (peer to peer on loopback, the same
-  publishers: BLOCK, REAL_TIME, the step's last message express, the rest batched; callbacks that hand frames to
-  the main thread through a queue, as both nodes do) exchange, per step, frames of exactly the sizes of one
-  lockstep step (ODOMETRY + HIL_SENSOR one way, DEBUG_FLOAT_ARRAY + HIL_ACTUATOR_CONTROLS back), and nothing else:
-  no plant, no controller, no MAVLink. Its round trip is the floor of one lockstep step in Python;
+  publishers: BLOCK, REAL_TIME, the step's last message express, the rest batched; a main thread blocked on a
+  Zenoh FIFO channel, autopilot.common.simlink.inbox, as both nodes wait) exchange, per step, frames of exactly
+  the sizes of one lockstep step (ODOMETRY + HIL_SENSOR one way, DEBUG_FLOAT_ARRAY + HIL_ACTUATOR_CONTROLS back),
+  and nothing else: no plant, no controller, no MAVLink. Its round trip is the floor of one lockstep step in Python;
 - the same two through a Zenoh router (``python -m sim.router``), simulator and autopilot (and ping and pong) its
   clients.
 
@@ -22,7 +22,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import queue
 import socket
 import statistics
 import subprocess
@@ -36,6 +35,7 @@ sys.path.insert(0, str(ROOT))
 
 import zenoh  # noqa: E402
 
+from autopilot.common.simlink.inbox import Inbox, Waker  # noqa: E402
 from autopilot.common.simlink.messages import (  # noqa: E402
     STATE_SIZE,
     ActuatorControls,
@@ -81,18 +81,18 @@ def pong(endpoint: str, routed: bool) -> None:
     """The autopilot's side: on each step's last frame, answer with the state (batched) and the motors (express)."""
     odom, imu, state, motors = frames()
     s = session(endpoint, "pong", routed)
-    inbox: queue.SimpleQueue = queue.SimpleQueue()
-    s.declare_subscriber(f"{PING}/**", lambda x: inbox.put(x.payload.to_bytes()))
+    inbox = Inbox(s, f"{PING}/**", f"{PING}/imu")
     state_pub, motor_pub = publisher(s, f"{PONG}/state"), publisher(s, f"{PONG}/motors", trigger=True)
     print("ready", flush=True)
     try:
-        while True:
-            frame = inbox.get()
-            if frame == b"stop":
-                break
-            if len(frame) == len(imu):
-                state_pub.put(state)
-                motor_pub.put(motors)
+        with Waker([inbox], 1.0):
+            while True:
+                frame = inbox.get()
+                if frame == b"stop":
+                    break
+                if len(frame) == len(imu):
+                    state_pub.put(state)
+                    motor_pub.put(motors)
     finally:
         s.close()
 
@@ -102,32 +102,31 @@ def ping(endpoint: str, routed: bool, steps: int) -> float:
     odom, imu, state, motors = frames()
     s = session(endpoint, "ping", routed)
     try:
-        inbox: queue.SimpleQueue = queue.SimpleQueue()
-        s.declare_subscriber(f"{PONG}/**", lambda x: inbox.put(x.payload.to_bytes()))
+        inbox = Inbox(s, f"{PONG}/**", f"{PONG}/motors")
         odom_pub, imu_pub = publisher(s, f"{PING}/odom"), publisher(s, f"{PING}/imu", trigger=True)
         ctl = s.declare_publisher(f"{PING}/ctl")
-        for _ in range(200):  # until the pong's subscription is matched
-            imu_pub.put(imu)
-            try:
-                inbox.get(timeout=0.05)
-                break
-            except queue.Empty:
-                continue
-        time.sleep(0.2)
-        while not inbox.empty():
-            inbox.get()
-        rtts = []
-        for _ in range(steps):
-            t0 = time.perf_counter()
-            odom_pub.put(odom)
-            imu_pub.put(imu)
-            got = 0
-            while got < 2:  # the state and the motors
-                inbox.get(timeout=5.0)
-                got += 1
-            rtts.append(time.perf_counter() - t0)
-        ctl.put(b"stop")
-        time.sleep(0.1)
+        with Waker([inbox], 0.05):
+            for _ in range(200):  # until the pong's subscription is matched (a wake: nothing within 50 ms)
+                imu_pub.put(imu)
+                if inbox.get():
+                    break
+            time.sleep(0.2)
+            while inbox.try_get() is not None:
+                pass
+            rtts = []
+            for _ in range(steps):
+                t0 = time.perf_counter()
+                odom_pub.put(odom)
+                imu_pub.put(imu)
+                got = 0
+                while got < 2:  # the state and the motors (and any wake between them)
+                    if inbox.get():
+                        got += 1
+                    elif time.perf_counter() - t0 > 5.0:
+                        raise RuntimeError("the pong stopped answering")
+                rtts.append(time.perf_counter() - t0)
+            ctl.put(b"stop")
+            time.sleep(0.1)
         return statistics.median(rtts[steps // 10 :])
     finally:
         s.close()
