@@ -213,12 +213,18 @@ class SimulatorNode:
     def _run_lockstep(self, stop: StopFlag) -> int:
         sim = self.sim
         t0 = time.monotonic()
+        logged: int | None = None  # time_usec of the integrated step whose controller state the log still lacks
         try:
             while not sim.done and not stop:
                 self._pace(t0, self.opts.speed)
-                self.reporter.publish()
                 sent = self._publish_step()
                 deadline = sent + self.opts.lockstep_timeout
+                # While the controller works on this step: the bookkeeping, and the last step's controller state
+                # for the log (published just before that step's motors, so already here). Only the answer, the
+                # integration and the next sensors are on the step's critical path.
+                self.reporter.publish()
+                if logged is not None and not self._log_state(logged, deadline, stop):
+                    break
                 t_us = sim.time_usec
                 act = self._next(self._motors, ActuatorControls, deadline, stop)
                 while act is not None and act.time_usec < t_us:  # a stale answer from an earlier run
@@ -226,18 +232,11 @@ class SimulatorNode:
                 if act is None:
                     break
                 self.latencies.append(self._arrived - sent)
-                # Integrate first: the controller state (published just before the motors) is only for the log,
-                # and fetching it afterwards overlaps its delivery with the plant's step.
                 self._take_failures()  # published just before this step's answer, so already queued
                 sim.apply(act, None)
-                if self.opts.want_controller_state:
-                    state = self._next(self._states, ControllerState, deadline, stop)
-                    while state is not None and state.time_usec < t_us:
-                        state = self._next(self._states, ControllerState, deadline, stop)
-                    if state is None:
-                        break
-                    if state.time_usec == t_us:
-                        sim.log.set_last_state(state.values)
+                logged = t_us if self.opts.want_controller_state else None
+            if logged is not None and not stop:
+                self._log_state(logged, time.monotonic() + self.opts.lockstep_timeout, stop)
         except AutopilotLostError as exc:
             self.outcome = "autopilot lost"
             self._event("lockstep_stopped", logging.ERROR, reason=str(exc),
@@ -248,6 +247,17 @@ class SimulatorNode:
             return stop.exit_code or EXIT_OK
         self.outcome = "completed"
         return EXIT_OK
+
+    def _log_state(self, t_us: int, deadline: float, stop: StopFlag) -> bool:
+        """Fill the controller state of step ``t_us`` into its log row (the newest); False if stopped first."""
+        state = self._next(self._states, ControllerState, deadline, stop)
+        while state is not None and state.time_usec < t_us:
+            state = self._next(self._states, ControllerState, deadline, stop)
+        if state is None:
+            return False
+        if state.time_usec == t_us:
+            self.sim.log.set_last_state(state.values)
+        return True
 
     def _take_failures(self) -> None:
         """Failures the autopilot forwarded (MAV_CMD_INJECT_FAILURE), in force from the step about to be integrated."""
