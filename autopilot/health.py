@@ -41,7 +41,24 @@ _LIMIT = {Unit.ACCEL: 157.0, Unit.GYRO: 34.9, Unit.MAG: 4.0, Unit.BARO: 1.0e4}
 # Nor can a sample differ from the last good one by more than this in one step (0.01 s): 3 000 rad/s², 10 000 m/s³,
 # a 0.5-gauss jump, 500 m/s of climb.
 _JUMP = {Unit.ACCEL: 100.0, Unit.GYRO: 30.0, Unit.MAG: 0.5, Unit.BARO: 5.0}
+_CHECKS = tuple((u, _UPDATED[u], _LIMIT[u], _JUMP[u]) for u in (Unit.ACCEL, Unit.GYRO, Unit.MAG, Unit.BARO))
 NAMES = {Unit.GYRO: "Gyro", Unit.ACCEL: "Accel", Unit.MAG: "Compass", Unit.BARO: "Baro", Unit.GPS: "GPS"}  # PX4's
+
+
+def _within(v: tuple[float, ...], limit: float) -> bool:
+    """Every component finite and below ``limit`` in magnitude (a loop: 3× faster than all() over a generator)."""
+    for x in v:
+        if not -limit < x < limit:
+            return False
+    return True
+
+
+def _steady(v: tuple[float, ...], last: tuple[float, ...], jump: float) -> bool:
+    """No component moved by ``jump`` or more since the last good sample."""
+    for x, y in zip(v, last, strict=True):
+        if not abs(x - y) < jump:
+            return False
+    return True
 
 
 @dataclass(frozen=True)
@@ -92,17 +109,15 @@ class SensorHealth:
     def update(self, t: float, s: HilSensor, gps: HilGps | None) -> list[tuple[Unit, bool, str]]:
         """Judge this step's samples; the units whose health changed: (unit, healthy now, why it went bad)."""
         p = self.p
-        values = {Unit.ACCEL: s.accel, Unit.GYRO: s.gyro, Unit.MAG: s.mag, Unit.BARO: (s.pressure_alt,)}
         changes = []
-        for u, v in values.items():
+        for (u, mask, limit, jump), v in zip(_CHECKS, (s.accel, s.gyro, s.mag, (s.pressure_alt,)), strict=True):
             tr = self._tracks[u]
-            fresh = (s.updated & _UPDATED[u]) == _UPDATED[u]
-            finite = fresh and all(math.isfinite(x) for x in v)
-            valid = finite and all(abs(x) < _LIMIT[u] for x in v) and u not in self.rejected
+            # finite and in bounds in one pass (a NaN or an infinity fails the comparison)
+            valid = (s.updated & mask) == mask and _within(v, limit) and u not in self.rejected
+            finite = valid or ((s.updated & mask) == mask and all(math.isfinite(x) for x in v))
             recent = tr.last_good is not None and t - tr.last_good <= p.timeout
             if valid and recent and tr.last_value is not None:
-                jump = _JUMP[u]
-                valid = all(abs(x - y) < jump for x, y in zip(v, tr.last_value))
+                valid = _steady(v, tr.last_value, jump)
             if not valid:
                 tr.why = "TIMEOUT" if not finite else "REJECTED" if u in self.rejected else "ERR"
                 tr.good_since = None
