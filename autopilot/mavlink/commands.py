@@ -185,6 +185,9 @@ def request_message(port: Port, link: Sender, c: Command) -> Result:
     if msg_id == m.MAVLINK_MSG_ID_AUTOPILOT_VERSION:
         return Result(m.MAV_RESULT_ACCEPTED, then=lambda: identity.send_autopilot_version(link.mav, port.sysid))
     if msg_id in STREAMS:
+        stream = STREAMS[msg_id]
+        if stream.ready is not None and not stream.ready(port.telemetry()):
+            return Result(m.MAV_RESULT_DENIED, f"request message: no {stream.name} now")
         return Result(m.MAV_RESULT_ACCEPTED, then=_send_stream(port, link, msg_id))
     return Result(m.MAV_RESULT_DENIED, f"request message: message {msg_id} is not available")
 

@@ -7,9 +7,13 @@ from autopilot.mavlink.streams.stream import Stream
 from pymavlink.dialects.v20 import common as m  # isort: skip
 
 
+def orbiting(t) -> bool:
+    return t.orbit is not None  # PX4 publishes orbit_status only while the orbit task runs
+
+
 def send(mav, t) -> None:
     o = t.orbit
-    if o is None:  # PX4 publishes orbit_status only while the orbit task runs
+    if o is None:
         return
     c = ned_to_geodetic(t.home, *o.center)
     mav.orbit_execution_status_send(t.time_boot_ms * 1000, o.signed_radius, m.MAV_FRAME_GLOBAL,
@@ -17,4 +21,4 @@ def send(mav, t) -> None:
 
 
 # PX4 mavlink_main.cpp: 2 Hz in the NORMAL set, 5 Hz in ONBOARD
-STREAM = Stream("ORBIT_EXECUTION_STATUS", m.MAVLINK_MSG_ID_ORBIT_EXECUTION_STATUS, 2.0, 5.0, send)
+STREAM = Stream("ORBIT_EXECUTION_STATUS", m.MAVLINK_MSG_ID_ORBIT_EXECUTION_STATUS, 2.0, 5.0, send, orbiting)

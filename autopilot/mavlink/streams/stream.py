@@ -9,6 +9,7 @@ from typing import Any
 from autopilot.mavlink.telemetry import Telemetry
 
 SendFn = Callable[[Any, Telemetry], None]
+ReadyFn = Callable[[Telemetry], bool]
 
 
 @dataclass(frozen=True)
@@ -18,3 +19,6 @@ class Stream:
     gcs_hz: float  # default rate on the ground-station link (0 = only on request)
     api_hz: float  # default rate on the API link
     send: SendFn
+    # Whether send() has anything to send now (None: always). PX4 answers REQUEST_MESSAGE with DENIED when its
+    # stream sends nothing (mavlink_receiver.cpp, handle_request_message_command).
+    ready: ReadyFn | None = None

@@ -89,6 +89,27 @@ def test_orbit_execution_status_only_while_orbiting():
     assert math.isclose(st.z, DEFAULT_HOME.alt + 10.0, abs_tol=1e-3)
 
 
+def test_requesting_orbit_execution_status_outside_orbit_is_denied_as_px4_does():
+    class T:
+        time_boot_ms = 1500
+        home = DEFAULT_HOME
+        orbit = None
+
+    rig = Rig(FakeVehicle(armed=True, landed=LandedState.IN_AIR), telemetry=T)
+    svc = CommandService(rig.port)
+    request = GCS.msg("command_long", 1, 1, m.MAV_CMD_REQUEST_MESSAGE, 0,
+                      m.MAVLINK_MSG_ID_ORBIT_EXECUTION_STATUS, 0, 0, 0, 0, 0, 0)  # fmt: skip
+    svc.handle(rig.link, request)
+    (ack,) = rig.link.sent()  # and nothing else
+    assert ack.get_type() == "COMMAND_ACK" and ack.result == m.MAV_RESULT_DENIED
+    assert rig.said("no ORBIT_EXECUTION_STATUS now")
+    T.orbit = Orbit((0.0, 0.0, -10.0), 5.0, 2.0)  # an orbit runs
+    svc.handle(rig.link, request)
+    ack, st = rig.link.sent()
+    assert ack.get_type() == "COMMAND_ACK" and ack.result == m.MAV_RESULT_ACCEPTED
+    assert st.get_type() == "ORBIT_EXECUTION_STATUS" and st.radius == 5.0
+
+
 def _item(seq, command=m.MAV_CMD_NAV_WAYPOINT, frame=REL):
     return GCS.msg("mission_item_int", 1, 1, seq, frame, command, 0, 1, 0, 0.5, 0, NAN,
                    round(47.3977 * 1e7), round(8.5456 * 1e7), 5.0, 0)  # fmt: skip
