@@ -107,6 +107,9 @@ class Setpoint:
     acceleration: Vec3 = ZERO3  # NED feed-forward, m/s² (orbit: centripetal; altitude mode: the stick tilt)
     leg_start: Vec3 | None = None  # start of the straight leg to ``position`` (PX4's envelope keeps to the line)
     takeoff: bool = False  # a mission's take-off item: PX4's take-off climb rate (MPC_TKO_SPEED)
+    # no horizontal position (PX4's Descend): position and velocity setpoints are the state's horizontally, so the
+    # loop adds no horizontal correction and the vehicle stays level instead of chasing a drifting estimate
+    level: bool = False
 
 
 class News(NamedTuple):
@@ -182,6 +185,7 @@ class Commander:
         self._accel_xy = stick_law.acceleration_start((0.0, 0.0))  # MPC_POS_MODE 4's state
         self._manual_lost_at_arming = False  # armed without sticks: their loss is no failsafe (PX4 failsafe.cpp)
         self.envelope: EnvelopeParams | None = None  # PX4's envelope (the flight controller's configuration)
+        self.position_valid = True  # the horizontal position estimate may be steered by (Failsafes.position_valid)
         self._t = 0.0  # controller time of the last setpoint
         self._position: Vec3 = ZERO3  # vehicle position at the last setpoint
         self._leg: tuple[int, Vec3] | None = None  # (guidance index, start) of the mission leg flown
@@ -429,7 +433,7 @@ class Commander:
                 self._mission_landing = wp.seq
                 self._anchor = position if math.isnan(wp.position[0]) else wp.position
             if self._mission_landing is not None:  # descending, or landed and waiting for the disarm
-                return self._land_setpoint(position)
+                return self._land_setpoint(position, velocity)
             if wp is None:
                 return Setpoint(self._anchor, ZERO3, self._yaw)
             if wp.kind == RTL and not g.finished:
@@ -441,7 +445,7 @@ class Commander:
             return Setpoint(wp.position, ZERO3, self._mission_yaw(wp, position), leg_start=self._leg_start(position),
                             takeoff=wp.action == TAKEOFF)  # fmt: skip
         if mode is Mode.LAND:
-            return self._land_setpoint(position)
+            return self._land_setpoint(position, velocity)
         if mode is Mode.RTL:
             return self._rtl(position)
         if mode is Mode.ORBIT and self.orbit is not None:
@@ -484,11 +488,15 @@ class Commander:
         self._yaw = f.yaw
         return Setpoint(f.position, f.velocity, f.yaw)
 
-    def _land_setpoint(self, position: Vec3) -> Setpoint:
-        """Descend over the landing point: at MPC_LAND_SPEED, or with PX4's envelope by its height profile."""
+    def _land_setpoint(self, position: Vec3, velocity: Vec3) -> Setpoint:
+        """Descend over the landing point: at MPC_LAND_SPEED, or with PX4's envelope by its height profile. With
+        no horizontal position, level wherever the vehicle is (PX4's Descend, FlightTaskDescend: no horizontal
+        setpoint, the land speed)."""
         speed = self.p.land_speed
         if self.envelope is not None:
             speed = landing_speed(self._ground_z - position[2], self.envelope, speed)
+        if not self.position_valid:
+            return Setpoint(position, (velocity[0], velocity[1], speed), self._yaw, level=True)
         return Setpoint((self._anchor[0], self._anchor[1], position[2]), (0.0, 0.0, speed), self._yaw)
 
     def _leg_start(self, position: Vec3) -> Vec3:
@@ -691,7 +699,9 @@ class Commander:
 
     def _update_landed(self, t: float, height: float, velocity: Vec3) -> None:
         p = self.p
-        speed = math.sqrt(velocity[0] ** 2 + velocity[1] ** 2 + velocity[2] ** 2)
+        # PX4's land detector ignores the horizontal velocity while it is not valid (a dead-reckoned one drifts)
+        vxy2 = velocity[0] ** 2 + velocity[1] ** 2 if self.position_valid else 0.0
+        speed = math.sqrt(vxy2 + velocity[2] ** 2)
         if height > p.landed_altitude:
             self._airborne = True
         near_ground = height < p.landed_altitude and speed < p.landed_speed

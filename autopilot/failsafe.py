@@ -57,7 +57,8 @@ class VehicleView(NamedTuple):
     pitch: float  # rad
 
 
-NEEDS_POSITION = (Mode.MISSION, Mode.HOLD, Mode.TAKEOFF, Mode.RTL, Mode.OFFBOARD)
+# the modes PX4 requires a global position for (mode_requirements.cpp); losing it there starts the failsafe
+NEEDS_POSITION = (Mode.MISSION, Mode.HOLD, Mode.TAKEOFF, Mode.RTL, Mode.OFFBOARD, Mode.ORBIT, Mode.FOLLOW_TARGET)
 _BATTERY_LEVELS = ("low", "critical", "emergency")
 
 
@@ -65,13 +66,21 @@ class Failsafes:
     def __init__(self, p: FailsafeParams) -> None:
         self.p = p
         self._gps_lost_since: float | None = None
+        self._t = 0.0
         self._position_failsafe = False
         self._battery_level = 0  # 0 ok, 1 low, 2 critical, 3 emergency (warned once each)
         self._roll_since: float | None = None
         self._pitch_since: float | None = None
         self.control_lost = False
 
+    @property
+    def position_valid(self) -> bool:
+        """PX4's horizontal local-position validity: the GPS healthy, or lost for less than the dead-reckoning time
+        (EKF2_NOAID_TOUT). Without it nothing may steer by the horizontal estimate (PX4's Descend)."""
+        return self._gps_lost_since is None or self._t - self._gps_lost_since < self.p.position_loss_delay
+
     def update(self, v: VehicleView) -> list[Reaction]:
+        self._t = v.t
         out: list[Reaction] = []
         out += self._position(v)
         out += self._battery(v)

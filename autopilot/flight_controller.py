@@ -369,6 +369,7 @@ class FlightController:
         self.state = st
         self.time = t_us * 1e-6
         self._watch_health(sensor, gps, st)
+        self.commander.position_valid = self.failsafes.position_valid
         self._auto_start()
         self.commander.envelope = self.config.envelope
         sp = self.commander.setpoint(self.time, st.position, st.velocity, yaw_from_quat(st.q))
@@ -493,7 +494,7 @@ class FlightController:
             pos = replace(pos, max_horizontal_speed=min(pos.max_horizontal_speed, self.speed_override))
         r_bar = position_command(pos, sp.position, st.position)
         env = cfg.envelope
-        if env is not None and not self.mode.own_shaping:
+        if env is not None and not self.mode.own_shaping and not sp.level:
             limits = self._limits(env, pos, sp)
             v0 = self._v_sp if self._v_sp is not None else st.velocity
             out = thrust_attitude_envelope(pos, env, limits, af.mass, af.gravity, r_bar, sp.velocity, st.position,
@@ -501,7 +502,8 @@ class FlightController:
             self._v_sp = out.velocity_setpoint
             return out.command, ZERO3
         # The paper's law: no envelope, or a mode that shapes its own setpoints and feeds its acceleration forward
-        # (orbit, follow target, the stick modes; docs/px4-compatibility.md §7)
+        # (orbit, follow target, the stick modes; docs/px4-compatibility.md §7), or a level descent (no shaping
+        # horizontally, the land speed vertically)
         self._v_sp = None
         return thrust_attitude(pos, af.mass, af.gravity, r_bar, sp.velocity, st.position, st.velocity, sp.yaw,
                                sp.acceleration), ZERO3  # fmt: skip

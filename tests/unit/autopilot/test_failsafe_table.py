@@ -14,16 +14,18 @@ import numpy as np
 import pytest
 
 from autopilot.battery import BatteryParams
-from autopilot.common.failures import Failure, Scheduled, Unit, parse
+from autopilot.common.failures import Failure, Kind, Scheduled, Unit, parse
 from autopilot.common.modes import Mode
 from autopilot.common.rotations import euler_zyx_from_quat, wrap_pi
 from autopilot.common.simlink.messages import decode, encode
+from autopilot.config import apply_profile
 from autopilot.failsafe import LOW_BAT_LAND, LOW_BAT_RETURN_THEN_LAND, LOW_BAT_WARN
 from autopilot.flight_controller import FlightController
 from autopilot.health import BITS
 from sim import runner, scenario
 from sim.runner import through_codec
 from sim.simulation import Simulation
+from tests.support.harness import Harness
 
 from pymavlink.dialects.v20 import common as m  # isort: skip
 
@@ -34,15 +36,17 @@ BOX = ((0.0, 0.0, 2.0, 0.0), (4.0, 0.0, 2.0, 0.0), (4.0, 4.0, 2.0, 0.0), (0.0, 4
 class Flight:
     """One vehicle, plant and flight controller in lockstep; the news collected as a ground station gets it."""
 
-    def __init__(self, waypoints=HOVER, duration=60.0, feedback="truth", faults=(), **failsafe) -> None:
+    def __init__(self, waypoints=HOVER, duration=60.0, feedback="truth", faults=(), profile="paper",
+                 **failsafe) -> None:  # fmt: skip
         sc = replace(scenario.paper(), waypoints=waypoints, duration=duration, feedback=feedback, faults=faults)
-        cfg = runner.flight_controller_config(sc)
+        cfg = apply_profile(runner.flight_controller_config(sc), {"feedback": feedback}, profile)
         cfg = replace(cfg, failsafe=replace(cfg.failsafe, **failsafe))
         self.sc, self.sim = sc, Simulation(sc)
         self.fc = FlightController(cfg, runner.mission(sc), auto_start=True)
         self.texts: list[tuple[float, str]] = []
         self.modes: list[tuple[float, Mode]] = []
         self.track: list[tuple[float, float, float]] = []  # t, estimated altitude error, heading error (deg)
+        self.tilt: list[tuple[float, float]] = []  # t, the true tilt from level (deg)
 
     @property
     def t(self) -> float:
@@ -69,6 +73,8 @@ class Flight:
                 dz = st.position[2] - truth.position[2]
                 dyaw = math.degrees(wrap_pi(euler_zyx_from_quat(st.q)[2] - euler_zyx_from_quat(truth.q)[2]))
                 self.track.append((self.t, dz, dyaw))
+                roll, pitch, _ = euler_zyx_from_quat(truth.q)
+                self.tilt.append((self.t, math.degrees(math.acos(math.cos(roll) * math.cos(pitch)))))
         return self
 
     def said(self, fragment: str) -> float | None:
@@ -92,6 +98,30 @@ def test_gps_lost_in_a_mission_descends_after_the_dead_reckoning_time_and_disarm
     assert t_land == pytest.approx(4.5 + 5.0, abs=0.1)
     assert (Mode.LAND in [mode for _, mode in f.modes]) and not f.fc.armed and f.altitude < 0.05
     assert f.said("disarmed after landing") > t_land
+
+
+def test_gps_lost_with_the_px4_profile_descends_level_and_disarms_as_px4_descend():
+    """PX4's estimator and envelope, the GPS lost just after a take-off: once the dead-reckoning time is over,
+    nothing steers by the drifting horizontal estimate (PX4's Descend) and the land detector ignores its velocity,
+    so the vehicle comes down level, stays down and disarms. It used to chase the estimate across the ground,
+    climb again and stay armed for minutes."""
+    h = Harness(duration=200.0, configure=lambda c: apply_profile(c, {}, "px4"))
+    h.run_until(lambda: h.fc.arm()[0], 30.0)  # once the estimator has a state
+    h.fc.set_takeoff_altitude(2.5)
+    assert h.fc.set_mode(Mode.TAKEOFF)[0]
+    h.run_until(lambda: h.fc.mode is not Mode.TAKEOFF, 60.0)
+    h.sim.inject(Failure(Unit.GPS, Kind.OFF))
+    h.run_until(lambda: any("no global position, descending" in text for _, text in h.alerts), 10.0)
+    tilt, height = [], []
+    while h.fc.armed and h.fc.time < 150.0:
+        h.step(0.1)
+        roll, pitch, _ = euler_zyx_from_quat(h.sim.state.q)
+        tilt.append(math.degrees(math.acos(math.cos(roll) * math.cos(pitch))))
+        height.append(h.altitude)
+    assert not h.fc.armed and "disarmed after landing" in h.events and len(height) < 150  # within 15 s
+    assert max(tilt[10:]) < 3.0  # level, once the loop has let go of the horizontal position
+    touchdown = next(i for i, z in enumerate(height) if z < 0.05)
+    assert max(height[touchdown:]) < 0.05  # down, and it stays down
 
 
 def test_gps_loss_delay_is_the_parameter():
