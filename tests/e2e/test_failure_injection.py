@@ -25,8 +25,7 @@ def _take_off(c, altitude=2.5):
 
 
 def test_gps_off_in_flight_clears_its_health_bit_and_the_vehicle_descends_and_disarms(procs):
-    # the paper profile (truth feedback): with the estimator the dead-reckoned landing outlasts the 120 s flight
-    c = _start(procs, "--profile", "paper")
+    c = _start(procs)  # the px4 profile: its estimator dead-reckons, then descends level (PX4's Descend)
     assert _set(c, "SYS_FAILURE_EN", 1, m.MAV_PARAM_TYPE_INT32)[0] == 1  # PX4 SITL boots with it on
     _take_off(c)
     assert _inject(c, m.FAILURE_UNIT_SENSOR_GPS, m.FAILURE_TYPE_OFF) == m.MAV_RESULT_ACCEPTED
