@@ -64,6 +64,22 @@ def _fly_north(c, north):
     assert c.command(m.MAV_CMD_DO_SET_MODE, 1, 4, 4) == m.MAV_RESULT_ACCEPTED
 
 
+def _at_rest(c, seconds=1.5, timeout=40.0):
+    """The first LOCAL_POSITION_NED after the vehicle has moved slower than 0.1 m/s for ``seconds`` of its own
+    clock (time_boot_ms): a turning point of a swing is a moment of rest, not a rest."""
+    since = None
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        p = c.recv(["LOCAL_POSITION_NED"], timeout=timeout)
+        if math.hypot(p.vx, p.vy) >= 0.1:
+            since = None
+            continue
+        since = p.time_boot_ms if since is None else since
+        if p.time_boot_ms - since >= seconds * 1000:
+            return p
+    raise AssertionError(f"not at rest for {seconds} s within {timeout} s")
+
+
 def test_flying_into_the_fence_holds_there_with_px4s_default_action(client):
     c = client
     assert upload(c, [_circle(0, 0.0, 0.0, 8.0)], mission_type=FENCE)[0] == m.MAV_MISSION_ACCEPTED
@@ -71,14 +87,10 @@ def test_flying_into_the_fence_holds_there_with_px4s_default_action(client):
     c.wait_text("Geofence violated", timeout=60)
     c.wait_text("Failsafe activated: geofence violated, holding")
     c.recv(["HEARTBEAT"], cond=lambda h: h.custom_mode == HOLD)
-    # it settles near where the hold began, at the fence (stopping from cruise speed), and stays there armed; the
-    # first moment of rest can be the turn of the swing back, so it is judged after a few seconds more. With the
-    # px4 profile's estimated feedback the rest position reported was 7.6 m in clean-clone CI runs and above 8 m
-    # on a warm machine (an open question in docs/px4-compatibility.md §11.2), hence the 1 m allowance inside
-    c.recv(["LOCAL_POSITION_NED"], timeout=20, cond=lambda p: math.hypot(p.vx, p.vy) < 0.1)
-    time.sleep(2.0)
-    p = c.recv(["LOCAL_POSITION_NED"], timeout=20, cond=lambda p: math.hypot(p.vx, p.vy) < 0.1)
-    assert 7.0 < math.hypot(p.x, p.y) < 12.0
+    # it stops from cruise speed (5 m/s: about 3 m beyond the fence), swings back past the point where the hold
+    # began (about 0.35 m inside, a moment of rest at the turn) and settles there, at the fence
+    p = _at_rest(c)
+    assert 7.8 < math.hypot(p.x, p.y) < 8.5
     assert c.recv(["HEARTBEAT"]).base_mode & m.MAV_MODE_FLAG_SAFETY_ARMED
 
 
