@@ -18,17 +18,25 @@ from tests.support.procs import autopilot_args, free_port, sim_args, udp_port
 MAVPROXY = shutil.which("mavproxy.py") or str(Path(sys.executable).with_name("mavproxy.py"))
 
 
-def _wpl(path: Path) -> None:
-    # Row 0 is the ArduPilot-style home row (MAVProxy uploads it too; a PX4-style vehicle flies it as a waypoint,
-    # so it is written at home's position and AMSL altitude + 2 m).
-    rows = [(0, 1, 0, 16, HOME[0], HOME[1], HOME[2] + 2.0)]
-    for i, (n, e, alt) in enumerate(((4.0, 0.0, 2.0), (4.0, 4.0, 2.5)), 1):
-        lat, lon = _ll(n, e)
-        rows.append((i, 0, 3, 16, lat, lon, alt))
+# Row 0 of a mission file is the ArduPilot-style home row (MAVProxy uploads it too; a PX4-style vehicle flies it as
+# a waypoint, so it is written at home's position and AMSL altitude + 2 m).
+HOME_ROW = (0, 1, 0, 16, HOME[0], HOME[1], HOME[2] + 2.0)
+
+
+def _write_wpl(path: Path, rows: list[tuple]) -> None:
+    """A QGC WPL 110 mission file of (seq, current, frame, command, lat, lon, alt) rows."""
     lines = ["QGC WPL 110"]
     for seq, cur, frame, cmd, lat, lon, alt in rows:
         lines.append(f"{seq}\t{cur}\t{frame}\t{cmd}\t0\t0.5\t0\t0\t{lat:.8f}\t{lon:.8f}\t{alt:.3f}\t1")
     path.write_text("\n".join(lines) + "\n")
+
+
+def _wpl(path: Path) -> None:
+    rows = [HOME_ROW]
+    for i, (n, e, alt) in enumerate(((4.0, 0.0, 2.0), (4.0, 4.0, 2.5)), 1):
+        lat, lon = _ll(n, e)
+        rows.append((i, 0, 3, 16, lat, lon, alt))
+    _write_wpl(path, rows)
 
 
 class MavProxy:
@@ -80,6 +88,23 @@ class MavProxy:
                 self.p.wait()
 
 
+needs_mavproxy = pytest.mark.skipif(not Path(MAVPROXY).exists(), reason="MAVProxy is not installed (test extra)")
+
+
+@pytest.fixture
+def mavproxy(procs, tmp_path):
+    """A simulator and autopilot (lockstep at 3×, the px4 profile) with MAVProxy on the GCS link, once online."""
+    zp, up = free_port(), udp_port()
+    procs.start("sim", sim_args(zp, "--speed", "3", "--duration", "900", "--no-figure"))
+    procs.start("autopilot", autopilot_args(zp, "--mavlink", f"udpout:127.0.0.1:{up}"))
+    mp = MavProxy(up, tmp_path)
+    try:
+        mp.wait_for("online system 1", 30)
+        yield mp
+    finally:
+        mp.close()
+
+
 def _parameter_count() -> int:
     from autopilot.flight_controller import FlightController, FlightControllerConfig
     from autopilot.params import ParamStore
@@ -87,66 +112,49 @@ def _parameter_count() -> int:
     return len(ParamStore(FlightController(FlightControllerConfig())))
 
 
-@pytest.mark.skipif(not Path(MAVPROXY).exists(), reason="MAVProxy is not installed (test extra)")
-def test_mavproxy_params_wp_load_mission_and_land(procs, tmp_path):
-    zp, up = free_port(), udp_port()
-    procs.start("sim", sim_args(zp, "--speed", "3", "--duration", "900", "--no-figure"))
-    procs.start("autopilot", autopilot_args(zp, "--mavlink", f"udpout:127.0.0.1:{up}"))
+@needs_mavproxy
+def test_mavproxy_params_wp_load_mission_and_land(mavproxy, tmp_path):
+    mp = mavproxy
     _wpl(tmp_path / "mission.txt")
-    mp = MavProxy(up, tmp_path)
-    try:
-        mp.wait_for("online system 1", 30)
-        # the whole parameter table (after MAVProxy's FTP attempt times out)
-        mp.wait_for(f"Received {_parameter_count()} parameters", 40)
-        mp.send("param show ASMC_K0_R")
-        assert "0.1" in mp.wait_for("ASMC_K0_R", 10)
-        mp.send(f"wp load {tmp_path / 'mission.txt'}")
-        mp.wait_for("mission of 3 items accepted", 20)
-        mp.arm()
-        mp.send("long DO_SET_MODE 1 4 4")
-        mp.wait_for("MISSION", 10)
-        mp.wait_for("waypoint 2", 60)  # MISSION_CURRENT as MAVProxy shows it
-        mp.wait_for("mission finished", 60)
-        mp.send("long DO_SET_MODE 1 4 6")
-        mp.wait_for("disarmed after landing", 60)
-    finally:
-        mp.close()
+    # the whole parameter table (after MAVProxy's FTP attempt times out)
+    mp.wait_for(f"Received {_parameter_count()} parameters", 40)
+    mp.send("param show ASMC_K0_R")
+    assert "0.1" in mp.wait_for("ASMC_K0_R", 10)
+    mp.send(f"wp load {tmp_path / 'mission.txt'}")
+    mp.wait_for("mission of 3 items accepted", 20)
+    mp.arm()
+    mp.send("long DO_SET_MODE 1 4 4")
+    mp.wait_for("MISSION", 10)
+    mp.wait_for("waypoint 2", 60)  # MISSION_CURRENT as MAVProxy shows it
+    mp.wait_for("mission finished", 60)
+    mp.send("long DO_SET_MODE 1 4 6")
+    mp.wait_for("disarmed after landing", 60)
 
 
 def _wpl_with_landing(path: Path) -> None:
     """Home row, a near and a far waypoint, then the landing sequence: DO_LAND_START, a waypoint, LAND."""
-    rows = [(0, 1, 0, 16, HOME[0], HOME[1], HOME[2] + 2.0)]
+    rows = [HOME_ROW]
     for i, (cmd, n, e, alt) in enumerate(((16, 4.0, 0.0, 2.0), (16, 40.0, 0.0, 2.0), (189, 0.0, 0.0, 0.0),
                                           (16, 4.0, 4.0, 2.5), (21, 4.0, 4.0, 0.0)), 1):  # fmt: skip
         lat, lon = _ll(n, e) if cmd != 189 else (0.0, 0.0)
         rows.append((i, 0, 3 if cmd != 189 else 2, cmd, lat, lon, alt))
-    lines = ["QGC WPL 110"]
-    for seq, cur, frame, cmd, lat, lon, alt in rows:
-        lines.append(f"{seq}\t{cur}\t{frame}\t{cmd}\t0\t0.5\t0\t0\t{lat:.8f}\t{lon:.8f}\t{alt:.3f}\t1")
-    path.write_text("\n".join(lines) + "\n")
+    _write_wpl(path, rows)
 
 
-@pytest.mark.skipif(not Path(MAVPROXY).exists(), reason="MAVProxy is not installed (test extra)")
-def test_mavproxy_land_jumps_to_the_missions_landing_sequence(procs, tmp_path):
-    zp, up = free_port(), udp_port()
-    procs.start("sim", sim_args(zp, "--speed", "3", "--duration", "900", "--no-figure"))
-    procs.start("autopilot", autopilot_args(zp, "--mavlink", f"udpout:127.0.0.1:{up}"))
+@needs_mavproxy
+def test_mavproxy_land_jumps_to_the_missions_landing_sequence(mavproxy, tmp_path):
+    mp = mavproxy
     _wpl_with_landing(tmp_path / "mission.txt")
-    mp = MavProxy(up, tmp_path)
-    try:
-        mp.wait_for("online system 1", 30)
-        mp.send(f"wp load {tmp_path / 'mission.txt'}")
-        mp.wait_for("mission of 6 items accepted", 40)
-        mp.arm()
-        mp.send("long DO_SET_MODE 1 4 4")
-        mp.wait_for("waypoint 2", 60)  # on the way to the far waypoint
-        mp.send("land")  # MAV_CMD_DO_LAND_START
-        mp.wait_for("DO_LAND_START: ACCEPTED", 10)
-        mp.wait_for("waypoint 4", 20)  # to the marker (3), passed at once, then the item after it
-        mp.wait_for("mission finished: landed", 60)
-        mp.wait_for("disarmed after landing", 30)
-    finally:
-        mp.close()
+    mp.send(f"wp load {tmp_path / 'mission.txt'}")
+    mp.wait_for("mission of 6 items accepted", 40)
+    mp.arm()
+    mp.send("long DO_SET_MODE 1 4 4")
+    mp.wait_for("waypoint 2", 60)  # on the way to the far waypoint
+    mp.send("land")  # MAV_CMD_DO_LAND_START
+    mp.wait_for("DO_LAND_START: ACCEPTED", 10)
+    mp.wait_for("waypoint 4", 20)  # to the marker (3), passed at once, then the item after it
+    mp.wait_for("mission finished: landed", 60)
+    mp.wait_for("disarmed after landing", 30)
 
 
 def _fence_and_rally_files(fence: Path, rally: Path) -> None:
@@ -166,28 +174,21 @@ def _fence_and_rally_files(fence: Path, rally: Path) -> None:
     rally.write_text("\n".join(lines) + "\n")
 
 
-@pytest.mark.skipif(not Path(MAVPROXY).exists(), reason="MAVProxy is not installed (test extra)")
-def test_mavproxy_fence_and_rally_modules(procs, tmp_path):
-    zp, up = free_port(), udp_port()
-    procs.start("sim", sim_args(zp, "--speed", "3", "--duration", "900", "--no-figure"))
-    procs.start("autopilot", autopilot_args(zp, "--mavlink", f"udpout:127.0.0.1:{up}"))
+@needs_mavproxy
+def test_mavproxy_fence_and_rally_modules(mavproxy, tmp_path):
+    mp = mavproxy
     _fence_and_rally_files(tmp_path / "fence.txt", tmp_path / "rally.txt")
-    mp = MavProxy(up, tmp_path)
-    try:
-        mp.wait_for("online system 1", 30)
-        mp.send(f"fence load {tmp_path / 'fence.txt'}")
-        mp.wait_for("fence of 5 items accepted", 30)
-        mp.send("fence list")
-        lat, _ = _ll(30, 30)
-        mp.wait_for(f"5001 3 {lat:.5f}", 20)  # the first vertex, as MAVProxy prints the downloaded items
-        mp.wait_for("5004 3", 20)
-        mp.send(f"rally load {tmp_path / 'rally.txt'}")
-        mp.wait_for("rally of 2 items accepted", 30)
-        mp.send("rally list")
-        mp.wait_for("5100 3", 20)
-        mp.send("fence clear")
-        time.sleep(1.0)
-        mp.send("fence list")
-        mp.wait_for("Requesting 0 fence items", 20)
-    finally:
-        mp.close()
+    mp.send(f"fence load {tmp_path / 'fence.txt'}")
+    mp.wait_for("fence of 5 items accepted", 30)
+    mp.send("fence list")
+    lat, _ = _ll(30, 30)
+    mp.wait_for(f"5001 3 {lat:.5f}", 20)  # the first vertex, as MAVProxy prints the downloaded items
+    mp.wait_for("5004 3", 20)
+    mp.send(f"rally load {tmp_path / 'rally.txt'}")
+    mp.wait_for("rally of 2 items accepted", 30)
+    mp.send("rally list")
+    mp.wait_for("5100 3", 20)
+    mp.send("fence clear")
+    time.sleep(1.0)
+    mp.send("fence list")
+    mp.wait_for("Requesting 0 fence items", 20)
