@@ -162,7 +162,12 @@ class SimulatorNode:
             self._failures = Inbox(session, keys.key(self.vid, keys.FAILURES))  # read when a step's answer is in
             if lockstep:  # the main loop waits on these (see autopilot.common.simlink.inbox)
                 self._motors = Inbox(session, keys.key(self.vid, keys.ACTUATORS))
-                self._states = Inbox(session, keys.key(self.vid, keys.CONTROLLER_STATE))
+                # only when read: an unread FIFO fills, and a full one holds up Zenoh's receive thread (the motors)
+                self._states = (
+                    Inbox(session, keys.key(self.vid, keys.CONTROLLER_STATE))
+                    if self.opts.want_controller_state
+                    else None
+                )
             else:  # the loop paces itself and reads what has come; callbacks stamp each arrival for the latency
                 self._rt_motors: queue.SimpleQueue[tuple[bytes, float]] = queue.SimpleQueue()
                 self._rt_states: queue.SimpleQueue[tuple[bytes, float]] = queue.SimpleQueue()
@@ -176,7 +181,7 @@ class SimulatorNode:
                     freeze_startup_objects()
                     t0 = time.monotonic()
                     if lockstep:
-                        with Waker([self._motors, self._states], WAKE_PERIOD):
+                        with Waker([i for i in (self._motors, self._states) if i is not None], WAKE_PERIOD):
                             code = self._run_lockstep(stop)
                     else:
                         code = self._run_realtime(stop)
@@ -250,6 +255,7 @@ class SimulatorNode:
 
     def _log_state(self, t_us: int, deadline: float, stop: StopFlag) -> bool:
         """Fill the controller state of step ``t_us`` into its log row (the newest); False if stopped first."""
+        assert self._states is not None  # want_controller_state
         state = self._next(self._states, ControllerState, deadline, stop)
         while state is not None and state.time_usec < t_us:
             state = self._next(self._states, ControllerState, deadline, stop)

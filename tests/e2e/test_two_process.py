@@ -70,3 +70,22 @@ def test_estimated_feedback_flies_the_paper_mission(procs):
     assert np.sqrt(np.mean(att_err**2)) < 0.5 and np.max(att_err) < 1.5
     final = np.array([log["position"][-1][1], log["position"][-1][0], -log["position"][-1][2]])
     assert np.linalg.norm(final - (5.0, 5.0, 1.0)) < 0.2
+
+
+@pytest.mark.timeout(120)  # the bug this guards against was a hang
+def test_a_simulator_that_does_not_want_the_controller_state_runs_past_a_full_inbox(procs):
+    """Without the controller state (SimOptions.want_controller_state=False) nothing may pile up unread: 50 s is
+    5000 steps, beyond the 4096 frames a simulator-link inbox holds."""
+    from dataclasses import replace
+
+    from autopilot.common.simlink.runtime import StopFlag
+    from autopilot.common.simlink.transport import ZenohSettings
+    from sim import scenario
+    from sim.node import EXIT_OK, SimOptions, SimulatorNode
+
+    port = free_port()
+    procs.start("autopilot", autopilot_args(port, "--auto-start", "--exit-on-sim-loss", "--profile", "paper"))
+    node = SimulatorNode(replace(scenario.paper(), duration=50.0), SimOptions(want_controller_state=False),
+                         ZenohSettings(listen=(f"tcp/127.0.0.1:{port}",)))  # fmt: skip
+    assert node.run(StopFlag()) == EXIT_OK
+    assert node.outcome == "completed" and node.sim.k == 5000
