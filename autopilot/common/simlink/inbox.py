@@ -73,21 +73,30 @@ class Waker:
         self._served.set()
 
     def _run(self) -> None:
+        # Nothing may end this thread but __exit__: without it a loop blocked in recv() would never see its stop
+        # flag or a dead peer again.
         while not self._stop.is_set():
-            if self._fds is None:
-                self._stop.wait(self.period)
-            else:
-                self._served.wait(self.period)
-                self._served.clear()
-                fds = self._fds()
-                try:
-                    select.select(fds, [], [], self.period) if fds else self._stop.wait(self.period)
-                except (OSError, ValueError):  # a link closed under us (a tcpin client left): look again
-                    self._stop.wait(self.period)
-            if self._stop.is_set():
-                return
-            for inbox in self._inboxes:
-                try:
-                    inbox.wake()
-                except zenoh.ZError:  # the session is closing
+            try:
+                self._wait()
+                if self._stop.is_set():
                     return
+                for inbox in self._inboxes:
+                    inbox.wake()
+            except Exception:  # logged, and the next period tries again
+                log.exception("inbox waker")
+                self._stop.wait(self.period)
+
+    def _wait(self) -> None:
+        if self._fds is None:
+            self._stop.wait(self.period)
+            return
+        self._served.wait(self.period)
+        self._served.clear()
+        fds = self._fds()
+        if not fds:
+            self._stop.wait(self.period)
+            return
+        try:
+            select.select(fds, [], [], self.period)
+        except (OSError, ValueError):  # a link closed under us (a tcpin client left): look again
+            self._stop.wait(self.period)
