@@ -10,6 +10,7 @@ the forwarding between links (autopilot/mavlink/interface.py, PX4's Mavlink::for
 from __future__ import annotations
 
 import logging
+import socket
 from dataclasses import dataclass
 
 from pymavlink import mavutil
@@ -119,6 +120,7 @@ class Link:
                 log.debug("receive error on %s: %s", self.endpoint.url, exc)
                 return
             if msg is None:
+                self._drop_departed_client()
                 if self._datagrams and self.mav.buf_len() > 0:
                     # A MAVLink frame never spans UDP datagrams: leftover bytes are a broken frame. Drop them, or
                     # the parser would swallow the next good datagram to complete it.
@@ -131,6 +133,26 @@ class Link:
                 self.bad_frames += 1
                 continue
             yield msg
+
+    def _drop_departed_client(self) -> None:
+        """A tcpin client that closed cleanly: pymavlink keeps its socket (recv() gives b"" without an error), which
+        then reads as ready forever and keeps the next client from being accepted. Close it, as pymavlink does when
+        recv() fails, so the endpoint listens again."""
+        conn = self.conn
+        port = getattr(conn, "port", None)
+        if port is None or not isinstance(conn, mavutil.mavtcpin):
+            return
+        try:
+            if port.recv(1, socket.MSG_PEEK):
+                return  # the start of a frame still to come
+        except BlockingIOError:
+            return  # connected, nothing waiting
+        except OSError:
+            pass  # reset: gone too
+        log.info("MAVLink client on %s disconnected", self.endpoint.url)
+        port.close()
+        conn.port = None
+        conn.fd = conn.listen.fileno()
 
     def heard(self, sysid: int, compid: int) -> None:
         self.seen.add((sysid, compid))
