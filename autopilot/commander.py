@@ -186,6 +186,7 @@ class Commander:
         self._manual_lost_at_arming = False  # armed without sticks: their loss is no failsafe (PX4 failsafe.cpp)
         self.envelope: EnvelopeParams | None = None  # PX4's envelope (the flight controller's configuration)
         self.position_valid = True  # the horizontal position estimate may be steered by (Failsafes.position_valid)
+        self._descending_blind = False  # a landing flown without a position (PX4's Descend)
         self._t = 0.0  # controller time of the last setpoint
         self._position: Vec3 = ZERO3  # vehicle position at the last setpoint
         self._leg: tuple[int, Vec3] | None = None  # (guidance index, start) of the mission leg flown
@@ -273,6 +274,8 @@ class Commander:
             return False, f"{mode.name.lower().replace('_', ' ')} refused: not flying"
         if mode.manual and not self.manual_present:
             return False, f"{mode.name} refused: No manual control input"  # PX4's check_modes_manual_control
+        if mode.needs_position and not self.position_valid:  # PX4 denies a mode whose requirements are not met
+            return False, f"{mode.name} refused: no global position"
         if mode is self.mode:
             return True, f"already in {mode.name}"
         if mode is Mode.MISSION:
@@ -496,7 +499,14 @@ class Commander:
         if self.envelope is not None:
             speed = landing_speed(self._ground_z - position[2], self.envelope, speed)
         if not self.position_valid:
+            self._descending_blind = True
             return Setpoint(position, (velocity[0], velocity[1], speed), self._yaw, level=True)
+        if self._descending_blind:
+            # the position is back: PX4 leaves Descend for Land, which lands where the vehicle is, not where a
+            # landing began before the position was lost (a mission's landing item keeps its own point)
+            self._descending_blind = False
+            if self.mode is Mode.LAND:
+                self._anchor = position
         return Setpoint((self._anchor[0], self._anchor[1], position[2]), (0.0, 0.0, speed), self._yaw)
 
     def _leg_start(self, position: Vec3) -> Vec3:

@@ -57,8 +57,6 @@ class VehicleView(NamedTuple):
     pitch: float  # rad
 
 
-# the modes PX4 requires a global position for (mode_requirements.cpp); losing it there starts the failsafe
-NEEDS_POSITION = (Mode.MISSION, Mode.HOLD, Mode.TAKEOFF, Mode.RTL, Mode.OFFBOARD, Mode.ORBIT, Mode.FOLLOW_TARGET)
 _BATTERY_LEVELS = ("low", "critical", "emergency")
 
 
@@ -99,7 +97,8 @@ class Failsafes:
             self._gps_lost_since = v.t
         if self._position_failsafe or v.t - self._gps_lost_since < self.p.position_loss_delay:
             return []
-        if not (v.armed and v.airborne and v.mode in (*NEEDS_POSITION, Mode.POSCTL)):
+        # the modes that steer by the position (and offboard, whose setpoints are positions or velocities)
+        if not (v.armed and v.airborne and (v.mode.needs_position or v.mode is Mode.OFFBOARD)):
             return []
         self._position_failsafe = True
         if v.mode is Mode.POSCTL:  # PX4's mode fallback: position → altitude mode, the pilot's sticks fly on

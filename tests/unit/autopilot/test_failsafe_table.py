@@ -124,6 +124,41 @@ def test_gps_lost_with_the_px4_profile_descends_level_and_disarms_as_px4_descend
     assert max(height[touchdown:]) < 0.05  # down, and it stays down
 
 
+def _px4_hover(altitude: float) -> Harness:
+    h = Harness(duration=300.0, configure=lambda c: apply_profile(c, {}, "px4"))
+    h.run_until(lambda: h.fc.arm()[0], 30.0)  # once the estimator has a state
+    h.fc.set_takeoff_altitude(altitude)
+    assert h.fc.set_mode(Mode.TAKEOFF)[0]
+    h.run_until(lambda: h.fc.mode is not Mode.TAKEOFF, 60.0)
+    return h
+
+
+def test_without_a_position_the_modes_that_steer_by_it_are_refused():
+    h = _px4_hover(5.0)
+    h.sim.inject(Failure(Unit.GPS, Kind.OFF))
+    h.run_until(lambda: not h.com.position_valid, 10.0)
+    for mode in (Mode.HOLD, Mode.MISSION, Mode.RTL, Mode.ORBIT):
+        ok, why = h.fc.set_mode(mode)
+        assert not ok and why == f"{mode.name} refused: no global position"
+    assert h.fc.mode is Mode.LAND
+
+
+def test_a_gps_back_during_the_descent_lands_where_the_vehicle_is_then():
+    """PX4 leaves Descend for Land once the position is back, and Land starts at the vehicle's position: it does not
+    fly back to where the landing began before the position was lost."""
+    h = _px4_hover(20.0)
+    h.sim.inject(Failure(Unit.GPS, Kind.OFF))
+    h.run_until(lambda: not h.com.position_valid, 10.0)
+    h.run_until(lambda: h.altitude < 12.0, 60.0)
+    h.sim.inject(Failure(Unit.GPS, Kind.OK))
+    h.run_until(lambda: h.com.position_valid, 10.0)
+    back = h.fc.state.position
+    assert math.hypot(back[0], back[1]) > 2.0  # it drifted from where the landing began (the take-off point)
+    h.run_until(lambda: not h.fc.armed, 90.0)
+    landed = h.fc.state.position
+    assert math.hypot(landed[0] - back[0], landed[1] - back[1]) < 0.3
+
+
 def test_gps_loss_delay_is_the_parameter():
     f = Flight(BOX, duration=20.0, position_loss_delay=1.0).run(20.0, (4.0, parse("gps", "off")))
     assert f.said("Failsafe activated: no global position") == pytest.approx(4.5 + 1.0, abs=0.1)
