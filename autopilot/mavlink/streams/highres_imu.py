@@ -6,18 +6,18 @@ bit layout, HIGHRES_IMU_UPDATED_*): a sensor that is off shows as cleared bits a
 first sample.
 """
 
-from autopilot.mavlink.streams.stream import Stream
+from autopilot.mavlink.streams.stream import Stream, has_imu
 
 from pymavlink.dialects.v20 import common as m  # isort: skip
 
 
 def send(mav, t) -> None:
-    s = t.imu
-    if s is None:
+    if not has_imu(t):
         return
+    s = t.imu
     mav.highres_imu_send(s.time_usec, *s.accel, *s.gyro, *s.mag, s.abs_pressure, 0.0, s.pressure_alt, s.temperature,
                          s.updated & 0xFFFF)  # fmt: skip
 
 
 # PX4: ONBOARD 50 Hz, not in the NORMAL set (on request only on the ground-station link).
-STREAM = Stream("HIGHRES_IMU", m.MAVLINK_MSG_ID_HIGHRES_IMU, 0.0, 50.0, send)
+STREAM = Stream("HIGHRES_IMU", m.MAVLINK_MSG_ID_HIGHRES_IMU, 0.0, 50.0, send, has_imu)

@@ -6,7 +6,7 @@ temperature cdegC; each clamped to int16, a missing (NaN) value sent as 0. Nothi
 
 import math
 
-from autopilot.mavlink.streams.stream import Stream
+from autopilot.mavlink.streams.stream import Stream, has_imu
 
 from pymavlink.dialects.v20 import common as m  # isort: skip
 
@@ -21,9 +21,9 @@ def i16(x: float) -> int:
 
 
 def send(mav, t) -> None:
-    s = t.imu
-    if s is None:
+    if not has_imu(t):
         return
+    s = t.imu
     acc = [i16(a * 1000.0 / STANDARD_GRAVITY) for a in s.accel]
     gyro = [i16(w * 1000.0) for w in s.gyro]
     mag = [i16(b * 1000.0) for b in s.mag]
@@ -31,4 +31,4 @@ def send(mav, t) -> None:
 
 
 # PX4 streams SCALED_IMU only on its USB (CONFIG) link: on request only here.
-STREAM = Stream("SCALED_IMU", m.MAVLINK_MSG_ID_SCALED_IMU, 0.0, 0.0, send)
+STREAM = Stream("SCALED_IMU", m.MAVLINK_MSG_ID_SCALED_IMU, 0.0, 0.0, send, has_imu)

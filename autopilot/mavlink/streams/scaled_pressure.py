@@ -5,17 +5,17 @@ pressure 0 hPa (a multicopter has no airspeed sensor), temperature cdegC. Nothin
 """
 
 from autopilot.mavlink.streams.scaled_imu import i16
-from autopilot.mavlink.streams.stream import Stream
+from autopilot.mavlink.streams.stream import Stream, has_imu
 
 from pymavlink.dialects.v20 import common as m  # isort: skip
 
 
 def send(mav, t) -> None:
-    s = t.imu
-    if s is None:
+    if not has_imu(t):
         return
+    s = t.imu
     mav.scaled_pressure_send(s.time_usec // 1000, s.abs_pressure, 0.0, i16(s.temperature * 100.0))
 
 
 # Not in any of PX4's default stream sets: on request only.
-STREAM = Stream("SCALED_PRESSURE", m.MAVLINK_MSG_ID_SCALED_PRESSURE, 0.0, 0.0, send)
+STREAM = Stream("SCALED_PRESSURE", m.MAVLINK_MSG_ID_SCALED_PRESSURE, 0.0, 0.0, send, has_imu)

@@ -12,6 +12,11 @@ SendFn = Callable[[Any, Telemetry], None]
 ReadyFn = Callable[[Telemetry], bool]
 
 
+def has_imu(t: Telemetry) -> bool:
+    """A HIL_SENSOR sample has been stepped with: the IMU and barometer streams send nothing before."""
+    return t.imu is not None
+
+
 @dataclass(frozen=True)
 class Stream:
     name: str

@@ -209,3 +209,22 @@ def test_set_mode_reaches_orbit_and_follow_target_by_px4s_numbers():
         assert mode.custom_mode == (main << 16) | (sub << 24) and px4_mode_name(mode.custom_mode) == mode.name
     svc.handle(rig.link, GCS.msg("command_long", 1, 1, m.MAV_CMD_DO_SET_MODE, 0, 1, 3, 7, 0, 0, 0, 0))
     assert _ack(rig.link).result == m.MAV_RESULT_DENIED  # a POSCTL sub-mode PX4 does not have
+
+
+def test_every_stream_with_nothing_to_send_yet_is_denied_on_request():
+    """PX4 answers REQUEST_MESSAGE with DENIED when the stream sends nothing (no sample yet, no modes change)."""
+
+    class Empty:  # a vehicle before its first step
+        imu = actuators = modes_seq = orbit = None
+
+    guarded = {sid: st for sid, st in STREAMS.items() if st.ready is not None}
+    assert {st.name for st in guarded.values()} >= {"HIGHRES_IMU", "SCALED_IMU", "SCALED_PRESSURE",
+                                                     "SERVO_OUTPUT_RAW", "AVAILABLE_MODES_MONITOR",
+                                                     "ORBIT_EXECUTION_STATUS"}  # fmt: skip
+    rig = Rig(FakeVehicle(), telemetry=Empty)
+    svc = CommandService(rig.port)
+    for sid, st in guarded.items():
+        svc.handle(rig.link, GCS.msg("command_long", 1, 1, m.MAV_CMD_REQUEST_MESSAGE, 0, sid, 0, 0, 0, 0, 0, 0))
+        (ack,) = rig.link.sent()
+        assert ack.get_type() == "COMMAND_ACK" and ack.result == m.MAV_RESULT_DENIED, st.name
+        assert rig.said(f"no {st.name} now")
