@@ -95,7 +95,7 @@ class Failsafes:
             return []
         if self._gps_lost_since is None:
             self._gps_lost_since = v.t
-        if self._position_failsafe or v.t - self._gps_lost_since < self.p.position_loss_delay:
+        if self._position_failsafe or self.position_valid:  # already reacted, or still dead-reckoning
             return []
         # the modes that steer by the position (and offboard, whose setpoints are positions or velocities)
         if not (v.armed and v.airborne and (v.mode.needs_position or v.mode is Mode.OFFBOARD)):

@@ -113,8 +113,9 @@ class SensorHealth:
         for (u, mask, limit, jump), v in zip(_CHECKS, (s.accel, s.gyro, s.mag, (s.pressure_alt,)), strict=True):
             tr = self._tracks[u]
             # finite and in bounds in one pass (a NaN or an infinity fails the comparison)
-            valid = (s.updated & mask) == mask and _within(v, limit) and u not in self.rejected
-            finite = valid or ((s.updated & mask) == mask and all(math.isfinite(x) for x in v))
+            fresh = (s.updated & mask) == mask
+            valid = fresh and _within(v, limit) and u not in self.rejected
+            finite = valid or (fresh and all(math.isfinite(x) for x in v))
             recent = tr.last_good is not None and t - tr.last_good <= p.timeout
             if valid and recent and tr.last_value is not None:
                 valid = _steady(v, tr.last_value, jump)

@@ -3,7 +3,7 @@
 Why not a callback: a Python callback makes Zenoh's receive thread take the GIL for every frame and hand it over
 through a queue, so each frame costs two thread wake-ups and a GIL hand-off, and waits whenever the main thread
 is busy. A FIFO channel is filled in Rust without the GIL, and the main thread, blocked in ``recv()`` with the GIL
-released, wakes once. In lockstep that is a quarter of a step on the 2-core VM (docs/architecture.md §6).
+released, wakes once. In lockstep that is a quarter of a step on the 2-core VM (docs/architecture.md §5).
 
 ``recv()`` has no timeout. A :class:`Waker` thread interrupts it with an empty, session-local sample on the
 inbox's key (``Locality.SESSION_LOCAL``: no other process sees it): every ``period``, so deadlines, the stop flag

@@ -12,9 +12,9 @@ def orbiting(t) -> bool:
 
 
 def send(mav, t) -> None:
-    o = t.orbit
-    if o is None:
+    if not orbiting(t):
         return
+    o = t.orbit
     c = ned_to_geodetic(t.home, *o.center)
     mav.orbit_execution_status_send(t.time_boot_ms * 1000, o.signed_radius, m.MAV_FRAME_GLOBAL,
                                     round(c.lat * 1e7), round(c.lon * 1e7), c.alt)  # fmt: skip
