@@ -127,6 +127,14 @@ class SimulatorNode:
                 pub.put(frame, attachment=step)
         return time.monotonic()
 
+    def _answer(self, inbox: Inbox, kind: type, t_us: int, deadline: float, stop: StopFlag):
+        """The first ``kind`` from ``inbox`` stamped ``t_us`` or later (older ones are stale answers from an earlier
+        run), waiting until ``deadline``; None if stopped first."""
+        msg = self._next(inbox, kind, deadline, stop)
+        while msg is not None and msg.time_usec < t_us:
+            msg = self._next(inbox, kind, deadline, stop)
+        return msg
+
     def _next(self, inbox: Inbox, kind: type, deadline: float, stop: StopFlag):
         """The next well-formed message of ``kind`` from ``inbox``, waiting until ``deadline`` (monotonic)."""
         while not stop:
@@ -231,9 +239,7 @@ class SimulatorNode:
                 if logged is not None and not self._log_state(logged, deadline, stop):
                     break
                 t_us = sim.time_usec
-                act = self._next(self._motors, ActuatorControls, deadline, stop)
-                while act is not None and act.time_usec < t_us:  # a stale answer from an earlier run
-                    act = self._next(self._motors, ActuatorControls, deadline, stop)
+                act = self._answer(self._motors, ActuatorControls, t_us, deadline, stop)
                 if act is None:
                     break
                 self.latencies.append(self._arrived - sent)
@@ -256,9 +262,7 @@ class SimulatorNode:
     def _log_state(self, t_us: int, deadline: float, stop: StopFlag) -> bool:
         """Fill the controller state of step ``t_us`` into its log row (the newest); False if stopped first."""
         assert self._states is not None  # want_controller_state
-        state = self._next(self._states, ControllerState, deadline, stop)
-        while state is not None and state.time_usec < t_us:
-            state = self._next(self._states, ControllerState, deadline, stop)
+        state = self._answer(self._states, ControllerState, t_us, deadline, stop)
         if state is None:
             return False
         if state.time_usec == t_us:
