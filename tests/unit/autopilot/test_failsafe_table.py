@@ -100,16 +100,21 @@ def test_gps_lost_in_a_mission_descends_after_the_dead_reckoning_time_and_disarm
     assert f.said("disarmed after landing") > t_land
 
 
+def _px4_hover(altitude: float) -> Harness:
+    h = Harness(duration=300.0, configure=lambda c: apply_profile(c, {}, "px4"))
+    h.run_until(lambda: h.fc.arm()[0], 30.0)  # once the estimator has a state
+    h.fc.set_takeoff_altitude(altitude)
+    assert h.fc.set_mode(Mode.TAKEOFF)[0]
+    h.run_until(lambda: h.fc.mode is not Mode.TAKEOFF, 60.0)
+    return h
+
+
 def test_gps_lost_with_the_px4_profile_descends_level_and_disarms_as_px4_descend():
     """PX4's estimator and envelope, the GPS lost just after a take-off: once the dead-reckoning time is over,
     nothing steers by the drifting horizontal estimate (PX4's Descend) and the land detector ignores its velocity,
     so the vehicle comes down level, stays down and disarms. It used to chase the estimate across the ground,
     climb again and stay armed for minutes."""
-    h = Harness(duration=200.0, configure=lambda c: apply_profile(c, {}, "px4"))
-    h.run_until(lambda: h.fc.arm()[0], 30.0)  # once the estimator has a state
-    h.fc.set_takeoff_altitude(2.5)
-    assert h.fc.set_mode(Mode.TAKEOFF)[0]
-    h.run_until(lambda: h.fc.mode is not Mode.TAKEOFF, 60.0)
+    h = _px4_hover(2.5)
     h.sim.inject(Failure(Unit.GPS, Kind.OFF))
     h.run_until(lambda: any("no global position, descending" in text for _, text in h.alerts), 10.0)
     tilt, height = [], []
@@ -122,15 +127,6 @@ def test_gps_lost_with_the_px4_profile_descends_level_and_disarms_as_px4_descend
     assert max(tilt[10:]) < 3.0  # level, once the loop has let go of the horizontal position
     touchdown = next(i for i, z in enumerate(height) if z < 0.05)
     assert max(height[touchdown:]) < 0.05  # down, and it stays down
-
-
-def _px4_hover(altitude: float) -> Harness:
-    h = Harness(duration=300.0, configure=lambda c: apply_profile(c, {}, "px4"))
-    h.run_until(lambda: h.fc.arm()[0], 30.0)  # once the estimator has a state
-    h.fc.set_takeoff_altitude(altitude)
-    assert h.fc.set_mode(Mode.TAKEOFF)[0]
-    h.run_until(lambda: h.fc.mode is not Mode.TAKEOFF, 60.0)
-    return h
 
 
 def test_without_a_position_the_modes_that_steer_by_it_are_refused():
