@@ -74,18 +74,41 @@ from autopilot.geofence import GF_NONE, GeofenceParams, GeofenceWatch
 from autopilot.health import NAMES as HEALTH_NAMES
 from autopilot.health import HealthParams, SensorHealth
 from autopilot.mission import DEFAULT_ACCEPTANCE_RADIUS
+from autopilot.paramspec import enum, optional, own, px4, read_only
 
 _NAN3 = (math.nan, math.nan, math.nan)
 
 
 @dataclass(frozen=True)
 class FlightControllerConfig:
-    controller: str = "asmc"  # "asmc" (the paper's) or "pd" (IMAV-M's baseline)
+    controller: str = field(
+        default="asmc",
+        metadata=own(
+            "ATT_CTRL",
+            doc="attitude controller: 0 ASMC (the paper's), 1 PD baseline (IMAV-M's)",
+            conv=enum(CONTROLLERS),
+            disarmed_only=True,
+        ),
+    )
     asmc: asmc.AsmcParams = field(default_factory=asmc.AsmcParams)
     pd: pd.PdParams = field(default_factory=pd.PdParams)
     reference: reference.ReferenceParams = field(default_factory=reference.ReferenceParams)
     position: PositionParams = field(default_factory=PositionParams)
-    airframe: Airframe = field(default_factory=Airframe)  # the controller's model of the vehicle
+    airframe: Airframe = field(
+        default_factory=Airframe,
+        metadata=px4(
+            "MPC_THR_HOVER",
+            0.1,
+            0.9,
+            "",
+            "normalised hover thrust (offboard thrust mapping)",
+            conv=read_only(
+                lambda af: af.hover_thrust / af.max_collective_thrust,
+                "MPC_THR_HOVER is read-only: it follows the airframe (m g / 18.6 N)",
+            ),
+            modelled="read-only: follows the airframe",
+        ),
+    )  # the controller's model of the vehicle
     control_period: float = 0.01  # s (paper: 100 Hz)
     feedback: str = "truth"  # "truth": ideal feedback from ODOMETRY (the paper); "estimated": from the sensors
     estimator: EstimatorParams = field(default_factory=EstimatorParams)
@@ -96,7 +119,19 @@ class FlightControllerConfig:
     geofence: GeofenceParams = field(default_factory=GeofenceParams)
     health: HealthParams = field(default_factory=HealthParams)
     failures: tuple[Scheduled, ...] = ()  # a scenario's [[faults]]; the autopilot applies its own units (battery)
-    envelope: envelope.EnvelopeParams | None = None  # PX4's flight envelope (the px4 profile); None: the paper's
+    envelope: envelope.EnvelopeParams | None = field(
+        default=None, metadata=optional("the paper profile flies without PX4's envelope (start with --profile px4)")
+    )  # PX4's flight envelope (the px4 profile); None: the paper's
+    mission_ack_repeats: int = field(
+        default=3,
+        metadata=own(
+            "MIS_ACK_RPT",
+            0,
+            10,
+            "",
+            "extra copies of a mission upload's final ACK and of each download answer (0: off)",
+        ),
+    )  # autopilot/mavlink/mission_service.py
 
     def __post_init__(self) -> None:
         if self.controller not in CONTROLLERS:
@@ -237,8 +272,24 @@ class FlightController:
         return self.commander.p
 
     def set_takeoff_altitude(self, altitude: float) -> None:
-        """Metres above the take-off point for the next TAKEOFF (MIS_TAKEOFF_ALT, or a takeoff command's)."""
-        self.commander.takeoff_altitude = altitude
+        """Metres above the take-off point for the next TAKEOFF (a takeoff command's): MIS_TAKEOFF_ALT becomes it."""
+        self.config = replace(self.config, commander=replace(self.config.commander, takeoff_altitude=altitude))
+        self.config_changed()
+
+    def config_changed(self) -> None:
+        """Re-derive the copies of the configuration the sub-objects keep, after ``config`` was replaced (a
+        parameter set, the take-off altitude)."""
+        c = self.config
+        self.commander.p = c.commander
+        self.commander.takeoff_altitude = c.commander.takeoff_altitude
+        self.commander.envelope = c.envelope
+        self.failsafes.p = c.failsafe
+        self.geofence.p = c.geofence
+
+    @property
+    def mission_ack_repeats(self) -> int:
+        """MIS_ACK_RPT: extra copies of a mission upload's final ACK and of each download answer."""
+        return self.config.mission_ack_repeats
 
     def reposition(self, target: Vec3, yaw: float) -> tuple[bool, str]:
         """Fly to the NED ``target`` and hold there (DO_REPOSITION); NaN ``yaw`` keeps the heading."""

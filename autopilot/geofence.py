@@ -10,13 +10,14 @@ breach reacts again. The flight controller applies the reaction as it does the o
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from autopilot.commander import SEVERITY_CRITICAL
 from autopilot.common.fence import Geofence, inside
 from autopilot.common.linalg3 import Vec3
 from autopilot.common.modes import Mode
 from autopilot.failsafe import TERMINATE, Reaction
+from autopilot.paramspec import px4
 
 # GF_ACTION (PX4 numbering)
 GF_NONE, GF_WARN, GF_HOLD, GF_RETURN, GF_TERMINATE, GF_LAND = range(6)
@@ -32,9 +33,16 @@ _ACTIONS: dict[int, tuple[Mode | str, str]] = {
 class GeofenceParams:
     """PX4 SITL's defaults (navigator/geofence_params.c)."""
 
-    action: int = GF_HOLD  # GF_ACTION: 0 none, 1 warning, 2 hold, 3 return, 4 terminate, 5 land
-    max_hor_dist: float = 0.0  # m from home, GF_MAX_HOR_DIST (0: off)
-    max_ver_dist: float = 0.0  # m above home, GF_MAX_VER_DIST (0: off)
+    action: int = field(
+        default=GF_HOLD,
+        metadata=px4("GF_ACTION", 0, 5, "", "geofence breach: 0 none, 1 warn, 2 hold, 3 RTL, 4 terminate, 5 land"),
+    )
+    max_hor_dist: float = field(
+        default=0.0, metadata=px4("GF_MAX_HOR_DIST", 0.0, 10000.0, "m", "max horizontal distance from home (0: off)")
+    )
+    max_ver_dist: float = field(
+        default=0.0, metadata=px4("GF_MAX_VER_DIST", 0.0, 10000.0, "m", "max height above home (0: off)")
+    )
 
 
 def breach(fence: Geofence, p: GeofenceParams, position: Vec3) -> str | None:

@@ -47,31 +47,56 @@ from autopilot.common.rotations import (
     rotation_angle,
 )
 from autopilot.control import reference
+from autopilot.paramspec import RPY, enum, own, unlimited_at
 
 # Smallest 1 + tr D̃ used in eq. (11): keeps g̃ finite (|g̃| ≤ 2/1e-9) when the pure law meets ϑ = π.
 GIBBS_MIN_DENOMINATOR = 1e-9
 
 
+SWITCHING = ("sign", "boundary_layer")  # ASMC_SW: sign(s) (the paper's) or sat(s/ε)
+ADAPTATION = ("pure", "dead_zone")  # ASMC_ADAPT: eq. (25), or no adaptation inside ε
+
+
 @dataclass(frozen=True)
 class AsmcParams:
-    C: Vec3 = (2.0, 2.0, 2.0)
-    K0: Vec3 = (0.1, 0.1, 0.1)  # Ka(0), eq. (25)
-    Gamma: Vec3 = (0.01, 0.01, 0.01)
-    switching: str = "sign"  # "sign" (paper) or "boundary_layer"
-    adaptation: str = "pure"  # "pure" (paper, eq. 25) or "dead_zone"
-    boundary_layer: float = 0.01  # ε of both options above
-    ka_max: float = 2.0  # cap on each Ka_ii; math.inf for the pure law
-    gate_adaptation: bool = True  # adapt only when armed, airborne and not saturated (docs/conventions.md, Controller)
+    C: Vec3 = field(
+        default=(2.0, 2.0, 2.0), metadata=own("ASMC_C", 0.01, 50.0, "", "sliding-surface gain C (eq. 16)", axes=RPY)
+    )
+    K0: Vec3 = field(
+        default=(0.1, 0.1, 0.1),
+        metadata=own("ASMC_K0", 1e-4, 100.0, "", "initial switching gain K0 = Ka(0) (eq. 25)", axes=RPY),
+    )
+    Gamma: Vec3 = field(
+        default=(0.01, 0.01, 0.01), metadata=own("ASMC_GAM", 0.0, 100.0, "", "adaptation rate Γ (eq. 25)", axes=RPY)
+    )
+    switching: str = field(
+        default="sign",
+        metadata=own("ASMC_SW", doc="switching: 0 sign(s) (paper), 1 boundary layer sat(s/eps)", conv=enum(SWITCHING)),
+    )
+    adaptation: str = field(
+        default="pure",
+        metadata=own("ASMC_ADAPT", doc="adaptation: 0 pure (eq. 25), 1 dead zone inside eps", conv=enum(ADAPTATION)),
+    )
+    boundary_layer: float = field(
+        default=0.01,
+        metadata=own("ASMC_EPS", 1e-5, 1.0, "", "boundary layer / dead zone width eps of both options above"),
+    )
+    ka_max: float = field(
+        default=2.0, metadata=own("ASMC_KA_MAX", 1e-3, 1e6, "", "cap on each Ka (1e6 = no cap)", conv=unlimited_at(1e6))
+    )  # math.inf for the pure law
+    gate_adaptation: bool = field(
+        default=True, metadata=own("ASMC_GATE", doc="adapt only when armed, airborne and not saturated")
+    )  # docs/conventions.md, Controller
     torque_limit: Vec3 | None = None  # N m per axis, None = no clip (the allocator still clips rotors)
-    large_error_mode: bool = True
+    large_error_mode: bool = field(default=True, metadata=own("ASMC_LARGE", doc="large-error mode near 180 deg"))
     large_error_enter_deg: float = 60.0  # enter when the angle of D̃ exceeds this
     large_error_exit_deg: float = 0.5  # leave when the internal slew is this close to D̄
     slew: reference.ReferenceParams = field(default_factory=reference.ReferenceParams)
 
     def __post_init__(self) -> None:
-        if self.switching not in ("sign", "boundary_layer"):
+        if self.switching not in SWITCHING:
             raise ValueError(f"switching must be 'sign' or 'boundary_layer', not {self.switching!r}")
-        if self.adaptation not in ("pure", "dead_zone"):
+        if self.adaptation not in ADAPTATION:
             raise ValueError(f"adaptation must be 'pure' or 'dead_zone', not {self.adaptation!r}")
         if min(self.C) <= 0 or min(self.K0) <= 0 or min(self.Gamma) < 0:
             raise ValueError("C and K0 must be positive definite and Gamma non-negative")

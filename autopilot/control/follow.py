@@ -18,11 +18,12 @@ follow_target_estimator/TargetEstimator.cpp), simplified where noted in docs/px4
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import NamedTuple
 
 from autopilot.common.linalg3 import Vec3
 from autopilot.common.rotations import wrap_pi
+from autopilot.paramspec import WRAP_180, px4
 
 TARGET_TIMEOUT = 3.0  # s without FOLLOW_TARGET before the target is lost (TargetEstimator GPS_MESSAGE_STALE_TIMEOUT_MS)
 ALT_ACCEPTANCE = 3.0  # m, FlightTaskAutoFollowTarget ALT_ACCEPTANCE_THRESHOLD
@@ -33,12 +34,38 @@ ALT_2D, ALT_2D_TERRAIN, ALT_3D = 0, 1, 2  # FLW_TGT_ALT_M
 
 @dataclass(frozen=True)
 class FollowParams:
-    height: float = 8.0  # m, PX4 FLW_TGT_HT
-    distance: float = 8.0  # m, PX4 FLW_TGT_DST
-    angle: float = 180.0  # deg, PX4 FLW_TGT_FA: 0 in front of the target's course, clockwise
-    responsiveness: float = 0.1  # PX4 FLW_TGT_RS, 0..1
-    altitude_mode: int = ALT_2D  # PX4 FLW_TGT_ALT_M
-    max_velocity: float = 5.0  # m/s, PX4 FLW_TGT_MAX_VEL: tangential speed limit around the target
+    height: float = field(
+        default=8.0, metadata=px4("FLW_TGT_HT", 8.0, 1e4, "m", "follow height above home (3D: the target)")
+    )
+    distance: float = field(default=8.0, metadata=px4("FLW_TGT_DST", 1.0, 1e4, "m", "follow distance to the target"))
+    angle: float = field(
+        default=180.0,
+        metadata=px4(
+            "FLW_TGT_FA",
+            -1e4,
+            1e4,
+            "deg",
+            "follow angle from the target's course, clockwise (outside ±180: wrapped)",
+            conv=WRAP_180,
+        ),
+    )
+    responsiveness: float = field(
+        default=0.1, metadata=px4("FLW_TGT_RS", 0.0, 1.0, "", "target estimator responsiveness (lower follows faster)")
+    )
+    altitude_mode: int = field(
+        default=ALT_2D,
+        metadata=px4(
+            "FLW_TGT_ALT_M",
+            0,
+            2,
+            "",
+            "follow altitude: 0 2D, 1 2D + terrain, 2 3D",
+            modelled="1 flies as 0 (flat ground)",
+        ),
+    )
+    max_velocity: float = field(
+        default=5.0, metadata=px4("FLW_TGT_MAX_VEL", 0.0, 20.0, "m/s", "max tangential speed around the target")
+    )
 
 
 class TargetEstimate(NamedTuple):

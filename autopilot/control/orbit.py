@@ -13,10 +13,11 @@ and the yaw of the ORBIT_YAW_BEHAVIOUR (MC_ORBIT_YAW_MOD when the command leaves
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import NamedTuple
 
 from autopilot.common.linalg3 import Vec3
+from autopilot.paramspec import px4
 
 RADIUS_MIN = 1.0  # m, FlightTaskOrbit _radius_min
 VELOCITY_MAX = 10.0  # m/s, FlightTaskOrbit _velocity_max
@@ -30,8 +31,20 @@ YAW_CENTER, YAW_INITIAL, YAW_UNCONTROLLED, YAW_TANGENT, YAW_RC = 0, 1, 2, 3, 4
 
 @dataclass(frozen=True)
 class OrbitParams:
-    radius_max: float = 1000.0  # m, PX4 MC_ORBIT_RAD_MAX
-    yaw_mode: int = YAW_CENTER  # PX4 MC_ORBIT_YAW_MOD: yaw behaviour when DO_ORBIT's param3 is NaN
+    radius_max: float = field(
+        default=1000.0, metadata=px4("MC_ORBIT_RAD_MAX", 1.0, 10000.0, "m", "maximum orbit radius")
+    )
+    yaw_mode: int = field(
+        default=YAW_CENTER,
+        metadata=px4(
+            "MC_ORBIT_YAW_MOD",
+            0,
+            4,
+            "",
+            "orbit yaw when DO_ORBIT's param3 is NaN: 0 centre, 1 initial heading, 2 uncontrolled, 3 tangent, 4 RC",
+            modelled="4 (RC) holds the heading",
+        ),
+    )
 
 
 @dataclass(frozen=True)

@@ -15,7 +15,7 @@ MavlinkMissionTransferServer is the model; PX4's mavlink_mission.cpp does the sa
 has a :class:`Store` with its item limit, its validation and what applying it means (the mission to the guidance,
 the fence to the geofence check, the rally points to RTL). One transfer runs at a time, whatever its type.
 
-The final MISSION_ACK(ACCEPTED) of an upload is sent again by itself, ACK_REPEATS more times ACK_REPEAT_S apart
+The final MISSION_ACK(ACCEPTED) of an upload is sent again by itself, MIS_ACK_RPT more times ACK_REPEAT_S apart
 (on the poll's clock), to that client only, and no more as soon as that client sends anything but the last item
 again: a client that never re-sends the last item when the ACK is lost (MAVSDK) would otherwise fail the upload
 over a lossy link. A client that does re-send it is acknowledged again at once, as before. The ACK of a clear or
@@ -26,15 +26,14 @@ request goes out REPLY_REPEATS more times, ACK_REPEAT_S apart, unless that clien
 (MAVSDK asks for each item at most 5 times, 0.5 s apart: with one copy of each answer, a request and its answer
 both get through a 20 %-loss link 64 % of the time, and five misses in a row defeat about one 20-item download in
 70; with three copies, 79 %, and one in 130).
-The environment variable AUTOPILOT_MISSION_ACK_REPEATS sets the number of ACK repeats (0: off, and no download
-repeats either, as before; for tests/bench/bench_lossy_link.py's comparison).
+The parameter MIS_ACK_RPT sets the number of ACK repeats, read at each upload's end (0: off, and no download
+repeats either; for tests/bench/bench_lossy_link.py's comparison).
 """
 
 from __future__ import annotations
 
 import logging
 import math
-import os
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from functools import partial
@@ -54,10 +53,8 @@ log = logging.getLogger("autopilot.mavlink")
 RETRY_S = 0.25  # PX4's re-request time (MAVLINK_MISSION_RETRY_TIMEOUT_DEFAULT), and ours until we know the link
 RETRY_MIN_S = 0.1  # the shortest: on loopback, 4 × the round trip would be a few ms
 ABORT_S = 5.0
-ACK_REPEATS = 3  # extra copies of an upload's final ACK (AUTOPILOT_MISSION_ACK_REPEATS overrides; 0: off)
 ACK_REPEAT_S = 0.15  # between them; all within MAVSDK's 5 × 0.5 s wait for that ACK
 REPLY_REPEATS = 2  # extra copies of a download answer, ACK_REPEAT_S apart: both before MAVSDK asks again (0.5 s)
-ACK_REPEATS_ENV = "AUTOPILOT_MISSION_ACK_REPEATS"
 MISSION = m.MAV_MISSION_TYPE_MISSION
 FENCE = m.MAV_MISSION_TYPE_FENCE
 RALLY = m.MAV_MISSION_TYPE_RALLY
@@ -118,15 +115,6 @@ class ReplyRepeat:
     due: float
 
 
-def _env_repeats() -> int:
-    text = os.environ.get(ACK_REPEATS_ENV, "")
-    try:
-        return max(0, int(text)) if text else ACK_REPEATS
-    except ValueError:
-        log.warning("%s=%r is not a number: %d repeats", ACK_REPEATS_ENV, text, ACK_REPEATS)
-        return ACK_REPEATS
-
-
 class MissionService:
     def __init__(self, port: Port, ack_repeats: int | None = None) -> None:
         self.port = port
@@ -138,10 +126,15 @@ class MissionService:
         self.mission_id = 0
         self.current = 0
         self.upload: Upload | None = None
-        self.ack_repeats = _env_repeats() if ack_repeats is None else ack_repeats
+        self._ack_repeats = ack_repeats  # None: the vehicle's MIS_ACK_RPT
         self.acks: dict[tuple[int, int], AckRepeat] = {}  # by client (sysid, compid)
         self.replies: dict[tuple[int, int], ReplyRepeat] = {}  # by client
         self.rtt: dict[tuple[int, int], float] = {}  # smoothed request → item round trip, s, by client
+
+    @property
+    def ack_repeats(self) -> int:
+        """Extra copies of an upload's final ACK (and, when > 0, of each download answer)."""
+        return self.port.vehicle.mission_ack_repeats if self._ack_repeats is None else self._ack_repeats
 
     @property
     def items(self) -> list[mi.MissionItem]:

@@ -70,6 +70,9 @@ class Vehicle(Protocol):
     @property
     def acceptance_radius(self) -> float: ...  # m, NAV_ACC_RAD: for mission items without one
 
+    @property
+    def mission_ack_repeats(self) -> int: ...  # MIS_ACK_RPT: extra copies of an upload's final MISSION_ACK
+
     def arm(self, force: bool = False) -> tuple[bool, str]: ...
 
     def disarm(self, force: bool = False) -> tuple[bool, str]: ...

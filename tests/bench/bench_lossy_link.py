@@ -8,7 +8,7 @@ that drops each datagram with probability ``--loss`` in both directions (tests/s
 each with a fresh ``--items``-waypoint plan. A run succeeds first try when both calls succeed and the download is
 the plan. After a failed run the next waits until the vehicle has abandoned that transfer (ABORT_S), so that one
 failure does not cause the next. The settings: "before", the vehicle's repeats of the final MISSION_ACK off
-(AUTOPILOT_MISSION_ACK_REPEATS=0), and "after", the default (autopilot/mavlink/mission_service.py). Target after:
+(MIS_ACK_RPT 0), and "after", the default (autopilot/mavlink/mission_service.py). Target after:
 ≥ 95 %. Prints the figures with the reasons of the failures, how many runs lost the upload's first final ACK, and
 the machine. What fails after the change is MAVSDK's download: it asks for each item at most 5 times, 0.5 s apart,
 and at 20 % each way a request and its answer both get through only 64 % of the time.
@@ -18,10 +18,12 @@ from __future__ import annotations
 
 import argparse
 import asyncio
+import json
 import os
 import platform
 import statistics
 import sys
+import tempfile
 import time
 from collections import Counter
 from dataclasses import dataclass, field
@@ -35,7 +37,8 @@ from mavsdk.asyncio.plugins.mission.mission import MissionAsync  # noqa: E402
 from mavsdk.logging import LogLevel, log_subscribe  # noqa: E402
 from mavsdk.plugins.mission import MissionError, MissionPlan  # noqa: E402
 
-from autopilot.mavlink.mission_service import ABORT_S, ACK_REPEATS, ACK_REPEATS_ENV  # noqa: E402
+from autopilot.flight_controller import FlightControllerConfig  # noqa: E402
+from autopilot.mavlink.mission_service import ABORT_S  # noqa: E402
 from sim.stack import SitlStack  # noqa: E402
 from tests.bench.bench_inprocess import machine  # noqa: E402
 from tests.support.lossy_proxy import TO_CLIENT, LossyProxy  # noqa: E402
@@ -114,11 +117,20 @@ async def _session(proxy: LossyProxy, out: Outcome, runs: int, items: int, seed:
                 out.first_ack_lost_ok += why is None
 
 
+def _ack_repeats(tmp: Path, repeats: int) -> tuple[str, ...]:
+    """The autopilot's arguments for MIS_ACK_RPT = ``repeats`` (a parameter file)."""
+    path = tmp / "params.json"
+    path.write_text(json.dumps({"MIS_ACK_RPT": repeats}))
+    return ("--params", str(path))
+
+
 def measure(name: str, repeats: int, args: argparse.Namespace) -> Outcome:
     out = Outcome(name, repeats)
-    os.environ[ACK_REPEATS_ENV] = str(repeats)  # inherited by the autopilot process
     t0 = time.monotonic()
-    with SitlStack(speed=args.speed, figure=False) as stack:
+    with (
+        tempfile.TemporaryDirectory() as tmp,
+        SitlStack(speed=args.speed, figure=False, autopilot_args=_ack_repeats(Path(tmp), repeats)) as stack,
+    ):
         with LossyProxy(stack.vehicles[0].api_port, loss=args.loss, watch=("MISSION_ACK",)) as proxy:
             out.setup_s = time.monotonic() - t0
             asyncio.run(_session(proxy, out, args.runs, args.items, args.seed))
@@ -154,7 +166,7 @@ def main() -> None:
           f"{args.runs} seeded runs per setting (seeds {args.seed}…{args.seed + args.runs - 1}), lockstep at "
           f"{args.speed:g}×; target after ≥ 95 %")  # fmt: skip
     t0 = time.monotonic()
-    settings = [("before", 0), ("after", ACK_REPEATS)]
+    settings = [("before", 0), ("after", FlightControllerConfig().mission_ack_repeats)]
     for name, repeats in settings:
         if args.only in (None, name):
             report(measure(name, repeats, args))

@@ -3,11 +3,12 @@ that drops exactly the first MISSION_ACK(ACCEPTED) going to it, the upload's fin
 
 MAVSDK never re-sends the last item when that ACK is lost; the vehicle sends the ACK again by itself
 (autopilot/mavlink/mission_service.py), so the upload still succeeds. The second test is the control: with the
-repeats turned off (AUTOPILOT_MISSION_ACK_REPEATS=0) the same upload fails, so the first one shows the repeats,
+repeats turned off (MIS_ACK_RPT 0, from a parameter file) the same upload fails, so the first one shows the repeats,
 not a proxy that dropped nothing. Timeouts are generous; nothing is timed.
 """
 
 import asyncio
+import json
 
 import pytest
 
@@ -16,7 +17,6 @@ from mavsdk.asyncio import ComponentType, Configuration, Mavsdk  # noqa: E402
 from mavsdk.asyncio.plugins.mission.mission import MissionAsync  # noqa: E402
 from mavsdk.plugins.mission import MissionError, MissionPlan, MissionResult  # noqa: E402
 
-from autopilot.mavlink.mission_service import ACK_REPEATS_ENV  # noqa: E402
 from sim.stack import SitlStack  # noqa: E402
 from tests.support.lossy_proxy import LossyProxy  # noqa: E402
 from tests.support.mavsdk_missions import grid_plan, same_mission  # noqa: E402
@@ -54,9 +54,10 @@ def test_an_upload_whose_final_ack_is_lost_still_succeeds(sitl):
     assert same_mission(mission_plan, down)
 
 
-def test_without_the_repeats_the_same_upload_fails(monkeypatch, tmp_path):
-    monkeypatch.setenv(ACK_REPEATS_ENV, "0")  # inherited by the autopilot process
-    with SitlStack(speed=2, log_dir=tmp_path / "sitl") as stack:
+def test_without_the_repeats_the_same_upload_fails(tmp_path):
+    params = tmp_path / "params.json"
+    params.write_text(json.dumps({"MIS_ACK_RPT": 0}))
+    with SitlStack(speed=2, log_dir=tmp_path / "sitl", autopilot_args=("--params", str(params))) as stack:
         pids = stack.pids
         with LossyProxy(stack.vehicles[0].api_port) as proxy:
             with pytest.raises(MissionError) as failed:

@@ -16,6 +16,7 @@ from autopilot.common.geo import DEFAULT_HOME, GeoPoint
 from autopilot.common.modes import LandedState, Mode
 from autopilot.control.guidance import Waypoint
 from autopilot.control.sticks import Sticks
+from autopilot.flight_controller import FlightControllerConfig
 from autopilot.mavlink.port import Port
 
 from pymavlink.dialects.v20 import all as all_dialect  # isort: skip
@@ -85,6 +86,7 @@ class FakeVehicle:
     offboard: OffboardTarget | None = None
     progress: MissionProgress = field(default_factory=lambda: MissionProgress(False, False, None))
     available_modes: tuple[Mode, ...] = tuple(Mode)
+    mission_ack_repeats: int = field(default_factory=lambda: FlightControllerConfig().mission_ack_repeats)
 
     def position(self) -> tuple[float, float, float]:
         return self.here

@@ -9,8 +9,6 @@ from autopilot.mavlink.commands import Command
 from autopilot.mavlink.mission_service import (
     ABORT_S,
     ACK_REPEAT_S,
-    ACK_REPEATS,
-    ACK_REPEATS_ENV,
     REPLY_REPEATS,
     RETRY_MIN_S,
     RETRY_S,
@@ -192,17 +190,14 @@ def test_the_final_ack_is_repeated_at_the_spacing_then_stops():
     assert rig.link.sent() == []  # nothing more, ever
 
 
-def test_the_default_is_three_repeats_and_the_environment_can_turn_them_off(monkeypatch):
+def test_the_default_is_three_repeats_and_mis_ack_rpt_can_turn_them_off():
     rig = Rig()
-    monkeypatch.delenv(ACK_REPEATS_ENV, raising=False)
-    assert MissionService(rig.port).ack_repeats == ACK_REPEATS == 3
-    monkeypatch.setenv(ACK_REPEATS_ENV, "0")
+    assert MissionService(rig.port).ack_repeats == rig.vehicle.mission_ack_repeats == 3
+    rig.vehicle.mission_ack_repeats = 0  # MIS_ACK_RPT 0, read at the upload's end
     svc = MissionService(rig.port)
     assert svc.ack_repeats == 0
     _upload(rig, svc, 2)
-    assert _acks_until(rig, svc, 1.0)[1] == []  # off: one ACK only, as before
-    monkeypatch.setenv(ACK_REPEATS_ENV, "many")
-    assert MissionService(rig.port).ack_repeats == ACK_REPEATS  # a bad value: the default
+    assert _acks_until(rig, svc, 1.0)[1] == []  # off: one ACK only
 
 
 def test_anything_new_from_that_client_stops_the_repeats_at_once():

@@ -1,0 +1,133 @@
+"""How a configuration field declares the parameter that sets it: name, type, range, unit, description and the
+conversion between the value on the wire and the value in the configuration.
+
+A dataclass field carries its declaration in its metadata::
+
+    takeoff_altitude: float = field(default=2.5, metadata=px4("MIS_TAKEOFF_ALT", 0.5, 100.0, "m", "take-off ..."))
+
+autopilot/params.py walks FlightControllerConfig for these and builds the parameter table from them, so each
+parameter is declared once, beside the value it sets. A 3-tuple field is declared once for all its axes (``axes``:
+one parameter per suffix); a field that a parameter declared elsewhere also sets says so with :func:`shared`; an
+optional group (None: absent) says with :func:`optional` why its parameters cannot be set while it is absent.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from typing import Any
+
+from autopilot.common.rotations import wrap_pi
+
+INT32, REAL32 = "INT32", "REAL32"
+SPEC, SHARED, OPTIONAL = "px4_param", "px4_param_shared", "px4_param_optional"  # metadata keys
+
+
+class ParamError(ValueError):
+    pass
+
+
+@dataclass(frozen=True)
+class Conv:
+    """The MAVLink type of a parameter and its mapping between the wire value and the configuration's value."""
+
+    kind: str
+    to_wire: Callable[[Any], float]
+    from_wire: Callable[[float], Any]
+    lo: float | None = None  # the range the conversion implies (an enumeration's indices), unless declared
+    hi: float | None = None
+
+
+REAL = Conv(REAL32, float, float)
+INT = Conv(INT32, float, int)
+BOOL = Conv(INT32, lambda v: 1.0 if v else 0.0, lambda v: bool(int(v)), 0, 1)
+
+
+def enum(names: tuple[str, ...]) -> Conv:
+    """A string field chosen by its index in ``names``."""
+    return Conv(INT32, lambda v: float(names.index(v)), lambda v: names[int(v)], 0, len(names) - 1)
+
+
+def scaled(scale: float) -> Conv:
+    """An INT32 in other units than the configuration's (e.g. µs on the wire for seconds inside)."""
+    return Conv(INT32, lambda v: float(round(v * scale)), lambda v: float(v) / scale)
+
+
+def circuit_breaker(magic: int) -> Conv:
+    """PX4's circuit breakers: the magic number disables the feature (the configuration's bool is False)."""
+    return Conv(INT32, lambda on: 0.0 if on else float(magic), lambda v: int(v) != magic)
+
+
+def unlimited_at(big: float) -> Conv:
+    """A limit that may be off: ``big`` or more on the wire is no limit (math.inf inside), shown as ``big``."""
+    return Conv(REAL32, lambda v: min(float(v), big), lambda v: math.inf if v >= big else float(v))
+
+
+def _wrap_180(v: float) -> float:
+    return v if -180.0 <= v <= 180.0 else math.degrees(wrap_pi(math.radians(v)))
+
+
+WRAP_180 = Conv(REAL32, float, _wrap_180)  # degrees; PX4 wraps an angle outside [-180, 180] instead of refusing it
+
+
+def read_only(get: Callable[[Any], float], why: str) -> Conv:
+    """A value derived from the field (``get``), reported but never set (``why`` is the refusal)."""
+
+    def refuse(v: float) -> Any:
+        raise ParamError(why)
+
+    return Conv(REAL32, get, refuse)
+
+
+@dataclass(frozen=True)
+class Axis:
+    """One parameter of a 3-tuple field: its name suffix, the elements it sets (it reads the first) and its doc."""
+
+    suffix: str
+    indices: tuple[int, ...]
+    doc: str
+
+
+RPY = (Axis("R", (0,), "axis R"), Axis("P", (1,), "axis P"), Axis("Y", (2,), "axis Y"))
+XY_Z = (Axis("XY", (0, 1), "horizontal"), Axis("Z", (2,), "vertical"))
+
+
+@dataclass(frozen=True)
+class Spec:
+    name: str  # ≤ 16 characters (MAVLink param_id), with the axis suffix
+    lo: float | None
+    hi: float | None
+    unit: str
+    doc: str
+    conv: Conv | None = None  # None: from the field's type (float REAL32, int INT32, bool 0/1)
+    axes: tuple[Axis, ...] = ()
+    disarmed_only: bool = False
+    px4: bool = True  # PX4's parameter (its name, meaning and default); False: this project's own
+    modelled: str = "yes"  # how much of PX4's meaning the vehicle flies (docs/parameters.md)
+
+
+def px4(
+    name: str, lo: float | None = None, hi: float | None = None, unit: str = "", doc: str = "", **kw: Any
+) -> Mapping[str, Spec]:
+    """Field metadata: the PX4 parameter ``name`` sets this field (``kw``: the other :class:`Spec` fields)."""
+    return {SPEC: Spec(name, lo, hi, unit, doc, **kw)}
+
+
+def own(
+    name: str, lo: float | None = None, hi: float | None = None, unit: str = "", doc: str = "", **kw: Any
+) -> Mapping[str, Spec]:
+    """Field metadata: this project's parameter ``name`` (not PX4's) sets this field."""
+    return px4(name, lo, hi, unit, doc, px4=False, **kw)
+
+
+def shared(name: str) -> Mapping[str, str]:
+    """Field metadata: the parameter ``name``, declared on another field, sets this field too (PX4 has one value
+    where the configuration keeps two); it is skipped while this field's group is absent."""
+    return {SHARED: name}
+
+
+def optional(why: str) -> Mapping[str, str]:
+    """Field metadata of an optional group (None: absent): its parameters read its defaults, and setting one is
+    refused with ``why``."""
+    return {OPTIONAL: why}
