@@ -61,52 +61,36 @@ MAX_YAW_LEAD = 1.0  # rad, how far the manual yaw setpoint may run ahead of the 
 
 @dataclass(frozen=True)
 class CommanderParams:
-    takeoff_altitude: float = field(
-        default=2.5, metadata=px4("MIS_TAKEOFF_ALT", 0.5, 100.0, "m", "take-off altitude above the take-off point")
-    )
-    rtl_altitude: float = field(
-        default=10.0, metadata=px4("RTL_RETURN_ALT", 1.0, 150.0, "m", "RTL return altitude above home")
-    )
-    land_speed: float = field(default=0.7, metadata=px4("MPC_LAND_SPEED", 0.1, 3.0, "m/s", "landing descent speed"))
-    disarm_after_land: float = field(
-        default=2.0, metadata=px4("COM_DISARM_LAND", 0.0, 20.0, "s", "time on the ground before auto-disarm")
-    )
+    takeoff_altitude: float = px4(2.5, "MIS_TAKEOFF_ALT", 0.5, 100.0, "m", "take-off altitude above the take-off point")
+    rtl_altitude: float = px4(10.0, "RTL_RETURN_ALT", 1.0, 150.0, "m", "RTL return altitude above home")
+    land_speed: float = px4(0.7, "MPC_LAND_SPEED", 0.1, 3.0, "m/s", "landing descent speed")
+    disarm_after_land: float = px4(2.0, "COM_DISARM_LAND", 0.0, 20.0, "s", "time on the ground before auto-disarm")
     landed_altitude: float = 0.1  # m above the take-off point counted as on the ground
     landed_speed: float = 0.25  # m/s
     landed_time: float = 0.5  # s both must hold before "landed"
     reached_altitude: float = 0.2  # m: take-off and RTL climb are done within this
     reached_radius: float = 0.5  # m: RTL is over home within this
-    offboard_loss_timeout: float = field(
-        default=1.0, metadata=px4("COM_OF_LOSS_T", 0.1, 60.0, "s", "wall time without offboard setpoints before HOLD")
+    offboard_loss_timeout: float = px4(
+        1.0, "COM_OF_LOSS_T", 0.1, 60.0, "s", "wall time without offboard setpoints before HOLD"
     )
-    gcs_loss_timeout: float = field(
-        default=10.0,
-        metadata=px4(
-            "COM_DL_LOSS_T", 1.0, 300.0, "s", "wall time without a ground-station heartbeat before the failsafe"
-        ),
+    gcs_loss_timeout: float = px4(
+        10.0, "COM_DL_LOSS_T", 1.0, 300.0, "s", "wall time without a ground-station heartbeat before the failsafe"
     )
-    gcs_loss_action: int = field(
-        default=2, metadata=px4("NAV_DLL_ACT", 0, 3, "", "ground-station loss action: 0 off, 1 hold, 2 RTL, 3 land")
-    )
+    gcs_loss_action: int = px4(2, "NAV_DLL_ACT", 0, 3, "", "ground-station loss action: 0 off, 1 hold, 2 RTL, 3 land")
     orbit: OrbitParams = field(default_factory=OrbitParams)  # MC_ORBIT_*
     follow: FollowParams = field(default_factory=FollowParams)  # FLW_TGT_*
-    rc_loss_timeout: float = field(
-        default=0.5,
-        metadata=px4("COM_RC_LOSS_T", 0.0, 35.0, "s", "simulated time without manual control input before it is lost"),
+    rc_loss_timeout: float = px4(
+        0.5, "COM_RC_LOSS_T", 0.0, 35.0, "s", "simulated time without manual control input before it is lost"
     )
-    rc_loss_action: int = field(
-        default=2, metadata=px4("NAV_RCL_ACT", 0, 3, "", "manual control loss action: 0 warn, 1 hold, 2 RTL, 3 land")
-    )
-    rc_in_mode: int = field(
-        default=1,
-        metadata=px4(
-            "COM_RC_IN_MODE",
-            0,
-            4,
-            "",
-            "manual input: 0 RC, 1 MAVLink (PX4 SITL's rcS), 2/3 RC or MAVLink, 4 none",
-            modelled="MAVLink manual control only",
-        ),
+    rc_loss_action: int = px4(2, "NAV_RCL_ACT", 0, 3, "", "manual control loss action: 0 warn, 1 hold, 2 RTL, 3 land")
+    rc_in_mode: int = px4(
+        1,
+        "COM_RC_IN_MODE",
+        0,
+        4,
+        "",
+        "manual input: 0 RC, 1 MAVLink (PX4 SITL's rcS), 2/3 RC or MAVLink, 4 none",
+        modelled="MAVLink manual control only",
     )
     sticks: StickParams = field(default_factory=StickParams)  # the manual modes' stick law (MPC_* parameters)
 

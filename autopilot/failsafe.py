@@ -9,7 +9,7 @@ reaction and the PX4 parameter (with PX4 SITL's default) that selects it.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import NamedTuple
 
 from autopilot.commander import SEVERITY_CRITICAL, SEVERITY_INFO, SEVERITY_WARNING
@@ -26,49 +26,41 @@ class FailsafeParams:
     """PX4 SITL's values after boot (its posix rcS sets SYS_FAILURE_EN 1 and COM_LOW_BAT_ACT 3; the parameter
     reference's defaults are 0 and 0)."""
 
-    failure_injection: bool = field(default=True, metadata=px4("SYS_FAILURE_EN", doc="allow MAV_CMD_INJECT_FAILURE"))
-    bat_low: float = field(
-        default=0.15, metadata=px4("BAT_LOW_THR", 0.0, 0.5, "", "low battery level, remaining charge (0..1)")
+    failure_injection: bool = px4(True, "SYS_FAILURE_EN", doc="allow MAV_CMD_INJECT_FAILURE")
+    bat_low: float = px4(0.15, "BAT_LOW_THR", 0.0, 0.5, "", "low battery level, remaining charge (0..1)")
+    bat_critical: float = px4(0.07, "BAT_CRIT_THR", 0.0, 0.5, "", "critical battery level (0..1)")
+    bat_emergency: float = px4(0.05, "BAT_EMERGEN_THR", 0.0, 0.5, "", "emergency battery level (0..1)")
+    low_battery_action: int = px4(
+        LOW_BAT_RETURN_THEN_LAND,
+        "COM_LOW_BAT_ACT",
+        0,
+        3,
+        "",
+        "low battery action: 0 warn, 2 land, 3 RTL at critical, land at emergency",
     )
-    bat_critical: float = field(
-        default=0.07, metadata=px4("BAT_CRIT_THR", 0.0, 0.5, "", "critical battery level (0..1)")
+    # seconds here, µs on the wire
+    position_loss_delay: float = px4(
+        5.0,
+        "EKF2_NOAID_TOUT",
+        500_000,
+        60_000_000,
+        "us",
+        "dead reckoning before the position is lost",
+        conv=scaled(1e6),
     )
-    bat_emergency: float = field(
-        default=0.05, metadata=px4("BAT_EMERGEN_THR", 0.0, 0.5, "", "emergency battery level (0..1)")
+    flight_termination: bool = px4(
+        False,
+        "CBRK_FLIGHTTERM",
+        0,
+        999_999,
+        "",
+        "121212: attitude failure only warns; else it terminates",
+        conv=circuit_breaker(121212),
     )
-    low_battery_action: int = field(
-        default=LOW_BAT_RETURN_THEN_LAND,
-        metadata=px4(
-            "COM_LOW_BAT_ACT", 0, 3, "", "low battery action: 0 warn, 2 land, 3 RTL at critical, land at emergency"
-        ),
-    )
-    position_loss_delay: float = field(
-        default=5.0,
-        metadata=px4(
-            "EKF2_NOAID_TOUT", 500_000, 60_000_000, "us", "dead reckoning before the position is lost", conv=scaled(1e6)
-        ),
-    )  # s inside
-    flight_termination: bool = field(
-        default=False,
-        metadata=px4(
-            "CBRK_FLIGHTTERM",
-            0,
-            999_999,
-            "",
-            "121212: attitude failure only warns; else it terminates",
-            conv=circuit_breaker(121212),
-        ),
-    )
-    fd_roll: float = field(default=60.0, metadata=px4("FD_FAIL_R", 0.0, 180.0, "deg", "roll that is a loss of control"))
-    fd_pitch: float = field(
-        default=60.0, metadata=px4("FD_FAIL_P", 0.0, 180.0, "deg", "pitch that is a loss of control")
-    )
-    fd_roll_time: float = field(
-        default=0.3, metadata=px4("FD_FAIL_R_TTRI", 0.02, 5.0, "s", "time beyond FD_FAIL_R before it counts")
-    )
-    fd_pitch_time: float = field(
-        default=0.3, metadata=px4("FD_FAIL_P_TTRI", 0.02, 5.0, "s", "time beyond FD_FAIL_P before it counts")
-    )
+    fd_roll: float = px4(60.0, "FD_FAIL_R", 0.0, 180.0, "deg", "roll that is a loss of control")
+    fd_pitch: float = px4(60.0, "FD_FAIL_P", 0.0, 180.0, "deg", "pitch that is a loss of control")
+    fd_roll_time: float = px4(0.3, "FD_FAIL_R_TTRI", 0.02, 5.0, "s", "time beyond FD_FAIL_R before it counts")
+    fd_pitch_time: float = px4(0.3, "FD_FAIL_P_TTRI", 0.02, 5.0, "s", "time beyond FD_FAIL_P before it counts")
 
 
 class Reaction(NamedTuple):

@@ -74,41 +74,35 @@ from autopilot.geofence import GF_NONE, GeofenceParams, GeofenceWatch
 from autopilot.health import NAMES as HEALTH_NAMES
 from autopilot.health import HealthParams, SensorHealth
 from autopilot.mission import DEFAULT_ACCEPTANCE_RADIUS
-from autopilot.paramspec import enum, optional, own, px4, read_only
+from autopilot.paramspec import derived, enum, optional, own
 
 _NAN3 = (math.nan, math.nan, math.nan)
 
 
 @dataclass(frozen=True)
 class FlightControllerConfig:
-    controller: str = field(
-        default="asmc",
-        metadata=own(
-            "ATT_CTRL",
-            doc="attitude controller: 0 ASMC (the paper's), 1 PD baseline (IMAV-M's)",
-            conv=enum(CONTROLLERS),
-            disarmed_only=True,
-        ),
+    controller: str = own(
+        "asmc",
+        "ATT_CTRL",
+        doc="attitude controller: 0 ASMC (the paper's), 1 PD baseline (IMAV-M's)",
+        conv=enum(CONTROLLERS),
+        disarmed_only=True,
     )
     asmc: asmc.AsmcParams = field(default_factory=asmc.AsmcParams)
     pd: pd.PdParams = field(default_factory=pd.PdParams)
     reference: reference.ReferenceParams = field(default_factory=reference.ReferenceParams)
     position: PositionParams = field(default_factory=PositionParams)
-    airframe: Airframe = field(
-        default_factory=Airframe,
-        metadata=px4(
-            "MPC_THR_HOVER",
-            0.1,
-            0.9,
-            "",
-            "normalised hover thrust (offboard thrust mapping)",
-            conv=read_only(
-                lambda af: af.hover_thrust / af.max_collective_thrust,
-                "MPC_THR_HOVER is read-only: it follows the airframe (m g / 18.6 N)",
-            ),
-            modelled="read-only: follows the airframe",
-        ),
-    )  # the controller's model of the vehicle
+    # the controller's model of the vehicle
+    airframe: Airframe = derived(
+        Airframe,
+        "MPC_THR_HOVER",
+        0.1,
+        0.9,
+        "",
+        "normalised hover thrust (offboard thrust mapping)",
+        get=lambda af: af.hover_thrust / af.max_collective_thrust,
+        why="MPC_THR_HOVER is read-only: it follows the airframe (m g / 18.6 N)",
+    )
     control_period: float = 0.01  # s (paper: 100 Hz)
     feedback: str = "truth"  # "truth": ideal feedback from ODOMETRY (the paper); "estimated": from the sensors
     estimator: EstimatorParams = field(default_factory=EstimatorParams)
@@ -119,19 +113,13 @@ class FlightControllerConfig:
     geofence: GeofenceParams = field(default_factory=GeofenceParams)
     health: HealthParams = field(default_factory=HealthParams)
     failures: tuple[Scheduled, ...] = ()  # a scenario's [[faults]]; the autopilot applies its own units (battery)
-    envelope: envelope.EnvelopeParams | None = field(
-        default=None, metadata=optional("the paper profile flies without PX4's envelope (start with --profile px4)")
-    )  # PX4's flight envelope (the px4 profile); None: the paper's
-    mission_ack_repeats: int = field(
-        default=3,
-        metadata=own(
-            "MIS_ACK_RPT",
-            0,
-            10,
-            "",
-            "extra copies of a mission upload's final ACK and of each download answer (0: off)",
-        ),
-    )  # autopilot/mavlink/mission_service.py
+    # PX4's flight envelope (the px4 profile); None: the paper's
+    envelope: envelope.EnvelopeParams | None = optional(
+        "the paper profile flies without PX4's envelope (start with --profile px4)"
+    )
+    mission_ack_repeats: int = own(
+        3, "MIS_ACK_RPT", 0, 10, "", "extra copies of a mission upload's final ACK and of each download answer (0: off)"
+    )
 
     def __post_init__(self) -> None:
         if self.controller not in CONTROLLERS:

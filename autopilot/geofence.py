@@ -10,7 +10,7 @@ breach reacts again. The flight controller applies the reaction as it does the o
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 from autopilot.commander import SEVERITY_CRITICAL
 from autopilot.common.fence import Geofence, inside
@@ -33,16 +33,11 @@ _ACTIONS: dict[int, tuple[Mode | str, str]] = {
 class GeofenceParams:
     """PX4 SITL's defaults (navigator/geofence_params.c)."""
 
-    action: int = field(
-        default=GF_HOLD,
-        metadata=px4("GF_ACTION", 0, 5, "", "geofence breach: 0 none, 1 warn, 2 hold, 3 RTL, 4 terminate, 5 land"),
+    action: int = px4(
+        GF_HOLD, "GF_ACTION", 0, 5, "", "geofence breach: 0 none, 1 warn, 2 hold, 3 RTL, 4 terminate, 5 land"
     )
-    max_hor_dist: float = field(
-        default=0.0, metadata=px4("GF_MAX_HOR_DIST", 0.0, 10000.0, "m", "max horizontal distance from home (0: off)")
-    )
-    max_ver_dist: float = field(
-        default=0.0, metadata=px4("GF_MAX_VER_DIST", 0.0, 10000.0, "m", "max height above home (0: off)")
-    )
+    max_hor_dist: float = px4(0.0, "GF_MAX_HOR_DIST", 0.0, 10000.0, "m", "max horizontal distance from home (0: off)")
+    max_ver_dist: float = px4(0.0, "GF_MAX_VER_DIST", 0.0, 10000.0, "m", "max height above home (0: off)")
 
 
 def breach(fence: Geofence, p: GeofenceParams, position: Vec3) -> str | None:

@@ -1,9 +1,9 @@
 """How a configuration field declares the parameter that sets it: name, type, range, unit, description and the
 conversion between the value on the wire and the value in the configuration.
 
-A dataclass field carries its declaration in its metadata::
+A dataclass field carries its declaration in its metadata; :func:`px4` (or :func:`own`) builds the field::
 
-    takeoff_altitude: float = field(default=2.5, metadata=px4("MIS_TAKEOFF_ALT", 0.5, 100.0, "m", "take-off ..."))
+    takeoff_altitude: float = px4(2.5, "MIS_TAKEOFF_ALT", 0.5, 100.0, "m", "take-off altitude above ...")
 
 autopilot/params.py walks FlightControllerConfig for these and builds the parameter table from them, so each
 parameter is declared once, beside the value it sets. A 3-tuple field is declared once for all its axes (``axes``:
@@ -14,8 +14,8 @@ optional group (None: absent) says with :func:`optional` why its parameters cann
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Mapping
-from dataclasses import dataclass
+from collections.abc import Callable
+from dataclasses import dataclass, field
 from typing import Any
 
 from autopilot.common.rotations import wrap_pi
@@ -108,26 +108,42 @@ class Spec:
 
 
 def px4(
-    name: str, lo: float | None = None, hi: float | None = None, unit: str = "", doc: str = "", **kw: Any
-) -> Mapping[str, Spec]:
-    """Field metadata: the PX4 parameter ``name`` sets this field (``kw``: the other :class:`Spec` fields)."""
-    return {SPEC: Spec(name, lo, hi, unit, doc, **kw)}
+    default: Any, name: str, lo: float | None = None, hi: float | None = None, unit: str = "", doc: str = "", **kw: Any
+) -> Any:
+    """A dataclass field whose value the PX4 parameter ``name`` sets (``kw``: the other :class:`Spec` fields)."""
+    return field(default=default, metadata={SPEC: Spec(name, lo, hi, unit, doc, **kw)})
 
 
 def own(
-    name: str, lo: float | None = None, hi: float | None = None, unit: str = "", doc: str = "", **kw: Any
-) -> Mapping[str, Spec]:
-    """Field metadata: this project's parameter ``name`` (not PX4's) sets this field."""
-    return px4(name, lo, hi, unit, doc, px4=False, **kw)
+    default: Any, name: str, lo: float | None = None, hi: float | None = None, unit: str = "", doc: str = "", **kw: Any
+) -> Any:
+    """A dataclass field whose value this project's parameter ``name`` (not PX4's) sets."""
+    return px4(default, name, lo, hi, unit, doc, px4=False, **kw)
 
 
-def shared(name: str) -> Mapping[str, str]:
-    """Field metadata: the parameter ``name``, declared on another field, sets this field too (PX4 has one value
-    where the configuration keeps two); it is skipped while this field's group is absent."""
-    return {SHARED: name}
+def derived(
+    factory: Callable[[], Any],
+    name: str,
+    lo: float,
+    hi: float,
+    unit: str,
+    doc: str,
+    get: Callable[[Any], float],
+    why: str,
+) -> Any:
+    """A dataclass field (built by ``factory``) from which the read-only parameter ``name`` is derived by ``get``;
+    a set is refused with ``why``."""
+    spec = Spec(name, lo, hi, unit, doc, read_only(get, why), modelled="read-only: derived")
+    return field(default_factory=factory, metadata={SPEC: spec})
 
 
-def optional(why: str) -> Mapping[str, str]:
-    """Field metadata of an optional group (None: absent): its parameters read its defaults, and setting one is
-    refused with ``why``."""
-    return {OPTIONAL: why}
+def shared(default: Any, name: str) -> Any:
+    """A dataclass field that the parameter ``name``, declared on another field, sets too (PX4 has one value where
+    the configuration keeps two); it is skipped while this field's group is absent."""
+    return field(default=default, metadata={SHARED: name})
+
+
+def optional(why: str) -> Any:
+    """An optional group's dataclass field (default None: absent): its parameters read the group's defaults, and
+    setting one is refused with ``why``."""
+    return field(default=None, metadata={OPTIONAL: why})

@@ -59,36 +59,23 @@ ADAPTATION = ("pure", "dead_zone")  # ASMC_ADAPT: eq. (25), or no adaptation ins
 
 @dataclass(frozen=True)
 class AsmcParams:
-    C: Vec3 = field(
-        default=(2.0, 2.0, 2.0), metadata=own("ASMC_C", 0.01, 50.0, "", "sliding-surface gain C (eq. 16)", axes=RPY)
+    C: Vec3 = own((2.0, 2.0, 2.0), "ASMC_C", 0.01, 50.0, "", "sliding-surface gain C (eq. 16)", axes=RPY)
+    K0: Vec3 = own((0.1, 0.1, 0.1), "ASMC_K0", 1e-4, 100.0, "", "initial switching gain K0 = Ka(0) (eq. 25)", axes=RPY)
+    Gamma: Vec3 = own((0.01, 0.01, 0.01), "ASMC_GAM", 0.0, 100.0, "", "adaptation rate Γ (eq. 25)", axes=RPY)
+    switching: str = own(
+        "sign", "ASMC_SW", doc="switching: 0 sign(s) (paper), 1 boundary layer sat(s/eps)", conv=enum(SWITCHING)
     )
-    K0: Vec3 = field(
-        default=(0.1, 0.1, 0.1),
-        metadata=own("ASMC_K0", 1e-4, 100.0, "", "initial switching gain K0 = Ka(0) (eq. 25)", axes=RPY),
+    adaptation: str = own(
+        "pure", "ASMC_ADAPT", doc="adaptation: 0 pure (eq. 25), 1 dead zone inside eps", conv=enum(ADAPTATION)
     )
-    Gamma: Vec3 = field(
-        default=(0.01, 0.01, 0.01), metadata=own("ASMC_GAM", 0.0, 100.0, "", "adaptation rate Γ (eq. 25)", axes=RPY)
+    boundary_layer: float = own(
+        0.01, "ASMC_EPS", 1e-5, 1.0, "", "boundary layer / dead zone width eps of both options above"
     )
-    switching: str = field(
-        default="sign",
-        metadata=own("ASMC_SW", doc="switching: 0 sign(s) (paper), 1 boundary layer sat(s/eps)", conv=enum(SWITCHING)),
-    )
-    adaptation: str = field(
-        default="pure",
-        metadata=own("ASMC_ADAPT", doc="adaptation: 0 pure (eq. 25), 1 dead zone inside eps", conv=enum(ADAPTATION)),
-    )
-    boundary_layer: float = field(
-        default=0.01,
-        metadata=own("ASMC_EPS", 1e-5, 1.0, "", "boundary layer / dead zone width eps of both options above"),
-    )
-    ka_max: float = field(
-        default=2.0, metadata=own("ASMC_KA_MAX", 1e-3, 1e6, "", "cap on each Ka (1e6 = no cap)", conv=unlimited_at(1e6))
-    )  # math.inf for the pure law
-    gate_adaptation: bool = field(
-        default=True, metadata=own("ASMC_GATE", doc="adapt only when armed, airborne and not saturated")
-    )  # docs/conventions.md, Controller
+    ka_max: float = own(2.0, "ASMC_KA_MAX", 1e-3, 1e6, "", "cap on each Ka (1e6 = no cap)", conv=unlimited_at(1e6))
+    # docs/conventions.md, Controller
+    gate_adaptation: bool = own(True, "ASMC_GATE", doc="adapt only when armed, airborne and not saturated")
     torque_limit: Vec3 | None = None  # N m per axis, None = no clip (the allocator still clips rotors)
-    large_error_mode: bool = field(default=True, metadata=own("ASMC_LARGE", doc="large-error mode near 180 deg"))
+    large_error_mode: bool = own(True, "ASMC_LARGE", doc="large-error mode near 180 deg")
     large_error_enter_deg: float = 60.0  # enter when the angle of D̃ exceeds this
     large_error_exit_deg: float = 0.5  # leave when the internal slew is this close to D̄
     slew: reference.ReferenceParams = field(default_factory=reference.ReferenceParams)

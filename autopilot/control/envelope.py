@@ -17,7 +17,7 @@ docs/px4-compatibility.md §10.2.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import NamedTuple
 
 from autopilot.common.linalg3 import Vec3
@@ -37,60 +37,38 @@ RTL_RETURN_ALT = 30.0  # m, RTL_RETURN_ALT (rc.mc_defaults; 60 in rtl_params; th
 class EnvelopeParams:
     """PX4 SITL values after boot (module.yaml defaults, then rc.mc_defaults)."""
 
-    xy_vel_max: float = field(
-        default=12.0,
-        metadata=px4("MPC_XY_VEL_MAX", 0.0, 20.0, "m/s", "maximum horizontal speed of every velocity-controlled mode"),
+    xy_vel_max: float = px4(
+        12.0, "MPC_XY_VEL_MAX", 0.0, 20.0, "m/s", "maximum horizontal speed of every velocity-controlled mode"
     )
-    z_vel_max_up: float = field(default=3.0, metadata=shared("MPC_Z_VEL_MAX_UP"))  # m/s, MPC_Z_VEL_MAX_UP (offboard)
-    z_vel_max_dn: float = field(default=1.5, metadata=shared("MPC_Z_VEL_MAX_DN"))  # m/s, MPC_Z_VEL_MAX_DN (offboard)
-    z_v_auto_up: float = field(
-        default=3.0, metadata=px4("MPC_Z_V_AUTO_UP", 0.5, 8.0, "m/s", "climb rate in autonomous modes")
+    z_vel_max_up: float = shared(3.0, "MPC_Z_VEL_MAX_UP")  # m/s, the climb rate limit offboard
+    z_vel_max_dn: float = shared(1.5, "MPC_Z_VEL_MAX_DN")  # m/s, the descent rate limit offboard
+    z_v_auto_up: float = px4(3.0, "MPC_Z_V_AUTO_UP", 0.5, 8.0, "m/s", "climb rate in autonomous modes")
+    z_v_auto_dn: float = px4(
+        1.5, "MPC_Z_V_AUTO_DN", 0.5, 4.0, "m/s", "descent rate in autonomous modes (landing above MPC_LAND_ALT1)"
     )
-    z_v_auto_dn: float = field(
-        default=1.5,
-        metadata=px4(
-            "MPC_Z_V_AUTO_DN", 0.5, 4.0, "m/s", "descent rate in autonomous modes (landing above MPC_LAND_ALT1)"
-        ),
+    acc_hor: float = shared(3.0, "MPC_ACC_HOR")  # m/s², how fast the horizontal velocity setpoint may change
+    acc_up_max: float = px4(4.0, "MPC_ACC_UP_MAX", 2.0, 15.0, "m/s²", "how fast the climb-rate setpoint may grow")
+    acc_down_max: float = px4(3.0, "MPC_ACC_DOWN_MAX", 2.0, 15.0, "m/s²", "how fast the descent-rate setpoint may grow")
+    tilt_max_deg: float = shared(45.0, "MPC_TILTMAX_AIR")  # deg, the cone around the vertical the thrust stays in
+    tko_speed: float = px4(1.5, "MPC_TKO_SPEED", 1.0, 5.0, "m/s", "take-off climb rate")
+    land_alt1: float = px4(10.0, "MPC_LAND_ALT1", 0.0, 122.0, "m", "landing: MPC_Z_V_AUTO_DN above this height")
+    land_alt2: float = px4(
+        5.0, "MPC_LAND_ALT2", 0.0, 122.0, "m", "landing: MPC_LAND_SPEED below this height (linear in between)"
     )
-    acc_hor: float = field(
-        default=3.0, metadata=shared("MPC_ACC_HOR")
-    )  # m/s², MPC_ACC_HOR: how fast the horizontal velocity setpoint may change
-    acc_up_max: float = field(
-        default=4.0, metadata=px4("MPC_ACC_UP_MAX", 2.0, 15.0, "m/s²", "how fast the climb-rate setpoint may grow")
+    yaw_mode: int = px4(
+        0, "MPC_YAW_MODE", 0, 3, "", "heading: 0 to waypoint, 1 to home, 2 away from home, 3 along trajectory"
     )
-    acc_down_max: float = field(
-        default=3.0, metadata=px4("MPC_ACC_DOWN_MAX", 2.0, 15.0, "m/s²", "how fast the descent-rate setpoint may grow")
+    # the default is rc.mc_defaults' (10 in navigator's module.yaml)
+    acceptance_radius: float = px4(
+        2.0, "NAV_ACC_RAD", 0.05, 200.0, "m", "acceptance radius of mission items without one"
     )
-    tilt_max_deg: float = field(
-        default=45.0, metadata=shared("MPC_TILTMAX_AIR")
-    )  # deg, MPC_TILTMAX_AIR: cone around the vertical the thrust stays in
-    tko_speed: float = field(default=1.5, metadata=px4("MPC_TKO_SPEED", 1.0, 5.0, "m/s", "take-off climb rate"))
-    land_alt1: float = field(
-        default=10.0, metadata=px4("MPC_LAND_ALT1", 0.0, 122.0, "m", "landing: MPC_Z_V_AUTO_DN above this height")
+    # the default is rc.mc_defaults' (30 in rtl_params)
+    rtl_descend_alt: float = px4(10.0, "RTL_DESCEND_ALT", 0.0, 200.0, "m", "RTL: height over home before landing")
+    rtl_land_delay: float = px4(
+        0.0, "RTL_LAND_DELAY", -1.0, 300.0, "s", "RTL: hover at RTL_DESCEND_ALT before landing (< 0: forever)"
     )
-    land_alt2: float = field(
-        default=5.0,
-        metadata=px4("MPC_LAND_ALT2", 0.0, 122.0, "m", "landing: MPC_LAND_SPEED below this height (linear in between)"),
-    )
-    yaw_mode: int = field(
-        default=0,
-        metadata=px4(
-            "MPC_YAW_MODE", 0, 3, "", "heading: 0 to waypoint, 1 to home, 2 away from home, 3 along trajectory"
-        ),
-    )
-    acceptance_radius: float = field(
-        default=2.0, metadata=px4("NAV_ACC_RAD", 0.05, 200.0, "m", "acceptance radius of mission items without one")
-    )  # rc.mc_defaults; 10 in navigator's module.yaml
-    rtl_descend_alt: float = field(
-        default=10.0, metadata=px4("RTL_DESCEND_ALT", 0.0, 200.0, "m", "RTL: height over home before landing")
-    )  # rc.mc_defaults; 30 in rtl_params
-    rtl_land_delay: float = field(
-        default=0.0,
-        metadata=px4("RTL_LAND_DELAY", -1.0, 300.0, "s", "RTL: hover at RTL_DESCEND_ALT before landing (< 0: forever)"),
-    )
-    disarm_preflight: float = field(
-        default=10.0,
-        metadata=px4("COM_DISARM_PRFLT", -1.0, 20.0, "s", "armed without a take-off before disarm (≤ 0: off)"),
+    disarm_preflight: float = px4(
+        10.0, "COM_DISARM_PRFLT", -1.0, 20.0, "s", "armed without a take-off before disarm (≤ 0: off)"
     )
 
     def __post_init__(self) -> None:

@@ -18,7 +18,7 @@ follow_target_estimator/TargetEstimator.cpp), simplified where noted in docs/px4
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import NamedTuple
 
 from autopilot.common.linalg3 import Vec3
@@ -34,38 +34,30 @@ ALT_2D, ALT_2D_TERRAIN, ALT_3D = 0, 1, 2  # FLW_TGT_ALT_M
 
 @dataclass(frozen=True)
 class FollowParams:
-    height: float = field(
-        default=8.0, metadata=px4("FLW_TGT_HT", 8.0, 1e4, "m", "follow height above home (3D: the target)")
+    height: float = px4(8.0, "FLW_TGT_HT", 8.0, 1e4, "m", "follow height above home (3D: the target)")
+    distance: float = px4(8.0, "FLW_TGT_DST", 1.0, 1e4, "m", "follow distance to the target")
+    angle: float = px4(
+        180.0,
+        "FLW_TGT_FA",
+        -1e4,
+        1e4,
+        "deg",
+        "follow angle from the target's course, clockwise (outside ±180: wrapped)",
+        conv=WRAP_180,
     )
-    distance: float = field(default=8.0, metadata=px4("FLW_TGT_DST", 1.0, 1e4, "m", "follow distance to the target"))
-    angle: float = field(
-        default=180.0,
-        metadata=px4(
-            "FLW_TGT_FA",
-            -1e4,
-            1e4,
-            "deg",
-            "follow angle from the target's course, clockwise (outside ±180: wrapped)",
-            conv=WRAP_180,
-        ),
+    responsiveness: float = px4(
+        0.1, "FLW_TGT_RS", 0.0, 1.0, "", "target estimator responsiveness (lower follows faster)"
     )
-    responsiveness: float = field(
-        default=0.1, metadata=px4("FLW_TGT_RS", 0.0, 1.0, "", "target estimator responsiveness (lower follows faster)")
+    altitude_mode: int = px4(
+        ALT_2D,
+        "FLW_TGT_ALT_M",
+        0,
+        2,
+        "",
+        "follow altitude: 0 2D, 1 2D + terrain, 2 3D",
+        modelled="1 flies as 0 (flat ground)",
     )
-    altitude_mode: int = field(
-        default=ALT_2D,
-        metadata=px4(
-            "FLW_TGT_ALT_M",
-            0,
-            2,
-            "",
-            "follow altitude: 0 2D, 1 2D + terrain, 2 3D",
-            modelled="1 flies as 0 (flat ground)",
-        ),
-    )
-    max_velocity: float = field(
-        default=5.0, metadata=px4("FLW_TGT_MAX_VEL", 0.0, 20.0, "m/s", "max tangential speed around the target")
-    )
+    max_velocity: float = px4(5.0, "FLW_TGT_MAX_VEL", 0.0, 20.0, "m/s", "max tangential speed around the target")
 
 
 class TargetEstimate(NamedTuple):

@@ -13,7 +13,7 @@ and the yaw of the ORBIT_YAW_BEHAVIOUR (MC_ORBIT_YAW_MOD when the command leaves
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import NamedTuple
 
 from autopilot.common.linalg3 import Vec3
@@ -31,19 +31,15 @@ YAW_CENTER, YAW_INITIAL, YAW_UNCONTROLLED, YAW_TANGENT, YAW_RC = 0, 1, 2, 3, 4
 
 @dataclass(frozen=True)
 class OrbitParams:
-    radius_max: float = field(
-        default=1000.0, metadata=px4("MC_ORBIT_RAD_MAX", 1.0, 10000.0, "m", "maximum orbit radius")
-    )
-    yaw_mode: int = field(
-        default=YAW_CENTER,
-        metadata=px4(
-            "MC_ORBIT_YAW_MOD",
-            0,
-            4,
-            "",
-            "orbit yaw when DO_ORBIT's param3 is NaN: 0 centre, 1 initial heading, 2 uncontrolled, 3 tangent, 4 RC",
-            modelled="4 (RC) holds the heading",
-        ),
+    radius_max: float = px4(1000.0, "MC_ORBIT_RAD_MAX", 1.0, 10000.0, "m", "maximum orbit radius")
+    yaw_mode: int = px4(
+        YAW_CENTER,
+        "MC_ORBIT_YAW_MOD",
+        0,
+        4,
+        "",
+        "orbit yaw when DO_ORBIT's param3 is NaN: 0 centre, 1 initial heading, 2 uncontrolled, 3 tangent, 4 RC",
+        modelled="4 (RC) holds the heading",
     )
 
 

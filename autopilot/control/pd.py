@@ -5,7 +5,7 @@ T̄ = Ω × (J Ω) + J (K1 e_a + K2 (Ω̄ − Ω)), e_a the 1-2-3 Euler angles o
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 from autopilot.common.linalg3 import Mat3, Vec3, cross, hadamard, mat_mul_t
 from autopilot.common.rotations import euler123_from_dcm
@@ -14,8 +14,8 @@ from autopilot.paramspec import RPY, own
 
 @dataclass(frozen=True)
 class PdParams:
-    K1: Vec3 = field(default=(20.0, 20.0, 5.0), metadata=own("PD_K1", 0.0, 500.0, "", "PD attitude gain K1", axes=RPY))
-    K2: Vec3 = field(default=(10.0, 10.0, 5.0), metadata=own("PD_K2", 0.0, 500.0, "", "PD rate gain K2", axes=RPY))
+    K1: Vec3 = own((20.0, 20.0, 5.0), "PD_K1", 0.0, 500.0, "", "PD attitude gain K1", axes=RPY)
+    K2: Vec3 = own((10.0, 10.0, 5.0), "PD_K2", 0.0, 500.0, "", "PD rate gain K2", axes=RPY)
     torque_limit: Vec3 = (2.21, 2.21, 0.21)  # IMAV-M's values (they suit a "+" frame; the allocator clips too)
 
 

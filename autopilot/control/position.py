@@ -9,7 +9,7 @@ this sequence D̄ᵀ e3 = n whatever ψ̄.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import NamedTuple
 
 from autopilot.common.linalg3 import Mat3, Vec3, clip
@@ -21,16 +21,16 @@ from autopilot.paramspec import XY_Z, own, px4, unlimited_at
 @dataclass(frozen=True)
 class PositionParams:
     Kpr: Vec3 = (0.05, 0.05, 0.0)  # waypoint overshoot gain (x, y horizontal; z unused)
-    K3: Vec3 = field(default=(0.3, 0.3, 0.3), metadata=own("POS_K3", 0.0, 50.0, "1/s²", "position gain K3", axes=XY_Z))
-    K4: Vec3 = field(default=(1.0, 1.0, 1.0), metadata=own("POS_K4", 0.0, 50.0, "1/s", "velocity gain K4", axes=XY_Z))
+    K3: Vec3 = own((0.3, 0.3, 0.3), "POS_K3", 0.0, 50.0, "1/s²", "position gain K3", axes=XY_Z)
+    K4: Vec3 = own((1.0, 1.0, 1.0), "POS_K4", 0.0, 50.0, "1/s", "velocity gain K4", axes=XY_Z)
     horizontal_force_max: float = 5.66  # N per axis (m g tan 30°)
     vertical_force_min: float = 0.98  # N upward (0.1 m g)
     vertical_force_max: float = 19.62  # N upward (2 m g)
-    max_horizontal_speed: float = field(
-        default=math.inf,
-        metadata=px4("MPC_XY_CRUISE", 0.1, 1e6, "m/s", "horizontal speed limit (1e6 = none)", conv=unlimited_at(1e6)),
-    )  # m/s; beyond IMAV-M: caps the horizontal position error so the
-    # steady-state speed K3/K4 |e| stays below it (PX4 MPC_XY_CRUISE, DO_CHANGE_SPEED)
+    # Beyond IMAV-M: caps the horizontal position error so that the steady-state speed K3/K4 |e| stays below it
+    # (PX4 MPC_XY_CRUISE, DO_CHANGE_SPEED)
+    max_horizontal_speed: float = px4(
+        math.inf, "MPC_XY_CRUISE", 0.1, 1e6, "m/s", "horizontal speed limit (1e6 = none)", conv=unlimited_at(1e6)
+    )
 
 
 class ThrustAttitude(NamedTuple):

@@ -14,7 +14,7 @@ FlightTaskManualAcceleration) runs StickAccelerationXY instead of the direct vel
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import NamedTuple
 
 from autopilot.paramspec import px4
@@ -27,58 +27,36 @@ TAKEOFF_THROTTLE = 0.3  # zero-centred throttle above which the manual modes tak
 class StickParams:
     """PX4's parameters, with PX4 SITL's defaults (mc_pos_control's multicopter_position_mode_params)."""
 
-    hold_deadzone: float = field(
-        default=0.1, metadata=px4("MPC_HOLD_DZ", 0.0, 1.0, "", "deadzone of every stick, fraction of full deflection")
+    hold_deadzone: float = px4(0.1, "MPC_HOLD_DZ", 0.0, 1.0, "", "deadzone of every stick, fraction of full deflection")
+    xy_expo: float = px4(0.6, "MPC_XY_MAN_EXPO", 0.0, 1.0, "", "pitch/roll stick expo")
+    z_expo: float = px4(0.6, "MPC_Z_MAN_EXPO", 0.0, 1.0, "", "throttle stick expo")
+    yaw_expo: float = px4(0.6, "MPC_YAW_EXPO", 0.0, 1.0, "", "yaw stick expo")
+    vel_manual: float = px4(10.0, "MPC_VEL_MANUAL", 3.0, 20.0, "m/s", "position mode speed at full pitch/roll")
+    z_vel_max_up: float = px4(3.0, "MPC_Z_VEL_MAX_UP", 0.5, 8.0, "m/s", "climb rate at full throttle (and offboard)")
+    z_vel_max_dn: float = px4(1.5, "MPC_Z_VEL_MAX_DN", 0.5, 4.0, "m/s", "descent rate at zero throttle (and offboard)")
+    yaw_rate_max: float = px4(150.0, "MPC_MAN_Y_MAX", 0.0, 400.0, "deg/s", "yaw rate at full yaw stick")
+    tilt_max: float = px4(35.0, "MPC_MAN_TILT_MAX", 1.0, 90.0, "deg", "altitude mode tilt at full pitch/roll")
+    hold_max_xy: float = px4(
+        0.8, "MPC_HOLD_MAX_XY", 0.0, 3.0, "m/s", "speed below which, sticks centred, the position locks"
     )
-    xy_expo: float = field(default=0.6, metadata=px4("MPC_XY_MAN_EXPO", 0.0, 1.0, "", "pitch/roll stick expo"))
-    z_expo: float = field(default=0.6, metadata=px4("MPC_Z_MAN_EXPO", 0.0, 1.0, "", "throttle stick expo"))
-    yaw_expo: float = field(default=0.6, metadata=px4("MPC_YAW_EXPO", 0.0, 1.0, "", "yaw stick expo"))
-    vel_manual: float = field(
-        default=10.0, metadata=px4("MPC_VEL_MANUAL", 3.0, 20.0, "m/s", "position mode speed at full pitch/roll")
+    hold_max_z: float = px4(
+        0.6, "MPC_HOLD_MAX_Z", 0.0, 3.0, "m/s", "climb rate below which, sticks centred, the altitude locks"
     )
-    z_vel_max_up: float = field(
-        default=3.0, metadata=px4("MPC_Z_VEL_MAX_UP", 0.5, 8.0, "m/s", "climb rate at full throttle (and offboard)")
+    pos_mode: int = px4(
+        4,
+        "MPC_POS_MODE",
+        0,
+        4,
+        "",
+        "position mode: 0 direct velocity, 4 acceleration based",
+        modelled="0 and 4 (1 to 3 refused)",
     )
-    z_vel_max_dn: float = field(
-        default=1.5, metadata=px4("MPC_Z_VEL_MAX_DN", 0.5, 4.0, "m/s", "descent rate at zero throttle (and offboard)")
+    acc_hor: float = px4(
+        3.0, "MPC_ACC_HOR", 2.0, 15.0, "m/s²", "acceleration scale of position mode (and of the envelope)"
     )
-    yaw_rate_max: float = field(
-        default=150.0, metadata=px4("MPC_MAN_Y_MAX", 0.0, 400.0, "deg/s", "yaw rate at full yaw stick")
-    )
-    tilt_max: float = field(
-        default=35.0, metadata=px4("MPC_MAN_TILT_MAX", 1.0, 90.0, "deg", "altitude mode tilt at full pitch/roll")
-    )
-    hold_max_xy: float = field(
-        default=0.8,
-        metadata=px4("MPC_HOLD_MAX_XY", 0.0, 3.0, "m/s", "speed below which, sticks centred, the position locks"),
-    )
-    hold_max_z: float = field(
-        default=0.6,
-        metadata=px4("MPC_HOLD_MAX_Z", 0.0, 3.0, "m/s", "climb rate below which, sticks centred, the altitude locks"),
-    )
-    pos_mode: int = field(
-        default=4,
-        metadata=px4(
-            "MPC_POS_MODE",
-            0,
-            4,
-            "",
-            "position mode: 0 direct velocity, 4 acceleration based",
-            modelled="0 and 4 (1 to 3 refused)",
-        ),
-    )
-    acc_hor: float = field(
-        default=3.0,
-        metadata=px4("MPC_ACC_HOR", 2.0, 15.0, "m/s²", "acceleration scale of position mode (and of the envelope)"),
-    )
-    jerk_max: float = field(
-        default=8.0, metadata=px4("MPC_JERK_MAX", 0.5, 500.0, "m/s³", "position mode acceleration slew rate")
-    )
-    tilt_max_air: float = field(
-        default=45.0,
-        metadata=px4(
-            "MPC_TILTMAX_AIR", 20.0, 89.0, "deg", "position mode acceleration limit (and the envelope's tilt)"
-        ),
+    jerk_max: float = px4(8.0, "MPC_JERK_MAX", 0.5, 500.0, "m/s³", "position mode acceleration slew rate")
+    tilt_max_air: float = px4(
+        45.0, "MPC_TILTMAX_AIR", 20.0, 89.0, "deg", "position mode acceleration limit (and the envelope's tilt)"
     )
 
     def __post_init__(self) -> None:

@@ -1,7 +1,7 @@
 """The parameter table generated from the configuration's declarations: one row per declaration (per axis),
 name order, shared and optional fields, the declaration checks, and docs/parameters.md in sync with it."""
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import pytest
 
@@ -24,15 +24,15 @@ def test_the_table_is_in_name_order_with_each_name_once():
 
 @dataclass(frozen=True)
 class _Inner:
-    gain: tuple[float, float, float] = field(default=(1.0, 1.0, 2.0), metadata=own("T_GAIN", 0.0, 9.0, axes=XY_Z))
-    twin: float = field(default=3.0, metadata=shared("T_LIM"))
+    gain: tuple[float, float, float] = own((1.0, 1.0, 2.0), "T_GAIN", 0.0, 9.0, axes=XY_Z)
+    twin: float = shared(3.0, "T_LIM")
 
 
 @dataclass(frozen=True)
 class _Toy:
-    lim: float = field(default=3.0, metadata=own("T_LIM", 0.0, 9.0, "m", "a limit"))
-    way: str = field(default="a", metadata=own("T_WAY", conv=enum(("a", "b"))))
-    inner: _Inner | None = field(default=None, metadata=optional("no inner group here"))
+    lim: float = own(3.0, "T_LIM", 0.0, 9.0, "m", "a limit")
+    way: str = own("a", "T_WAY", conv=enum(("a", "b")))
+    inner: _Inner | None = optional("no inner group here")
 
 
 def test_axes_shared_fields_and_an_optional_group_from_the_declarations():
@@ -53,7 +53,7 @@ def test_axes_shared_fields_and_an_optional_group_from_the_declarations():
 def test_a_shared_name_nobody_declares_is_refused():
     @dataclass(frozen=True)
     class Broken:
-        x: float = field(default=1.0, metadata=shared("NOBODY"))
+        x: float = shared(1.0, "NOBODY")
 
     with pytest.raises(TypeError, match="NOBODY"):
         table(Broken)
