@@ -22,12 +22,10 @@ import typing
 from collections.abc import Iterator
 from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
+from autopilot.flight_controller import FlightController, FlightControllerConfig
 from autopilot.paramspec import BOOL, INT, INT32, OPTIONAL, REAL, REAL32, SHARED, SPEC, Conv, ParamError, Spec
-
-if TYPE_CHECKING:
-    from autopilot.flight_controller import FlightController
 
 __all__ = ["INT32", "REAL32", "Param", "ParamError", "ParamStore", "table"]
 
@@ -160,12 +158,8 @@ def _rows(spec: Spec, f: dataclasses.Field, place: Place, also: tuple[Place, ...
         yield row(f"{spec.name}_{a.suffix}", f"{spec.doc}, {a.doc}", replace(place, indices=a.indices))
 
 
-def table(root: type | None = None) -> list[Param]:
-    """The parameter table of a configuration class (FlightControllerConfig), in name order."""
-    if root is None:
-        from autopilot.flight_controller import FlightControllerConfig
-
-        root = FlightControllerConfig
+def table(root: type = FlightControllerConfig) -> list[Param]:
+    """The parameter table of a configuration class, in name order."""
     fields = list(_fields(root))
     shared: dict[str, list[Place]] = {}
     for f, place in fields:
