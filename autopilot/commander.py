@@ -89,8 +89,8 @@ class CommanderParams:
         0,
         4,
         "",
-        "manual input: 0 RC, 1 MAVLink (PX4 SITL's rcS), 2/3 RC or MAVLink, 4 none",
-        modelled="MAVLink manual control only",
+        "0 RC, 1 MAVLink (PX4 SITL's rcS), 2/3 RC or MAVLink, 4 none",
+        modelled="MAVLink only",
     )
     sticks: StickParams = field(default_factory=StickParams)  # the manual modes' stick law (MPC_* parameters)
 

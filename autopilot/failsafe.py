@@ -31,12 +31,7 @@ class FailsafeParams:
     bat_critical: float = px4(0.07, "BAT_CRIT_THR", 0.0, 0.5, "", "critical battery level (0..1)")
     bat_emergency: float = px4(0.05, "BAT_EMERGEN_THR", 0.0, 0.5, "", "emergency battery level (0..1)")
     low_battery_action: int = px4(
-        LOW_BAT_RETURN_THEN_LAND,
-        "COM_LOW_BAT_ACT",
-        0,
-        3,
-        "",
-        "low battery action: 0 warn, 2 land, 3 RTL at critical, land at emergency",
+        LOW_BAT_RETURN_THEN_LAND, "COM_LOW_BAT_ACT", 0, 3, "", "0 warn, 2 land, 3 RTL at critical, land at emergency"
     )
     # seconds here, µs on the wire
     position_loss_delay: float = px4(

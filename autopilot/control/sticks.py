@@ -36,20 +36,10 @@ class StickParams:
     z_vel_max_dn: float = px4(1.5, "MPC_Z_VEL_MAX_DN", 0.5, 4.0, "m/s", "descent rate at zero throttle (and offboard)")
     yaw_rate_max: float = px4(150.0, "MPC_MAN_Y_MAX", 0.0, 400.0, "deg/s", "yaw rate at full yaw stick")
     tilt_max: float = px4(35.0, "MPC_MAN_TILT_MAX", 1.0, 90.0, "deg", "altitude mode tilt at full pitch/roll")
-    hold_max_xy: float = px4(
-        0.8, "MPC_HOLD_MAX_XY", 0.0, 3.0, "m/s", "speed below which, sticks centred, the position locks"
-    )
-    hold_max_z: float = px4(
-        0.6, "MPC_HOLD_MAX_Z", 0.0, 3.0, "m/s", "climb rate below which, sticks centred, the altitude locks"
-    )
+    hold_max_xy: float = px4(0.8, "MPC_HOLD_MAX_XY", 0.0, 3.0, "m/s", "speed below which the position locks")
+    hold_max_z: float = px4(0.6, "MPC_HOLD_MAX_Z", 0.0, 3.0, "m/s", "climb rate below which the altitude locks")
     pos_mode: int = px4(
-        4,
-        "MPC_POS_MODE",
-        0,
-        4,
-        "",
-        "position mode: 0 direct velocity, 4 acceleration based",
-        modelled="0 and 4 (1 to 3 refused)",
+        4, "MPC_POS_MODE", 0, 4, "", "0 direct velocity, 4 acceleration based", modelled="0 and 4 (1 to 3 refused)"
     )
     acc_hor: float = px4(
         3.0, "MPC_ACC_HOR", 2.0, 15.0, "m/s²", "acceleration scale of position mode (and of the envelope)"
