@@ -3,14 +3,15 @@
     python tests/bench/soak.py [--minutes 120] [--report-minutes 60] [--json FILE]
 
 Starts one simulator and one autopilot in real time (SitlStack, as ``python -m sim sitl --realtime``), then flies
-back to back: arm, take off, a 6-item mission (a 20 m square at 5 m/s), RTL (RTL_RETURN_ALT set to the mission's
-5 m), landing and auto-disarm, with MAVSDK on the API link. Meanwhile it samples, about every 10 s, the autopilot's loop statistics from its Zenoh
-status key (deadline misses and the control period's error over the newest 30 s, autopilot/node.py) and the
-resident memory (VmRSS) of both processes. Every ``--report-minutes`` it prints that period's figures: missions
-completed and failed, deadline misses as a share of loop periods, the period error p99 (the largest and the median
-of the 30 s windows' p99), the sensor-to-actuator latency p99, each process's resident memory and its growth since
-the first report, and whether either process was restarted or died. The last line is the whole run's verdict
-against the soak's goals: every mission completed, misses < 0.1 %, memory growth < 5 MB, no restart.
+back to back: arm, take off, a 6-item mission (a 20 m square at 5 m/s), RTL (RTL_RETURN_ALT set to the mission's 5
+m), landing and auto-disarm, with MAVSDK on the API link. Meanwhile it samples, about every 10 s, the autopilot's
+loop statistics from its Zenoh status key (deadline misses and the control period's error over the newest 30 s,
+autopilot/node.py) and the resident memory (VmRSS) of both processes. Every ``--report-minutes`` it prints that
+period's figures: missions completed and failed, deadline misses as a share of loop periods, the period error p99
+(the largest and the median of the 30 s windows' p99), the sensor-to-actuator latency p99, each process's resident
+memory and its growth since the first report, and whether either process was restarted or died. The last line is the
+whole run's verdict against the soak's goals: every mission completed, misses < 0.1 %, memory growth < 5 MB, no
+restart.
 
 Resident memory is measured from the end of the first mission, so the first allocations (MAVSDK's first
 connection, the statistics windows' one-time allocation) count as start-up, not growth.
@@ -206,7 +207,7 @@ async def soak(stack: SitlStack, minutes: float, report_minutes: float) -> list[
                     await asyncio.wait_for(fly_one(action, mission, telemetry), MISSION_TIMEOUT)
                     p.missions_ok += 1
                     p.mission_seconds.append(time.monotonic() - t0)
-                except Exception as exc:  # noqa: BLE001 - a failed mission is a figure, the soak goes on
+                except Exception as exc:  # a failed mission is a figure, the soak goes on
                     p.missions_failed.append(f"{type(exc).__name__}: {exc}"[:200])
                     if not alive():
                         break

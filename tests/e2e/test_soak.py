@@ -9,7 +9,7 @@ import pytest
 
 pytest.importorskip("mavsdk")
 
-from tests.bench import soak  # noqa: E402
+from tests.bench import soak
 
 
 def test_two_minutes_of_missions_back_to_back(tmp_path, capsys):
