@@ -11,6 +11,7 @@ from typing import IO
 import numpy as np
 from numpy.lib import format as npy
 
+from autopilot.common.linalg3 import ZERO3, Vec3
 from autopilot.common.simlink.messages import STATE_SIZE, Slots
 from sim.plant import PlantState
 
@@ -23,6 +24,7 @@ SCHEMA: dict[str, tuple[int, str]] = {
     "omega": (3, "body rates Ω, rad/s"),
     "rotors": (4, "rotor speeds, rad/s, PX4 order"),
     "motor_cmd": (4, "motor commands ω_cmd/ω_max, PX4 order"),
+    "wind": (3, "NED velocity of the air at the vehicle, m/s (steady wind + turbulence; zero without a wind model)"),
     "q_ref": (4, "shaped attitude command D̄ (reference model output)"),
     "q_cmd": (4, "raw attitude command from the position loop"),
     "rate_ref": (3, "Ω̄, rad/s"),
@@ -43,9 +45,9 @@ _STATE_KEYS = ("q_ref", "q_cmd", "rate_ref", "accel_ref", "s", "Ka", "torque", "
                "flags", "error_angle", "position_est", "q_est")  # fmt: skip
 
 
-_PLANT_KEYS = (("position", 3), ("velocity", 3), ("q", 4), ("omega", 3), ("rotors", 4), ("motor_cmd", 4))
+_PLANT_KEYS = (("position", 3), ("velocity", 3), ("q", 4), ("omega", 3), ("rotors", 4), ("motor_cmd", 4), ("wind", 3))
 _STATE_AT = 1 + sum(w for _, w in _PLANT_KEYS)  # the first column of the controller state in a packed row
-WIDTH = _STATE_AT + STATE_SIZE  # float64 columns in a packed row (472 bytes)
+WIDTH = _STATE_AT + STATE_SIZE  # float64 columns in a packed row (496 bytes)
 _CHUNK = 1024  # rows kept as tuples (10 s of flight, 2.9 MB) before they are packed and written to disk
 
 
@@ -73,7 +75,7 @@ class FlightLog:
     Rows are appended as tuples (0.1 µs in the 100 Hz loop). Every ``_CHUNK`` rows they are packed into one
     float64 block (3 µs a row) and written to an unnamed temporary file (in ``spill_dir``, default the system's
     temporary directory; the file has no name, so it goes when the log is closed or the process ends, even by
-    SIGKILL): 472 bytes a row, 170 MB on disk per simulated hour, while memory holds at most ``_CHUNK`` + 1 rows.
+    SIGKILL): 496 bytes a row, 179 MB on disk per simulated hour, while memory holds at most ``_CHUNK`` + 1 rows.
     Blocks are stored column by column, so one key of the whole flight reads without the others: :meth:`save`
     writes log.npz one key at a time and :meth:`blocks` feeds the summary block by block, both in bounded memory.
     Only :meth:`arrays` holds the whole flight at once (short flights, tests, the in-process runner).
@@ -99,11 +101,16 @@ class FlightLog:
         return self._packed * WIDTH * 8
 
     def append(
-        self, t: float, st: PlantState, motor_cmd: tuple[float, ...], controller_state: tuple[float, ...] | None
+        self,
+        t: float,
+        st: PlantState,
+        motor_cmd: tuple[float, ...],
+        controller_state: tuple[float, ...] | None,
+        wind: Vec3 = ZERO3,
     ) -> None:
-        """One step; the state is the one the controller saw, the command what it answered."""
+        """One step; the state is the one the controller saw, the command what it answered, the air it flew in."""
         values = controller_state if controller_state is not None else (np.nan,) * STATE_SIZE
-        self._rows.append((t, st.position, st.velocity, st.q, st.omega, st.rotors, motor_cmd, values))
+        self._rows.append((t, st.position, st.velocity, st.q, st.omega, st.rotors, motor_cmd, wind, values))
         if len(self._rows) > self._chunk:  # the newest row stays a tuple: set_last_state may still fill it in
             self._spill(_pack(self._rows[:-1]))
             self._packed += len(self._rows) - 1
@@ -112,7 +119,7 @@ class FlightLog:
     def set_last_state(self, controller_state: tuple[float, ...]) -> None:
         """Fill in the controller state of the newest step when it arrives after the step was integrated."""
         row = self._rows[-1]
-        self._rows[-1] = (*row[:7], controller_state)
+        self._rows[-1] = (*row[:8], controller_state)
 
     def close(self) -> None:
         """Drop every row and the file on disk (the log is empty afterwards)."""
@@ -201,7 +208,7 @@ def _read_exactly(fd: int, size: int, offset: int) -> bytes:
 
 
 def _pack(rows: list[tuple]) -> np.ndarray:
-    return np.array([(r[0], *r[1], *r[2], *r[3], *r[4], *r[5], *r[6], *r[7]) for r in rows], dtype=float)
+    return np.array([(r[0], *r[1], *r[2], *r[3], *r[4], *r[5], *r[6], *r[7], *r[8]) for r in rows], dtype=float)
 
 
 def save(path: str | os.PathLike, arrays: Mapping[str, np.ndarray], **extra: np.ndarray) -> None:

@@ -15,6 +15,8 @@ disturbances, the pure ASMC law of eqs. 24–25). A TOML file can define any oth
     [asmc]           # AsmcParams fields; preset = "paper" or "flight_stack" (default "paper")
     [reference]      # ReferenceParams fields
     [disturbances]   # DisturbanceParams fields
+    [wind]           # steady = [n, e, d] m/s (or speed, from = deg), turbulence = "none|light|moderate|severe"
+    [aero]           # AeroParams fields (used only with a [wind] table: without one there is no air at all)
     [sensors]        # SensorParams fields
     [initial]        # position = [x, y, z] ENU, heading (rad), velocity = [vx, vy, vz] ENU
     [home]           # lat, lon (deg), alt (m AMSL): origin of the local frame
@@ -32,9 +34,11 @@ from autopilot.common.airframe import Airframe
 from autopilot.common.geo import DEFAULT_HOME, GeoPoint
 from autopilot.common.rotations import quat_from_euler_zyx, wrap_pi
 from autopilot.common.scenario_file import PAPER_WAYPOINTS, dataclass_from_dict, table_fields
+from sim.aero import AeroParams
 from sim.disturbances import DisturbanceParams
 from sim.plant import PlantState
 from sim.sensors import SensorParams
+from sim.wind import WindParams
 
 CONTROLLER_TABLES = ("asmc", "reference")  # tables only the flight controller reads
 
@@ -71,6 +75,9 @@ class Scenario:
     model: Airframe | None = None  # the controller's model; None = same as the vehicle
     disturbances: DisturbanceParams = field(default_factory=DisturbanceParams)
     sensors: SensorParams = field(default_factory=SensorParams)
+    # Wind and the aerodynamics it acts through; None: no air model (the vehicle flies in vacuum, as the paper)
+    wind: WindParams | None = None
+    aero: AeroParams = field(default_factory=AeroParams)
     initial: InitialState = field(default_factory=InitialState)
     home: GeoPoint = DEFAULT_HOME
     substeps: int = 1  # RK4 sub-steps per control period (test_plant_accuracy shows 1 suffices)
@@ -131,6 +138,11 @@ def from_dict(data: dict[str, Any]) -> Scenario:
         table = dict(data["disturbances"])
         base_d = DisturbanceParams() if table.pop("uniform", True) else DisturbanceParams.none()
         kw["disturbances"] = replace(base_d, **table_fields(DisturbanceParams, table))
+    if "wind" in data:
+        steady, turbulence = sf.wind_table(data["wind"])
+        kw["wind"] = WindParams(steady, turbulence)
+    if "aero" in data:
+        kw["aero"] = dataclass_from_dict(AeroParams, data["aero"])
     if "sensors" in data:
         kw["sensors"] = dataclass_from_dict(SensorParams, data["sensors"])
     if "initial" in data:

@@ -10,12 +10,14 @@ from __future__ import annotations
 from autopilot.common.failures import SIMULATOR_UNITS, Failure
 from autopilot.common.linalg3 import ZERO3
 from autopilot.common.simlink.messages import ActuatorControls, ControllerState, HilGps, HilSensor, Message, Odometry
+from sim import aero
 from sim.disturbances import Disturbances
 from sim.failures import FailureSet
 from sim.flightlog import FlightLog
 from sim.plant import Plant, PlantState, StepResult
 from sim.scenario import Scenario
 from sim.sensors import Sensors
+from sim.wind import Wind
 
 
 class LockstepError(RuntimeError):
@@ -31,6 +33,8 @@ class Simulation:
         self.disturbances = Disturbances(scenario.disturbances, scenario.seed)
         self.sensors = Sensors(scenario.sensors, scenario.home, dt)
         st = scenario.initial.plant_state()
+        self.wind = Wind(scenario.wind, scenario.seed, dt, -st.position[2]) if scenario.wind is not None else None
+        self.air = ZERO3  # NED velocity of the air at the vehicle over the current step (logged)
         g = scenario.vehicle.gravity
         if not st.on_ground:
             # Starting in the air: rotors at hover speed, so the first step is not a free fall.
@@ -88,8 +92,18 @@ class Simulation:
         # NaN or out-of-range commands are clipped to [0, 1] (a NaN reads as 0: the motor stops)
         c = [min(1.0, m) * wmax if m > 0.0 else 0.0 for m in motors]
         cmd = self.failures.motor_commands((c[0], c[1], c[2], c[3]))
-        self.log.append(self.k * self.scenario.control_period, self.current.state, tuple(motors),
-                        controller_state.values if controller_state is not None else None)  # fmt: skip
+        st = self.current.state
+        if self.wind is not None:
+            self.air = self.wind.sample(-st.position[2])
+        self.log.append(self.k * self.scenario.control_period, st, tuple(motors),
+                        controller_state.values if controller_state is not None else None, self.air)  # fmt: skip
         force, torque = self.disturbances.sample(self.k * self.scenario.control_period)
-        self.current = self.plant.step(self.current.state, cmd, force, torque)
+        if self.wind is not None:
+            # The air's force and moment at the step's start, held over the step like the disturbances (their
+            # time scales, m/k ≈ 5 s and longer, dwarf the 10 ms step)
+            fa, ta = aero.wrench(self.scenario.aero, self.scenario.vehicle, st.q, st.velocity, st.omega, st.rotors,
+                                 self.air)  # fmt: skip
+            force = (force[0] + fa[0], force[1] + fa[1], force[2] + fa[2])
+            torque = (torque[0] + ta[0], torque[1] + ta[1], torque[2] + ta[2])
+        self.current = self.plant.step(st, cmd, force, torque)
         self.k += 1

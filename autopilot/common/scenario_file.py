@@ -18,6 +18,7 @@ from autopilot.common.geo import GeoPoint
 CONTROLLERS = ("asmc", "pd")  # the paper's ASMC, or IMAV-M's PD baseline
 FEEDBACK = ("truth", "estimated")  # ideal feedback from ground truth, or the autopilot's estimator on the sensors
 PROFILES = ("px4", "paper")  # the vehicle the autopilot flies as (autopilot/config.py apply_profile)
+TURBULENCE = ("none", "light", "moderate", "severe")  # MIL-F-8785C intensities ([wind] turbulence, --turbulence)
 DEFAULT_PROFILE = "px4"  # python -m autopilot, SitlStack, the sitl fixture and the fleet; the paper's runs: "paper"
 
 Row = tuple[float, float, float, float]
@@ -83,6 +84,52 @@ def positive(name: str, value: Any) -> float:
     if not (v > 0 and math.isfinite(v)):
         raise ValueError(f"{name} must be a positive number")
     return v
+
+
+def wind_vector(speed: float, from_deg: float) -> tuple[float, float, float]:
+    """The NED velocity of a horizontal wind of ``speed`` m/s blowing *from* ``from_deg`` (clockwise from north,
+    as a weather report gives it): it moves towards the opposite direction."""
+    a = math.radians(from_deg)
+    return (-speed * math.cos(a), -speed * math.sin(a), 0.0)
+
+
+def parse_wind(text: str) -> tuple[float, float, float]:
+    """``N,E,D`` (the air's NED velocity, m/s) or ``SPEED/FROM`` (m/s, and the direction it blows from, deg)."""
+    try:
+        if "/" in text:
+            speed, from_deg = (float(v) for v in text.split("/"))
+            out = wind_vector(speed, from_deg)
+        else:
+            n, e, d = (float(v) for v in text.split(","))
+            out = (n, e, d)
+    except ValueError:
+        raise ValueError(f"wind {text!r}: expected N,E,D (m/s) or SPEED/FROM (m/s / deg)") from None
+    if not all(math.isfinite(v) for v in out):
+        raise ValueError(f"wind {text!r}: values must be finite")
+    return out
+
+
+def wind_table(table: dict[str, Any]) -> tuple[tuple[float, float, float], str]:
+    """(steady NED wind, turbulence) of a scenario's ``[wind]`` table: ``steady = [n, e, d]`` or ``speed`` and
+    ``from`` (deg), and ``turbulence`` (one of :data:`TURBULENCE`, default none)."""
+    unknown = set(table) - {"steady", "speed", "from", "turbulence"}
+    if unknown:
+        raise ValueError(f"unknown [wind] key(s): {', '.join(sorted(unknown))}")
+    if "steady" in table and ("speed" in table or "from" in table):
+        raise ValueError("[wind]: give either steady = [n, e, d] or speed and from, not both")
+    if "steady" in table:
+        v = table["steady"]
+        if not isinstance(v, list) or len(v) != 3:
+            raise ValueError("[wind] steady must be [north, east, down] in m/s")
+        steady = (float(v[0]), float(v[1]), float(v[2]))
+    else:
+        steady = wind_vector(float(table.get("speed", 0.0)), float(table.get("from", 0.0)))
+    turbulence = table.get("turbulence", "none")
+    if turbulence not in TURBULENCE:
+        raise ValueError(f"[wind] turbulence must be one of {TURBULENCE}, not {turbulence!r}")
+    if not all(math.isfinite(x) for x in steady):
+        raise ValueError("[wind] values must be finite")
+    return steady, turbulence
 
 
 def load_scenario_table(name_or_path: str) -> dict[str, Any]:

@@ -100,7 +100,7 @@ def test_the_log_in_memory_stays_bounded_while_the_file_grows():
     finally:
         tracemalloc.stop()
     assert len(log) == 40_000
-    # 30 000 more rows: 14 MB more on disk (472 bytes a row), nothing more in memory than one block of tuples
+    # 30 000 more rows: 15 MB more on disk (496 bytes a row), nothing more in memory than one block of tuples
     assert on_disk[1] - on_disk[0] > 30_000 * flightlog.WIDTH * 8 * 0.95
     assert on_disk[1] == (len(log) - log.rows_in_memory) * flightlog.WIDTH * 8
     assert traced[1] - traced[0] < 200_000, traced
