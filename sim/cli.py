@@ -18,7 +18,7 @@ from pathlib import Path
 from rich.console import Console
 from rich.table import Table
 
-from autopilot.common.scenario_file import CONTROLLERS, FEEDBACK
+from autopilot.common.scenario_file import CONTROLLERS, FEEDBACK, TURBULENCE
 from autopilot.common.simlink import keys, transport
 from sim.stack import die_with_parent, stop_process
 
@@ -34,6 +34,16 @@ def _common(p: argparse.ArgumentParser) -> None:
     p.add_argument("--no-figure", action="store_true", help="skip figure.png")
     p.add_argument("--json", action="store_true", help="print the summary as JSON instead of a table")
     p.add_argument("-v", "--verbose", action="count", default=0, help="more logging (-vv for debug)")
+    add_wind_arguments(p)
+
+
+def add_wind_arguments(p: argparse.ArgumentParser) -> None:
+    """--wind and --turbulence, over the scenario's [wind] table (docs/vehicle-model.md §2.6)."""
+    p.add_argument("--wind", metavar="N,E,D|SPEED/FROM",
+                   help="steady wind: the air's NED velocity in m/s, or speed (m/s) and the direction it blows "
+                   "from (deg, clockwise from north), e.g. 5/270 (default: the scenario's; none)")  # fmt: skip
+    p.add_argument("--turbulence", choices=TURBULENCE,
+                   help="Dryden turbulence intensity, MIL-F-8785C (default: the scenario's; none)")  # fmt: skip
 
 
 def build_run_parser() -> argparse.ArgumentParser:
@@ -134,6 +144,11 @@ def cmd_run(args: argparse.Namespace, console: Console) -> int:
         return EXIT_USAGE
     if args.feedback:
         sc = replace(sc, feedback=args.feedback)
+    try:
+        sc = scenario.with_wind(sc, args.wind, args.turbulence)
+    except ValueError as exc:
+        console.print(f"[red]error:[/] {exc}")
+        return EXIT_USAGE
     result = runner.fly(sc, args.controller)
     _report(result, args, console)
     return EXIT_OK if _flight_ok(result.summary) else EXIT_FLIGHT_FAILED
@@ -174,6 +189,7 @@ def cmd_plant(args: argparse.Namespace, console: Console) -> int:
             sc = replace(sc, controller=args.controller)
         if args.feedback:
             sc = replace(sc, feedback=args.feedback)
+        sc = scenario.with_wind(sc, args.wind, args.turbulence)
         if args.speed is not None and not args.speed > 0:
             raise ValueError("--speed must be positive")
     except (scenario.ScenarioError, ValueError) as exc:

@@ -46,6 +46,7 @@ from rich.text import Text
 from autopilot.common.modes import px4_mode_name
 from autopilot.common.scenario_file import CONTROLLERS, DEFAULT_PROFILE, FEEDBACK, PROFILES
 from autopilot.common.simlink import transport
+from sim.cli import add_wind_arguments
 from sim.stack import SitlStack, StackError, VehicleEndpoints
 
 m = mavutil.mavlink
@@ -149,6 +150,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="print the vehicles' endpoints as one JSON line on stdout once healthy (no live view)",
     )
     p.add_argument("-v", "--verbose", action="count", default=0, help="more logging (-vv for debug)")
+    add_wind_arguments(p)
     return p
 
 
@@ -185,6 +187,8 @@ def stack_from_args(args: argparse.Namespace) -> SitlStack:
         zenoh_config=args.zenoh_config,
         monitor=True,
         first_id=args.first_id,
+        wind=args.wind,
+        turbulence=args.turbulence,
     )
     stack.check()
     return stack

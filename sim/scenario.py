@@ -90,6 +90,16 @@ class Scenario:
         return round(self.duration / self.control_period)
 
 
+def with_wind(sc: Scenario, wind: str | None = None, turbulence: str | None = None) -> Scenario:
+    """The scenario with the command line's ``--wind`` (N,E,D or SPEED/FROM, see scenario_file.parse_wind) and
+    ``--turbulence`` over its own [wind] table; each one given replaces only its own part."""
+    if wind is None and turbulence is None:
+        return sc
+    base = sc.wind or WindParams()
+    steady = sf.parse_wind(wind) if wind is not None else base.steady
+    return replace(sc, wind=WindParams(steady, turbulence if turbulence is not None else base.turbulence))
+
+
 def paper() -> Scenario:
     return Scenario(name="paper")
 

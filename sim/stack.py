@@ -31,7 +31,7 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from autopilot.common.scenario_file import DEFAULT_PROFILE, PROFILES
+from autopilot.common.scenario_file import DEFAULT_PROFILE, PROFILES, parse_wind
 
 os.environ.setdefault("MAVLINK20", "1")
 
@@ -153,6 +153,8 @@ class SitlStack:
     zenoh_config: Path | None = None  # the clients' Zenoh JSON5 with zenoh_router (default: written by the stack)
     monitor: bool = False  # a third link per autopilot to one private port (monitor_url); health is checked there
     first_id: int = 1  # vehicle ids first_id … first_id + vehicles_count − 1 (unique across a routed fleet)
+    wind: str | None = None  # the simulators' --wind (N,E,D or SPEED/FROM)
+    turbulence: str | None = None  # the simulators' --turbulence
     vehicles: list[VehicleEndpoints] = field(default_factory=list, init=False)
     monitor_port: int | None = field(default=None, init=False)
     _procs: list[tuple[str, subprocess.Popen]] = field(default_factory=list, init=False, repr=False)
@@ -181,6 +183,8 @@ class SitlStack:
             raise ValueError("speed must be positive")
         if self.profile not in PROFILES:
             raise ValueError(f"profile must be one of {PROFILES}, not {self.profile!r}")
+        if self.wind is not None:
+            parse_wind(self.wind)
         last = self.first_id + self.vehicles_count - 1
         for name, port in (("gcs_port", self.gcs_port), ("api_port", self.api_port), ("zenoh_port", self.zenoh_port)):
             if port is not None and not 1 <= port <= 65536 - (1 if name == "gcs_port" else last):
@@ -227,6 +231,10 @@ class SitlStack:
             cmd += ["--out", str(out)]
         if not self.figure:
             cmd.append("--no-figure")
+        if self.wind is not None:
+            cmd += ["--wind", self.wind]
+        if self.turbulence is not None:
+            cmd += ["--turbulence", self.turbulence]
         cmd += self._shared_flags()
         return cmd
 

@@ -144,3 +144,21 @@ def test_calm_wind_model_only_adds_drag_and_no_wind_model_leaves_the_flight_alon
     assert not base["wind"].any()
     calm = runner.fly(replace(sc, wind=WindParams())).log
     assert not np.array_equal(base["position"], calm["position"]) and not calm["wind"].any()
+
+
+def test_command_line_wind_reaches_the_truth_log(tmp_path):
+    from sim import cli
+    from sim.stack import SitlStack, VehicleEndpoints
+
+    code = cli.main(["run", "paper", "--wind", "5/270", "--turbulence", "light", "--out", str(tmp_path),
+                     "--no-figure", "--json"])  # fmt: skip
+    assert code in (cli.EXIT_OK, cli.EXIT_FLIGHT_FAILED)
+    with np.load(tmp_path / "log.npz") as f:
+        wind = f["wind"]
+    assert wind.shape[1] == 3 and wind[:, 1].mean() == pytest.approx(5.0, abs=1.5) and wind[:, 0].std() > 0.3
+    assert cli.main(["run", "paper", "--wind", "north"]) == cli.EXIT_USAGE
+    stack = SitlStack(wind="1,2,0", turbulence="severe")
+    cmd = stack._sim_command(VehicleEndpoints(1, 14550, 14540, "tcp/127.0.0.1:7447"))
+    assert cmd[cmd.index("--wind") + 1] == "1,2,0" and cmd[cmd.index("--turbulence") + 1] == "severe"
+    with pytest.raises(ValueError):
+        SitlStack(wind="fast").check()
