@@ -1,8 +1,17 @@
-"""A simple battery model for telemetry: a 4S pack drained by the thrust the controller commands.
+"""The battery: PX4's SITL battery simulator (v1.16 semantics) on a 4S pack drained by the commanded thrust.
 
-Current grows with thrust^1.5 (momentum theory: power ∝ thrust^1.5); the open-circuit voltage falls linearly
-from 4.2 to 3.5 V per cell with the charge used, less the drop across the internal resistance. It runs on
-simulated time.
+Two models of the charge, chosen by SIM_BAT_ENABLE as PX4 v1.16's battery_simulator module does:
+
+- **enabled** (PX4's default): the charge falls linearly from 100 % to 0 % in SIM_BAT_DRAIN seconds of simulated
+  time while armed, never below SIM_BAT_MIN_PCT, and is full again as soon as the vehicle is disarmed, so a
+  ground station can exercise the low-battery warnings and failsafes within a minute.
+- **disabled**: the charge is what the thrust drew (PX4 then expects the battery from outside the flight stack;
+  here it is the pack model below).
+
+Either way the current grows with thrust^1.5 (momentum theory: power ∝ thrust^1.5) and the voltage is the
+open-circuit voltage, linear from 4.2 to 3.5 V per cell in the charge, less the drop across the internal
+resistance. PX4 main replaced SIM_BAT_DRAIN by current-based draining; this keeps v1.16's time-based drain
+(docs/vehicle-model.md §11).
 """
 
 from __future__ import annotations
@@ -17,6 +26,9 @@ class BatteryParams:
     hover_current: float = 12.0  # A at hover thrust
     idle_current: float = 0.5  # A, electronics
     resistance: float = 0.02  # Ω, whole pack
+    sim_enable: bool = True  # SIM_BAT_ENABLE (PX4 v1.16 default 1)
+    sim_drain: float = 60.0  # SIM_BAT_DRAIN, s from full to empty while armed (PX4 v1.16 default 60, 1 … 86400)
+    sim_min_pct: float = 50.0  # SIM_BAT_MIN_PCT, % the simulated charge never falls below (PX4 default 50)
 
 
 class Battery:
@@ -24,6 +36,7 @@ class Battery:
         self.p = p
         self.used_mah = 0.0
         self.current = p.idle_current
+        self.simulated = 1.0  # the battery simulator's charge (0..1)
         self.wrong: float | None = None  # an injected ``battery wrong``: the charge reported instead of the model's
 
     def update(self, thrust_ratio: float, dt: float) -> None:
@@ -32,10 +45,19 @@ class Battery:
         self.current = p.idle_current + p.hover_current * max(0.0, thrust_ratio) ** 1.5
         self.used_mah += self.current * dt / 3.6
 
+    def simulate(self, armed: bool, dt: float) -> None:
+        """One step of PX4's battery simulator: drain ``dt`` s worth while armed, full when disarmed, then the
+        floor (applied to the stored charge, so lowering SIM_BAT_MIN_PCT later drains on from the floor)."""
+        p = self.p
+        self.simulated = self.simulated - dt / p.sim_drain if armed else 1.0
+        self.simulated = max(self.simulated, p.sim_min_pct / 100.0)
+
     @property
     def remaining(self) -> float:
         if self.wrong is not None:
             return self.wrong
+        if self.p.sim_enable:
+            return self.simulated
         return max(0.0, 1.0 - self.used_mah / self.p.capacity_mah)
 
     @property

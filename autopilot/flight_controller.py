@@ -368,6 +368,7 @@ class FlightController:
             return self._no_state_output(t_us)
         self.state = st
         self.time = t_us * 1e-6
+        self.battery.simulate(self.armed, dt)
         self._watch_health(sensor, gps, st)
         self.commander.position_valid = self.failsafes.position_valid
         self._auto_start()

@@ -249,6 +249,16 @@ def _stick_and_envelope(stick_field: str, envelope_field: str) -> tuple[Callable
     return get, set_
 
 
+def _battery(field: str, cast: Callable[[float], float | bool]) -> tuple[Callable, Callable]:
+    def get(fc):
+        return float(getattr(fc.battery.p, field))
+
+    def set_(fc, v):
+        fc.battery.p = replace(fc.battery.p, **{field: cast(v)})
+
+    return get, set_
+
+
 def _build() -> list[Param]:
     out: list[Param] = []
     axes = (("R", 0), ("P", 1), ("Y", 2))
@@ -556,6 +566,13 @@ def _build() -> list[Param]:
         out.append(Param(name, REAL32, lo, hi, doc, *_envelope(field)))
     out.append(Param("MPC_YAW_MODE", INT32, 0, 3, "heading: 0 to waypoint, 1 to home, 2 away from home, 3 along "
                      "trajectory", *_envelope("yaw_mode", int)))  # fmt: skip
+    # PX4 v1.16's battery simulator (autopilot/battery.py; appended, the table's indices never change)
+    for name, kind, field, lo, hi, doc, cast in (
+        ("SIM_BAT_ENABLE", INT32, "sim_enable", 0, 1, "simulated battery: 1 drains by time, 0 by thrust", bool),
+        ("SIM_BAT_DRAIN", REAL32, "sim_drain", 1.0, 86400.0, "s from full to empty while armed", float),
+        ("SIM_BAT_MIN_PCT", REAL32, "sim_min_pct", 0.0, 100.0, "% the simulated charge stops at", float),
+    ):
+        out.append(Param(name, kind, lo, hi, doc, *_battery(field, cast)))
     return out
 
 

@@ -224,7 +224,8 @@ def test_a_scheduled_motor_failure_takes_effect_at_its_step():
 )
 def test_battery_low_critical_emergency_follow_com_low_bat_act(action, modes):
     f = Flight(((3.0, 3.0, 3.0, 0.0),), duration=75.0, low_battery_action=action)
-    f.fc.battery.p = BatteryParams(capacity_mah=200.0)  # a small pack: low, critical, emergency within a minute
+    f.fc.battery.p = BatteryParams(capacity_mah=200.0, sim_enable=False)  # a small pack drained by thrust: low,
+    # critical and emergency within a minute
     f.run(75.0)
     assert f.said("Low battery") < f.said("Critical battery") <= f.said("Emergency battery level")
     t_crit = f.said("Critical battery")
