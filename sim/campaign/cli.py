@@ -36,7 +36,8 @@ variations:
   nominal, mass+P / mass-P (plant mass P %% off the controller's model), inertia+P / inertia-P,
   step[X][@T] (torque step of X K0 on s-dot from T s; default step3@10), rotorE[@T][mN] (motor N at
   effectiveness E from T s; default motor 1, 10 s), estimated (estimator instead of ideal feedback),
-  noiseK (estimated feedback, sensor noise x K), all (= %(all)s)
+  noiseK (estimated feedback, sensor noise x K), wind:V[:TURB] (V m/s from the west, Dryden turbulence
+  none|light|moderate|severe, default none), all (= %(all)s)
   default: nominal
 
 files in --out: campaign.json (every flight's scenario and metrics, statistics), campaign.md (tables),

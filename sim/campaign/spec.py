@@ -33,6 +33,8 @@ Variations (the label is the token itself):
 ``estimated``      the autopilot's estimator on the simulated sensors instead of ideal feedback
 ``noiseK``         estimated feedback with every sensor noise σ (and the gyro bias walk) × K; noise never reaches
                    an ideal-feedback controller, so this variation always uses the estimator
+``wind:V[:TURB]``  a steady wind of V m/s from the west (blowing east) with Dryden turbulence TURB (none, light,
+                   moderate, severe; default none), and the drag it acts through (sim/wind.py, sim/aero.py)
 =================  ==============================================================================================
 
 ``all`` stands for :data:`ALL_VARIATIONS`. A flight's seed drives both the disturbance streams (``Scenario.seed``)
@@ -55,6 +57,7 @@ from autopilot.common import scenario_file as sf
 from sim import runner
 from sim.campaign.jsonable import jsonable
 from sim.scenario import Scenario, ScenarioError
+from sim.wind import WindParams
 
 DEFAULT_CONFIGS = ("pure", "bl:0.005", "bl:0.01", "bl:0.015", "bl:0.0175", "bl:0.02", "bl:0.03", "bl:0.05", "dz:0.01",
                    "pd")  # fmt: skip
@@ -117,10 +120,11 @@ class Variation:
     """One change of the plant, the feedback, the disturbances or the faults."""
 
     label: str
-    kind: str  # nominal, mass, inertia, step, rotor, estimated, noise
+    kind: str  # nominal, mass, inertia, step, rotor, estimated, noise, wind
     value: float = math.nan  # relative change (mass, inertia), multiple of K0 (step), effectiveness, noise scale
     at: float | None = None  # s, when a step or a failure starts
     motor: int = 1
+    turbulence: str = "none"  # wind: the Dryden intensity
 
     @property
     def description(self) -> str:
@@ -135,6 +139,8 @@ class Variation:
             return "estimated feedback (the autopilot's estimator) instead of ideal feedback"
         if k == "noise":
             return f"estimated feedback, sensor noise × {v:g}"
+        if k == "wind":
+            return f"{v:g} m/s wind from the west, {self.turbulence} turbulence"
         return "the scenario as given"
 
     def apply(self, sc: Scenario, K0: Sequence[float]) -> Scenario:
@@ -164,6 +170,8 @@ class Variation:
                               gps_position_noise=s.gps_position_noise * k,
                               gps_velocity_noise=s.gps_velocity_noise * k)  # fmt: skip
             return replace(sc, feedback="estimated", sensors=sensors)
+        if self.kind == "wind":
+            return replace(sc, wind=WindParams.from_speed(self.value, 270.0, self.turbulence))
         return sc
 
 
@@ -172,6 +180,7 @@ _RELATIVE = re.compile(rf"(mass|inertia)([+-](?:{_NUMBER}))%?")
 _STEP = re.compile(rf"step(?P<x>{_NUMBER})?(?:@(?P<at>{_NUMBER}))?")
 _ROTOR = re.compile(rf"rotor(?P<e>{_NUMBER})(?:@(?P<at>{_NUMBER}))?(?:m(?P<motor>\d+))?")
 _NOISE = re.compile(rf"noise(?P<k>{_NUMBER})x?")
+_WIND = re.compile(rf"wind:(?P<v>{_NUMBER})(?::(?P<turbulence>\w+))?")
 
 
 def parse_variation(token: str) -> Variation:
@@ -201,9 +210,14 @@ def parse_variation(token: str) -> Variation:
         if not k >= 0:
             raise CampaignError(f"variation {token!r}: the noise scale must be >= 0")
         return Variation(t, "noise", k)
+    if m := _WIND.fullmatch(t):
+        turbulence = m["turbulence"] or "none"
+        if turbulence not in sf.TURBULENCE:
+            raise CampaignError(f"variation {token!r}: turbulence must be one of {', '.join(sf.TURBULENCE)}")
+        return Variation(t, "wind", float(m["v"]), turbulence=turbulence)
     raise CampaignError(
         f"unknown variation {token!r} (nominal, mass+20, mass-20, inertia+30, inertia-30, step3@10, rotor0.7@10, "
-        "estimated, noise5, or all)"
+        "estimated, noise5, wind:5:moderate, or all)"
     )
 
 
