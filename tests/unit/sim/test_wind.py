@@ -162,3 +162,15 @@ def test_command_line_wind_reaches_the_truth_log(tmp_path):
     assert cmd[cmd.index("--wind") + 1] == "1,2,0" and cmd[cmd.index("--turbulence") + 1] == "severe"
     with pytest.raises(ValueError):
         SitlStack(wind="fast").check()
+
+
+def test_campaign_variation_wind_flies_the_wind():
+    from sim.campaign.spec import CampaignError, parse_variation
+
+    v = parse_variation("wind:5:moderate")
+    assert (v.kind, v.value, v.turbulence) == ("wind", 5.0, "moderate") and "moderate turbulence" in v.description
+    sc = v.apply(scenario.paper(), (0.1, 0.1, 0.1))
+    assert sc.wind is not None and sc.wind.steady == pytest.approx((0.0, 5.0, 0.0), abs=1e-12)
+    assert parse_variation("wind:3").turbulence == "none"
+    with pytest.raises(CampaignError, match="turbulence"):
+        parse_variation("wind:5:strong")
