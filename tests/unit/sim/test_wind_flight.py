@@ -35,9 +35,9 @@ class WindyFlight:
             self.sim.apply(decode(encode(act)), decode(encode(state)))
             self.reached += self.fc.take_news().reached
 
-    def hold_errors(self, seconds: float) -> np.ndarray:
-        """Take off to 2.5 m, HOLD, let it settle 5 s, then the horizontal distance from the held position over
-        ``seconds`` s."""
+    def hold(self, seconds: float) -> tuple[np.ndarray, np.ndarray]:
+        """Take off to 2.5 m, HOLD, let it settle 5 s, then fly ``seconds`` s: the horizontal distance from the
+        held position and the air's NED velocity over them."""
         self.step()
         while not self.fc.arm()[0]:  # once the estimator has a state
             self.step(0.1)
@@ -53,10 +53,13 @@ class WindyFlight:
         log = self.sim.log.arrays()
         p = log["position"][k0:]
         assert self.fc.mode is Mode.HOLD and self.fc.armed and (p[:, 2] < -1.5).all()
-        wind = log["wind"][k0:]
+        return np.hypot(p[:, 0] - anchor[0], p[:, 1] - anchor[1]), log["wind"][k0:]
+
+    def hold_errors(self, seconds: float) -> np.ndarray:
+        e, wind = self.hold(seconds)
         # 60 s hold 13 correlation times of the along-wind gust (σ 3 m/s): its mean is within ±3 m/s of 5 m/s
         assert np.hypot(*wind[:, :2].mean(0)) == pytest.approx(5.0, abs=3.0) and wind[:, 1].std() > 1.0
-        return np.hypot(p[:, 0] - anchor[0], p[:, 1] - anchor[1])
+        return e
 
 
 @pytest.mark.parametrize("controller", ["asmc", "pd"])
