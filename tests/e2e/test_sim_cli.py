@@ -83,3 +83,17 @@ def test_scheduled_failures_apply_in_process_and_across_the_two_processes(tmp_pa
     assert [(x["t_s"], x["failure"]) for x in s["failures"]] == [(4.0, "gps off")], r.stdout + r.stderr
     # the autopilot process read the same file and applied its own unit, the battery
     assert "failure scheduled: battery wrong" in r.stderr and "GPS #0 fail" in r.stderr
+
+
+def test_wind_options_fly_the_same_air_in_process_and_across_the_two_processes(tmp_path):
+    f = tmp_path / "short.toml"
+    f.write_text("duration = 6.0\n")
+    wind = ("--wind", "4/270", "--turbulence", "light", "--no-figure")
+    r = _run("run", str(f), "--out", str(tmp_path / "one"), *wind)
+    assert r.returncode in (0, 1), r.stdout + r.stderr  # 6 s is too short for the mission: only the air matters
+    r = _run("--scenario", str(f), "--spawn-autopilot", "--out", str(tmp_path / "two"), *wind)
+    with np.load(tmp_path / "one" / "log.npz") as one, np.load(tmp_path / "two" / "log.npz") as two:
+        assert one["wind"][:, 1].mean() > 2.0 and one["wind"][:, 0].std() > 0.1  # from the west, gusting
+        assert np.array_equal(one["wind"], two["wind"]), r.stdout + r.stderr  # the same seeded air, step by step
+        assert np.abs(one["position"] - two["position"]).max() < 1e-3
+    assert _run("--wind", "west", "--scenario", str(f)).returncode == 2
