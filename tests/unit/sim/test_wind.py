@@ -174,3 +174,14 @@ def test_campaign_variation_wind_flies_the_wind():
     assert parse_variation("wind:3").turbulence == "none"
     with pytest.raises(CampaignError, match="turbulence"):
         parse_variation("wind:5:strong")
+
+
+def test_the_shipped_wind_scenarios_load_in_both_processes():
+    from autopilot import config
+    from autopilot.common.scenario_file import load_scenario_table
+
+    sc = runner.load("sim/scenarios/windy.toml")
+    assert sc.wind == WindParams.from_speed(5.0, 270.0, "moderate") and sc.waypoints == scenario.PAPER_WAYPOINTS
+    config.flight_controller_config(load_scenario_table("sim/scenarios/windy.toml"))  # the autopilot's half
+    hover = runner.load("sim/scenarios/hover.toml")
+    assert hover.wind is None and hover.waypoints == ((0.0, 0.0, 1.0, 0.0),)
