@@ -12,7 +12,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
 from typing import NamedTuple
 
-from autopilot.battery import Battery
+from autopilot.battery import Battery, BatteryParams
 from autopilot.commander import (
     SEVERITY_CRITICAL,
     SEVERITY_INFO,
@@ -112,6 +112,7 @@ class FlightControllerConfig:
     failsafe: FailsafeParams = field(default_factory=FailsafeParams)
     geofence: GeofenceParams = field(default_factory=GeofenceParams)
     health: HealthParams = field(default_factory=HealthParams)
+    battery: BatteryParams = field(default_factory=BatteryParams)  # the pack and PX4's battery simulator
     failures: tuple[Scheduled, ...] = ()  # a scenario's [[faults]]; the autopilot applies its own units (battery)
     # PX4's flight envelope (the px4 profile); None: the paper's
     envelope: envelope.EnvelopeParams | None = optional(
@@ -173,7 +174,7 @@ class FlightController:
         self._last_stamp: int | None = None  # µs, the previous step's HilSensor.time_usec (see step)
         self._law_invalid = 0  # non-finite attitude-law samples not reported yet (see _law_refused)
         self._law_invalid_reported: float | None = None  # s, the last such report
-        self.battery = Battery()
+        self.battery = Battery(config.battery)
         self.health = SensorHealth(config.health)
         self.failsafes = Failsafes(config.failsafe)
         self.geofence = GeofenceWatch(config.geofence)
@@ -273,6 +274,7 @@ class FlightController:
         self.commander.envelope = c.envelope
         self.failsafes.p = c.failsafe
         self.geofence.p = c.geofence
+        self.battery.p = c.battery
 
     @property
     def mission_ack_repeats(self) -> int:
@@ -407,6 +409,7 @@ class FlightController:
             return self._no_state_output(t_us)
         self.state = st
         self.time = t_us * 1e-6
+        self.battery.simulate(self.armed, dt)
         self._watch_health(sensor, gps, st)
         self.commander.position_valid = self.failsafes.position_valid
         self._auto_start()
