@@ -116,7 +116,8 @@ def build_parser() -> argparse.ArgumentParser:
         "--zenoh-config",
         type=Path,
         metavar="FILE",
-        help="the clients' Zenoh JSON5 with --router (default: client mode, scouting off, 1 s lease)",
+        help="the clients' Zenoh JSON5 with --router (default: client mode, scouting off, 1 s lease); {role} "
+        "(sim, autopilot) and {id} in the name give each process its own, e.g. 'secure/{role}-{id}.json5'",
     )
     p.add_argument(
         "--autopilot-arg",

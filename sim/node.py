@@ -81,6 +81,7 @@ class SimulatorNode:
         self.outcome = "running"
         self._seq = 0
         self._arrived = 0.0
+        self.unasked = 0  # answers stamped with a time the simulator has not reached (never applied)
 
     @property
     def events(self) -> list[dict[str, Any]]:
@@ -128,10 +129,15 @@ class SimulatorNode:
         return time.monotonic()
 
     def _answer(self, inbox: Inbox, kind: type, t_us: int, deadline: float, stop: StopFlag):
-        """The first ``kind`` from ``inbox`` stamped ``t_us`` or later (older ones are stale answers from an earlier
-        run), waiting until ``deadline``; None if stopped first."""
+        """The first ``kind`` from ``inbox`` stamped ``t_us``, waiting until ``deadline``; None if stopped first.
+        Older ones are stale answers (an earlier run, or a step's answer sent twice after a link fault); a later
+        one answers nothing this simulator asked, so it is dropped too rather than trusted."""
         msg = self._next(inbox, kind, deadline, stop)
-        while msg is not None and msg.time_usec < t_us:
+        while msg is not None and msg.time_usec != t_us:
+            if msg.time_usec > t_us:
+                self.unasked += 1
+                if self.unasked <= 5:
+                    log.warning("dropped a %s for t=%d µs while at t=%d µs", kind.__name__, msg.time_usec, t_us)
             msg = self._next(inbox, kind, deadline, stop)
         return msg
 

@@ -2,10 +2,14 @@
 
     python -m sim.router --listen tcp/0.0.0.0:7447              # on the simulators' host
     python -m sim.router --zenoh-config examples/zenoh/router.json5
+    python -m sim.router --zenoh-config secure/router.json5 --log-denials    # TLS + access control (sim.secure_link)
 
 It is Zenoh's own router, run by the eclipse-zenoh package (a session opened in ``router`` mode); ``zenohd`` does the
 same job. Simulators and autopilots reach it as Zenoh clients (``--zenoh-config examples/zenoh/sim-client.json5``,
 see docs/fleet.md). Without a file: listen on ``--listen`` (default tcp/127.0.0.1:7447), multicast scouting off.
+Zenoh's own log goes to stderr (``RUST_LOG`` if set, else warnings); ``--log-denials`` adds its access-control
+trace, where every key a client was refused is named with the client's certificate common name or user name (the
+lines with ``is unauthorized to Put (ingress)``) and every message dropped is a ``Msg intercepted!`` line.
 The router runs until SIGINT or SIGTERM, then closes its session. Exit status: 0 stopped by a signal, 2 bad
 arguments or a listen endpoint that cannot be opened.
 
@@ -25,6 +29,8 @@ from pathlib import Path
 import zenoh
 
 DEFAULT_LISTEN = "tcp/127.0.0.1:7447"
+ZENOH_LOG = "warn"
+DENIALS_LOG = "zenoh::net::routing::interceptor=trace"  # the access-control decisions and the dropped messages
 EXIT_OK, EXIT_USAGE = 0, 2
 
 log = logging.getLogger("sim.router")
@@ -68,6 +74,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--zenoh-config", type=Path, metavar="FILE", help="Zenoh JSON5 configuration (mode is set to router)"
     )
+    p.add_argument(
+        "--log-denials",
+        action="store_true",
+        help=f"log access-control decisions and dropped messages (adds {DENIALS_LOG} to Zenoh's log)",
+    )
     p.add_argument("--json", action="store_true", help="print the router's id and endpoints as JSON once it is up")
     p.add_argument("-v", "--verbose", action="count", default=0, help="more logging (-vv for debug)")
     return p
@@ -77,6 +88,7 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     logging.basicConfig(level=logging.WARNING - 10 * min(args.verbose, 2),
                         format="%(asctime)s router[%(process)d] %(levelname)s: %(message)s")  # fmt: skip
+    zenoh.init_log_from_env_or(ZENOH_LOG + ("," + DENIALS_LOG if args.log_denials else ""))
     stop = threading.Event()
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, lambda *_: stop.set())

@@ -126,10 +126,11 @@ class SitlStack:
     ``gcs_port`` sends every vehicle's ground-station link to that fixed port, ``api_port`` vehicle i's API link
     to ``api_port + i − 1``, and ``zenoh_port`` has vehicle i's simulator listen on ``tcp/127.0.0.1:<zenoh_port +
     i − 1>`` (i the vehicle id, as PX4 SITL numbers them); each left None is a free port. ``zenoh_router`` makes
-    every simulator and autopilot a Zenoh client of that router only (``zenoh_config``: their JSON5 file; default
-    one written to ``log_dir``). ``monitor`` gives every autopilot a third link (NORMAL rates) to one private free
-    port, ``monitor_url``, where :meth:`wait_healthy` listens, so the ground-station and API ports stay free for
-    the user's clients.
+    every simulator and autopilot a Zenoh client of that router only (``zenoh_config``: their JSON5 file, default
+    one written to ``log_dir``; ``{role}`` and ``{id}`` in its name give each process its own, e.g.
+    ``secure/{role}-{id}.json5`` for the files of sim.secure_link). ``monitor`` gives every autopilot a third link
+    (NORMAL rates) to one private free port, ``monitor_url``, where :meth:`wait_healthy` listens, so the
+    ground-station and API ports stay free for the user's clients.
     """
 
     vehicles_count: int = 1
@@ -242,7 +243,9 @@ class SitlStack:
 
     def _zenoh_flags(self, ep: VehicleEndpoints, autopilot: bool = False) -> list[str]:
         if self.zenoh_router:  # clients of the router, which they connect to: no direct link, nothing listens
-            return ["--zenoh-config", str(self.zenoh_config), "--connect", self.zenoh_router]
+            # a per-process file (secure link: each its own certificate) from a template such as "{role}-{id}.json5"
+            cfg = str(self.zenoh_config).format(role="autopilot" if autopilot else "sim", id=ep.vehicle_id)
+            return ["--zenoh-config", cfg, "--connect", self.zenoh_router]
         if autopilot:  # a peer listens on every interface unless told where: loopback only
             return ["--connect", ep.zenoh_endpoint, "--listen", "tcp/127.0.0.1:0"]
         return ["--listen", ep.zenoh_endpoint]
