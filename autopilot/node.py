@@ -6,7 +6,11 @@ the newest sensor data (ring buffers polled in the loop, so no callback thread c
 period, deadline misses and sensor-to-actuator latency, and publishes them with its status.
 
 If the simulator's liveliness token disappears (crash, or a hang longer than the 1 s link lease) the controller
-enters its failsafe and says so on the status key and in the log.
+enters its failsafe and says so on the status key, in the log and to the ground station (STATUSTEXT). In lockstep
+through a router, the token may go with the router rather than the simulator: simulated time stands still
+meanwhile, so the failsafe waits until the simulator has stayed away for LINK_GRACE with this process's own router
+link up (transport.LinkWatch); a HIL_SENSOR of a step already controlled (the simulator publishes a step again
+when its answer was lost) is answered with the same answer, so a link fault loses and doubles nothing.
 """
 
 from __future__ import annotations
@@ -37,7 +41,7 @@ from autopilot.common.simlink.messages import (
 )
 from autopilot.common.simlink.peer import PeerWatch, StatusReporter
 from autopilot.common.simlink.runtime import RECENT, LoopStats, StopFlag, freeze_startup_objects, realtime_priority
-from autopilot.common.simlink.transport import ZenohSettings, publisher
+from autopilot.common.simlink.transport import LINK_GRACE, LinkWatch, ZenohSettings, publisher
 from autopilot.flight_controller import FlightController
 from autopilot.mavlink.interface import MavlinkInterface
 from autopilot.mavlink.link import Endpoint
@@ -83,6 +87,10 @@ class AutopilotNode:
         self._last_poll = 0.0
         self.mav: MavlinkInterface | None = None
         self._waker: Waker | None = None
+        self._link: LinkWatch | None = None  # lockstep through a router: is a lost simulator the router's doing?
+        self._sim_lost = False  # the simulator counts as lost (failsafe entered)
+        self._answer: list[tuple[zenoh.Publisher, bytes, bytes]] = []  # the last step's answer, to send again
+        self.repeated = 0  # steps answered again (the simulator published them twice)
 
     # --- the simulator link ----------------------------------------------------------------------------------
 
@@ -96,14 +104,30 @@ class AutopilotNode:
 
     def _poll_liveliness(self) -> None:
         for alive, _ in self.sim.changes():
+            now = time.monotonic()
             if alive:
-                log.info("simulator link up")
-                continue
-            self.fc.enter_failsafe("simulator link lost")
-            self.reporter.event("simulator_lost", sim_time_s=self._sim_time(), action="failsafe: motors stopped")
-            if self.mav is not None:
-                self.mav.statustext("simulator link lost: failsafe, motors stopped", 2)  # MAV_SEVERITY_CRITICAL
-                self._poll_mavlink(force=True)
+                away = self._link.back(now) if self._link is not None else None
+                if away is not None and not self._sim_lost:
+                    self.reporter.event("simulator_link_restored", away_s=round(away, 3), sim_time_s=self._sim_time())
+                else:
+                    log.info("simulator link up")
+                self._sim_lost = False
+            elif self._link is not None:
+                self.reporter.event("simulator_link_lost", sim_time_s=self._sim_time(),
+                                    action=f"lockstep waits up to {LINK_GRACE:g} s before the failsafe")  # fmt: skip
+            else:
+                self._declare_sim_lost()
+        if self._link is not None and not self.sim.alive and self.sim.seen and not self._sim_lost:
+            if self._link.gone(time.monotonic()):
+                self._declare_sim_lost()
+
+    def _declare_sim_lost(self) -> None:
+        self._sim_lost = True
+        self.fc.enter_failsafe("simulator link lost")
+        self.reporter.event("simulator_lost", sim_time_s=self._sim_time(), action="failsafe: motors stopped")
+        if self.mav is not None:
+            self.mav.statustext("simulator link lost: failsafe, motors stopped", 2)  # MAV_SEVERITY_CRITICAL
+            self._poll_mavlink(force=True)
 
     def _sim_time(self) -> float | None:
         return self._last_time_usec / 1e6 if self._last_time_usec is not None else None
@@ -121,6 +145,7 @@ class AutopilotNode:
             "waypoint": fc.guidance.active,
             "mission_finished": fc.guidance.finished,
             "bad_frames": self.bad_frames,
+            "repeated_answers": self.repeated,
             "loop": self.stats.summary(RECENT) if self.opts.realtime else None,  # the last 30 s
             "scheduler": self.scheduler,
             "events": self.reporter.recent(),
@@ -154,8 +179,10 @@ class AutopilotNode:
             self.reporter.event("failure_forwarded", logging.INFO, failure=f.name, sim_time_s=self._sim_time())
         # The state first: a batched put costs ~1 µs, and the express motors after it flush both at once (the
         # other order would leave the state in the batch until the next step's motors).
-        self._state_pub.put(encode(state, self._seq, self.vid), attachment=step)
-        self._motor_pub.put(encode(act, self._seq + 1, self.vid), attachment=step)
+        self._answer = [(self._state_pub, encode(state, self._seq, self.vid), step),
+                        (self._motor_pub, encode(act, self._seq + 1, self.vid), step)]  # fmt: skip
+        for pub, frame, att in self._answer:
+            pub.put(frame, attachment=att)
         self._seq += 2
         self.steps += 1
 
@@ -206,12 +233,20 @@ class AutopilotNode:
             return code
 
     def _lost_and_leaving(self) -> bool:
-        return self.opts.exit_on_sim_loss and self.sim.seen and not self.sim.alive
+        return self.opts.exit_on_sim_loss and self._sim_lost and not self.sim.alive
+
+    def _repeat_answer(self) -> None:
+        """The simulator published a step already controlled (its answer was lost with a link): the same answer."""
+        for pub, frame, att in self._answer:
+            pub.put(frame, attachment=att)
+        self.repeated += 1
 
     def _run_lockstep(self, session: zenoh.Session, stop: StopFlag) -> int:
         # One FIFO for the step's frames (GPS and truth before the HIL_SENSOR that completes it), woken by the
         # MAVLink sockets too, so commands are answered as they arrive rather than at the next control step.
         inbox = Inbox(session, keys.sensors_wildcard(self.vid), keys.key(self.vid, keys.SENSORS_IMU))
+        if self.settings.routed:
+            self._link = LinkWatch(session)
         fds, period = (self.mav.fileno, self.opts.mavlink_poll) if self.mav is not None else (None, IDLE_WAKE)
         gps: HilGps | None = None
         truth: Odometry | None = None
@@ -227,6 +262,9 @@ class AutopilotNode:
                 while payload:  # WAKE is empty
                     msg = self._decode(payload)
                     if isinstance(msg, HilSensor):
+                        if msg.time_usec == self._last_time_usec and self._answer:
+                            self._repeat_answer()
+                            break
                         if self.fc.failsafe and self.sim_alive:
                             # a (new) simulator is back: a fresh start, like a physics reset
                             log.warning("simulator is back; failsafe cleared, vehicle stays disarmed")

@@ -42,13 +42,14 @@ from autopilot.common.simlink.runtime import (
     percentiles_ms,
     realtime_priority,
 )
-from autopilot.common.simlink.transport import ZenohSettings, publisher
+from autopilot.common.simlink.transport import LINK_GRACE, LinkWatch, ZenohSettings, publisher
 from sim.scenario import Scenario
 from sim.simulation import Simulation
 
 log = logging.getLogger("sim")
 
 WAKE_PERIOD = 0.05  # s wall: how often a wait for the autopilot looks at the clock, the stop flag and liveliness
+RESEND_AFTER = 0.5  # s wall, lockstep through a router: a step's sensors go again if no answer came in this time
 EXIT_OK, EXIT_FLIGHT_FAILED, EXIT_USAGE, EXIT_LINK_LOST = 0, 1, 2, 3
 
 
@@ -82,6 +83,11 @@ class SimulatorNode:
         self._seq = 0
         self._arrived = 0.0
         self.unasked = 0  # answers stamped with a time the simulator has not reached (never applied)
+        self.resent = 0  # steps whose sensors were published again (lockstep through a router, after a link fault)
+        self._link: LinkWatch | None = None  # lockstep through a router: is a lost autopilot the router's doing?
+        self._deadline = 0.0  # monotonic: no answer by then and the autopilot counts as lost
+        self._step_frames: list[tuple[Any, bytes, bytes]] = []  # the step's sensor messages, to publish again
+        self._last_send = 0.0
 
     @property
     def events(self) -> list[dict[str, Any]]:
@@ -104,10 +110,15 @@ class SimulatorNode:
 
     def _poll_liveliness(self) -> None:
         for alive, at in self.autopilot.changes():
+            now = time.monotonic()
             if alive:
-                self._event("autopilot_up", logging.INFO)
+                away = self._link.back(now) if self._link is not None else None
+                self._event("autopilot_up", logging.INFO, **({"away_s": round(away, 3)} if away is not None else {}))
+            elif self._link is not None:
+                self._event("autopilot_lost", detected_after_s=round(now - at, 4),
+                            note=f"lockstep waits for it (or the router) up to {LINK_GRACE:g} s")  # fmt: skip
             else:
-                self._event("autopilot_lost", detected_after_s=round(time.monotonic() - at, 4))
+                self._event("autopilot_lost", detected_after_s=round(now - at, 4))
 
     @staticmethod
     def _stamp_into(q: queue.SimpleQueue):
@@ -118,6 +129,8 @@ class SimulatorNode:
         """Publish step k's sensor messages (HIL_SENSOR last: it triggers the controller). Returns the wall time."""
         step = keys.pack_step(self.sim.k)
         ts = self._session.new_timestamp() if self.opts.realtime else None
+        if self._link is not None:
+            self._step_frames.clear()
         for msg in self.sim.sensor_messages():
             pub = self._pubs[type(msg)]
             frame = encode(msg, self._seq, self.vid)
@@ -126,28 +139,48 @@ class SimulatorNode:
                 pub.put(frame, attachment=step, timestamp=ts)
             else:
                 pub.put(frame, attachment=step)
-        return time.monotonic()
+            if self._link is not None:
+                self._step_frames.append((pub, frame, step))
+        self._last_send = time.monotonic()
+        return self._last_send
 
-    def _answer(self, inbox: Inbox, kind: type, t_us: int, deadline: float, stop: StopFlag):
-        """The first ``kind`` from ``inbox`` stamped ``t_us``, waiting until ``deadline``; None if stopped first.
+    def _resend(self) -> None:
+        """The step's sensor messages again, the same bytes: the autopilot answers a step it has already
+        controlled with the answer it sent, so a message lost with a router is made good and none is doubled."""
+        for pub, frame, step in self._step_frames:
+            pub.put(frame, attachment=step)
+        self._last_send = time.monotonic()
+        self.resent += 1
+        log.info("no answer within %.1f s: step %d's sensors again", RESEND_AFTER, self.sim.k)
+
+    def _answer(self, inbox: Inbox, kind: type, t_us: int, stop: StopFlag):
+        """The first ``kind`` from ``inbox`` stamped ``t_us``, waiting until the deadline; None if stopped first.
         Older ones are stale answers (an earlier run, or a step's answer sent twice after a link fault); a later
         one answers nothing this simulator asked, so it is dropped too rather than trusted."""
-        msg = self._next(inbox, kind, deadline, stop)
+        msg = self._next(inbox, kind, stop)
         while msg is not None and msg.time_usec != t_us:
             if msg.time_usec > t_us:
                 self.unasked += 1
                 if self.unasked <= 5:
                     log.warning("dropped a %s for t=%d µs while at t=%d µs", kind.__name__, msg.time_usec, t_us)
-            msg = self._next(inbox, kind, deadline, stop)
+            msg = self._next(inbox, kind, stop)
         return msg
 
-    def _next(self, inbox: Inbox, kind: type, deadline: float, stop: StopFlag):
-        """The next well-formed message of ``kind`` from ``inbox``, waiting until ``deadline`` (monotonic)."""
+    def _next(self, inbox: Inbox, kind: type, stop: StopFlag):
+        """The next well-formed message of ``kind`` from ``inbox``, waiting until the deadline (monotonic).
+
+        Through a router, an autopilot whose token is gone is waited for (the deadline moves) until
+        :class:`LinkWatch` says it is lost; once it is back, a step left unanswered is published again."""
         while not stop:
             self._poll_liveliness()
+            now = time.monotonic()
             if not self.autopilot_alive:
-                raise AutopilotLostError("autopilot liveliness lost")
-            if time.monotonic() >= deadline:
+                if self._link is None or self._link.gone(now):
+                    raise AutopilotLostError("autopilot liveliness lost")
+                self._deadline = max(self._deadline, now + self.opts.lockstep_timeout)
+            elif self._link is not None and now - self._last_send >= RESEND_AFTER:
+                self._resend()
+            if now >= self._deadline:
                 raise AutopilotLostError(f"no answer within {self.opts.lockstep_timeout:.1f} s")
             frame = inbox.get()
             if not frame:
@@ -174,6 +207,8 @@ class SimulatorNode:
                 Odometry: publisher(session, keys.key(self.vid, keys.SENSORS_TRUTH), lockstep),
             }
             self._failures = Inbox(session, keys.key(self.vid, keys.FAILURES))  # read when a step's answer is in
+            if lockstep and self.settings.routed:
+                self._link = LinkWatch(session)
             if lockstep:  # the main loop waits on these (see autopilot.common.simlink.inbox)
                 self._motors = Inbox(session, keys.key(self.vid, keys.ACTUATORS))
                 # only when read: an unread FIFO fills, and a full one holds up Zenoh's receive thread (the motors)
@@ -237,15 +272,15 @@ class SimulatorNode:
             while not sim.done and not stop:
                 self._pace(t0, self.opts.speed)
                 sent = self._publish_step()
-                deadline = sent + self.opts.lockstep_timeout
+                self._deadline = sent + self.opts.lockstep_timeout
                 # While the controller works on this step: the bookkeeping, and the last step's controller state
                 # for the log (published just before that step's motors, so already here). Only the answer, the
                 # integration and the next sensors are on the step's critical path.
                 self.reporter.publish()
-                if logged is not None and not self._log_state(logged, deadline, stop):
+                if logged is not None and not self._log_state(logged, stop):
                     break
                 t_us = sim.time_usec
-                act = self._answer(self._motors, ActuatorControls, t_us, deadline, stop)
+                act = self._answer(self._motors, ActuatorControls, t_us, stop)
                 if act is None:
                     break
                 self.latencies.append(self._arrived - sent)
@@ -253,7 +288,8 @@ class SimulatorNode:
                 sim.apply(act, None)
                 logged = t_us if self.opts.want_controller_state else None
             if logged is not None and not stop:
-                self._log_state(logged, time.monotonic() + self.opts.lockstep_timeout, stop)
+                self._deadline = time.monotonic() + self.opts.lockstep_timeout
+                self._log_state(logged, stop)
         except AutopilotLostError as exc:
             self.outcome = "autopilot lost"
             self._event("lockstep_stopped", logging.ERROR, reason=str(exc),
@@ -265,10 +301,10 @@ class SimulatorNode:
         self.outcome = "completed"
         return EXIT_OK
 
-    def _log_state(self, t_us: int, deadline: float, stop: StopFlag) -> bool:
+    def _log_state(self, t_us: int, stop: StopFlag) -> bool:
         """Fill the controller state of step ``t_us`` into its log row (the newest); False if stopped first."""
         assert self._states is not None  # want_controller_state
-        state = self._answer(self._states, ControllerState, t_us, deadline, stop)
+        state = self._answer(self._states, ControllerState, t_us, stop)
         if state is None:
             return False
         if state.time_usec == t_us:
@@ -357,5 +393,7 @@ class SimulatorNode:
             "outcome": self.outcome,
             "steps": self.sim.k,
             "sensor_to_actuator_ms": percentiles_ms(self.latencies),
+            "resent_steps": self.resent,
+            "unasked_answers": self.unasked,
             "events": self.events,
         }

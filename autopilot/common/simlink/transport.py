@@ -21,6 +21,11 @@ log = logging.getLogger(__name__)
 
 BASE_PORT = 7446
 LEASE_MS = 1000
+# s wall: through a router, how long the other process's liveliness token may stay away, once this process's own
+# link to the router is up again, before the other process counts as lost (a router restart takes about a second;
+# docs/fleet.md, "Link faults")
+LINK_GRACE = 5.0
+LINK_TIMEOUT = 60.0  # s wall: the longest a lockstep run waits for a lost router link to come back
 
 
 def default_endpoint(vehicle_id: int) -> str:
@@ -56,9 +61,49 @@ class ZenohSettings:
             cfg.insert_json5(k, v)
         return cfg
 
+    @property
+    def routed(self) -> bool:
+        """A client of a router: the other process is reached only through it, so a lost liveliness token may be
+        the router's fault rather than the other process's."""
+        return bool(json.loads(self.config().get_json("mode")) == "client")
+
     def open(self) -> zenoh.Session:
         log.debug("opening zenoh session: listen=%s connect=%s file=%s", self.listen, self.connect, self.config_file)
         return zenoh.open(self.config())
+
+
+def router_link_up(session: zenoh.Session) -> bool:
+    """Whether a client session is connected to its router now."""
+    return bool(session.info.routers_zid())
+
+
+class LinkWatch:
+    """Through a router: whether the other process, whose token is gone, has been gone for good. Its absence counts
+    only while this process's own link to the router is up (a router restart takes both tokens away at once), and
+    from when that link came back; it is lost after :data:`LINK_GRACE` of that, or :data:`LINK_TIMEOUT` in all."""
+
+    def __init__(self, session: zenoh.Session, grace: float = LINK_GRACE, timeout: float = LINK_TIMEOUT) -> None:
+        self._session = session
+        self.grace, self.timeout = grace, timeout
+        self.gone_since: float | None = None
+        self._counted_from = 0.0
+        self.router_down = False
+
+    def gone(self, now: float) -> bool:
+        """The other process's token is absent at ``now``; True once that counts as lost."""
+        if self.gone_since is None:
+            self.gone_since = self._counted_from = now
+        self.router_down = not router_link_up(self._session)
+        if self.router_down:
+            self._counted_from = now
+        return now - self._counted_from > self.grace or now - self.gone_since > self.timeout
+
+    def back(self, now: float) -> float | None:
+        """The token is present again: how long it was away (None if it was not)."""
+        if self.gone_since is None:
+            return None
+        away, self.gone_since, self.router_down = now - self.gone_since, None, False
+        return away
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
