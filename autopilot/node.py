@@ -55,6 +55,7 @@ PHASE_TARGET = 0.0015  # s after a sensor sample's publication at which the real
 PHASE_GAIN = 0.2
 IDLE_WAKE = 0.05  # s wall: how often a lockstep loop without MAVLink looks at its stop flag and the simulator
 PHASE_STEP = 0.0002  # s, largest phase correction per tick (keeps the period error far below 1 ms)
+SENSOR_TIMEOUT = 0.2  # s wall, real time: no fresh sensor sample this long and the ground station is told
 
 
 @dataclass(frozen=True)
@@ -208,7 +209,7 @@ class AutopilotNode:
     # --- main ------------------------------------------------------------------------------------------------
 
     def run(self, stop: StopFlag) -> int:
-        with self.settings.open() as session:
+        with self.settings.open(lambda: bool(stop)) as session:
             lockstep = not self.opts.realtime
             self.reporter.attach(session.declare_publisher(keys.key(self.vid, keys.STATUS_AUTOPILOT)))
             self._motor_pub = publisher(session, keys.key(self.vid, keys.ACTUATORS), lockstep, trigger=True)
@@ -231,6 +232,13 @@ class AutopilotNode:
                 if self.mav is not None:
                     self.mav.close()
             return code
+
+    def _sensor_news(self, what: str, text: str, severity: int, **details: Any) -> None:
+        """A gap in the simulator's sensor samples (real time), on the status key, in the log and to the ground
+        station (severity 4 WARNING, 6 INFO)."""
+        self.reporter.event(what, sim_time_s=self._sim_time(), **details)
+        if self.mav is not None:
+            self.mav.statustext(f"simulator link: {text}", severity)
 
     def _lost_and_leaving(self) -> bool:
         return self.opts.exit_on_sim_loss and self._sim_lost and not self.sim.alive
@@ -296,6 +304,8 @@ class AutopilotNode:
         log.info("real-time loop on the %s scheduler", self.scheduler)
         next_tick = time.perf_counter()
         last_start: float | None = None
+        last_fresh = next_tick  # perf_counter of the newest fresh sample
+        starved = False  # no fresh sample for SENSOR_TIMEOUT: the ground station was told
         while not stop:
             now = time.perf_counter()
             if now < next_tick:
@@ -320,7 +330,16 @@ class AutopilotNode:
             if sample is None:
                 if last_imu_time is not None:
                     stats.stale_inputs += 1
+                    if not starved and start - last_fresh > SENSOR_TIMEOUT:
+                        starved = True
+                        self._sensor_news("sensor_data_stopped", f"no sensor data for {SENSOR_TIMEOUT:g} s", 4,
+                                          action="no new commands: the simulator holds the last one")  # fmt: skip
                 continue
+            if starved:
+                starved = False
+                gap = time.perf_counter() - last_fresh
+                self._sensor_news("sensor_data_resumed", f"sensor data back after {gap:.1f} s", 6, gap_s=round(gap, 3))
+            last_fresh = time.perf_counter()
             imu = self._decode(sample.payload.to_bytes())
             if not isinstance(imu, HilSensor):
                 continue

@@ -8,8 +8,8 @@ if the autopilot's liveliness token goes (crash, or a hang longer than the link 
 the wall clock; without one it runs as fast as the two processes allow.
 
 Real time: the simulator paces itself on the wall clock (``speed`` = 1, or faster/slower) and integrates with the
-newest command; if none arrives for ``motor_timeout`` it holds the last one until then, then cuts the motors and
-the vehicle falls (logged).
+newest command; if none arrives for ``motor_timeout`` (the link's 1 s lease) it holds the last one until then,
+then cuts the motors and the vehicle falls (logged); the first command after that drives them again.
 """
 
 from __future__ import annotations
@@ -36,13 +36,14 @@ from autopilot.common.simlink.messages import (
 )
 from autopilot.common.simlink.peer import PeerWatch, StatusReporter
 from autopilot.common.simlink.runtime import (
+    RECENT,
     SampleWindow,
     StopFlag,
     freeze_startup_objects,
     percentiles_ms,
     realtime_priority,
 )
-from autopilot.common.simlink.transport import LINK_GRACE, LinkWatch, ZenohSettings, publisher
+from autopilot.common.simlink.transport import LEASE_MS, LINK_GRACE, LinkWatch, ZenohSettings, publisher
 from sim.scenario import Scenario
 from sim.simulation import Simulation
 
@@ -61,7 +62,9 @@ class SimOptions:
     want_controller_state: bool = True  # wait for the controller state too (needed for a full log)
     startup_timeout: float = 30.0  # s wall, waiting for the autopilot to appear
     lockstep_timeout: float = 5.0  # s wall without an answer before the run is declared failed
-    motor_timeout: float = 0.5  # s wall, real time: hold the last command this long, then cut the motors
+    # s wall, real time: hold the last command as long as the link may still be alive (its lease: a blackout
+    # shorter than that is flown through), then cut the motors, as an ESC does when its signal stops
+    motor_timeout: float = LEASE_MS / 1000
 
 
 class AutopilotLostError(RuntimeError):
@@ -82,6 +85,7 @@ class SimulatorNode:
         self.outcome = "running"
         self._seq = 0
         self._arrived = 0.0
+        self.motors = "commanded"  # real time: "commanded", "held" (no new command yet) or "cut" (motor_timeout)
         self.unasked = 0  # answers stamped with a time the simulator has not reached (never applied)
         self.resent = 0  # steps whose sensors were published again (lockstep through a router, after a link fault)
         self._link: LinkWatch | None = None  # lockstep through a router: is a lost autopilot the router's doing?
@@ -106,7 +110,10 @@ class SimulatorNode:
     def status(self) -> dict[str, Any]:
         return {"vehicle_id": self.vid, "mode": "realtime" if self.opts.realtime else "lockstep",
                 "sim_time_s": self._sim_time(), "outcome": self.outcome,
-                "autopilot_alive": self.autopilot.alive, "events": self.reporter.recent()}  # fmt: skip
+                "autopilot_alive": self.autopilot.alive, "motors": self.motors,
+                # the round trip a sensor sample's answer took (the last 30 s), what the link costs the loop
+                "sensor_to_actuator_ms": percentiles_ms(self.latencies, RECENT),
+                "events": self.reporter.recent()}  # fmt: skip
 
     def _poll_liveliness(self) -> None:
         for alive, at in self.autopilot.changes():
@@ -197,7 +204,7 @@ class SimulatorNode:
 
     def run(self, stop: StopFlag) -> int:
         t_start = time.monotonic()
-        with self.settings.open() as session:
+        with self.settings.open(lambda: bool(stop)) as session:
             self._session = session
             lockstep = not self.opts.realtime
             self.reporter.attach(session.declare_publisher(keys.key(self.vid, keys.STATUS_SIM)))
@@ -376,6 +383,7 @@ class SimulatorNode:
             for k in [k for k in sent_at if k < sim.time_usec - 1_000_000]:
                 del sent_at[k]  # answers that never came
             silent = time.monotonic() - last_at
+            self.motors = "cut" if cut else "held" if silent > 2 * self.scenario.control_period else "commanded"
             if last is not None and silent > self.opts.motor_timeout and not cut:
                 cut = True
                 self._event("motors_cut", silent_for_s=round(silent, 3),

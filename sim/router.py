@@ -6,7 +6,8 @@
 
 It is Zenoh's own router, run by the eclipse-zenoh package (a session opened in ``router`` mode); ``zenohd`` does the
 same job. Simulators and autopilots reach it as Zenoh clients (``--zenoh-config examples/zenoh/sim-client.json5``,
-see docs/fleet.md). Without a file: listen on ``--listen`` (default tcp/127.0.0.1:7447), multicast scouting off.
+see docs/fleet.md). Without a file: listen on ``--listen`` (default tcp/127.0.0.1:7447), multicast scouting off,
+a 1 s lease.
 Zenoh's own log goes to stderr (``RUST_LOG`` if set, else warnings); ``--log-denials`` adds its access-control
 trace, where every key a client was refused is named with the client's certificate common name or user name (the
 lines with ``is unauthorized to Put (ingress)``) and every message dropped is a ``Msg intercepted!`` line.
@@ -28,6 +29,8 @@ from pathlib import Path
 
 import zenoh
 
+from autopilot.common.simlink.transport import LEASE_MS
+
 DEFAULT_LISTEN = "tcp/127.0.0.1:7447"
 ZENOH_LOG = "warn"
 DENIALS_LOG = "zenoh::net::routing::interceptor=trace"  # the access-control decisions and the dropped messages
@@ -44,6 +47,10 @@ def router_config(listen: tuple[str, ...] = (), config_file: Path | None = None)
         cfg = zenoh.Config()
         cfg.insert_json5("scouting/multicast/enabled", "false")
         cfg.insert_json5("scouting/gossip/enabled", "false")
+        # the lease the router announces is how soon its clients notice it gone (or cut off): a second, as they
+        # notice each other (docs/architecture.md §6), not Zenoh's default 10 s
+        cfg.insert_json5("transport/link/tx/lease", str(LEASE_MS))
+        cfg.insert_json5("transport/link/tx/keep_alive", "4")
         listen = listen or (DEFAULT_LISTEN,)
     cfg.insert_json5("mode", '"router"')
     if listen:

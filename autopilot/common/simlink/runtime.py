@@ -144,5 +144,7 @@ class LoopStats:
             "period_error_ms": percentiles_ms(errors),
             "deadline_misses": self.deadline_misses,
             "stale_inputs": self.stale_inputs,
+            # of every loop period so far: the share that found no fresh sensor sample (acted on nothing new)
+            "stale_share": self.stale_inputs / max(1, self.periods.count + 1),
             "sensor_to_actuator_latency_ms": percentiles_ms(self.latencies, last),
         }

@@ -12,6 +12,8 @@ from __future__ import annotations
 import argparse
 import json
 import logging
+import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -26,6 +28,7 @@ LEASE_MS = 1000
 # docs/fleet.md, "Link faults")
 LINK_GRACE = 5.0
 LINK_TIMEOUT = 60.0  # s wall: the longest a lockstep run waits for a lost router link to come back
+ROUTER_WAIT = 30.0  # s wall: how long a client tries to reach its router at start-up
 
 
 def default_endpoint(vehicle_id: int) -> str:
@@ -67,9 +70,19 @@ class ZenohSettings:
         the router's fault rather than the other process's."""
         return bool(json.loads(self.config().get_json("mode")) == "client")
 
-    def open(self) -> zenoh.Session:
+    def open(self, stop: Callable[[], bool] = lambda: False) -> zenoh.Session:
+        """The session. A client whose router is not up yet (a router restarting while this process starts)
+        tries again every half second for ROUTER_WAIT, or until ``stop()``; Zenoh's client gives up at once."""
         log.debug("opening zenoh session: listen=%s connect=%s file=%s", self.listen, self.connect, self.config_file)
-        return zenoh.open(self.config())
+        deadline = time.monotonic() + ROUTER_WAIT
+        while True:
+            try:
+                return zenoh.open(self.config())
+            except zenoh.ZError as exc:
+                if not self.routed or time.monotonic() > deadline or stop():
+                    raise
+                log.warning("no router yet (%s); trying again", str(exc).split(" at ")[0])
+                time.sleep(0.5)
 
 
 def router_link_up(session: zenoh.Session) -> bool:
