@@ -1,9 +1,9 @@
 """The autopilot process: the flight controller wired to the simulator over Zenoh.
 
-Lockstep (default): every HIL_SENSOR (published last of its step) triggers one control step; the controller's clock
-is the sensor time, and the answer echoes its ``time_usec``. Real time: the controller runs its own 100 Hz loop on
-the newest sensor data (ring buffers polled in the loop, so no callback thread competes for the GIL), records
-period, deadline misses and sensor-to-actuator latency, and publishes them with its status.
+Every HIL_SENSOR (published last of its step) triggers one control step; the answer echoes its ``time_usec``. In
+lockstep (default) the controller's clock is the sensor time and the simulator waits for the answer. In real time
+the simulator paces the samples on its wall clock and the controller acts on each as it arrives (the newest, if
+it was held up), recording period, deadline misses, stale samples and sensor-to-actuator latency for its status.
 
 If the simulator's liveliness token disappears (crash, or a hang longer than the 1 s link lease) the controller
 enters its failsafe and says so on the status key, in the log and to the ground station (STATUSTEXT). In lockstep
@@ -51,10 +51,7 @@ from autopilot.params import ParamStore
 log = logging.getLogger("autopilot")
 
 EXIT_OK, EXIT_LINK_LOST = 0, 3
-PHASE_TARGET = 0.0015  # s after a sensor sample's publication at which the real-time loop aims to run
-PHASE_GAIN = 0.2
 IDLE_WAKE = 0.05  # s wall: how often a lockstep loop without MAVLink looks at its stop flag and the simulator
-PHASE_STEP = 0.0002  # s, largest phase correction per tick (keeps the period error far below 1 ms)
 SENSOR_TIMEOUT = 0.2  # s wall, real time: no fresh sensor sample this long and the ground station is told
 
 
@@ -291,74 +288,71 @@ class AutopilotNode:
         return stop.exit_code or EXIT_OK
 
     def _run_realtime(self, session: zenoh.Session, stop: StopFlag) -> int:
+        """One control step per HIL_SENSOR, as it arrives: PX4's rate controller runs on each gyro sample in the
+        same way (a work item triggered by the sensor topic), so the controller acts on a sample the moment it is
+        there, never on one a period old. The simulator paces the samples on its wall clock; a loop period is the
+        time between two steps. The main thread blocks in the inbox's ``recv()`` (GIL released); GPS and truth,
+        published just before the HIL_SENSOR of their step, wait in single-slot rings. When no sample comes, the
+        waker wakes the loop every IDLE_WAKE for liveliness, MAVLink and the ground station's warning."""
         ring = zenoh.handlers.RingChannel
-        imu_sub = session.declare_subscriber(keys.key(self.vid, keys.SENSORS_IMU), ring(1))
         truth_sub = session.declare_subscriber(keys.key(self.vid, keys.SENSORS_TRUTH), ring(1))
         gps_sub = session.declare_subscriber(keys.key(self.vid, keys.SENSORS_GPS), ring(1))
+        inbox = Inbox(session, keys.key(self.vid, keys.SENSORS_IMU))
         period = self.fc.config.control_period
+        period_us = round(period * 1e6)
         stats = self.stats
         last_imu_time: int | None = None
         gps: HilGps | None = None
         truth: Odometry | None = None
         self.scheduler = "fifo" if realtime_priority() else "normal"
-        log.info("real-time loop on the %s scheduler", self.scheduler)
-        next_tick = time.perf_counter()
+        log.info("real-time loop on the %s scheduler, one step per sensor sample", self.scheduler)
         last_start: float | None = None
-        last_fresh = next_tick  # perf_counter of the newest fresh sample
+        last_fresh = time.perf_counter()  # when the newest sample arrived
         starved = False  # no fresh sample for SENSOR_TIMEOUT: the ground station was told
-        while not stop:
-            now = time.perf_counter()
-            if now < next_tick:
-                time.sleep(next_tick - now)
-            start = time.perf_counter()
-            if last_start is not None:
-                stats.periods.append(start - last_start)
-            last_start = start
-            next_tick += period
-            self._poll_liveliness()
-            if self._lost_and_leaving():
-                return EXIT_LINK_LOST
-            self.reporter.publish()
-            self._poll_mavlink(force=True)
-            s = gps_sub.try_recv()
-            if s is not None and isinstance(m := self._decode(s.payload.to_bytes()), HilGps):
-                gps = m
-            s = truth_sub.try_recv()
-            if s is not None and isinstance(m := self._decode(s.payload.to_bytes()), Odometry):
-                truth = m
-            sample = imu_sub.try_recv()
-            if sample is None:
-                if last_imu_time is not None:
-                    stats.stale_inputs += 1
-                    if not starved and start - last_fresh > SENSOR_TIMEOUT:
+        with Waker([inbox], IDLE_WAKE) as self._waker:
+            while not stop:
+                sample = inbox.get_newest()  # after a hold-up, the newest: older ones count as stale below
+                start = time.perf_counter()
+                self._poll_liveliness()
+                if self._lost_and_leaving():
+                    return EXIT_LINK_LOST
+                self.reporter.publish()
+                self._poll_mavlink(force=True)
+                if sample is None:  # woken: no sample this long
+                    if last_imu_time is not None and not starved and start - last_fresh > SENSOR_TIMEOUT:
                         starved = True
                         self._sensor_news("sensor_data_stopped", f"no sensor data for {SENSOR_TIMEOUT:g} s", 4,
                                           action="no new commands: the simulator holds the last one")  # fmt: skip
-                continue
-            if starved:
-                starved = False
-                gap = time.perf_counter() - last_fresh
-                self._sensor_news("sensor_data_resumed", f"sensor data back after {gap:.1f} s", 6, gap_s=round(gap, 3))
-            last_fresh = time.perf_counter()
-            imu = self._decode(sample.payload.to_bytes())
-            if not isinstance(imu, HilSensor):
-                continue
-            last_imu_time = imu.time_usec
-            if self.fc.failsafe and self.sim_alive:
-                log.warning("simulator is back; failsafe cleared, vehicle stays disarmed")
-                self.fc.failsafe = None
-            self._control(imu, gps if gps is not None and gps.time_usec == imu.time_usec else None, truth)
-            if sample.timestamp is not None:
-                sent = sample.timestamp.get_time()
-                lag = (datetime.now(UTC) - sent.astimezone(UTC)).total_seconds()
-                stats.latencies.append(lag)
-                # Phase lock: the loop keeps its own 100 Hz clock but drifts its phase (by at most PHASE_STEP a
-                # tick) until it runs PHASE_TARGET after each sample arrives. Without this, a tick landing just
-                # before the sample would act on data one period old, for good.
-                if lag > period:
-                    lag -= period * int(lag / period)
-                next_tick += max(-PHASE_STEP, min(PHASE_STEP, PHASE_GAIN * (PHASE_TARGET - lag)))
-            if time.perf_counter() > next_tick:
-                stats.deadline_misses += 1
-                next_tick = time.perf_counter()  # do not try to catch up with a burst
+                    continue
+                imu = self._decode(sample.payload.to_bytes())
+                if not isinstance(imu, HilSensor):
+                    continue
+                if starved:
+                    starved = False
+                    gap = start - last_fresh
+                    self._sensor_news("sensor_data_resumed", f"sensor data back after {gap:.1f} s", 6,
+                                      gap_s=round(gap, 3))  # fmt: skip
+                last_fresh = start
+                if last_start is not None:
+                    stats.periods.append(start - last_start)
+                last_start = start
+                if last_imu_time is not None and imu.time_usec > last_imu_time:
+                    # the simulator's steps this loop never acted on (lost, or overwritten while it was late)
+                    stats.stale_inputs += max(0, round((imu.time_usec - last_imu_time) / period_us) - 1)
+                last_imu_time = imu.time_usec
+                s = gps_sub.try_recv()
+                if s is not None and isinstance(m := self._decode(s.payload.to_bytes()), HilGps):
+                    gps = m
+                s = truth_sub.try_recv()
+                if s is not None and isinstance(m := self._decode(s.payload.to_bytes()), Odometry):
+                    truth = m
+                if self.fc.failsafe and self.sim_alive:
+                    log.warning("simulator is back; failsafe cleared, vehicle stays disarmed")
+                    self.fc.failsafe = None
+                self._control(imu, gps if gps is not None and gps.time_usec == imu.time_usec else None, truth)
+                if sample.timestamp is not None:
+                    sent = sample.timestamp.get_time()
+                    stats.latencies.append((datetime.now(UTC) - sent.astimezone(UTC)).total_seconds())
+                if time.perf_counter() - start > period:
+                    stats.deadline_misses += 1  # the step took longer than a period: the next sample waited
         return stop.exit_code or EXIT_OK

@@ -9,9 +9,10 @@ vehicle is healthy and ``--settle`` more seconds, then for ``--seconds`` reads e
 from its Zenoh status key (the status's percentiles cover its newest 30 s, autopilot/node.py) and the CPU time of
 every process from /proc. Prints per vehicle: deadline misses in the window (share of its loop periods), the share
 of periods that found no fresh sensor sample (stale), the control period's error p50/p99/max, the
-sensor-to-actuator latency p99, CPU per process and the loop's scheduler (SCHED_FIFO where the process may, as
-PX4's posix tasks; ``--normal-scheduler`` keeps the normal one); then the worst vehicle against the goal (misses
-< 1 %, period error p99 < 2 ms) and the machine (cores, load).
+sensor-to-actuator latency p99 (a sample's age when the controller acts on it), CPU per process and the loop's
+scheduler (SCHED_FIFO where the process may, as PX4's posix tasks, with Zenoh's link threads just below;
+``--normal-scheduler`` keeps the normal one); then the worst vehicle against the goal (misses < 1 %, period error
+p99 < 2 ms, latency p99 < 2 ms) and the machine (cores, load) before and after.
 """
 
 from __future__ import annotations
@@ -37,7 +38,7 @@ from autopilot.common.simlink.runtime import RT_PRIORITY_ENV  # noqa: E402
 from sim.campaign.output import machine  # noqa: E402
 from sim.stack import SitlStack  # noqa: E402
 
-GOAL_MISSES, GOAL_P99_MS = 1.0, 2.0  # %, ms
+GOAL_MISSES, GOAL_P99_MS, GOAL_LATENCY_MS = 1.0, 2.0, 2.0  # %, ms, ms
 CLOCK_TICKS = os.sysconf("SC_CLK_TCK")
 
 
@@ -131,9 +132,12 @@ def report(r: dict[str, Any]) -> None:
         return
     worst_miss = max(x["misses_pct"] for x in r["rows"])
     worst_p99 = max(x["err_p99"] for x in r["rows"])
-    ok = worst_miss < GOAL_MISSES and worst_p99 < GOAL_P99_MS and r["seen"] == r["vehicles"]
+    worst_lat = max(x["lat_p99"] for x in r["rows"])
+    ok = (worst_miss < GOAL_MISSES and worst_p99 < GOAL_P99_MS and worst_lat < GOAL_LATENCY_MS
+          and r["seen"] == r["vehicles"])  # fmt: skip
     print(f"worst: misses {worst_miss:.2f} % (goal < {GOAL_MISSES:g} %), period error p99 {worst_p99:.2f} ms "
-          f"(goal < {GOAL_P99_MS:g} ms): {'holds' if ok else 'does not hold'}; CPU all processes "
+          f"(goal < {GOAL_P99_MS:g} ms), sensor-to-actuator latency p99 {worst_lat:.2f} ms (goal < "
+          f"{GOAL_LATENCY_MS:g} ms): {'holds' if ok else 'does not hold'}; CPU all processes "
           f"{100 * r['cpu_total']:.0f} % of one core")  # fmt: skip
 
 

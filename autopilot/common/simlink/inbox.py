@@ -36,6 +36,16 @@ class Inbox:
         """The next frame, waiting for it; :data:`WAKE` when woken instead."""
         return self._sub.recv().payload.to_bytes()
 
+    def get_newest(self) -> zenoh.Sample | None:
+        """Waits for the next sample, then takes what is queued behind it: the newest sample (with its
+        timestamp), or None if only woken."""
+        s = self._sub.recv()
+        newest = s if len(s.payload) else None
+        while (more := self._sub.try_recv()) is not None:
+            if len(more.payload):
+                newest = more
+        return newest
+
     def try_get(self) -> bytes | None:
         s = self._sub.try_recv()
         return None if s is None else s.payload.to_bytes()

@@ -9,6 +9,7 @@ import signal
 import threading
 from collections.abc import Iterable, Iterator
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 
@@ -54,19 +55,44 @@ RT_PRIORITY = 50  # PX4 posix's SCHED_PRIORITY_DEFAULT: the middle of SCHED_FIFO
 RT_PRIORITY_ENV = "SITL_RT_PRIORITY"  # "0": keep the normal scheduler (e.g. to compare, or on a shared machine)
 
 
+LINK_THREADS = ("rx-", "tx-", "net-")  # Zenoh's threads that read, write and poll the link's sockets
+LINK_PRIORITY = RT_PRIORITY - 1  # below the loops: a loop is never preempted by the delivery of its next sample
+
+
 def realtime_priority() -> bool:
     """Run the calling thread (a real-time control loop) under SCHED_FIFO, as PX4's posix build starts its tasks
     (platforms/posix/src/px4/common/tasks.cpp), and like it fall back to the normal scheduler without the
-    privilege (EPERM: not root and no CAP_SYS_NICE). Only this thread: Zenoh's threads, started earlier, keep
-    the normal policy, and the loop sleeps every period, so they are not starved. Never for lockstep loops, which
-    run flat out. Returns whether it took effect."""
+    privilege (EPERM: not root and no CAP_SYS_NICE). Zenoh's link threads (:data:`LINK_THREADS`) go to
+    SCHED_FIFO just below it: a sample's way from one loop to the other (the simulator's writer, the autopilot's
+    reader) then waits for no process on the normal scheduler, which with ten vehicles on two cores (or any
+    other load) made a sample arrive milliseconds late. Every one of these threads runs briefly and sleeps, so
+    nothing is starved (and the kernel keeps 5 % of each second for the normal scheduler anyway). Never for
+    lockstep loops, which run flat out. Returns whether the loop's own priority took effect."""
     if os.environ.get(RT_PRIORITY_ENV, "1").strip() == "0":
         return False
     try:
         os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(RT_PRIORITY))
     except (AttributeError, OSError):  # not Linux, or no privilege
         return False
+    for tid in link_threads():
+        try:
+            os.sched_setscheduler(tid, os.SCHED_FIFO, os.sched_param(LINK_PRIORITY))
+        except OSError:  # the thread ended meanwhile
+            continue
     return True
+
+
+def link_threads() -> list[int]:
+    """Thread ids of this process's Zenoh link threads (Linux: /proc/self/task/*/comm)."""
+    tids = []
+    for task in Path("/proc/self/task").iterdir():
+        try:
+            name = (task / "comm").read_text().strip()
+        except OSError:
+            continue
+        if name.startswith(LINK_THREADS):
+            tids.append(int(task.name))
+    return tids
 
 
 WINDOW = 360_000  # samples a SampleWindow keeps: an hour at 100 Hz
