@@ -24,6 +24,7 @@ import json
 import secrets
 import subprocess
 import sys
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -124,7 +125,7 @@ def make_ca(out: Path, name: str = "ca", cn: str = "sitl-fleet-ca") -> None:
              "-addext", "keyUsage=critical,keyCertSign,cRLSign")  # fmt: skip
 
 
-def make_certificate(out: Path, name: str, hosts: list[str] = (), ca: str = "ca") -> None:
+def make_certificate(out: Path, name: str, hosts: Sequence[str] = (), ca: str = "ca") -> None:
     """``name.key`` and ``name.pem`` (common name ``name``), signed by ``ca``; ``hosts`` (IP addresses or DNS
     names) are the subject alternative names a client checks when it connects to this one (the router)."""
     sans = []
