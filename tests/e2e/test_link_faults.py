@@ -52,14 +52,16 @@ def _router(procs, port: int, name: str = "router"):
     return router
 
 
-def _lockstep_flight(procs, port: int, name: str, *sim_extra: str):
-    """Vehicle 1's paper flight for 8 s of simulated time at 2× real time, both processes clients of the router."""
+def _lockstep_flight(procs, port: int, name: str, autopilot_endpoint: str | None = None):
+    """Vehicle 1's paper flight for 8 s of simulated time at 2× real time, both processes clients of the router
+    (the autopilot at ``autopilot_endpoint`` if given: a proxy in front of it)."""
     connect = ["--connect", f"tcp/127.0.0.1:{port}"]
     report = procs.workdir / f"report-{name}"
-    ap_args = ["--zenoh-config", str(EXAMPLES / "autopilot-client.json5"), *connect, "--auto-start",
+    ap_connect = ["--connect", autopilot_endpoint] if autopilot_endpoint else connect
+    ap_args = ["--zenoh-config", str(EXAMPLES / "autopilot-client.json5"), *ap_connect, "--auto-start",
                "--exit-on-sim-loss", "--profile", "paper", "--no-mavlink"]  # fmt: skip
     sim_args = ["--zenoh-config", str(EXAMPLES / "sim-client.json5"), *connect, "--duration", "8", "--speed", "2",
-                "--out", str(report), "--no-figure", "--json", *sim_extra]  # fmt: skip
+                "--out", str(report), "--no-figure", "--json"]  # fmt: skip
     ap = procs.start(f"{name}-autopilot", ["-m", "autopilot", *ap_args])
     sim = procs.start(f"{name}-sim", ["-m", "sim", *sim_args])
     return sim, ap, report
@@ -214,3 +216,27 @@ def test_processes_started_before_their_router_wait_for_it(procs):
     _router(procs, port)
     summary, _ = _result(sim, ap, report)
     assert summary["link"]["steps"] == 800
+
+
+def test_lockstep_flight_survives_its_link_reset_unchanged(procs):
+    """The autopilot's connection to the router torn down with a TCP reset mid-flight, and refused for a second:
+    it reconnects by itself and the flight is the same as without."""
+    port = free_port()
+    _router(procs, port)
+    with FaultProxy(f"127.0.0.1:{port}") as proxy:
+        _, reference = _result(*_lockstep_flight(procs, port, "reference", autopilot_endpoint=proxy.endpoint))
+        watch = Watch(port)
+        sim, ap, report = _lockstep_flight(procs, port, "reset", autopilot_endpoint=proxy.endpoint)
+        try:
+            assert wait_for(lambda: (watch.status["sim"].get("sim_time_s") or 0) > 2.0, 60), sim.output()
+        finally:
+            watch.close()
+        proxy.refuse = True
+        proxy.reset()
+        time.sleep(1.0)
+        proxy.refuse = False
+        summary, log = _result(sim, ap, report)
+        assert proxy.stats.resets >= 1 and proxy.stats.refused >= 1 and proxy.stats.connections >= 3
+    assert summary["link"]["steps"] == 800, sim.output()
+    for k in reference:
+        assert np.array_equal(reference[k], log[k], equal_nan=True), k
