@@ -9,12 +9,14 @@ If the simulator's liveliness token disappears (crash, or a hang longer than the
 enters its failsafe and says so on the status key, in the log and to the ground station (STATUSTEXT). In lockstep
 through a router, the token may go with the router rather than the simulator: simulated time stands still
 meanwhile, so the failsafe waits until the simulator has stayed away for LINK_GRACE with this process's own router
-link up (transport.LinkWatch); a HIL_SENSOR of a step already controlled (the simulator publishes a step again
-when its answer was lost) is answered with the same answer, so a link fault loses and doubles nothing.
+link up (transport.LinkWatch), unless its last status said its run was over. A HIL_SENSOR of a step already
+controlled (the simulator publishes a step again when its answer was lost) is answered with the same answer, so a
+link fault loses and doubles nothing.
 """
 
 from __future__ import annotations
 
+import json
 import logging
 import math
 import time
@@ -86,6 +88,8 @@ class AutopilotNode:
         self.mav: MavlinkInterface | None = None
         self._waker: Waker | None = None
         self._link: LinkWatch | None = None  # lockstep through a router: is a lost simulator the router's doing?
+        self._sim_status: zenoh.Subscriber | None = None  # with _link: the simulator's status, to tell an end
+        self._sim_outcome: str | None = None
         self._sim_lost = False  # the simulator counts as lost (failsafe entered)
         self._answer: list[tuple[zenoh.Publisher, bytes, bytes]] = []  # the last step's answer, to send again
         self.repeated = 0  # steps answered again (the simulator published them twice)
@@ -110,6 +114,8 @@ class AutopilotNode:
                 else:
                     log.info("simulator link up")
                 self._sim_lost = False
+            elif self._link is not None and self._sim_left():
+                self._declare_sim_lost()  # it said it was done before its token went: not a link fault
             elif self._link is not None:
                 self.reporter.event("simulator_link_lost", sim_time_s=self._sim_time(),
                                     action=f"lockstep waits up to {LINK_GRACE:g} s before the failsafe")  # fmt: skip
@@ -118,6 +124,17 @@ class AutopilotNode:
         if self._link is not None and not self.sim.alive and self.sim.seen and not self._sim_lost:
             if self._link.gone(time.monotonic()):
                 self._declare_sim_lost()
+
+    def _sim_left(self) -> bool:
+        """The simulator's last status (published just before it withdraws its token) says its run is over."""
+        if self._sim_status is None:
+            return False
+        while (sample := self._sim_status.try_recv()) is not None:
+            try:
+                self._sim_outcome = json.loads(sample.payload.to_bytes()).get("outcome")
+            except (ValueError, AttributeError):
+                continue
+        return self._sim_outcome not in (None, "running")
 
     def _declare_sim_lost(self) -> None:
         self._sim_lost = True
@@ -252,6 +269,8 @@ class AutopilotNode:
         inbox = Inbox(session, keys.sensors_wildcard(self.vid), keys.key(self.vid, keys.SENSORS_IMU))
         if self.settings.routed:
             self._link = LinkWatch(session)
+            self._sim_status = session.declare_subscriber(keys.key(self.vid, keys.STATUS_SIM),
+                                                          zenoh.handlers.RingChannel(1))  # fmt: skip
         fds, period = (self.mav.fileno, self.opts.mavlink_poll) if self.mav is not None else (None, IDLE_WAKE)
         gps: HilGps | None = None
         truth: Odometry | None = None
