@@ -17,7 +17,9 @@ import zenoh
 
 from autopilot.common.simlink import keys
 from autopilot.common.simlink.messages import ActuatorControls, decode, encode
+from sim.router import open_router
 from sim.secure_link import client_config, make_ca, make_certificate, router_config, write_setup
+from sim.stack import SitlStack
 from tests.support.procs import free_port, wait_for
 
 pytestmark = pytest.mark.skipif(shutil.which("openssl") is None, reason="needs the openssl command")
@@ -166,3 +168,16 @@ def test_another_vehicles_autopilot_cannot_fly_or_watch_vehicle_1(procs, secure,
     finally:
         intruder.close()
     assert not np.array_equal(reference["position"], hijacked["position"])
+
+
+def test_a_stack_flies_behind_a_secure_router(secure, tmp_path):
+    """``python -m sim sitl --router tls/… --zenoh-config 'DIR/{role}-{id}.json5'``: each process its own file."""
+    out, port = secure
+    router = open_router(config_file=out / "router.json5")
+    try:
+        with SitlStack(speed=3, zenoh_router=f"tls/127.0.0.1:{port}", zenoh_config=out / "{role}-{id}.json5",
+                       log_dir=tmp_path, healthy_timeout=60) as stack:  # fmt: skip
+            assert stack.processes  # every vehicle armable with a home: the link works through the router
+            stack.check_alive()
+    finally:
+        router.close()
