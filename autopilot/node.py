@@ -1,16 +1,22 @@
 """The autopilot process: the flight controller wired to the simulator over Zenoh.
 
-Lockstep (default): every HIL_SENSOR (published last of its step) triggers one control step; the controller's clock
-is the sensor time, and the answer echoes its ``time_usec``. Real time: the controller runs its own 100 Hz loop on
-the newest sensor data (ring buffers polled in the loop, so no callback thread competes for the GIL), records
-period, deadline misses and sensor-to-actuator latency, and publishes them with its status.
+Every HIL_SENSOR (published last of its step) triggers one control step; the answer echoes its ``time_usec``. In
+lockstep (default) the controller's clock is the sensor time and the simulator waits for the answer. In real time
+the simulator paces the samples on its wall clock and the controller acts on each as it arrives (the newest, if
+it was held up), recording period, deadline misses, stale samples and sensor-to-actuator latency for its status.
 
 If the simulator's liveliness token disappears (crash, or a hang longer than the 1 s link lease) the controller
-enters its failsafe and says so on the status key and in the log.
+enters its failsafe and says so on the status key, in the log and to the ground station (STATUSTEXT). In lockstep
+through a router, the token may go with the router rather than the simulator: simulated time stands still
+meanwhile, so the failsafe waits until the simulator has stayed away for LINK_GRACE with this process's own router
+link up (transport.LinkWatch), unless its last status said its run was over. A HIL_SENSOR of a step already
+controlled (the simulator publishes a step again when its answer was lost) is answered with the same answer, so a
+link fault loses and doubles nothing.
 """
 
 from __future__ import annotations
 
+import json
 import logging
 import math
 import time
@@ -37,7 +43,7 @@ from autopilot.common.simlink.messages import (
 )
 from autopilot.common.simlink.peer import PeerWatch, StatusReporter
 from autopilot.common.simlink.runtime import RECENT, LoopStats, StopFlag, freeze_startup_objects, realtime_priority
-from autopilot.common.simlink.transport import ZenohSettings, publisher
+from autopilot.common.simlink.transport import LINK_GRACE, LinkWatch, ZenohSettings, publisher
 from autopilot.flight_controller import FlightController
 from autopilot.mavlink.interface import MavlinkInterface
 from autopilot.mavlink.link import Endpoint
@@ -47,10 +53,8 @@ from autopilot.params import ParamStore
 log = logging.getLogger("autopilot")
 
 EXIT_OK, EXIT_LINK_LOST = 0, 3
-PHASE_TARGET = 0.0015  # s after a sensor sample's publication at which the real-time loop aims to run
-PHASE_GAIN = 0.2
 IDLE_WAKE = 0.05  # s wall: how often a lockstep loop without MAVLink looks at its stop flag and the simulator
-PHASE_STEP = 0.0002  # s, largest phase correction per tick (keeps the period error far below 1 ms)
+SENSOR_TIMEOUT = 0.2  # s wall, real time: no fresh sensor sample this long and the ground station is told
 
 
 @dataclass(frozen=True)
@@ -83,6 +87,12 @@ class AutopilotNode:
         self._last_poll = 0.0
         self.mav: MavlinkInterface | None = None
         self._waker: Waker | None = None
+        self._link: LinkWatch | None = None  # lockstep through a router: is a lost simulator the router's doing?
+        self._sim_status: zenoh.Subscriber | None = None  # with _link: the simulator's status, to tell an end
+        self._sim_outcome: str | None = None
+        self._sim_lost = False  # the simulator counts as lost (failsafe entered)
+        self._answer: list[tuple[zenoh.Publisher, bytes, bytes]] = []  # the last step's answer, to send again
+        self.repeated = 0  # steps answered again (the simulator published them twice)
 
     # --- the simulator link ----------------------------------------------------------------------------------
 
@@ -96,14 +106,43 @@ class AutopilotNode:
 
     def _poll_liveliness(self) -> None:
         for alive, _ in self.sim.changes():
+            now = time.monotonic()
             if alive:
-                log.info("simulator link up")
+                away = self._link.back(now) if self._link is not None else None
+                if away is not None and not self._sim_lost:
+                    self.reporter.event("simulator_link_restored", away_s=round(away, 3), sim_time_s=self._sim_time())
+                else:
+                    log.info("simulator link up")
+                self._sim_lost = False
+            elif self._link is not None and self._sim_left():
+                self._declare_sim_lost()  # it said it was done before its token went: not a link fault
+            elif self._link is not None:
+                self.reporter.event("simulator_link_lost", sim_time_s=self._sim_time(),
+                                    action=f"lockstep waits up to {LINK_GRACE:g} s before the failsafe")  # fmt: skip
+            else:
+                self._declare_sim_lost()
+        if self._link is not None and not self.sim.alive and self.sim.seen and not self._sim_lost:
+            if self._link.gone(time.monotonic()):
+                self._declare_sim_lost()
+
+    def _sim_left(self) -> bool:
+        """The simulator's last status (published just before it withdraws its token) says its run is over."""
+        if self._sim_status is None:
+            return False
+        while (sample := self._sim_status.try_recv()) is not None:
+            try:
+                self._sim_outcome = json.loads(sample.payload.to_bytes()).get("outcome")
+            except (ValueError, AttributeError):
                 continue
-            self.fc.enter_failsafe("simulator link lost")
-            self.reporter.event("simulator_lost", sim_time_s=self._sim_time(), action="failsafe: motors stopped")
-            if self.mav is not None:
-                self.mav.statustext("simulator link lost: failsafe, motors stopped", 2)  # MAV_SEVERITY_CRITICAL
-                self._poll_mavlink(force=True)
+        return self._sim_outcome not in (None, "running")
+
+    def _declare_sim_lost(self) -> None:
+        self._sim_lost = True
+        self.fc.enter_failsafe("simulator link lost")
+        self.reporter.event("simulator_lost", sim_time_s=self._sim_time(), action="failsafe: motors stopped")
+        if self.mav is not None:
+            self.mav.statustext("simulator link lost: failsafe, motors stopped", 2)  # MAV_SEVERITY_CRITICAL
+            self._poll_mavlink(force=True)
 
     def _sim_time(self) -> float | None:
         return self._last_time_usec / 1e6 if self._last_time_usec is not None else None
@@ -121,6 +160,7 @@ class AutopilotNode:
             "waypoint": fc.guidance.active,
             "mission_finished": fc.guidance.finished,
             "bad_frames": self.bad_frames,
+            "repeated_answers": self.repeated,
             "loop": self.stats.summary(RECENT) if self.opts.realtime else None,  # the last 30 s
             "scheduler": self.scheduler,
             "events": self.reporter.recent(),
@@ -154,8 +194,10 @@ class AutopilotNode:
             self.reporter.event("failure_forwarded", logging.INFO, failure=f.name, sim_time_s=self._sim_time())
         # The state first: a batched put costs ~1 µs, and the express motors after it flush both at once (the
         # other order would leave the state in the batch until the next step's motors).
-        self._state_pub.put(encode(state, self._seq, self.vid), attachment=step)
-        self._motor_pub.put(encode(act, self._seq + 1, self.vid), attachment=step)
+        self._answer = [(self._state_pub, encode(state, self._seq, self.vid), step),
+                        (self._motor_pub, encode(act, self._seq + 1, self.vid), step)]  # fmt: skip
+        for pub, frame, att in self._answer:
+            pub.put(frame, attachment=att)
         self._seq += 2
         self.steps += 1
 
@@ -181,7 +223,7 @@ class AutopilotNode:
     # --- main ------------------------------------------------------------------------------------------------
 
     def run(self, stop: StopFlag) -> int:
-        with self.settings.open() as session:
+        with self.settings.open(lambda: bool(stop)) as session:
             lockstep = not self.opts.realtime
             self.reporter.attach(session.declare_publisher(keys.key(self.vid, keys.STATUS_AUTOPILOT)))
             self._motor_pub = publisher(session, keys.key(self.vid, keys.ACTUATORS), lockstep, trigger=True)
@@ -205,13 +247,30 @@ class AutopilotNode:
                     self.mav.close()
             return code
 
+    def _sensor_news(self, what: str, text: str, severity: int, **details: Any) -> None:
+        """A gap in the simulator's sensor samples (real time), on the status key, in the log and to the ground
+        station (severity 4 WARNING, 6 INFO)."""
+        self.reporter.event(what, sim_time_s=self._sim_time(), **details)
+        if self.mav is not None:
+            self.mav.statustext(f"simulator link: {text}", severity)
+
     def _lost_and_leaving(self) -> bool:
-        return self.opts.exit_on_sim_loss and self.sim.seen and not self.sim.alive
+        return self.opts.exit_on_sim_loss and self._sim_lost and not self.sim.alive
+
+    def _repeat_answer(self) -> None:
+        """The simulator published a step already controlled (its answer was lost with a link): the same answer."""
+        for pub, frame, att in self._answer:
+            pub.put(frame, attachment=att)
+        self.repeated += 1
 
     def _run_lockstep(self, session: zenoh.Session, stop: StopFlag) -> int:
         # One FIFO for the step's frames (GPS and truth before the HIL_SENSOR that completes it), woken by the
         # MAVLink sockets too, so commands are answered as they arrive rather than at the next control step.
         inbox = Inbox(session, keys.sensors_wildcard(self.vid), keys.key(self.vid, keys.SENSORS_IMU))
+        if self.settings.routed:
+            self._link = LinkWatch(session)
+            self._sim_status = session.declare_subscriber(keys.key(self.vid, keys.STATUS_SIM),
+                                                          zenoh.handlers.RingChannel(1))  # fmt: skip
         fds, period = (self.mav.fileno, self.opts.mavlink_poll) if self.mav is not None else (None, IDLE_WAKE)
         gps: HilGps | None = None
         truth: Odometry | None = None
@@ -227,6 +286,9 @@ class AutopilotNode:
                 while payload:  # WAKE is empty
                     msg = self._decode(payload)
                     if isinstance(msg, HilSensor):
+                        if msg.time_usec == self._last_time_usec and self._answer:
+                            self._repeat_answer()
+                            break
                         if self.fc.failsafe and self.sim_alive:
                             # a (new) simulator is back: a fresh start, like a physics reset
                             log.warning("simulator is back; failsafe cleared, vehicle stays disarmed")
@@ -245,63 +307,71 @@ class AutopilotNode:
         return stop.exit_code or EXIT_OK
 
     def _run_realtime(self, session: zenoh.Session, stop: StopFlag) -> int:
+        """One control step per HIL_SENSOR, as it arrives: PX4's rate controller runs on each gyro sample in the
+        same way (a work item triggered by the sensor topic), so the controller acts on a sample the moment it is
+        there, never on one a period old. The simulator paces the samples on its wall clock; a loop period is the
+        time between two steps. The main thread blocks in the inbox's ``recv()`` (GIL released); GPS and truth,
+        published just before the HIL_SENSOR of their step, wait in single-slot rings. When no sample comes, the
+        waker wakes the loop every IDLE_WAKE for liveliness, MAVLink and the ground station's warning."""
         ring = zenoh.handlers.RingChannel
-        imu_sub = session.declare_subscriber(keys.key(self.vid, keys.SENSORS_IMU), ring(1))
         truth_sub = session.declare_subscriber(keys.key(self.vid, keys.SENSORS_TRUTH), ring(1))
         gps_sub = session.declare_subscriber(keys.key(self.vid, keys.SENSORS_GPS), ring(1))
+        inbox = Inbox(session, keys.key(self.vid, keys.SENSORS_IMU))
         period = self.fc.config.control_period
+        period_us = round(period * 1e6)
         stats = self.stats
         last_imu_time: int | None = None
         gps: HilGps | None = None
         truth: Odometry | None = None
         self.scheduler = "fifo" if realtime_priority() else "normal"
-        log.info("real-time loop on the %s scheduler", self.scheduler)
-        next_tick = time.perf_counter()
+        log.info("real-time loop on the %s scheduler, one step per sensor sample", self.scheduler)
         last_start: float | None = None
-        while not stop:
-            now = time.perf_counter()
-            if now < next_tick:
-                time.sleep(next_tick - now)
-            start = time.perf_counter()
-            if last_start is not None:
-                stats.periods.append(start - last_start)
-            last_start = start
-            next_tick += period
-            self._poll_liveliness()
-            if self._lost_and_leaving():
-                return EXIT_LINK_LOST
-            self.reporter.publish()
-            self._poll_mavlink(force=True)
-            s = gps_sub.try_recv()
-            if s is not None and isinstance(m := self._decode(s.payload.to_bytes()), HilGps):
-                gps = m
-            s = truth_sub.try_recv()
-            if s is not None and isinstance(m := self._decode(s.payload.to_bytes()), Odometry):
-                truth = m
-            sample = imu_sub.try_recv()
-            if sample is None:
-                if last_imu_time is not None:
-                    stats.stale_inputs += 1
-                continue
-            imu = self._decode(sample.payload.to_bytes())
-            if not isinstance(imu, HilSensor):
-                continue
-            last_imu_time = imu.time_usec
-            if self.fc.failsafe and self.sim_alive:
-                log.warning("simulator is back; failsafe cleared, vehicle stays disarmed")
-                self.fc.failsafe = None
-            self._control(imu, gps if gps is not None and gps.time_usec == imu.time_usec else None, truth)
-            if sample.timestamp is not None:
-                sent = sample.timestamp.get_time()
-                lag = (datetime.now(UTC) - sent.astimezone(UTC)).total_seconds()
-                stats.latencies.append(lag)
-                # Phase lock: the loop keeps its own 100 Hz clock but drifts its phase (by at most PHASE_STEP a
-                # tick) until it runs PHASE_TARGET after each sample arrives. Without this, a tick landing just
-                # before the sample would act on data one period old, for good.
-                if lag > period:
-                    lag -= period * int(lag / period)
-                next_tick += max(-PHASE_STEP, min(PHASE_STEP, PHASE_GAIN * (PHASE_TARGET - lag)))
-            if time.perf_counter() > next_tick:
-                stats.deadline_misses += 1
-                next_tick = time.perf_counter()  # do not try to catch up with a burst
+        last_fresh = time.perf_counter()  # when the newest sample arrived
+        starved = False  # no fresh sample for SENSOR_TIMEOUT: the ground station was told
+        with Waker([inbox], IDLE_WAKE) as self._waker:
+            while not stop:
+                sample = inbox.get_newest()  # after a hold-up, the newest: older ones count as stale below
+                start = time.perf_counter()
+                self._poll_liveliness()
+                if self._lost_and_leaving():
+                    return EXIT_LINK_LOST
+                self.reporter.publish()
+                self._poll_mavlink(force=True)
+                if sample is None:  # woken: no sample this long
+                    if last_imu_time is not None and not starved and start - last_fresh > SENSOR_TIMEOUT:
+                        starved = True
+                        self._sensor_news("sensor_data_stopped", f"no sensor data for {SENSOR_TIMEOUT:g} s", 4,
+                                          action="no new commands: the simulator holds the last one")  # fmt: skip
+                    continue
+                imu = self._decode(sample.payload.to_bytes())
+                if not isinstance(imu, HilSensor):
+                    continue
+                if starved:
+                    starved = False
+                    gap = start - last_fresh
+                    self._sensor_news("sensor_data_resumed", f"sensor data back after {gap:.1f} s", 6,
+                                      gap_s=round(gap, 3))  # fmt: skip
+                last_fresh = start
+                if last_start is not None:
+                    stats.periods.append(start - last_start)
+                last_start = start
+                if last_imu_time is not None and imu.time_usec > last_imu_time:
+                    # the simulator's steps this loop never acted on (lost, or overwritten while it was late)
+                    stats.stale_inputs += max(0, round((imu.time_usec - last_imu_time) / period_us) - 1)
+                last_imu_time = imu.time_usec
+                s = gps_sub.try_recv()
+                if s is not None and isinstance(m := self._decode(s.payload.to_bytes()), HilGps):
+                    gps = m
+                s = truth_sub.try_recv()
+                if s is not None and isinstance(m := self._decode(s.payload.to_bytes()), Odometry):
+                    truth = m
+                if self.fc.failsafe and self.sim_alive:
+                    log.warning("simulator is back; failsafe cleared, vehicle stays disarmed")
+                    self.fc.failsafe = None
+                self._control(imu, gps if gps is not None and gps.time_usec == imu.time_usec else None, truth)
+                if sample.timestamp is not None:
+                    sent = sample.timestamp.get_time()
+                    stats.latencies.append((datetime.now(UTC) - sent.astimezone(UTC)).total_seconds())
+                if time.perf_counter() - start > period:
+                    stats.deadline_misses += 1  # the step took longer than a period: the next sample waited
         return stop.exit_code or EXIT_OK
