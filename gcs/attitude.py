@@ -73,8 +73,9 @@ class AttitudeProfile:
 
 def send_target(v: Vehicle, roll: float, pitch: float, yaw: float, thrust: float, time_boot_ms: int = 0) -> None:
     q = quat_from_euler_zyx(math.radians(roll), math.radians(pitch), math.radians(yaw))
-    v.conn.mav.set_attitude_target_send(time_boot_ms & 0xFFFFFFFF, v.sysid, v.compid, IGNORE_BODY_RATES, list(q),
-                                        0.0, 0.0, 0.0, thrust)  # fmt: skip
+    v.conn.mav.set_attitude_target_send(
+        time_boot_ms & 0xFFFFFFFF, v.sysid, v.compid, IGNORE_BODY_RATES, list(q), 0.0, 0.0, 0.0, thrust
+    )
 
 
 def _set_mode(v: Vehicle, mode: Mode) -> None:
@@ -144,8 +145,17 @@ def stream(
         v.listeners.remove(st.update)
 
 
-def _offboard(v: Vehicle, st: FlightState, sender: _Stream, duration: float | None, arm: bool, lead_in: float,
-              on_tick, link_timeout: float, status: dict) -> float:  # fmt: skip
+def _offboard(
+    v: Vehicle,
+    st: FlightState,
+    sender: _Stream,
+    duration: float | None,
+    arm: bool,
+    lead_in: float,
+    on_tick,
+    link_timeout: float,
+    status: dict,
+) -> float:
     v.recv([], lead_in)  # the stream must exist before OFFBOARD is asked for
     we_armed = False
     if not st.armed:
@@ -179,8 +189,9 @@ def _offboard(v: Vehicle, st: FlightState, sender: _Stream, duration: float | No
             if not watch.seen:
                 raise FlightError(what)
             entered = False  # the vehicle chose its own mode: do not override it
-            raise FlightError(f"the vehicle left OFFBOARD: now {st.mode_name}" +
-                              (f" ({st.texts[-1]})" if st.texts else ""))  # fmt: skip
+            raise FlightError(
+                f"the vehicle left OFFBOARD: now {st.mode_name}" + (f" ({st.texts[-1]})" if st.texts else "")
+            )
     except BaseException:
         if entered:
             try:

@@ -28,8 +28,12 @@ from gcs.link import CommandError, NoVehicleError, Vehicle, connect, m
 DEFAULT_URL = "udpin:127.0.0.1:14550"
 MODES = {mode.name.lower(): mode for mode in Mode}
 BUILTIN = f"(built in: {', '.join(missionfile.builtin_names())})"
-TYPES = {"mission": m.MAV_MISSION_TYPE_MISSION, "fence": m.MAV_MISSION_TYPE_FENCE, "rally": m.MAV_MISSION_TYPE_RALLY,
-         "all": m.MAV_MISSION_TYPE_ALL}  # fmt: skip
+TYPES = {
+    "mission": m.MAV_MISSION_TYPE_MISSION,
+    "fence": m.MAV_MISSION_TYPE_FENCE,
+    "rally": m.MAV_MISSION_TYPE_RALLY,
+    "all": m.MAV_MISSION_TYPE_ALL,
+}
 AREAS_HELP = (
     "A .plan's geoFence (polygons with inclusion, circles, breachReturn) and rallyPoints go up with its mission "
     "(QGC writes both, empty ones clear the vehicle's). A plain-text areas file holds only a geofence and rally "
@@ -53,8 +57,12 @@ def _global_options(suppress: bool) -> argparse.ArgumentParser:
     parent = argparse.ArgumentParser(add_help=False)
     g = parent.add_argument_group("global options (before or after the command)")
     g.add_argument("--url", default=default(DEFAULT_URL), help=f"pymavlink connection string (default {DEFAULT_URL})")
-    g.add_argument("--sysid", type=int, default=default(None),
-                   help="talk to this vehicle only (default: the first autopilot heard; monitor: all)")  # fmt: skip
+    g.add_argument(
+        "--sysid",
+        type=int,
+        default=default(None),
+        help="talk to this vehicle only (default: the first autopilot heard; monitor: all)",
+    )
     g.add_argument("--timeout", type=float, default=default(10.0), help="seconds to wait for the vehicle (default 10)")
     g.add_argument("--json", action="store_true", default=default(False), help="machine-readable output")
     return parent
@@ -72,26 +80,42 @@ class _Subcommand(argparse.ArgumentParser):
 
 def build_parser() -> argparse.ArgumentParser:
     summary, exits = __doc__.replace("``", "").split("\n\n")[:2]
-    p = argparse.ArgumentParser(prog="python -m gcs", description=summary + " " + exits.replace("\n", " "),
-                                parents=[_global_options(suppress=False)])  # fmt: skip
+    p = argparse.ArgumentParser(
+        prog="python -m gcs",
+        description=summary + " " + exits.replace("\n", " "),
+        parents=[_global_options(suppress=False)],
+    )
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Subcommand)
     sub.add_parser("heartbeat", help="wait for a vehicle's HEARTBEAT and show who it is")
     mis = sub.add_parser("mission", help="upload, download, clear or show a mission, geofence and rally points")
     msub = mis.add_subparsers(dest="action", required=True)
-    up = msub.add_parser("upload", help=f"upload a WPL 110, .plan (mission, geoFence, rallyPoints), areas or local "
-                         f"x,y,z,heading file {BUILTIN}", description=AREAS_HELP)  # fmt: skip
+    up = msub.add_parser(
+        "upload",
+        help=f"upload a WPL 110, .plan (mission, geoFence, rallyPoints), areas or local x,y,z,heading file {BUILTIN}",
+        description=AREAS_HELP,
+    )
     up.add_argument("file")
-    down = msub.add_parser("download", help="download the vehicle's mission, geofence and rally points (print "
-                           "them, or write FILE)", description=AREAS_HELP)  # fmt: skip
+    down = msub.add_parser(
+        "download",
+        help="download the vehicle's mission, geofence and rally points (print them, or write FILE)",
+        description=AREAS_HELP,
+    )
     down.add_argument("file", nargs="?")
-    down.add_argument("--format", choices=("wpl", "plan", "areas"), default="wpl",
-                      help="wpl: the mission only; plan: all three; areas: the geofence and rally points")  # fmt: skip
+    down.add_argument(
+        "--format",
+        choices=("wpl", "plan", "areas"),
+        default="wpl",
+        help="wpl: the mission only; plan: all three; areas: the geofence and rally points",
+    )
     clr = msub.add_parser("clear", help="clear the vehicle's mission (or --type fence, rally, all)")
     clr.add_argument("--type", choices=tuple(TYPES), default="mission")
     show = msub.add_parser("show", help="show a mission, fence or rally file without a vehicle")
     show.add_argument("file")
-    show.add_argument("--home", default=f"{DEFAULT_HOME.lat},{DEFAULT_HOME.lon},{DEFAULT_HOME.alt}",
-                      help="lat,lon,alt for local files (default PX4 SITL's)")  # fmt: skip
+    show.add_argument(
+        "--home",
+        default=f"{DEFAULT_HOME.lat},{DEFAULT_HOME.lon},{DEFAULT_HOME.alt}",
+        help="lat,lon,alt for local files (default PX4 SITL's)",
+    )
     par = sub.add_parser("param", help="list, get, set, save or load parameters")
     psub = par.add_subparsers(dest="action", required=True)
     psub.add_parser("list", help="all parameters")
@@ -115,10 +139,17 @@ def build_parser() -> argparse.ArgumentParser:
     mode.add_argument("name", choices=sorted(MODES))
     fly = sub.add_parser("fly", help="upload MISSION, arm, fly it to the end, land and disarm (exit 0 = success)")
     fly.add_argument("file", metavar="MISSION", help=f"WPL 110, .plan or local x,y,z,heading file {BUILTIN}")
-    fly.add_argument("--sitl", action="store_true",
-                     help="start simulator + autopilot on free loopback ports first, stop them afterwards")  # fmt: skip
-    fly.add_argument("--speed", type=float, default=1.0,
-                     help="with --sitl: lockstep pace, multiple of real time (default 1; keep ≤ 5)")  # fmt: skip
+    fly.add_argument(
+        "--sitl",
+        action="store_true",
+        help="start simulator + autopilot on free loopback ports first, stop them afterwards",
+    )
+    fly.add_argument(
+        "--speed",
+        type=float,
+        default=1.0,
+        help="with --sitl: lockstep pace, multiple of real time (default 1; keep ≤ 5)",
+    )
     fly.add_argument("--realtime", action="store_true", help="with --sitl: wall-clock simulation, not lockstep")
     fly.add_argument("--controller", choices=("asmc", "pd"), help="with --sitl: attitude controller")
     fly.add_argument(
@@ -126,12 +157,19 @@ def build_parser() -> argparse.ArgumentParser:
         choices=PROFILES,
         help="with --sitl: the vehicle's profile (default paper for the paper's mission, else px4)",
     )
-    fly.add_argument("--report", type=Path, metavar="DIR",
-                     help="write mission.json, flight.tlog and telemetry.png (with --sitl also the simulator's "
-                     "summary.json, log.npz and figure.png) to DIR")  # fmt: skip
+    fly.add_argument(
+        "--report",
+        type=Path,
+        metavar="DIR",
+        help="write mission.json, flight.tlog and telemetry.png (with --sitl also the simulator's "
+        "summary.json, log.npz and figure.png) to DIR",
+    )
     fly.add_argument("--mission-timeout", type=float, default=900.0, help="wall seconds for the flight (900)")
-    mon = sub.add_parser("monitor", help="live dashboard: mode, link, attitude vs target, position, mission, ASMC; "
-                         "a row per vehicle when several share the link (--sysid N: one's dashboard)")  # fmt: skip
+    mon = sub.add_parser(
+        "monitor",
+        help="live dashboard: mode, link, attitude vs target, position, mission, ASMC; "
+        "a row per vehicle when several share the link (--sysid N: one's dashboard)",
+    )
     mon.add_argument("--duration", type=float, help="stop after this many seconds (default: Ctrl-C)")
     att = sub.add_parser("attitude", help="stream SET_ATTITUDE_TARGET in OFFBOARD; Ctrl-C or the end → HOLD")
     att.add_argument("--roll", type=float, default=0.0, help="deg (default 0)")
@@ -148,8 +186,9 @@ def build_parser() -> argparse.ArgumentParser:
     rec = sub.add_parser("record", help="record everything received into a .tlog (mavlogdump.py reads it)")
     rec.add_argument("file", type=Path)
     rec.add_argument("--duration", type=float, help="stop after this many seconds (default: Ctrl-C)")
-    rec.add_argument("--rate", type=float, metavar="HZ",
-                     help="ask for the streams `plot` draws at HZ (default: the vehicle's rates)")  # fmt: skip
+    rec.add_argument(
+        "--rate", type=float, metavar="HZ", help="ask for the streams `plot` draws at HZ (default: the vehicle's rates)"
+    )
     plot = sub.add_parser("plot", help="the paper's Fig. 2 panels from a .tlog, a log.npz or a report directory")
     plot.add_argument("input", type=Path)
     plot.add_argument("-o", "--out", type=Path, help="PNG to write (default: INPUT with .png)")
@@ -164,8 +203,17 @@ def _items_table(items, title: str) -> Table:
     for it in items:
         name = m.enums["MAV_CMD"][it.command].name if it.command in m.enums["MAV_CMD"] else str(it.command)
         scale = 1e-7 if it.frame in missionfile.GLOBAL_FRAMES else 1e-4
-        cells = (it.seq, name.removeprefix("MAV_CMD_"), it.frame, f"{it.x * scale:.7f}", f"{it.y * scale:.7f}",
-                 f"{it.z:.2f}", f"{it.param1:g}", f"{it.param2:g}", f"{it.param4:g}")  # fmt: skip
+        cells = (
+            it.seq,
+            name.removeprefix("MAV_CMD_"),
+            it.frame,
+            f"{it.x * scale:.7f}",
+            f"{it.y * scale:.7f}",
+            f"{it.z:.2f}",
+            f"{it.param1:g}",
+            f"{it.param2:g}",
+            f"{it.param4:g}",
+        )
         t.add_row(*(str(c) for c in cells))
     return t
 
@@ -192,9 +240,15 @@ def run(args: argparse.Namespace, console: Console) -> int:
             if not fr.fence and not fr.rally:
                 print(json.dumps([_item_json(it) for it in items]))
             else:
-                print(json.dumps({"mission": [_item_json(it) for it in items],
-                                  "fence": [_item_json(it) for it in fr.fence or []],
-                                  "rally": [_item_json(it) for it in fr.rally or []]}))  # fmt: skip
+                print(
+                    json.dumps(
+                        {
+                            "mission": [_item_json(it) for it in items],
+                            "fence": [_item_json(it) for it in fr.fence or []],
+                            "rally": [_item_json(it) for it in fr.rally or []],
+                        }
+                    )
+                )
         else:
             if items or not (fr.fence or fr.rally):
                 console.print(_items_table(items, args.file))
@@ -262,8 +316,11 @@ def _mission(args: argparse.Namespace, v: Vehicle, console: Console, out: dict) 
                 console.print(f"[red]error:[/] {exc}")
                 return ex.USAGE
             parts = [] if kind == "areas" else [("mission", items, m.MAV_MISSION_TYPE_MISSION)]
-            parts += [(name, part, TYPES[name]) for name, part in (("fence", fr.fence), ("rally", fr.rally))
-                      if part is not None]  # fmt: skip
+            parts += [
+                (name, part, TYPES[name])
+                for name, part in (("fence", fr.fence), ("rally", fr.rally))
+                if part is not None
+            ]
             with live.progress_bar(console) as bar:
                 for name, part, mtype in parts:
                     task = bar.add_task(f"uploading {name}", total=len(part))
@@ -281,14 +338,20 @@ def _mission(args: argparse.Namespace, v: Vehicle, console: Console, out: dict) 
                 if args.format == "wpl":
                     missionfile.save_wpl(args.file, items, v.home())
                     if fence or rally:
-                        console.print(f"note: {len(fence)} fence items and {len(rally)} rally points are not in "
-                                      "a WPL file (use --format plan or areas)")  # fmt: skip
+                        console.print(
+                            f"note: {len(fence)} fence items and {len(rally)} rally points are not in "
+                            "a WPL file (use --format plan or areas)"
+                        )
                 elif args.format == "plan":
                     missionfile.save_plan(args.file, items, v.home(), fence, rally)
                 else:
                     fencefile.save_areas(args.file, fence, rally)
-            out.update(downloaded=len(items), items=[_item_json(it) for it in items],
-                       fence=[_item_json(it) for it in fence], rally=[_item_json(it) for it in rally])  # fmt: skip
+            out.update(
+                downloaded=len(items),
+                items=[_item_json(it) for it in items],
+                fence=[_item_json(it) for it in fence],
+                rally=[_item_json(it) for it in rally],
+            )
             if not args.json and not args.file:
                 console.print(_items_table(items, f"vehicle {v.sysid} mission"))
                 for title, part in (("geofence", fence), ("rally points", rally)):

@@ -218,10 +218,11 @@ class Dashboard:
         names = m.enums["MAV_SYS_STATUS_SENSOR"]
         self.sensors_unhealthy = [
             names[bit].name.removeprefix("MAV_SYS_STATUS_SENSOR_").removeprefix("MAV_SYS_STATUS_")
-            if bit in names else hex(bit)
+            if bit in names
+            else hex(bit)
             for bit in (1 << i for i in range(32))
             if bad & bit
-        ]  # fmt: skip
+        ]
 
     def _on_battery_status(self, msg: Any, now: float) -> None:
         cells = [v for v in msg.voltages if v != 0xFFFF]
@@ -491,8 +492,12 @@ class Dashboard:
         for col in ("°", "actual", "target", "rate °/s"):
             table.add_column(col, justify="right" if col != "°" else "left")
         for i, axis in enumerate(("roll", "pitch", "yaw")):
-            table.add_row(axis, _fmt(att[i] if att else None, ".1f"), _fmt(tgt[i] if tgt else None, ".1f"),
-                          _fmt(rates[i] if rates else None, ".1f"))  # fmt: skip
+            table.add_row(
+                axis,
+                _fmt(att[i] if att else None, ".1f"),
+                _fmt(tgt[i] if tgt else None, ".1f"),
+                _fmt(rates[i] if rates else None, ".1f"),
+            )
         err = _num(self.error_deg())
         foot = _kv()
         foot.add_row("error", Text(_fmt(err, ".2f", "°"), style="bold" if err is not None else ""))
@@ -622,5 +627,6 @@ def _kv() -> Table:
 
 
 def _panel(body: RenderableType, title: str, stale: bool) -> Panel:
-    return Panel(body, title=title, title_align="left", border_style="dim" if stale else "blue",
-                 style="dim" if stale else "")  # fmt: skip
+    return Panel(
+        body, title=title, title_align="left", border_style="dim" if stale else "blue", style="dim" if stale else ""
+    )

@@ -23,11 +23,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-os.environ.setdefault("MAVLINK20", "1")
-
-from pymavlink import mavutil
-
 from autopilot.common.fence import CIRCLE_COMMANDS, INCLUSION, POLYGON_COMMANDS
+from autopilot.common.mavlink_dialect import mavutil
 from autopilot.common.mission import MissionItem
 
 m = mavutil.mavlink
@@ -95,8 +92,18 @@ class _Builder:
 
     def ret(self, where: str, lat: float, lon: float, alt: float) -> None:
         self._check(where, lat, lon, alt)
-        self.fence.append(_item(len(self.fence), m.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
-                                m.MAV_CMD_NAV_FENCE_RETURN_POINT, 0.0, lat, lon, alt, 1))  # fmt: skip
+        self.fence.append(
+            _item(
+                len(self.fence),
+                m.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
+                m.MAV_CMD_NAV_FENCE_RETURN_POINT,
+                0.0,
+                lat,
+                lon,
+                alt,
+                1,
+            )
+        )
 
     def rally_point(self, where: str, lat: float, lon: float, alt: float) -> None:
         self._check(where, lat, lon, alt)
@@ -225,8 +232,13 @@ def to_plan(fence: list[MissionItem], rally: list[MissionItem]) -> dict[str, Any
             i += n
             continue
         if it.command in CIRCLE_COMMANDS:
-            circles.append({"circle": {"center": list(_latlon(it)), "radius": it.param1},
-                            "inclusion": it.command in INCLUSION, "version": 1})  # fmt: skip
+            circles.append(
+                {
+                    "circle": {"center": list(_latlon(it)), "radius": it.param1},
+                    "inclusion": it.command in INCLUSION,
+                    "version": 1,
+                }
+            )
         elif it.command == m.MAV_CMD_NAV_FENCE_RETURN_POINT:
             gf["breachReturn"] = [*_latlon(it), it.z]
         i += 1
@@ -243,8 +255,9 @@ def save_areas(path: str | os.PathLike, fence: list[MissionItem], rally: list[Mi
         lines.append(f"polygon {'inclusion' if poly['inclusion'] else 'exclusion'} {pairs}")
     for c in gf["circles"]:
         lat, lon = c["circle"]["center"]
-        lines.append(f"circle {'inclusion' if c['inclusion'] else 'exclusion'} {lat:.7f} {lon:.7f} "
-                     f"{c['circle']['radius']:g}")  # fmt: skip
+        lines.append(
+            f"circle {'inclusion' if c['inclusion'] else 'exclusion'} {lat:.7f} {lon:.7f} {c['circle']['radius']:g}"
+        )
     if "breachReturn" in gf:
         lat, lon, alt = gf["breachReturn"]
         lines.append(f"return {lat:.7f} {lon:.7f} {alt:g}")

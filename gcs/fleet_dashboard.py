@@ -29,8 +29,9 @@ _WHOLE = {"sysid": 3, "mode": 8, "armed": 8, "mission": 3}  # columns never wrap
 class FleetDashboard:
     """Every vehicle heard on one link, each with its own :class:`Dashboard`; ``first``: a sysid known already."""
 
-    def __init__(self, first: int | None = None, window: float = 5.0,
-                 clock: Callable[[], float] | None = time.monotonic) -> None:  # fmt: skip
+    def __init__(
+        self, first: int | None = None, window: float = 5.0, clock: Callable[[], float] | None = time.monotonic
+    ) -> None:
         self.window, self.clock = window, clock
         self.vehicles: dict[int, Dashboard] = {}
         self.ignored = 0  # messages of systems that are not (yet) vehicles
@@ -85,8 +86,12 @@ class FleetDashboard:
             return Text("no vehicle heard yet", style="dim")
         t = Table(title=f"{len(self.vehicles)} vehicles on this link", title_justify="left", box=box.SIMPLE_HEAD)
         for col in COLUMNS:  # narrow consoles wrap the long cells; the short ones stay whole
-            t.add_column(col, justify="left" if col in ("mode", COLUMNS[3], "mission") else "right",
-                         no_wrap=col in _WHOLE, min_width=_WHOLE.get(col))  # fmt: skip
+            t.add_column(
+                col,
+                justify="left" if col in ("mode", COLUMNS[3], "mission") else "right",
+                no_wrap=col in _WHOLE,
+                min_width=_WHOLE.get(col),
+            )
         for sysid in self.sysids:
             t.add_row(*row(self.vehicles[sysid], now))
         hint = Text("one vehicle's full dashboard: gcs monitor --sysid N", style="dim")
@@ -126,6 +131,13 @@ def row(d: Dashboard, now: float | None = None) -> tuple[RenderableType, ...]:
     ka = d.asmc.get("ka")
     ka_text = DASH if ka is None else " ".join(DASH if k is None else f"{k:.4f}" for k in ka)
     mode = Text(DASH if d.mode is None else str(d.mode), style="bold" if not stale else style)
-    return (Text(str(d.sysid), style="bold"), mode, armed, link, Text(position, style=style),
-            Text(mission, style=style), Text(DASH if err is None else f"{err:.2f}°", style=style),
-            Text(ka_text, style=style))  # fmt: skip
+    return (
+        Text(str(d.sysid), style="bold"),
+        mode,
+        armed,
+        link,
+        Text(position, style=style),
+        Text(mission, style=style),
+        Text(DASH if err is None else f"{err:.2f}°", style=style),
+        Text(ka_text, style=style),
+    )

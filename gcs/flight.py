@@ -67,8 +67,11 @@ class FlightState:
         elif kind == "SYS_STATUS":
             self.armable = bool(msg.onboard_control_sensors_health & m.MAV_SYS_STATUS_PREARM_CHECK)
         elif kind == "EXTENDED_SYS_STATE":
-            self.landed = LandedState(msg.landed_state) if msg.landed_state in LandedState._value2member_map_ else (
-                LandedState.UNDEFINED)  # fmt: skip
+            self.landed = (
+                LandedState(msg.landed_state)
+                if msg.landed_state in LandedState._value2member_map_
+                else (LandedState.UNDEFINED)
+            )
         elif kind == "MISSION_CURRENT":
             self.current = msg.seq
             # a vehicle keeps saying COMPLETE about its previous mission until the new one runs
@@ -124,11 +127,19 @@ class FlightResult:
         return None if t is None or self.start_time_s is None else round(t - self.start_time_s, 3)
 
     def as_dict(self) -> dict[str, Any]:
-        return {"ok": self.ok, "reason": self.reason, "items": self.items,
-                "reached": [{"seq": s, "vehicle_time_s": _round(t), "after_start_s": self._since_start(t)}
-                            for s, t in sorted(self.reached.items())],
-                "start_time_s": _round(self.start_time_s), "end_time_s": _round(self.end_time_s),
-                "wall_seconds": round(self.wall_seconds, 3), "statustexts": self.texts}  # fmt: skip
+        return {
+            "ok": self.ok,
+            "reason": self.reason,
+            "items": self.items,
+            "reached": [
+                {"seq": s, "vehicle_time_s": _round(t), "after_start_s": self._since_start(t)}
+                for s, t in sorted(self.reached.items())
+            ],
+            "start_time_s": _round(self.start_time_s),
+            "end_time_s": _round(self.end_time_s),
+            "wall_seconds": round(self.wall_seconds, 3),
+            "statustexts": self.texts,
+        }
 
 
 def _round(t: float | None) -> float | None:
@@ -194,8 +205,14 @@ def fly(
         stage("uploading mission", 0, len(items))
         mission_transfer.upload(v, items, lambda done, n: stage("uploading mission", done, n))
         stage("waiting until the vehicle can arm")
-        _wait(v, st, lambda: st.armable or st.armed, ready_timeout, link_timeout,
-              "the vehicle did not become ready to arm (SYS_STATUS pre-arm check)")  # fmt: skip
+        _wait(
+            v,
+            st,
+            lambda: st.armable or st.armed,
+            ready_timeout,
+            link_timeout,
+            "the vehicle did not become ready to arm (SYS_STATUS pre-arm check)",
+        )
         we_armed = not st.armed
         if we_armed:
             stage("arming")
@@ -214,8 +231,9 @@ def fly(
             raise
         failure = _follow(v, st, stage, mission_timeout, link_timeout)
         if failure:
-            return FlightResult(False, failure, len(items), st.reached, start, st.time_s,
-                                time.monotonic() - t_wall, st.texts)  # fmt: skip
+            return FlightResult(
+                False, failure, len(items), st.reached, start, st.time_s, time.monotonic() - t_wall, st.texts
+            )
         if not any(it.command in ENDS_ON_GROUND for it in items) and st.landed != LandedState.ON_GROUND:
             # a waypoint counts as reached inside its acceptance radius: let the vehicle settle over it first,
             # as LAND comes down where the vehicle is
@@ -226,8 +244,16 @@ def fly(
             stage("landing", st.total, st.total)
             v.command(m.MAV_CMD_NAV_LAND)
         failure = _land(v, st, stage, mission_timeout, link_timeout)
-        return FlightResult(not failure, failure or "mission completed, landed and disarmed", len(items),
-                            st.reached, start, st.time_s, time.monotonic() - t_wall, st.texts)  # fmt: skip
+        return FlightResult(
+            not failure,
+            failure or "mission completed, landed and disarmed",
+            len(items),
+            st.reached,
+            start,
+            st.time_s,
+            time.monotonic() - t_wall,
+            st.texts,
+        )
     finally:
         v.listeners.remove(st.update)
 
@@ -237,8 +263,7 @@ def _pump(v: Vehicle, st: FlightState, link_timeout: float) -> None:
     st.check_link(link_timeout)
 
 
-def _wait(v: Vehicle, st: FlightState, cond: Callable[[], bool], timeout: float, link_timeout: float,
-          why: str) -> None:  # fmt: skip
+def _wait(v: Vehicle, st: FlightState, cond: Callable[[], bool], timeout: float, link_timeout: float, why: str) -> None:
     deadline = time.monotonic() + timeout
     while not cond():
         if time.monotonic() > deadline:

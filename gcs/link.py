@@ -3,16 +3,12 @@
 from __future__ import annotations
 
 import math
-import os
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
-os.environ.setdefault("MAVLINK20", "1")
-
-from pymavlink import mavutil
-
 from autopilot.common.geo import GeoPoint
+from autopilot.common.mavlink_dialect import mavutil
 
 m = mavutil.mavlink
 GCS_SYSID, GCS_COMPID = 255, 190
@@ -122,8 +118,10 @@ def connect(url: str, sysid: int | None = None, timeout: float = 10.0) -> Vehicl
     try:
         conn = mavutil.mavlink_connection(url, source_system=GCS_SYSID, source_component=GCS_COMPID)
     except (OSError, ValueError) as exc:  # serial.SerialException is an OSError
-        raise NoVehicleError(f"cannot open {url}: {exc}. Connection strings look like udpin:127.0.0.1:14550, "
-                             "udpout:HOST:PORT, tcp:HOST:PORT or a serial device.") from None  # fmt: skip
+        raise NoVehicleError(
+            f"cannot open {url}: {exc}. Connection strings look like udpin:127.0.0.1:14550, "
+            "udpout:HOST:PORT, tcp:HOST:PORT or a serial device."
+        ) from None
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline:
         send_heartbeat(conn)
@@ -135,6 +133,8 @@ def connect(url: str, sysid: int | None = None, timeout: float = 10.0) -> Vehicl
         return Vehicle(conn, hb.get_srcSystem(), hb.get_srcComponent(), [], _last_heartbeat=time.monotonic())
     conn.close()
     who = f"vehicle {sysid}" if sysid is not None else "any vehicle"
-    raise NoVehicleError(f"no heartbeat from {who} on {url} within {timeout:g} s. Is the vehicle running and "
-                         "sending to this address? (PX4-style vehicles send ground-station traffic to UDP 14550 "
-                         "and API traffic to 14540 + id - 1.)")  # fmt: skip
+    raise NoVehicleError(
+        f"no heartbeat from {who} on {url} within {timeout:g} s. Is the vehicle running and "
+        "sending to this address? (PX4-style vehicles send ground-station traffic to UDP 14550 "
+        "and API traffic to 14540 + id - 1.)"
+    )

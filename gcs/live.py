@@ -30,8 +30,15 @@ NO_GCS_NOTE = " (left without a ground station, a PX4 vehicle flies its NAV_DLL_
 
 
 def progress_bar(console: Console) -> Progress:
-    return Progress(SpinnerColumn(), TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
-                    TimeElapsedColumn(), console=console, transient=False)  # fmt: skip
+    return Progress(
+        SpinnerColumn(),
+        TextColumn("{task.description}"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TimeElapsedColumn(),
+        console=console,
+        transient=False,
+    )
 
 
 def _hold(v: Vehicle, console: Console) -> None:
@@ -81,8 +88,12 @@ def fly(args: argparse.Namespace, console: Console) -> int:
     finally:
         _fly_cleanup(state, console)
     v, result = state["v"], state["result"]
-    out = {"sysid": v.sysid if v else None, "url": state["url"], "exit_code": code,
-           **(result.as_dict() if result else {"ok": False, "reason": reason})}  # fmt: skip
+    out = {
+        "sysid": v.sysid if v else None,
+        "url": state["url"],
+        "exit_code": code,
+        **(result.as_dict() if result else {"ok": False, "reason": reason}),
+    }
     if args.report and code != ex.USAGE:
         out["report"] = _write_report(args.report, out, console, sim_files=args.sitl)
     if args.json:
@@ -122,12 +133,19 @@ def _fly(args: argparse.Namespace, console: Console, state: dict) -> int:
     if args.sitl:
         from sim.stack import SitlStack, StackError
 
-        stack = SitlStack(speed=args.speed, realtime=args.realtime, controller=args.controller, out=report,
-                          log_dir=report / "processes" if report else None, profile=sitl_profile(args))  # fmt: skip
+        stack = SitlStack(
+            speed=args.speed,
+            realtime=args.realtime,
+            controller=args.controller,
+            out=report,
+            log_dir=report / "processes" if report else None,
+            profile=sitl_profile(args),
+        )
         state["stack"] = stack
         try:
-            with console.status("starting simulator and autopilot (" +
-                                ("real time" if args.realtime else "Zenoh lockstep") + ") …"):  # fmt: skip
+            with console.status(
+                "starting simulator and autopilot (" + ("real time" if args.realtime else "Zenoh lockstep") + ") …"
+            ):
                 stack.start()
                 stack.wait_healthy()
         except (StackError, OSError) as exc:
@@ -211,8 +229,10 @@ def _result_table(out: dict, report: Path | None) -> Table:
     t.add_row("result", out.get("reason", ""))
     for r in out.get("reached", []):
         at, since = r["vehicle_time_s"], r["after_start_s"]
-        t.add_row(f"item {r['seq']}", "reached" + (f" {since:.2f} s after the start (vehicle time {at:.2f} s)"
-                                                   if since is not None else ""))  # fmt: skip
+        t.add_row(
+            f"item {r['seq']}",
+            "reached" + (f" {since:.2f} s after the start (vehicle time {at:.2f} s)" if since is not None else ""),
+        )
     if out.get("wall_seconds"):
         t.add_row("wall time", f"{out['wall_seconds']:.1f} s")
     if report:
@@ -276,8 +296,9 @@ def attitude(args: argparse.Namespace, v: Vehicle, console: Console) -> int:
         except params_client.ParamClientError:
             thrust = 0.5
     try:
-        profile = att.AttitudeProfile(args.roll, args.pitch, args.yaw, thrust, args.profile, args.axis,
-                                      args.amplitude, args.period)  # fmt: skip
+        profile = att.AttitudeProfile(
+            args.roll, args.pitch, args.yaw, thrust, args.profile, args.axis, args.amplitude, args.period
+        )
         if not args.rate > 2.0:
             raise ValueError("--rate must exceed 2 Hz (PX4 leaves OFFBOARD below that)")
     except ValueError as exc:
@@ -316,8 +337,7 @@ def attitude(args: argparse.Namespace, v: Vehicle, console: Console) -> int:
         console.print(f"[red]error:[/] {exc}")
         code = ex.FLIGHT_FAILED
     if args.json:
-        print(json.dumps({"sysid": v.sysid, "profile": args.profile, "flown_s": round(flown, 3),
-                          "ok": code == ex.OK}))  # fmt: skip
+        print(json.dumps({"sysid": v.sysid, "profile": args.profile, "flown_s": round(flown, 3), "ok": code == ex.OK}))
     elif code == ex.OK:
         console.print(f"flew {flown:.1f} s of {args.profile} attitude targets; vehicle in HOLD [green]ok")
     return code
@@ -344,8 +364,7 @@ def record(args: argparse.Namespace, v: Vehicle, console: Console) -> int:
                 v.next_message(0.1)
                 if time.monotonic() - last > 0.5:
                     last = time.monotonic()
-                    status.update(f"recording to {args.file}: {tlog.count} messages, "
-                                  f"{tlog.count / (last - t0):.0f}/s")  # fmt: skip
+                    status.update(f"recording to {args.file}: {tlog.count} messages, {tlog.count / (last - t0):.0f}/s")
     except KeyboardInterrupt:
         pass
     finally:

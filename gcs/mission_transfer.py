@@ -18,8 +18,12 @@ ITEM_TIMEOUT = 0.25  # s per item (QGC, devguide)
 ACK_TIMEOUT = 1.5
 RETRIES = 5
 MISSION = m.MAV_MISSION_TYPE_MISSION
-NAMES = {m.MAV_MISSION_TYPE_MISSION: "mission", m.MAV_MISSION_TYPE_FENCE: "fence", m.MAV_MISSION_TYPE_RALLY: "rally",
-         m.MAV_MISSION_TYPE_ALL: "mission, fence and rally"}  # fmt: skip
+NAMES = {
+    m.MAV_MISSION_TYPE_MISSION: "mission",
+    m.MAV_MISSION_TYPE_FENCE: "fence",
+    m.MAV_MISSION_TYPE_RALLY: "rally",
+    m.MAV_MISSION_TYPE_ALL: "mission, fence and rally",
+}
 
 
 class MissionTransferError(RuntimeError):
@@ -30,23 +34,45 @@ class MissionTransferError(RuntimeError):
 
 
 def _send_item(v: Vehicle, it: MissionItem, mtype: int) -> None:
-    v.conn.mav.mission_item_int_send(v.sysid, v.compid, it.seq, it.frame, it.command, it.current, it.autocontinue,
-                                     it.param1, it.param2, it.param3, it.param4, it.x, it.y, it.z, mtype)  # fmt: skip
+    v.conn.mav.mission_item_int_send(
+        v.sysid,
+        v.compid,
+        it.seq,
+        it.frame,
+        it.command,
+        it.current,
+        it.autocontinue,
+        it.param1,
+        it.param2,
+        it.param3,
+        it.param4,
+        it.x,
+        it.y,
+        it.z,
+        mtype,
+    )
 
 
 def _of_type(mtype: int) -> Callable[[object], bool]:
     return lambda msg: getattr(msg, "mission_type", MISSION) == mtype
 
 
-def upload(v: Vehicle, items: list[MissionItem], progress: Callable[[int, int], None] | None = None,
-           mission_type: int = MISSION) -> None:  # fmt: skip
+def upload(
+    v: Vehicle,
+    items: list[MissionItem],
+    progress: Callable[[int, int], None] | None = None,
+    mission_type: int = MISSION,
+) -> None:
     n, name = len(items), NAMES[mission_type]
     v.conn.mav.mission_count_send(v.sysid, v.compid, n, mission_type)
     retries = 0
     sent: set[int] = set()
     while True:
-        msg = v.recv(["MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_ACK"], ITEM_TIMEOUT if sent else ACK_TIMEOUT,
-                     _of_type(mission_type))  # fmt: skip
+        msg = v.recv(
+            ["MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_ACK"],
+            ITEM_TIMEOUT if sent else ACK_TIMEOUT,
+            _of_type(mission_type),
+        )
         if msg is None:
             retries += 1
             if retries > RETRIES:
@@ -69,8 +95,9 @@ def upload(v: Vehicle, items: list[MissionItem], progress: Callable[[int, int], 
             progress(len(sent), n)
 
 
-def download(v: Vehicle, progress: Callable[[int, int], None] | None = None,
-             mission_type: int = MISSION) -> list[MissionItem]:  # fmt: skip
+def download(
+    v: Vehicle, progress: Callable[[int, int], None] | None = None, mission_type: int = MISSION
+) -> list[MissionItem]:
     name = NAMES[mission_type]
     count = None
     for _ in range(RETRIES):
@@ -86,16 +113,34 @@ def download(v: Vehicle, progress: Callable[[int, int], None] | None = None,
         seq = len(items)
         for _ in range(RETRIES):
             v.conn.mav.mission_request_int_send(v.sysid, v.compid, seq, mission_type)
-            msg = v.recv(["MISSION_ITEM_INT", "MISSION_ACK"], ITEM_TIMEOUT * 4,
-                         lambda x, s=seq: getattr(x, "seq", s) == s and _of_type(mission_type)(x))  # fmt: skip
+            msg = v.recv(
+                ["MISSION_ITEM_INT", "MISSION_ACK"],
+                ITEM_TIMEOUT * 4,
+                lambda x, s=seq: getattr(x, "seq", s) == s and _of_type(mission_type)(x),
+            )
             if msg is not None:
                 break
         else:
             raise MissionTransferError(f"{name} download of item {seq}")
         if msg.get_type() == "MISSION_ACK":
             raise MissionTransferError(f"{name} download", msg.type)
-        items.append(MissionItem(msg.seq, msg.frame, msg.command, msg.current, msg.autocontinue, msg.param1,
-                                 msg.param2, msg.param3, msg.param4, msg.x, msg.y, msg.z, mission_type))  # fmt: skip
+        items.append(
+            MissionItem(
+                msg.seq,
+                msg.frame,
+                msg.command,
+                msg.current,
+                msg.autocontinue,
+                msg.param1,
+                msg.param2,
+                msg.param3,
+                msg.param4,
+                msg.x,
+                msg.y,
+                msg.z,
+                mission_type,
+            )
+        )
         if progress:
             progress(len(items), count)
     v.conn.mav.mission_ack_send(v.sysid, v.compid, m.MAV_MISSION_ACCEPTED, mission_type)

@@ -23,24 +23,35 @@ import os
 from collections.abc import Sequence
 from pathlib import Path
 
-os.environ.setdefault("MAVLINK20", "1")
-
-from pymavlink import mavutil, mavwp
-
 from autopilot.common.geo import GeoPoint, ned_to_geodetic
+from autopilot.common.mavlink_dialect import mavutil, mavwp
 from autopilot.common.mission import MissionItem
 from autopilot.common.rotations import wrap_pi
 from autopilot.common.scenario_file import ConfigError, parse_rows
 from gcs import fencefile
 
 m = mavutil.mavlink
-GLOBAL_FRAMES = (m.MAV_FRAME_GLOBAL, m.MAV_FRAME_GLOBAL_RELATIVE_ALT, m.MAV_FRAME_GLOBAL_INT,
-                 m.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT)  # fmt: skip
+GLOBAL_FRAMES = (
+    m.MAV_FRAME_GLOBAL,
+    m.MAV_FRAME_GLOBAL_RELATIVE_ALT,
+    m.MAV_FRAME_GLOBAL_INT,
+    m.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
+)
 # Commands whose param5/6/7 (x, y, z) are a position (MAVLink common.xml).
-POSITION_COMMANDS = (m.MAV_CMD_NAV_WAYPOINT, m.MAV_CMD_NAV_LOITER_UNLIM, m.MAV_CMD_NAV_LOITER_TURNS,
-                     m.MAV_CMD_NAV_LOITER_TIME, m.MAV_CMD_NAV_LAND, m.MAV_CMD_NAV_TAKEOFF,
-                     m.MAV_CMD_NAV_LOITER_TO_ALT, m.MAV_CMD_NAV_SPLINE_WAYPOINT, m.MAV_CMD_NAV_VTOL_TAKEOFF,
-                     m.MAV_CMD_NAV_VTOL_LAND, m.MAV_CMD_NAV_PAYLOAD_PLACE, m.MAV_CMD_DO_SET_ROI_LOCATION)  # fmt: skip
+POSITION_COMMANDS = (
+    m.MAV_CMD_NAV_WAYPOINT,
+    m.MAV_CMD_NAV_LOITER_UNLIM,
+    m.MAV_CMD_NAV_LOITER_TURNS,
+    m.MAV_CMD_NAV_LOITER_TIME,
+    m.MAV_CMD_NAV_LAND,
+    m.MAV_CMD_NAV_TAKEOFF,
+    m.MAV_CMD_NAV_LOITER_TO_ALT,
+    m.MAV_CMD_NAV_SPLINE_WAYPOINT,
+    m.MAV_CMD_NAV_VTOL_TAKEOFF,
+    m.MAV_CMD_NAV_VTOL_LAND,
+    m.MAV_CMD_NAV_PAYLOAD_PLACE,
+    m.MAV_CMD_DO_SET_ROI_LOCATION,
+)
 MAX_ALTITUDE = 1.0e5  # m, |z| beyond is absurd in any frame (the estimator's plausibility limit for GPS altitude)
 MAX_LOCAL = 1.0e5  # m, |x|, |y| beyond is absurd in a local frame (and overflows x 1e4 in MISSION_ITEM_INT)
 
@@ -182,19 +193,39 @@ def load_wpl(path: str | os.PathLike) -> list[MissionItem]:
         raise MissionFileError(path, "1", str(exc)) from None
     wps = [loader.wp(i) for i in range(loader.count())]
     wps = wps[1:]  # row 0 is the home row (ArduPilot/MAVProxy convention); PX4-style vehicles do not store it
-    return [_item(i, w.frame, w.command, w.param1, w.param2, w.param3, w.param4, w.x, w.y, w.z, w.autocontinue)
-            for i, w in enumerate(wps)]  # fmt: skip
+    return [
+        _item(i, w.frame, w.command, w.param1, w.param2, w.param3, w.param4, w.x, w.y, w.z, w.autocontinue)
+        for i, w in enumerate(wps)
+    ]
 
 
 def save_wpl(path: str | os.PathLike, items: list[MissionItem], home: GeoPoint) -> None:
     loader = mavwp.MAVWPLoader()
-    loader.add(m.MAVLink_mission_item_message(1, 1, 0, m.MAV_FRAME_GLOBAL, m.MAV_CMD_NAV_WAYPOINT, 0, 1, 0, 0, 0, 0,
-                                              home.lat, home.lon, home.alt))  # fmt: skip
+    loader.add(
+        m.MAVLink_mission_item_message(
+            1, 1, 0, m.MAV_FRAME_GLOBAL, m.MAV_CMD_NAV_WAYPOINT, 0, 1, 0, 0, 0, 0, home.lat, home.lon, home.alt
+        )
+    )
     for it in items:
         scale = 1e-7 if it.frame in GLOBAL_FRAMES else 1e-4
-        loader.add(m.MAVLink_mission_item_message(1, 1, it.seq + 1, it.frame, it.command, 0, it.autocontinue,
-                                                  it.param1, it.param2, it.param3, it.param4, it.x * scale,
-                                                  it.y * scale, it.z))  # fmt: skip
+        loader.add(
+            m.MAVLink_mission_item_message(
+                1,
+                1,
+                it.seq + 1,
+                it.frame,
+                it.command,
+                0,
+                it.autocontinue,
+                it.param1,
+                it.param2,
+                it.param3,
+                it.param4,
+                it.x * scale,
+                it.y * scale,
+                it.z,
+            )
+        )
     loader.save(str(path))
 
 
@@ -214,29 +245,64 @@ def load_plan(path: str | os.PathLike) -> list[MissionItem]:
             why = position_error(int(it["frame"]), int(it["command"]), p[4], p[5], p[6])
             if why is not None:
                 raise MissionFileError(path, where, why)
-            out.append(_item(len(out), int(it["frame"]), int(it["command"]), p[0], p[1], p[2], p[3], p[4], p[5], p[6],
-                             autocontinue=int(bool(it.get("autoContinue", True)))))  # fmt: skip
+            out.append(
+                _item(
+                    len(out),
+                    int(it["frame"]),
+                    int(it["command"]),
+                    p[0],
+                    p[1],
+                    p[2],
+                    p[3],
+                    p[4],
+                    p[5],
+                    p[6],
+                    autocontinue=int(bool(it.get("autoContinue", True))),
+                )
+            )
         except (KeyError, TypeError, ValueError) as exc:
             raise MissionFileError(path, where, f"bad item: {exc}") from None
     return out
 
 
-def save_plan(path: str | os.PathLike, items: list[MissionItem], home: GeoPoint,
-              fence: Sequence[MissionItem] = (), rally: Sequence[MissionItem] = ()) -> None:  # fmt: skip
+def save_plan(
+    path: str | os.PathLike,
+    items: list[MissionItem],
+    home: GeoPoint,
+    fence: Sequence[MissionItem] = (),
+    rally: Sequence[MissionItem] = (),
+) -> None:
     def p(v: float):
         return None if math.isnan(v) else v
 
     plan_items = []
     for it in items:
         scale = 1e-7 if it.frame in GLOBAL_FRAMES else 1e-4
-        plan_items.append({"type": "SimpleItem", "autoContinue": bool(it.autocontinue), "command": it.command,
-                           "doJumpId": it.seq + 1, "frame": it.frame,
-                           "params": [p(it.param1), p(it.param2), p(it.param3), p(it.param4), it.x * scale,
-                                      it.y * scale, p(it.z)]})  # fmt: skip
-    doc = {"fileType": "Plan", "version": 1, "groundStation": "asmc-sitl gcs",
-           "mission": {"version": 2, "firmwareType": 12, "vehicleType": 2, "cruiseSpeed": 5, "hoverSpeed": 5,
-                       "items": plan_items, "plannedHomePosition": [home.lat, home.lon, home.alt]},
-           **fencefile.to_plan(list(fence), list(rally))}  # fmt: skip
+        plan_items.append(
+            {
+                "type": "SimpleItem",
+                "autoContinue": bool(it.autocontinue),
+                "command": it.command,
+                "doJumpId": it.seq + 1,
+                "frame": it.frame,
+                "params": [p(it.param1), p(it.param2), p(it.param3), p(it.param4), it.x * scale, it.y * scale, p(it.z)],
+            }
+        )
+    doc = {
+        "fileType": "Plan",
+        "version": 1,
+        "groundStation": "asmc-sitl gcs",
+        "mission": {
+            "version": 2,
+            "firmwareType": 12,
+            "vehicleType": 2,
+            "cruiseSpeed": 5,
+            "hoverSpeed": 5,
+            "items": plan_items,
+            "plannedHomePosition": [home.lat, home.lon, home.alt],
+        },
+        **fencefile.to_plan(list(fence), list(rally)),
+    }
     Path(path).write_text(json.dumps(doc, indent=2) + "\n")
 
 
@@ -259,6 +325,7 @@ def load_rows(path: str | os.PathLike, home: GeoPoint) -> list[MissionItem]:
         if why is not None:
             raise MissionFileError(path, str(lines[i]), why)
         yaw = math.degrees(wrap_pi(math.pi / 2.0 - heading))
-        out.append(_item(i, m.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, m.MAV_CMD_NAV_WAYPOINT, 0.0, 0.5, 0.0, yaw, g.lat,
-                         g.lon, z))  # fmt: skip
+        out.append(
+            _item(i, m.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, m.MAV_CMD_NAV_WAYPOINT, 0.0, 0.5, 0.0, yaw, g.lat, g.lon, z)
+        )
     return out

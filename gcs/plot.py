@@ -31,12 +31,9 @@ from pathlib import Path
 
 import numpy as np
 
-os.environ.setdefault("MAVLINK20", "1")
-
-from pymavlink import mavutil
-
 from autopilot.common import asmc_debug, fields
 from autopilot.common.geo import GeoPoint, geodetic_to_ned
+from autopilot.common.mavlink_dialect import mavutil
 from sim.figure import write_figure
 
 m = mavutil.mavlink
@@ -50,16 +47,35 @@ PLOT_STREAMS = {
     m.MAVLINK_MSG_ID_LOCAL_POSITION_NED: 25.0,
     m.MAVLINK_MSG_ID_DEBUG_VECT: 50.0,
 }
-_TYPES = ["HEARTBEAT", "ATTITUDE_QUATERNION", "ATTITUDE", "ATTITUDE_TARGET", "LOCAL_POSITION_NED", "DEBUG_VECT",
-          "HOME_POSITION", "MISSION_COUNT", "MISSION_ITEM_INT"]  # fmt: skip
+_TYPES = [
+    "HEARTBEAT",
+    "ATTITUDE_QUATERNION",
+    "ATTITUDE",
+    "ATTITUDE_TARGET",
+    "LOCAL_POSITION_NED",
+    "DEBUG_VECT",
+    "HOME_POSITION",
+    "MISSION_COUNT",
+    "MISSION_ITEM_INT",
+]
 _S, _KA, _, _TQ = asmc_debug.NAMES  # the vehicle's DEBUG_VECT names (the Gibbs vector is not drawn)
 _DEBUG_KEYS = {_KA: "Ka", _TQ: "torque", _S: "s"}
-_MISSION_FRAMES = (m.MAV_FRAME_GLOBAL, m.MAV_FRAME_GLOBAL_INT, m.MAV_FRAME_GLOBAL_RELATIVE_ALT,
-                   m.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT)  # fmt: skip
+_MISSION_FRAMES = (
+    m.MAV_FRAME_GLOBAL,
+    m.MAV_FRAME_GLOBAL_INT,
+    m.MAV_FRAME_GLOBAL_RELATIVE_ALT,
+    m.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
+)
 _RELATIVE_FRAMES = (m.MAV_FRAME_GLOBAL_RELATIVE_ALT, m.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT)
-_POSITION_COMMANDS = (m.MAV_CMD_NAV_WAYPOINT, m.MAV_CMD_NAV_LOITER_UNLIM, m.MAV_CMD_NAV_LOITER_TURNS,
-                      m.MAV_CMD_NAV_LOITER_TIME, m.MAV_CMD_NAV_LAND, m.MAV_CMD_NAV_TAKEOFF,
-                      m.MAV_CMD_NAV_LOITER_TO_ALT)  # fmt: skip
+_POSITION_COMMANDS = (
+    m.MAV_CMD_NAV_WAYPOINT,
+    m.MAV_CMD_NAV_LOITER_UNLIM,
+    m.MAV_CMD_NAV_LOITER_TURNS,
+    m.MAV_CMD_NAV_LOITER_TIME,
+    m.MAV_CMD_NAV_LAND,
+    m.MAV_CMD_NAV_TAKEOFF,
+    m.MAV_CMD_NAV_LOITER_TO_ALT,
+)
 _YAW_COMMANDS = (m.MAV_CMD_NAV_WAYPOINT, m.MAV_CMD_NAV_LAND)  # param4 is the yaw (deg, NED)
 
 
@@ -72,8 +88,15 @@ def _euler_to_quat(roll: np.ndarray, pitch: np.ndarray, yaw: np.ndarray) -> np.n
     cr, sr = np.cos(roll / 2), np.sin(roll / 2)
     cp, sp = np.cos(pitch / 2), np.sin(pitch / 2)
     cy, sy = np.cos(yaw / 2), np.sin(yaw / 2)
-    return np.stack([cr * cp * cy + sr * sp * sy, sr * cp * cy - cr * sp * sy, cr * sp * cy + sr * cp * sy,
-                     cr * cp * sy - sr * sp * cy], axis=1)  # fmt: skip
+    return np.stack(
+        [
+            cr * cp * cy + sr * sp * sy,
+            sr * cp * cy - cr * sp * sy,
+            cr * sp * cy + sr * cp * sy,
+            cr * cp * sy - sr * sp * cy,
+        ],
+        axis=1,
+    )
 
 
 def _series(rows: list[tuple]) -> tuple[np.ndarray, np.ndarray]:
@@ -177,8 +200,9 @@ def tlog_arrays(path: str | os.PathLike, sysid: int | None = None) -> dict[str, 
     if not own:
         raise PlotError(f"{path}: no vehicle messages from system {sysid}")
 
-    rows: dict[str, list[tuple]] = {k: [] for k in ("quat", "euler", "q_ref", "position", "velocity",
-                                                     *_DEBUG_KEYS.values())}  # fmt: skip
+    rows: dict[str, list[tuple]] = {
+        k: [] for k in ("quat", "euler", "q_ref", "position", "velocity", *_DEBUG_KEYS.values())
+    }
     home = None
     for msg in own:
         kind = msg.get_type()

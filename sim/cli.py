@@ -63,10 +63,18 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--realtime", action="store_true", help="pace on the wall clock instead of lockstep")
     p.add_argument("--speed", type=float, help="speed factor: lockstep default is as fast as possible, real time 1")
     p.add_argument("--duration", type=float, help="override the scenario's duration, s")
-    p.add_argument("--spawn-autopilot", action="store_true",
-                   help="also start this vehicle's autopilot (--auto-start) and stop it at the end")  # fmt: skip
-    p.add_argument("--autopilot-arg", action="append", default=[], metavar="ARG",
-                   help="extra argument for the spawned autopilot (repeatable)")  # fmt: skip
+    p.add_argument(
+        "--spawn-autopilot",
+        action="store_true",
+        help="also start this vehicle's autopilot (--auto-start) and stop it at the end",
+    )
+    p.add_argument(
+        "--autopilot-arg",
+        action="append",
+        default=[],
+        metavar="ARG",
+        help="extra argument for the spawned autopilot (repeatable)",
+    )
     p.add_argument("--lockstep-timeout", type=float, default=5.0, help="s without an answer before failing")
     p.add_argument("--startup-timeout", type=float, default=30.0, help="s to wait for the autopilot to appear")
     _common(p)
@@ -80,8 +88,11 @@ def summary_table(summary: dict) -> Table:
     t.add_column("quantity", style="bold")
     t.add_column("value")
     if summary.get("real_time_factor"):
-        t.add_row("simulated / wall time", f"{summary['sim_seconds']:.2f} s / {summary['wall_seconds']:.3f} s "
-                  f"({summary['real_time_factor']:.0f}× real time)")  # fmt: skip
+        t.add_row(
+            "simulated / wall time",
+            f"{summary['sim_seconds']:.2f} s / {summary['wall_seconds']:.3f} s "
+            f"({summary['real_time_factor']:.0f}× real time)",
+        )
     for wp in summary.get("waypoints", []):
         at = wp["reached_at_s"]
         t.add_row(f"waypoint {wp['index']}", f"reached at {at:.2f} s" if at is not None else "[red]not reached")
@@ -92,8 +103,11 @@ def summary_table(summary: dict) -> Table:
         t.add_row("attitude error vs shaped command", f"rms {e['rms']:.3f}°, max {e['max']:.3f}°")
         t.add_row("attitude error vs raw command", f"rms {r['rms']:.3f}°, max {r['max']:.3f}°")
     if summary.get("ka_final") is not None:
-        t.add_row("Ka final", ", ".join(f"{k:.5f}" for k in summary["ka_final"]) +
-                  (" (monotone)" if summary["ka_monotone"] else " [red](not monotone)"))  # fmt: skip
+        t.add_row(
+            "Ka final",
+            ", ".join(f"{k:.5f}" for k in summary["ka_final"])
+            + (" (monotone)" if summary["ka_monotone"] else " [red](not monotone)"),
+        )
     if "torque_total_variation" in summary:
         t.add_row("torque total variation", f"{summary['torque_total_variation']:.3f} N m/s")
         t.add_row("max tilt", f"{summary['max_tilt_deg']:.2f}°")
@@ -141,8 +155,19 @@ def cmd_run(args: argparse.Namespace, console: Console) -> int:
 
 def spawn_autopilot(args: argparse.Namespace, settings: transport.ZenohSettings) -> subprocess.Popen:
     # the simulator's own run reproduces its scenario as the paper flies it; --autopilot-arg --profile px4 changes it
-    cmd = [sys.executable, "-m", "autopilot", "--vehicle-id", str(args.vehicle_id), "--scenario", args.scenario,
-           "--auto-start", "--exit-on-sim-loss", "--profile", "paper"]  # fmt: skip
+    cmd = [
+        sys.executable,
+        "-m",
+        "autopilot",
+        "--vehicle-id",
+        str(args.vehicle_id),
+        "--scenario",
+        args.scenario,
+        "--auto-start",
+        "--exit-on-sim-loss",
+        "--profile",
+        "paper",
+    ]
     if args.zenoh_config:
         cmd += ["--zenoh-config", str(args.zenoh_config)]
     for ep in settings.listen:
@@ -180,9 +205,14 @@ def cmd_plant(args: argparse.Namespace, console: Console) -> int:
         console.print(f"[red]error:[/] {exc}")
         return EXIT_USAGE
     settings = transport.settings_from_args(args, default_listen=(transport.default_endpoint(args.vehicle_id),))
-    opts = SimOptions(vehicle_id=args.vehicle_id, realtime=args.realtime, speed=args.speed,
-                      want_controller_state=True, startup_timeout=args.startup_timeout,
-                      lockstep_timeout=args.lockstep_timeout)  # fmt: skip
+    opts = SimOptions(
+        vehicle_id=args.vehicle_id,
+        realtime=args.realtime,
+        speed=args.speed,
+        want_controller_state=True,
+        startup_timeout=args.startup_timeout,
+        lockstep_timeout=args.lockstep_timeout,
+    )
     stop = StopFlag().install()
     node = SimulatorNode(sc, opts, settings)
     child = spawn_autopilot(args, settings) if args.spawn_autopilot else None
@@ -192,8 +222,13 @@ def cmd_plant(args: argparse.Namespace, console: Console) -> int:
         if child is not None:
             rc = stop_process(child, 3.0)
             log.info("autopilot exited with status %s", rc)
-    result = report.result(node.sim, sc.controller, node.wall_seconds, link=node.link_summary(),
-                           failures=failures.report(node.sim.failures.history))  # fmt: skip
+    result = report.result(
+        node.sim,
+        sc.controller,
+        node.wall_seconds,
+        link=node.link_summary(),
+        failures=failures.report(node.sim.failures.history),
+    )
     _report(result, args, console)
     if code == EXIT_OK and node.outcome == "completed":
         return EXIT_OK if _flight_ok(result.summary) else EXIT_FLIGHT_FAILED
@@ -215,8 +250,10 @@ def main(argv: list[str] | None = None) -> int:
         return int(importlib.import_module(SUBCOMMANDS[argv[0]]).main(argv[1:]))
     run_mode = bool(argv) and argv[0] == "run"
     args = build_run_parser().parse_args(argv[1:]) if run_mode else build_parser().parse_args(argv)
-    logging.basicConfig(level=logging.WARNING - 10 * min(args.verbose, 2),
-                        format="%(asctime)s sim[%(process)d] %(levelname)s: %(message)s")  # fmt: skip
+    logging.basicConfig(
+        level=logging.WARNING - 10 * min(args.verbose, 2),
+        format="%(asctime)s sim[%(process)d] %(levelname)s: %(message)s",
+    )
     console = Console()
     os.environ.setdefault("PYTHONUNBUFFERED", "1")
     return cmd_run(args, console) if run_mode else cmd_plant(args, console)

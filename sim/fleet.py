@@ -37,12 +37,12 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from pymavlink import mavutil
 from rich.console import Console, Group
 from rich.live import Live
 from rich.table import Table
 from rich.text import Text
 
+from autopilot.common.mavlink_dialect import mavutil
 from autopilot.common.modes import px4_mode_name
 from autopilot.common.scenario_file import CONTROLLERS, DEFAULT_PROFILE, FEEDBACK, PROFILES
 from autopilot.common.simlink import transport
@@ -67,11 +67,20 @@ def build_parser() -> argparse.ArgumentParser:
         description=" ".join(__doc__.split("\n\n")[2:5]).replace("\n", " ").replace("``", ""),
     )
     p.add_argument("--vehicles", type=int, default=1, metavar="N", help="number of vehicles, ids 1-N (default 1)")
-    p.add_argument("--first-id", type=int, default=1, metavar="ID",
-                   help="ids ID to ID + N - 1 instead (unique ids, keys and ports across hosts)")  # fmt: skip
-    p.add_argument("--speed", type=float, default=1.0,
-                   help="lockstep pace as a multiple of real time (default 1; keep it at 5 or below for clients "
-                   "with wall-clock timeouts)")  # fmt: skip
+    p.add_argument(
+        "--first-id",
+        type=int,
+        default=1,
+        metavar="ID",
+        help="ids ID to ID + N - 1 instead (unique ids, keys and ports across hosts)",
+    )
+    p.add_argument(
+        "--speed",
+        type=float,
+        default=1.0,
+        help="lockstep pace as a multiple of real time (default 1; keep it at 5 or below for clients "
+        "with wall-clock timeouts)",
+    )
     p.add_argument("--realtime", action="store_true", help="simulate on the wall clock instead of lockstep")
     p.add_argument("--scenario", default="paper", help="built-in scenario ('paper') or a TOML file (default paper)")
     p.add_argument("--controller", choices=CONTROLLERS, help="attitude controller (default: the scenario's)")
@@ -249,8 +258,9 @@ def endpoints_view(stack: SitlStack) -> Group:
     for ep in stack.vehicles:
         c = connections(ep, fleet)
         t.add_row(str(ep.vehicle_id), c["mavsdk"], c["pymavlink_api"], c["zenoh"])
-    title = Text(f"SITL: {len(stack.vehicles)} vehicle{'s' if fleet else ''}, {pace}, waiting for a ground station",
-                 style="bold")  # fmt: skip
+    title = Text(
+        f"SITL: {len(stack.vehicles)} vehicle{'s' if fleet else ''}, {pace}, waiting for a ground station", style="bold"
+    )
     foot = Text(f"processes' output: {stack.log_dir}", style="dim")
     return Group(title, Text(f"ground station link: UDP {first['gcs_port']}", style="bold"), head, t, foot)
 
@@ -311,8 +321,18 @@ class FleetStatus:
 
     def render(self, now: float) -> Table:
         t = Table(title="live status (Ctrl-C stops the fleet)", title_justify="left")
-        for col in ("sysid", "mode", "armed", "armable", "alt m", "N, E m", "mission", "vehicle time", "pace",
-                    "heartbeat"):  # fmt: skip
+        for col in (
+            "sysid",
+            "mode",
+            "armed",
+            "armable",
+            "alt m",
+            "N, E m",
+            "mission",
+            "vehicle time",
+            "pace",
+            "heartbeat",
+        ):
             t.add_column(col, justify="left" if col in ("mode", "mission") else "right")
         for v in self.vehicles.values():
             t.add_row(*_row(v, now))
@@ -341,9 +361,18 @@ def _row(v: VehicleStatus, now: float) -> tuple[Any, ...]:
         )
     ne = dash if v.north_east is None else f"{v.north_east[0]:.1f}, {v.north_east[1]:.1f}"
     speed = v.speed()
-    return (str(v.sysid), v.mode or dash, armed, ready, dash if v.rel_alt is None else f"{v.rel_alt:.1f}", ne,
-            mission, dash if v.vehicle_time is None else f"{v.vehicle_time:.0f} s",
-            dash if speed is None else f"{speed:.2f}×", beat)  # fmt: skip
+    return (
+        str(v.sysid),
+        v.mode or dash,
+        armed,
+        ready,
+        dash if v.rel_alt is None else f"{v.rel_alt:.1f}",
+        ne,
+        mission,
+        dash if v.vehicle_time is None else f"{v.vehicle_time:.0f} s",
+        dash if speed is None else f"{speed:.2f}×",
+        beat,
+    )
 
 
 # --- running ----------------------------------------------------------------------------------------------------
@@ -412,8 +441,10 @@ def _stop(stack: SitlStack, console: Console) -> dict[str, int]:
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
-    logging.basicConfig(level=logging.WARNING - 10 * min(args.verbose, 2),
-                        format="%(asctime)s sitl[%(process)d] %(levelname)s: %(message)s")  # fmt: skip
+    logging.basicConfig(
+        level=logging.WARNING - 10 * min(args.verbose, 2),
+        format="%(asctime)s sitl[%(process)d] %(levelname)s: %(message)s",
+    )
     console = Console(stderr=args.json)
     try:
         stack = stack_from_args(args)

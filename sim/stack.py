@@ -33,8 +33,6 @@ from pathlib import Path
 
 from autopilot.common.scenario_file import DEFAULT_PROFILE, PROFILES
 
-os.environ.setdefault("MAVLINK20", "1")
-
 log = logging.getLogger(__name__)
 
 
@@ -216,8 +214,17 @@ class SitlStack:
 
     def _sim_command(self, ep: VehicleEndpoints) -> list[str]:
         duration = UNLIMITED_S if self.duration is None else self.duration
-        cmd = ["-m", "sim", "--vehicle-id", str(ep.vehicle_id), "--scenario", self.scenario, *self._zenoh_flags(ep),
-               "--duration", f"{duration:g}"]  # fmt: skip
+        cmd = [
+            "-m",
+            "sim",
+            "--vehicle-id",
+            str(ep.vehicle_id),
+            "--scenario",
+            self.scenario,
+            *self._zenoh_flags(ep),
+            "--duration",
+            f"{duration:g}",
+        ]
         if self.realtime:
             cmd.append("--realtime")
         if self.speed is not None:
@@ -231,9 +238,22 @@ class SitlStack:
         return cmd
 
     def _autopilot_command(self, ep: VehicleEndpoints) -> list[str]:
-        cmd = ["-m", "autopilot", "--vehicle-id", str(ep.vehicle_id), "--scenario", self.scenario,
-               "--profile", self.profile, *self._zenoh_flags(ep, autopilot=True), "--exit-on-sim-loss", "--mavlink",
-               f"gcs=udpout:127.0.0.1:{ep.gcs_port}", "--mavlink", f"api=udpout:127.0.0.1:{ep.api_port}"]  # fmt: skip
+        cmd = [
+            "-m",
+            "autopilot",
+            "--vehicle-id",
+            str(ep.vehicle_id),
+            "--scenario",
+            self.scenario,
+            "--profile",
+            self.profile,
+            *self._zenoh_flags(ep, autopilot=True),
+            "--exit-on-sim-loss",
+            "--mavlink",
+            f"gcs=udpout:127.0.0.1:{ep.gcs_port}",
+            "--mavlink",
+            f"api=udpout:127.0.0.1:{ep.api_port}",
+        ]
         if self.monitor_port is not None:
             cmd += ["--mavlink", f"gcs=udpout:127.0.0.1:{self.monitor_port}"]
         if self.realtime:
@@ -261,9 +281,15 @@ class SitlStack:
         self._logs.append(out)
         env = dict(os.environ, PYTHONUNBUFFERED="1")
         # A session of their own: Ctrl-C reaches only the caller, which then stops them in order.
-        p = subprocess.Popen([sys.executable, *args], stdout=out, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
-                             env=env, start_new_session=True,
-                             preexec_fn=die_with_parent if sys.platform == "linux" else None)  # fmt: skip
+        p = subprocess.Popen(
+            [sys.executable, *args],
+            stdout=out,
+            stderr=subprocess.STDOUT,
+            stdin=subprocess.DEVNULL,
+            env=env,
+            start_new_session=True,
+            preexec_fn=die_with_parent if sys.platform == "linux" else None,
+        )
         log.info("started %s (pid %d): %s", name, p.pid, " ".join(args))
         self._procs.append((name, p))
 
@@ -339,14 +365,21 @@ UNLIMITED_S = 1e9  # simulated seconds given as the duration of a stack without 
 def client_config(lease_ms: int = 1000) -> str:
     """Zenoh JSON5 of a simulator or autopilot that reaches its peer only through a router (``--connect`` adds the
     router): client mode, no scouting, and the loopback defaults' 1 s lease (docs/architecture.md §6)."""
-    return json.dumps({"mode": "client", "scouting": {"multicast": {"enabled": False}},
-                       "transport": {"unicast": {"open_timeout": lease_ms, "accept_timeout": lease_ms},
-                                     "link": {"tx": {"lease": lease_ms, "keep_alive": 4}}}})  # fmt: skip
+    return json.dumps(
+        {
+            "mode": "client",
+            "scouting": {"multicast": {"enabled": False}},
+            "transport": {
+                "unicast": {"open_timeout": lease_ms, "accept_timeout": lease_ms},
+                "link": {"tx": {"lease": lease_ms, "keep_alive": 4}},
+            },
+        }
+    )
 
 
 def wait_vehicle_healthy(url: str, sysid: int, deadline: float, check=lambda: None) -> None:
     """Listen on ``url`` until vehicle ``sysid`` is armable (SYS_STATUS pre-arm bit) and has sent HOME_POSITION."""
-    from pymavlink import mavutil
+    from autopilot.common.mavlink_dialect import mavutil
 
     m = mavutil.mavlink
     conn = mavutil.mavlink_connection(url, source_system=254, source_component=m.MAV_COMP_ID_MISSIONPLANNER)

@@ -1,8 +1,4 @@
 """The MAVLink vehicle interface: one module per microservice (telemetry streams, commands, …).
 
-MAVLink 2 only: the environment flag must be set before pymavlink is first imported.
+MAVLink 2 only: pymavlink comes from autopilot/common/mavlink_dialect.py, which sets it before pymavlink loads.
 """
-
-import os
-
-os.environ.setdefault("MAVLINK20", "1")

@@ -14,12 +14,11 @@ from collections.abc import Callable
 from typing import Any, NamedTuple
 
 from autopilot.common.geo import GeoPoint, geodetic_to_ned
+from autopilot.common.mavlink_dialect import common as m
 from autopilot.common.modes import LandedState, Mode
 from autopilot.mavlink import identity
 from autopilot.mavlink.port import Handler, Port, Sender
 from autopilot.mavlink.streams.registry import STREAMS
-
-from pymavlink.dialects.v20 import common as m  # isort: skip
 
 MAV_RESULT_CANCELLED = 6  # MAVLink common; pymavlink 2.4.50's dialect predates it
 INT32_MAX = 2**31 - 1  # COMMAND_INT x/y "not set"

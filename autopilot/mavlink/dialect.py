@@ -14,9 +14,7 @@ from __future__ import annotations
 
 from typing import Any
 
-import autopilot.mavlink  # noqa: F401  (sets MAVLINK20 before pymavlink loads)
-
-from pymavlink.dialects.v20 import development as dev  # isort: skip
+from autopilot.common.mavlink_dialect import development as dev
 
 MAVLINK_MSG_ID_AVAILABLE_MODES: int = dev.MAVLINK_MSG_ID_AVAILABLE_MODES
 MAVLINK_MSG_ID_CURRENT_MODE: int = dev.MAVLINK_MSG_ID_CURRENT_MODE
@@ -26,8 +24,9 @@ MAV_MODE_PROPERTY_NOT_USER_SELECTABLE: int = dev.MAV_MODE_PROPERTY_NOT_USER_SELE
 MODE_NAME_LEN = 35  # AVAILABLE_MODES.mode_name, char[35]
 
 
-def send_available_modes(mav: Any, count: int, index: int, standard: int, custom_mode: int, properties: int,
-                         name: str) -> None:  # fmt: skip
+def send_available_modes(
+    mav: Any, count: int, index: int, standard: int, custom_mode: int, properties: int, name: str
+) -> None:
     """One AVAILABLE_MODES; ``name`` is cut to the field (MAVLink leaves it unterminated at full length)."""
     encoded = name.encode()[:MODE_NAME_LEN]
     mav.send(dev.MAVLink_available_modes_message(count, index, standard, custom_mode, properties, encoded))

@@ -7,10 +7,9 @@ simulator, and a MAVLink outage (an extension: PX4 answers ``mavlink_signal`` UN
 from __future__ import annotations
 
 from autopilot.common.failures import Failure, FailureError, Unit
+from autopilot.common.mavlink_dialect import common as m
 from autopilot.mavlink.commands import Command, Result
 from autopilot.mavlink.port import Port, Sender
-
-from pymavlink.dialects.v20 import common as m  # isort: skip
 
 DISABLED = "failure injection disabled (SYS_FAILURE_EN = 0)"
 

@@ -14,11 +14,10 @@ import math
 from typing import Any
 
 from autopilot.common.geo import GeoPoint, geodetic_to_ned
+from autopilot.common.mavlink_dialect import common as m
 from autopilot.common.modes import Mode
 from autopilot.control.follow import TARGET_TIMEOUT
 from autopilot.mavlink.port import Handler, Port, Sender
-
-from pymavlink.dialects.v20 import common as m  # isort: skip
 
 CAP_POS, CAP_VEL = 1, 2  # FOLLOW_TARGET est_capabilities bits
 

@@ -10,10 +10,9 @@ from __future__ import annotations
 
 from typing import Any
 
+from autopilot.common.mavlink_dialect import common as m
 from autopilot.common.modes import LandedState, Mode
 from autopilot.mavlink.port import Handler, Port, Sender
-
-from pymavlink.dialects.v20 import common as m  # isort: skip
 
 ACTIONS = {1: Mode.HOLD, 2: Mode.RTL, 3: Mode.LAND}
 

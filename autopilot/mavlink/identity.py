@@ -7,7 +7,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from pymavlink.dialects.v20 import common as m  # isort: skip
+from autopilot.common.mavlink_dialect import common as m
 
 FIRMWARE_VERSION = (0 << 24) | (1 << 16) | (0 << 8) | 255  # 0.1.0 official
 CAPABILITIES = (

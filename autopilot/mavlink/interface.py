@@ -17,6 +17,7 @@ from collections.abc import Callable
 from typing import Any, Protocol
 
 from autopilot.commander import News
+from autopilot.common.mavlink_dialect import common as m
 from autopilot.mavlink import dialect
 from autopilot.mavlink.commands import CommandService
 from autopilot.mavlink.failure_injection import inject_failure
@@ -32,8 +33,6 @@ from autopilot.mavlink.standard_modes import StandardModesService, request_avail
 from autopilot.mavlink.telemetry import Telemetry
 from autopilot.params import ParamStore
 
-from pymavlink.dialects.v20 import common as m  # isort: skip
-
 log = logging.getLogger("autopilot.mavlink")
 
 COMPID = 1  # this vehicle's one component, the autopilot (MAV_COMP_ID_AUTOPILOT1)
@@ -46,9 +45,15 @@ class NewsSource(Vehicle, Protocol):
 
 
 class MavlinkInterface:
-    def __init__(self, vehicle: NewsSource, vehicle_id: int, endpoints: list[Endpoint],
-                 snapshot: Callable[[], Telemetry], params: ParamStore,
-                 signing_key: bytes | None = None) -> None:  # fmt: skip
+    def __init__(
+        self,
+        vehicle: NewsSource,
+        vehicle_id: int,
+        endpoints: list[Endpoint],
+        snapshot: Callable[[], Telemetry],
+        params: ParamStore,
+        signing_key: bytes | None = None,
+    ) -> None:
         self.vehicle = vehicle
         self.sysid = vehicle_id
         self.links = [Link(e, vehicle_id, signing_key=signing_key) for e in endpoints]
@@ -57,8 +62,15 @@ class MavlinkInterface:
         self._pending_text: list[tuple[int, str]] = []
         self._telemetry: Telemetry | None = None
         self._outage_until: float | None = None
-        port = Port(vehicle_id, vehicle, self.statustext, self._broadcast, self._latest_telemetry, lambda: self._now,
-                    self._link_outage)  # fmt: skip
+        port = Port(
+            vehicle_id,
+            vehicle,
+            self.statustext,
+            self._broadcast,
+            self._latest_telemetry,
+            lambda: self._now,
+            self._link_outage,
+        )
         self.commands = CommandService(port)
         self.mission = MissionService(port)
         self.offboard = OffboardService(port)
@@ -74,8 +86,16 @@ class MavlinkInterface:
         self.commands.register_request(dialect.MAVLINK_MSG_ID_AVAILABLE_MODES, request_available_modes)
         self._polled = (self.mission, self.offboard, self.gcs, self.params, self.standard_modes, self.follow)
         self._table: dict[str, Handler] = {}
-        for service in (self.commands, self.mission, self.offboard, self.params, self.gcs, self.standard_modes,
-                        self.follow, self.manual):  # fmt: skip
+        for service in (
+            self.commands,
+            self.mission,
+            self.offboard,
+            self.params,
+            self.gcs,
+            self.standard_modes,
+            self.follow,
+            self.manual,
+        ):
             for kind, handler in service.handlers().items():
                 if kind in self._table:
                     raise ValueError(f"two services handle {kind}")
@@ -146,8 +166,11 @@ class MavlinkInterface:
             service.poll(now)
         ms = self.mission
         self._telemetry = t = self.snapshot()._replace(
-            mission_seq=ms.current_seq(), mission_total=len(ms.items) if ms.items else 0xFFFF,
-            mission_state=ms.state(), modes_seq=self.standard_modes.monitor_seq)  # fmt: skip
+            mission_seq=ms.current_seq(),
+            mission_total=len(ms.items) if ms.items else 0xFFFF,
+            mission_state=ms.state(),
+            modes_seq=self.standard_modes.monitor_seq,
+        )
         texts, self._pending_text = self._pending_text, []
         for link in self.links:
             for severity, text in texts:

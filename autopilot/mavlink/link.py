@@ -13,9 +13,7 @@ import logging
 import socket
 from dataclasses import dataclass
 
-from pymavlink import mavutil
-
-import autopilot.mavlink  # noqa: F401  (sets MAVLINK20 before pymavlink loads)
+from autopilot.common.mavlink_dialect import mavutil
 from autopilot.mavlink.streams.registry import STREAMS
 from autopilot.mavlink.streams.stream import Stream
 
@@ -44,21 +42,25 @@ class Endpoint:
 
 def default_endpoints(vehicle_id: int) -> list[Endpoint]:
     """PX4 SITL's: ground stations on 14550, API clients (MAVSDK) on 14540 + id − 1."""
-    return [Endpoint(f"udpout:127.0.0.1:{GCS_PORT}", "gcs"),
-            Endpoint(f"udpout:127.0.0.1:{API_BASE_PORT + vehicle_id - 1}", "api")]  # fmt: skip
+    return [
+        Endpoint(f"udpout:127.0.0.1:{GCS_PORT}", "gcs"),
+        Endpoint(f"udpout:127.0.0.1:{API_BASE_PORT + vehicle_id - 1}", "api"),
+    ]
 
 
 # With signing on, unsigned messages are accepted only when they cannot change the vehicle's state.
-UNSIGNED_ALLOWED = frozenset({
-    mavutil.mavlink.MAVLINK_MSG_ID_HEARTBEAT,
-    mavutil.mavlink.MAVLINK_MSG_ID_PARAM_REQUEST_LIST,
-    mavutil.mavlink.MAVLINK_MSG_ID_PARAM_REQUEST_READ,
-    mavutil.mavlink.MAVLINK_MSG_ID_MISSION_REQUEST_LIST,
-    mavutil.mavlink.MAVLINK_MSG_ID_MISSION_REQUEST_INT,
-    mavutil.mavlink.MAVLINK_MSG_ID_MISSION_REQUEST,
-    mavutil.mavlink.MAVLINK_MSG_ID_MISSION_ACK,
-    mavutil.mavlink.MAVLINK_MSG_ID_RADIO_STATUS,
-})  # fmt: skip
+UNSIGNED_ALLOWED = frozenset(
+    {
+        mavutil.mavlink.MAVLINK_MSG_ID_HEARTBEAT,
+        mavutil.mavlink.MAVLINK_MSG_ID_PARAM_REQUEST_LIST,
+        mavutil.mavlink.MAVLINK_MSG_ID_PARAM_REQUEST_READ,
+        mavutil.mavlink.MAVLINK_MSG_ID_MISSION_REQUEST_LIST,
+        mavutil.mavlink.MAVLINK_MSG_ID_MISSION_REQUEST_INT,
+        mavutil.mavlink.MAVLINK_MSG_ID_MISSION_REQUEST,
+        mavutil.mavlink.MAVLINK_MSG_ID_MISSION_ACK,
+        mavutil.mavlink.MAVLINK_MSG_ID_RADIO_STATUS,
+    }
+)
 
 
 def accepted_when_signing(msg) -> bool:
@@ -84,8 +86,9 @@ def parse_signing_key(text: str) -> bytes:
 class Link:
     def __init__(self, endpoint: Endpoint, sysid: int, compid: int = 1, signing_key: bytes | None = None) -> None:
         self.endpoint = endpoint
-        self.conn = mavutil.mavlink_connection(endpoint.url, source_system=sysid, source_component=compid,
-                                               autoreconnect=True)  # fmt: skip
+        self.conn = mavutil.mavlink_connection(
+            endpoint.url, source_system=sysid, source_component=compid, autoreconnect=True
+        )
         self.mav = self.conn.mav
         self.signing = signing_key is not None
         if signing_key is not None:

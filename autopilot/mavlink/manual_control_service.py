@@ -16,10 +16,9 @@ from __future__ import annotations
 import math
 from typing import Any
 
+from autopilot.common.mavlink_dialect import common as m
 from autopilot.control.sticks import Sticks
 from autopilot.mavlink.port import Handler, Port, Sender
-
-from pymavlink.dialects.v20 import common as m  # isort: skip
 
 AXIS_MAX = 1000  # x, y, r in [-1000, 1000]; z in [0, 1000]
 

@@ -43,11 +43,10 @@ from typing import Any
 from autopilot import mission as mw
 from autopilot.common import fence as fe
 from autopilot.common import mission as mi
+from autopilot.common.mavlink_dialect import common as m
 from autopilot.common.modes import Mode
 from autopilot.mavlink.commands import MAV_RESULT_CANCELLED, Command, Result
 from autopilot.mavlink.port import Handler, Port, Sender
-
-from pymavlink.dialects.v20 import common as m  # isort: skip
 
 log = logging.getLogger("autopilot.mavlink")
 
@@ -62,8 +61,17 @@ MISSION = m.MAV_MISSION_TYPE_MISSION
 FENCE = m.MAV_MISSION_TYPE_FENCE
 RALLY = m.MAV_MISSION_TYPE_RALLY
 ALL = m.MAV_MISSION_TYPE_ALL
-MESSAGES = ("MISSION_COUNT", "MISSION_ITEM_INT", "MISSION_ITEM", "MISSION_REQUEST_LIST", "MISSION_REQUEST_INT",
-            "MISSION_REQUEST", "MISSION_CLEAR_ALL", "MISSION_SET_CURRENT", "MISSION_ACK")  # fmt: skip
+MESSAGES = (
+    "MISSION_COUNT",
+    "MISSION_ITEM_INT",
+    "MISSION_ITEM",
+    "MISSION_REQUEST_LIST",
+    "MISSION_REQUEST_INT",
+    "MISSION_REQUEST",
+    "MISSION_CLEAR_ALL",
+    "MISSION_SET_CURRENT",
+    "MISSION_ACK",
+)
 
 
 @dataclass
@@ -346,14 +354,42 @@ class MissionService:
         it = items[seq]
         current = 1 if mtype == MISSION and seq == self.current else 0
         if as_int:
-            link.mav.mission_item_int_send(partner[0], partner[1], it.seq, it.frame, it.command, current,
-                                           it.autocontinue, it.param1, it.param2, it.param3, it.param4, it.x, it.y,
-                                           it.z, mtype)  # fmt: skip
+            link.mav.mission_item_int_send(
+                partner[0],
+                partner[1],
+                it.seq,
+                it.frame,
+                it.command,
+                current,
+                it.autocontinue,
+                it.param1,
+                it.param2,
+                it.param3,
+                it.param4,
+                it.x,
+                it.y,
+                it.z,
+                mtype,
+            )
         else:
             x, y = mi.float_xy(it)
-            link.mav.mission_item_send(partner[0], partner[1], it.seq, it.frame, it.command, current,
-                                       it.autocontinue, it.param1, it.param2, it.param3, it.param4, x, y, it.z,
-                                       mtype)  # fmt: skip
+            link.mav.mission_item_send(
+                partner[0],
+                partner[1],
+                it.seq,
+                it.frame,
+                it.command,
+                current,
+                it.autocontinue,
+                it.param1,
+                it.param2,
+                it.param3,
+                it.param4,
+                x,
+                y,
+                it.z,
+                mtype,
+            )
 
     # --- progress -----------------------------------------------------------------------------------------------
 

@@ -19,10 +19,9 @@ import math
 from typing import Any
 
 from autopilot.commander import OffboardTarget
+from autopilot.common.mavlink_dialect import common as m
 from autopilot.common.modes import Mode
 from autopilot.mavlink.port import Handler, Port, Sender
-
-from pymavlink.dialects.v20 import common as m  # isort: skip
 
 IGNORE_ROLL_RATE, IGNORE_PITCH_RATE, IGNORE_YAW_RATE, IGNORE_THRUST, IGNORE_ATTITUDE = 1, 2, 4, 64, 128
 POS_IGNORE = 0b111  # x, y, z

@@ -11,10 +11,9 @@ from __future__ import annotations
 from typing import Any
 
 from autopilot.common.fields import param_from_wire, param_to_wire, text
+from autopilot.common.mavlink_dialect import common as m
 from autopilot.mavlink.port import Handler, Port, Sender
 from autopilot.params import INT32, ParamError, ParamStore
-
-from pymavlink.dialects.v20 import common as m  # isort: skip
 
 PER_POLL = 20  # PARAM_VALUEs per poll while streaming the list (polls are ~5 ms apart)
 MAV_TYPE = {INT32: m.MAV_PARAM_TYPE_INT32, "REAL32": m.MAV_PARAM_TYPE_REAL32}
@@ -50,8 +49,9 @@ class ParamService:
                 return
             p = self.store.params[i]
             if msg.param_type != MAV_TYPE[p.kind]:
-                self.port.statustext(f"{name}: type {msg.param_type} != {MAV_TYPE[p.kind]}"[:50],
-                                     m.MAV_SEVERITY_WARNING)  # fmt: skip
+                self.port.statustext(
+                    f"{name}: type {msg.param_type} != {MAV_TYPE[p.kind]}"[:50], m.MAV_SEVERITY_WARNING
+                )
             else:
                 try:
                     self.store.set(name, param_from_wire(msg.param_type, msg.param_value))

@@ -92,8 +92,9 @@ class Vehicle(Protocol):
 
     def set_offboard(self, target: OffboardTarget | None) -> None: ...
 
-    def start_orbit(self, center: tuple[float, float] | None, z: float, radius: float, velocity: float,
-                    yaw_behaviour: float) -> tuple[bool, str]: ...  # fmt: skip
+    def start_orbit(
+        self, center: tuple[float, float] | None, z: float, radius: float, velocity: float, yaw_behaviour: float
+    ) -> tuple[bool, str]: ...
 
     def follow_target(self, position: Vec3 | None, velocity: Vec3 | None) -> None: ...
 

@@ -19,13 +19,12 @@ import math
 from collections.abc import Iterable
 from dataclasses import dataclass
 
+from autopilot.common.mavlink_dialect import common as m
 from autopilot.common.modes import Mode, StandardMode
 from autopilot.mavlink import dialect
 from autopilot.mavlink.commands import Command, Result
 from autopilot.mavlink.port import Handler, Port, Sender
 from autopilot.mavlink.streams import current_mode
-
-from pymavlink.dialects.v20 import common as m  # isort: skip
 
 
 @dataclass(frozen=True)
@@ -54,10 +53,16 @@ def available_modes(modes: Iterable[Mode]) -> list[AvailableMode]:
     ordered = sorted(set(modes), key=lambda mode: mode.px4.nav_state)
     n = len(ordered)
     return [
-        AvailableMode(i, n, int(mode.standard_mode), mode.custom_mode, properties(mode),
-                      mode.px4.name if mode.standard_mode == StandardMode.NON_STANDARD else "")
+        AvailableMode(
+            i,
+            n,
+            int(mode.standard_mode),
+            mode.custom_mode,
+            properties(mode),
+            mode.px4.name if mode.standard_mode == StandardMode.NON_STANDARD else "",
+        )
         for i, mode in enumerate(ordered, 1)
-    ]  # fmt: skip
+    ]
 
 
 def _send(mav, a: AvailableMode) -> None:

@@ -8,14 +8,12 @@ property test checks both directions.
 
 from __future__ import annotations
 
-import os
 import struct
 from typing import Any
 
-os.environ.setdefault("MAVLINK20", "1")
-
 from fastcrc.crc16 import mcrf4xx
-from pymavlink.dialects.v20 import common as mavlink
+
+from autopilot.common.mavlink_dialect import common as mavlink
 
 STX = 0xFD
 HEADER = struct.Struct("<BBBBBBBHB")  # stx, len, incompat, compat, seq, sysid, compid, msgid (24 bit split)

@@ -4,9 +4,8 @@ The names and what each vector means: autopilot/common/asmc_debug.py.
 """
 
 from autopilot.common.asmc_debug import NAMES
+from autopilot.common.mavlink_dialect import common as m
 from autopilot.mavlink.streams.stream import Stream
-
-from pymavlink.dialects.v20 import common as m  # isort: skip
 
 
 def send(mav, t) -> None:

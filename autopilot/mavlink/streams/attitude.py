@@ -1,9 +1,8 @@
 """ATTITUDE (30): ZYX roll, pitch, yaw of NED/FRD and body rates."""
 
+from autopilot.common.mavlink_dialect import common as m
 from autopilot.common.rotations import euler_zyx_from_quat
 from autopilot.mavlink.streams.stream import Stream
-
-from pymavlink.dialects.v20 import common as m  # isort: skip
 
 
 def send(mav, t) -> None:

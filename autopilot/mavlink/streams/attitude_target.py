@@ -1,8 +1,7 @@
 """ATTITUDE_TARGET (83): the shaped attitude command D̄, its rate Ω̄ and the normalised collective thrust."""
 
+from autopilot.common.mavlink_dialect import common as m
 from autopilot.mavlink.streams.stream import Stream
-
-from pymavlink.dialects.v20 import common as m  # isort: skip
 
 
 def send(mav, t) -> None:

@@ -17,5 +17,4 @@ def send(mav, t) -> None:
     dialect.send_available_modes_monitor(mav, t.modes_seq)
 
 
-STREAM = Stream("AVAILABLE_MODES_MONITOR", dialect.MAVLINK_MSG_ID_AVAILABLE_MODES_MONITOR, 0.3, 0.3, send,
-                changed_once)  # fmt: skip
+STREAM = Stream("AVAILABLE_MODES_MONITOR", dialect.MAVLINK_MSG_ID_AVAILABLE_MODES_MONITOR, 0.3, 0.3, send, changed_once)

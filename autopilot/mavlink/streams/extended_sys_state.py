@@ -1,8 +1,7 @@
 """EXTENDED_SYS_STATE (245): landed state; VTOL state undefined for a multicopter."""
 
+from autopilot.common.mavlink_dialect import common as m
 from autopilot.mavlink.streams.stream import Stream
-
-from pymavlink.dialects.v20 import common as m  # isort: skip
 
 
 def send(mav, t) -> None:

@@ -3,17 +3,26 @@
 import math
 
 from autopilot.common.geo import ned_to_geodetic
+from autopilot.common.mavlink_dialect import common as m
 from autopilot.mavlink.streams.stream import Stream
-
-from pymavlink.dialects.v20 import common as m  # isort: skip
 
 
 def send(mav, t) -> None:
     g = ned_to_geodetic(t.home, *t.position)
     v = t.velocity
     cog = round(math.degrees(math.atan2(v[1], v[0])) % 360.0 * 100.0) % 36000
-    mav.gps_raw_int_send(t.time_boot_ms * 1000, m.GPS_FIX_TYPE_3D_FIX, round(g.lat * 1e7), round(g.lon * 1e7),
-                         round(g.alt * 1000), 80, 120, round(math.hypot(v[0], v[1]) * 100), cog, 12)  # fmt: skip
+    mav.gps_raw_int_send(
+        t.time_boot_ms * 1000,
+        m.GPS_FIX_TYPE_3D_FIX,
+        round(g.lat * 1e7),
+        round(g.lon * 1e7),
+        round(g.alt * 1000),
+        80,
+        120,
+        round(math.hypot(v[0], v[1]) * 100),
+        cog,
+        12,
+    )
 
 
 STREAM = Stream("GPS_RAW_INT", m.MAVLINK_MSG_ID_GPS_RAW_INT, 5.0, 5.0, send)

@@ -1,8 +1,7 @@
 """HEARTBEAT (0): PX4 identity, custom_mode layout and base_mode flags as PX4's HEARTBEAT.hpp sets them."""
 
+from autopilot.common.mavlink_dialect import common as m
 from autopilot.mavlink.streams.stream import Stream
-
-from pymavlink.dialects.v20 import common as m  # isort: skip
 
 
 def base_mode(armed: bool) -> int:

@@ -6,17 +6,17 @@ bit layout, HIGHRES_IMU_UPDATED_*): a sensor that is off shows as cleared bits a
 first sample.
 """
 
+from autopilot.common.mavlink_dialect import common as m
 from autopilot.mavlink.streams.stream import Stream, has_imu
-
-from pymavlink.dialects.v20 import common as m  # isort: skip
 
 
 def send(mav, t) -> None:
     if not has_imu(t):
         return
     s = t.imu
-    mav.highres_imu_send(s.time_usec, *s.accel, *s.gyro, *s.mag, s.abs_pressure, 0.0, s.pressure_alt, s.temperature,
-                         s.updated & 0xFFFF)  # fmt: skip
+    mav.highres_imu_send(
+        s.time_usec, *s.accel, *s.gyro, *s.mag, s.abs_pressure, 0.0, s.pressure_alt, s.temperature, s.updated & 0xFFFF
+    )
 
 
 # PX4: ONBOARD 50 Hz, not in the NORMAL set (on request only on the ground-station link).

@@ -1,8 +1,7 @@
 """MISSION_CURRENT (42): current item, total and mission state (also sent on every change)."""
 
+from autopilot.common.mavlink_dialect import common as m
 from autopilot.mavlink.streams.stream import Stream
-
-from pymavlink.dialects.v20 import common as m  # isort: skip
 
 
 def send(mav, t) -> None:

@@ -2,9 +2,8 @@
 sent from the orbit task's orbit_status: signed radius, MAV_FRAME_GLOBAL centre in degE7, altitude AMSL)."""
 
 from autopilot.common.geo import ned_to_geodetic
+from autopilot.common.mavlink_dialect import common as m
 from autopilot.mavlink.streams.stream import Stream
-
-from pymavlink.dialects.v20 import common as m  # isort: skip
 
 
 def orbiting(t) -> bool:
@@ -16,8 +15,9 @@ def send(mav, t) -> None:
         return
     o = t.orbit
     c = ned_to_geodetic(t.home, *o.center)
-    mav.orbit_execution_status_send(t.time_boot_ms * 1000, o.signed_radius, m.MAV_FRAME_GLOBAL,
-                                    round(c.lat * 1e7), round(c.lon * 1e7), c.alt)  # fmt: skip
+    mav.orbit_execution_status_send(
+        t.time_boot_ms * 1000, o.signed_radius, m.MAV_FRAME_GLOBAL, round(c.lat * 1e7), round(c.lon * 1e7), c.alt
+    )
 
 
 # PX4 mavlink_main.cpp: 2 Hz in the NORMAL set, 5 Hz in ONBOARD

@@ -28,8 +28,28 @@ from autopilot.mavlink.streams import (
 )
 from autopilot.mavlink.streams.stream import Stream
 
-_MODULES = (heartbeat, sys_status, attitude, attitude_quaternion, attitude_target, local_position_ned,
-            global_position_int, gps_raw_int, home_position, extended_sys_state, vfr_hud, hil_state_quaternion,
-            asmc_debug, mission_current, battery_status, highres_imu, scaled_imu, scaled_pressure,
-            servo_output_raw, current_mode, available_modes_monitor, orbit_execution_status)  # fmt: skip
+_MODULES = (
+    heartbeat,
+    sys_status,
+    attitude,
+    attitude_quaternion,
+    attitude_target,
+    local_position_ned,
+    global_position_int,
+    gps_raw_int,
+    home_position,
+    extended_sys_state,
+    vfr_hud,
+    hil_state_quaternion,
+    asmc_debug,
+    mission_current,
+    battery_status,
+    highres_imu,
+    scaled_imu,
+    scaled_pressure,
+    servo_output_raw,
+    current_mode,
+    available_modes_monitor,
+    orbit_execution_status,
+)
 STREAMS: dict[int, Stream] = {mod.STREAM.msg_id: mod.STREAM for mod in _MODULES}

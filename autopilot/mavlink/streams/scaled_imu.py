@@ -6,9 +6,8 @@ temperature cdegC; each clamped to int16, a missing (NaN) value sent as 0. Nothi
 
 import math
 
+from autopilot.common.mavlink_dialect import common as m
 from autopilot.mavlink.streams.stream import Stream, has_imu
-
-from pymavlink.dialects.v20 import common as m  # isort: skip
 
 STANDARD_GRAVITY = 9.80665  # m/s² per G (MAVLink's mG; PX4's CONSTANTS_ONE_G)
 

@@ -4,10 +4,9 @@ Absolute pressure hPa (ISA at the vehicle's altitude: about 955 hPa at the defau
 pressure 0 hPa (a multicopter has no airspeed sensor), temperature cdegC. Nothing is sent before the first sample.
 """
 
+from autopilot.common.mavlink_dialect import common as m
 from autopilot.mavlink.streams.scaled_imu import i16
 from autopilot.mavlink.streams.stream import Stream, has_imu
-
-from pymavlink.dialects.v20 import common as m  # isort: skip
 
 
 def send(mav, t) -> None:

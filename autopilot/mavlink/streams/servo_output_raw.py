@@ -8,9 +8,8 @@ just above 1000 µs. Channels 5..16 are unused (0). Nothing is sent before the f
 
 import math
 
+from autopilot.common.mavlink_dialect import common as m
 from autopilot.mavlink.streams.stream import Stream
-
-from pymavlink.dialects.v20 import common as m  # isort: skip
 
 PWM_MIN = 1000  # µs, u = 0
 PWM_MAX = 2000  # µs, u = 1

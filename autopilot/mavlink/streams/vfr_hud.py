@@ -2,10 +2,9 @@
 
 import math
 
+from autopilot.common.mavlink_dialect import common as m
 from autopilot.common.rotations import yaw_from_quat
 from autopilot.mavlink.streams.stream import Stream
-
-from pymavlink.dialects.v20 import common as m  # isort: skip
 
 
 def send(mav, t) -> None:
