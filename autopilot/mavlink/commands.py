@@ -19,6 +19,7 @@ from autopilot.common.modes import LandedState, Mode
 from autopilot.mavlink import identity
 from autopilot.mavlink.port import Handler, Port, Sender
 from autopilot.mavlink.streams.registry import STREAMS
+from autopilot.mavlink.streams.stream import HeldSends
 
 MAV_RESULT_CANCELLED = 6  # MAVLink common; pymavlink 2.4.50's dialect predates it
 INT32_MAX = 2**31 - 1  # COMMAND_INT x/y "not set"
@@ -185,9 +186,10 @@ def request_message(port: Port, link: Sender, c: Command) -> Result:
         return Result(m.MAV_RESULT_ACCEPTED, then=lambda: identity.send_autopilot_version(link.mav, port.sysid))
     if msg_id in STREAMS:
         stream = STREAMS[msg_id]
-        if stream.ready is not None and not stream.ready(port.telemetry()):
+        held = HeldSends(link.mav)
+        if not stream.send(held, port.telemetry()):
             return Result(m.MAV_RESULT_DENIED, f"request message: no {stream.name} now")
-        return Result(m.MAV_RESULT_ACCEPTED, then=_send_stream(port, link, msg_id))
+        return Result(m.MAV_RESULT_ACCEPTED, then=held.release)
     return Result(m.MAV_RESULT_DENIED, f"request message: message {msg_id} is not available")
 
 
@@ -196,7 +198,10 @@ def autopilot_capabilities(port: Port, link: Sender, c: Command) -> Result:
 
 
 def _send_stream(port: Port, link: Sender, msg_id: int) -> Callable[[], None]:
-    return lambda: STREAMS[msg_id].send(link.mav, port.telemetry())
+    def send() -> None:
+        STREAMS[msg_id].send(link.mav, port.telemetry())
+
+    return send
 
 
 HANDLERS: dict[int, CommandHandler] = {

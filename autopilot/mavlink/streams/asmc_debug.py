@@ -8,10 +8,11 @@ from autopilot.common.mavlink_dialect import common as m
 from autopilot.mavlink.streams.stream import Stream
 
 
-def send(mav, t) -> None:
+def send(mav, t) -> bool:
     us = t.time_boot_ms * 1000
     for name, v in zip(NAMES, (t.s, t.Ka, t.gibbs, t.torque)):
         mav.debug_vect_send(name.encode(), us, *v)
+    return True
 
 
 STREAM = Stream("ASMC_DEBUG", m.MAVLINK_MSG_ID_DEBUG_VECT, 10.0, 50.0, send)

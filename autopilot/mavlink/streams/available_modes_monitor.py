@@ -7,14 +7,11 @@ from autopilot.mavlink import dialect
 from autopilot.mavlink.streams.stream import Stream
 
 
-def changed_once(t) -> bool:
-    return t.modes_seq is not None
-
-
-def send(mav, t) -> None:
-    if not changed_once(t):
-        return
+def send(mav, t) -> bool:
+    if t.modes_seq is None:
+        return False
     dialect.send_available_modes_monitor(mav, t.modes_seq)
+    return True
 
 
-STREAM = Stream("AVAILABLE_MODES_MONITOR", dialect.MAVLINK_MSG_ID_AVAILABLE_MODES_MONITOR, 0.3, 0.3, send, changed_once)
+STREAM = Stream("AVAILABLE_MODES_MONITOR", dialect.MAVLINK_MSG_ID_AVAILABLE_MODES_MONITOR, 0.3, 0.3, send)

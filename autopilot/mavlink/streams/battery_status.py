@@ -6,7 +6,7 @@ from autopilot.mavlink.streams.stream import Stream
 CELLS = 4
 
 
-def send(mav, t) -> None:
+def send(mav, t) -> bool:
     cell_mv = round(t.battery_voltage * 1000 / CELLS)
     voltages = [cell_mv] * CELLS + [65535] * (10 - CELLS)
     mav.battery_status_send(
@@ -20,6 +20,7 @@ def send(mav, t) -> None:
         -1,
         round(t.battery_remaining * 100),
     )
+    return True
 
 
 STREAM = Stream("BATTERY_STATUS", m.MAVLINK_MSG_ID_BATTERY_STATUS, 0.5, 0.5, send)

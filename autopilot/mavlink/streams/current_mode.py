@@ -15,8 +15,9 @@ def send_mode(mav, mode: Mode) -> None:
     dialect.send_current_mode(mav, int(mode.standard_mode), mode.custom_mode, mode.custom_mode)
 
 
-def send(mav, t) -> None:
+def send(mav, t) -> bool:
     send_mode(mav, t.mode)
+    return True
 
 
 STREAM = Stream("CURRENT_MODE", dialect.MAVLINK_MSG_ID_CURRENT_MODE, 0.5, 0.5, send)

@@ -8,7 +8,7 @@ from autopilot.common.rotations import yaw_from_quat
 from autopilot.mavlink.streams.stream import Stream
 
 
-def send(mav, t) -> None:
+def send(mav, t) -> bool:
     g = ned_to_geodetic(t.home, *t.position)
     v = t.velocity
     heading = round(math.degrees(yaw_from_quat(t.q)) % 360.0 * 100.0) % 36000
@@ -23,6 +23,7 @@ def send(mav, t) -> None:
         round(v[2] * 100),
         heading,
     )
+    return True
 
 
 STREAM = Stream("GLOBAL_POSITION_INT", m.MAVLINK_MSG_ID_GLOBAL_POSITION_INT, 5.0, 50.0, send)

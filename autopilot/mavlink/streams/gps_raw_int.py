@@ -7,7 +7,7 @@ from autopilot.common.mavlink_dialect import common as m
 from autopilot.mavlink.streams.stream import Stream
 
 
-def send(mav, t) -> None:
+def send(mav, t) -> bool:
     g = ned_to_geodetic(t.home, *t.position)
     v = t.velocity
     cog = round(math.degrees(math.atan2(v[1], v[0])) % 360.0 * 100.0) % 36000
@@ -23,6 +23,7 @@ def send(mav, t) -> None:
         cog,
         12,
     )
+    return True
 
 
 STREAM = Stream("GPS_RAW_INT", m.MAVLINK_MSG_ID_GPS_RAW_INT, 5.0, 5.0, send)

@@ -15,12 +15,13 @@ def base_mode(armed: bool) -> int:
     return flags | (m.MAV_MODE_FLAG_SAFETY_ARMED if armed else 0)
 
 
-def send(mav, t) -> None:
+def send(mav, t) -> bool:
     if t.failsafe:
         state = m.MAV_STATE_CRITICAL
     else:
         state = m.MAV_STATE_ACTIVE if t.armed else m.MAV_STATE_STANDBY
     mav.heartbeat_send(m.MAV_TYPE_QUADROTOR, m.MAV_AUTOPILOT_PX4, base_mode(t.armed), t.mode.custom_mode, state)
+    return True
 
 
 STREAM = Stream("HEARTBEAT", m.MAVLINK_MSG_ID_HEARTBEAT, 1.0, 1.0, send)

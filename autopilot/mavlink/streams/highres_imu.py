@@ -7,17 +7,18 @@ first sample.
 """
 
 from autopilot.common.mavlink_dialect import common as m
-from autopilot.mavlink.streams.stream import Stream, has_imu
+from autopilot.mavlink.streams.stream import Stream
 
 
-def send(mav, t) -> None:
-    if not has_imu(t):
-        return
+def send(mav, t) -> bool:
+    if t.imu is None:
+        return False
     s = t.imu
     mav.highres_imu_send(
         s.time_usec, *s.accel, *s.gyro, *s.mag, s.abs_pressure, 0.0, s.pressure_alt, s.temperature, s.updated & 0xFFFF
     )
+    return True
 
 
 # PX4: ONBOARD 50 Hz, not in the NORMAL set (on request only on the ground-station link).
-STREAM = Stream("HIGHRES_IMU", m.MAVLINK_MSG_ID_HIGHRES_IMU, 0.0, 50.0, send, has_imu)
+STREAM = Stream("HIGHRES_IMU", m.MAVLINK_MSG_ID_HIGHRES_IMU, 0.0, 50.0, send)

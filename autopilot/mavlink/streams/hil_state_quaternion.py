@@ -5,7 +5,7 @@ from autopilot.common.mavlink_dialect import common as m
 from autopilot.mavlink.streams.stream import Stream
 
 
-def send(mav, t) -> None:
+def send(mav, t) -> bool:
     g = ned_to_geodetic(t.home, *t.position)
     v = t.velocity
     mav.hil_state_quaternion_send(
@@ -25,6 +25,7 @@ def send(mav, t) -> None:
         0,
         0,
     )
+    return True
 
 
 STREAM = Stream("HIL_STATE_QUATERNION", m.MAVLINK_MSG_ID_HIL_STATE_QUATERNION, 0.0, 0.0, send)

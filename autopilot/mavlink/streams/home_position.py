@@ -4,7 +4,7 @@ from autopilot.common.mavlink_dialect import common as m
 from autopilot.mavlink.streams.stream import Stream
 
 
-def send(mav, t) -> None:
+def send(mav, t) -> bool:
     h = t.home
     mav.home_position_send(
         round(h.lat * 1e7),
@@ -19,6 +19,7 @@ def send(mav, t) -> None:
         0.0,
         t.time_boot_ms * 1000,
     )
+    return True
 
 
 STREAM = Stream("HOME_POSITION", m.MAVLINK_MSG_ID_HOME_POSITION, 0.5, 0.5, send)

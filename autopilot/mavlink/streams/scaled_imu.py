@@ -7,7 +7,7 @@ temperature cdegC; each clamped to int16, a missing (NaN) value sent as 0. Nothi
 import math
 
 from autopilot.common.mavlink_dialect import common as m
-from autopilot.mavlink.streams.stream import Stream, has_imu
+from autopilot.mavlink.streams.stream import Stream
 
 STANDARD_GRAVITY = 9.80665  # m/s² per G (MAVLink's mG; PX4's CONSTANTS_ONE_G)
 
@@ -19,15 +19,16 @@ def i16(x: float) -> int:
     return round(max(-32768.0, min(32767.0, x)))
 
 
-def send(mav, t) -> None:
-    if not has_imu(t):
-        return
+def send(mav, t) -> bool:
+    if t.imu is None:
+        return False
     s = t.imu
     acc = [i16(a * 1000.0 / STANDARD_GRAVITY) for a in s.accel]
     gyro = [i16(w * 1000.0) for w in s.gyro]
     mag = [i16(b * 1000.0) for b in s.mag]
     mav.scaled_imu_send(s.time_usec // 1000, *acc, *gyro, *mag, i16(s.temperature * 100.0))
+    return True
 
 
 # PX4 streams SCALED_IMU only on its USB (CONFIG) link: on request only here.
-STREAM = Stream("SCALED_IMU", m.MAVLINK_MSG_ID_SCALED_IMU, 0.0, 0.0, send, has_imu)
+STREAM = Stream("SCALED_IMU", m.MAVLINK_MSG_ID_SCALED_IMU, 0.0, 0.0, send)

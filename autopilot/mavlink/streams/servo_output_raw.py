@@ -23,17 +23,14 @@ def pwm(u: float, armed: bool) -> int:
     return round(PWM_MIN + (PWM_MAX - PWM_MIN) * u)
 
 
-def has_output(t) -> bool:
-    return t.actuators is not None
-
-
-def send(mav, t) -> None:
-    if not has_output(t):
-        return
+def send(mav, t) -> bool:
+    if t.actuators is None:
+        return False
     a = t.actuators
     motors = [pwm(u, a.armed) for u in a.motors]
     mav.servo_output_raw_send(a.time_usec & 0xFFFFFFFF, 0, *motors, 0, 0, 0, 0)
+    return True
 
 
 # PX4: SERVO_OUTPUT_RAW_0 at 1 Hz in the NORMAL set, 10 Hz in ONBOARD.
-STREAM = Stream("SERVO_OUTPUT_RAW", m.MAVLINK_MSG_ID_SERVO_OUTPUT_RAW, 1.0, 10.0, send, has_output)
+STREAM = Stream("SERVO_OUTPUT_RAW", m.MAVLINK_MSG_ID_SERVO_OUTPUT_RAW, 1.0, 10.0, send)

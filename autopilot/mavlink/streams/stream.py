@@ -1,4 +1,9 @@
-"""A telemetry stream: its message id, default rates on the two kinds of link, and the function that sends it."""
+"""A telemetry stream: its message id, default rates on the two kinds of link, and the function that sends it.
+
+``send(mav, telemetry)`` returns whether it sent, as PX4's streams do (``MavlinkStream::send``): a stream with
+nothing to send yet (no sensor sample, no orbit, no modes change) sends nothing and says so, and REQUEST_MESSAGE
+answers DENIED then (PX4's mavlink_receiver.cpp, handle_request_message_command).
+"""
 
 from __future__ import annotations
 
@@ -8,13 +13,7 @@ from typing import Any
 
 from autopilot.mavlink.telemetry import Telemetry
 
-SendFn = Callable[[Any, Telemetry], None]
-ReadyFn = Callable[[Telemetry], bool]
-
-
-def has_imu(t: Telemetry) -> bool:
-    """A HIL_SENSOR sample has been stepped with: the IMU and barometer streams send nothing before."""
-    return t.imu is not None
+SendFn = Callable[[Any, Telemetry], bool]
 
 
 @dataclass(frozen=True)
@@ -24,6 +23,23 @@ class Stream:
     gcs_hz: float  # default rate on the ground-station link (0 = only on request)
     api_hz: float  # default rate on the API link
     send: SendFn
-    # Whether send() has anything to send now (None: always). PX4 answers REQUEST_MESSAGE with DENIED when its
-    # stream sends nothing (mavlink_receiver.cpp, handle_request_message_command).
-    ready: ReadyFn | None = None
+
+
+class HeldSends:
+    """A stand-in for a link's encoder that holds what a stream sends, to go out later with ``release``.
+
+    REQUEST_MESSAGE needs to know whether the stream sends before it ACKs, and the reply goes after the ACK.
+    """
+
+    def __init__(self, mav: Any) -> None:
+        self._mav = mav
+        self._held: list[tuple[Callable[..., Any], tuple[Any, ...]]] = []
+
+    def __getattr__(self, name: str) -> Callable[..., None]:
+        method = getattr(self._mav, name)
+        return lambda *args: self._held.append((method, args))
+
+    def release(self) -> None:
+        for method, args in self._held:
+            method(*args)
+        self._held.clear()

@@ -28,7 +28,7 @@ MONITORED = (
 )
 
 
-def send(mav, t) -> None:
+def send(mav, t) -> bool:
     health = SENSORS | (PREARM if t.armable else 0)
     if t.sensors_health != -1:  # the health monitor's judgement of the five sensors it watches
         health = (health & ~MONITORED) | (t.sensors_health & MONITORED)
@@ -49,6 +49,7 @@ def send(mav, t) -> None:
         0,
         0,
     )
+    return True
 
 
 STREAM = Stream("SYS_STATUS", m.MAVLINK_MSG_ID_SYS_STATUS, 1.0, 5.0, send)

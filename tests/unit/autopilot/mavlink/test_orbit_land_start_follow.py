@@ -217,7 +217,13 @@ def test_every_stream_with_nothing_to_send_yet_is_denied_on_request():
     class Empty:  # a vehicle before its first step
         imu = actuators = modes_seq = orbit = None
 
-    guarded = {sid: st for sid, st in STREAMS.items() if st.ready is not None}
+    def sends_nothing_yet(st) -> bool:
+        try:
+            return not st.send(FakeSender().mav, Empty)
+        except AttributeError:  # a stream that always sends reads fields the empty vehicle does not have
+            return False
+
+    guarded = {sid: st for sid, st in STREAMS.items() if sends_nothing_yet(st)}
     assert {st.name for st in guarded.values()} >= {"HIGHRES_IMU", "SCALED_IMU", "SCALED_PRESSURE",
                                                      "SERVO_OUTPUT_RAW", "AVAILABLE_MODES_MONITOR",
                                                      "ORBIT_EXECUTION_STATUS"}  # fmt: skip
