@@ -10,6 +10,7 @@ from pathlib import Path
 
 from autopilot import config
 from autopilot.common import scenario_file
+from autopilot.common.exitcodes import ExitCode
 from autopilot.common.scenario_file import CONTROLLERS, DEFAULT_PROFILE, FEEDBACK, PROFILES
 from autopilot.common.simlink import keys, transport
 from autopilot.common.simlink.runtime import StopFlag
@@ -18,7 +19,6 @@ from autopilot.flight_controller import FlightController
 from autopilot.mavlink.link import Endpoint, default_endpoints, parse_signing_key
 from autopilot.node import AutopilotNode, NodeOptions
 
-EXIT_USAGE = 2
 log = logging.getLogger("autopilot")
 
 
@@ -106,7 +106,7 @@ def main(argv: list[str] | None = None) -> int:
         )
     except (scenario_file.ConfigError, ValueError, KeyError, TypeError) as exc:
         print(f"error: {exc}", file=sys.stderr)
-        return EXIT_USAGE
+        return ExitCode.USAGE
     if args.auto_start and not args.gcs_loss_failsafe:
         # docs/conventions.md, Clocks: in a headless auto-start run GCS-loss supervision is off unless asked for
         fc_config = replace(fc_config, commander=replace(fc_config.commander, gcs_loss_action=0))

@@ -21,6 +21,7 @@ from typing import Any
 
 import zenoh
 
+from autopilot.common.exitcodes import ExitCode
 from autopilot.common.simlink import keys
 from autopilot.common.simlink.inbox import Inbox, Waker
 from autopilot.common.simlink.mavframe import FrameError
@@ -46,7 +47,6 @@ from autopilot.params import ParamStore
 
 log = logging.getLogger("autopilot")
 
-EXIT_OK, EXIT_LINK_LOST = 0, 3
 PHASE_TARGET = 0.0015  # s after a sensor sample's publication at which the real-time loop aims to run
 PHASE_GAIN = 0.2
 IDLE_WAKE = 0.05  # s wall: how often a lockstep loop without MAVLink looks at its stop flag and the simulator
@@ -220,7 +220,7 @@ class AutopilotNode:
                 # between steps: the simulator is integrating the answer just sent
                 self._poll_liveliness()
                 if self._lost_and_leaving():
-                    return EXIT_LINK_LOST
+                    return ExitCode.PEER_LOST
                 self.reporter.publish()
                 self._poll_mavlink()
                 payload = inbox.get()
@@ -242,7 +242,7 @@ class AutopilotNode:
                     payload = inbox.get()  # the rest of the step is on its way
                 else:
                     self._poll_mavlink(force=True)  # woken: a MAVLink socket is readable, or the period is up
-        return stop.exit_code or EXIT_OK
+        return stop.exit_code or ExitCode.OK
 
     def _run_realtime(self, session: zenoh.Session, stop: StopFlag) -> int:
         ring = zenoh.handlers.RingChannel
@@ -269,7 +269,7 @@ class AutopilotNode:
             next_tick += period
             self._poll_liveliness()
             if self._lost_and_leaving():
-                return EXIT_LINK_LOST
+                return ExitCode.PEER_LOST
             self.reporter.publish()
             self._poll_mavlink(force=True)
             s = gps_sub.try_recv()
@@ -304,4 +304,4 @@ class AutopilotNode:
             if time.perf_counter() > next_tick:
                 stats.deadline_misses += 1
                 next_tick = time.perf_counter()  # do not try to catch up with a burst
-        return stop.exit_code or EXIT_OK
+        return stop.exit_code or ExitCode.OK

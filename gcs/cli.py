@@ -18,10 +18,10 @@ from typing import Any
 from rich.console import Console
 from rich.table import Table
 
+from autopilot.common.exitcodes import ExitCode
 from autopilot.common.geo import DEFAULT_HOME, GeoPoint
 from autopilot.common.modes import Mode
 from autopilot.common.scenario_file import PROFILES
-from gcs import exitcodes as ex
 from gcs import fencefile, live, missionfile
 from gcs.link import CommandError, NoVehicleError, Vehicle, connect, m
 
@@ -234,7 +234,7 @@ def run(args: argparse.Namespace, console: Console) -> int:
             fr = missionfile.load_fence_rally(args.file)
         except ValueError as exc:  # MissionFileError is a ValueError
             console.print(f"[red]error:[/] {exc}")
-            return ex.USAGE
+            return ExitCode.USAGE
         if args.json:
             # a plain list for a file with a mission only (as before); an object when it carries a fence or rally
             if not fr.fence and not fr.rally:
@@ -255,28 +255,28 @@ def run(args: argparse.Namespace, console: Console) -> int:
             for name, part in (("geofence", fr.fence), ("rally points", fr.rally)):
                 if part:
                     console.print(_items_table(part, f"{args.file} {name}"))
-        return ex.OK
+        return ExitCode.OK
     if args.command == "mission" and args.action == "upload":
         try:  # a bad file fails before any vehicle is needed (local rows are converted again with its home)
             missionfile.load(args.file, DEFAULT_HOME)
             missionfile.load_fence_rally(args.file)
         except missionfile.MissionFileError as exc:
             console.print(f"[red]error:[/] {exc}")
-            return ex.USAGE
+            return ExitCode.USAGE
     try:
         with console.status(f"waiting for a vehicle on {args.url} …", spinner="dots"):
             v = connect(args.url, args.sysid, args.timeout)
     except NoVehicleError as exc:
         console.print(f"[red]error:[/] {exc}")
-        return ex.NO_VEHICLE
+        return ExitCode.NO_VEHICLE
     try:
         return _vehicle_command(args, v, console)
     except NoVehicleError as exc:
         console.print(f"[red]error:[/] {exc}")
-        return ex.NO_VEHICLE
+        return ExitCode.NO_VEHICLE
     except CommandError as exc:
         console.print(f"[red]refused:[/] {exc}" + (f" ({v.texts[-1]})" if v.texts else ""))
-        return ex.REFUSED
+        return ExitCode.REFUSED
     finally:
         v.conn.close()
 
@@ -314,7 +314,7 @@ def _mission(args: argparse.Namespace, v: Vehicle, console: Console, out: dict) 
                 fr = missionfile.load_fence_rally(args.file)
             except missionfile.MissionFileError as exc:
                 console.print(f"[red]error:[/] {exc}")
-                return ex.USAGE
+                return ExitCode.USAGE
             parts = [] if kind == "areas" else [("mission", items, m.MAV_MISSION_TYPE_MISSION)]
             parts += [
                 (name, part, TYPES[name])
@@ -362,7 +362,7 @@ def _mission(args: argparse.Namespace, v: Vehicle, console: Console, out: dict) 
             out["cleared"] = args.type
     except mt.MissionTransferError as exc:
         console.print(f"[red]refused:[/] {exc}")
-        return ex.REFUSED
+        return ExitCode.REFUSED
     return None
 
 
@@ -395,13 +395,13 @@ def _param(args: argparse.Namespace, v: Vehicle, console: Console, out: dict) ->
                 rows = pc.read_file(args.file)
             except (OSError, ValueError) as exc:
                 console.print(f"[red]error:[/] {exc}")
-                return ex.USAGE
+                return ExitCode.USAGE
             for name, value in rows:
                 pc.set_(v, name, value)
             out["loaded"] = len(rows)
     except pc.ParamClientError as exc:
         console.print(f"[red]refused:[/] {exc}")
-        return ex.REFUSED
+        return ExitCode.REFUSED
     return None
 
 
@@ -410,18 +410,18 @@ def _plot(args: argparse.Namespace, console: Console) -> int:
         from gcs import plot
     except ImportError as exc:  # pragma: no cover - the optional plots extra
         console.print(f"[red]error:[/] plotting needs matplotlib: {exc} (install the 'plots' extra)")
-        return ex.USAGE
+        return ExitCode.USAGE
     out = args.out or args.input.with_suffix(".png") if args.input.is_file() else args.out or args.input / "plot.png"
     try:
         panels = plot.plot(args.input, out, title=args.title)
     except ValueError as exc:  # PlotError
         console.print(f"[red]error:[/] {exc}")
-        return ex.USAGE
+        return ExitCode.USAGE
     if args.json:
         print(json.dumps({"png": str(out), "panels": panels}))
     else:
         console.print(f"wrote [bold]{out}[/] ({', '.join(panels)}) [green]ok")
-    return ex.OK
+    return ExitCode.OK
 
 
 LONG_RUNNING = {"monitor": live.monitor, "attitude": live.attitude, "record": live.record}
@@ -436,7 +436,7 @@ def _vehicle_command(args: argparse.Namespace, v: Vehicle, console: Console) -> 
         if code is not None:
             return code
         if args.action == "list" and not args.json:
-            return ex.OK
+            return ExitCode.OK
     if args.command == "heartbeat":
         out.update(_heartbeat(v))
     elif args.command == "mission":
@@ -465,7 +465,7 @@ def _vehicle_command(args: argparse.Namespace, v: Vehicle, console: Console) -> 
         console.print(t)
     elif not (args.command == "mission" and args.action == "download" and not args.file):
         console.print(" ".join(f"{k}={val}" for k, val in out.items() if k not in ("items", "params")) + " [green]ok")
-    return ex.OK
+    return ExitCode.OK
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -475,7 +475,7 @@ def main(argv: list[str] | None = None) -> int:
         return run(args, console)
     except KeyboardInterrupt:
         console.print("interrupted")
-        return ex.INTERRUPTED
+        return ExitCode.INTERRUPTED
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -18,9 +18,9 @@ from rich.live import Live
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, SpinnerColumn, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
+from autopilot.common.exitcodes import ExitCode
 from autopilot.common.geo import DEFAULT_HOME
 from autopilot.common.scenario_file import DEFAULT_PROFILE
-from gcs import exitcodes as ex
 from gcs import missionfile
 from gcs.link import CommandError, NoVehicleError, Vehicle, connect, m
 from gcs.tlog import TlogWriter
@@ -73,16 +73,16 @@ def fly(args: argparse.Namespace, console: Console) -> int:
         reason = state["result"].reason if state["result"] else ""
     except _Stop as exc:
         code, reason = exc.code, str(exc)
-        console.print(f"[red]{'refused' if code == ex.REFUSED else 'error'}:[/] {reason}")
+        console.print(f"[red]{'refused' if code == ExitCode.REFUSED else 'error'}:[/] {reason}")
     except (CommandError, mission_transfer.MissionTransferError) as exc:
         v = state["v"]
-        code, reason = ex.REFUSED, str(exc) + (f" ({v.texts[-1]})" if v and v.texts else "")
+        code, reason = ExitCode.REFUSED, str(exc) + (f" ({v.texts[-1]})" if v and v.texts else "")
         console.print(f"[red]refused:[/] {reason}")
     except flight.FlightError as exc:
-        code, reason = ex.FLIGHT_FAILED, str(exc)
+        code, reason = ExitCode.FLIGHT_FAILED, str(exc)
         console.print(f"[red]flight failed:[/] {reason}")
     except KeyboardInterrupt:
-        code, reason = ex.INTERRUPTED, "interrupted"
+        code, reason = ExitCode.INTERRUPTED, "interrupted"
         if state["v"] is not None:
             _hold(state["v"], console)
     finally:
@@ -94,7 +94,7 @@ def fly(args: argparse.Namespace, console: Console) -> int:
         "exit_code": code,
         **(result.as_dict() if result else {"ok": False, "reason": reason}),
     }
-    if args.report and code != ex.USAGE:
+    if args.report and code != ExitCode.USAGE:
         out["report"] = _write_report(args.report, out, console, sim_files=args.sitl)
     if args.json:
         print(json.dumps(out))
@@ -119,9 +119,9 @@ def _fly(args: argparse.Namespace, console: Console, state: dict) -> int:
         else:
             missionfile.load(args.file, DEFAULT_HOME)  # check the file before starting anything
     except missionfile.MissionFileError as exc:
-        raise _Stop(ex.USAGE, str(exc)) from None
+        raise _Stop(ExitCode.USAGE, str(exc)) from None
     if args.speed is not None and not args.speed > 0:
-        raise _Stop(ex.USAGE, "--speed must be positive")
+        raise _Stop(ExitCode.USAGE, "--speed must be positive")
     report: Path | None = args.report
     if report:
         try:
@@ -129,7 +129,7 @@ def _fly(args: argparse.Namespace, console: Console, state: dict) -> int:
             for name in REPORT_FILES:  # a report describes one flight: nothing of an earlier one may stay
                 (report / name).unlink(missing_ok=True)
         except OSError as exc:
-            raise _Stop(ex.USAGE, f"cannot write the report to {report}: {exc.strerror}") from None
+            raise _Stop(ExitCode.USAGE, f"cannot write the report to {report}: {exc.strerror}") from None
     if args.sitl:
         from sim.stack import SitlStack, StackError
 
@@ -149,7 +149,7 @@ def _fly(args: argparse.Namespace, console: Console, state: dict) -> int:
                 stack.start()
                 stack.wait_healthy()
         except (StackError, OSError) as exc:
-            raise _Stop(ex.NO_VEHICLE, f"the SITL stack did not start: {exc}") from None
+            raise _Stop(ExitCode.NO_VEHICLE, f"the SITL stack did not start: {exc}") from None
         ep = stack.vehicles[0]
         state["url"] = ep.gcs_url
         console.print(f"SITL up: vehicle 1 on [bold]{ep.gcs_url}[/] (API {ep.api_url}), Zenoh {ep.zenoh_endpoint}")
@@ -157,19 +157,19 @@ def _fly(args: argparse.Namespace, console: Console, state: dict) -> int:
         with console.status(f"waiting for a vehicle on {state['url']} …", spinner="dots"):
             v = state["v"] = connect(state["url"], args.sysid, args.timeout)
     except NoVehicleError as exc:
-        raise _Stop(ex.NO_VEHICLE, str(exc)) from None
+        raise _Stop(ExitCode.NO_VEHICLE, str(exc)) from None
     if report:
         try:
             tlog = state["tlog"] = TlogWriter(report / "flight.tlog")
         except OSError as exc:
-            raise _Stop(ex.USAGE, f"cannot write {report / 'flight.tlog'}: {exc.strerror}") from None
+            raise _Stop(ExitCode.USAGE, f"cannot write {report / 'flight.tlog'}: {exc.strerror}") from None
         v.record(tlog.write)
         _request_plot_streams(v, console)
     if items is None:
         try:
             items = missionfile.load(args.file, v.home())
         except NoVehicleError as exc:
-            raise _Stop(ex.NO_VEHICLE, f"{exc}: a local x, y, z, heading mission needs it") from None
+            raise _Stop(ExitCode.NO_VEHICLE, f"{exc}: a local x, y, z, heading mission needs it") from None
     with progress_bar(console) as progress:
         task = progress.add_task("starting", total=len(items))
 
@@ -177,7 +177,7 @@ def _fly(args: argparse.Namespace, console: Console, state: dict) -> int:
             progress.update(task, description=name, completed=done, total=total or len(items))
 
         result = state["result"] = flight.fly(v, items, on_stage, mission_timeout=args.mission_timeout)
-    return ex.OK if result.ok else ex.FLIGHT_FAILED
+    return ExitCode.OK if result.ok else ExitCode.FLIGHT_FAILED
 
 
 def _request_plot_streams(v: Vehicle, console: Console, hz: float | None = None) -> None:
@@ -278,7 +278,7 @@ def monitor(args: argparse.Namespace, v: Vehicle, console: Console) -> int:
         pass
     if args.json:
         print(json.dumps(dash.snapshot()))
-    return ex.OK
+    return ExitCode.OK
 
 
 # --- attitude --------------------------------------------------------------------------------------------------
@@ -303,7 +303,7 @@ def attitude(args: argparse.Namespace, v: Vehicle, console: Console) -> int:
             raise ValueError("--rate must exceed 2 Hz (PX4 leaves OFFBOARD below that)")
     except ValueError as exc:
         console.print(f"[red]error:[/] {exc}")
-        return ex.USAGE
+        return ExitCode.USAGE
     table: dict[str, Any] = {"t": 0.0}
 
     def view(t: float, sp, st) -> None:
@@ -319,7 +319,7 @@ def attitude(args: argparse.Namespace, v: Vehicle, console: Console) -> int:
         return t
 
     flown = 0.0
-    code = ex.OK
+    code = ExitCode.OK
     status: dict = {}
     try:
         with Live(render(), console=console, refresh_per_second=4, get_renderable=render):
@@ -332,13 +332,17 @@ def attitude(args: argparse.Namespace, v: Vehicle, console: Console) -> int:
             console.print("stopped: the vehicle is in [bold]HOLD[/]" + NO_GCS_NOTE)
         else:
             console.print("[red]stopped, but the vehicle did not confirm HOLD[/]")
-            code = ex.REFUSED
+            code = ExitCode.REFUSED
     except FlightError as exc:
         console.print(f"[red]error:[/] {exc}")
-        code = ex.FLIGHT_FAILED
+        code = ExitCode.FLIGHT_FAILED
     if args.json:
-        print(json.dumps({"sysid": v.sysid, "profile": args.profile, "flown_s": round(flown, 3), "ok": code == ex.OK}))
-    elif code == ex.OK:
+        print(
+            json.dumps(
+                {"sysid": v.sysid, "profile": args.profile, "flown_s": round(flown, 3), "ok": code == ExitCode.OK}
+            )
+        )
+    elif code == ExitCode.OK:
         console.print(f"flew {flown:.1f} s of {args.profile} attitude targets; vehicle in HOLD [green]ok")
     return code
 
@@ -351,7 +355,7 @@ def record(args: argparse.Namespace, v: Vehicle, console: Console) -> int:
         tlog = TlogWriter(args.file)
     except OSError as exc:
         console.print(f"[red]error:[/] cannot write {args.file}: {exc.strerror}")
-        return ex.USAGE
+        return ExitCode.USAGE
     v.record(tlog.write)
     if args.rate:
         _request_plot_streams(v, console, args.rate)
@@ -375,4 +379,4 @@ def record(args: argparse.Namespace, v: Vehicle, console: Console) -> int:
         print(json.dumps(out))
     else:
         console.print(f"recorded {tlog.count} messages in {dt:.1f} s to {args.file} [green]ok")
-    return ex.OK
+    return ExitCode.OK

@@ -18,11 +18,10 @@ from pathlib import Path
 from rich.console import Console
 from rich.table import Table
 
+from autopilot.common.exitcodes import ExitCode
 from autopilot.common.scenario_file import CONTROLLERS, FEEDBACK
 from autopilot.common.simlink import keys, transport
 from sim.stack import die_with_parent, stop_process
-
-EXIT_OK, EXIT_FLIGHT_FAILED, EXIT_USAGE, EXIT_LINK_LOST = 0, 1, 2, 3
 
 log = logging.getLogger("sim")
 
@@ -145,12 +144,12 @@ def cmd_run(args: argparse.Namespace, console: Console) -> int:
         sc = runner.load(args.scenario)
     except scenario.ScenarioError as exc:
         console.print(f"[red]error:[/] {exc}")
-        return EXIT_USAGE
+        return ExitCode.USAGE
     if args.feedback:
         sc = replace(sc, feedback=args.feedback)
     result = runner.fly(sc, args.controller)
     _report(result, args, console)
-    return EXIT_OK if _flight_ok(result.summary) else EXIT_FLIGHT_FAILED
+    return ExitCode.OK if _flight_ok(result.summary) else ExitCode.MISSION_NOT_COMPLETED
 
 
 def spawn_autopilot(args: argparse.Namespace, settings: transport.ZenohSettings) -> subprocess.Popen:
@@ -203,7 +202,7 @@ def cmd_plant(args: argparse.Namespace, console: Console) -> int:
             raise ValueError("--speed must be positive")
     except (scenario.ScenarioError, ValueError) as exc:
         console.print(f"[red]error:[/] {exc}")
-        return EXIT_USAGE
+        return ExitCode.USAGE
     settings = transport.settings_from_args(args, default_listen=(transport.default_endpoint(args.vehicle_id),))
     opts = SimOptions(
         vehicle_id=args.vehicle_id,
@@ -230,8 +229,8 @@ def cmd_plant(args: argparse.Namespace, console: Console) -> int:
         failures=failures.report(node.sim.failures.history),
     )
     _report(result, args, console)
-    if code == EXIT_OK and node.outcome == "completed":
-        return EXIT_OK if _flight_ok(result.summary) else EXIT_FLIGHT_FAILED
+    if code == ExitCode.OK and node.outcome == "completed":
+        return ExitCode.OK if _flight_ok(result.summary) else ExitCode.MISSION_NOT_COMPLETED
     return code
 
 

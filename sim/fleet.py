@@ -42,6 +42,7 @@ from rich.live import Live
 from rich.table import Table
 from rich.text import Text
 
+from autopilot.common.exitcodes import ExitCode
 from autopilot.common.mavlink_dialect import mavutil
 from autopilot.common.modes import px4_mode_name
 from autopilot.common.scenario_file import CONTROLLERS, DEFAULT_PROFILE, FEEDBACK, PROFILES
@@ -50,7 +51,6 @@ from sim.stack import SitlStack, StackError, VehicleEndpoints
 
 m = mavutil.mavlink
 
-EXIT_OK, EXIT_PROCESS_EXITED, EXIT_USAGE, EXIT_NOT_HEALTHY, EXIT_KILLED = 0, 1, 2, 3, 4
 
 PX4_GCS_PORT = 14550  # every vehicle's ground-station link
 PX4_API_PORT = 14540  # vehicle N's API link: 14540 + N - 1
@@ -395,7 +395,7 @@ def _signals_stop() -> Iterator[None]:
 
 
 def _watch(stack: SitlStack, console: Console, live_view: bool) -> int:
-    """Until a signal (KeyboardInterrupt) or a process's exit (then EXIT_PROCESS_EXITED)."""
+    """Until a signal (KeyboardInterrupt) or a process's exit (then ExitCode.PROCESS_EXITED)."""
     status = FleetStatus([ep.vehicle_id for ep in stack.vehicles])
     assert stack.monitor_url is not None
     conn = mavutil.mavlink_connection(stack.monitor_url, source_system=254, source_component=190) if live_view else None
@@ -408,7 +408,7 @@ def _watch(stack: SitlStack, console: Console, live_view: bool) -> int:
                     stack.check_alive()
                 except StackError as exc:
                     console.print(f"[red]error:[/] {exc}")
-                    return EXIT_PROCESS_EXITED
+                    return ExitCode.PROCESS_EXITED
                 if conn is None:
                     time.sleep(0.25)
                     continue
@@ -450,8 +450,8 @@ def main(argv: list[str] | None = None) -> int:
         stack = stack_from_args(args)
     except ValueError as exc:
         console.print(f"[red]error:[/] {exc}")
-        return EXIT_USAGE
-    code = EXIT_OK
+        return ExitCode.USAGE
+    code: int = ExitCode.OK
     with _signals_stop():
         try:
             try:
@@ -460,23 +460,23 @@ def main(argv: list[str] | None = None) -> int:
                     stack.wait_healthy()
             except (StackError, OSError, ValueError) as exc:
                 console.print(f"[red]error:[/] the fleet did not start: {exc}")
-                code = EXIT_NOT_HEALTHY
+                code = ExitCode.NOT_HEALTHY
             else:
                 if args.json:
                     print(json.dumps(endpoints(stack)), flush=True)
                 console.print(endpoints_view(stack))
                 code = _watch(stack, console, live_view=not args.json)
         except KeyboardInterrupt:
-            code = EXIT_OK
+            code = ExitCode.OK
         finally:
             running = {name for name, p in stack.processes.items() if p.poll() is None}
             codes = _stop(stack, console)
     killed = sorted(name for name in running if codes.get(name) == -signal.SIGKILL)
     if killed:
         console.print(f"[yellow]had to kill:[/] {', '.join(killed)}")
-        if code == EXIT_OK:
-            code = EXIT_KILLED
-    if code == EXIT_OK:
+        if code == ExitCode.OK:
+            code = ExitCode.KILLED
+    if code == ExitCode.OK:
         console.print(f"fleet stopped: {len(codes)} processes reaped")
     return code
 

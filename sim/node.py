@@ -20,6 +20,7 @@ import time
 from dataclasses import dataclass
 from typing import Any
 
+from autopilot.common.exitcodes import ExitCode
 from autopilot.common.failures import Failure, FailureError
 from autopilot.common.simlink import keys
 from autopilot.common.simlink.inbox import Inbox, Waker
@@ -49,7 +50,6 @@ from sim.simulation import Simulation
 log = logging.getLogger("sim")
 
 WAKE_PERIOD = 0.05  # s wall: how often a wait for the autopilot looks at the clock, the stop flag and liveliness
-EXIT_OK, EXIT_FLIGHT_FAILED, EXIT_USAGE, EXIT_LINK_LOST = 0, 1, 2, 3
 
 
 @dataclass(frozen=True)
@@ -211,7 +211,7 @@ class SimulatorNode:
             if time.monotonic() > deadline:
                 self.outcome = "no autopilot"
                 self._event("no_autopilot", logging.ERROR, waited_s=self.opts.startup_timeout)
-                return EXIT_LINK_LOST
+                return ExitCode.PEER_LOST
             time.sleep(0.02)
         self.outcome = "interrupted"
         return stop.exit_code
@@ -252,12 +252,12 @@ class SimulatorNode:
             self.outcome = "autopilot lost"
             self._event("lockstep_stopped", logging.ERROR, reason=str(exc),
                         note="the plant was not stepped with made-up commands")  # fmt: skip
-            return EXIT_LINK_LOST
+            return ExitCode.PEER_LOST
         if stop:
             self.outcome = "interrupted"
-            return stop.exit_code or EXIT_OK
+            return stop.exit_code or ExitCode.OK
         self.outcome = "completed"
-        return EXIT_OK
+        return ExitCode.OK
 
     def _log_state(self, t_us: int, deadline: float, stop: StopFlag) -> bool:
         """Fill the controller state of step ``t_us`` into its log row (the newest); False if stopped first."""
@@ -343,7 +343,7 @@ class SimulatorNode:
             self._take_failures()
             sim.apply(ActuatorControls(sim.time_usec, motors, armed, False), state)
         self.outcome = "interrupted" if stop else "completed"
-        return (stop.exit_code or EXIT_OK) if stop else EXIT_OK
+        return (stop.exit_code or ExitCode.OK) if stop else ExitCode.OK
 
     def link_summary(self) -> dict[str, Any]:
         return {

@@ -78,14 +78,15 @@ def test_a_simulator_that_does_not_want_the_controller_state_runs_past_a_full_in
     5000 steps, beyond the 4096 frames a simulator-link inbox holds."""
     from dataclasses import replace
 
+    from autopilot.common.exitcodes import ExitCode
     from autopilot.common.simlink.runtime import StopFlag
     from autopilot.common.simlink.transport import ZenohSettings
     from sim import scenario
-    from sim.node import EXIT_OK, SimOptions, SimulatorNode
+    from sim.node import SimOptions, SimulatorNode
 
     port = free_port()
     procs.start("autopilot", autopilot_args(port, "--auto-start", "--exit-on-sim-loss", "--profile", "paper"))
     node = SimulatorNode(replace(scenario.paper(), duration=50.0), SimOptions(want_controller_state=False),
                          ZenohSettings(listen=(f"tcp/127.0.0.1:{port}",)))  # fmt: skip
-    assert node.run(StopFlag()) == EXIT_OK
+    assert node.run(StopFlag()) == ExitCode.OK
     assert node.outcome == "completed" and node.sim.k == 5000

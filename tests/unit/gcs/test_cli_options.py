@@ -2,7 +2,7 @@
 
 import pytest
 
-from gcs import exitcodes as ex
+from autopilot.common.exitcodes import ExitCode
 from gcs.cli import DEFAULT_URL, build_parser
 from tests.support.procs import gcs
 
@@ -103,7 +103,7 @@ def test_mixed_sides():
 def test_bad_values_after_the_command_are_usage_errors(argv, capsys):
     with pytest.raises(SystemExit) as exc:
         parse(*argv)
-    assert exc.value.code == ex.USAGE
+    assert exc.value.code == ExitCode.USAGE
     assert "usage:" in capsys.readouterr().err
 
 
@@ -120,12 +120,12 @@ def test_help_lists_them(cmd, capsys):
 def test_end_to_end_url_after_the_command_is_used():
     r = gcs("--url", DEFAULT_URL, "heartbeat", "--url", BAD_URL, "--timeout", "5", timeout=60)
     out = " ".join(r.stdout.split())  # rich wraps at the terminal width
-    assert r.returncode == ex.NO_VEHICLE, r.stdout + r.stderr  # the CLI's own error, not argparse's exit 2
+    assert r.returncode == ExitCode.NO_VEHICLE, r.stdout + r.stderr  # the CLI's own error, not argparse's exit 2
     assert f"cannot open {BAD_URL}" in out and "usage:" not in r.stderr
 
 
 def test_end_to_end_nested_json_after_the_command():
     r = gcs("param", "get", "MPC_THR_HOVER", "--json", "--url", BAD_URL, timeout=60)
-    assert r.returncode == ex.NO_VEHICLE, r.stdout + r.stderr
+    assert r.returncode == ExitCode.NO_VEHICLE, r.stdout + r.stderr
     assert r.stdout == ""  # --json: messages go to stderr, stdout stays for JSON
     assert f"cannot open {BAD_URL}" in " ".join(r.stderr.split())

@@ -182,7 +182,7 @@ def test_cli_upload_of_a_bad_file_fails_before_looking_for_a_vehicle(tmp_path):
     """No vehicle listens on the URL: the file error (exit 2, file:line) comes first, at once."""
     import time
 
-    from gcs import exitcodes
+    from autopilot.common.exitcodes import ExitCode
     from tests.support.procs import gcs, udp_port
 
     f = tmp_path / "BAD.txt"
@@ -190,6 +190,6 @@ def test_cli_upload_of_a_bad_file_fails_before_looking_for_a_vehicle(tmp_path):
     t0 = time.monotonic()
     r = gcs("--url", f"udpin:127.0.0.1:{udp_port()}", "--timeout", "20", "mission", "upload", str(f), timeout=60)
     out = r.stdout + r.stderr
-    assert r.returncode == exitcodes.USAGE, out
+    assert r.returncode == ExitCode.USAGE, out
     assert f"{f.name}:3:" in out.replace("\n", "") and "latitude nan" in out
     assert time.monotonic() - t0 < 15  # never waited for the 20 s heartbeat timeout
