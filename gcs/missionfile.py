@@ -25,18 +25,12 @@ from pathlib import Path
 
 from autopilot.common.geo import GeoPoint, ned_to_geodetic
 from autopilot.common.mavlink_dialect import mavutil, mavwp
-from autopilot.common.mission import MissionItem
+from autopilot.common.mission import GLOBAL_FRAMES, MissionItem
 from autopilot.common.rotations import wrap_pi
 from autopilot.common.scenario_file import ConfigError, parse_rows
 from gcs import fencefile
 
 m = mavutil.mavlink
-GLOBAL_FRAMES = (
-    m.MAV_FRAME_GLOBAL,
-    m.MAV_FRAME_GLOBAL_RELATIVE_ALT,
-    m.MAV_FRAME_GLOBAL_INT,
-    m.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
-)
 # Commands whose param5/6/7 (x, y, z) are a position (MAVLink common.xml).
 POSITION_COMMANDS = (
     m.MAV_CMD_NAV_WAYPOINT,

@@ -34,6 +34,8 @@ import numpy as np
 from autopilot.common import asmc_debug, fields
 from autopilot.common.geo import GeoPoint, geodetic_to_ned
 from autopilot.common.mavlink_dialect import mavutil
+from autopilot.common.mission import GLOBAL_FRAMES, RELATIVE_FRAMES
+from gcs.missionfile import POSITION_COMMANDS
 from sim.figure import write_figure
 
 m = mavutil.mavlink
@@ -60,22 +62,6 @@ _TYPES = [
 ]
 _S, _KA, _, _TQ = asmc_debug.NAMES  # the vehicle's DEBUG_VECT names (the Gibbs vector is not drawn)
 _DEBUG_KEYS = {_KA: "Ka", _TQ: "torque", _S: "s"}
-_MISSION_FRAMES = (
-    m.MAV_FRAME_GLOBAL,
-    m.MAV_FRAME_GLOBAL_INT,
-    m.MAV_FRAME_GLOBAL_RELATIVE_ALT,
-    m.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
-)
-_RELATIVE_FRAMES = (m.MAV_FRAME_GLOBAL_RELATIVE_ALT, m.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT)
-_POSITION_COMMANDS = (
-    m.MAV_CMD_NAV_WAYPOINT,
-    m.MAV_CMD_NAV_LOITER_UNLIM,
-    m.MAV_CMD_NAV_LOITER_TURNS,
-    m.MAV_CMD_NAV_LOITER_TIME,
-    m.MAV_CMD_NAV_LAND,
-    m.MAV_CMD_NAV_TAKEOFF,
-    m.MAV_CMD_NAV_LOITER_TO_ALT,
-)
 _YAW_COMMANDS = (m.MAV_CMD_NAV_WAYPOINT, m.MAV_CMD_NAV_LAND)  # param4 is the yaw (deg, NED)
 
 
@@ -165,12 +151,12 @@ def _waypoints_enu(items: list, home: GeoPoint) -> np.ndarray | None:
     rows: list[tuple[float, float, float, float]] = []
     east, north = 0.0, 0.0  # a 0/0 position means "here": the previous point, home at first
     for it in items:
-        if it.command not in _POSITION_COMMANDS or it.frame not in _MISSION_FRAMES:
+        if it.command not in POSITION_COMMANDS or it.frame not in GLOBAL_FRAMES:
             continue
         if not (it.x == 0 and it.y == 0):
             north, east, _ = geodetic_to_ned(home, GeoPoint(it.x * 1e-7, it.y * 1e-7, home.alt))
         if math.isfinite(it.z):
-            up = it.z if it.frame in _RELATIVE_FRAMES else it.z - home.alt
+            up = it.z if it.frame in RELATIVE_FRAMES else it.z - home.alt
         elif it.command == m.MAV_CMD_NAV_LAND:
             up = 0.0
         else:
