@@ -22,7 +22,7 @@ from rich.table import Table
 from rich.text import Text
 
 from autopilot.common import asmc_debug, fields
-from autopilot.common.modes import LandedState, px4_mode_name
+from autopilot.common.modes import LandedState
 from autopilot.common.rotations import (
     euler_zyx_from_quat,
     quat_conj,
@@ -31,6 +31,7 @@ from autopilot.common.rotations import (
     quat_normalize,
     rotvec_from_quat,
 )
+from autopilot.common.vehicle_status import autopilot_heartbeat
 from gcs.link import m
 
 DASH = "—"
@@ -199,15 +200,14 @@ class Dashboard:
             self._win_lost -= lost
 
     def _on_heartbeat(self, msg: Any, now: float) -> None:
-        if msg.autopilot == m.MAV_AUTOPILOT_INVALID:
+        hb = autopilot_heartbeat(msg)
+        if hb is None:
             return  # a camera, gimbal or companion computer of this system, not the autopilot
         self.last_heartbeat = now
-        self.autopilot, self.vehicle_type = msg.autopilot, msg.type
-        self.base_mode, self.custom_mode = msg.base_mode, msg.custom_mode
-        self.armed = bool(msg.base_mode & m.MAV_MODE_FLAG_SAFETY_ARMED)
-        self.system_status = msg.system_status
-        name = px4_mode_name(msg.custom_mode) if msg.autopilot == m.MAV_AUTOPILOT_PX4 else None
-        self.mode = name if name is not None else msg.custom_mode
+        self.autopilot, self.vehicle_type = hb.autopilot, hb.vehicle_type
+        self.base_mode, self.custom_mode = hb.base_mode, hb.custom_mode
+        self.armed, self.system_status = hb.armed, hb.system_status
+        self.mode = hb.mode if hb.mode is not None else hb.custom_mode
 
     def _on_sys_status(self, msg: Any, now: float) -> None:
         if msg.voltage_battery != 0xFFFF:

@@ -19,8 +19,8 @@ from rich.console import Group, RenderableType
 from rich.table import Table
 from rich.text import Text
 
+from autopilot.common.vehicle_status import autopilot_heartbeat
 from gcs.dashboard import DASH, Dashboard
-from gcs.link import m
 
 COLUMNS = ("sysid", "mode", "armed", "link: loss, hb", "N, E, alt m", "mission", "att. error", "Ka x y z")
 _WHOLE = {"sysid": 3, "mode": 8, "armed": 8, "mission": 3}  # columns never wrapped, with their minimum widths
@@ -54,7 +54,7 @@ class FleetDashboard:
             return
         sysid = msg.get_srcSystem()
         if sysid not in self.vehicles:
-            if msg.get_type() != "HEARTBEAT" or msg.autopilot == m.MAV_AUTOPILOT_INVALID:
+            if autopilot_heartbeat(msg) is None:
                 self.ignored += 1
                 return
             self._add(sysid)

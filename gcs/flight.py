@@ -14,6 +14,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
+from autopilot.common import vehicle_status
 from autopilot.common.mission import MissionItem
 from autopilot.common.modes import LandedState, Mode, px4_mode_name
 from gcs import mission_transfer
@@ -57,15 +58,15 @@ class FlightState:
     def update(self, msg: Any) -> None:
         kind = msg.get_type()
         if kind == "HEARTBEAT":
-            if msg.autopilot == m.MAV_AUTOPILOT_INVALID:
+            hb = vehicle_status.autopilot_heartbeat(msg)
+            if hb is None:
                 return
             self.last_heartbeat = time.monotonic()
-            self.armed = bool(msg.base_mode & m.MAV_MODE_FLAG_SAFETY_ARMED)
-            self.custom_mode = msg.custom_mode
-            self.mode = Mode.from_custom_mode(msg.custom_mode) if msg.autopilot == m.MAV_AUTOPILOT_PX4 else None
+            self.armed, self.custom_mode = hb.armed, hb.custom_mode
+            self.mode = Mode.from_custom_mode(hb.custom_mode) if hb.autopilot == m.MAV_AUTOPILOT_PX4 else None
             self.mission_mode_seen |= self.mode is Mode.MISSION
         elif kind == "SYS_STATUS":
-            self.armable = bool(msg.onboard_control_sensors_health & m.MAV_SYS_STATUS_PREARM_CHECK)
+            self.armable = bool(vehicle_status.armable(msg))
         elif kind == "EXTENDED_SYS_STATE":
             self.landed = (
                 LandedState(msg.landed_state)

@@ -9,6 +9,7 @@ from dataclasses import dataclass, field
 
 from autopilot.common.geo import GeoPoint
 from autopilot.common.mavlink_dialect import mavutil
+from autopilot.common.vehicle_status import autopilot_heartbeat
 
 m = mavutil.mavlink
 GCS_SYSID, GCS_COMPID = 255, 190
@@ -126,7 +127,7 @@ def connect(url: str, sysid: int | None = None, timeout: float = 10.0) -> Vehicl
     while time.monotonic() < deadline:
         send_heartbeat(conn)
         hb = conn.recv_match(type="HEARTBEAT", blocking=True, timeout=0.5)
-        if hb is None or hb.autopilot == m.MAV_AUTOPILOT_INVALID:
+        if hb is None or autopilot_heartbeat(hb) is None:
             continue
         if sysid is not None and hb.get_srcSystem() != sysid:
             continue

@@ -35,6 +35,7 @@ from autopilot.common import asmc_debug, fields
 from autopilot.common.geo import GeoPoint, geodetic_to_ned
 from autopilot.common.mavlink_dialect import mavutil
 from autopilot.common.mission import GLOBAL_FRAMES, RELATIVE_FRAMES
+from autopilot.common.vehicle_status import autopilot_heartbeat
 from gcs.missionfile import POSITION_COMMANDS
 from sim.figure import write_figure
 
@@ -177,7 +178,7 @@ def tlog_arrays(path: str | os.PathLike, sysid: int | None = None) -> dict[str, 
     msgs = _read(path)
     if sysid is None:
         for msg in msgs:
-            if msg.get_type() == "HEARTBEAT" and msg.autopilot != m.MAV_AUTOPILOT_INVALID:
+            if autopilot_heartbeat(msg) is not None:
                 sysid = msg.get_srcSystem()
                 break
         if sysid is None:

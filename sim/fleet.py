@@ -42,9 +42,9 @@ from rich.live import Live
 from rich.table import Table
 from rich.text import Text
 
+from autopilot.common import vehicle_status
 from autopilot.common.exitcodes import ExitCode
 from autopilot.common.mavlink_dialect import mavutil
-from autopilot.common.modes import px4_mode_name
 from autopilot.common.scenario_file import CONTROLLERS, DEFAULT_PROFILE, FEEDBACK, PROFILES
 from autopilot.common.simlink import transport
 from sim.stack import SitlStack, StackError, VehicleEndpoints
@@ -302,12 +302,14 @@ class FleetStatus:
         if v is None:
             return
         kind = msg.get_type()
-        if kind == "HEARTBEAT" and msg.autopilot != m.MAV_AUTOPILOT_INVALID:  # not a camera or companion
-            v.heartbeat = now
-            v.mode = px4_mode_name(msg.custom_mode) or str(msg.custom_mode)
-            v.armed = bool(msg.base_mode & m.MAV_MODE_FLAG_SAFETY_ARMED)
+        if kind == "HEARTBEAT":
+            hb = vehicle_status.autopilot_heartbeat(msg)
+            if hb is not None:
+                v.heartbeat = now
+                v.mode = hb.mode or str(hb.custom_mode)
+                v.armed = hb.armed
         elif kind == "SYS_STATUS":
-            v.ready = bool(msg.onboard_control_sensors_health & m.MAV_SYS_STATUS_PREARM_CHECK)
+            v.ready = vehicle_status.armable(msg)
         elif kind == "GLOBAL_POSITION_INT":
             v.rel_alt = msg.relative_alt / 1000.0
             v.vehicle_time = msg.time_boot_ms / 1000.0

@@ -379,6 +379,7 @@ def client_config(lease_ms: int = 1000) -> str:
 
 def wait_vehicle_healthy(url: str, sysid: int, deadline: float, check=lambda: None) -> None:
     """Listen on ``url`` until vehicle ``sysid`` is armable (SYS_STATUS pre-arm bit) and has sent HOME_POSITION."""
+    from autopilot.common import vehicle_status
     from autopilot.common.mavlink_dialect import mavutil
 
     m = mavutil.mavlink
@@ -391,13 +392,11 @@ def wait_vehicle_healthy(url: str, sysid: int, deadline: float, check=lambda: No
             if msg is None or msg.get_srcSystem() != sysid:
                 continue
             kind = msg.get_type()
-            if kind == "HEARTBEAT" and msg.autopilot != m.MAV_AUTOPILOT_INVALID:
+            if vehicle_status.autopilot_heartbeat(msg) is not None:
                 seen.add(kind)
                 if "HOME_POSITION" not in seen:
                     conn.mav.command_long_send(sysid, 1, m.MAV_CMD_GET_HOME_POSITION, 0, *([0.0] * 7))
-            elif kind == "SYS_STATUS" and msg.onboard_control_sensors_health & m.MAV_SYS_STATUS_PREARM_CHECK:
-                seen.add(kind)
-            elif kind == "HOME_POSITION":
+            elif vehicle_status.armable(msg) or kind == "HOME_POSITION":
                 seen.add(kind)
             if len(seen) == 3:
                 return
