@@ -17,7 +17,7 @@ from autopilot.common.geo import GeoPoint, geodetic_to_ned
 from autopilot.common.mavlink_dialect import common as m
 from autopilot.common.modes import LandedState, Mode
 from autopilot.mavlink import identity
-from autopilot.mavlink.port import Handler, Port, Sender
+from autopilot.mavlink.port import Handler, Port, Sender, Service
 from autopilot.mavlink.streams.registry import STREAMS
 from autopilot.mavlink.streams.stream import HeldSends
 
@@ -229,7 +229,7 @@ def from_message(msg) -> Command:
     return Command(msg.command, p, False)
 
 
-class CommandService:
+class CommandService(Service):
     def __init__(self, port: Port) -> None:
         self.port = port
         self._commands: dict[int, CommandHandler] = dict(HANDLERS)
@@ -253,9 +253,9 @@ class CommandService:
         return handler(port, link, c) if handler is not None else request_message(port, link, c)
 
     def handlers(self) -> dict[str, Handler]:
-        return {"COMMAND_LONG": self.handle, "COMMAND_INT": self.handle}
+        return {"COMMAND_LONG": self._on_command, "COMMAND_INT": self._on_command}
 
-    def handle(self, link: Sender, msg: Any) -> None:
+    def _on_command(self, link: Sender, msg: Any) -> None:
         c = from_message(msg)
         handler = self._commands.get(c.command)
         res = handler(self.port, link, c) if handler is not None else Result(m.MAV_RESULT_UNSUPPORTED)

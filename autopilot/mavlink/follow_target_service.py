@@ -17,21 +17,21 @@ from autopilot.common.geo import GeoPoint, geodetic_to_ned
 from autopilot.common.mavlink_dialect import common as m
 from autopilot.common.modes import Mode
 from autopilot.control.follow import TARGET_TIMEOUT
-from autopilot.mavlink.port import Handler, Port, Sender
+from autopilot.mavlink.port import Handler, Port, Sender, Service
 
 CAP_POS, CAP_VEL = 1, 2  # FOLLOW_TARGET est_capabilities bits
 
 
-class FollowTargetService:
+class FollowTargetService(Service):
     def __init__(self, port: Port) -> None:
         self.port = port
         self.last_wall: float | None = None  # arrival (wall) of the last good FOLLOW_TARGET
         self._refused = False  # a refusal was said since the last good message
 
     def handlers(self) -> dict[str, Handler]:
-        return {"FOLLOW_TARGET": self.handle}
+        return {"FOLLOW_TARGET": self._on_follow_target}
 
-    def handle(self, link: Sender, msg: Any) -> None:
+    def _on_follow_target(self, link: Sender, msg: Any) -> None:
         lat, lon, alt = msg.lat * 1e-7, msg.lon * 1e-7, msg.alt
         why = ""
         if not msg.est_capabilities & CAP_POS:

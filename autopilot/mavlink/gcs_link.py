@@ -12,21 +12,21 @@ from typing import Any
 
 from autopilot.common.mavlink_dialect import common as m
 from autopilot.common.modes import LandedState, Mode
-from autopilot.mavlink.port import Handler, Port, Sender
+from autopilot.mavlink.port import Handler, Port, Sender, Service
 
 ACTIONS = {1: Mode.HOLD, 2: Mode.RTL, 3: Mode.LAND}
 
 
-class GcsLinkService:
+class GcsLinkService(Service):
     def __init__(self, port: Port) -> None:
         self.port = port
         self.seen: float | None = None  # wall time of the last ground-station heartbeat
         self.lost = False
 
     def handlers(self) -> dict[str, Handler]:
-        return {"HEARTBEAT": self.handle}
+        return {"HEARTBEAT": self._on_heartbeat}
 
-    def handle(self, link: Sender, msg: Any) -> None:
+    def _on_heartbeat(self, link: Sender, msg: Any) -> None:
         if msg.type == m.MAV_TYPE_GCS and (not link.signing or msg.get_signed()):
             self.seen = self.port.now()
             if self.lost:

@@ -18,7 +18,7 @@ from typing import Any
 
 from autopilot.common.mavlink_dialect import common as m
 from autopilot.control.sticks import Sticks
-from autopilot.mavlink.port import Handler, Port, Sender
+from autopilot.mavlink.port import Handler, Port, Sender, Service
 
 AXIS_MAX = 1000  # x, y, r in [-1000, 1000]; z in [0, 1000]
 
@@ -39,7 +39,7 @@ def sticks_from(msg: Any) -> Sticks:
     return Sticks(msg.x / 1000.0, msg.y / 1000.0, msg.z / 500.0 - 1.0, msg.r / 1000.0)
 
 
-class ManualControlService:
+class ManualControlService(Service):
     def __init__(self, port: Port) -> None:
         self.port = port
         self.latest: Sticks | None = None  # the newest input taken
@@ -49,9 +49,9 @@ class ManualControlService:
         self._ignored_said = False
 
     def handlers(self) -> dict[str, Handler]:
-        return {"MANUAL_CONTROL": self.handle}
+        return {"MANUAL_CONTROL": self._on_manual_control}
 
-    def handle(self, link: Sender, msg: Any) -> None:
+    def _on_manual_control(self, link: Sender, msg: Any) -> None:
         if msg.target not in (0, self.port.sysid):  # MANUAL_CONTROL names its target in `target`
             return
         try:

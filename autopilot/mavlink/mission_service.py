@@ -13,12 +13,15 @@ the service.
 The three mission types, MISSION, FENCE and RALLY, go through this one transfer engine (MAVSDK's
 MavlinkMissionTransferServer is the model; PX4's mavlink_mission.cpp does the same with one state machine): each
 has a :class:`Store` with its item limit, its validation and what applying it means (the mission to the guidance,
-the fence to the geofence check, the rally points to RTL). One transfer runs at a time, whatever its type.
+the fence to the geofence check, the rally points to RTL). One transfer runs at a time, whatever its type: an
+:class:`Upload`, one object per upload with its own retry and abandon timers and an :class:`UploadResult`. A download
+needs no state on the vehicle (each request is answered as it comes, as PX4 does); its answers, like an upload's
+final ACK, go out again by themselves as a :class:`Repeat`.
 
 The final MISSION_ACK(ACCEPTED) of an upload is sent again by itself, ACK_REPEATS more times ACK_REPEAT_S apart
 (on the poll's clock), to that client only, and no more as soon as that client sends anything but the last item
 again: a client that never re-sends the last item when the ACK is lost (MAVSDK) would otherwise fail the upload
-over a lossy link. A client that does re-send it is acknowledged again at once, as before. The ACK of a clear or
+over a lossy link. A client that does re-send it is acknowledged again at once. The ACK of a clear or
 a count-0 upload is not repeated: clients re-send MISSION_CLEAR_ALL / MISSION_COUNT when it is lost (MAVSDK,
 QGC), and a stray ACCEPTED arriving during the client's next upload would end that one (MAVSDK takes any ACK there
 as the answer). A download is helped the same way: the answer to a MISSION_REQUEST_LIST (the COUNT) or to an item
@@ -37,6 +40,7 @@ import math
 import os
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from enum import Enum
 from functools import partial
 from typing import Any
 
@@ -46,7 +50,7 @@ from autopilot.common import mission as mi
 from autopilot.common.mavlink_dialect import common as m
 from autopilot.common.modes import Mode
 from autopilot.mavlink.commands import MAV_RESULT_CANCELLED, Command, Result
-from autopilot.mavlink.port import Handler, Port, Sender
+from autopilot.mavlink.port import Handler, Port, Sender, Service
 
 log = logging.getLogger("autopilot.mavlink")
 
@@ -61,17 +65,6 @@ MISSION = m.MAV_MISSION_TYPE_MISSION
 FENCE = m.MAV_MISSION_TYPE_FENCE
 RALLY = m.MAV_MISSION_TYPE_RALLY
 ALL = m.MAV_MISSION_TYPE_ALL
-MESSAGES = (
-    "MISSION_COUNT",
-    "MISSION_ITEM_INT",
-    "MISSION_ITEM",
-    "MISSION_REQUEST_LIST",
-    "MISSION_REQUEST_INT",
-    "MISSION_REQUEST",
-    "MISSION_CLEAR_ALL",
-    "MISSION_SET_CURRENT",
-    "MISSION_ACK",
-)
 
 
 @dataclass
@@ -95,35 +88,131 @@ def _no_check(items: list[mi.MissionItem]) -> tuple[int, str]:
     return m.MAV_MISSION_ACCEPTED, ""
 
 
-@dataclass
+class UploadResult(Enum):
+    """How an upload ended (the outcomes of MAVSDK's MavlinkMissionTransferServer::Result a vehicle reaches)."""
+
+    SUCCESS = "accepted"
+    REFUSED = "refused"  # an item or the whole list failed its checks: the ACK names the reason
+    MISSION_TYPE_NOT_CONSISTENT = "item of another mission type"
+    TIMEOUT = "timed out"  # nothing from the client for ABORT_S
+    CANCELLED = "cancelled by the client"  # MISSION_ACK(OPERATION_CANCELLED)
+
+
 class Upload:
-    link: Sender
-    partner: tuple[int, int]
-    count: int
-    mtype: int
-    items: list[mi.MissionItem] = field(default_factory=list)
-    last: float = 0.0  # wall time of our last request (the retry timer)
-    asked: int = 0  # requests sent for the item we wait for (a round trip is measured only when it was one)
-    heard: float = 0.0  # wall time the client last sent this upload anything (the abandon timer)
+    """One upload from one client into a staging list (MAVSDK's ReceiveIncomingMission): it asks for each item in
+    turn, asks again on its own retry timer, gives up on its own abandon timer, and ends with a :class:`UploadResult`
+    (``result``, None while it runs) after sending the ACK that says so. ``apply`` takes the accepted items and
+    the current item before the final ACK goes out; ``round_trip`` is told each measured request → item time."""
+
+    def __init__(
+        self,
+        link: Sender,
+        partner: tuple[int, int],
+        count: int,
+        mtype: int,
+        store: Store,
+        port: Port,
+        retry_time: Callable[[], float],
+        round_trip: Callable[[float], None],
+        apply: Callable[[list[mi.MissionItem], int], None],
+    ) -> None:
+        self.link, self.partner, self.count, self.mtype, self.store = link, partner, count, mtype, store
+        self.port, self.retry_time, self.round_trip, self.apply = port, retry_time, round_trip, apply
+        self.items: list[mi.MissionItem] = []
+        self.result: UploadResult | None = None
+        self.asked_at = 0.0  # wall time of our last request (the retry timer)
+        self.asked = 0  # requests sent for the item we wait for (a round trip is measured only when it was one)
+        self.heard = port.now()  # wall time the client last sent this upload anything (the abandon timer)
+
+    def request(self) -> None:
+        self.asked_at = self.port.now()
+        self.asked += 1
+        self.link.mav.mission_request_int_send(self.partner[0], self.partner[1], len(self.items), self.mtype)
+
+    def on_count(self, partner: tuple[int, int], mtype: int, count: int) -> bool:
+        """The client's MISSION_COUNT again, before any item: our first request was lost, so ask again."""
+        if (partner, mtype, count) != (self.partner, self.mtype, self.count) or self.items:
+            return False
+        self.heard = self.port.now()
+        self.request()
+        return True
+
+    def on_item(self, msg: Any, mtype: int) -> None:
+        self.heard = self.port.now()
+        if mtype != self.mtype:
+            self._say(f"{self.store.name} upload: item of another mission type")
+            self._end(UploadResult.MISSION_TYPE_NOT_CONSISTENT, m.MAV_MISSION_ERROR)  # PX4: "Unexpected mission type"
+            return
+        if msg.seq != len(self.items):
+            # Dropped, as PX4 does (mavlink_mission.cpp: "Item sequence not expected, ignore item"); the retry
+            # timer asks again. Asking at once would answer the duplicate of an item that crossed our re-request
+            # with a second request for the next one, which MAVSDK counts against that item's five tries, and
+            # the duplicate answer to that makes the next item's pair, and so on to the end of the upload.
+            return
+        self._measure()
+        item = mi.from_message(msg)
+        result = self.store.validate_item(item)
+        if result != m.MAV_MISSION_ACCEPTED:
+            self._say(f"{self.store.name} item {item.seq} refused: {m.enums['MAV_MISSION_RESULT'][result].name}")
+            self._end(UploadResult.REFUSED, result)
+            return
+        self.items.append(item)
+        if len(self.items) < self.count:
+            self.request()
+            return
+        result, why = self.store.validate_all(self.items)
+        if result != m.MAV_MISSION_ACCEPTED:
+            self._say(f"{self.store.name} refused: {why}")
+            self._end(UploadResult.REFUSED, result)
+            return
+        self.apply(self.items, next((it.seq for it in self.items if it.current), 0))
+        self._end(UploadResult.SUCCESS, m.MAV_MISSION_ACCEPTED)
+        self.port.statustext(f"{self.store.name} of {len(self.store.items)} items accepted", m.MAV_SEVERITY_INFO)
+
+    def poll(self, now: float) -> None:
+        if now - self.heard > ABORT_S:  # a client that gave up: free the vehicle for the next upload
+            log.warning(
+                "%s upload from %s abandoned: nothing from it for %.0f s", self.store.name, self.partner, ABORT_S
+            )
+            self._say(f"{self.store.name} upload timed out")
+            self._end(UploadResult.TIMEOUT, m.MAV_MISSION_OPERATION_CANCELLED)
+        elif now - self.asked_at > self.retry_time():
+            self.request()
+
+    def cancel(self) -> None:
+        self.result = UploadResult.CANCELLED
+
+    def _measure(self) -> None:
+        """The round trip of a request answered at the first try (Karn's rule: not when it was asked again)."""
+        if self.asked == 1:
+            self.round_trip(self.port.now() - self.asked_at)
+        self.asked = 0
+
+    def _say(self, text: str) -> None:
+        self.port.statustext(text[:50], m.MAV_SEVERITY_WARNING)
+
+    def _end(self, result: UploadResult, ack: int) -> None:
+        self.link.mav.mission_ack_send(self.partner[0], self.partner[1], ack, self.mtype)
+        self.result = result
 
 
 @dataclass
-class AckRepeat:
-    """An upload's final ACK still to be sent again: ``left`` more times, the next at ``due``."""
-
-    link: Sender
-    left: int
-    due: float
-    mtype: int
-
-
-@dataclass
-class ReplyRepeat:
-    """A download answer to send again, ``left`` more times, the next at ``due``, unless its client speaks first."""
+class Repeat:
+    """A reply to send again by itself, ``left`` more times ACK_REPEAT_S apart (the next at ``due``), until its
+    client speaks first; an upload's final ACK also lives through that client re-sending the last item."""
 
     send: Callable[[], None]
     left: int
     due: float
+    outlives_last_item: bool = False
+
+    def poll(self, now: float) -> bool:
+        """Send it if due; False once there is nothing more to send."""
+        if now >= self.due:
+            self.send()
+            self.left -= 1
+            self.due = now + ACK_REPEAT_S
+        return self.left > 0
 
 
 def _env_repeats() -> int:
@@ -135,7 +224,7 @@ def _env_repeats() -> int:
         return ACK_REPEATS
 
 
-class MissionService:
+class MissionService(Service):
     def __init__(self, port: Port, ack_repeats: int | None = None) -> None:
         self.port = port
         self.stores = {
@@ -147,8 +236,7 @@ class MissionService:
         self.current = 0
         self.upload: Upload | None = None
         self.ack_repeats = _env_repeats() if ack_repeats is None else ack_repeats
-        self.acks: dict[tuple[int, int], AckRepeat] = {}  # by client (sysid, compid)
-        self.replies: dict[tuple[int, int], ReplyRepeat] = {}  # by client
+        self.repeats: dict[tuple[int, int], Repeat] = {}  # by client (sysid, compid): at most one reply each
         self.rtt: dict[tuple[int, int], float] = {}  # smoothed request → item round trip, s, by client
 
     @property
@@ -157,7 +245,18 @@ class MissionService:
         return self.stores[MISSION].items
 
     def handlers(self) -> dict[str, Handler]:
-        return dict.fromkeys(MESSAGES, self.handle)
+        table: dict[str, Callable[[Sender, tuple[int, int], Any, int], None]] = {
+            "MISSION_COUNT": self._on_count,
+            "MISSION_ITEM_INT": self._on_item,
+            "MISSION_ITEM": self._on_item,
+            "MISSION_REQUEST_LIST": self._on_request_list,
+            "MISSION_REQUEST_INT": self._on_request,
+            "MISSION_REQUEST": self._on_request,
+            "MISSION_CLEAR_ALL": self._on_clear,
+            "MISSION_SET_CURRENT": self._on_set_current,
+            "MISSION_ACK": self._on_ack,
+        }
+        return {kind: partial(self._from_client, handler) for kind, handler in table.items()}
 
     def command_land_start(self, port: Port, link: Sender, c: Command) -> Result:
         """MAV_CMD_DO_LAND_START (registered with the command service), as PX4 navigator_main.cpp: fly the mission
@@ -180,38 +279,21 @@ class MissionService:
 
     # --- incoming -----------------------------------------------------------------------------------------------
 
-    def handle(self, link: Sender, msg: Any) -> None:
+    def _from_client(
+        self, handler: Callable[[Sender, tuple[int, int], Any, int], None], link: Sender, msg: Any
+    ) -> None:
         partner = (msg.get_srcSystem(), msg.get_srcComponent())
-        kind = msg.get_type()
         mtype = getattr(msg, "mission_type", MISSION)
-        if partner in self.acks and not (kind in ("MISSION_ITEM_INT", "MISSION_ITEM") and self._is_last(msg, mtype)):
-            del self.acks[partner]  # the client has moved on: a late ACK could end its next operation
-        self.replies.pop(partner, None)  # it heard the last answer (or asks again itself)
-        if kind == "MISSION_COUNT":
-            self._count(link, partner, msg.count, mtype)
-        elif kind in ("MISSION_ITEM_INT", "MISSION_ITEM"):
-            self._item(link, partner, msg, mtype)
-        elif kind in ("MISSION_REQUEST_LIST",):
-            store = self.stores.get(mtype)
-            count = len(store.items) if store is not None else 0
-            self._answer(partner, partial(link.mav.mission_count_send, partner[0], partner[1], count, mtype))
-        elif kind in ("MISSION_REQUEST_INT", "MISSION_REQUEST"):
-            self._answer(
-                partner, partial(self._send_item, link, partner, msg.seq, mtype, kind == "MISSION_REQUEST_INT")
-            )
-        elif kind == "MISSION_CLEAR_ALL":
-            self._clear(link, partner, mtype)
-        elif kind == "MISSION_SET_CURRENT":
-            self.set_current(msg.seq)
-        elif kind == "MISSION_ACK" and self.upload is not None and partner == self.upload.partner:
-            if msg.type == m.MAV_MISSION_OPERATION_CANCELLED:
-                self.upload = None
+        repeat = self.repeats.get(partner)
+        last_item = msg.get_type() in ("MISSION_ITEM_INT", "MISSION_ITEM") and self._is_last(msg, mtype)
+        if repeat is not None and not (repeat.outlives_last_item and last_item):
+            del self.repeats[partner]  # the client has moved on: a late ACK could end its next operation
+        handler(link, partner, msg, mtype)
+        self._settle()
 
-    def _count(self, link: Sender, partner: tuple[int, int], count: int, mtype: int) -> None:
-        up = self.upload
-        if up is not None and up.partner == partner and up.mtype == mtype and up.count == count and not up.items:
-            up.heard = self.port.now()
-            self._request(up)  # our first request was lost: ask again
+    def _on_count(self, link: Sender, partner: tuple[int, int], msg: Any, mtype: int) -> None:
+        up, count = self.upload, msg.count
+        if up is not None and up.on_count(partner, mtype, count):
             return
         if up is not None and up.partner != partner:
             link.mav.mission_ack_send(partner[0], partner[1], m.MAV_MISSION_DENIED, mtype)  # busy with another
@@ -228,8 +310,57 @@ class MissionService:
             self._replace(mtype, [], 0)
             link.mav.mission_ack_send(partner[0], partner[1], m.MAV_MISSION_ACCEPTED, mtype)
             return
-        self.upload = Upload(link, partner, count, mtype, heard=self.port.now())
-        self._request(self.upload)
+        self.upload = Upload(
+            link,
+            partner,
+            count,
+            mtype,
+            store,
+            self.port,
+            partial(self.retry_time, partner),
+            partial(self._round_trip, partner),
+            partial(self._replace, mtype),
+        )
+        self.upload.request()
+
+    def _on_item(self, link: Sender, partner: tuple[int, int], msg: Any, mtype: int) -> None:
+        up = self.upload
+        if up is not None and up.partner == partner:
+            up.on_item(msg, mtype)
+        elif up is None and self._is_last(msg, mtype):
+            # the final ACK was lost and the client re-sent the last item: acknowledge again
+            link.mav.mission_ack_send(partner[0], partner[1], m.MAV_MISSION_ACCEPTED, mtype)
+
+    def _on_request_list(self, link: Sender, partner: tuple[int, int], msg: Any, mtype: int) -> None:
+        store = self.stores.get(mtype)
+        count = len(store.items) if store is not None else 0
+        self._answer(partner, partial(link.mav.mission_count_send, partner[0], partner[1], count, mtype))
+
+    def _on_request(self, link: Sender, partner: tuple[int, int], msg: Any, mtype: int) -> None:
+        as_int = msg.get_type() == "MISSION_REQUEST_INT"
+        self._answer(partner, partial(self._send_item, link, partner, msg.seq, mtype, as_int))
+
+    def _on_clear(self, link: Sender, partner: tuple[int, int], msg: Any, mtype: int) -> None:
+        self._clear(link, partner, mtype)
+
+    def _on_set_current(self, link: Sender, partner: tuple[int, int], msg: Any, mtype: int) -> None:
+        self.set_current(msg.seq)
+
+    def _on_ack(self, link: Sender, partner: tuple[int, int], msg: Any, mtype: int) -> None:
+        up = self.upload
+        if up is not None and partner == up.partner and msg.type == m.MAV_MISSION_OPERATION_CANCELLED:
+            up.cancel()
+
+    def _settle(self) -> None:
+        """Drop an upload that has ended; an accepted one leaves its final ACK to be sent again."""
+        up = self.upload
+        if up is None or up.result is None:
+            return
+        self.upload = None
+        log.info("%s upload from %s: %s", up.store.name, up.partner, up.result.value)
+        if up.result is UploadResult.SUCCESS and self.ack_repeats > 0:
+            ack = partial(up.link.mav.mission_ack_send, up.partner[0], up.partner[1], m.MAV_MISSION_ACCEPTED, up.mtype)
+            self.repeats[up.partner] = Repeat(ack, self.ack_repeats, self.port.now() + ACK_REPEAT_S, True)
 
     def _clear(self, link: Sender, partner: tuple[int, int], mtype: int) -> None:
         types = tuple(self.stores) if mtype == ALL else (mtype,) if mtype in self.stores else ()
@@ -240,18 +371,9 @@ class MissionService:
             self._replace(t, [], 0)
         link.mav.mission_ack_send(partner[0], partner[1], m.MAV_MISSION_ACCEPTED, mtype)
 
-    def _request(self, up: Upload) -> None:
-        up.last = self.port.now()
-        up.asked += 1
-        up.link.mav.mission_request_int_send(up.partner[0], up.partner[1], len(up.items), up.mtype)
-
-    def _measure(self, up: Upload) -> None:
-        """The round trip of a request answered at the first try (Karn's rule: not when it was asked again)."""
-        if up.asked == 1:
-            sample = self.port.now() - up.last
-            old = self.rtt.get(up.partner)
-            self.rtt[up.partner] = sample if old is None else 0.875 * old + 0.125 * sample
-        up.asked = 0
+    def _round_trip(self, partner: tuple[int, int], sample: float) -> None:
+        old = self.rtt.get(partner)
+        self.rtt[partner] = sample if old is None else 0.875 * old + 0.125 * sample
 
     def retry_time(self, partner: tuple[int, int]) -> float:
         """How long to wait for an item before asking again: 4 × that client's smoothed round trip, within
@@ -261,63 +383,15 @@ class MissionService:
         rtt = self.rtt.get(partner)
         return RETRY_S if rtt is None else min(RETRY_S, max(RETRY_MIN_S, 4 * rtt))
 
-    def _item(self, link: Sender, partner: tuple[int, int], msg: Any, mtype: int) -> None:
-        up = self.upload
-        if up is None or up.partner != partner:
-            if up is None and self._is_last(msg, mtype):
-                # the final ACK was lost and the client re-sent the last item: acknowledge again
-                link.mav.mission_ack_send(partner[0], partner[1], m.MAV_MISSION_ACCEPTED, mtype)
-            return
-        up.heard = self.port.now()
-        store = self.stores[up.mtype]
-        if mtype != up.mtype:
-            self.port.statustext(f"{store.name} upload: item of another mission type"[:50], m.MAV_SEVERITY_WARNING)
-            self._fail(up, m.MAV_MISSION_ERROR)  # PX4: "Unexpected mission type"
-            return
-        if msg.seq != len(up.items):
-            # Dropped, as PX4 does (mavlink_mission.cpp: "Item sequence not expected, ignore item"); the retry
-            # timer asks again. Asking at once would answer the duplicate of an item that crossed our re-request
-            # with a second request for the next one, which MAVSDK counts against that item's five tries, and
-            # the duplicate answer to that makes the next item's pair, and so on to the end of the upload.
-            return
-        self._measure(up)
-        item = mi.from_message(msg)
-        result = store.validate_item(item)
-        if result != m.MAV_MISSION_ACCEPTED:
-            reason = m.enums["MAV_MISSION_RESULT"][result].name
-            self.port.statustext(f"{store.name} item {item.seq} refused: {reason}"[:50], m.MAV_SEVERITY_WARNING)
-            self._fail(up, result)
-            return
-        up.items.append(item)
-        if len(up.items) < up.count:
-            self._request(up)
-            return
-        result, why = store.validate_all(up.items)
-        if result != m.MAV_MISSION_ACCEPTED:
-            self.port.statustext(f"{store.name} refused: {why}"[:50], m.MAV_SEVERITY_WARNING)
-            self._fail(up, result)
-            return
-        current = next((it.seq for it in up.items if it.current), 0)
-        self.upload = None
-        self._replace(up.mtype, up.items, current)
-        link.mav.mission_ack_send(partner[0], partner[1], m.MAV_MISSION_ACCEPTED, up.mtype)
-        if self.ack_repeats > 0:
-            self.acks[partner] = AckRepeat(link, self.ack_repeats, self.port.now() + ACK_REPEAT_S, up.mtype)
-        self.port.statustext(f"{store.name} of {len(store.items)} items accepted", m.MAV_SEVERITY_INFO)
-
     def _answer(self, partner: tuple[int, int], send: Callable[[], None]) -> None:
         """Send a download answer now, and once more later unless the client speaks first."""
         send()
         if self.ack_repeats > 0:
-            self.replies[partner] = ReplyRepeat(send, REPLY_REPEATS, self.port.now() + ACK_REPEAT_S)
+            self.repeats[partner] = Repeat(send, REPLY_REPEATS, self.port.now() + ACK_REPEAT_S)
 
     def _is_last(self, msg: Any, mtype: int) -> bool:
         store = self.stores.get(mtype)
         return store is not None and bool(store.items) and msg.seq == len(store.items) - 1
-
-    def _fail(self, up: Upload, result: int) -> None:
-        up.link.mav.mission_ack_send(up.partner[0], up.partner[1], result, up.mtype)
-        self.upload = None
 
     def _replace(self, mtype: int, items: list[mi.MissionItem], current: int) -> None:
         """Swap a type's stored items for new ones (validated) and apply them to the vehicle."""
@@ -351,45 +425,12 @@ class MissionService:
         if not 0 <= seq < len(items):
             link.mav.mission_ack_send(partner[0], partner[1], m.MAV_MISSION_INVALID_SEQUENCE, mtype)
             return
-        it = items[seq]
-        current = 1 if mtype == MISSION and seq == self.current else 0
+        it = items[seq]._replace(current=1 if mtype == MISSION and seq == self.current else 0, mission_type=mtype)
         if as_int:
-            link.mav.mission_item_int_send(
-                partner[0],
-                partner[1],
-                it.seq,
-                it.frame,
-                it.command,
-                current,
-                it.autocontinue,
-                it.param1,
-                it.param2,
-                it.param3,
-                it.param4,
-                it.x,
-                it.y,
-                it.z,
-                mtype,
-            )
+            link.mav.mission_item_int_send(partner[0], partner[1], *it)
         else:
             x, y = mi.float_xy(it)
-            link.mav.mission_item_send(
-                partner[0],
-                partner[1],
-                it.seq,
-                it.frame,
-                it.command,
-                current,
-                it.autocontinue,
-                it.param1,
-                it.param2,
-                it.param3,
-                it.param4,
-                x,
-                y,
-                it.z,
-                mtype,
-            )
+            link.mav.mission_item_send(partner[0], partner[1], *it[:9], x, y, *it[11:])
 
     # --- progress -----------------------------------------------------------------------------------------------
 
@@ -426,29 +467,12 @@ class MissionService:
         self._broadcast_current()
 
     def poll(self, now: float) -> None:
-        up = self.upload
-        if up is not None:
-            if now - up.heard > ABORT_S:  # a client that gave up: free the vehicle for the next upload
-                name = self.stores[up.mtype].name
-                log.warning("%s upload from %s abandoned: nothing from it for %.0f s", name, up.partner, ABORT_S)
-                self.port.statustext(f"{name} upload timed out", m.MAV_SEVERITY_WARNING)
-                self._fail(up, m.MAV_MISSION_OPERATION_CANCELLED)
-            elif now - up.last > self.retry_time(up.partner):
-                self._request(up)
-        for partner, rep in list(self.acks.items()):
-            if now >= rep.due:
-                rep.link.mav.mission_ack_send(partner[0], partner[1], m.MAV_MISSION_ACCEPTED, rep.mtype)
-                rep.left -= 1
-                rep.due = now + ACK_REPEAT_S
-                if rep.left <= 0:
-                    del self.acks[partner]
-        for partner, reply in list(self.replies.items()):
-            if now >= reply.due:
-                reply.send()
-                reply.left -= 1
-                reply.due = now + ACK_REPEAT_S
-                if reply.left <= 0:
-                    del self.replies[partner]
+        if self.upload is not None:
+            self.upload.poll(now)
+            self._settle()
+        for partner, repeat in list(self.repeats.items()):
+            if not repeat.poll(now):
+                del self.repeats[partner]
 
 
 def _send_reached(mav: Any, seq: int) -> None:

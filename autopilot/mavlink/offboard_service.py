@@ -16,12 +16,14 @@ clear) with the yaw ignored turns the vehicle at that rate; with a yaw as well i
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
+from functools import partial
 from typing import Any
 
 from autopilot.commander import OffboardTarget
 from autopilot.common.mavlink_dialect import common as m
 from autopilot.common.modes import Mode
-from autopilot.mavlink.port import Handler, Port, Sender
+from autopilot.mavlink.port import Handler, Port, Sender, Service
 
 IGNORE_ROLL_RATE, IGNORE_PITCH_RATE, IGNORE_YAW_RATE, IGNORE_THRUST, IGNORE_ATTITUDE = 1, 2, 4, 64, 128
 POS_IGNORE = 0b111  # x, y, z
@@ -108,18 +110,21 @@ def position_target(msg) -> OffboardTarget:
     return OffboardTarget(position=pos, velocity=vel, yaw=yaw, yaw_rate=yaw_rate, body=body, offset=offset)
 
 
-class OffboardService:
+class OffboardService(Service):
     def __init__(self, port: Port) -> None:
         self.port = port
         self.last_wall: float | None = None
         self.refused = 0
 
     def handlers(self) -> dict[str, Handler]:
-        return {"SET_ATTITUDE_TARGET": self.handle, "SET_POSITION_TARGET_LOCAL_NED": self.handle}
+        return {
+            "SET_ATTITUDE_TARGET": partial(self._on_target, attitude_target),
+            "SET_POSITION_TARGET_LOCAL_NED": partial(self._on_target, position_target),
+        }
 
-    def handle(self, link: Sender, msg: Any) -> None:
+    def _on_target(self, decode: Callable[[Any], OffboardTarget], link: Sender, msg: Any) -> None:
         try:
-            target = attitude_target(msg) if msg.get_type() == "SET_ATTITUDE_TARGET" else position_target(msg)
+            target = decode(msg)
         except RefusedError as exc:
             self.refused += 1
             if self.refused == 1 or self.refused % 50 == 0:  # say why, without flooding at 20 Hz

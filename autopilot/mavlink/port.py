@@ -120,3 +120,16 @@ class Port:
     telemetry: Callable[[], Telemetry]  # the newest snapshot, for messages sent on request
     now: Callable[[], float]  # wall time of the current poll, s (monotonic)
     link_outage: Callable[[float], None]  # drop all MAVLink traffic, in and out, for this many seconds (0: end it)
+
+
+class Service:
+    """A microservice: :meth:`handlers` is its one table, a method per message type it takes (the interface merges
+    the tables of every service and dispatches by it); :meth:`handle` dispatches one message by the same table."""
+
+    def handlers(self) -> dict[str, Handler]:
+        return {}
+
+    def handle(self, link: Sender, msg: Any) -> None:
+        handler = self.handlers().get(msg.get_type())
+        if handler is not None:
+            handler(link, msg)

@@ -23,7 +23,7 @@ from autopilot.common.mavlink_dialect import common as m
 from autopilot.common.modes import Mode, StandardMode
 from autopilot.mavlink import dialect
 from autopilot.mavlink.commands import Command, Result
-from autopilot.mavlink.port import Handler, Port, Sender
+from autopilot.mavlink.port import Handler, Port, Sender, Service
 from autopilot.mavlink.streams import current_mode
 
 
@@ -99,7 +99,7 @@ def set_standard_mode(port: Port, link: Sender, c: Command) -> Result:
     return Result(m.MAV_RESULT_ACCEPTED) if ok else Result(m.MAV_RESULT_TEMPORARILY_REJECTED, why)
 
 
-class StandardModesService:
+class StandardModesService(Service):
     def __init__(self, port: Port) -> None:
         self.port = port
         self._modes = frozenset(port.vehicle.available_modes)

@@ -60,7 +60,8 @@ def test_out_of_range_is_refused_with_a_reason_once_and_the_old_input_kept(field
 def test_non_finite_axis_is_refused():
     rig = Rig()
     svc = ManualControlService(rig.port)
-    svc.handle(rig.link, SimpleNamespace(target=1, x=float("nan"), y=0, z=500, r=0))
+    nan_x = SimpleNamespace(target=1, x=float("nan"), y=0, z=500, r=0, get_type=lambda: "MANUAL_CONTROL")
+    svc.handle(rig.link, nan_x)
     assert rig.vehicle.sticks == [] and rig.said("not finite")
 
 

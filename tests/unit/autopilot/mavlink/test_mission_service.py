@@ -186,7 +186,7 @@ def test_the_final_ack_is_repeated_at_the_spacing_then_stops():
     for ack in (first, *acks):
         assert (ack.type, ack.mission_type) == (m.MAV_MISSION_ACCEPTED, m.MAV_MISSION_TYPE_MISSION)
         assert (ack.target_system, ack.target_component) == (255, 190)
-    assert 0.1 <= ACK_REPEAT_S <= 0.25 and svc.acks == {}
+    assert 0.1 <= ACK_REPEAT_S <= 0.25 and svc.repeats == {}
     rig.clock += ABORT_S
     svc.poll(rig.clock)
     assert rig.link.sent() == []  # nothing more, ever
