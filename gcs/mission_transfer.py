@@ -13,7 +13,7 @@ from enum import Enum
 from functools import partial
 from typing import Any
 
-from autopilot.common.mission import MissionItem
+from autopilot.common.mission import MissionItem, from_message
 from gcs.link import Vehicle, m
 
 ITEM_TIMEOUT = 0.25  # s per item (QGC, devguide)
@@ -151,23 +151,7 @@ class Download(Transfer):
                 continue
             if msg.get_type() == "MISSION_ACK":
                 self._fail(TransferResult.REFUSED, msg.type)
-            items.append(
-                MissionItem(
-                    msg.seq,
-                    msg.frame,
-                    msg.command,
-                    msg.current,
-                    msg.autocontinue,
-                    msg.param1,
-                    msg.param2,
-                    msg.param3,
-                    msg.param4,
-                    msg.x,
-                    msg.y,
-                    msg.z,
-                    self.mtype,
-                )
-            )
+            items.append(from_message(msg))
             self._sent(len(items), count)
         v.conn.mav.mission_ack_send(v.sysid, v.compid, m.MAV_MISSION_ACCEPTED, self.mtype)
         self._done()

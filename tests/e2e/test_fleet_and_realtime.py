@@ -12,8 +12,9 @@ def test_three_vehicles_fly_at_once(procs):
     for vid in (1, 2, 3):
         port = free_port()
         out = procs.workdir / f"v{vid}"
-        sim = procs.start(f"sim{vid}", sim_args(port, "--spawn-autopilot", "--out", str(out), "--no-figure",
-                                                "--json", vehicle_id=vid))  # fmt: skip
+        sim = procs.start(
+            f"sim{vid}", sim_args(port, "--spawn-autopilot", "--out", str(out), "--no-figure", "--json", vehicle_id=vid)
+        )
         runs.append((vid, sim, out))
     for vid, sim, out in runs:
         assert sim.wait(180) == 0, sim.output()
@@ -27,8 +28,12 @@ def test_three_vehicles_fly_at_once(procs):
 def test_realtime_run_reports_loop_statistics(procs):
     port = free_port()
     out = procs.workdir / "rt"
-    sim = procs.start("sim", sim_args(port, "--realtime", "--duration", "4", "--spawn-autopilot", "--out",
-                                      str(out), "--no-figure", "--json"))  # fmt: skip
+    sim = procs.start(
+        "sim",
+        sim_args(
+            port, "--realtime", "--duration", "4", "--spawn-autopilot", "--out", str(out), "--no-figure", "--json"
+        ),
+    )
     session = listener_session(port)
     status: dict = {}
 

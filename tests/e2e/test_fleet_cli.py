@@ -20,11 +20,9 @@ from pathlib import Path
 
 import pytest
 
+from autopilot.common.mavlink_dialect import mavutil
 from tests.support.procs import ROOT, project_processes, wait_for
 from tests.support.procs import gcs as gcs_cli
-
-os.environ.setdefault("MAVLINK20", "1")
-from pymavlink import mavutil
 
 m = mavutil.mavlink
 
@@ -57,8 +55,13 @@ class Fleet:
     def __init__(self, tmp: Path, *args: str) -> None:
         self.err_path = tmp / "sitl.err"
         self._err = open(self.err_path, "w")
-        self.p = subprocess.Popen([sys.executable, "-m", "sim", "sitl", "--json", *args], cwd=ROOT,
-                                  stdout=subprocess.PIPE, stderr=self._err, text=True)  # fmt: skip
+        self.p = subprocess.Popen(
+            [sys.executable, "-m", "sim", "sitl", "--json", *args],
+            cwd=ROOT,
+            stdout=subprocess.PIPE,
+            stderr=self._err,
+            text=True,
+        )
         self._lines: queue.Queue[str] = queue.Queue()
         threading.Thread(target=self._read, daemon=True).start()
 
@@ -145,8 +148,21 @@ def test_two_vehicles_on_explicit_ports_answer_and_stop_on_sigint(tmp_path):
     api = consecutive_free_ports(socket.SOCK_DGRAM, 2)
     zenoh = consecutive_free_ports(socket.SOCK_STREAM, 2)
     # the paper profile: vehicle 2 stays armed on the ground (px4 disarms it after COM_DISARM_PRFLT, 10 s)
-    with fleet(tmp_path, "--vehicles", "2", "--speed", "2", "--gcs-port", str(gcs), "--api-port", str(api),
-               "--zenoh-port", str(zenoh), "--profile", "paper") as f:  # fmt: skip
+    with fleet(
+        tmp_path,
+        "--vehicles",
+        "2",
+        "--speed",
+        "2",
+        "--gcs-port",
+        str(gcs),
+        "--api-port",
+        str(api),
+        "--zenoh-port",
+        str(zenoh),
+        "--profile",
+        "paper",
+    ) as f:
         info = f.endpoints()
         one, two = info["vehicles"]
         assert (one["sysid"], two["sysid"]) == (1, 2)
@@ -201,13 +217,19 @@ def test_a_vehicle_process_that_dies_stops_the_fleet_with_exit_1(tmp_path):
 
 
 def test_usage_and_start_failures_have_their_exit_codes(tmp_path):
-    r = subprocess.run([sys.executable, "-m", "sim", "sitl", "--vehicles", "0"], cwd=ROOT, capture_output=True,
-                       text=True, timeout=60)  # fmt: skip
+    r = subprocess.run(
+        [sys.executable, "-m", "sim", "sitl", "--vehicles", "0"], cwd=ROOT, capture_output=True, text=True, timeout=60
+    )
     assert r.returncode == 2 and "--vehicles must be 1-244" in r.stdout
     bad = tmp_path / "bad.toml"
     bad.write_text("[vehicle]\nmass = -1\n")
-    r = subprocess.run([sys.executable, "-m", "sim", "sitl", "--free-ports", "--json", "--scenario", str(bad)],
-                       cwd=ROOT, capture_output=True, text=True, timeout=120)  # fmt: skip
+    r = subprocess.run(
+        [sys.executable, "-m", "sim", "sitl", "--free-ports", "--json", "--scenario", str(bad)],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert r.returncode == 3, r.stderr[-2000:]
     assert r.stdout == "" and "did not start" in r.stderr and "mass" in r.stderr
     assert not [c for c in project_processes() if str(bad) in c]
@@ -215,8 +237,9 @@ def test_usage_and_start_failures_have_their_exit_codes(tmp_path):
 
 @pytest.mark.parametrize("flag", ["--help"])
 def test_help_names_the_exit_codes(flag):
-    r = subprocess.run([sys.executable, "-m", "sim", "sitl", flag], cwd=ROOT, capture_output=True, text=True,
-                       timeout=60)  # fmt: skip
+    r = subprocess.run(
+        [sys.executable, "-m", "sim", "sitl", flag], cwd=ROOT, capture_output=True, text=True, timeout=60
+    )
     assert r.returncode == 0
     for text in ("14550", "14540", "Exit status", "SIGINT"):
         assert text in r.stdout, text

@@ -12,20 +12,20 @@ import sys
 import time
 
 import pytest
-from pymavlink import mavutil
 
+from autopilot.common.mavlink_dialect import common as m
+from autopilot.common.mavlink_dialect import mavutil
 from autopilot.common.modes import Mode, px4_mode_name
 from tests.support.procs import ROOT, gcs, project_processes
-
-from pymavlink.dialects.v20 import common as m  # isort: skip
 
 # in-process paper flight, s after the start (tests/unit/autopilot/control/test_paper_flight.py)
 PAPER_ACCEPTED = (2.98, 8.76, 14.51)
 
 
 def gcs_popen(*args: str) -> subprocess.Popen:
-    return subprocess.Popen([sys.executable, "-m", "gcs", *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            text=True, cwd=ROOT)  # fmt: skip
+    return subprocess.Popen(
+        [sys.executable, "-m", "gcs", *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT
+    )
 
 
 @contextlib.contextmanager
@@ -77,17 +77,28 @@ def test_fly_sitl_paper_writes_the_report(tmp_path):
         assert abs(got - want) < 0.3, (after, PAPER_ACCEPTED)
     for name in ("mission.json", "flight.tlog", "telemetry.png", "summary.json", "log.npz", "figure.png"):
         assert (out / name).stat().st_size > 0, name
-    assert sorted(res["report"]) == sorted(["mission.json", "flight.tlog", "telemetry.png", "summary.json",
-                                            "log.npz", "figure.png"])  # fmt: skip
+    assert sorted(res["report"]) == sorted(
+        ["mission.json", "flight.tlog", "telemetry.png", "summary.json", "log.npz", "figure.png"]
+    )
     summary = json.loads((out / "summary.json").read_text())
     assert summary["all_waypoints_reached"] and summary["rotor_commands_valid"]
     assert summary["attitude_error_deg"]["rms"] < 1.0 and len(summary["ka_final"]) == 3
     x, y, z = summary["final_position"]  # landed over the last waypoint, (5, 5) ENU, after settling there
     assert abs(x - 5.0) < 0.2 and abs(y - 5.0) < 0.2 and abs(z) < 0.05
     # pymavlink's mavlogdump reads the recording: the vehicle's messages and the commands we sent
-    dump = subprocess.run([sys.executable, "-m", "pymavlink.tools.mavlogdump", "--types",
-                           "HEARTBEAT,COMMAND_LONG,MISSION_ITEM_REACHED", str(out / "flight.tlog")],
-                          capture_output=True, text=True, timeout=60)  # fmt: skip
+    dump = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "pymavlink.tools.mavlogdump",
+            "--types",
+            "HEARTBEAT,COMMAND_LONG,MISSION_ITEM_REACHED",
+            str(out / "flight.tlog"),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
     assert dump.returncode == 0, dump.stderr
     assert "MISSION_ITEM_REACHED" in dump.stdout and "COMMAND_LONG" in dump.stdout
     assert "MAV_AUTOPILOT_PX4" in dump.stdout or "autopilot : 12" in dump.stdout
@@ -113,8 +124,13 @@ def test_fly_errors_are_clear(tmp_path):
     assert r.returncode == 2 and f"{bad}:2" in r.stdout
     r = gcs("--url", "udpin:127.0.0.1:9", "--timeout", "1", "--json", "fly", "paper")
     assert r.returncode == 1 and "no heartbeat" in r.stderr
-    assert json.loads(r.stdout) == {"sysid": None, "url": "udpin:127.0.0.1:9", "exit_code": 1, "ok": False,
-                                    "reason": json.loads(r.stdout)["reason"]}  # fmt: skip
+    assert json.loads(r.stdout) == {
+        "sysid": None,
+        "url": "udpin:127.0.0.1:9",
+        "exit_code": 1,
+        "ok": False,
+        "reason": json.loads(r.stdout)["reason"],
+    }
     r = gcs("--url", "bogus", "--timeout", "1", "heartbeat")
     assert r.returncode == 1 and "cannot open bogus" in r.stdout
     blocker = tmp_path / "file"
@@ -149,8 +165,22 @@ def test_attitude_step_then_hold(sitl):
     assert gcs("--url", url, "arm").returncode == 0
     assert gcs("--url", url, "takeoff", "3").returncode == 0
     time.sleep(3.0)
-    r = gcs("--url", url, "--json", "attitude", "--profile", "step", "--axis", "roll", "--amplitude", "5",
-            "--period", "2", "--duration", "4")  # fmt: skip
+    r = gcs(
+        "--url",
+        url,
+        "--json",
+        "attitude",
+        "--profile",
+        "step",
+        "--axis",
+        "roll",
+        "--amplitude",
+        "5",
+        "--period",
+        "2",
+        "--duration",
+        "4",
+    )
     assert r.returncode == 0, r.stdout + r.stderr[-2000:]
     res = json.loads(r.stdout)
     assert res["ok"] and res["flown_s"] >= 4.0
@@ -167,8 +197,9 @@ def test_attitude_ctrl_c_leaves_hold_and_a_mode_change_fails_a_mission(sitl, tmp
     assert gcs("--url", v.gcs_url, "arm").returncode == 0
     assert gcs("--url", v.gcs_url, "takeoff", "2").returncode == 0
     time.sleep(2.0)
-    with running(gcs_popen("--url", v.gcs_url, "attitude", "--profile", "sine", "--axis", "pitch",
-                           "--amplitude", "3")) as p:  # fmt: skip
+    with running(
+        gcs_popen("--url", v.gcs_url, "attitude", "--profile", "sine", "--axis", "pitch", "--amplitude", "3")
+    ) as p:
         wait_mode(v.api_url, "OFFBOARD")
         p.send_signal(signal.SIGINT)
         out, err = p.communicate(timeout=30)
@@ -183,8 +214,9 @@ def test_attitude_ctrl_c_leaves_hold_and_a_mode_change_fails_a_mission(sitl, tmp
             # a connection already open, not through two more CLI start-ups (that raced the mission's end).
             _wait_heartbeat_mode(api, "MISSION")
             hold_main, hold_sub = Mode.HOLD.value
-            api.mav.command_long_send(1, 1, m.MAV_CMD_DO_SET_MODE, 0, m.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED,
-                                      hold_main, hold_sub, 0, 0, 0, 0)  # fmt: skip
+            api.mav.command_long_send(
+                1, 1, m.MAV_CMD_DO_SET_MODE, 0, m.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, hold_main, hold_sub, 0, 0, 0, 0
+            )
             ack = api.recv_match(type="COMMAND_ACK", blocking=True, timeout=10)
             assert ack is not None and ack.result == m.MAV_RESULT_ACCEPTED
             out, err = fly.communicate(timeout=60)

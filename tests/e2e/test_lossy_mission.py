@@ -16,12 +16,11 @@ from mavsdk.asyncio import ComponentType, Configuration, Mavsdk  # noqa: E402
 from mavsdk.asyncio.plugins.mission.mission import MissionAsync  # noqa: E402
 from mavsdk.plugins.mission import MissionError, MissionPlan, MissionResult  # noqa: E402
 
+from autopilot.common.mavlink_dialect import common as m  # noqa: E402
 from autopilot.mavlink.mission_service import ACK_REPEATS_ENV  # noqa: E402
 from sim.stack import SitlStack  # noqa: E402
 from tests.support.lossy_proxy import LossyProxy  # noqa: E402
 from tests.support.mavsdk_missions import grid_plan, same_mission  # noqa: E402
-
-from pymavlink.dialects.v20 import common as m  # noqa: E402  # isort: skip
 
 ITEMS = 20
 

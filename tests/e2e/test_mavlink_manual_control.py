@@ -82,9 +82,11 @@ def test_position_mode_with_pymavlink_sticks(procs):
     assert js.pos.z > -0.05
     js.sticks = (0, 0, 900, 0)  # throttle 0.8
     climb = []
-    assert js.run(20.0, until=lambda j: j.pos.z < -6.5,
-                  sample=lambda x: climb.append(x.vz) if x.get_type() == "LOCAL_POSITION_NED"
-                  and -6.0 < x.z < -4.5 else None)  # fmt: skip
+    assert js.run(
+        20.0,
+        until=lambda j: j.pos.z < -6.5,
+        sample=lambda x: climb.append(x.vz) if x.get_type() == "LOCAL_POSITION_NED" and -6.0 < x.z < -4.5 else None,
+    )
     assert sum(climb) / len(climb) == pytest.approx(-3.0 * curve(0.8), abs=0.1)  # MPC_Z_VEL_MAX_UP: 1.78 m/s
 
     # centred: the altitude locks and holds

@@ -46,8 +46,9 @@ def test_out_of_order_item_is_re_requested(client):
     c.conn.mav.mission_count_send(1, 1, 2, 0)
     assert c.recv(["MISSION_REQUEST_INT"]).seq == 0
     it = MISSION[1]
-    c.conn.mav.mission_item_int_send(1, 1, 1, it["frame"], it["command"], 0, 1, 0, 0.5, 0, NAN, it["x"], it["y"],
-                                     it["z"], 0)  # fmt: skip
+    c.conn.mav.mission_item_int_send(
+        1, 1, 1, it["frame"], it["command"], 0, 1, 0, 0.5, 0, NAN, it["x"], it["y"], it["z"], 0
+    )
     assert c.recv(["MISSION_REQUEST_INT"]).seq == 0  # asks again for the one it needs
     assert c.recv(["MISSION_REQUEST_INT"], timeout=2).seq == 0  # and keeps asking (250 ms retry)
 
@@ -70,11 +71,14 @@ def test_float_items_in_local_ned_and_clear_all(client):
             z=-1.0,
         )
         for i, (x, y) in enumerate(((0, 0), (50_000, 0), (50_000, 50_000)))
-    ]  # fmt: skip (m × 1e4)
+    ]  # m × 1e4
     assert upload(c, local, use_float=True)[0] == m.MAV_MISSION_ACCEPTED
     got = download(c, use_float=True)
-    assert [(g.frame, round(g.x, 3), round(g.y, 3), g.z) for g in got] == [(1, 0.0, 0.0, -1.0), (1, 5.0, 0.0, -1.0),
-                                                                           (1, 5.0, 5.0, -1.0)]  # fmt: skip
+    assert [(g.frame, round(g.x, 3), round(g.y, 3), g.z) for g in got] == [
+        (1, 0.0, 0.0, -1.0),
+        (1, 5.0, 0.0, -1.0),
+        (1, 5.0, 5.0, -1.0),
+    ]
     c.conn.mav.mission_clear_all_send(1, 1, m.MAV_MISSION_TYPE_ALL)
     assert c.recv(["MISSION_ACK"]).type == m.MAV_MISSION_ACCEPTED
     assert download(c) == []
@@ -92,8 +96,11 @@ def test_set_current_by_message_and_command(client):
 
 def test_fly_a_mission_with_progress_then_land_and_disarm(client):
     c = client
-    items = [_wp(0, 0, 0, 2.0), _wp(1, 4, 0, 2.0, p=(1.0, 0.5, 0.0, 90.0)),  # hold 1 s, face east
-             dict(_wp(2, 4, 3, 0.0), command=m.MAV_CMD_NAV_LAND)]  # fmt: skip
+    items = [
+        _wp(0, 0, 0, 2.0),
+        _wp(1, 4, 0, 2.0, p=(1.0, 0.5, 0.0, 90.0)),  # hold 1 s, face east
+        dict(_wp(2, 4, 3, 0.0), command=m.MAV_CMD_NAV_LAND),
+    ]
     assert upload(c, items)[0] == m.MAV_MISSION_ACCEPTED
     assert c.command(m.MAV_CMD_COMPONENT_ARM_DISARM, 1) == m.MAV_RESULT_ACCEPTED
     assert c.command(m.MAV_CMD_MISSION_START, 0, 0) == m.MAV_RESULT_ACCEPTED

@@ -4,10 +4,10 @@ position targets, invalid setpoints, and loss of the stream."""
 import math
 import time
 
+import pytest
+
 from autopilot.common.rotations import quat_from_euler_zyx
 from tests.support.mavlink import NAN, _start, m
-
-import pytest  # isort: skip
 
 HOVER = 9.81 / 18.6
 OFFBOARD = 6 << 16
@@ -59,8 +59,9 @@ def test_attitude_setpoints_reach_the_commanded_roll_then_loss_falls_back_to_hol
     assert ack is not None and ack.result == m.MAV_RESULT_ACCEPTED
     hb = _stream(c, 3.0, _attitude(c, 8.0), until=lambda x: x.get_type() == "HEARTBEAT" and x.custom_mode == OFFBOARD)
     assert hb is not None
-    att = _stream(c, 6.0, _attitude(c, 8.0),
-                  until=lambda x: x.get_type() == "ATTITUDE" and abs(math.degrees(x.roll) - 8.0) < 0.5)  # fmt: skip
+    att = _stream(
+        c, 6.0, _attitude(c, 8.0), until=lambda x: x.get_type() == "ATTITUDE" and abs(math.degrees(x.roll) - 8.0) < 0.5
+    )
     assert att is not None, "never reached the commanded roll"
     # the shaped target is reported too
     tgt = _stream(c, 2.0, _attitude(c, 8.0), until=lambda x: x.get_type() == "ATTITUDE_TARGET")
@@ -79,14 +80,21 @@ def test_position_setpoints(flying):
     def goto():
         c.conn.mav.set_position_target_local_ned_send(
             0, 1, 1, m.MAV_FRAME_LOCAL_NED, 2552, 2.0, -1.0, -3.0, 0, 0, 0, 0, 0, 0, 0.0, 0
-        )  # fmt: skip (MAVSDK's mask)
+        )  # MAVSDK's mask
 
     _stream(c, 0.5, goto)
     c.conn.mav.command_long_send(1, 1, m.MAV_CMD_DO_SET_MODE, 0, 1, 6, 0, 0, 0, 0, 0)
-    pos = _stream(c, 25.0, goto, until=lambda x: x.get_type() == "LOCAL_POSITION_NED"
-                  and math.dist((x.x, x.y, x.z), (2.0, -1.0, -3.0)) < 0.3)  # fmt: skip
+    pos = _stream(
+        c,
+        25.0,
+        goto,
+        until=lambda x: x.get_type() == "LOCAL_POSITION_NED" and math.dist((x.x, x.y, x.z), (2.0, -1.0, -3.0)) < 0.3,
+    )
     assert pos is not None, "did not reach the position setpoint"
-    body = lambda: c.conn.mav.set_position_target_local_ned_send(0, 1, 1, m.MAV_FRAME_BODY_NED, 2552, 1, 1, 1, 0, 0, 0,  # noqa: E731
-                                                                 0, 0, 0, 0, 0)  # fmt: skip
+
+    def body():
+        args = (0, 1, 1, m.MAV_FRAME_BODY_NED, 2552, 1, 1, 1, 0, 0, 0, 0, 0, 0, 0, 0)
+        c.conn.mav.set_position_target_local_ned_send(*args)
+
     _stream(c, 0.3, body)
     assert any("frame" in t for t in c.texts)

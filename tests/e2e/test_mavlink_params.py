@@ -31,7 +31,7 @@ def test_list_read_and_indices(client):
         "PD_K1_R",
         "POS_K3_XY",
     ):
-        assert required in names  # fmt: skip
+        assert required in names
     by_name = {n: (i, t) for i, (n, _, t) in seen.items()}
     assert by_name["ATT_CTRL"][1] == m.MAV_PARAM_TYPE_INT32 and by_name["ASMC_C_R"][1] == m.MAV_PARAM_TYPE_REAL32
     c.conn.mav.param_request_read_send(1, 1, b"ASMC_K0_P", -1)

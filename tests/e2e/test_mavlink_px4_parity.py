@@ -3,19 +3,19 @@ forwarding between the vehicle's links, also in a fleet on one shared ground-sta
 (docs/px4-compatibility.md §1.2, §6)."""
 
 import math
-import os
 import time
 
 import pytest
 
-os.environ.setdefault("MAVLINK20", "1")
-
 from tests.support.mavlink import Client, m
 from tests.support.procs import autopilot_args, free_port, sim_args, udp_port
 
-SENSORS = {"HIGHRES_IMU": m.MAVLINK_MSG_ID_HIGHRES_IMU, "SCALED_IMU": m.MAVLINK_MSG_ID_SCALED_IMU,
-           "SCALED_PRESSURE": m.MAVLINK_MSG_ID_SCALED_PRESSURE,
-           "SERVO_OUTPUT_RAW": m.MAVLINK_MSG_ID_SERVO_OUTPUT_RAW}  # fmt: skip
+SENSORS = {
+    "HIGHRES_IMU": m.MAVLINK_MSG_ID_HIGHRES_IMU,
+    "SCALED_IMU": m.MAVLINK_MSG_ID_SCALED_IMU,
+    "SCALED_PRESSURE": m.MAVLINK_MSG_ID_SCALED_PRESSURE,
+    "SERVO_OUTPUT_RAW": m.MAVLINK_MSG_ID_SERVO_OUTPUT_RAW,
+}
 
 
 def _collect(c: Client, seconds: float) -> list:
@@ -91,11 +91,16 @@ def links(procs):
     gcs, api = Client(udp_port()), Client(udp_port())
     api.conn.mav.srcSystem = 245
     procs.start("sim", sim_args(zp, "--speed", "3", "--duration", "120", "--no-figure"))
-    procs.start("autopilot", autopilot_args(zp, "--mavlink", f"gcs=udpout:127.0.0.1:{gcs.port}",
-                                            "--mavlink", f"api=udpout:127.0.0.1:{api.port}"))  # fmt: skip
+    procs.start(
+        "autopilot",
+        autopilot_args(
+            zp, "--mavlink", f"gcs=udpout:127.0.0.1:{gcs.port}", "--mavlink", f"api=udpout:127.0.0.1:{api.port}"
+        ),
+    )
     for c in (gcs, api):
-        c.recv(["SYS_STATUS"], timeout=30,
-               cond=lambda s: s.onboard_control_sensors_health & m.MAV_SYS_STATUS_PREARM_CHECK)  # fmt: skip
+        c.recv(
+            ["SYS_STATUS"], timeout=30, cond=lambda s: s.onboard_control_sensors_health & m.MAV_SYS_STATUS_PREARM_CHECK
+        )
         _heartbeat(c)  # each link has heard its client (PX4 forwards only to links that have)
     _until_forwarded(gcs, api)
     _until_forwarded(api, gcs)
@@ -151,7 +156,8 @@ def test_a_fleet_on_one_ground_station_port_does_not_echo_each_others_traffic(si
         on_api1 = _collect(api1, 0.5)
         assert [x for x in on_api1 if x.get_type() == "COMMAND_LONG"] == []  # system 2 was never heard there
         assert [x.text for x in on_api1 if x.get_type() == "STATUSTEXT" and x.get_srcSystem() == 255] == [
-            "to everyone"]  # the broadcast, once  # fmt: skip
+            "to everyone"
+        ]  # the broadcast, once
     finally:
         gcs.close()
         api1.close()

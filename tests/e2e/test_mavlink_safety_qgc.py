@@ -94,8 +94,9 @@ def test_change_speed_and_reposition(procs):
         assert c.command(m.MAV_CMD_DO_CHANGE_SPEED, 1, 1.0, -1, 0) == m.MAV_RESULT_ACCEPTED
         lat = round((47.397742 + 6.0 / 111194.9) * 1e7)
         lon = round(8.545594 * 1e7)
-        c.conn.mav.command_int_send(1, 1, m.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, m.MAV_CMD_DO_REPOSITION, 0, 0,
-                                    NAN, 1, 0, NAN, lat, lon, 3.0)  # fmt: skip
+        c.conn.mav.command_int_send(
+            1, 1, m.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, m.MAV_CMD_DO_REPOSITION, 0, 0, NAN, 1, 0, NAN, lat, lon, 3.0
+        )
         assert c.recv(["COMMAND_ACK"], cond=lambda a: a.command == m.MAV_CMD_DO_REPOSITION).result == 0
         fastest = 0.0
         while True:
@@ -153,8 +154,9 @@ def test_tcpin_endpoint(procs):
     try:
         hb = conn.wait_heartbeat(timeout=20)
         assert hb is not None and hb.autopilot == m.MAV_AUTOPILOT_PX4
-        conn.mav.command_long_send(1, 1, m.MAV_CMD_REQUEST_MESSAGE, 0, m.MAVLINK_MSG_ID_AUTOPILOT_VERSION,
-                                   0, 0, 0, 0, 0, 0)  # fmt: skip
+        conn.mav.command_long_send(
+            1, 1, m.MAV_CMD_REQUEST_MESSAGE, 0, m.MAVLINK_MSG_ID_AUTOPILOT_VERSION, 0, 0, 0, 0, 0, 0
+        )
         assert conn.recv_match(type="AUTOPILOT_VERSION", blocking=True, timeout=10) is not None
     finally:
         conn.close()

@@ -5,8 +5,6 @@ import time
 
 import pytest
 
-os.environ.setdefault("MAVLINK20", "1")
-
 from tests.support.mavlink import NAN, Client, m
 from tests.support.procs import autopilot_args, free_port, sim_args, udp_port
 
@@ -19,8 +17,9 @@ def vehicle(procs):
     ap = procs.start("autopilot", autopilot_args(zp, "--mavlink", f"api=udpout:127.0.0.1:{up}"))
     client.recv(["HEARTBEAT"], timeout=30)
     # like a ground station: wait until the vehicle says it can arm
-    client.recv(["SYS_STATUS"], timeout=30,
-                cond=lambda s: s.onboard_control_sensors_health & m.MAV_SYS_STATUS_PREARM_CHECK)  # fmt: skip
+    client.recv(
+        ["SYS_STATUS"], timeout=30, cond=lambda s: s.onboard_control_sensors_health & m.MAV_SYS_STATUS_PREARM_CHECK
+    )
     yield client, sim, ap
     client.close()
 
@@ -59,7 +58,7 @@ def test_telemetry_set_carries_simulated_time_and_health(vehicle):
         "BATTERY_STATUS",
         "MISSION_CURRENT",
     ):
-        c.recv([kind], timeout=10)  # fmt: skip
+        c.recv([kind], timeout=10)
     st = c.recv(["SYS_STATUS"])
     prearm = m.MAV_SYS_STATUS_PREARM_CHECK
     assert st.onboard_control_sensors_health & prearm  # armable on the ground

@@ -42,9 +42,14 @@ def _wpl(path: Path) -> None:
 class MavProxy:
     def __init__(self, port: int, workdir: Path) -> None:
         self.lines: list[str] = []
-        self.p = subprocess.Popen([MAVPROXY, "--master", f"udpin:127.0.0.1:{port}", "--nowait", "--state-basedir",
-                                   str(workdir)], stdin=subprocess.PIPE, stdout=subprocess.PIPE,
-                                  stderr=subprocess.STDOUT, text=True, cwd=workdir)  # fmt: skip
+        self.p = subprocess.Popen(
+            [MAVPROXY, "--master", f"udpin:127.0.0.1:{port}", "--nowait", "--state-basedir", str(workdir)],
+            stdin=subprocess.PIPE,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.STDOUT,
+            text=True,
+            cwd=workdir,
+        )
         threading.Thread(target=self._read, daemon=True).start()
 
     def _read(self) -> None:
@@ -134,8 +139,9 @@ def test_mavproxy_params_wp_load_mission_and_land(mavproxy, tmp_path):
 def _wpl_with_landing(path: Path) -> None:
     """Home row, a near and a far waypoint, then the landing sequence: DO_LAND_START, a waypoint, LAND."""
     rows = [HOME_ROW]
-    for i, (cmd, n, e, alt) in enumerate(((16, 4.0, 0.0, 2.0), (16, 40.0, 0.0, 2.0), (189, 0.0, 0.0, 0.0),
-                                          (16, 4.0, 4.0, 2.5), (21, 4.0, 4.0, 0.0)), 1):  # fmt: skip
+    for i, (cmd, n, e, alt) in enumerate(
+        ((16, 4.0, 0.0, 2.0), (16, 40.0, 0.0, 2.0), (189, 0.0, 0.0, 0.0), (16, 4.0, 4.0, 2.5), (21, 4.0, 4.0, 0.0)), 1
+    ):
         lat, lon = _ll(n, e) if cmd != 189 else (0.0, 0.0)
         rows.append((i, 0, 3 if cmd != 189 else 2, cmd, lat, lon, alt))
     _write_wpl(path, rows)
@@ -164,8 +170,9 @@ def _fence_and_rally_files(fence: Path, rally: Path) -> None:
     for seq, (n, e) in enumerate(((30, 30), (30, -30), (-30, -30), (-30, 30))):
         rows.append((seq, 3, 5001, 4.0, *_ll(n, e), 0.0))
     rows.append((4, 3, 5004, 6.0, *_ll(-15, 0), 0.0))
-    lines = ["QGC WPL 110"] + [f"{s}\t0\t{f}\t{c}\t{p1}\t0\t0\t0\t{lat:.8f}\t{lon:.8f}\t{z}\t1"
-                               for s, f, c, p1, lat, lon, z in rows]  # fmt: skip
+    lines = ["QGC WPL 110"] + [
+        f"{s}\t0\t{f}\t{c}\t{p1}\t0\t0\t0\t{lat:.8f}\t{lon:.8f}\t{z}\t1" for s, f, c, p1, lat, lon, z in rows
+    ]
     fence.write_text("\n".join(lines) + "\n")
     points = [(0, *_ll(10, 5), 15.0), (1, *_ll(-10, 0), 12.0)]
     lines = ["QGC WPL 110"] + [

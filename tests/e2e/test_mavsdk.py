@@ -24,8 +24,14 @@ from tests.support.procs import (  # noqa: E402
 
 def _item(n, e, alt):
     lat, lon = _ll(n, e)
-    return MissionItem(latitude_deg=lat, longitude_deg=lon, relative_altitude_m=alt, speed_m_s=3.0,
-                       is_fly_through=True, acceptance_radius_m=0.5)  # fmt: skip
+    return MissionItem(
+        latitude_deg=lat,
+        longitude_deg=lon,
+        relative_altitude_m=alt,
+        speed_m_s=3.0,
+        is_fly_through=True,
+        acceptance_radius_m=0.5,
+    )
 
 
 async def _fly(port):
@@ -34,8 +40,11 @@ async def _fly(port):
         system = await sdk.first_autopilot(timeout_s=30.0)
         assert system is not None
         telemetry, action, mission = TelemetryAsync(system), ActionAsync(system), MissionAsync(system)
-        await _first(telemetry.subscribe_health(), lambda h: h.is_global_position_ok and h.is_home_position_ok
-                     and h.is_armable, 30)  # fmt: skip
+        await _first(
+            telemetry.subscribe_health(),
+            lambda h: h.is_global_position_ok and h.is_home_position_ok and h.is_armable,
+            30,
+        )
         plan = MissionPlan([_item(0, 0, 2.0), _item(4, 0, 2.0), _item(4, 4, 2.5)])
         await mission.upload_mission(plan)
         down = await mission.download_mission()
@@ -102,8 +111,23 @@ async def _raw_offboard_param(port, ka: KaWatch):
         items = []
         for seq, (n, e) in enumerate(((0, 0), (3, 0), (3, 3))):
             lat, lon = _ll(n, e)
-            items.append(RawItem(seq, 6, 16, int(seq == 0), 1, 0.0, 0.5, 0.0, float("nan"), round(lat * 1e7),
-                                 round(lon * 1e7), 2.0, 0))  # fmt: skip
+            items.append(
+                RawItem(
+                    seq,
+                    6,
+                    16,
+                    int(seq == 0),
+                    1,
+                    0.0,
+                    0.5,
+                    0.0,
+                    float("nan"),
+                    round(lat * 1e7),
+                    round(lon * 1e7),
+                    2.0,
+                    0,
+                )
+            )
         await raw.upload_mission(items)
         down = await raw.download_mission()
         assert len(down) == 3
@@ -142,8 +166,10 @@ async def _raw_offboard_param(port, ka: KaWatch):
 def test_mavsdk_mission_raw_params_and_offboard_attitude(procs):
     zp, up, gp = free_port(), udp_port(), udp_port()
     procs.start("sim", sim_args(zp, "--speed", "2", "--duration", "600", "--no-figure"))
-    procs.start("autopilot", autopilot_args(zp, "--mavlink", f"api=udpout:127.0.0.1:{up}", "--mavlink",
-                                            f"gcs=udpout:127.0.0.1:{gp}"))  # fmt: skip
+    procs.start(
+        "autopilot",
+        autopilot_args(zp, "--mavlink", f"api=udpout:127.0.0.1:{up}", "--mavlink", f"gcs=udpout:127.0.0.1:{gp}"),
+    )
     ka = KaWatch(gp)
     try:
         asyncio.run(asyncio.wait_for(_raw_offboard_param(up, ka), 150))

@@ -14,7 +14,7 @@ from mavsdk.asyncio.plugins.mission_raw.mission_raw import MissionRawAsync  # no
 from mavsdk.asyncio.plugins.telemetry.telemetry import TelemetryAsync  # noqa: E402
 from mavsdk.plugins.geofence import Circle, FenceType, GeofenceData, Point, Polygon  # noqa: E402
 
-from pymavlink.dialects.v20 import common as m  # noqa: E402  # isort: skip
+from autopilot.common.mavlink_dialect import common as m  # noqa: E402
 from tests.support.aio import first as _first  # noqa: E402
 from tests.support.geo import HOME  # noqa: E402
 from tests.support.geo import near_home as _ll  # noqa: E402
@@ -26,19 +26,42 @@ def _plan():
     points."""
     square = [list(_ll(n, e)) for n, e in ((40, 40), (40, -40), (-40, -40), (-40, 40))]
     return {
-        "fileType": "Plan", "version": 1, "groundStation": "QGroundControl",
-        "mission": {"version": 2, "firmwareType": 12, "vehicleType": 2, "cruiseSpeed": 5, "hoverSpeed": 3,
-                    "plannedHomePosition": [HOME[0], HOME[1], 488], "items": [
-                        {"type": "SimpleItem", "autoContinue": True, "command": 22, "doJumpId": 1, "frame": 3,
-                         "params": [0, 0, 0, None, *_ll(0, 0), 5]},
-                        {"type": "SimpleItem", "autoContinue": True, "command": 16, "doJumpId": 2, "frame": 3,
-                         "params": [0, 0, 0, None, *_ll(10, 0), 5]}]},
-        "geoFence": {"version": 2,
-                     "circles": [{"circle": {"center": list(_ll(-20, 0)), "radius": 5.0}, "inclusion": False,
-                                  "version": 1}],
-                     "polygons": [{"inclusion": True, "polygon": square, "version": 1}]},
+        "fileType": "Plan",
+        "version": 1,
+        "groundStation": "QGroundControl",
+        "mission": {
+            "version": 2,
+            "firmwareType": 12,
+            "vehicleType": 2,
+            "cruiseSpeed": 5,
+            "hoverSpeed": 3,
+            "plannedHomePosition": [HOME[0], HOME[1], 488],
+            "items": [
+                {
+                    "type": "SimpleItem",
+                    "autoContinue": True,
+                    "command": 22,
+                    "doJumpId": 1,
+                    "frame": 3,
+                    "params": [0, 0, 0, None, *_ll(0, 0), 5],
+                },
+                {
+                    "type": "SimpleItem",
+                    "autoContinue": True,
+                    "command": 16,
+                    "doJumpId": 2,
+                    "frame": 3,
+                    "params": [0, 0, 0, None, *_ll(10, 0), 5],
+                },
+            ],
+        },
+        "geoFence": {
+            "version": 2,
+            "circles": [{"circle": {"center": list(_ll(-20, 0)), "radius": 5.0}, "inclusion": False, "version": 1}],
+            "polygons": [{"inclusion": True, "polygon": square, "version": 1}],
+        },
         "rallyPoints": {"version": 2, "points": [[*_ll(10, 5), 15.0], [*_ll(-10, 0), 12.0]]},
-    }  # fmt: skip
+    }
 
 
 async def _session(port, plan_path):
@@ -50,8 +73,9 @@ async def _session(port, plan_path):
         await _first(telemetry.subscribe_health(), lambda h: h.is_global_position_ok, 30)
         # the geofence plugin: a polygon and a circle
         lat, lon = _ll(30, 0)
-        poly = Polygon([Point(*_ll(a, b)) for a, b in ((50, 50), (50, -50), (-50, -50), (-50, 50))],
-                       FenceType.INCLUSION)  # fmt: skip
+        poly = Polygon(
+            [Point(*_ll(a, b)) for a, b in ((50, 50), (50, -50), (-50, -50), (-50, 50))], FenceType.INCLUSION
+        )
         await geofence.upload_geofence(GeofenceData([poly], [Circle(Point(lat, lon), 8.0, FenceType.EXCLUSION)]))
         down = await geofence.download_geofence()
         assert len(down.polygons) == 1 and len(down.circles) == 1

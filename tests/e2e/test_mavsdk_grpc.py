@@ -245,15 +245,33 @@ def test_takeoff_and_land_example(grpc_vehicle):
 def _example_item(lat: float, lon: float) -> MissionItem:
     """mission.py's items: 25 m, 10 m/s, fly-through, everything else NaN/NONE."""
     nan = float("nan")
-    return MissionItem(lat, lon, 25, 10, True, nan, nan, MissionItem.CameraAction.NONE, nan, nan, nan, nan, nan,
-                       MissionItem.VehicleAction.NONE)  # fmt: skip
+    return MissionItem(
+        lat,
+        lon,
+        25,
+        10,
+        True,
+        nan,
+        nan,
+        MissionItem.CameraAction.NONE,
+        nan,
+        nan,
+        nan,
+        nan,
+        nan,
+        MissionItem.VehicleAction.NONE,
+    )
 
 
 def test_mission_example_upload_fly_download_and_clear(grpc_vehicle):
     """mission.py: its three waypoints, return to launch after the mission; then download and clear."""
-    plan = MissionPlan([_example_item(47.398039859999997, 8.5455725400000002),
-                        _example_item(47.398036222362471, 8.5450146439425509),
-                        _example_item(47.397825620791885, 8.5450092830163271)])  # fmt: skip
+    plan = MissionPlan(
+        [
+            _example_item(47.398039859999997, 8.5455725400000002),
+            _example_item(47.398036222362471, 8.5450146439425509),
+            _example_item(47.397825620791885, 8.5450092830163271),
+        ]
+    )
 
     async def body(drone: System) -> None:
         home = await first(drone.telemetry.home(), lambda h: True, 10)
@@ -381,8 +399,9 @@ def test_goto_and_return_to_launch(grpc_vehicle):
         await drone.action.arm()
         await drone.action.takeoff()
         await first(drone.telemetry.position(), lambda p: p.relative_altitude_m > 2.2, 30)
-        await drone.action.goto_location(home.latitude_deg + 10.0 / M_PER_DEG_LAT, home.longitude_deg,
-                                         home.absolute_altitude_m + 4.0, 0.0)  # fmt: skip
+        await drone.action.goto_location(
+            home.latitude_deg + 10.0 / M_PER_DEG_LAT, home.longitude_deg, home.absolute_altitude_m + 4.0, 0.0
+        )
 
         def near(p: Any) -> bool:
             n, e = north_east(p.latitude_deg, p.longitude_deg, home)
@@ -417,8 +436,9 @@ def test_failure_injection_example_gps_off(grpc_vehicle):
         await drone.action.takeoff()
         await first(drone.telemetry.position(), lambda p: p.relative_altitude_m > 2.2, 30)
         position = await first(drone.telemetry.position(), lambda p: bool(p.latitude_deg and p.longitude_deg), 10)
-        await drone.action.goto_location(position.latitude_deg, position.longitude_deg,
-                                         position.absolute_altitude_m + 3.0, 0)  # fmt: skip
+        await drone.action.goto_location(
+            position.latitude_deg, position.longitude_deg, position.absolute_altitude_m + 3.0, 0
+        )
         await first(drone.telemetry.position(), lambda p: p.relative_altitude_m > 5.0, 30)
         modes = Seen(drone.telemetry.flight_mode())
         await drone.failure.inject(FailureUnit.SENSOR_GPS, FailureType.OFF, instance=0)
@@ -502,12 +522,18 @@ def test_mavsdk_server_dies_with_the_process_that_started_it(tmp_path):
 
     url = f"udpin://127.0.0.1:{udp_port()}"
     parent = subprocess.Popen(
-        [sys.executable, "-c", "import sys, time; from pathlib import Path; "
-         "from tests.support.mavsdk_grpc import MavsdkServer; "
-         f"MavsdkServer({url!r}, Path({str(tmp_path / 'server.log')!r})); print('started', flush=True); "
-         "time.sleep(60)"],
-        cwd=ROOT, stdout=subprocess.PIPE, text=True,
-    )  # fmt: skip
+        [
+            sys.executable,
+            "-c",
+            "import sys, time; from pathlib import Path; "
+            "from tests.support.mavsdk_grpc import MavsdkServer; "
+            f"MavsdkServer({url!r}, Path({str(tmp_path / 'server.log')!r})); print('started', flush=True); "
+            "time.sleep(60)",
+        ],
+        cwd=ROOT,
+        stdout=subprocess.PIPE,
+        text=True,
+    )
     try:
         assert parent.stdout is not None and parent.stdout.readline().strip() == "started"
         assert wait_for(lambda: bool(running_servers(url)), 10)

@@ -31,8 +31,9 @@ async def _connect(sdk, port):
     system = await sdk.first_autopilot(timeout_s=30.0)
     assert system is not None
     telemetry, action = TelemetryAsync(system), ActionAsync(system)
-    await _first(telemetry.subscribe_health(), lambda h: h.is_global_position_ok and h.is_home_position_ok
-                 and h.is_armable, 30)  # fmt: skip
+    await _first(
+        telemetry.subscribe_health(), lambda h: h.is_global_position_ok and h.is_home_position_ok and h.is_armable, 30
+    )
     await action.set_takeoff_altitude(3.0)
     await action.arm()
     await action.takeoff()
@@ -44,8 +45,14 @@ async def _orbit(port):
     async with Mavsdk(Configuration.create_with_component_type(ComponentType.GROUND_STATION)) as sdk:
         system, telemetry, action = await _connect(sdk, port)
         p = await _first(telemetry.subscribe_position(), lambda p: True, 5)
-        await action.do_orbit(4.0, 1.5, OrbitYawBehavior.HOLD_FRONT_TO_CIRCLE_CENTER, p.latitude_deg,
-                              p.longitude_deg, p.absolute_altitude_m)  # fmt: skip
+        await action.do_orbit(
+            4.0,
+            1.5,
+            OrbitYawBehavior.HOLD_FRONT_TO_CIRCLE_CENTER,
+            p.latitude_deg,
+            p.longitude_deg,
+            p.absolute_altitude_m,
+        )
         cn, ce = _ne(p.latitude_deg, p.longitude_deg)
         # MAVSDK 4.1 has no ORBIT flight mode: it shows PX4's POSCTL.ORBIT by its main mode
         await _first(telemetry.subscribe_flight_mode(), lambda m: m.name == "POSCTL", 10)
@@ -77,8 +84,9 @@ async def _follow(port):
         await _first(telemetry.subscribe_flight_mode(), lambda m: m.name == "FOLLOW_ME", 10)
         north = 0.0
         for _ in range(40):  # the target walks north at 1 m/s of simulated time: 3 m/s wall at 3× speed
-            await follow.set_target_location(TargetLocation(HOME[0] + north / M_PER_DEG, HOME[1], HOME[2],
-                                                            1.0, 0.0, 0.0))  # fmt: skip
+            await follow.set_target_location(
+                TargetLocation(HOME[0] + north / M_PER_DEG, HOME[1], HOME[2], 1.0, 0.0, 0.0)
+            )
             await asyncio.sleep(0.5)
             north += 1.5
         p = await _first(telemetry.subscribe_position(), lambda q: True, 5)

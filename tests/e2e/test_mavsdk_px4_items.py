@@ -23,8 +23,15 @@ from tests.support.procs import autopilot_args, free_port, sim_args, udp_port  #
 
 def _item(n, e, alt, **kw):
     lat, lon = _ll(n, e)
-    return MissionItem(latitude_deg=lat, longitude_deg=lon, relative_altitude_m=alt, speed_m_s=3.0,
-                       is_fly_through=True, acceptance_radius_m=0.5, **kw)  # fmt: skip
+    return MissionItem(
+        latitude_deg=lat,
+        longitude_deg=lon,
+        relative_altitude_m=alt,
+        speed_m_s=3.0,
+        is_fly_through=True,
+        acceptance_radius_m=0.5,
+        **kw,
+    )
 
 
 async def _system(sdk, port):
@@ -32,8 +39,9 @@ async def _system(sdk, port):
     system = await sdk.first_autopilot(timeout_s=30.0)
     assert system is not None
     telemetry = TelemetryAsync(system)
-    await _first(telemetry.subscribe_health(), lambda h: h.is_global_position_ok and h.is_home_position_ok
-                 and h.is_armable, 30)  # fmt: skip
+    await _first(
+        telemetry.subscribe_health(), lambda h: h.is_global_position_ok and h.is_home_position_ok and h.is_armable, 30
+    )
     return system, telemetry
 
 
@@ -42,8 +50,9 @@ async def _mission(port):
         system, telemetry = await _system(sdk, port)
         action, mission = ActionAsync(system), MissionAsync(system)
         photo = MissionItem.CameraAction.TAKE_PHOTO
-        plan = MissionPlan([_item(0, 0, 2.0), _item(3, 0, 2.0, loiter_time_s=2.0, camera_action=photo),
-                            _item(3, 3, 2.0)])  # fmt: skip
+        plan = MissionPlan(
+            [_item(0, 0, 2.0), _item(3, 0, 2.0, loiter_time_s=2.0, camera_action=photo), _item(3, 3, 2.0)]
+        )
         await mission.upload_mission(plan)  # failed with MAV_MISSION_UNSUPPORTED before NAV_DELAY was taken
         down = await mission.download_mission()
         assert len(down.mission_items) == 3
@@ -77,8 +86,9 @@ async def _offboard(port):
         # turn at 30 °/s (BODY_NED velocity 0, yaw rate used): about 90° in 3 s of vehicle time
         await offboard.set_velocity_body(VelocityBodyYawspeed(0.0, 0.0, 0.0, 30.0))
         start = (await _first(telemetry.subscribe_attitude_euler(), lambda a: True, 5)).yaw_deg
-        turned = await _first(telemetry.subscribe_attitude_euler(),
-                              lambda a: abs(math.remainder(a.yaw_deg - start, 360.0)) > 80.0, 30)  # fmt: skip
+        turned = await _first(
+            telemetry.subscribe_attitude_euler(), lambda a: abs(math.remainder(a.yaw_deg - start, 360.0)) > 80.0, 30
+        )
         await offboard.set_velocity_body(VelocityBodyYawspeed(0.0, 0.0, 0.0, 0.0))
         await asyncio.sleep(1.0)
         heading = math.radians((await _first(telemetry.subscribe_attitude_euler(), lambda a: True, 5)).yaw_deg)

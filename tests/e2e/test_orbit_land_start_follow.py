@@ -16,8 +16,10 @@ M_PER_DEG = 111194.9
 
 
 def _ne(lat_e7, lon_e7):
-    return ((lat_e7 * 1e-7 - HOME[0]) * M_PER_DEG,
-            (lon_e7 * 1e-7 - HOME[1]) * M_PER_DEG * math.cos(math.radians(HOME[0])))  # fmt: skip
+    return (
+        (lat_e7 * 1e-7 - HOME[0]) * M_PER_DEG,
+        (lon_e7 * 1e-7 - HOME[1]) * M_PER_DEG * math.cos(math.radians(HOME[0])),
+    )
 
 
 def _take_off(c, altitude=None):
@@ -29,8 +31,21 @@ def _take_off(c, altitude=None):
 
 
 def _orbit_int(c, lat_e7, lon_e7, radius, speed, alt=NAN):
-    c.conn.mav.command_int_send(1, 1, m.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, m.MAV_CMD_DO_ORBIT, 0, 0, radius, speed,
-                                NAN, NAN, lat_e7, lon_e7, alt)  # fmt: skip
+    c.conn.mav.command_int_send(
+        1,
+        1,
+        m.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
+        m.MAV_CMD_DO_ORBIT,
+        0,
+        0,
+        radius,
+        speed,
+        NAN,
+        NAN,
+        lat_e7,
+        lon_e7,
+        alt,
+    )
     return c.recv(["COMMAND_ACK"], cond=lambda a: a.command == m.MAV_CMD_DO_ORBIT).result
 
 
@@ -46,9 +61,11 @@ def test_orbit_holds_radius_and_speed_over_a_lap_and_a_second_command_changes_it
     assert st.radius == 5.0 and st.frame == m.MAV_FRAME_GLOBAL and (st.x, st.y) == (here.lat, here.lon)
     cn, ce = _ne(here.lat, here.lon)
     # out to the circle, then settle for 10 s of simulated time
-    t0 = c.recv(["GLOBAL_POSITION_INT"], timeout=30,
-                cond=lambda g: abs(math.hypot(*(a - b for a, b in zip(_ne(g.lat, g.lon), (cn, ce)))) - 5) < 0.5
-                ).time_boot_ms  # fmt: skip
+    t0 = c.recv(
+        ["GLOBAL_POSITION_INT"],
+        timeout=30,
+        cond=lambda g: abs(math.hypot(*(a - b for a, b in zip(_ne(g.lat, g.lon), (cn, ce)))) - 5) < 0.5,
+    ).time_boot_ms
     c.recv(["GLOBAL_POSITION_INT"], timeout=30, cond=lambda g: g.time_boot_ms > t0 + 10_000)
     lap_ms = 2 * math.pi * 5.0 / 2.0 * 1000
     radii, speeds, swept, last = [], [], 0.0, None
@@ -81,8 +98,20 @@ def test_orbit_holds_radius_and_speed_over_a_lap_and_a_second_command_changes_it
 
 
 def _item(seq, command, frame=m.MAV_FRAME_MISSION):
-    return dict(seq=seq, frame=frame, command=command, current=0, autocontinue=1, param1=0.0, param2=0.0, param3=0.0,
-                param4=0.0, x=0, y=0, z=0.0)  # fmt: skip
+    return dict(
+        seq=seq,
+        frame=frame,
+        command=command,
+        current=0,
+        autocontinue=1,
+        param1=0.0,
+        param2=0.0,
+        param3=0.0,
+        param4=0.0,
+        x=0,
+        y=0,
+        z=0.0,
+    )
 
 
 def test_land_start_flies_the_landing_sequence_and_a_mission_without_one_is_cancelled(client):

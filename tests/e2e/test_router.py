@@ -9,12 +9,10 @@ import os
 import time
 from pathlib import Path
 
+from autopilot.common.mavlink_dialect import mavutil
 from sim.router import open_router
 from sim.stack import SitlStack, wait_vehicle_healthy
 from tests.support.procs import ROOT, free_port, udp_port, wait_for
-
-os.environ.setdefault("MAVLINK20", "1")
-from pymavlink import mavutil
 
 m = mavutil.mavlink
 EXAMPLES = ROOT / "examples" / "zenoh"
@@ -80,20 +78,49 @@ class Api:
 
 def test_two_vehicles_fly_with_only_the_router_between_sim_and_autopilot(procs):
     port = free_port()
-    router = procs.start("router", ["-m", "sim.router", "--zenoh-config", str(EXAMPLES / "router.json5"),
-                                    "--listen", f"tcp/127.0.0.1:{port}"])  # fmt: skip
+    router = procs.start(
+        "router",
+        ["-m", "sim.router", "--zenoh-config", str(EXAMPLES / "router.json5"), "--listen", f"tcp/127.0.0.1:{port}"],
+    )
     assert wait_for(lambda: "Zenoh router" in router.output(), 20), router.output()
     connect = ["--connect", f"tcp/127.0.0.1:{port}"]
     vehicles = []
     for vid in (1, 2):
         gcs, api = udp_port(), udp_port()
-        sim = procs.start(f"sim-{vid}", ["-m", "sim", "--vehicle-id", str(vid), "--zenoh-config",
-                                         str(EXAMPLES / "sim-client.json5"), *connect, "--speed", "3",
-                                         "--duration", "600", "--no-figure"])  # fmt: skip
-        ap = procs.start(f"autopilot-{vid}", ["-m", "autopilot", "--vehicle-id", str(vid), "--zenoh-config",
-                                              str(EXAMPLES / "autopilot-client.json5"), *connect,
-                                              "--exit-on-sim-loss", "--mavlink", f"gcs=udpout:127.0.0.1:{gcs}",
-                                              "--mavlink", f"api=udpout:127.0.0.1:{api}"])  # fmt: skip
+        sim = procs.start(
+            f"sim-{vid}",
+            [
+                "-m",
+                "sim",
+                "--vehicle-id",
+                str(vid),
+                "--zenoh-config",
+                str(EXAMPLES / "sim-client.json5"),
+                *connect,
+                "--speed",
+                "3",
+                "--duration",
+                "600",
+                "--no-figure",
+            ],
+        )
+        ap = procs.start(
+            f"autopilot-{vid}",
+            [
+                "-m",
+                "autopilot",
+                "--vehicle-id",
+                str(vid),
+                "--zenoh-config",
+                str(EXAMPLES / "autopilot-client.json5"),
+                *connect,
+                "--exit-on-sim-loss",
+                "--mavlink",
+                f"gcs=udpout:127.0.0.1:{gcs}",
+                "--mavlink",
+                f"api=udpout:127.0.0.1:{api}",
+            ],
+        )
         vehicles.append((vid, sim, ap, gcs, api))
     deadline = time.monotonic() + 90
 

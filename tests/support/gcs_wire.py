@@ -37,8 +37,9 @@ def text(dash, now, width=120):
 
 def heartbeat(mode=Mode.MISSION, armed=True, state=m.MAV_STATE_ACTIVE, autopilot=m.MAV_AUTOPILOT_PX4, custom=None):
     base = m.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | (m.MAV_MODE_FLAG_SAFETY_ARMED if armed else 0)
-    return m.MAVLink_heartbeat_message(m.MAV_TYPE_QUADROTOR, autopilot, base,
-                                       mode.custom_mode if custom is None else custom, state, 3)  # fmt: skip
+    return m.MAVLink_heartbeat_message(
+        m.MAV_TYPE_QUADROTOR, autopilot, base, mode.custom_mode if custom is None else custom, state, 3
+    )
 
 
 def attitude(roll=0.0, pitch=0.0, yaw=0.0):

@@ -1,11 +1,9 @@
 """A MAVLink client on one of a vehicle's loopback links (udpin, as QGC and MAVSDK listen), for in-process interface
 tests: what it received from others, apart from the vehicle's own traffic."""
 
-import autopilot.mavlink  # noqa: F401  (MAVLink 2 before pymavlink loads)
+from autopilot.common.mavlink_dialect import mavutil
 from autopilot.mavlink.link import frame_source
 from tests.support.procs import udp_port
-
-from pymavlink import mavutil  # isort: skip
 
 m = mavutil.mavlink
 
@@ -15,8 +13,9 @@ class Peer:
 
     def __init__(self, sysid: int, compid: int = 190, key: bytes | None = None) -> None:
         self.port = udp_port()
-        self.conn = mavutil.mavlink_connection(f"udpin:127.0.0.1:{self.port}", source_system=sysid,
-                                               source_component=compid)  # fmt: skip
+        self.conn = mavutil.mavlink_connection(
+            f"udpin:127.0.0.1:{self.port}", source_system=sysid, source_component=compid
+        )
         if key is not None:
             # signs what it sends; as an observer it takes everything in (and reports get_signed() as checked)
             self.conn.setup_signing(key, sign_outgoing=True, allow_unsigned_callback=lambda _mav, _msg_id: True)

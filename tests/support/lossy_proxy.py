@@ -24,9 +24,8 @@ from collections import Counter
 from collections.abc import Callable
 from typing import Any
 
+from autopilot.common.mavlink_dialect import common as m
 from sim.stack import free_ports
-
-from pymavlink.dialects.v20 import common as m  # isort: skip
 
 TO_CLIENT, TO_VEHICLE = "to_client", "to_vehicle"
 
@@ -58,13 +57,22 @@ def is_accepted_mission_ack(msg: Any) -> bool:
 class LossyProxy:
     """Relays vehicle ⇄ client, dropping datagrams by seeded chance (``loss``, or per direction) or by rule."""
 
-    def __init__(self, vehicle_port: int, client_port: int | None = None, loss: float = 0.0,
-                 loss_to_client: float | None = None, loss_to_vehicle: float | None = None, seed: int = 0,
-                 watch: tuple[str, ...] = ()) -> None:  # fmt: skip
+    def __init__(
+        self,
+        vehicle_port: int,
+        client_port: int | None = None,
+        loss: float = 0.0,
+        loss_to_client: float | None = None,
+        loss_to_vehicle: float | None = None,
+        seed: int = 0,
+        watch: tuple[str, ...] = (),
+    ) -> None:
         self.vehicle_port = vehicle_port
         self.client_port = client_port if client_port is not None else free_ports(socket.SOCK_DGRAM)[0]
-        self.loss = {TO_CLIENT: loss if loss_to_client is None else loss_to_client,
-                     TO_VEHICLE: loss if loss_to_vehicle is None else loss_to_vehicle}  # fmt: skip
+        self.loss = {
+            TO_CLIENT: loss if loss_to_client is None else loss_to_client,
+            TO_VEHICLE: loss if loss_to_vehicle is None else loss_to_vehicle,
+        }
         self.reseed(seed)
         self.forwarded: Counter[str] = Counter()
         self.dropped: Counter[str] = Counter()  # by chance

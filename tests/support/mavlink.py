@@ -2,15 +2,13 @@
 simulator + autopilot to talk to, parameter set/read, and mission upload/download."""
 
 import math
-import os
 import struct
 import time
 
-os.environ.setdefault("MAVLINK20", "1")
-from pymavlink import mavutil
 from pymavlink.dialects.v20 import all as all_dialect
 from pymavlink.dialects.v20 import common
 
+from autopilot.common.mavlink_dialect import mavutil
 from tests.support.procs import autopilot_args, free_port, sim_args, udp_port
 
 m = mavutil.mavlink
@@ -89,8 +87,9 @@ def _start(procs, *ap_extra, name="autopilot"):
     client = Client(up)
     procs.start(f"sim-{name}", sim_args(zp, "--speed", "3", "--duration", "120", "--no-figure"))
     procs.start(name, autopilot_args(zp, "--mavlink", f"api=udpout:127.0.0.1:{up}", *ap_extra))
-    client.recv(["SYS_STATUS"], timeout=30,
-                cond=lambda s: s.onboard_control_sensors_health & m.MAV_SYS_STATUS_PREARM_CHECK)  # fmt: skip
+    client.recv(
+        ["SYS_STATUS"], timeout=30, cond=lambda s: s.onboard_control_sensors_health & m.MAV_SYS_STATUS_PREARM_CHECK
+    )
     return client
 
 
@@ -113,8 +112,20 @@ HOME = (47.397742, 8.545594)
 def _wp(seq, n, e, alt, frame=m.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, cmd=m.MAV_CMD_NAV_WAYPOINT, p=(0.0, 0.5, 0.0, NAN)):
     lat = HOME[0] + n / 111194.9
     lon = HOME[1] + e / (111194.9 * math.cos(math.radians(HOME[0])))
-    return dict(seq=seq, frame=frame, command=cmd, current=int(seq == 0), autocontinue=1, param1=p[0], param2=p[1],
-                param3=p[2], param4=p[3], x=round(lat * 1e7), y=round(lon * 1e7), z=alt)  # fmt: skip
+    return dict(
+        seq=seq,
+        frame=frame,
+        command=cmd,
+        current=int(seq == 0),
+        autocontinue=1,
+        param1=p[0],
+        param2=p[1],
+        param3=p[2],
+        param4=p[3],
+        x=round(lat * 1e7),
+        y=round(lon * 1e7),
+        z=alt,
+    )
 
 
 def upload(c, items, use_float=False, mission_type=0):
@@ -128,13 +139,46 @@ def upload(c, items, use_float=False, mission_type=0):
         it = items[msg.seq]
         if use_float:
             scale = 1e-4 if it["frame"] == m.MAV_FRAME_LOCAL_NED else 1e-7
-            c.conn.mav.mission_item_send(1, 1, it["seq"], it["frame"], it["command"], it["current"],
-                                         it["autocontinue"], it["param1"], it["param2"], it["param3"], it["param4"],
-                                         it["x"] * scale, it["y"] * scale, it["z"], mission_type)  # fmt: skip
+            c.conn.mav.mission_item_send(
+                1,
+                1,
+                it["seq"],
+                it["frame"],
+                it["command"],
+                it["current"],
+                it["autocontinue"],
+                it["param1"],
+                it["param2"],
+                it["param3"],
+                it["param4"],
+                it["x"] * scale,
+                it["y"] * scale,
+                it["z"],
+                mission_type,
+            )
         else:
-            c.conn.mav.mission_item_int_send(1, 1, *[it[k] for k in ("seq", "frame", "command", "current",
-                                             "autocontinue", "param1", "param2", "param3", "param4", "x", "y", "z")],
-                                             mission_type)  # fmt: skip
+            c.conn.mav.mission_item_int_send(
+                1,
+                1,
+                *[
+                    it[k]
+                    for k in (
+                        "seq",
+                        "frame",
+                        "command",
+                        "current",
+                        "autocontinue",
+                        "param1",
+                        "param2",
+                        "param3",
+                        "param4",
+                        "x",
+                        "y",
+                        "z",
+                    )
+                ],
+                mission_type,
+            )
         sent += 1
 
 
@@ -167,8 +211,36 @@ def rally_point(seq, n, e, alt=10.0):
     return _wp(seq, n, e, alt, cmd=m.MAV_CMD_NAV_RALLY_POINT, p=(0.0, 0.0, 0.0, 0.0)) | {"current": 0}
 
 
-MISSION = [_wp(0, 0, 0, 2.0), _wp(1, 5, 0, 2.0), _wp(2, 5, 5, 3.0),
-           dict(seq=3, frame=m.MAV_FRAME_MISSION, command=m.MAV_CMD_DO_CHANGE_SPEED, current=0, autocontinue=1,
-                param1=1.0, param2=3.0, param3=-1.0, param4=0.0, x=0, y=0, z=NAN),
-           dict(seq=4, frame=m.MAV_FRAME_MISSION, command=m.MAV_CMD_NAV_RETURN_TO_LAUNCH, current=0, autocontinue=1,
-                param1=NAN, param2=NAN, param3=NAN, param4=NAN, x=0, y=0, z=0.0)]  # fmt: skip
+MISSION = [
+    _wp(0, 0, 0, 2.0),
+    _wp(1, 5, 0, 2.0),
+    _wp(2, 5, 5, 3.0),
+    dict(
+        seq=3,
+        frame=m.MAV_FRAME_MISSION,
+        command=m.MAV_CMD_DO_CHANGE_SPEED,
+        current=0,
+        autocontinue=1,
+        param1=1.0,
+        param2=3.0,
+        param3=-1.0,
+        param4=0.0,
+        x=0,
+        y=0,
+        z=NAN,
+    ),
+    dict(
+        seq=4,
+        frame=m.MAV_FRAME_MISSION,
+        command=m.MAV_CMD_NAV_RETURN_TO_LAUNCH,
+        current=0,
+        autocontinue=1,
+        param1=NAN,
+        param2=NAN,
+        param3=NAN,
+        param4=NAN,
+        x=0,
+        y=0,
+        z=0.0,
+    ),
+]

@@ -8,18 +8,17 @@ import math
 from dataclasses import dataclass, field
 from typing import Any
 
-import autopilot.mavlink  # noqa: F401  (MAVLink 2 before pymavlink loads)
+from pymavlink.dialects.v20 import all as all_dialect
+
 from autopilot.commander import CommanderParams, MissionProgress, OffboardTarget
 from autopilot.common.failures import Failure
 from autopilot.common.fence import Geofence
 from autopilot.common.geo import DEFAULT_HOME, GeoPoint
+from autopilot.common.mavlink_dialect import common as m
 from autopilot.common.modes import LandedState, Mode
 from autopilot.control.guidance import Waypoint
 from autopilot.control.sticks import Sticks
 from autopilot.mavlink.port import Port
-
-from pymavlink.dialects.v20 import all as all_dialect  # isort: skip
-from pymavlink.dialects.v20 import common as m  # isort: skip
 
 
 def _parse(frames: list[bytes]) -> list[Any]:
@@ -136,8 +135,9 @@ class FakeVehicle:
     def set_offboard(self, target: OffboardTarget | None) -> None:
         self.offboard = target
 
-    def start_orbit(self, center: tuple[float, float] | None, z: float, radius: float, velocity: float,
-                    yaw_behaviour: float) -> tuple[bool, str]:  # fmt: skip
+    def start_orbit(
+        self, center: tuple[float, float] | None, z: float, radius: float, velocity: float, yaw_behaviour: float
+    ) -> tuple[bool, str]:
         return self._answer("orbit", (center, z, radius, velocity, yaw_behaviour))
 
     targets: list[Any] = field(default_factory=list)
@@ -169,9 +169,15 @@ class Rig:
         self.texts: list[tuple[str, int]] = []
         self.clock = 0.0
         self.outages: list[float] = []
-        self.port = Port(1, self.vehicle, lambda text, severity: self.texts.append((text, severity)),
-                         lambda send: send(self.link.mav), lambda: telemetry, lambda: self.clock,
-                         self.outages.append)  # fmt: skip
+        self.port = Port(
+            1,
+            self.vehicle,
+            lambda text, severity: self.texts.append((text, severity)),
+            lambda send: send(self.link.mav),
+            lambda: telemetry,
+            lambda: self.clock,
+            self.outages.append,
+        )
 
     def said(self, fragment: str) -> bool:
         return any(fragment in text for text, _ in self.texts)

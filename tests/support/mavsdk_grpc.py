@@ -45,11 +45,22 @@ class MavsdkServer:
         self.log_path = log_path
         self._log = open(log_path, "w")
         self.popen = subprocess.Popen(
-            [str(server_binary()), "-p", "0", "--sysid", str(SERVER_SYSID), "--compid", str(SERVER_COMPID),
-             mavlink_url],
-            stdout=self._log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL, start_new_session=True,
+            [
+                str(server_binary()),
+                "-p",
+                "0",
+                "--sysid",
+                str(SERVER_SYSID),
+                "--compid",
+                str(SERVER_COMPID),
+                mavlink_url,
+            ],
+            stdout=self._log,
+            stderr=subprocess.STDOUT,
+            stdin=subprocess.DEVNULL,
+            start_new_session=True,
             preexec_fn=die_with_parent if sys.platform == "linux" else None,
-        )  # fmt: skip
+        )
         self.grpc_port: int | None = None
 
     def output(self) -> str:

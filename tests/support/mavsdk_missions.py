@@ -19,13 +19,22 @@ def grid_plan(n: int, altitude_offset: float = 0.0) -> MissionPlan:
         lat = HOME[0] + north / 111194.9
         lon = HOME[1] + east / (111194.9 * math.cos(math.radians(HOME[0])))
         alt = 2.0 + 0.1 * k + altitude_offset
-        items.append(MissionItem(latitude_deg=lat, longitude_deg=lon, relative_altitude_m=alt, is_fly_through=True,
-                                 acceptance_radius_m=0.5))  # fmt: skip
+        items.append(
+            MissionItem(
+                latitude_deg=lat,
+                longitude_deg=lon,
+                relative_altitude_m=alt,
+                is_fly_through=True,
+                acceptance_radius_m=0.5,
+            )
+        )
     return MissionPlan(items)
 
 
 def same_mission(a: MissionPlan, b: MissionPlan) -> bool:
     return len(a.mission_items) == len(b.mission_items) and all(
-        abs(x.latitude_deg - y.latitude_deg) < 1e-7 and abs(x.longitude_deg - y.longitude_deg) < 1e-7
+        abs(x.latitude_deg - y.latitude_deg) < 1e-7
+        and abs(x.longitude_deg - y.longitude_deg) < 1e-7
         and abs(x.relative_altitude_m - y.relative_altitude_m) < 1e-3
-        for x, y in zip(a.mission_items, b.mission_items))  # fmt: skip
+        for x, y in zip(a.mission_items, b.mission_items)
+    )

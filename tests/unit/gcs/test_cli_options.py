@@ -76,11 +76,14 @@ def test_before_is_not_reset_by_the_subcommand_default():
     assert globals_of(ns) == {"url": "tcp:h:1", "sysid": 2, "timeout": 3.0, "json": True}
 
 
-@pytest.mark.parametrize("option, first, later, value", [
-    ("--url", "tcp:a:1", "tcp:b:2", "tcp:b:2"),
-    ("--sysid", "1", "9", 9),
-    ("--timeout", "1", "4.5", 4.5),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    "option, first, later, value",
+    [
+        ("--url", "tcp:a:1", "tcp:b:2", "tcp:b:2"),
+        ("--sysid", "1", "9", 9),
+        ("--timeout", "1", "4.5", 4.5),
+    ],
+)
 def test_both_sides_the_later_one_wins(option, first, later, value):
     dest = option.removeprefix("--")
     assert getattr(parse(option, first, "heartbeat", option, later), dest) == value
@@ -94,12 +97,15 @@ def test_mixed_sides():
     assert globals_of(ns) == {"url": "tcp:a:1", "sysid": 4, "timeout": 3.0, "json": True}
 
 
-@pytest.mark.parametrize("argv", [
-    ["heartbeat", "--timeout", "soon"],
-    ["param", "get", "X", "--sysid", "one"],
-    ["heartbeat", "--url"],
-    ["heartbeat", "--bogus"],
-])  # fmt: skip
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["heartbeat", "--timeout", "soon"],
+        ["param", "get", "X", "--sysid", "one"],
+        ["heartbeat", "--url"],
+        ["heartbeat", "--bogus"],
+    ],
+)
 def test_bad_values_after_the_command_are_usage_errors(argv, capsys):
     with pytest.raises(SystemExit) as exc:
         parse(*argv)
@@ -107,8 +113,11 @@ def test_bad_values_after_the_command_are_usage_errors(argv, capsys):
     assert "usage:" in capsys.readouterr().err
 
 
-@pytest.mark.parametrize("cmd", [[], ["heartbeat"], ["mission"], ["mission", "upload"], ["param", "get"], ["fly"]],
-                         ids=lambda c: " ".join(c) or "top")  # fmt: skip
+@pytest.mark.parametrize(
+    "cmd",
+    [[], ["heartbeat"], ["mission"], ["mission", "upload"], ["param", "get"], ["fly"]],
+    ids=lambda c: " ".join(c) or "top",
+)
 def test_help_lists_them(cmd, capsys):
     with pytest.raises(SystemExit) as exc:
         parse(*cmd, "--help")

@@ -19,22 +19,27 @@ def flying():
     dash, wire = Dashboard(1, clock=None), Wire()
     q = quat_from_euler_zyx(math.radians(10.0), math.radians(-5.0), math.radians(90.0))
     qt = quat_from_euler_zyx(math.radians(10.0), math.radians(-5.0), math.radians(60.0))
-    feed(dash, wire, [
-        heartbeat(),
-        m.MAVLink_extended_sys_state_message(m.MAV_VTOL_STATE_UNDEFINED, int(LandedState.IN_AIR)),
-        m.MAVLink_sys_status_message(0, 0, 0, 200, 15800, 1230, 92, 0, 0, 0, 0, 0, 0),
-        m.MAVLink_attitude_target_message(0, 0, list(qt), 0.0, 0.0, 0.0, 0.55),
-        m.MAVLink_attitude_quaternion_message(0, *q, 0.0, 0.0, 0.0, [0.0] * 4),
-        m.MAVLink_local_position_ned_message(0, 1.5, -2.25, -10.5, 3.0, 4.0, -0.5),
-        m.MAVLink_global_position_int_message(0, 473977420, 85455940, 498500, 10500, 300, 400, 50, 9000),
-        m.MAVLink_vfr_hud_message(5.0, 5.0, 90, 55, 498.5, 0.5),
-        m.MAVLink_gps_raw_int_message(0, m.GPS_FIX_TYPE_3D_FIX, 473977420, 85455940, 498500, 80, 120, 500, 0, 12),
-        m.MAVLink_mission_item_reached_message(0),
-        m.MAVLink_mission_current_message(1, 3, m.MISSION_STATE_ACTIVE, 0),
-        m.MAVLink_debug_vect_message(b"ASMC_S", 0, 0.012345678, -0.5, 2.0),
-        m.MAVLink_debug_vect_message(b"ASMC_KA", 0, 1.23456, 0.5, 2e-5),
-        m.MAVLink_statustext_message(m.MAV_SEVERITY_INFO, b"Mission started"),
-    ], 0.0)  # fmt: skip
+    feed(
+        dash,
+        wire,
+        [
+            heartbeat(),
+            m.MAVLink_extended_sys_state_message(m.MAV_VTOL_STATE_UNDEFINED, int(LandedState.IN_AIR)),
+            m.MAVLink_sys_status_message(0, 0, 0, 200, 15800, 1230, 92, 0, 0, 0, 0, 0, 0),
+            m.MAVLink_attitude_target_message(0, 0, list(qt), 0.0, 0.0, 0.0, 0.55),
+            m.MAVLink_attitude_quaternion_message(0, *q, 0.0, 0.0, 0.0, [0.0] * 4),
+            m.MAVLink_local_position_ned_message(0, 1.5, -2.25, -10.5, 3.0, 4.0, -0.5),
+            m.MAVLink_global_position_int_message(0, 473977420, 85455940, 498500, 10500, 300, 400, 50, 9000),
+            m.MAVLink_vfr_hud_message(5.0, 5.0, 90, 55, 498.5, 0.5),
+            m.MAVLink_gps_raw_int_message(0, m.GPS_FIX_TYPE_3D_FIX, 473977420, 85455940, 498500, 80, 120, 500, 0, 12),
+            m.MAVLink_mission_item_reached_message(0),
+            m.MAVLink_mission_current_message(1, 3, m.MISSION_STATE_ACTIVE, 0),
+            m.MAVLink_debug_vect_message(b"ASMC_S", 0, 0.012345678, -0.5, 2.0),
+            m.MAVLink_debug_vect_message(b"ASMC_KA", 0, 1.23456, 0.5, 2e-5),
+            m.MAVLink_statustext_message(m.MAV_SEVERITY_INFO, b"Mission started"),
+        ],
+        0.0,
+    )
     for i in range(50):
         dash.update(wire.send(attitude(math.radians(10.0), math.radians(-5.0), math.radians(90.0))), i * 0.02)
     return dash, wire
@@ -110,8 +115,9 @@ def test_loss_is_per_component():
     dash, autopilot, camera = Dashboard(1, clock=None), Wire(1, 1), Wire(1, 100)
     for i in range(20):
         dash.update(autopilot.send(attitude()), i * 0.01)
-        dash.update(camera.send(m.MAVLink_heartbeat_message(m.MAV_TYPE_CAMERA, m.MAV_AUTOPILOT_INVALID, 0, 0, 0, 3)),
-                    i * 0.01)  # fmt: skip
+        dash.update(
+            camera.send(m.MAVLink_heartbeat_message(m.MAV_TYPE_CAMERA, m.MAV_AUTOPILOT_INVALID, 0, 0, 0, 3)), i * 0.01
+        )
     snap = dash.snapshot(0.2)
     assert snap["link"]["loss_pct"] == 0.0
     assert snap["mode"] is None and snap["link"]["heartbeat_age_s"] is None  # a camera's heartbeat is not the vehicle's
@@ -152,8 +158,13 @@ def test_mission_progress(flying):
     out = text(dash, 1.0)
     assert "2/3" in out and "ACTIVE" in out and "33 %" in out and "seq 0" in out
     mis = dash.snapshot(1.0)["mission"]
-    assert mis == {"seq": 1, "total": 3, "state": "MISSION_STATE_ACTIVE", "last_reached": 0,
-                   "progress": pytest.approx(1 / 3)}  # fmt: skip
+    assert mis == {
+        "seq": 1,
+        "total": 3,
+        "state": "MISSION_STATE_ACTIVE",
+        "last_reached": 0,
+        "progress": pytest.approx(1 / 3),
+    }
     dash.update(wire.send(m.MAVLink_mission_current_message(2, 3, m.MISSION_STATE_COMPLETE, 0)), 1.1)
     assert "3/3" in text(dash, 1.1) and "100 %" in text(dash, 1.1)
     dash.update(wire.send(m.MAVLink_mission_current_message(0, 0xFFFF, m.MISSION_STATE_NO_MISSION, 0)), 1.2)

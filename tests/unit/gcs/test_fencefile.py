@@ -71,12 +71,22 @@ def test_areas_round_trip_and_plan_round_trip(tmp_path):
 
 
 def test_a_qgc_plan_carries_fence_and_rally_beside_its_mission(tmp_path):
-    doc = {"fileType": "Plan", "mission": {"items": [
-        {"type": "SimpleItem", "command": 16, "frame": 3, "params": [0, 0.5, 0, None, 47.3978, 8.5456, 5]}]},
-        "geoFence": {"version": 2, "polygons": [{"inclusion": True, "version": 1, "polygon": [
-            [47.3985, 8.5450], [47.3985, 8.5462], [47.3970, 8.5462]]}],
-            "circles": [{"inclusion": False, "version": 1, "circle": {"center": [47.3977, 8.5456], "radius": 5}}]},
-        "rallyPoints": {"version": 2, "points": [[47.3979, 8.5457, 20]]}}  # fmt: skip
+    doc = {
+        "fileType": "Plan",
+        "mission": {
+            "items": [
+                {"type": "SimpleItem", "command": 16, "frame": 3, "params": [0, 0.5, 0, None, 47.3978, 8.5456, 5]}
+            ]
+        },
+        "geoFence": {
+            "version": 2,
+            "polygons": [
+                {"inclusion": True, "version": 1, "polygon": [[47.3985, 8.5450], [47.3985, 8.5462], [47.3970, 8.5462]]}
+            ],
+            "circles": [{"inclusion": False, "version": 1, "circle": {"center": [47.3977, 8.5456], "radius": 5}}],
+        },
+        "rallyPoints": {"version": 2, "points": [[47.3979, 8.5457, 20]]},
+    }
     f = tmp_path / "qgc.plan"
     f.write_text(json.dumps(doc))
     assert len(mf.load(f)) == 1
@@ -111,15 +121,23 @@ def test_bad_areas_lines_are_refused_with_their_line(tmp_path, text, line, reaso
 @pytest.mark.parametrize(
     ("fence", "rally", "where", "reason"),
     [
-        ({"polygons": [{"inclusion": True, "polygon": [[47.1, 8.1], [47.2, 8.2]]}]}, None, "geoFence.polygons[0]",
-         "3 or more"),
-        ({"circles": [{"inclusion": True, "circle": {"center": [47.1, 8.1], "radius": -1}}]}, None,
-         "geoFence.circles[0]", "radius -1"),
+        (
+            {"polygons": [{"inclusion": True, "polygon": [[47.1, 8.1], [47.2, 8.2]]}]},
+            None,
+            "geoFence.polygons[0]",
+            "3 or more",
+        ),
+        (
+            {"circles": [{"inclusion": True, "circle": {"center": [47.1, 8.1], "radius": -1}}]},
+            None,
+            "geoFence.circles[0]",
+            "radius -1",
+        ),
         ({"circles": [{"inclusion": True, "circle": {"radius": 5}}]}, None, "geoFence.circles[0]", "bad area"),
         (None, {"points": [[47.1, 8.1]]}, "rallyPoints.points[0]", "[lat, lon, altitude]"),
         (None, {"points": [[47.1, 200, 5]]}, "rallyPoints.points[0]", "longitude 200"),
     ],
-)  # fmt: skip
+)
 def test_bad_plan_areas_are_refused_with_their_key(tmp_path, fence, rally, where, reason):
     doc = {"fileType": "Plan", "mission": {"items": []}}
     if fence is not None:

@@ -47,15 +47,22 @@ def test_wpl_home_row_is_dropped(tmp_path):
     assert len(items) == 1 and items[0].seq == 0 and items[0].frame == 3
 
 
-@pytest.mark.parametrize("text, where, reason", [
-    ("QGC WPL 110\n0 1 0 16 0 0 0 0 47 8 488 1\n1 0 3 16 0 0\n", ":3:", "expected 12 values"),
-    ("QGC WPL 110\n0 1 0 16 0 0 0 0 47 8 488 1\n1 0 3 16 0 x 0 0 47 8 2 1\n", ":3:", "not a number"),
-    ('{"fileType": "Plan", "mission": {"items": [{"type": "ComplexItem"}]}}', "mission.items[0]", "SimpleItem"),
-    ('{"fileType": "Plan", "mission": {"items": [{"type": "SimpleItem", "params": [1]}]}}', "items[0]", "7 numbers"),
-    ('{"fileType": "Plan",\n "mission": [}', ":2:", "not valid JSON"),
-    ("1, 2, 3\n", ":1:", "expected 4 values"),
-    ("1, 2, x, 0\n", ":1:", "not a number"),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    "text, where, reason",
+    [
+        ("QGC WPL 110\n0 1 0 16 0 0 0 0 47 8 488 1\n1 0 3 16 0 0\n", ":3:", "expected 12 values"),
+        ("QGC WPL 110\n0 1 0 16 0 0 0 0 47 8 488 1\n1 0 3 16 0 x 0 0 47 8 2 1\n", ":3:", "not a number"),
+        ('{"fileType": "Plan", "mission": {"items": [{"type": "ComplexItem"}]}}', "mission.items[0]", "SimpleItem"),
+        (
+            '{"fileType": "Plan", "mission": {"items": [{"type": "SimpleItem", "params": [1]}]}}',
+            "items[0]",
+            "7 numbers",
+        ),
+        ('{"fileType": "Plan",\n "mission": [}', ":2:", "not valid JSON"),
+        ("1, 2, 3\n", ":1:", "expected 4 values"),
+        ("1, 2, x, 0\n", ":1:", "not a number"),
+    ],
+)
 def test_bad_files(tmp_path, text, where, reason):
     f = tmp_path / "bad"
     f.write_text(text)
@@ -91,28 +98,39 @@ def _wpl(*rows: str) -> str:
 def _plan(*items: tuple[int, int, list]) -> str:
     import json
 
-    return json.dumps({"fileType": "Plan", "mission": {"items": [
-        {"type": "SimpleItem", "frame": frame, "command": command, "params": params}
-        for frame, command, params in items]}})  # fmt: skip
+    return json.dumps(
+        {
+            "fileType": "Plan",
+            "mission": {
+                "items": [
+                    {"type": "SimpleItem", "frame": frame, "command": command, "params": params}
+                    for frame, command, params in items
+                ]
+            },
+        }
+    )
 
 
-@pytest.mark.parametrize("row, reason", [
-    ("1\t0\t3\t16\t0\t0.5\t0\t0\tnan\t8.5457\t2.0\t1", "latitude nan"),
-    ("1\t0\t3\t16\t0\t0.5\t0\t0\t47.3978\tnan\t2.0\t1", "longitude nan"),
-    ("1\t0\t3\t16\t0\t0.5\t0\t0\t91.0\t8.5457\t2.0\t1", "latitude 91"),
-    ("1\t0\t3\t16\t0\t0.5\t0\t0\t-90.5\t8.5457\t2.0\t1", "latitude -90.5"),
-    ("1\t0\t3\t16\t0\t0.5\t0\t0\t47.3978\t180.5\t2.0\t1", "longitude 180.5"),
-    ("1\t0\t3\t16\t0\t0.5\t0\t0\t47.3978\tinf\t2.0\t1", "longitude inf"),
-    ("1\t0\t3\t16\t0\t0.5\t0\t0\t47.3978\t8.5457\tnan\t1", "altitude nan"),
-    ("1\t0\t3\t16\t0\t0.5\t0\t0\t47.3978\t8.5457\t-inf\t1", "altitude -inf"),
-    ("1\t0\t3\t16\t0\t0.5\t0\t0\t47.3978\t8.5457\t1e9\t1", "altitude 1e+09"),
-    ("1\t0\t3\t22\t0\t0\t0\tnan\tnan\t8.5457\t3.0\t1", "latitude nan"),  # TAKEOFF
-    ("1\t0\t3\t19\t5\t0\t0\tnan\t47.3978\t8.5457\tnan\t1", "altitude nan"),  # LOITER_TIME
-    ("1\t0\t3\t17\t0\t0\t0\tnan\t95\t8.5457\t3\t1", "latitude 95"),  # LOITER_UNLIM
-    ("1\t0\t3\t21\t0\t0\t0\tnan\tnan\t8.5457\t0\t1", "latitude nan"),  # LAND: only both NaN mean "here"
-    ("1\t0\t1\t16\t0\t0.5\t0\t0\tnan\t2.0\t-3.0\t1", "x nan"),  # LOCAL_NED metres
-    ("1\t0\t1\t16\t0\t0.5\t0\t0\t1.0\t1e7\t-3.0\t1", "y 1e+07"),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    "row, reason",
+    [
+        ("1\t0\t3\t16\t0\t0.5\t0\t0\tnan\t8.5457\t2.0\t1", "latitude nan"),
+        ("1\t0\t3\t16\t0\t0.5\t0\t0\t47.3978\tnan\t2.0\t1", "longitude nan"),
+        ("1\t0\t3\t16\t0\t0.5\t0\t0\t91.0\t8.5457\t2.0\t1", "latitude 91"),
+        ("1\t0\t3\t16\t0\t0.5\t0\t0\t-90.5\t8.5457\t2.0\t1", "latitude -90.5"),
+        ("1\t0\t3\t16\t0\t0.5\t0\t0\t47.3978\t180.5\t2.0\t1", "longitude 180.5"),
+        ("1\t0\t3\t16\t0\t0.5\t0\t0\t47.3978\tinf\t2.0\t1", "longitude inf"),
+        ("1\t0\t3\t16\t0\t0.5\t0\t0\t47.3978\t8.5457\tnan\t1", "altitude nan"),
+        ("1\t0\t3\t16\t0\t0.5\t0\t0\t47.3978\t8.5457\t-inf\t1", "altitude -inf"),
+        ("1\t0\t3\t16\t0\t0.5\t0\t0\t47.3978\t8.5457\t1e9\t1", "altitude 1e+09"),
+        ("1\t0\t3\t22\t0\t0\t0\tnan\tnan\t8.5457\t3.0\t1", "latitude nan"),  # TAKEOFF
+        ("1\t0\t3\t19\t5\t0\t0\tnan\t47.3978\t8.5457\tnan\t1", "altitude nan"),  # LOITER_TIME
+        ("1\t0\t3\t17\t0\t0\t0\tnan\t95\t8.5457\t3\t1", "latitude 95"),  # LOITER_UNLIM
+        ("1\t0\t3\t21\t0\t0\t0\tnan\tnan\t8.5457\t0\t1", "latitude nan"),  # LAND: only both NaN mean "here"
+        ("1\t0\t1\t16\t0\t0.5\t0\t0\tnan\t2.0\t-3.0\t1", "x nan"),  # LOCAL_NED metres
+        ("1\t0\t1\t16\t0\t0.5\t0\t0\t1.0\t1e7\t-3.0\t1", "y 1e+07"),
+    ],
+)
 def test_wpl_row_with_a_bad_position_is_refused_with_its_line(tmp_path, row, reason):
     f = tmp_path / "bad.txt"
     f.write_text(_wpl("1\t0\t3\t16\t0\t0.5\t0\t0\t47.3978\t8.5457\t2.0\t1", "# a comment", row))
@@ -124,12 +142,14 @@ def test_wpl_row_with_a_bad_position_is_refused_with_its_line(tmp_path, row, rea
 
 def test_positions_that_mean_here_or_are_no_position_stay_accepted(tmp_path):
     f = tmp_path / "ok.txt"
-    f.write_text(_wpl(
-        "1\t0\t3\t16\t0\t0.5\t0\tnan\t0\t0\t2.0\t1",  # WAYPOINT 0/0: "here" (PX4)
-        "2\t0\t3\t178\t1\t3\t-1\t0\tnan\tnan\tnan\t1",  # DO_CHANGE_SPEED: x/y/z are no position
-        "3\t0\t3\t20\t0\t0\t0\t0\tnan\tnan\tnan\t1",  # RTL
-        "4\t0\t3\t21\t0\t0\t0\tnan\tnan\tnan\tnan\t1",  # LAND with NaN position: here (common/mission.py)
-    ))  # fmt: skip
+    f.write_text(
+        _wpl(
+            "1\t0\t3\t16\t0\t0.5\t0\tnan\t0\t0\t2.0\t1",  # WAYPOINT 0/0: "here" (PX4)
+            "2\t0\t3\t178\t1\t3\t-1\t0\tnan\tnan\tnan\t1",  # DO_CHANGE_SPEED: x/y/z are no position
+            "3\t0\t3\t20\t0\t0\t0\t0\tnan\tnan\tnan\t1",  # RTL
+            "4\t0\t3\t21\t0\t0\t0\tnan\tnan\tnan\tnan\t1",  # LAND with NaN position: here (common/mission.py)
+        )
+    )
     items = mf.load(f)
     assert [it.command for it in items] == [16, 178, 20, 21]
     assert (items[3].x, items[3].y) == (0, 0)  # 0/0, "here" on the vehicle
@@ -143,14 +163,20 @@ def test_a_nan_latitude_is_never_read_as_the_equator(tmp_path):
         mf.load(f)
 
 
-@pytest.mark.parametrize("items, where, reason", [
-    ([(3, 16, [0, 0.5, 0, None, None, 8.5, 2.0])], "mission.items[0]", "latitude nan"),
-    ([(3, 16, [0, 0.5, 0, None, 47.4, 8.5, 2.0]), (3, 16, [0, 0.5, 0, None, 47.4, -200, 2.0])],
-     "mission.items[1]", "longitude -200"),
-    ([(3, 22, [0, 0, 0, None, 47.4, 8.5, None])], "mission.items[0]", "altitude nan"),
-    ([(3, 16, [0, 0.5, 0, None, 47.4, 8.5, 5e5])], "mission.items[0]", "altitude 500000"),
-    ([(3, 16, [0, 0.5, 0, None, 120, 8.5, 2])], "mission.items[0]", "latitude 120"),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    "items, where, reason",
+    [
+        ([(3, 16, [0, 0.5, 0, None, None, 8.5, 2.0])], "mission.items[0]", "latitude nan"),
+        (
+            [(3, 16, [0, 0.5, 0, None, 47.4, 8.5, 2.0]), (3, 16, [0, 0.5, 0, None, 47.4, -200, 2.0])],
+            "mission.items[1]",
+            "longitude -200",
+        ),
+        ([(3, 22, [0, 0, 0, None, 47.4, 8.5, None])], "mission.items[0]", "altitude nan"),
+        ([(3, 16, [0, 0.5, 0, None, 47.4, 8.5, 5e5])], "mission.items[0]", "altitude 500000"),
+        ([(3, 16, [0, 0.5, 0, None, 120, 8.5, 2])], "mission.items[0]", "latitude 120"),
+    ],
+)
 def test_plan_item_with_a_bad_position_is_refused(tmp_path, items, where, reason):
     f = tmp_path / "bad.plan"
     f.write_text(_plan(*items))
@@ -165,11 +191,14 @@ def test_plan_land_here_is_accepted(tmp_path):
     assert [it.command for it in mf.load(f)] == [16, 21]
 
 
-@pytest.mark.parametrize("text, line, reason", [
-    ("0, 0, 1, 0\n# far\n\n1e9, 0, 1, 0\n", "4", "x 1e+09"),
-    ("0, 0, 1, 0\n0, -3e6, 1, 0\n", "2", "y -3e+06"),
-    ("0, 0, 1, 0\n0, 0, 2e5, 0 # up\n", "2", "altitude 200000"),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    "text, line, reason",
+    [
+        ("0, 0, 1, 0\n# far\n\n1e9, 0, 1, 0\n", "4", "x 1e+09"),
+        ("0, 0, 1, 0\n0, -3e6, 1, 0\n", "2", "y -3e+06"),
+        ("0, 0, 1, 0\n0, 0, 2e5, 0 # up\n", "2", "altitude 200000"),
+    ],
+)
 def test_local_rows_with_an_absurd_position_are_refused_with_their_line(tmp_path, text, line, reason):
     f = tmp_path / "bad.txt"
     f.write_text(text)

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import math
-import os
 import struct
 from dataclasses import replace
 
@@ -12,12 +11,11 @@ import pytest
 
 pytest.importorskip("matplotlib")
 
-os.environ.setdefault("MAVLINK20", "1")
 
-from pymavlink import mavutil
 from scipy.spatial.transform import Rotation
 
 from autopilot.common.geo import GeoPoint, ned_to_geodetic
+from autopilot.common.mavlink_dialect import mavutil
 from gcs.plot import PlotError, load_any, plot, tlog_arrays
 from sim.figure import PANEL_TITLES
 
@@ -76,16 +74,48 @@ def write_flight(path, mission: bool = True, second_system: bool = True) -> None
     if second_system:
         w(WALL_US + 2, 2, heartbeat())
     if mission:
-        w(WALL_US + 3, 1, m.MAVLink_home_position_message(round(HOME.lat * 1e7), round(HOME.lon * 1e7),
-                                                         round(HOME.alt * 1000), 0, 0, 0, [1, 0, 0, 0], 0, 0, 0,
-                                                         BOOT_MS * 1000))  # fmt: skip
+        w(
+            WALL_US + 3,
+            1,
+            m.MAVLink_home_position_message(
+                round(HOME.lat * 1e7),
+                round(HOME.lon * 1e7),
+                round(HOME.alt * 1000),
+                0,
+                0,
+                0,
+                [1, 0, 0, 0],
+                0,
+                0,
+                0,
+                BOOT_MS * 1000,
+            ),
+        )
         w(WALL_US + 4, 1, m.MAVLink_mission_count_message(255, 190, len(WAYPOINTS), 0))
         for seq, (x, y, z, heading) in enumerate(WAYPOINTS):
             g = ned_to_geodetic(HOME, y, x, -z)
             yaw = math.degrees(math.atan2(math.sin(math.pi / 2 - heading), math.cos(math.pi / 2 - heading)))
-            w(WALL_US + 5 + seq, 1, m.MAVLink_mission_item_int_message(
-                255, 190, seq, m.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, m.MAV_CMD_NAV_WAYPOINT, int(seq == 0), 1,
-                0.0, 0.5, 0.0, yaw, round(g.lat * 1e7), round(g.lon * 1e7), z, 0))  # fmt: skip
+            w(
+                WALL_US + 5 + seq,
+                1,
+                m.MAVLink_mission_item_int_message(
+                    255,
+                    190,
+                    seq,
+                    m.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
+                    m.MAV_CMD_NAV_WAYPOINT,
+                    int(seq == 0),
+                    1,
+                    0.0,
+                    0.5,
+                    0.0,
+                    yaw,
+                    round(g.lat * 1e7),
+                    round(g.lon * 1e7),
+                    z,
+                    0,
+                ),
+            )
     for k in range(N_ATT):
         ms = BOOT_MS + 20 * k
         t = ms * 1e-3
@@ -103,8 +133,13 @@ def write_flight(path, mission: bool = True, second_system: bool = True) -> None
             w(wall + 5, 1, m.MAVLink_debug_vect_message(b"ASMC_S", ms * 1000, 0.1, 0.2, 0.3))
             w(wall + 6, 1, m.MAVLink_debug_vect_message(b"OTHER", ms * 1000, 9.0, 9.0, 9.0))
         if second_system and k % 2 == 0:
-            w(wall + 7, 2, m.MAVLink_attitude_quaternion_message(ms + 7, *quat_wxyz(0.0, 0.0, 1.0)[0], 0.0, 0.0,
-                                                                 0.0, [0.0, 0.0, 0.0, 0.0]))  # fmt: skip
+            w(
+                wall + 7,
+                2,
+                m.MAVLink_attitude_quaternion_message(
+                    ms + 7, *quat_wxyz(0.0, 0.0, 1.0)[0], 0.0, 0.0, 0.0, [0.0, 0.0, 0.0, 0.0]
+                ),
+            )
     w.close()
 
 

@@ -4,11 +4,10 @@ import math
 
 import pytest
 
+from autopilot.common.mavlink_dialect import common as m
 from autopilot.common.modes import Mode
 from autopilot.mavlink.commands import CommandService, Result
 from tests.support.mavlink_fakes import Client, FakeSender, Rig
-
-from pymavlink.dialects.v20 import common as m  # isort: skip
 
 NAN = math.nan
 

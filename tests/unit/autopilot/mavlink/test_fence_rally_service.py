@@ -4,15 +4,18 @@
 import math
 
 from autopilot.common.geo import DEFAULT_HOME, ned_to_geodetic
+from autopilot.common.mavlink_dialect import common as m
 from autopilot.mavlink.mission_service import ABORT_S, ACK_REPEAT_S, MissionService
 from tests.support.mavlink_fakes import Client, Rig
 
-from pymavlink.dialects.v20 import common as m  # isort: skip
-
 GCS = Client()
 REL = m.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT
-FENCE, RALLY, MISSION, ALL = (m.MAV_MISSION_TYPE_FENCE, m.MAV_MISSION_TYPE_RALLY, m.MAV_MISSION_TYPE_MISSION,
-                              m.MAV_MISSION_TYPE_ALL)  # fmt: skip
+FENCE, RALLY, MISSION, ALL = (
+    m.MAV_MISSION_TYPE_FENCE,
+    m.MAV_MISSION_TYPE_RALLY,
+    m.MAV_MISSION_TYPE_MISSION,
+    m.MAV_MISSION_TYPE_ALL,
+)
 INC = m.MAV_CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION
 
 
@@ -24,8 +27,9 @@ def _spec(seq, command, north, east, p1=0.0, z=0.0, frame=REL):
 def _msg(spec, mtype, as_float=False):
     seq, frame, command, p1, x, y, z = spec
     if as_float:
-        return GCS.msg("mission_item", 1, 1, seq, frame, command, 0, 1, p1, 0, 0, math.nan, x * 1e-7, y * 1e-7, z,
-                       mtype)  # fmt: skip
+        return GCS.msg(
+            "mission_item", 1, 1, seq, frame, command, 0, 1, p1, 0, 0, math.nan, x * 1e-7, y * 1e-7, z, mtype
+        )
     return GCS.msg("mission_item_int", 1, 1, seq, frame, command, 0, 1, p1, 0, 0, math.nan, x, y, z, mtype)
 
 
@@ -78,8 +82,14 @@ def test_rally_upload_and_download_echo_as_asked():
     assert count.count == 2 and count.mission_type == RALLY
     svc.handle(rig.link, GCS.msg("mission_request_int", 1, 1, 1, RALLY))
     (it,) = rig.link.sent("MISSION_ITEM_INT")
-    assert (it.seq, it.command, it.x, it.y, it.z, it.mission_type) == (1, specs[1][2], specs[1][4], specs[1][5], 10.0,
-                                                                       RALLY)  # fmt: skip
+    assert (it.seq, it.command, it.x, it.y, it.z, it.mission_type) == (
+        1,
+        specs[1][2],
+        specs[1][4],
+        specs[1][5],
+        10.0,
+        RALLY,
+    )
     svc.handle(rig.link, GCS.msg("mission_request", 1, 1, 0, RALLY))
     (f,) = rig.link.sent("MISSION_ITEM")
     assert abs(f.x - specs[0][4] * 1e-7) < 5e-6 and f.mission_type == RALLY

@@ -5,7 +5,7 @@ import time
 
 import pytest
 
-import autopilot.mavlink  # noqa: F401  (MAVLink 2 before pymavlink loads)
+from autopilot.common.mavlink_dialect import mavutil
 from autopilot.flight_controller import FlightController, FlightControllerConfig
 from autopilot.mavlink.interface import MavlinkInterface
 from autopilot.mavlink.link import Endpoint, Link
@@ -13,8 +13,6 @@ from autopilot.mavlink.snapshot import telemetry_from
 from autopilot.params import ParamStore
 from tests.support.loopback_peer import Peer
 from tests.support.procs import udp_port
-
-from pymavlink import mavutil  # isort: skip
 
 m = mavutil.mavlink
 KEY = bytes(range(32))
@@ -26,10 +24,13 @@ class Vehicle:
     def __init__(self, key: bytes | None = None) -> None:
         self.gcs, self.api = Peer(255, key=key), Peer(245, key=key)
         fc = FlightController(FlightControllerConfig())
-        endpoints = [Endpoint(f"udpout:127.0.0.1:{self.gcs.port}", "gcs"),
-                     Endpoint(f"udpout:127.0.0.1:{self.api.port}", "api")]  # fmt: skip
-        self.iface = MavlinkInterface(fc, 1, endpoints, lambda: telemetry_from(fc, None), ParamStore(fc),
-                                      signing_key=key)  # fmt: skip
+        endpoints = [
+            Endpoint(f"udpout:127.0.0.1:{self.gcs.port}", "gcs"),
+            Endpoint(f"udpout:127.0.0.1:{self.api.port}", "api"),
+        ]
+        self.iface = MavlinkInterface(
+            fc, 1, endpoints, lambda: telemetry_from(fc, None), ParamStore(fc), signing_key=key
+        )
         self.gcs_link, self.api_link = self.iface.links
         self.pump(0.2)  # the vehicle talks first; the clients learn its address from its heartbeat
         for peer in (self.gcs, self.api):
@@ -179,8 +180,9 @@ def test_an_injected_outage_lets_its_ack_out_last_and_then_sends_nothing(vehicle
     vehicle.hello(vehicle.gcs, vehicle.api)
     for peer in (vehicle.gcs, vehicle.api):
         peer.from_vehicle.clear()
-    vehicle.gcs.conn.mav.command_long_send(1, 1, m.MAV_CMD_INJECT_FAILURE, 0, m.FAILURE_UNIT_SYSTEM_MAVLINK_SIGNAL,
-                                           m.FAILURE_TYPE_OFF, 0, 5.0, 0, 0, 0)  # fmt: skip
+    vehicle.gcs.conn.mav.command_long_send(
+        1, 1, m.MAV_CMD_INJECT_FAILURE, 0, m.FAILURE_UNIT_SYSTEM_MAVLINK_SIGNAL, m.FAILURE_TYPE_OFF, 0, 5.0, 0, 0, 0
+    )
     time.sleep(0.05)
     later = time.monotonic() + 10  # every stream is due in this poll, the one that takes the command
     vehicle.iface.poll(later)

@@ -7,10 +7,9 @@ import time
 
 import pytest
 
+from autopilot.common.mavlink_dialect import common as m
 from autopilot.mavlink.link import Endpoint, Link
 from tests.support.procs import free_port
-
-from pymavlink.dialects.v20 import common as m  # isort: skip
 
 
 def _heartbeat() -> bytes:

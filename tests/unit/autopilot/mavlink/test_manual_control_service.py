@@ -39,9 +39,14 @@ def test_only_this_vehicle_or_broadcast():
 
 @pytest.mark.parametrize(
     "fields, word",
-    [((1001, 0, 500, 0), "x=1001"), ((0, -1001, 500, 0), "y=-1001"), ((0, 0, -1, 0), "z=-1"),
-     ((0, 0, 1001, 0), "z=1001"), ((0, 0, 500, 32767), "r=32767")],
-)  # fmt: skip
+    [
+        ((1001, 0, 500, 0), "x=1001"),
+        ((0, -1001, 500, 0), "y=-1001"),
+        ((0, 0, -1, 0), "z=-1"),
+        ((0, 0, 1001, 0), "z=1001"),
+        ((0, 0, 500, 32767), "r=32767"),
+    ],
+)
 def test_out_of_range_is_refused_with_a_reason_once_and_the_old_input_kept(fields, word):
     rig = Rig()
     svc = ManualControlService(rig.port)

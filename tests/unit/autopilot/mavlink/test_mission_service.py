@@ -4,6 +4,7 @@ retries on the port's clock, refusals that keep the stored mission, download ech
 import math
 
 from autopilot.commander import MissionProgress
+from autopilot.common.mavlink_dialect import common as m
 from autopilot.common.modes import Mode
 from autopilot.mavlink.commands import Command
 from autopilot.mavlink.mission_service import (
@@ -18,15 +19,29 @@ from autopilot.mavlink.mission_service import (
 )
 from tests.support.mavlink_fakes import Client, FakeSender, Rig
 
-from pymavlink.dialects.v20 import common as m  # isort: skip
-
 GCS = Client()
 REL = m.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT
 
 
 def _item(seq, command=m.MAV_CMD_NAV_WAYPOINT, lat=47.3977, lon=8.5456, alt=5.0, frame=REL):
-    return GCS.msg("mission_item_int", 1, 1, seq, frame, command, 0, 1, 0, 0.5, 0, math.nan,
-                   round(lat * 1e7), round(lon * 1e7), alt, 0)  # fmt: skip
+    return GCS.msg(
+        "mission_item_int",
+        1,
+        1,
+        seq,
+        frame,
+        command,
+        0,
+        1,
+        0,
+        0.5,
+        0,
+        math.nan,
+        round(lat * 1e7),
+        round(lon * 1e7),
+        alt,
+        0,
+    )
 
 
 def _upload(rig, svc, n):

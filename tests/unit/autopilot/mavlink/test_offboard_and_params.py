@@ -3,6 +3,7 @@
 import math
 
 from autopilot.common.fields import text
+from autopilot.common.mavlink_dialect import common as m
 from autopilot.common.modes import Mode
 from autopilot.flight_controller import FlightController, FlightControllerConfig
 from autopilot.mavlink.gcs_link import GcsLinkService
@@ -10,8 +11,6 @@ from autopilot.mavlink.offboard_service import OffboardService
 from autopilot.mavlink.params_service import PER_POLL, ParamService
 from autopilot.params import ParamStore
 from tests.support.mavlink_fakes import Client, Rig
-
-from pymavlink.dialects.v20 import common as m  # isort: skip
 
 GCS = Client()
 

@@ -4,6 +4,7 @@ import math
 
 from autopilot.common import mission as mi
 from autopilot.common.geo import DEFAULT_HOME, GeoPoint, geodetic_to_ned
+from autopilot.common.mavlink_dialect import common as m
 from autopilot.common.modes import LandedState, Mode
 from autopilot.control.orbit import Orbit
 from autopilot.mavlink.commands import MAV_RESULT_CANCELLED, Command, CommandService
@@ -12,8 +13,6 @@ from autopilot.mavlink.mission_service import MissionService
 from autopilot.mavlink.streams import orbit_execution_status
 from autopilot.mavlink.streams.registry import STREAMS
 from tests.support.mavlink_fakes import Client, FakeSender, FakeVehicle, Rig
-
-from pymavlink.dialects.v20 import common as m  # isort: skip
 
 NAN = math.nan
 GCS = Client()
@@ -33,8 +32,10 @@ def test_orbit_long_passes_radius_speed_yaw_and_the_centre_in_local_ned():
     rig = _flying()
     svc = CommandService(rig.port)
     lat, lon = DEFAULT_HOME.lat + 1e-4, DEFAULT_HOME.lon
-    svc.handle(rig.link, GCS.msg("command_long", 1, 1, m.MAV_CMD_DO_ORBIT, 0, -7.0, 3.0, 3, NAN, lat, lon,
-                                 DEFAULT_HOME.alt + 12.0))  # fmt: skip
+    svc.handle(
+        rig.link,
+        GCS.msg("command_long", 1, 1, m.MAV_CMD_DO_ORBIT, 0, -7.0, 3.0, 3, NAN, lat, lon, DEFAULT_HOME.alt + 12.0),
+    )
     assert _ack(rig.link).result == m.MAV_RESULT_ACCEPTED
     ((what, (center, z, radius, speed, yaw)),) = rig.vehicle.calls
     assert what == "orbit" and (radius, speed, yaw) == (-7.0, 3.0, 3)
@@ -97,8 +98,9 @@ def test_requesting_orbit_execution_status_outside_orbit_is_denied_as_px4_does()
 
     rig = Rig(FakeVehicle(armed=True, landed=LandedState.IN_AIR), telemetry=T)
     svc = CommandService(rig.port)
-    request = GCS.msg("command_long", 1, 1, m.MAV_CMD_REQUEST_MESSAGE, 0,
-                      m.MAVLINK_MSG_ID_ORBIT_EXECUTION_STATUS, 0, 0, 0, 0, 0, 0)  # fmt: skip
+    request = GCS.msg(
+        "command_long", 1, 1, m.MAV_CMD_REQUEST_MESSAGE, 0, m.MAVLINK_MSG_ID_ORBIT_EXECUTION_STATUS, 0, 0, 0, 0, 0, 0
+    )
     svc.handle(rig.link, request)
     (ack,) = rig.link.sent()  # and nothing else
     assert ack.get_type() == "COMMAND_ACK" and ack.result == m.MAV_RESULT_DENIED
@@ -111,8 +113,24 @@ def test_requesting_orbit_execution_status_outside_orbit_is_denied_as_px4_does()
 
 
 def _item(seq, command=m.MAV_CMD_NAV_WAYPOINT, frame=REL):
-    return GCS.msg("mission_item_int", 1, 1, seq, frame, command, 0, 1, 0, 0.5, 0, NAN,
-                   round(47.3977 * 1e7), round(8.5456 * 1e7), 5.0, 0)  # fmt: skip
+    return GCS.msg(
+        "mission_item_int",
+        1,
+        1,
+        seq,
+        frame,
+        command,
+        0,
+        1,
+        0,
+        0.5,
+        0,
+        NAN,
+        round(47.3977 * 1e7),
+        round(8.5456 * 1e7),
+        5.0,
+        0,
+    )
 
 
 def _upload(rig, svc, commands):
@@ -165,8 +183,20 @@ def test_land_start_items_pass_validation_with_px4s_sequence_rules():
 
 
 def _target(lat=DEFAULT_HOME.lat, lon=DEFAULT_HOME.lon, alt=DEFAULT_HOME.alt, caps=3, vel=(1.0, 0.0, 0.0)):
-    return GCS.msg("follow_target", 0, caps, round(lat * 1e7), round(lon * 1e7), alt, list(vel), [0.0] * 3,
-                   [1.0, 0.0, 0.0, 0.0], [0.0] * 3, [0.0] * 3, 0)  # fmt: skip
+    return GCS.msg(
+        "follow_target",
+        0,
+        caps,
+        round(lat * 1e7),
+        round(lon * 1e7),
+        alt,
+        list(vel),
+        [0.0] * 3,
+        [1.0, 0.0, 0.0, 0.0],
+        [0.0] * 3,
+        [0.0] * 3,
+        0,
+    )
 
 
 def test_follow_target_messages_become_ned_targets_and_loss_after_3_s():
@@ -224,9 +254,14 @@ def test_every_stream_with_nothing_to_send_yet_is_denied_on_request():
             return False
 
     guarded = {sid: st for sid, st in STREAMS.items() if sends_nothing_yet(st)}
-    assert {st.name for st in guarded.values()} >= {"HIGHRES_IMU", "SCALED_IMU", "SCALED_PRESSURE",
-                                                     "SERVO_OUTPUT_RAW", "AVAILABLE_MODES_MONITOR",
-                                                     "ORBIT_EXECUTION_STATUS"}  # fmt: skip
+    assert {st.name for st in guarded.values()} >= {
+        "HIGHRES_IMU",
+        "SCALED_IMU",
+        "SCALED_PRESSURE",
+        "SERVO_OUTPUT_RAW",
+        "AVAILABLE_MODES_MONITOR",
+        "ORBIT_EXECUTION_STATUS",
+    }
     rig = Rig(FakeVehicle(), telemetry=Empty)
     svc = CommandService(rig.port)
     for sid, st in guarded.items():

@@ -7,6 +7,7 @@ import math
 import pytest
 
 from autopilot.common.geo import DEFAULT_HOME, pressure_from_altitude
+from autopilot.common.mavlink_dialect import common as m
 from autopilot.common.simlink.messages import ActuatorControls, HilSensor, Odometry
 from autopilot.flight_controller import FlightController, FlightControllerConfig
 from autopilot.mavlink.link import Endpoint, Link
@@ -16,13 +17,17 @@ from autopilot.mavlink.streams.registry import STREAMS
 from tests.support.mavlink_fakes import FakeSender
 from tests.support.procs import udp_port
 
-from pymavlink.dialects.v20 import common as m  # isort: skip
-
 G0 = 9.80665
 ALT = DEFAULT_HOME.alt
-SENSOR = HilSensor(time_usec=12_345_678, accel=(0.12, -0.05, -9.81), gyro=(0.02, -0.01, 0.05),
-                   mag=(0.21, 0.01, 0.43), abs_pressure=pressure_from_altitude(ALT), pressure_alt=ALT,
-                   temperature=20.0)  # fmt: skip
+SENSOR = HilSensor(
+    time_usec=12_345_678,
+    accel=(0.12, -0.05, -9.81),
+    gyro=(0.02, -0.01, 0.05),
+    mag=(0.21, 0.01, 0.43),
+    abs_pressure=pressure_from_altitude(ALT),
+    pressure_alt=ALT,
+    temperature=20.0,
+)
 
 
 def _telemetry(imu=SENSOR, actuators=None):
@@ -124,8 +129,12 @@ def test_the_flight_controller_keeps_the_last_sample_and_motor_outputs_for_the_s
 
 
 def test_default_rates_follow_px4_normal_and_onboard_and_requests_reach_them():
-    ids = (m.MAVLINK_MSG_ID_HIGHRES_IMU, m.MAVLINK_MSG_ID_SCALED_IMU, m.MAVLINK_MSG_ID_SCALED_PRESSURE,
-           m.MAVLINK_MSG_ID_SERVO_OUTPUT_RAW)  # fmt: skip
+    ids = (
+        m.MAVLINK_MSG_ID_HIGHRES_IMU,
+        m.MAVLINK_MSG_ID_SCALED_IMU,
+        m.MAVLINK_MSG_ID_SCALED_PRESSURE,
+        m.MAVLINK_MSG_ID_SERVO_OUTPUT_RAW,
+    )
     assert all(i in STREAMS for i in ids)
     gcs = Link(Endpoint(f"udpout:127.0.0.1:{udp_port()}", "gcs"), 1)
     api = Link(Endpoint(f"udpout:127.0.0.1:{udp_port()}", "api"), 1)

@@ -5,7 +5,9 @@ encoded through a common-dialect encoder and decoded with pymavlink's ``all`` di
 import math
 
 import pytest
+from pymavlink.dialects.v20 import all as a
 
+from autopilot.common.mavlink_dialect import common as m
 from autopilot.common.modes import Mode, StandardMode
 from autopilot.flight_controller import FlightController, FlightControllerConfig
 from autopilot.mavlink import dialect
@@ -20,9 +22,6 @@ from autopilot.mavlink.standard_modes import (
 from autopilot.mavlink.streams import available_modes_monitor, current_mode
 from autopilot.mavlink.streams.registry import STREAMS
 from tests.support.mavlink_fakes import Client, FakeSender, FakeVehicle, Rig
-
-from pymavlink.dialects.v20 import all as a  # isort: skip
-from pymavlink.dialects.v20 import common as m  # isort: skip
 
 NAN = math.nan
 ADVANCED = a.MAV_MODE_PROPERTY_ADVANCED
@@ -160,7 +159,10 @@ def test_current_mode_is_broadcast_on_every_mode_change_only():
     svc.poll(0.2)
     (cur,) = rig.link.sent("CURRENT_MODE")
     assert (cur.standard_mode, cur.custom_mode, cur.intended_custom_mode) == (
-        a.MAV_STANDARD_MODE_SAFE_RECOVERY, Mode.RTL.custom_mode, Mode.RTL.custom_mode)  # fmt: skip
+        a.MAV_STANDARD_MODE_SAFE_RECOVERY,
+        Mode.RTL.custom_mode,
+        Mode.RTL.custom_mode,
+    )
     svc.poll(0.3)
     assert rig.link.sent() == []
 
@@ -251,8 +253,9 @@ def test_the_interface_streams_current_mode_and_the_monitor_once_the_set_changed
 
     peer = Peer(255)
     fc = _ChangingModes(FlightControllerConfig())
-    iface = MavlinkInterface(fc, 1, [Endpoint(f"udpout:127.0.0.1:{peer.port}", "gcs")],
-                             lambda: telemetry_from(fc, None), ParamStore(fc))  # fmt: skip
+    iface = MavlinkInterface(
+        fc, 1, [Endpoint(f"udpout:127.0.0.1:{peer.port}", "gcs")], lambda: telemetry_from(fc, None), ParamStore(fc)
+    )
 
     def received(kind, n):
         deadline = time.monotonic() + 5.0  # delivery over loopback, not a timing check
