@@ -18,9 +18,8 @@ import math
 from dataclasses import dataclass
 
 from autopilot.common.failures import Unit
+from autopilot.common.mavlink_dialect import common as m
 from autopilot.common.simlink.messages import HilGps, HilSensor
-
-from pymavlink.dialects.v20 import common as m  # isort: skip
 
 BITS = {
     Unit.GYRO: m.MAV_SYS_STATUS_SENSOR_3D_GYRO,

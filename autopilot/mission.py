@@ -6,6 +6,7 @@ import math
 from dataclasses import replace
 
 from autopilot.common.geo import GeoPoint, geodetic_to_ned
+from autopilot.common.mavlink_dialect import common as m
 from autopilot.common.mission import PAYLOAD_COMMANDS, RELATIVE_FRAMES, MissionItem, float_xy
 from autopilot.control.guidance import (
     ACTION,
@@ -19,8 +20,6 @@ from autopilot.control.guidance import (
     WAYPOINT,
     Waypoint,
 )
-
-from pymavlink.dialects.v20 import common as m  # isort: skip
 
 DEFAULT_ACCEPTANCE_RADIUS = 0.5  # m (IMAV-M's)
 

@@ -21,9 +21,8 @@ import random
 from dataclasses import dataclass
 
 from autopilot.common.failures import MOTORS, SENSORS, Failure, Kind, Unit
+from autopilot.common.mavlink_dialect import common as m
 from autopilot.common.simlink.messages import HilGps, HilSensor
-
-from pymavlink.dialects.v20 import common as m  # isort: skip
 
 _BITS = {
     Unit.ACCEL: m.HIL_SENSOR_UPDATED_XACC | m.HIL_SENSOR_UPDATED_YACC | m.HIL_SENSOR_UPDATED_ZACC,

@@ -16,7 +16,7 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
-from pymavlink.dialects.v20 import common as m  # isort: skip
+from autopilot.common.mavlink_dialect import common as m
 
 
 class Unit(enum.IntEnum):

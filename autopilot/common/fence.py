@@ -16,9 +16,8 @@ import math
 from dataclasses import dataclass
 
 from autopilot.common.geo import GeoPoint, geodetic_to_ned
+from autopilot.common.mavlink_dialect import common as m
 from autopilot.common.mission import GLOBAL_FRAMES, RELATIVE_FRAMES, MissionItem, float_xy
-
-from pymavlink.dialects.v20 import common as m  # isort: skip
 
 POLYGON_COMMANDS = (m.MAV_CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION, m.MAV_CMD_NAV_FENCE_POLYGON_VERTEX_EXCLUSION)
 CIRCLE_COMMANDS = (m.MAV_CMD_NAV_FENCE_CIRCLE_INCLUSION, m.MAV_CMD_NAV_FENCE_CIRCLE_EXCLUSION)

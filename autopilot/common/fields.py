@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import struct
 
-from pymavlink.dialects.v20 import common as m  # isort: skip
+from autopilot.common.mavlink_dialect import common as m
 
 INT_PARAM_TYPES = frozenset({m.MAV_PARAM_TYPE_INT32, m.MAV_PARAM_TYPE_UINT32, m.MAV_PARAM_TYPE_INT16,
                              m.MAV_PARAM_TYPE_UINT16, m.MAV_PARAM_TYPE_INT8, m.MAV_PARAM_TYPE_UINT8})  # fmt: skip

@@ -10,7 +10,7 @@ from __future__ import annotations
 import math
 from typing import NamedTuple
 
-from pymavlink.dialects.v20 import common as m  # isort: skip
+from autopilot.common.mavlink_dialect import common as m
 
 GLOBAL_FRAMES = (m.MAV_FRAME_GLOBAL, m.MAV_FRAME_GLOBAL_INT, m.MAV_FRAME_GLOBAL_RELATIVE_ALT,
                  m.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT)  # fmt: skip
