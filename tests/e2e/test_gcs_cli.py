@@ -4,6 +4,7 @@ import json
 import threading
 
 from autopilot.common.mavlink_dialect import mavutil
+from tests.support.plans import qgc_plan
 from tests.support.procs import gcs, udp_port
 
 
@@ -112,26 +113,10 @@ def test_mission_fence_and_rally_through_the_cli(procs, tmp_path):
     procs.start("sim", sim_args(zp, "--speed", "3", "--duration", "300", "--no-figure"))
     procs.start("autopilot", autopilot_args(zp, "--mavlink", f"udpout:127.0.0.1:{up}"))
     url = ["--url", f"udpin:127.0.0.1:{up}", "--timeout", "20", "--json"]
-    plan = {
-        "fileType": "Plan",
-        "mission": {
-            "items": [
-                {"type": "SimpleItem", "command": 16, "frame": 3, "params": [0, 0.5, 0, None, 47.3978, 8.5456, 5]}
-            ]
-        },
-        "geoFence": {
-            "version": 2,
-            "polygons": [
-                {
-                    "inclusion": True,
-                    "version": 1,
-                    "polygon": [[47.3985, 8.5450], [47.3985, 8.5462], [47.3970, 8.5462], [47.3970, 8.5450]],
-                }
-            ],
-            "circles": [{"inclusion": False, "version": 1, "circle": {"center": [47.3977, 8.5456], "radius": 5}}],
-        },
-        "rallyPoints": {"version": 2, "points": [[47.3979, 8.5457, 20], [47.3975, 8.5455, 15]]},
-    }
+    plan = qgc_plan(
+        [[47.3985, 8.5450], [47.3985, 8.5462], [47.3970, 8.5462], [47.3970, 8.5450]],
+        [[47.3979, 8.5457, 20], [47.3975, 8.5455, 15]],
+    )
     f = tmp_path / "field.plan"
     f.write_text(json.dumps(plan))
     r = _gcs(*url, "mission", "upload", str(f))

@@ -10,28 +10,17 @@ from mavsdk.asyncio import ComponentType, Configuration, Mavsdk  # noqa: E402
 from mavsdk.asyncio.plugins.action.action import ActionAsync  # noqa: E402
 from mavsdk.asyncio.plugins.mission.mission import MissionAsync  # noqa: E402
 from mavsdk.asyncio.plugins.telemetry.telemetry import TelemetryAsync  # noqa: E402
-from mavsdk.plugins.mission import MissionItem, MissionPlan  # noqa: E402
+from mavsdk.plugins.mission import MissionPlan  # noqa: E402
 
 from tests.support.aio import first as _first  # noqa: E402
 from tests.support.geo import near_home as _ll  # noqa: E402
+from tests.support.mavsdk_missions import waypoint as _item  # noqa: E402
 from tests.support.procs import (  # noqa: E402
     autopilot_args,
     free_port,
     sim_args,
     udp_port,
 )
-
-
-def _item(n, e, alt):
-    lat, lon = _ll(n, e)
-    return MissionItem(
-        latitude_deg=lat,
-        longitude_deg=lon,
-        relative_altitude_m=alt,
-        speed_m_s=3.0,
-        is_fly_through=True,
-        acceptance_radius_m=0.5,
-    )
 
 
 async def _fly(port):

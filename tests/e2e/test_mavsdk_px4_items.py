@@ -17,21 +17,8 @@ from mavsdk.plugins.mission import MissionItem, MissionPlan  # noqa: E402
 from mavsdk.plugins.offboard import VelocityBodyYawspeed  # noqa: E402
 
 from tests.support.aio import first as _first  # noqa: E402
-from tests.support.geo import near_home as _ll  # noqa: E402
+from tests.support.mavsdk_missions import waypoint as _item  # noqa: E402
 from tests.support.procs import autopilot_args, free_port, sim_args, udp_port  # noqa: E402
-
-
-def _item(n, e, alt, **kw):
-    lat, lon = _ll(n, e)
-    return MissionItem(
-        latitude_deg=lat,
-        longitude_deg=lon,
-        relative_altitude_m=alt,
-        speed_m_s=3.0,
-        is_fly_through=True,
-        acceptance_radius_m=0.5,
-        **kw,
-    )
 
 
 async def _system(sdk, port):

@@ -7,7 +7,7 @@ import time
 
 import pytest
 
-from tests.support.mavlink import HOME, NAN, _set, _wp, m, upload
+from tests.support.mavlink import HOME, NAN, _set, _wp, item, m, upload
 
 ORBIT = (3 << 16) | (1 << 24)  # POSCTL.ORBIT
 FOLLOW = (4 << 16) | (8 << 24)  # AUTO.FOLLOW_TARGET
@@ -98,20 +98,7 @@ def test_orbit_holds_radius_and_speed_over_a_lap_and_a_second_command_changes_it
 
 
 def _item(seq, command, frame=m.MAV_FRAME_MISSION):
-    return dict(
-        seq=seq,
-        frame=frame,
-        command=command,
-        current=0,
-        autocontinue=1,
-        param1=0.0,
-        param2=0.0,
-        param3=0.0,
-        param4=0.0,
-        x=0,
-        y=0,
-        z=0.0,
-    )
+    return item(seq, frame, command)
 
 
 def test_land_start_flies_the_landing_sequence_and_a_mission_without_one_is_cancelled(client):

@@ -109,23 +109,18 @@ def _set(c, name, value, kind=m.MAV_PARAM_TYPE_REAL32):
 HOME = (47.397742, 8.545594)
 
 
+ITEM_FIELDS = "seq frame command current autocontinue param1 param2 param3 param4 x y z".split()
+
+
+def item(seq, frame, command, p=(0.0, 0.0, 0.0, 0.0), x=0, y=0, z=0.0, current=0):
+    """One mission item as upload() and download() take it: MISSION_ITEM_INT's fields by name."""
+    return dict(zip(ITEM_FIELDS, (seq, frame, command, current, 1, *p, x, y, z)))
+
+
 def _wp(seq, n, e, alt, frame=m.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, cmd=m.MAV_CMD_NAV_WAYPOINT, p=(0.0, 0.5, 0.0, NAN)):
     lat = HOME[0] + n / 111194.9
     lon = HOME[1] + e / (111194.9 * math.cos(math.radians(HOME[0])))
-    return dict(
-        seq=seq,
-        frame=frame,
-        command=cmd,
-        current=int(seq == 0),
-        autocontinue=1,
-        param1=p[0],
-        param2=p[1],
-        param3=p[2],
-        param4=p[3],
-        x=round(lat * 1e7),
-        y=round(lon * 1e7),
-        z=alt,
-    )
+    return item(seq, frame, cmd, p, round(lat * 1e7), round(lon * 1e7), alt, current=int(seq == 0))
 
 
 def upload(c, items, use_float=False, mission_type=0):
@@ -136,49 +131,13 @@ def upload(c, items, use_float=False, mission_type=0):
         if msg.get_type() == "MISSION_ACK":
             return msg.type, sent
         assert msg.get_type() == "MISSION_REQUEST_INT"  # the vehicle always asks with the INT form
-        it = items[msg.seq]
+        fields = [items[msg.seq][k] for k in ITEM_FIELDS]
         if use_float:
-            scale = 1e-4 if it["frame"] == m.MAV_FRAME_LOCAL_NED else 1e-7
-            c.conn.mav.mission_item_send(
-                1,
-                1,
-                it["seq"],
-                it["frame"],
-                it["command"],
-                it["current"],
-                it["autocontinue"],
-                it["param1"],
-                it["param2"],
-                it["param3"],
-                it["param4"],
-                it["x"] * scale,
-                it["y"] * scale,
-                it["z"],
-                mission_type,
-            )
+            scale = 1e-4 if fields[1] == m.MAV_FRAME_LOCAL_NED else 1e-7
+            fields[9:11] = fields[9] * scale, fields[10] * scale
+            c.conn.mav.mission_item_send(1, 1, *fields, mission_type)
         else:
-            c.conn.mav.mission_item_int_send(
-                1,
-                1,
-                *[
-                    it[k]
-                    for k in (
-                        "seq",
-                        "frame",
-                        "command",
-                        "current",
-                        "autocontinue",
-                        "param1",
-                        "param2",
-                        "param3",
-                        "param4",
-                        "x",
-                        "y",
-                        "z",
-                    )
-                ],
-                mission_type,
-            )
+            c.conn.mav.mission_item_int_send(1, 1, *fields, mission_type)
         sent += 1
 
 
@@ -215,32 +174,6 @@ MISSION = [
     _wp(0, 0, 0, 2.0),
     _wp(1, 5, 0, 2.0),
     _wp(2, 5, 5, 3.0),
-    dict(
-        seq=3,
-        frame=m.MAV_FRAME_MISSION,
-        command=m.MAV_CMD_DO_CHANGE_SPEED,
-        current=0,
-        autocontinue=1,
-        param1=1.0,
-        param2=3.0,
-        param3=-1.0,
-        param4=0.0,
-        x=0,
-        y=0,
-        z=NAN,
-    ),
-    dict(
-        seq=4,
-        frame=m.MAV_FRAME_MISSION,
-        command=m.MAV_CMD_NAV_RETURN_TO_LAUNCH,
-        current=0,
-        autocontinue=1,
-        param1=NAN,
-        param2=NAN,
-        param3=NAN,
-        param4=NAN,
-        x=0,
-        y=0,
-        z=0.0,
-    ),
+    item(3, m.MAV_FRAME_MISSION, m.MAV_CMD_DO_CHANGE_SPEED, (1.0, 3.0, -1.0, 0.0), z=NAN),
+    item(4, m.MAV_FRAME_MISSION, m.MAV_CMD_NAV_RETURN_TO_LAUNCH, (NAN, NAN, NAN, NAN)),
 ]

@@ -66,6 +66,19 @@ class Client:
         (decoded,) = _parse([encoded.pack(self.mav)])
         return decoded
 
+    def mission_item(
+        self,
+        seq: int,
+        command: int = m.MAV_CMD_NAV_WAYPOINT,
+        lat: float = 47.3977,
+        lon: float = 8.5456,
+        alt: float = 5.0,
+        frame: int = m.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
+    ) -> Any:
+        """A MISSION_ITEM_INT for vehicle 1: no hold, 0.5 m acceptance, yaw unchanged."""
+        position = (round(lat * 1e7), round(lon * 1e7), alt)
+        return self.msg("mission_item_int", 1, 1, seq, frame, command, 0, 1, 0, 0.5, 0, math.nan, *position, 0)
+
 
 @dataclass
 class FakeVehicle:

@@ -1,13 +1,25 @@
-"""MAVSDK mission plans the lossy-link test and benchmark both fly: a grid of fly-through waypoints near home, and
-the check that a download is the upload."""
+"""MAVSDK mission plans the MAVSDK tests, the lossy-link test and benchmark fly: one fly-through waypoint, a grid
+of them near home, and the check that a download is the upload."""
 
 from __future__ import annotations
 
-import math
-
 from mavsdk.plugins.mission import MissionItem, MissionPlan
 
-HOME = (47.397742, 8.545594)
+from tests.support.geo import near_home
+
+
+def waypoint(north: float, east: float, alt: float, **kw) -> MissionItem:
+    """A fly-through waypoint ``north``, ``east`` metres from home, ``alt`` above it, 3 m/s, 0.5 m acceptance."""
+    lat, lon = near_home(north, east)
+    return MissionItem(
+        latitude_deg=lat,
+        longitude_deg=lon,
+        relative_altitude_m=alt,
+        speed_m_s=3.0,
+        is_fly_through=True,
+        acceptance_radius_m=0.5,
+        **kw,
+    )
 
 
 def grid_plan(n: int, altitude_offset: float = 0.0) -> MissionPlan:
@@ -16,8 +28,7 @@ def grid_plan(n: int, altitude_offset: float = 0.0) -> MissionPlan:
     items = []
     for k in range(n):
         north, east = 3.0 * (k // 5), 3.0 * (k % 5)
-        lat = HOME[0] + north / 111194.9
-        lon = HOME[1] + east / (111194.9 * math.cos(math.radians(HOME[0])))
+        lat, lon = near_home(north, east)
         alt = 2.0 + 0.1 * k + altitude_offset
         items.append(
             MissionItem(

@@ -10,6 +10,7 @@ from autopilot.common import fence as fe
 from autopilot.common.geo import DEFAULT_HOME
 from gcs import fencefile as ff
 from gcs import missionfile as mf
+from tests.support.plans import qgc_plan
 
 m = ff.m
 AREAS = """# a field with a no-fly box and two rally points
@@ -71,22 +72,7 @@ def test_areas_round_trip_and_plan_round_trip(tmp_path):
 
 
 def test_a_qgc_plan_carries_fence_and_rally_beside_its_mission(tmp_path):
-    doc = {
-        "fileType": "Plan",
-        "mission": {
-            "items": [
-                {"type": "SimpleItem", "command": 16, "frame": 3, "params": [0, 0.5, 0, None, 47.3978, 8.5456, 5]}
-            ]
-        },
-        "geoFence": {
-            "version": 2,
-            "polygons": [
-                {"inclusion": True, "version": 1, "polygon": [[47.3985, 8.5450], [47.3985, 8.5462], [47.3970, 8.5462]]}
-            ],
-            "circles": [{"inclusion": False, "version": 1, "circle": {"center": [47.3977, 8.5456], "radius": 5}}],
-        },
-        "rallyPoints": {"version": 2, "points": [[47.3979, 8.5457, 20]]},
-    }
+    doc = qgc_plan([[47.3985, 8.5450], [47.3985, 8.5462], [47.3970, 8.5462]], [[47.3979, 8.5457, 20]])
     f = tmp_path / "qgc.plan"
     f.write_text(json.dumps(doc))
     assert len(mf.load(f)) == 1

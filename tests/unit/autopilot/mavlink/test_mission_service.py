@@ -23,25 +23,7 @@ GCS = Client()
 REL = m.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT
 
 
-def _item(seq, command=m.MAV_CMD_NAV_WAYPOINT, lat=47.3977, lon=8.5456, alt=5.0, frame=REL):
-    return GCS.msg(
-        "mission_item_int",
-        1,
-        1,
-        seq,
-        frame,
-        command,
-        0,
-        1,
-        0,
-        0.5,
-        0,
-        math.nan,
-        round(lat * 1e7),
-        round(lon * 1e7),
-        alt,
-        0,
-    )
+_item = GCS.mission_item
 
 
 def _upload(rig, svc, n):

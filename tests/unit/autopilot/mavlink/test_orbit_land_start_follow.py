@@ -112,25 +112,7 @@ def test_requesting_orbit_execution_status_outside_orbit_is_denied_as_px4_does()
     assert st.get_type() == "ORBIT_EXECUTION_STATUS" and st.radius == 5.0
 
 
-def _item(seq, command=m.MAV_CMD_NAV_WAYPOINT, frame=REL):
-    return GCS.msg(
-        "mission_item_int",
-        1,
-        1,
-        seq,
-        frame,
-        command,
-        0,
-        1,
-        0,
-        0.5,
-        0,
-        NAN,
-        round(47.3977 * 1e7),
-        round(8.5456 * 1e7),
-        5.0,
-        0,
-    )
+_item = GCS.mission_item
 
 
 def _upload(rig, svc, commands):
