@@ -24,8 +24,9 @@ from pathlib import Path
 
 import zenoh
 
+from autopilot.common.exitcodes import ExitCode
+
 DEFAULT_LISTEN = "tcp/127.0.0.1:7447"
-EXIT_OK, EXIT_USAGE = 0, 2
 
 log = logging.getLogger("sim.router")
 
@@ -85,7 +86,7 @@ def main(argv: list[str] | None = None) -> int:
         session = zenoh.open(cfg)
     except (zenoh.ZError, ValueError, OSError) as exc:
         print(f"error: the router did not start: {exc}", file=sys.stderr)
-        return EXIT_USAGE
+        return ExitCode.USAGE
     info = {"zid": str(session.info.zid()), "listen": listen_endpoints(cfg)}
     print(json.dumps(info) if args.json else f"Zenoh router {info['zid']} on {', '.join(info['listen'])}", flush=True)
     try:
@@ -93,7 +94,7 @@ def main(argv: list[str] | None = None) -> int:
             pass
     finally:
         session.close()
-    return EXIT_OK
+    return ExitCode.OK
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -13,11 +13,10 @@ from pathlib import Path
 
 from rich.console import Console
 
+from autopilot.common.exitcodes import ExitCode
 from sim.campaign import output, tables
 from sim.campaign import spec as sp
 from sim.campaign.run import default_workers, run_campaign
-
-EXIT_OK, EXIT_RAISED, EXIT_USAGE, EXIT_INTERRUPTED = 0, 1, 2, 130
 
 EPILOG = """\
 configurations ([LABEL=]SPEC):
@@ -98,18 +97,18 @@ def main(argv: list[str] | None = None) -> int:
     out = Console(quiet=args.quiet)
     if args.workers is not None and args.workers < 1:
         err.print("[red]error:[/] --workers must be at least 1")
-        return EXIT_USAGE
+        return ExitCode.USAGE
     if args.replot is not None:
         try:
             written, skipped = output.replot(args.replot, figures=not args.no_figures)
         except sp.CampaignError as exc:
             err.print(f"[red]error:[/] {exc}")
-            return EXIT_USAGE
+            return ExitCode.USAGE
         if skipped:
             err.print(f"[yellow]figures skipped:[/] {skipped}")
         for path in written:
             out.print(f"wrote {path}", highlight=False)
-        return EXIT_OK
+        return ExitCode.OK
     try:
         spec = parse_spec(args)
         result = run_campaign(spec, args.workers, args.out, figures=not args.no_figures, console=err,
@@ -117,10 +116,10 @@ def main(argv: list[str] | None = None) -> int:
                               process_per_flight=args.process_per_flight)  # fmt: skip
     except sp.CampaignError as exc:
         err.print(f"[red]error:[/] {exc}")
-        return EXIT_USAGE
+        return ExitCode.USAGE
     except KeyboardInterrupt:
         err.print("[yellow]interrupted[/]: no files written")
-        return EXIT_INTERRUPTED
+        return ExitCode.INTERRUPTED
     doc = result.doc
     c = doc["campaign"]
     out.print(f"{c['flights']} flights in {c['wall_seconds']:.1f} s on {c['workers']} workers "
@@ -140,8 +139,8 @@ def main(argv: list[str] | None = None) -> int:
         out.print(f"wrote {path}", highlight=False)
     if result.raised:
         err.print(f"[red]{result.raised} flight(s) raised[/] (tracebacks in campaign.json, summary in campaign.md)")
-        return EXIT_RAISED
-    return EXIT_OK
+        return ExitCode.FLIGHT_RAISED
+    return ExitCode.OK
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -13,6 +13,7 @@ import math
 import numpy as np
 import pytest
 
+from autopilot.common.exitcodes import ExitCode
 from autopilot.common.failures import Kind, Unit
 from sim.campaign import cli, output, plots, run, stats, tables
 from sim.campaign.jsonable import jsonable
@@ -317,7 +318,7 @@ def test_the_sim_command_dispatches_compare(capsys):
 )  # fmt: skip
 def test_bad_arguments_exit_2_before_flying(argv, tmp_path, capsys):
     out = tmp_path / "out"
-    assert cli.main([*argv, "--out", str(out), "--no-progress"]) == cli.EXIT_USAGE
+    assert cli.main([*argv, "--out", str(out), "--no-progress"]) == ExitCode.USAGE
     assert not out.exists()
 
 
@@ -325,7 +326,7 @@ def test_a_campaign_exits_0_and_writes_its_files(tmp_path, capsys):
     out = tmp_path / "c"
     code = cli.main(["-c", "pure", "pd", "-n", "1", "--duration", "1.0", "--out", str(out), "--no-figures",
                      "--no-progress"])  # fmt: skip
-    assert code == cli.EXIT_OK
+    assert code == ExitCode.OK
     text = capsys.readouterr().out
     assert "2 flights" in text and "ASMC / pd" in text
     assert {p.name for p in out.iterdir()} == {"campaign.json", "campaign.md", "traces.npz"}
@@ -339,4 +340,4 @@ def test_a_flight_that_raised_makes_exit_1(monkeypatch, tmp_path, capsys):
 
     monkeypatch.setattr(cli, "run_campaign", with_one_raised)
     code = cli.main(["-c", "pure", "-n", "1", "--duration", "1.0", "--out", str(tmp_path), "--no-figures", "-q"])
-    assert code == cli.EXIT_RAISED
+    assert code == ExitCode.FLIGHT_RAISED
