@@ -19,7 +19,7 @@ from rich.console import Console
 from rich.table import Table
 
 from autopilot.common.exitcodes import ExitCode
-from autopilot.common.scenario_file import CONTROLLERS, FEEDBACK
+from autopilot.common.scenario_file import CONTROLLERS, FEEDBACK, TURBULENCE
 from autopilot.common.simlink import keys, transport
 from sim.stack import die_with_parent, stop_process
 
@@ -33,6 +33,16 @@ def _common(p: argparse.ArgumentParser) -> None:
     p.add_argument("--no-figure", action="store_true", help="skip figure.png")
     p.add_argument("--json", action="store_true", help="print the summary as JSON instead of a table")
     p.add_argument("-v", "--verbose", action="count", default=0, help="more logging (-vv for debug)")
+    add_wind_arguments(p)
+
+
+def add_wind_arguments(p: argparse.ArgumentParser) -> None:
+    """--wind and --turbulence, over the scenario's [wind] table (docs/vehicle-model.md §2.6)."""
+    p.add_argument("--wind", metavar="N,E,D|SPEED/FROM",
+                   help="steady wind: the air's NED velocity in m/s, or speed (m/s) and the direction it blows "
+                   "from (deg, clockwise from north), e.g. 5/270 (default: the scenario's; none)")  # fmt: skip
+    p.add_argument("--turbulence", choices=TURBULENCE,
+                   help="Dryden turbulence intensity, MIL-F-8785C (default: the scenario's; none)")  # fmt: skip
 
 
 def build_run_parser() -> argparse.ArgumentParser:
@@ -147,6 +157,11 @@ def cmd_run(args: argparse.Namespace, console: Console) -> int:
         return ExitCode.USAGE
     if args.feedback:
         sc = replace(sc, feedback=args.feedback)
+    try:
+        sc = scenario.with_wind(sc, args.wind, args.turbulence)
+    except ValueError as exc:
+        console.print(f"[red]error:[/] {exc}")
+        return ExitCode.USAGE
     result = runner.fly(sc, args.controller)
     _report(result, args, console)
     return ExitCode.OK if _flight_ok(result.summary) else ExitCode.MISSION_NOT_COMPLETED
@@ -198,6 +213,7 @@ def cmd_plant(args: argparse.Namespace, console: Console) -> int:
             sc = replace(sc, controller=args.controller)
         if args.feedback:
             sc = replace(sc, feedback=args.feedback)
+        sc = scenario.with_wind(sc, args.wind, args.turbulence)
         if args.speed is not None and not args.speed > 0:
             raise ValueError("--speed must be positive")
     except (scenario.ScenarioError, ValueError) as exc:

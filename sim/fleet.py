@@ -47,6 +47,7 @@ from autopilot.common.exitcodes import ExitCode
 from autopilot.common.mavlink_dialect import mavutil
 from autopilot.common.scenario_file import CONTROLLERS, DEFAULT_PROFILE, FEEDBACK, PROFILES
 from autopilot.common.simlink import transport
+from sim.cli import add_wind_arguments
 from sim.stack import SitlStack, StackError, VehicleEndpoints
 
 m = mavutil.mavlink
@@ -158,6 +159,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="print the vehicles' endpoints as one JSON line on stdout once healthy (no live view)",
     )
     p.add_argument("-v", "--verbose", action="count", default=0, help="more logging (-vv for debug)")
+    add_wind_arguments(p)
     return p
 
 
@@ -194,6 +196,8 @@ def stack_from_args(args: argparse.Namespace) -> SitlStack:
         zenoh_config=args.zenoh_config,
         monitor=True,
         first_id=args.first_id,
+        wind=args.wind,
+        turbulence=args.turbulence,
     )
     stack.check()
     return stack

@@ -138,13 +138,9 @@ def test_signing_ignores_unsigned_commands(procs):
 
 
 def test_tcpin_endpoint(procs):
-    import os as _os
-
-    from pymavlink import mavutil
-
+    from autopilot.common.mavlink_dialect import mavutil
     from tests.support.procs import autopilot_args, free_port, sim_args
 
-    _os.environ.setdefault("MAVLINK20", "1")
     zp, tp = free_port(), free_port()
     procs.start("sim", sim_args(zp, "--speed", "2", "--duration", "120", "--no-figure"))
     ap = procs.start("autopilot", autopilot_args(zp, "--mavlink", f"tcpin:127.0.0.1:{tp}"))

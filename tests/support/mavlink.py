@@ -6,9 +6,8 @@ import struct
 import time
 
 from pymavlink.dialects.v20 import all as all_dialect
-from pymavlink.dialects.v20 import common
 
-from autopilot.common.mavlink_dialect import mavutil
+from autopilot.common.mavlink_dialect import common, mavutil
 from tests.support.procs import autopilot_args, free_port, sim_args, udp_port
 
 m = mavutil.mavlink
