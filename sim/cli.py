@@ -38,11 +38,17 @@ def _common(p: argparse.ArgumentParser) -> None:
 
 def add_wind_arguments(p: argparse.ArgumentParser) -> None:
     """--wind and --turbulence, over the scenario's [wind] table (docs/vehicle-model.md §2.6)."""
-    p.add_argument("--wind", metavar="N,E,D|SPEED/FROM",
-                   help="steady wind: the air's NED velocity in m/s, or speed (m/s) and the direction it blows "
-                   "from (deg, clockwise from north), e.g. 5/270 (default: the scenario's; none)")  # fmt: skip
-    p.add_argument("--turbulence", choices=TURBULENCE,
-                   help="Dryden turbulence intensity, MIL-F-8785C (default: the scenario's; none)")  # fmt: skip
+    p.add_argument(
+        "--wind",
+        metavar="N,E,D|SPEED/FROM",
+        help="steady wind: the air's NED velocity in m/s, or speed (m/s) and the direction it blows "
+        "from (deg, clockwise from north), e.g. 5/270 (default: the scenario's; none)",
+    )
+    p.add_argument(
+        "--turbulence",
+        choices=TURBULENCE,
+        help="Dryden turbulence intensity, MIL-F-8785C (default: the scenario's; none)",
+    )
 
 
 def build_run_parser() -> argparse.ArgumentParser:
