@@ -37,14 +37,13 @@ from mavsdk.asyncio.plugins.mission.mission import MissionAsync  # noqa: E402
 from mavsdk.logging import LogLevel, log_subscribe  # noqa: E402
 from mavsdk.plugins.mission import MissionError, MissionPlan  # noqa: E402
 
+from autopilot.common.mavlink_dialect import common as m  # noqa: E402
 from autopilot.flight_controller import FlightControllerConfig  # noqa: E402
 from autopilot.mavlink.mission_service import ABORT_S  # noqa: E402
 from sim.stack import SitlStack  # noqa: E402
 from tests.bench.bench_inprocess import machine  # noqa: E402
 from tests.support.lossy_proxy import TO_CLIENT, LossyProxy  # noqa: E402
 from tests.support.mavsdk_missions import grid_plan, same_mission  # noqa: E402
-
-from pymavlink.dialects.v20 import common as m  # noqa: E402  # isort: skip
 
 SETTLE_S = 1.0  # between runs: any ACK repeats of the run before have ended (3 × 0.15 s)
 AFTER_FAILURE_S = ABORT_S + 0.5  # after a failed run: the vehicle has abandoned that upload, so runs are independent

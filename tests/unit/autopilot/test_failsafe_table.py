@@ -15,6 +15,7 @@ import pytest
 
 from autopilot.battery import BatteryParams
 from autopilot.common.failures import Failure, Kind, Scheduled, Unit, parse
+from autopilot.common.mavlink_dialect import common as m
 from autopilot.common.modes import Mode
 from autopilot.common.rotations import euler_zyx_from_quat, wrap_pi
 from autopilot.common.simlink.messages import decode, encode
@@ -26,8 +27,6 @@ from sim import runner, scenario
 from sim.runner import through_codec
 from sim.simulation import Simulation
 from tests.support.harness import Harness
-
-from pymavlink.dialects.v20 import common as m  # isort: skip
 
 HOVER = ((0.0, 0.0, 3.0, 0.0),)
 BOX = ((0.0, 0.0, 2.0, 0.0), (4.0, 0.0, 2.0, 0.0), (4.0, 4.0, 2.0, 0.0), (0.0, 4.0, 2.0, 0.0))

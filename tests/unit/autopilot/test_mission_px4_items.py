@@ -8,13 +8,12 @@ import pytest
 
 from autopilot.commander import Commander, CommanderParams
 from autopilot.common.geo import DEFAULT_HOME
+from autopilot.common.mavlink_dialect import common as m
 from autopilot.common.mission import MissionItem, validate, validate_sequence
 from autopilot.common.modes import Mode
 from autopilot.control.guidance import ACTION, JUMP, LAND, WAYPOINT, Waypoint, WaypointGuidance
 from autopilot.mission import to_waypoints
 from tests.support.harness import Harness
-
-from pymavlink.dialects.v20 import common as m  # isort: skip
 
 MISSION_FRAME, LOCAL = m.MAV_FRAME_MISSION, m.MAV_FRAME_LOCAL_NED
 

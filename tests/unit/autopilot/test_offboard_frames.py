@@ -6,13 +6,12 @@ import math
 import pytest
 
 from autopilot.commander import OffboardTarget
+from autopilot.common.mavlink_dialect import common as m
 from autopilot.common.modes import Mode
 from autopilot.common.rotations import yaw_from_quat
 from autopilot.mavlink.offboard_service import OffboardService, attitude_target, position_target
 from tests.support.harness import Harness
 from tests.support.mavlink_fakes import Client, Rig
-
-from pymavlink.dialects.v20 import common as m  # isort: skip
 
 GCS = Client()
 VEL_YAWRATE = 1479  # MAVSDK's set_velocity_body: velocity and yaw rate used

@@ -9,6 +9,7 @@ import pytest
 
 from autopilot import config
 from autopilot.common.geo import DEFAULT_HOME
+from autopilot.common.mavlink_dialect import common as m
 from autopilot.common.mission import MissionItem
 from autopilot.common.modes import Mode
 from autopilot.control import envelope
@@ -18,8 +19,6 @@ from autopilot.mission import to_waypoints
 from autopilot.params import ParamError, ParamStore
 from sim import runner, scenario
 from tests.support.harness import Harness
-
-from pymavlink.dialects.v20 import common as m  # isort: skip
 
 
 class Px4(Harness):

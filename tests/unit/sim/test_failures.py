@@ -5,10 +5,9 @@ import math
 import pytest
 
 from autopilot.common.failures import FailureError, parse, schedule
+from autopilot.common.mavlink_dialect import common as m
 from autopilot.common.simlink.messages import HIL_SENSOR_ALL_FIELDS, HilGps, HilSensor
 from sim.failures import SLOW_EVERY, FailureSet
-
-from pymavlink.dialects.v20 import common as m  # isort: skip
 
 
 def _sensor(k: int) -> HilSensor:

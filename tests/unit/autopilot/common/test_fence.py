@@ -6,9 +6,8 @@ import pytest
 
 from autopilot.common import fence as fe
 from autopilot.common.geo import DEFAULT_HOME, ned_to_geodetic
+from autopilot.common.mavlink_dialect import common as m
 from autopilot.common.mission import MissionItem
-
-from pymavlink.dialects.v20 import common as m  # isort: skip
 
 REL = m.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT
 INC = m.MAV_CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION

@@ -1,19 +1,15 @@
 """The one mode map (autopilot/common/modes.py) as the standard-modes protocol sees it: every Mode has PX4's name,
 nav_state and standard mode (PX4 lib/modes/standard_modes.hpp, lib/modes/ui.hpp), and the standard mode maps back."""
 
-import os
-
 import pytest
 
+from autopilot.common.mavlink_dialect import common as m
 from autopilot.common.modes import (
     MAIN_TERMINATION,
     PX4_MODES,
     Mode,
     StandardMode,
 )
-
-os.environ.setdefault("MAVLINK20", "1")
-from pymavlink.dialects.v20 import common as m  # isort: skip
 
 
 def test_every_mode_has_its_px4_entry_with_a_distinct_nav_state_and_name():
