@@ -27,6 +27,7 @@ from typing import Any
 
 import zenoh
 
+from autopilot.common.exitcodes import ExitCode
 from autopilot.common.simlink import keys
 from autopilot.common.simlink.inbox import Inbox, Waker
 from autopilot.common.simlink.mavframe import FrameError
@@ -52,7 +53,6 @@ from autopilot.params import ParamStore
 
 log = logging.getLogger("autopilot")
 
-EXIT_OK, EXIT_LINK_LOST = 0, 3
 IDLE_WAKE = 0.05  # s wall: how often a lockstep loop without MAVLink looks at its stop flag and the simulator
 SENSOR_TIMEOUT = 0.2  # s wall, real time: no fresh sensor sample this long and the ground station is told
 
@@ -279,7 +279,7 @@ class AutopilotNode:
                 # between steps: the simulator is integrating the answer just sent
                 self._poll_liveliness()
                 if self._lost_and_leaving():
-                    return EXIT_LINK_LOST
+                    return ExitCode.PEER_LOST
                 self.reporter.publish()
                 self._poll_mavlink()
                 payload = inbox.get()
@@ -304,7 +304,7 @@ class AutopilotNode:
                     payload = inbox.get()  # the rest of the step is on its way
                 else:
                     self._poll_mavlink(force=True)  # woken: a MAVLink socket is readable, or the period is up
-        return stop.exit_code or EXIT_OK
+        return stop.exit_code or ExitCode.OK
 
     def _run_realtime(self, session: zenoh.Session, stop: StopFlag) -> int:
         """One control step per HIL_SENSOR, as it arrives: PX4's rate controller runs on each gyro sample in the
@@ -334,7 +334,7 @@ class AutopilotNode:
                 start = time.perf_counter()
                 self._poll_liveliness()
                 if self._lost_and_leaving():
-                    return EXIT_LINK_LOST
+                    return ExitCode.PEER_LOST
                 self.reporter.publish()
                 self._poll_mavlink(force=True)
                 if sample is None:  # woken: no sample this long
@@ -374,4 +374,4 @@ class AutopilotNode:
                     stats.latencies.append((datetime.now(UTC) - sent.astimezone(UTC)).total_seconds())
                 if time.perf_counter() - start > period:
                     stats.deadline_misses += 1  # the step took longer than a period: the next sample waited
-        return stop.exit_code or EXIT_OK
+        return stop.exit_code or ExitCode.OK

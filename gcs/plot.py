@@ -31,12 +31,12 @@ from pathlib import Path
 
 import numpy as np
 
-os.environ.setdefault("MAVLINK20", "1")
-
-from pymavlink import mavutil
-
 from autopilot.common import asmc_debug, fields
 from autopilot.common.geo import GeoPoint, geodetic_to_ned
+from autopilot.common.mavlink_dialect import mavutil
+from autopilot.common.mission import GLOBAL_FRAMES, RELATIVE_FRAMES
+from autopilot.common.vehicle_status import autopilot_heartbeat
+from gcs.missionfile import POSITION_COMMANDS
 from sim.figure import write_figure
 
 m = mavutil.mavlink
@@ -50,16 +50,19 @@ PLOT_STREAMS = {
     m.MAVLINK_MSG_ID_LOCAL_POSITION_NED: 25.0,
     m.MAVLINK_MSG_ID_DEBUG_VECT: 50.0,
 }
-_TYPES = ["HEARTBEAT", "ATTITUDE_QUATERNION", "ATTITUDE", "ATTITUDE_TARGET", "LOCAL_POSITION_NED", "DEBUG_VECT",
-          "HOME_POSITION", "MISSION_COUNT", "MISSION_ITEM_INT"]  # fmt: skip
+_TYPES = [
+    "HEARTBEAT",
+    "ATTITUDE_QUATERNION",
+    "ATTITUDE",
+    "ATTITUDE_TARGET",
+    "LOCAL_POSITION_NED",
+    "DEBUG_VECT",
+    "HOME_POSITION",
+    "MISSION_COUNT",
+    "MISSION_ITEM_INT",
+]
 _S, _KA, _, _TQ = asmc_debug.NAMES  # the vehicle's DEBUG_VECT names (the Gibbs vector is not drawn)
 _DEBUG_KEYS = {_KA: "Ka", _TQ: "torque", _S: "s"}
-_MISSION_FRAMES = (m.MAV_FRAME_GLOBAL, m.MAV_FRAME_GLOBAL_INT, m.MAV_FRAME_GLOBAL_RELATIVE_ALT,
-                   m.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT)  # fmt: skip
-_RELATIVE_FRAMES = (m.MAV_FRAME_GLOBAL_RELATIVE_ALT, m.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT)
-_POSITION_COMMANDS = (m.MAV_CMD_NAV_WAYPOINT, m.MAV_CMD_NAV_LOITER_UNLIM, m.MAV_CMD_NAV_LOITER_TURNS,
-                      m.MAV_CMD_NAV_LOITER_TIME, m.MAV_CMD_NAV_LAND, m.MAV_CMD_NAV_TAKEOFF,
-                      m.MAV_CMD_NAV_LOITER_TO_ALT)  # fmt: skip
 _YAW_COMMANDS = (m.MAV_CMD_NAV_WAYPOINT, m.MAV_CMD_NAV_LAND)  # param4 is the yaw (deg, NED)
 
 
@@ -72,8 +75,15 @@ def _euler_to_quat(roll: np.ndarray, pitch: np.ndarray, yaw: np.ndarray) -> np.n
     cr, sr = np.cos(roll / 2), np.sin(roll / 2)
     cp, sp = np.cos(pitch / 2), np.sin(pitch / 2)
     cy, sy = np.cos(yaw / 2), np.sin(yaw / 2)
-    return np.stack([cr * cp * cy + sr * sp * sy, sr * cp * cy - cr * sp * sy, cr * sp * cy + sr * cp * sy,
-                     cr * cp * sy - sr * sp * cy], axis=1)  # fmt: skip
+    return np.stack(
+        [
+            cr * cp * cy + sr * sp * sy,
+            sr * cp * cy - cr * sp * sy,
+            cr * sp * cy + sr * cp * sy,
+            cr * cp * sy - sr * sp * cy,
+        ],
+        axis=1,
+    )
 
 
 def _series(rows: list[tuple]) -> tuple[np.ndarray, np.ndarray]:
@@ -142,12 +152,12 @@ def _waypoints_enu(items: list, home: GeoPoint) -> np.ndarray | None:
     rows: list[tuple[float, float, float, float]] = []
     east, north = 0.0, 0.0  # a 0/0 position means "here": the previous point, home at first
     for it in items:
-        if it.command not in _POSITION_COMMANDS or it.frame not in _MISSION_FRAMES:
+        if it.command not in POSITION_COMMANDS or it.frame not in GLOBAL_FRAMES:
             continue
         if not (it.x == 0 and it.y == 0):
             north, east, _ = geodetic_to_ned(home, GeoPoint(it.x * 1e-7, it.y * 1e-7, home.alt))
         if math.isfinite(it.z):
-            up = it.z if it.frame in _RELATIVE_FRAMES else it.z - home.alt
+            up = it.z if it.frame in RELATIVE_FRAMES else it.z - home.alt
         elif it.command == m.MAV_CMD_NAV_LAND:
             up = 0.0
         else:
@@ -168,7 +178,7 @@ def tlog_arrays(path: str | os.PathLike, sysid: int | None = None) -> dict[str, 
     msgs = _read(path)
     if sysid is None:
         for msg in msgs:
-            if msg.get_type() == "HEARTBEAT" and msg.autopilot != m.MAV_AUTOPILOT_INVALID:
+            if autopilot_heartbeat(msg) is not None:
                 sysid = msg.get_srcSystem()
                 break
         if sysid is None:
@@ -177,8 +187,9 @@ def tlog_arrays(path: str | os.PathLike, sysid: int | None = None) -> dict[str, 
     if not own:
         raise PlotError(f"{path}: no vehicle messages from system {sysid}")
 
-    rows: dict[str, list[tuple]] = {k: [] for k in ("quat", "euler", "q_ref", "position", "velocity",
-                                                     *_DEBUG_KEYS.values())}  # fmt: skip
+    rows: dict[str, list[tuple]] = {
+        k: [] for k in ("quat", "euler", "q_ref", "position", "velocity", *_DEBUG_KEYS.values())
+    }
     home = None
     for msg in own:
         kind = msg.get_type()

@@ -29,12 +29,12 @@ from pathlib import Path
 
 import zenoh
 
+from autopilot.common.exitcodes import ExitCode
 from autopilot.common.simlink.transport import LEASE_MS
 
 DEFAULT_LISTEN = "tcp/127.0.0.1:7447"
 ZENOH_LOG = "warn"
 DENIALS_LOG = "zenoh::net::routing::interceptor=trace"  # the access-control decisions and the dropped messages
-EXIT_OK, EXIT_USAGE = 0, 2
 
 log = logging.getLogger("sim.router")
 
@@ -104,7 +104,7 @@ def main(argv: list[str] | None = None) -> int:
         session = zenoh.open(cfg)
     except (zenoh.ZError, ValueError, OSError) as exc:
         print(f"error: the router did not start: {exc}", file=sys.stderr)
-        return EXIT_USAGE
+        return ExitCode.USAGE
     info = {"zid": str(session.info.zid()), "listen": listen_endpoints(cfg)}
     print(json.dumps(info) if args.json else f"Zenoh router {info['zid']} on {', '.join(info['listen'])}", flush=True)
     try:
@@ -112,7 +112,7 @@ def main(argv: list[str] | None = None) -> int:
             pass
     finally:
         session.close()
-    return EXIT_OK
+    return ExitCode.OK
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -39,9 +39,14 @@ def test_only_this_vehicle_or_broadcast():
 
 @pytest.mark.parametrize(
     "fields, word",
-    [((1001, 0, 500, 0), "x=1001"), ((0, -1001, 500, 0), "y=-1001"), ((0, 0, -1, 0), "z=-1"),
-     ((0, 0, 1001, 0), "z=1001"), ((0, 0, 500, 32767), "r=32767")],
-)  # fmt: skip
+    [
+        ((1001, 0, 500, 0), "x=1001"),
+        ((0, -1001, 500, 0), "y=-1001"),
+        ((0, 0, -1, 0), "z=-1"),
+        ((0, 0, 1001, 0), "z=1001"),
+        ((0, 0, 500, 32767), "r=32767"),
+    ],
+)
 def test_out_of_range_is_refused_with_a_reason_once_and_the_old_input_kept(fields, word):
     rig = Rig()
     svc = ManualControlService(rig.port)
@@ -60,7 +65,8 @@ def test_out_of_range_is_refused_with_a_reason_once_and_the_old_input_kept(field
 def test_non_finite_axis_is_refused():
     rig = Rig()
     svc = ManualControlService(rig.port)
-    svc.handle(rig.link, SimpleNamespace(target=1, x=float("nan"), y=0, z=500, r=0))
+    nan_x = SimpleNamespace(target=1, x=float("nan"), y=0, z=500, r=0, get_type=lambda: "MANUAL_CONTROL")
+    svc.handle(rig.link, nan_x)
     assert rig.vehicle.sticks == [] and rig.said("not finite")
 
 

@@ -4,6 +4,7 @@ retries on the port's clock, refusals that keep the stored mission, download ech
 import math
 
 from autopilot.commander import MissionProgress
+from autopilot.common.mavlink_dialect import common as m
 from autopilot.common.modes import Mode
 from autopilot.mavlink.commands import Command
 from autopilot.mavlink.mission_service import (
@@ -16,15 +17,11 @@ from autopilot.mavlink.mission_service import (
 )
 from tests.support.mavlink_fakes import Client, FakeSender, Rig
 
-from pymavlink.dialects.v20 import common as m  # isort: skip
-
 GCS = Client()
 REL = m.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT
 
 
-def _item(seq, command=m.MAV_CMD_NAV_WAYPOINT, lat=47.3977, lon=8.5456, alt=5.0, frame=REL):
-    return GCS.msg("mission_item_int", 1, 1, seq, frame, command, 0, 1, 0, 0.5, 0, math.nan,
-                   round(lat * 1e7), round(lon * 1e7), alt, 0)  # fmt: skip
+_item = GCS.mission_item
 
 
 def _upload(rig, svc, n):
@@ -184,7 +181,7 @@ def test_the_final_ack_is_repeated_at_the_spacing_then_stops():
     for ack in (first, *acks):
         assert (ack.type, ack.mission_type) == (m.MAV_MISSION_ACCEPTED, m.MAV_MISSION_TYPE_MISSION)
         assert (ack.target_system, ack.target_component) == (255, 190)
-    assert 0.1 <= ACK_REPEAT_S <= 0.25 and svc.acks == {}
+    assert 0.1 <= ACK_REPEAT_S <= 0.25 and svc.repeats == {}
     rig.clock += ABORT_S
     svc.poll(rig.clock)
     assert rig.link.sent() == []  # nothing more, ever
