@@ -53,6 +53,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="MAVLink 2 signing key (64 hex digits): sign everything, ignore unsigned commands")  # fmt: skip
     p.add_argument("--params", type=Path, metavar="FILE",
                    help="keep parameters in this JSON file across restarts (default: not kept)")  # fmt: skip
+    p.add_argument("--storage", type=Path, metavar="DIR",
+                   help="the vehicle's storage (PX4 SITL's rootfs): ULog files in DIR/log (SDLOG_MODE), served "
+                   "with DIR over MAVLink FTP and log download (default: no logs, no FTP)")  # fmt: skip
     p.add_argument("-v", "--verbose", action="count", default=0, help="more logging (-vv for debug)")
     transport.add_arguments(p)
     return p
@@ -88,6 +91,7 @@ def main(argv: list[str] | None = None) -> int:
     fc = FlightController(fc_config, [enu_to_ned_waypoint(*r) for r in rows], auto_start=args.auto_start)
     settings = transport.settings_from_args(args, default_connect=(transport.default_endpoint(args.vehicle_id),))
     opts = NodeOptions(vehicle_id=args.vehicle_id, realtime=args.realtime, exit_on_sim_loss=args.exit_on_sim_loss,
-                       mavlink=endpoints, params_file=args.params, signing_key=signing_key)  # fmt: skip
+                       mavlink=endpoints, params_file=args.params, signing_key=signing_key,
+                       storage=args.storage)  # fmt: skip
     stop = StopFlag().install()
     return AutopilotNode(fc, opts, settings).run(stop)

@@ -41,6 +41,7 @@ from autopilot.common.rotations import (
     yaw_from_quat,
 )
 from autopilot.common.scenario_file import CONTROLLERS, FEEDBACK
+from autopilot.common.sdlog import LoggerParams
 from autopilot.common.simlink.messages import (
     FLAG_AIRBORNE,
     FLAG_ARMED,
@@ -97,6 +98,7 @@ class FlightControllerConfig:
     health: HealthParams = field(default_factory=HealthParams)
     failures: tuple[Scheduled, ...] = ()  # a scenario's [[faults]]; the autopilot applies its own units (battery)
     envelope: envelope.EnvelopeParams | None = None  # PX4's flight envelope (the px4 profile); None: the paper's
+    logger: LoggerParams = field(default_factory=LoggerParams)  # the ULog logger's SDLOG_* (autopilot/ulog/)
 
     def __post_init__(self) -> None:
         if self.controller not in CONTROLLERS:
@@ -146,6 +148,7 @@ class FlightController:
         self.failsafe: str | None = None  # reason, while a failsafe is active
         self.last_sensor: HilSensor | None = None  # the HIL_SENSOR of the last step (telemetry: HIGHRES_IMU, ...)
         self.last_actuators: ActuatorControls | None = None  # the motor outputs of the last step (SERVO_OUTPUT_RAW)
+        self.last_setpoint: Setpoint | None = None  # the commander's setpoint of the last step (the ULog logger)
         self._idle = True
         self._last_stamp: int | None = None  # µs, the previous step's HilSensor.time_usec (see step)
         self._law_invalid = 0  # non-finite attitude-law samples not reported yet (see _law_refused)
@@ -373,6 +376,7 @@ class FlightController:
         self._auto_start()
         self.commander.envelope = self.config.envelope
         sp = self.commander.setpoint(self.time, st.position, st.velocity, yaw_from_quat(st.q))
+        self.last_setpoint = sp
         airborne = st.position[2] < self.commander.ground_z - self.config.airborne_altitude
         self._follow_setpoint_news(sp)
         if sp.idle:

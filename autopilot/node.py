@@ -43,6 +43,8 @@ from autopilot.mavlink.interface import MavlinkInterface
 from autopilot.mavlink.link import Endpoint
 from autopilot.mavlink.snapshot import telemetry_from
 from autopilot.params import ParamStore
+from autopilot.ulog.logger import Logger, defaults, param_rows
+from autopilot.ulog.topics import LogInput
 
 log = logging.getLogger("autopilot")
 
@@ -63,6 +65,7 @@ class NodeOptions:
     mavlink_poll: float = 0.005  # s wall between MAVLink polls in lockstep
     params_file: Path | None = None  # where parameters persist across restarts (None: not kept)
     signing_key: bytes | None = None  # MAVLink 2 signing: unsigned state-changing messages are ignored
+    storage: Path | None = None  # PX4 SITL's rootfs: ULog files in <storage>/log, MAVLink FTP's root (None: neither)
 
 
 class AutopilotNode:
@@ -82,6 +85,7 @@ class AutopilotNode:
         self._last_values: tuple[float, ...] | None = None
         self._last_poll = 0.0
         self.mav: MavlinkInterface | None = None
+        self.ulog: Logger | None = None
         self._waker: Waker | None = None
 
     # --- the simulator link ----------------------------------------------------------------------------------
@@ -139,6 +143,10 @@ class AutopilotNode:
         self._last_time_usec = sensor.time_usec
         step = keys.pack_step(self.steps)
         self._last_values = state.values
+        if self.ulog is not None:
+            fc = self.fc
+            self.ulog.step(LogInput(sensor.time_usec, telemetry_from(fc, state.values), gps, fc.last_setpoint,
+                                    fc.commander.manual_sticks, state.values, self.vid))  # fmt: skip
         if self.mav is None:  # nobody to tell: log the news (with MAVLink, the interface is its one consumer)
             news = self.fc.take_news()
             for e in news.events:
@@ -189,11 +197,15 @@ class AutopilotNode:
             self._failure_pub = publisher(session, keys.key(self.vid, keys.FAILURES), lockstep)
             self.sim.declare(session, keys.alive_wildcard(self.vid))
             token = session.liveliness().declare_token(keys.key(self.vid, keys.ALIVE_AUTOPILOT))
-            if self.opts.mavlink:
+            storage = self.opts.storage
+            initial = defaults(ParamStore(self.fc))  # before the parameter file applies its values
+            store = ParamStore(self.fc, self.opts.params_file) if self.opts.mavlink or storage else None
+            if storage is not None and store is not None:
+                self.ulog = Logger(storage, lambda: self.fc.config.logger, param_rows(store, initial), self.vid)
+            if self.opts.mavlink and store is not None:
                 self.mav = MavlinkInterface(self.fc, self.vid, list(self.opts.mavlink),
-                                            lambda: telemetry_from(self.fc, self._last_values),
-                                            ParamStore(self.fc, self.opts.params_file),
-                                            self.opts.signing_key)  # fmt: skip
+                                            lambda: telemetry_from(self.fc, self._last_values), store,
+                                            self.opts.signing_key, storage, initial)  # fmt: skip
             log.info("autopilot for vehicle %d up (%s)", self.vid, "real time" if self.opts.realtime else "lockstep")
             try:
                 freeze_startup_objects()
@@ -201,6 +213,8 @@ class AutopilotNode:
             finally:
                 self.reporter.publish(force=True)
                 token.undeclare()
+                if self.ulog is not None:
+                    self.ulog.close()
                 if self.mav is not None:
                     self.mav.close()
             return code

@@ -556,6 +556,22 @@ def _build() -> list[Param]:
         out.append(Param(name, REAL32, lo, hi, doc, *_envelope(field)))
     out.append(Param("MPC_YAW_MODE", INT32, 0, 3, "heading: 0 to waypoint, 1 to home, 2 away from home, 3 along "
                      "trajectory", *_envelope("yaw_mode", int)))  # fmt: skip
+    # The ULog logger (autopilot/ulog/), PX4's names, ranges and defaults (src/modules/logger/params.c)
+    for name, field, lo, hi, doc in (
+        (
+            "SDLOG_MODE",
+            "mode",
+            -1,
+            4,
+            "logging: -1 off, 0 armed to disarm, 1 boot to disarm, 2 boot to shutdown, "
+            "3 AUX1 (as 0 here), 4 first arming to shutdown",
+        ),
+        ("SDLOG_PROFILE", "profile", 0, 4095, "logged topics: bit 0 default set, bit 4 high rate"),
+        ("SDLOG_UTC_OFFSET", "utc_offset", -1000, 1000, "log file names' offset from UTC, min"),
+        ("SDLOG_DIRS_MAX", "dirs_max", 0, 1000, "log folders kept, the oldest deleted (0: all)"),
+        ("SDLOG_UUID", "uuid", 0, 1, "write the vehicle's UUID into each log"),
+    ):
+        out.append(Param(name, INT32, lo, hi, doc, *_field("logger", field, int)))
     return out
 
 
