@@ -41,6 +41,7 @@ from autopilot.common.simlink.transport import ZenohSettings, publisher
 from autopilot.flight_controller import FlightController
 from autopilot.mavlink.interface import MavlinkInterface
 from autopilot.mavlink.link import Endpoint
+from autopilot.mavlink.log_service import LogFolder
 from autopilot.mavlink.snapshot import telemetry_from
 from autopilot.params import ParamStore
 from autopilot.ulog.logger import Logger, defaults, param_rows
@@ -200,12 +201,15 @@ class AutopilotNode:
             storage = self.opts.storage
             initial = defaults(ParamStore(self.fc))  # before the parameter file applies its values
             store = ParamStore(self.fc, self.opts.params_file) if self.opts.mavlink or storage else None
+            if storage is not None:
+                for folder in ("log", "data"):  # PX4 SITL's rootfs has its log folder; data: the user's files
+                    (storage / folder).mkdir(parents=True, exist_ok=True)
             if storage is not None and store is not None:
                 self.ulog = Logger(storage, lambda: self.fc.config.logger, param_rows(store, initial), self.vid)
             if self.opts.mavlink and store is not None:
                 self.mav = MavlinkInterface(self.fc, self.vid, list(self.opts.mavlink),
                                             lambda: telemetry_from(self.fc, self._last_values), store,
-                                            self.opts.signing_key, storage, initial)  # fmt: skip
+                                            self.opts.signing_key, storage, self._log_folder(), initial)  # fmt: skip
             log.info("autopilot for vehicle %d up (%s)", self.vid, "real time" if self.opts.realtime else "lockstep")
             try:
                 freeze_startup_objects()
@@ -218,6 +222,12 @@ class AutopilotNode:
                 if self.mav is not None:
                     self.mav.close()
             return code
+
+    def _log_folder(self) -> LogFolder | None:
+        ulog, storage = self.ulog, self.opts.storage
+        if ulog is None or storage is None:
+            return None
+        return LogFolder(ulog.root, lambda: ulog.path, ulog.flush)
 
     def _lost_and_leaving(self) -> bool:
         return self.opts.exit_on_sim_loss and self.sim.seen and not self.sim.alive

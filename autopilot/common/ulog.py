@@ -15,6 +15,7 @@ from __future__ import annotations
 import struct
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import BinaryIO
 
 MAGIC = b"ULog\x01\x12\x35"
@@ -207,3 +208,11 @@ def _param(name: str, value: int | float, integer: bool) -> bytes:
     k = f"{'int32_t' if integer else 'float'} {name}".encode()
     raw = struct.pack("<i", int(value)) if integer else struct.pack("<f", value)
     return bytes([len(k)]) + k + raw
+
+
+def log_files(log_root: Path) -> list[Path]:
+    """The ULog files of a log folder (PX4's layout: one folder per day or session), oldest first: the order of
+    the log ids of LOG_ENTRY."""
+    if not log_root.is_dir():
+        return []
+    return sorted(p for p in log_root.glob("*/*.ulg") if p.is_file())

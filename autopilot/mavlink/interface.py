@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import logging
 from collections.abc import Callable
+from pathlib import Path
 from typing import Any, Protocol
 
 from autopilot.commander import News
@@ -21,11 +22,14 @@ from autopilot.mavlink import dialect
 from autopilot.mavlink.commands import CommandService
 from autopilot.mavlink.failure_injection import inject_failure
 from autopilot.mavlink.follow_target_service import FollowTargetService
+from autopilot.mavlink.ftp_service import FtpService
 from autopilot.mavlink.gcs_link import GcsLinkService
 from autopilot.mavlink.link import Endpoint, Link, accepted_when_signing, frame_source
+from autopilot.mavlink.log_service import LogFolder, LogService
 from autopilot.mavlink.manual_control_service import ManualControlService
 from autopilot.mavlink.mission_service import MissionService
 from autopilot.mavlink.offboard_service import OffboardService
+from autopilot.mavlink.param_pck import StoreParamFiles
 from autopilot.mavlink.params_service import ParamService
 from autopilot.mavlink.port import Handler, Port, Vehicle
 from autopilot.mavlink.standard_modes import StandardModesService, request_available_modes, set_standard_mode
@@ -48,7 +52,8 @@ class NewsSource(Vehicle, Protocol):
 class MavlinkInterface:
     def __init__(self, vehicle: NewsSource, vehicle_id: int, endpoints: list[Endpoint],
                  snapshot: Callable[[], Telemetry], params: ParamStore,
-                 signing_key: bytes | None = None) -> None:  # fmt: skip
+                 signing_key: bytes | None = None, storage: Path | None = None, logs: LogFolder | None = None,
+                 param_defaults: list[float] | None = None) -> None:  # fmt: skip
         self.vehicle = vehicle
         self.sysid = vehicle_id
         self.links = [Link(e, vehicle_id, signing_key=signing_key) for e in endpoints]
@@ -67,15 +72,25 @@ class MavlinkInterface:
         self.standard_modes = StandardModesService(port)
         self.follow = FollowTargetService(port)
         self.manual = ManualControlService(port)
+        # Files (docs/logs.md): log download and MAVLink FTP over the vehicle's storage, when it has one
+        files: list[Any] = []
+        if logs is not None:
+            files.append(LogService(logs, port))
+        if storage is not None:
+            defaults = param_defaults or [params.value(i) for i in range(len(params))]
+            pck = StoreParamFiles(
+                params, defaults, lambda i: port.broadcast(lambda mav: self.params.send_value(mav, i))
+            )
+            files.append(FtpService(storage, port, pck))
         self.commands.register(m.MAV_CMD_DO_SET_MISSION_CURRENT, self.mission.command_set_current)
         self.commands.register(m.MAV_CMD_DO_LAND_START, self.mission.command_land_start)
         self.commands.register(m.MAV_CMD_INJECT_FAILURE, inject_failure)
         self.commands.register(m.MAV_CMD_DO_SET_STANDARD_MODE, set_standard_mode)
         self.commands.register_request(dialect.MAVLINK_MSG_ID_AVAILABLE_MODES, request_available_modes)
-        self._polled = (self.mission, self.offboard, self.gcs, self.params, self.standard_modes, self.follow)
+        self._polled = (self.mission, self.offboard, self.gcs, self.params, self.standard_modes, self.follow, *files)
         self._table: dict[str, Handler] = {}
         for service in (self.commands, self.mission, self.offboard, self.params, self.gcs, self.standard_modes,
-                        self.follow, self.manual):  # fmt: skip
+                        self.follow, self.manual, *files):  # fmt: skip
             for kind, handler in service.handlers().items():
                 if kind in self._table:
                     raise ValueError(f"two services handle {kind}")

@@ -25,7 +25,7 @@ from typing import BinaryIO, NamedTuple
 
 from autopilot.common import sdlog
 from autopilot.common.sdlog import LoggerParams
-from autopilot.common.ulog import INFO, ULogWriter
+from autopilot.common.ulog import INFO, ULogWriter, log_files
 from autopilot.params import INT32, ParamStore
 from autopilot.ulog.topics import TOPICS, LogInput, Topic
 
@@ -231,9 +231,7 @@ class Logger:
 
     def logs(self) -> list[Path]:
         """Every log file under the root, oldest first (the one being written included)."""
-        if not self.root.is_dir():
-            return []
-        return sorted(self.root.glob("*/*.ulg"))
+        return log_files(self.root)
 
 
 def _with_uuid(identity: Identity, value: str) -> Identity:

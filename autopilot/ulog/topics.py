@@ -85,7 +85,8 @@ VEHICLE_LOCAL_POSITION = Format(
     "vehicle_local_position",
     fields(
         "uint64_t timestamp; uint64_t timestamp_sample; bool xy_valid; bool z_valid; bool v_xy_valid; bool v_z_valid; "
-        "float x; float y; float z; float[2] delta_xy; uint8_t xy_reset_counter; float delta_z; uint8_t z_reset_counter; "
+        "float x; float y; float z; float[2] delta_xy; uint8_t xy_reset_counter; float delta_z; "
+        "uint8_t z_reset_counter; "
         "float vx; float vy; float vz; float z_deriv; float[2] delta_vxy; uint8_t vxy_reset_counter; float delta_vz; "
         "uint8_t vz_reset_counter; float ax; float ay; float az; float heading; float delta_heading; "
         "uint8_t heading_reset_counter; bool heading_good_for_control; bool xy_global; bool z_global; "
@@ -174,7 +175,8 @@ POSITION_SETPOINT = Format(
     "position_setpoint",
     fields(
         "uint64_t timestamp; bool valid; uint8_t type; float vx; float vy; float vz; double lat; double lon; "
-        "float alt; float yaw; float loiter_radius; float loiter_minor_radius; bool loiter_direction_counter_clockwise; "
+        "float alt; float yaw; float loiter_radius; float loiter_minor_radius; "
+        "bool loiter_direction_counter_clockwise; "
         "float loiter_orientation; uint8_t loiter_pattern; float acceptance_radius; float alt_acceptance_radius; "
         "float cruising_speed; bool gliding_enabled; float cruising_throttle"
     ),
