@@ -2,7 +2,9 @@
 
 Each request is answered by one ACK or NAK (seq + 1, req_opcode the request's), except BurstReadFile, whose data
 streams from ``poll`` in consecutive ACKs, the one reaching the end of the file marked burst_complete (a burst
-from the end gets NAK EOF). One session per link, id 0, as PX4 (a second open gets NoSessionsAvailable). System
+from the end gets NAK EOF). One session per link, as PX4 (a second open gets NoSessionsAvailable); its id is the
+one the opening request carried (PX4 always answers 0, which clients that number their sessions, pymavlink's
+mavftp, race against). System
 errors are NAK FailErrno with the errno in data[1], except a missing path (FileNotFound) and an existing one on
 create (FileExists), as PX4 main reports them.
 
@@ -59,7 +61,8 @@ class _Session:
     burst_offset: int | None = None  # a burst in progress: the next offset
     burst_seq: int = 0
     burst_session: int = 0
-    target: int = 0  # who asked for the burst (its sysid)
+    target: tuple[int, int] = (0, 0)  # who asked for the burst (sysid, compid)
+    id: int = 0  # the session id the opening request carried
 
 
 class FtpService:
@@ -68,7 +71,7 @@ class FtpService:
         self.port = port
         self.params = params
         self._sessions: dict[int, tuple[Sender, _Session]] = {}
-        self._asker = 0  # the sysid of the request being handled
+        self._asker = (0, 0)  # (sysid, compid) of the request being handled
         self._work: dict[Op, Callable[[Sender, Payload], Payload | None]] = {
             Op.NONE: lambda link, p: _ack(p),
             Op.TERMINATE_SESSION: self._terminate,
@@ -95,7 +98,7 @@ class FtpService:
 
     def handle(self, link: Sender, msg: Any) -> None:
         p = Payload.unpack(msg.payload)
-        self._asker = msg.get_srcSystem()
+        self._asker = (msg.get_srcSystem(), msg.get_srcComponent())
         work = self._work.get(Op(p.opcode)) if p.opcode in Op._value2member_map_ else None
         if p.size > DATA_MAX:
             reply: Payload | None = _nak(p, Err.INVALID_DATA_SIZE)
@@ -109,7 +112,17 @@ class FtpService:
             except OSError as exc:
                 reply = _os_nak(p, exc)
         if reply is not None:
-            _send(link, reply, msg.get_srcSystem())
+            log.debug(
+                "FTP %s seq %d session %d offset %d size %d -> %s %s",
+                _name(p.opcode),
+                p.seq,
+                p.session,
+                p.offset,
+                p.size,
+                _name(reply.opcode),
+                reply.data[:1].hex() if reply.opcode == Op.NAK else "",
+            )
+            _send(link, reply, self._asker)
 
     # --- paths -------------------------------------------------------------------------------------------------
 
@@ -123,15 +136,17 @@ class FtpService:
 
     def _session(self, link: Sender, p: Payload) -> _Session:
         entry = self._sessions.get(id(link))
-        if p.session != 0 or entry is None:
+        if entry is None or p.session != entry[1].id:
             raise _RefusedError(Err.INVALID_SESSION)
         return entry[1]
 
-    def _new_session(self, link: Sender, session: _Session) -> None:
+    def _new_session(self, link: Sender, session: _Session, p: Payload) -> Payload:
         if id(link) in self._sessions:
             session.stream.close()
             raise _RefusedError(Err.NO_SESSIONS_AVAILABLE)
+        session.id = p.session
         self._sessions[id(link)] = (link, session)
+        return _ack(p, session.size.to_bytes(4, "little"))
 
     # --- operations --------------------------------------------------------------------------------------------
 
@@ -204,8 +219,7 @@ class FtpService:
                 raise OSError(errno.EISDIR, "is a directory")
             size = path.stat().st_size
             stream = open(path, "rb")
-        self._new_session(link, _Session(stream, size))
-        return _ack(p, size.to_bytes(4, "little"), session=0)
+        return self._new_session(link, _Session(stream, size), p)
 
     def _open_write(self, link: Sender, p: Payload, create: bool) -> Payload:
         text = p.text()
@@ -213,14 +227,12 @@ class FtpService:
             name = text.lstrip("/")[len(PARAM_DIR) :].lstrip("/")
             if name not in ("", PARAM_FILE) or self.params is None:
                 raise _RefusedError(Err.FILE_PROTECTED)
-            self._new_session(link, _Session(io.BytesIO(), 0, params_upload=True))
-            return _ack(p, (0).to_bytes(4, "little"), session=0)
+            return self._new_session(link, _Session(io.BytesIO(), 0, params_upload=True), p)
         path = self._path(text)
         flags = os.O_WRONLY | os.O_CREAT | (os.O_EXCL if create else 0)
         size = path.stat().st_size if path.exists() else 0
         fd = os.open(path, flags, 0o666)
-        self._new_session(link, _Session(os.fdopen(fd, "wb"), size))
-        return _ack(p, size.to_bytes(4, "little"), session=0)
+        return self._new_session(link, _Session(os.fdopen(fd, "wb"), size), p)
 
     def _read(self, link: Sender, p: Payload) -> Payload:
         s = self._session(link, p)
@@ -309,5 +321,10 @@ def _os_nak(p: Payload, exc: OSError) -> Payload:
     return _nak(p, Err.FAIL_ERRNO, (exc.errno or errno.EIO) & 0xFF)
 
 
-def _send(link: Sender, p: Payload, target: int) -> None:
-    link.mav.file_transfer_protocol_send(0, target, 0, p.pack())  # PX4: to the asking system, component 0
+def _send(link: Sender, p: Payload, target: tuple[int, int]) -> None:
+    # to the asking system and component (pymavlink's mavftp drops replies addressed to another component)
+    link.mav.file_transfer_protocol_send(0, target[0], target[1], p.pack())
+
+
+def _name(opcode: int) -> str:
+    return Op(opcode).name if opcode in Op._value2member_map_ else str(opcode)

@@ -3,7 +3,8 @@
 The packed file holds every parameter PARAM_VALUE lists, in the same order, so its header count equals
 PARAM_VALUE's param_count; INT32 values are int32, REAL32 ones float. With defaults, a parameter whose value
 differs from its default carries the default (ArduPilot's and PX4 main's rule). A load applies each parameter it
-can and reports the rest: unknown names, wrong types, values the table refuses.
+can and reports the rest: unknown names and values the table refuses. A value's type in the file need not be the
+parameter's (MAVProxy packs each value in the smallest type that holds it): the table checks the value.
 """
 
 from __future__ import annotations
@@ -40,9 +41,6 @@ class StoreParamFiles:
             i = self.store.index.get(r.name)
             if i is None:
                 problems.append(f"param.pck: unknown parameter {r.name}")
-                continue
-            if r.type != self._type(i):
-                problems.append(f"param.pck: {r.name} type {r.type} != {self._type(i)}")
                 continue
             try:
                 self.store.set(r.name, r.value)

@@ -2,10 +2,6 @@
 change with `long DO_SET_MODE 1 4 4`, arm, fly the mission, land; its `fence` and `rally` modules (load, list,
 clear)."""
 
-import shutil
-import subprocess
-import sys
-import threading
 import time
 from pathlib import Path
 
@@ -13,10 +9,8 @@ import pytest
 
 from tests.support.geo import HOME
 from tests.support.geo import near_home as _ll
+from tests.support.mavproxy import MAVPROXY, MavProxy
 from tests.support.procs import autopilot_args, free_port, sim_args, udp_port
-
-MAVPROXY = shutil.which("mavproxy.py") or str(Path(sys.executable).with_name("mavproxy.py"))
-
 
 # Row 0 of a mission file is the ArduPilot-style home row (MAVProxy uploads it too; a PX4-style vehicle flies it as
 # a waypoint, so it is written at home's position and AMSL altitude + 2 m).
@@ -37,55 +31,6 @@ def _wpl(path: Path) -> None:
         lat, lon = _ll(n, e)
         rows.append((i, 0, 3, 16, lat, lon, alt))
     _write_wpl(path, rows)
-
-
-class MavProxy:
-    def __init__(self, port: int, workdir: Path) -> None:
-        self.lines: list[str] = []
-        self.p = subprocess.Popen([MAVPROXY, "--master", f"udpin:127.0.0.1:{port}", "--nowait", "--state-basedir",
-                                   str(workdir)], stdin=subprocess.PIPE, stdout=subprocess.PIPE,
-                                  stderr=subprocess.STDOUT, text=True, cwd=workdir)  # fmt: skip
-        threading.Thread(target=self._read, daemon=True).start()
-
-    def _read(self) -> None:
-        for line in self.p.stdout:
-            self.lines.append(line.rstrip())
-
-    def send(self, cmd: str) -> None:
-        self.p.stdin.write(cmd + "\n")
-        self.p.stdin.flush()
-
-    def wait_for(self, text: str, timeout: float) -> str:
-        deadline = time.monotonic() + timeout
-        while time.monotonic() < deadline:
-            for line in self.lines:
-                if text in line:
-                    return line
-            time.sleep(0.1)
-        raise AssertionError(f"MAVProxy never printed {text!r}; last lines:\n" + "\n".join(self.lines[-30:]))
-
-    def arm(self, timeout: float = 30.0) -> None:
-        """`arm throttle` until the vehicle takes it: like PX4, it refuses while its estimator has no state yet
-        (the px4 profile flies on estimated feedback), and an operator simply tries again."""
-        deadline = time.monotonic() + timeout
-        while time.monotonic() < deadline:
-            mark = len(self.lines)
-            self.send("arm throttle")
-            retry = min(deadline, time.monotonic() + 2.0)
-            while time.monotonic() < retry:
-                if any("armed" in line for line in self.lines[mark:]):
-                    return
-                time.sleep(0.1)
-        raise AssertionError("MAVProxy never armed the vehicle; last lines:\n" + "\n".join(self.lines[-30:]))
-
-    def close(self) -> None:
-        if self.p.poll() is None:
-            self.p.terminate()
-            try:
-                self.p.wait(5)
-            except subprocess.TimeoutExpired:
-                self.p.kill()
-                self.p.wait()
 
 
 needs_mavproxy = pytest.mark.skipif(not Path(MAVPROXY).exists(), reason="MAVProxy is not installed (test extra)")
