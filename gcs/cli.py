@@ -11,6 +11,7 @@ import argparse
 import json
 import math
 import sys
+import time
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -100,10 +101,28 @@ def build_parser() -> argparse.ArgumentParser:
     s = psub.add_parser("set", help="set one parameter (the vehicle's echo is checked)")
     s.add_argument("name")
     s.add_argument("value", type=float)
-    sv = psub.add_parser("save", help="write all parameters to FILE (NAME VALUE rows)")
+    sv = psub.add_parser("save", help="write all parameters to FILE: QGC's tab-separated rows for a .params file "
+                         "(sysid, compid, name, value, type), NAME VALUE rows otherwise")  # fmt: skip
     sv.add_argument("file")
-    ld = psub.add_parser("load", help="set every parameter of FILE (NAME VALUE rows)")
+    ld = psub.add_parser("load", help="set every parameter of FILE (QGC .params rows or NAME VALUE rows)")
     ld.add_argument("file")
+    lg = sub.add_parser("log", help="the vehicle's flight logs (ULog): list, download, erase")
+    lsub = lg.add_subparsers(dest="action", required=True)
+    lsub.add_parser("list", help="the logs on the vehicle")
+    ldl = lsub.add_parser("download", help="download log ID (default: the newest) into FILE")
+    ldl.add_argument("id", nargs="?", type=int, help="log id from 'log list' (default: the newest)")
+    ldl.add_argument("-o", "--out", type=Path, help="file or folder to write (default: log_<id>.ulg here)")
+    lsub.add_parser("erase", help="erase every log on the vehicle (but the one being written)")
+    ftp = sub.add_parser("ftp", help="MAVLink FTP: list a folder, get or put a file")
+    fsub = ftp.add_subparsers(dest="action", required=True)
+    fls = fsub.add_parser("ls", help="list a folder of the vehicle (default /)")
+    fls.add_argument("path", nargs="?", default="/")
+    fget = fsub.add_parser("get", help="download REMOTE into LOCAL (default: its name, here)")
+    fget.add_argument("remote")
+    fget.add_argument("local", nargs="?", type=Path)
+    fput = fsub.add_parser("put", help="upload LOCAL as REMOTE (a folder ending in / keeps the name)")
+    fput.add_argument("local", type=Path)
+    fput.add_argument("remote")
     sub.add_parser("arm", help="arm")
     dis = sub.add_parser("disarm", help="disarm (--force in flight)")
     dis.add_argument("--force", action="store_true")
@@ -150,7 +169,8 @@ def build_parser() -> argparse.ArgumentParser:
     rec.add_argument("--duration", type=float, help="stop after this many seconds (default: Ctrl-C)")
     rec.add_argument("--rate", type=float, metavar="HZ",
                      help="ask for the streams `plot` draws at HZ (default: the vehicle's rates)")  # fmt: skip
-    plot = sub.add_parser("plot", help="the paper's Fig. 2 panels from a .tlog, a log.npz or a report directory")
+    plot = sub.add_parser("plot", help="the paper's Fig. 2 panels from a .tlog, a .ulg, a log.npz or a report "
+                          "directory")  # fmt: skip
     plot.add_argument("input", type=Path)
     plot.add_argument("-o", "--out", type=Path, help="PNG to write (default: INPUT with .png)")
     plot.add_argument("--title", help="figure title (default: the file name)")
@@ -313,7 +333,7 @@ def _param(args: argparse.Namespace, v: Vehicle, console: Console, out: dict) ->
                 params = pc.list_all(v, lambda done, n: bar.update(task, completed=done, total=n))
             out["params"] = {n: val for n, (val, _) in sorted(params.items())}
             if args.action == "save":
-                pc.save(args.file, params)
+                pc.save(args.file, params, v.sysid, v.compid)
                 out.pop("params")
                 out["saved"] = len(params)
             elif not args.json:
@@ -361,6 +381,82 @@ def _plot(args: argparse.Namespace, console: Console) -> int:
     return ex.OK
 
 
+def _log(args: argparse.Namespace, v: Vehicle, console: Console, out: dict) -> int | None:
+    from gcs import logs_client as lc
+
+    try:
+        if args.action == "erase":
+            lc.erase(v)
+            out["erased"] = True
+            return None
+        entries = lc.entries(v)
+        if args.action == "list":
+            out["logs"] = [e._asdict() for e in entries]
+            if not args.json:
+                t = Table(title=f"vehicle {v.sysid} logs")
+                for col in ("id", "size", "time (UTC)"):
+                    t.add_column(col, justify="right")
+                for e in entries:
+                    when = time.strftime("%Y-%m-%d %H:%M:%S", time.gmtime(e.time_utc)) if e.time_utc else "-"
+                    t.add_row(str(e.id), f"{e.size:,}", when)
+                console.print(t)
+            return None
+        if not entries:
+            console.print("[red]error:[/] the vehicle has no logs")
+            return ex.REFUSED
+        wanted = entries[-1] if args.id is None else next((e for e in entries if e.id == args.id), None)
+        if wanted is None:
+            console.print(f"[red]error:[/] no log {args.id} (ids {entries[0].id}..{entries[-1].id})")
+            return ex.USAGE
+        target = args.out or Path(f"log_{wanted.id}.ulg")
+        if target.is_dir():
+            target = target / f"log_{wanted.id}.ulg"
+        start = time.monotonic()
+        with live.progress_bar(console) as bar:
+            task = bar.add_task(f"log {wanted.id}", total=wanted.size)
+            lc.download(v, wanted, target, lambda done, n: bar.update(task, completed=done, total=n))
+        seconds = max(time.monotonic() - start, 1e-6)
+        out.update(file=str(target), bytes=wanted.size, kB_per_s=round(wanted.size / 1e3 / seconds, 1))
+    except lc.LogClientError as exc:
+        console.print(f"[red]error:[/] {exc}")
+        return ex.NO_VEHICLE
+    return None
+
+
+def _ftp(args: argparse.Namespace, v: Vehicle, console: Console, out: dict) -> int | None:
+    from gcs.ftp_client import FtpClient, FtpClientError
+
+    ftp = FtpClient(v)
+    try:
+        ftp.reset()
+        if args.action == "ls":
+            items = ftp.list(args.path)
+            out["entries"] = [e._asdict() for e in items]
+            if not args.json:
+                t = Table(title=f"vehicle {v.sysid}: {args.path}")
+                t.add_column("name")
+                t.add_column("size", justify="right")
+                for e in items:
+                    t.add_row(e.name + ("/" if e.is_dir else ""), "" if e.is_dir else f"{e.size:,}")
+                console.print(t)
+        elif args.action == "get":
+            local = args.local or Path(args.remote.rstrip("/").rsplit("/", 1)[-1].split("?", 1)[0] or "download")
+            if local.is_dir():
+                local = local / args.remote.rstrip("/").rsplit("/", 1)[-1].split("?", 1)[0]
+            out.update(file=str(local), bytes=ftp.get(args.remote, local))
+        else:
+            if not args.local.is_file():
+                console.print(f"[red]error:[/] {args.local}: no such file")
+                return ex.USAGE
+            remote = args.remote + args.local.name if args.remote.endswith("/") else args.remote
+            out.update(remote=remote, bytes=ftp.put(args.local, remote))
+    except FtpClientError as exc:
+        console.print(f"[red]refused:[/] {exc}")
+        return ex.REFUSED
+    return None
+
+
+FILE_COMMANDS = {"log": _log, "ftp": _ftp}
 LONG_RUNNING = {"monitor": live.monitor, "attitude": live.attitude, "record": live.record}
 
 
@@ -374,10 +470,17 @@ def _vehicle_command(args: argparse.Namespace, v: Vehicle, console: Console) -> 
             return code
         if args.action == "list" and not args.json:
             return ex.OK
+    if args.command in ("log", "ftp") and args.action in ("list", "ls") and not args.json:
+        code = FILE_COMMANDS[args.command](args, v, console, out)
+        return ex.OK if code is None else code
     if args.command == "heartbeat":
         out.update(_heartbeat(v))
     elif args.command == "mission":
         code = _mission(args, v, console, out)
+        if code is not None:
+            return code
+    elif args.command in FILE_COMMANDS:
+        code = FILE_COMMANDS[args.command](args, v, console, out)
         if code is not None:
             return code
     elif args.command == "arm":

@@ -1,5 +1,7 @@
 """Client side of the parameter protocol: list (re-requesting missing indices), get, set (with the echo), and
-plain ``NAME VALUE`` files as MAVProxy writes them. INT32 values travel byte-wise (PX4)."""
+parameter files: plain ``NAME VALUE`` rows as MAVProxy writes them, or QGroundControl's ``.params`` (tab-separated
+``sysid compid name value type`` rows, MAV_PARAM_TYPE, after ``#`` comment lines). INT32 values travel byte-wise
+(PX4)."""
 
 from __future__ import annotations
 
@@ -81,23 +83,51 @@ def set_(v: Vehicle, name: str, value: float) -> float:
     raise ParamClientError(f"{name}: no answer to PARAM_SET")
 
 
-def save(path: str | os.PathLike, params: dict[str, tuple[float, int]]) -> None:
-    lines = [f"{n:<16} {val:.9g}" for n, (val, _) in sorted(params.items())]
+QGC_SUFFIX = ".params"
+
+
+def qgc_format(path: str | os.PathLike) -> bool:
+    return Path(path).suffix.lower() == QGC_SUFFIX
+
+
+def save(path: str | os.PathLike, params: dict[str, tuple[float, int]], sysid: int = 1, compid: int = 1,
+         qgc: bool | None = None) -> None:  # fmt: skip
+    """NAME VALUE rows, or QGC's .params (``qgc``; default: by the file's suffix)."""
+    if qgc if qgc is not None else qgc_format(path):
+        lines = ["# Onboard parameters for Vehicle " + str(sysid), "#", "# Stack: PX4 Pro", "# Vehicle: Multi-Rotor",
+                 "#", "# Vehicle-Id Component-Id Name Value Type"]  # fmt: skip
+        for n, (val, ptype) in sorted(params.items()):
+            value = str(int(val)) if ptype in INT_PARAM_TYPES else f"{val:.18g}"
+            lines.append(f"{sysid}\t{compid}\t{n}\t{value}\t{ptype}")
+    else:
+        lines = [f"{n:<16} {val:.9g}" for n, (val, _) in sorted(params.items())]
     Path(path).write_text("\n".join(lines) + "\n")
 
 
 def read_file(path: str | os.PathLike) -> list[tuple[str, float]]:
-    """``NAME VALUE`` rows (MAVProxy's .parm); ``#`` comments; errors name the line."""
+    """The (name, value) rows of a parameter file, either format, line by line: ``NAME VALUE`` (MAVProxy's .parm,
+    ``#`` comments) or QGC's ``SYSID COMPID NAME VALUE TYPE``. Errors name the file and line."""
     out = []
     for n, raw in enumerate(Path(path).read_text(errors="replace").splitlines(), 1):
         line = raw.split("#", 1)[0].strip()
         if not line:
             continue
-        parts = line.replace(",", " ").split()
-        if len(parts) != 2:
-            raise ValueError(f"{path}:{n}: expected NAME VALUE, got {raw.strip()!r}")
+        parts = line.split("\t") if "\t" in line else line.replace(",", " ").split()
+        parts = [x.strip() for x in parts if x.strip()]
+        if len(parts) == 5:
+            sysid, compid, name, value, ptype = parts
+            try:
+                int(sysid), int(compid), int(ptype)
+            except ValueError:
+                raise ValueError(f"{path}:{n}: sysid, compid and type must be integers: {raw.strip()!r}") from None
+            if int(ptype) not in range(1, 11):
+                raise ValueError(f"{path}:{n}: {ptype} is not a MAV_PARAM_TYPE (1-10)")
+        elif len(parts) == 2:
+            name, value = parts
+        else:
+            raise ValueError(f"{path}:{n}: expected NAME VALUE or SYSID COMPID NAME VALUE TYPE, got {raw.strip()!r}")
         try:
-            out.append((parts[0], float(parts[1])))
+            out.append((name, float(value)))
         except ValueError:
-            raise ValueError(f"{path}:{n}: not a number: {parts[1]!r}") from None
+            raise ValueError(f"{path}:{n}: not a number: {value!r}") from None
     return out

@@ -1,5 +1,6 @@
-"""The seed paper's Fig. 2 from a flight record: a MAVLink telemetry log (``.tlog``), a simulator run log
-(``log.npz``) or a report directory holding either.
+"""The seed paper's Fig. 2 from a flight record: a MAVLink telemetry log (``.tlog``), a PX4 flight log (``.ulg``,
+the vehicle's own, read with pyulog: :func:`ulog_arrays`), a simulator run log (``log.npz``) or a report directory
+holding one of them.
 
 :func:`tlog_arrays` turns a tlog into the arrays :func:`sim.figure.write_figure` draws (keys of
 :data:`sim.flightlog.SCHEMA`), on one time axis taken from the vehicle's own time stamps (``time_boot_ms`` /
@@ -236,8 +237,45 @@ def _npz_arrays(path: Path) -> dict[str, np.ndarray]:
     return arrays
 
 
+# .ulg topic fields → the figure's arrays: vehicle_attitude is the time axis, the rest is held onto it
+_ULOG_SERIES = {
+    "q_ref": ("vehicle_attitude_setpoint", [f"q_d[{i}]" for i in range(4)]),
+    "position": ("vehicle_local_position", ["x", "y", "z"]),
+    "velocity": ("vehicle_local_position", ["vx", "vy", "vz"]),
+    "Ka": ("asmc_status", [f"ka[{i}]" for i in range(3)]),
+    "torque": ("asmc_status", [f"torque[{i}]" for i in range(3)]),
+    "s": ("asmc_status", [f"s[{i}]" for i in range(3)]),
+}
+
+
+def ulog_arrays(path: str | os.PathLike) -> dict[str, np.ndarray]:
+    """The figure's arrays from a ULog (autopilot/ulog/: PX4's topics and asmc_status), times in s since boot."""
+    try:
+        import pyulog
+    except ImportError:
+        raise PlotError(f"{path}: reading a .ulg needs pyulog (install the 'plots' extra)") from None
+    try:
+        u = pyulog.ULog(str(path))
+    except Exception as exc:  # pyulog raises plain exceptions of every kind on a damaged file
+        raise PlotError(f"{path}: not a readable ULog: {exc}") from None
+    topics = {d.name: d.data for d in u.data_list if d.multi_id == 0}
+    att = topics.get("vehicle_attitude")
+    if att is None or not len(att["timestamp"]):
+        raise PlotError(f"{path}: no vehicle_attitude in the log")
+    t = att["timestamp"] / 1e6
+    out = {"t": t, "q": np.stack([att[f"q[{i}]"] for i in range(4)], axis=1).astype(float)}
+    for key, (topic, columns) in _ULOG_SERIES.items():
+        data = topics.get(topic)
+        if data is None or not all(c in data for c in columns):
+            continue
+        vals = np.stack([data[c] for c in columns], axis=1).astype(float)
+        out[key] = _hold(t, data["timestamp"] / 1e6, vals)
+    return out
+
+
 def load_any(path: str | os.PathLike) -> tuple[dict[str, np.ndarray], str | None]:
-    """Arrays and a telemetry-rate note (None for a run log) from a .tlog, a log.npz or a report directory."""
+    """Arrays and a telemetry-rate note (None for a run log) from a .tlog, a .ulg, a log.npz or a report
+    directory."""
     path = Path(path)
     if not path.exists():
         raise PlotError(f"{path}: no such file or directory")
@@ -254,7 +292,10 @@ def load_any(path: str | os.PathLike) -> tuple[dict[str, np.ndarray], str | None
     if suffix == ".tlog":
         arrays = tlog_arrays(path)
         return arrays, _rate_note(arrays["t"])
-    raise PlotError(f"{path}: not a .tlog, a log.npz or a report directory")
+    if suffix == ".ulg":
+        arrays = ulog_arrays(path)
+        return arrays, _rate_note(arrays["t"]).replace("telemetry", "the vehicle's log")
+    raise PlotError(f"{path}: not a .tlog, a .ulg, a log.npz or a report directory")
 
 
 def plot(path: str | os.PathLike, out_png: str | os.PathLike, title: str | None = None) -> list[str]:
@@ -267,4 +308,4 @@ def plot(path: str | os.PathLike, out_png: str | os.PathLike, title: str | None 
     return write_figure(log, out_png, title=title, telemetry_rate_note=note)
 
 
-__all__ = ["PlotError", "load_any", "plot", "tlog_arrays"]
+__all__ = ["PlotError", "load_any", "plot", "tlog_arrays", "ulog_arrays"]
