@@ -230,3 +230,17 @@ def test_pyulog_command_line_tools_read_the_file(tmp_path: Path) -> None:
     csv = tmp_path / f"{path.stem}_vehicle_attitude_0.csv"
     header = csv.read_text().splitlines()[0].split(",")
     assert header[:6] == ["timestamp", "timestamp_sample", "q[0]", "q[1]", "q[2]", "q[3]"]
+
+
+def test_gcs_plot_reads_the_log_on_the_vehicle_time_axis(tmp_path: Path) -> None:
+    from gcs.plot import load_any
+
+    logger, truth = _fly(tmp_path, sdlog.ARMED_UNTIL_DISARM, 3.0)
+    arrays, note = load_any(logger.logs()[0])
+    assert note == "(from the vehicle's log at ~20 Hz)"
+    by_t = {t: p for t, p, _ in truth}
+    for k in (0, len(arrays["t"]) // 2, len(arrays["t"]) - 1):
+        t_us = round(arrays["t"][k] * 1e6)
+        held = [t for t in by_t if t <= t_us and t % 100_000 == 0][-1]  # vehicle_local_position: 10 Hz
+        assert math.dist(arrays["position"][k], by_t[held]) < 1e-4
+    assert set(arrays) >= {"t", "q", "q_ref", "position", "velocity", "Ka", "torque", "s"}
