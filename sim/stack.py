@@ -153,6 +153,7 @@ class SitlStack:
     zenoh_config: Path | None = None  # the clients' Zenoh JSON5 with zenoh_router (default: written by the stack)
     monitor: bool = False  # a third link per autopilot to one private port (monitor_url); health is checked there
     first_id: int = 1  # vehicle ids first_id … first_id + vehicles_count − 1 (unique across a routed fleet)
+    storage: bool = True  # each autopilot's --storage in log_dir/storage-<id>: PX4 SITL's rootfs (ULog, FTP)
     vehicles: list[VehicleEndpoints] = field(default_factory=list, init=False)
     monitor_port: int | None = field(default=None, init=False)
     _procs: list[tuple[str, subprocess.Popen]] = field(default_factory=list, init=False, repr=False)
@@ -238,6 +239,9 @@ class SitlStack:
             cmd += ["--mavlink", f"gcs=udpout:127.0.0.1:{self.monitor_port}"]
         if self.realtime:
             cmd.append("--realtime")
+        if self.storage:
+            assert self.log_dir is not None
+            cmd += ["--storage", str(self.log_dir / f"storage-{ep.vehicle_id}")]
         return cmd + self._shared_flags() + list(self.autopilot_args)
 
     def _zenoh_flags(self, ep: VehicleEndpoints, autopilot: bool = False) -> list[str]:

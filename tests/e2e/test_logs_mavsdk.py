@@ -71,9 +71,11 @@ async def _session(port: int, storage: Path, out: Path) -> dict:
         assert [(e.name, e.entry_type, e.size_bytes) for e in listing.entries] == [
             (on_disk[0].name, FilesystemEntry.EntryType.FILE, on_disk[0].stat().st_size)
         ]
-        async for _ in ftp.download(f"/log/{day}/{on_disk[0].name}", str(out), False):
-            pass
-        assert (out / on_disk[0].name).read_bytes() == on_disk[0].read_bytes()
+        for burst in (False, True):
+            (out / on_disk[0].name).unlink(missing_ok=True)
+            async for _ in ftp.download(f"/log/{day}/{on_disk[0].name}", str(out), burst):
+                pass
+            assert (out / on_disk[0].name).read_bytes() == on_disk[0].read_bytes()
         local = out / "notes.txt"
         local.write_bytes(bytes(range(256)) * 20)
         async for _ in ftp.upload(str(local), "/data"):
@@ -95,7 +97,7 @@ async def _session(port: int, storage: Path, out: Path) -> dict:
 
         # --- param.pck against PARAM_VALUE ----------------------------------------------------------------
         all_params = await param.get_all_params()
-        async for _ in ftp.download("@PARAM/param.pck?withdefaults=1", str(out), False):
+        async for _ in ftp.download("@PARAM/param.pck?withdefaults=1", str(out), True):  # burst, as PX4's tester
             pass
         data = (out / "param.pck?withdefaults=1").read_bytes()
         magic, num, total = struct.unpack_from("<HHH", data)
