@@ -9,12 +9,13 @@ from dataclasses import dataclass
 
 from autopilot.common.linalg3 import Mat3, Vec3, cross, hadamard, mat_mul_t
 from autopilot.common.rotations import euler123_from_dcm
+from autopilot.paramspec import RPY, own
 
 
 @dataclass(frozen=True)
 class PdParams:
-    K1: Vec3 = (20.0, 20.0, 5.0)
-    K2: Vec3 = (10.0, 10.0, 5.0)
+    K1: Vec3 = own((20.0, 20.0, 5.0), "PD_K1", 0.0, 500.0, "", "PD attitude gain K1", axes=RPY)
+    K2: Vec3 = own((10.0, 10.0, 5.0), "PD_K2", 0.0, 500.0, "", "PD rate gain K2", axes=RPY)
     torque_limit: Vec3 = (2.21, 2.21, 0.21)  # IMAV-M's values (they suit a "+" frame; the allocator clips too)
 
 

@@ -23,10 +23,10 @@ from datetime import datetime, timedelta
 from pathlib import Path
 from typing import BinaryIO, NamedTuple
 
-from autopilot.common import sdlog
-from autopilot.common.sdlog import LoggerParams
+from autopilot import sdlog
 from autopilot.common.ulog import INFO, ULogWriter, log_files
 from autopilot.params import INT32, ParamStore
+from autopilot.sdlog import LoggerParams
 from autopilot.ulog.topics import TOPICS, LogInput, Topic
 
 log = logging.getLogger("autopilot.ulog")

@@ -27,7 +27,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
 
-from autopilot.common import sdlog
+from autopilot import sdlog
 from autopilot.flight_controller import FlightController
 from autopilot.mavlink.snapshot import telemetry_from
 from autopilot.params import ParamStore

@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from autopilot.common import sdlog
+from autopilot import sdlog
 from autopilot.common.rotations import dcm_from_quat, quat_conj, quat_mul, rotation_angle
 from autopilot.common.ulog import (
     DEFAULT_SYSTEM,
