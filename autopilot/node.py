@@ -152,8 +152,10 @@ class AutopilotNode:
             news = self.fc.take_news()
             for e in news.events:
                 log.info("%s", e)
-            for _, text in news.alerts:
+                self._log_text(6, e)  # MAV_SEVERITY_INFO
+            for severity, text in news.alerts:
                 log.warning("%s", text)
+                self._log_text(severity, text)
         for f in self.fc.take_simulator_failures():
             # before this step's answer, on the same session: the simulator has it when the answer arrives and
             # applies it from this step on
@@ -210,6 +212,7 @@ class AutopilotNode:
                 self.mav = MavlinkInterface(self.fc, self.vid, list(self.opts.mavlink),
                                             lambda: telemetry_from(self.fc, self._last_values), store,
                                             self.opts.signing_key, storage, self._log_folder(), initial)  # fmt: skip
+                self.mav.text_listeners.append(self._log_text)
             log.info("autopilot for vehicle %d up (%s)", self.vid, "real time" if self.opts.realtime else "lockstep")
             try:
                 freeze_startup_objects()
@@ -222,6 +225,11 @@ class AutopilotNode:
                 if self.mav is not None:
                     self.mav.close()
             return code
+
+    def _log_text(self, severity: int, text: str) -> None:
+        """A status text into the log being written, as PX4 logs its mavlink_log messages."""
+        if self.ulog is not None:
+            self.ulog.text(ord("0") + severity, text, self._last_time_usec or 0)
 
     def _log_folder(self) -> LogFolder | None:
         ulog, storage = self.ulog, self.opts.storage

@@ -4,7 +4,8 @@ Each request is answered by one ACK or NAK (seq + 1, req_opcode the request's), 
 streams from ``poll`` in consecutive ACKs, the one reaching the end of the file marked burst_complete (a burst
 from the end gets NAK EOF). One session per link, as PX4 (a second open gets NoSessionsAvailable); its id is the
 one the opening request carried (PX4 always answers 0, which clients that number their sessions, pymavlink's
-mavftp, race against). System
+mavftp, race against). A session idle for STALE seconds gives way to a new open (a client that lost a
+TerminateSession answer would otherwise be locked out). System
 errors are NAK FailErrno with the errno in data[1], except a missing path (FileNotFound) and an existing one on
 create (FileExists), as PX4 main reports them.
 
@@ -36,6 +37,7 @@ log = logging.getLogger("autopilot.mavlink.ftp")
 PARAM_DIR = "@PARAM"
 PARAM_FILE = "param.pck"
 BURST = 32  # burst packets per poll and link (~7.6 kB; polls ~5 ms apart)
+STALE = 3.0  # s (wall) without a request after which an open session gives way to a new open
 
 
 class ParamFiles(Protocol):
@@ -63,6 +65,7 @@ class _Session:
     burst_session: int = 0
     target: tuple[int, int] = (0, 0)  # who asked for the burst (sysid, compid)
     id: int = 0  # the session id the opening request carried
+    used: float = 0.0  # wall time of its last request
 
 
 class FtpService:
@@ -138,13 +141,18 @@ class FtpService:
         entry = self._sessions.get(id(link))
         if entry is None or p.session != entry[1].id:
             raise _RefusedError(Err.INVALID_SESSION)
+        entry[1].used = self.port.now()
         return entry[1]
 
     def _new_session(self, link: Sender, session: _Session, p: Payload) -> Payload:
-        if id(link) in self._sessions:
+        old = self._sessions.get(id(link))
+        if old is not None and self.port.now() - old[1].used < STALE:
             session.stream.close()
             raise _RefusedError(Err.NO_SESSIONS_AVAILABLE)
-        session.id = p.session
+        if old is not None:  # a client that never terminated it (or lost the answer): it gives way
+            log.info("FTP: session idle for %.1f s closed for a new open", self.port.now() - old[1].used)
+            self._close(old[1])
+        session.id, session.used = p.session, self.port.now()
         self._sessions[id(link)] = (link, session)
         return _ack(p, session.size.to_bytes(4, "little"))
 
@@ -284,6 +292,8 @@ class FtpService:
 
     def poll(self, now: float) -> None:
         for link, s in list(self._sessions.values()):
+            if s.burst_offset is not None:
+                s.used = now
             for _ in range(BURST):
                 if s.burst_offset is None:
                     break

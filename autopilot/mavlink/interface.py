@@ -60,6 +60,7 @@ class MavlinkInterface:
         self.snapshot = snapshot
         self._now = 0.0
         self._pending_text: list[tuple[int, str]] = []
+        self.text_listeners: list[Callable[[int, str], None]] = []  # (MAV_SEVERITY, text) of every status text
         self._telemetry: Telemetry | None = None
         self._outage_until: float | None = None
         port = Port(vehicle_id, vehicle, self.statustext, self._broadcast, self._latest_telemetry, lambda: self._now,
@@ -102,6 +103,8 @@ class MavlinkInterface:
     def statustext(self, text: str, severity: int = m.MAV_SEVERITY_INFO) -> None:
         log.info("STATUSTEXT %s", text)
         self._pending_text.append((severity, text[:50]))
+        for listen in self.text_listeners:
+            listen(severity, text)
 
     def _broadcast(self, send: Callable[[Any], None]) -> None:
         for link in self.links:

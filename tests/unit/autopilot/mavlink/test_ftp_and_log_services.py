@@ -12,7 +12,7 @@ import pytest
 from autopilot.common import param_pack
 from autopilot.common.mavftp import DATA_MAX, Err, Op, Payload, request
 from autopilot.flight_controller import FlightController, FlightControllerConfig
-from autopilot.mavlink.ftp_service import FtpService
+from autopilot.mavlink.ftp_service import STALE, FtpService
 from autopilot.mavlink.log_service import LogFolder, LogService
 from autopilot.mavlink.param_pck import StoreParamFiles
 from autopilot.params import ParamStore
@@ -116,6 +116,14 @@ def test_sessions_as_px4(ftp: Ftp) -> None:
     assert ftp.nak(Op.READ_FILE, offset=768) == Err.EOF
     assert ftp.ask(Op.RESET_SESSIONS).opcode == Op.ACK
     assert ftp.nak(Op.TERMINATE_SESSION) == Err.INVALID_SESSION
+    # a session its client forgot gives way to a new open after STALE s without a request
+    assert ftp.ask(Op.OPEN_FILE_RO, b"/log/sess001/log001.ulg").opcode == Op.ACK
+    ftp.rig.clock += STALE - 0.1
+    assert ftp.nak(Op.OPEN_FILE_RO, b"/log/sess001/log001.ulg") == Err.NO_SESSIONS_AVAILABLE
+    ftp.rig.clock += 0.2
+    assert ftp.ask(Op.OPEN_FILE_RO, b"/log/sess001/log001.ulg", session=7).session == 7
+    assert ftp.ask(Op.READ_FILE, session=7).size == DATA_MAX
+    assert ftp.ask(Op.TERMINATE_SESSION, session=7).opcode == Op.ACK
     assert ftp.nak(Op(Op.BURST_READ_FILE), size=240) == Err.INVALID_DATA_SIZE
     msg = ftp.client.msg("file_transfer_protocol", 0, 1, 1, Payload(1, 0, 77, 0, 0, 0, 0, b"").pack())
     ftp.service.handle(ftp.rig.link, msg)
