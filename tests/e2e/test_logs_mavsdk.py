@@ -146,3 +146,5 @@ def test_mavsdk_flight_log_download_and_ftp(procs, tmp_path):
     lpos = u.get_dataset("vehicle_local_position").data
     assert float(np.min(lpos["z"])) < -2.2  # the take-off altitude
     assert len(u.initial_parameters) > 80 and u.initial_parameters["SDLOG_MODE"] == 0
+    texts = [m.message for m in u.logged_messages]
+    assert texts[0] == "logging started" and "landed" in texts  # the status texts, as PX4 logs them
