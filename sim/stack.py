@@ -247,8 +247,7 @@ class SitlStack:
             cmd += ["--mavlink", f"gcs=udpout:127.0.0.1:{self.monitor_port}"]
         if self.realtime:
             cmd.append("--realtime")
-        if self.storage:
-            assert self.log_dir is not None
+        if self.storage and self.log_dir is not None:  # start() has made the log folder by then
             cmd += ["--storage", str(self.log_dir / f"storage-{ep.vehicle_id}")]
         return cmd + self._shared_flags() + list(self.autopilot_args)
 
