@@ -183,7 +183,9 @@ def set_message_interval(port: Port, link: Sender, c: Command) -> Result:
 def request_message(port: Port, link: Sender, c: Command) -> Result:
     msg_id = int(c.params[0]) if math.isfinite(c.params[0]) else -1
     if msg_id == m.MAVLINK_MSG_ID_AUTOPILOT_VERSION:
-        return Result(m.MAV_RESULT_ACCEPTED, then=lambda: identity.send_autopilot_version(link.mav, port.sysid))
+        return Result(
+            m.MAV_RESULT_ACCEPTED, then=lambda: identity.send_autopilot_version(link.mav, port.sysid, port.ftp)
+        )
     if msg_id in STREAMS:
         stream = STREAMS[msg_id]
         if stream.ready is not None and not stream.ready(port.telemetry()):
@@ -193,7 +195,7 @@ def request_message(port: Port, link: Sender, c: Command) -> Result:
 
 
 def autopilot_capabilities(port: Port, link: Sender, c: Command) -> Result:
-    return Result(m.MAV_RESULT_ACCEPTED, then=lambda: identity.send_autopilot_version(link.mav, port.sysid))
+    return Result(m.MAV_RESULT_ACCEPTED, then=lambda: identity.send_autopilot_version(link.mav, port.sysid, port.ftp))
 
 
 def _send_stream(port: Port, link: Sender, msg_id: int) -> Callable[[], None]:

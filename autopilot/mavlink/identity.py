@@ -23,5 +23,7 @@ CAPABILITIES = (
 )
 
 
-def send_autopilot_version(mav: Any, sysid: int) -> None:
-    mav.autopilot_version_send(CAPABILITIES, FIRMWARE_VERSION, 0, 0, 0, [0] * 8, [0] * 8, [0] * 8, 0, 0, sysid)
+def send_autopilot_version(mav: Any, sysid: int, ftp: bool = False) -> None:
+    """``ftp``: MAVLink FTP is served (QGC then downloads the parameters as @PARAM/param.pck)."""
+    capabilities = CAPABILITIES | (m.MAV_PROTOCOL_CAPABILITY_FTP if ftp else 0)
+    mav.autopilot_version_send(capabilities, FIRMWARE_VERSION, 0, 0, 0, [0] * 8, [0] * 8, [0] * 8, 0, 0, sysid)

@@ -64,7 +64,7 @@ class MavlinkInterface:
         self._telemetry: Telemetry | None = None
         self._outage_until: float | None = None
         port = Port(vehicle_id, vehicle, self.statustext, self._broadcast, self._latest_telemetry, lambda: self._now,
-                    self._link_outage)  # fmt: skip
+                    self._link_outage, ftp=storage is not None)  # fmt: skip
         self.commands = CommandService(port)
         self.mission = MissionService(port)
         self.offboard = OffboardService(port)

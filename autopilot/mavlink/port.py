@@ -122,3 +122,4 @@ class Port:
     telemetry: Callable[[], Telemetry]  # the newest snapshot, for messages sent on request
     now: Callable[[], float]  # wall time of the current poll, s (monotonic)
     link_outage: Callable[[float], None]  # drop all MAVLink traffic, in and out, for this many seconds (0: end it)
+    ftp: bool = False  # MAVLink FTP is served (the vehicle has storage): AUTOPILOT_VERSION says so

@@ -59,6 +59,8 @@ def test_pymavlink_mavftp_and_mavproxy_log_and_ftp(procs, tmp_path):
         time.sleep(1.0)
         _disarm(c)
         log_file = _one_log(storage)
+        assert c.command(m.MAV_CMD_REQUEST_MESSAGE, m.MAVLINK_MSG_ID_AUTOPILOT_VERSION) == m.MAV_RESULT_ACCEPTED
+        assert c.recv(["AUTOPILOT_VERSION"]).capabilities & m.MAV_PROTOCOL_CAPABILITY_FTP  # QGC's cue for param.pck
         day = log_file.parent.name
 
         # --- pymavlink's mavftp -------------------------------------------------------------------------

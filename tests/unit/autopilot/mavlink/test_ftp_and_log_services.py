@@ -251,3 +251,16 @@ def test_no_logs_is_one_entry_with_num_logs_0(tmp_path: Path) -> None:
     svc._list(rig.link, Client().msg("log_request_list", 1, 1, 0, 0xFFFF))
     svc.poll(0.0)
     assert [(e.id, e.num_logs, e.size) for e in rig.link.sent("LOG_ENTRY")] == [(0, 0, 0)]
+
+
+@pytest.mark.parametrize("ftp", [False, True])
+def test_autopilot_version_claims_ftp_only_when_it_is_served(ftp: bool) -> None:
+    from autopilot.mavlink import identity
+    from tests.support.mavlink_fakes import FakeSender
+
+    from pymavlink.dialects.v20 import common as m  # isort: skip
+
+    link = FakeSender()
+    identity.send_autopilot_version(link.mav, 1, ftp)
+    (v,) = link.sent("AUTOPILOT_VERSION")
+    assert bool(v.capabilities & m.MAV_PROTOCOL_CAPABILITY_FTP) == ftp
