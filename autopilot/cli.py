@@ -76,6 +76,13 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="FILE",
         help="keep parameters in this JSON file across restarts (default: not kept)",
     )
+    p.add_argument(
+        "--storage",
+        type=Path,
+        metavar="DIR",
+        help="the vehicle's storage (PX4 SITL's rootfs): ULog files in DIR/log (SDLOG_MODE), served "
+        "with DIR over MAVLink FTP and log download (default: no logs, no FTP)",
+    )
     p.add_argument("-v", "--verbose", action="count", default=0, help="more logging (-vv for debug)")
     transport.add_arguments(p)
     return p
@@ -119,6 +126,7 @@ def main(argv: list[str] | None = None) -> int:
         mavlink=endpoints,
         params_file=args.params,
         signing_key=signing_key,
+        storage=args.storage,
     )
     stop = StopFlag().install()
     return AutopilotNode(fc, opts, settings).run(stop)

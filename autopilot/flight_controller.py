@@ -75,6 +75,7 @@ from autopilot.health import NAMES as HEALTH_NAMES
 from autopilot.health import HealthParams, SensorHealth
 from autopilot.mission import DEFAULT_ACCEPTANCE_RADIUS
 from autopilot.paramspec import derived, enum, optional, own
+from autopilot.sdlog import LoggerParams
 
 _NAN3 = (math.nan, math.nan, math.nan)
 
@@ -121,6 +122,7 @@ class FlightControllerConfig:
     mission_ack_repeats: int = own(
         3, "MIS_ACK_RPT", 0, 10, "", "extra copies of a mission upload's final ACK and of each download answer (0: off)"
     )
+    logger: LoggerParams = field(default_factory=LoggerParams)  # the ULog logger's SDLOG_* (autopilot/ulog/)
 
     def __post_init__(self) -> None:
         if self.controller not in CONTROLLERS:
@@ -170,6 +172,7 @@ class FlightController:
         self.failsafe: str | None = None  # reason, while a failsafe is active
         self.last_sensor: HilSensor | None = None  # the HIL_SENSOR of the last step (telemetry: HIGHRES_IMU, ...)
         self.last_actuators: ActuatorControls | None = None  # the motor outputs of the last step (SERVO_OUTPUT_RAW)
+        self.last_setpoint: Setpoint | None = None  # the commander's setpoint of the last step (the ULog logger)
         self._idle = True
         self._last_stamp: int | None = None  # µs, the previous step's HilSensor.time_usec (see step)
         self._law_invalid = 0  # non-finite attitude-law samples not reported yet (see _law_refused)
@@ -415,6 +418,7 @@ class FlightController:
         self._auto_start()
         self.commander.envelope = self.config.envelope
         sp = self.commander.setpoint(self.time, st.position, st.velocity, yaw_from_quat(st.q))
+        self.last_setpoint = sp
         airborne = st.position[2] < self.commander.ground_z - self.config.airborne_altitude
         self._follow_setpoint_news(sp)
         if sp.idle:

@@ -48,8 +48,11 @@ from autopilot.common.simlink.transport import LINK_GRACE, LinkWatch, ZenohSetti
 from autopilot.flight_controller import FlightController
 from autopilot.mavlink.interface import MavlinkInterface
 from autopilot.mavlink.link import Endpoint
+from autopilot.mavlink.log_service import LogFolder
 from autopilot.mavlink.snapshot import telemetry_from
 from autopilot.params import ParamStore
+from autopilot.ulog.logger import Logger, defaults, param_rows
+from autopilot.ulog.topics import LogInput
 
 log = logging.getLogger("autopilot")
 
@@ -67,6 +70,7 @@ class NodeOptions:
     mavlink_poll: float = 0.005  # s wall between MAVLink polls in lockstep
     params_file: Path | None = None  # where parameters persist across restarts (None: not kept)
     signing_key: bytes | None = None  # MAVLink 2 signing: unsigned state-changing messages are ignored
+    storage: Path | None = None  # PX4 SITL's rootfs: ULog files in <storage>/log, MAVLink FTP's root (None: neither)
 
 
 class AutopilotNode:
@@ -86,6 +90,7 @@ class AutopilotNode:
         self._last_values: tuple[float, ...] | None = None
         self._last_poll = 0.0
         self.mav: MavlinkInterface | None = None
+        self.ulog: Logger | None = None
         self._waker: Waker | None = None
         self._link: LinkWatch | None = None  # lockstep through a router: is a lost simulator the router's doing?
         self._sim_status: zenoh.Subscriber | None = None  # with _link: the simulator's status, to tell an end
@@ -179,12 +184,18 @@ class AutopilotNode:
         self._last_time_usec = sensor.time_usec
         step = keys.pack_step(self.steps)
         self._last_values = state.values
+        if self.ulog is not None:
+            fc = self.fc
+            self.ulog.step(LogInput(sensor.time_usec, telemetry_from(fc, state.values), gps, fc.last_setpoint,
+                                    fc.commander.manual_sticks, state.values, self.vid))  # fmt: skip
         if self.mav is None:  # nobody to tell: log the news (with MAVLink, the interface is its one consumer)
             news = self.fc.take_news()
             for e in news.events:
                 log.info("%s", e)
-            for _, text in news.alerts:
+                self._log_text(6, e)  # MAV_SEVERITY_INFO
+            for severity, text in news.alerts:
                 log.warning("%s", text)
+                self._log_text(severity, text)
         for f in self.fc.take_simulator_failures():
             # before this step's answer, on the same session: the simulator has it when the answer arrives and
             # applies it from this step on
@@ -231,11 +242,19 @@ class AutopilotNode:
             self._failure_pub = publisher(session, keys.key(self.vid, keys.FAILURES), lockstep)
             self.sim.declare(session, keys.alive_wildcard(self.vid))
             token = session.liveliness().declare_token(keys.key(self.vid, keys.ALIVE_AUTOPILOT))
-            if self.opts.mavlink:
+            storage = self.opts.storage
+            initial = defaults(ParamStore(self.fc))  # before the parameter file applies its values
+            store = ParamStore(self.fc, self.opts.params_file) if self.opts.mavlink or storage else None
+            if storage is not None:
+                for folder in ("log", "data"):  # PX4 SITL's rootfs has its log folder; data: the user's files
+                    (storage / folder).mkdir(parents=True, exist_ok=True)
+            if storage is not None and store is not None:
+                self.ulog = Logger(storage, lambda: self.fc.config.logger, param_rows(store, initial), self.vid)
+            if self.opts.mavlink and store is not None:
                 self.mav = MavlinkInterface(self.fc, self.vid, list(self.opts.mavlink),
-                                            lambda: telemetry_from(self.fc, self._last_values),
-                                            ParamStore(self.fc, self.opts.params_file),
-                                            self.opts.signing_key)  # fmt: skip
+                                            lambda: telemetry_from(self.fc, self._last_values), store,
+                                            self.opts.signing_key, storage, self._log_folder(), initial)  # fmt: skip
+                self.mav.text_listeners.append(self._log_text)
             log.info("autopilot for vehicle %d up (%s)", self.vid, "real time" if self.opts.realtime else "lockstep")
             try:
                 freeze_startup_objects()
@@ -243,6 +262,8 @@ class AutopilotNode:
             finally:
                 self.reporter.publish(force=True)
                 token.undeclare()
+                if self.ulog is not None:
+                    self.ulog.close()
                 if self.mav is not None:
                     self.mav.close()
             return code
@@ -253,6 +274,17 @@ class AutopilotNode:
         self.reporter.event(what, sim_time_s=self._sim_time(), **details)
         if self.mav is not None:
             self.mav.statustext(f"simulator link: {text}", severity)
+
+    def _log_text(self, severity: int, text: str) -> None:
+        """A status text into the log being written, as PX4 logs its mavlink_log messages."""
+        if self.ulog is not None:
+            self.ulog.text(ord("0") + severity, text, self._last_time_usec or 0)
+
+    def _log_folder(self) -> LogFolder | None:
+        ulog, storage = self.ulog, self.opts.storage
+        if ulog is None or storage is None:
+            return None
+        return LogFolder(ulog.root, lambda: ulog.path, ulog.flush)
 
     def _lost_and_leaving(self) -> bool:
         return self.opts.exit_on_sim_loss and self._sim_lost and not self.sim.alive

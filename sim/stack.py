@@ -154,6 +154,7 @@ class SitlStack:
     first_id: int = 1  # vehicle ids first_id … first_id + vehicles_count − 1 (unique across a routed fleet)
     wind: str | None = None  # the simulators' --wind (N,E,D or SPEED/FROM)
     turbulence: str | None = None  # the simulators' --turbulence
+    storage: bool = True  # each autopilot's --storage in log_dir/storage-<id>: PX4 SITL's rootfs (ULog, FTP)
     vehicles: list[VehicleEndpoints] = field(default_factory=list, init=False)
     monitor_port: int | None = field(default=None, init=False)
     _procs: list[tuple[str, subprocess.Popen]] = field(default_factory=list, init=False, repr=False)
@@ -267,6 +268,8 @@ class SitlStack:
             cmd += ["--mavlink", f"gcs=udpout:127.0.0.1:{self.monitor_port}"]
         if self.realtime:
             cmd.append("--realtime")
+        if self.storage and self.log_dir is not None:  # start() has made the log folder by then
+            cmd += ["--storage", str(self.log_dir / f"storage-{ep.vehicle_id}")]
         return cmd + self._shared_flags() + list(self.autopilot_args)
 
     def _zenoh_flags(self, ep: VehicleEndpoints, autopilot: bool = False) -> list[str]:

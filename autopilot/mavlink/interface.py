@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import logging
 from collections.abc import Callable
+from pathlib import Path
 from typing import Any, Protocol
 
 from autopilot.commander import News
@@ -22,11 +23,14 @@ from autopilot.mavlink import dialect
 from autopilot.mavlink.commands import CommandService
 from autopilot.mavlink.failure_injection import inject_failure
 from autopilot.mavlink.follow_target_service import FollowTargetService
+from autopilot.mavlink.ftp_service import FtpService
 from autopilot.mavlink.gcs_link import GcsLinkService
 from autopilot.mavlink.link import Endpoint, Link, accepted_when_signing, frame_source
+from autopilot.mavlink.log_service import LogFolder, LogService
 from autopilot.mavlink.manual_control_service import ManualControlService
 from autopilot.mavlink.mission_service import MissionService
 from autopilot.mavlink.offboard_service import OffboardService
+from autopilot.mavlink.param_pck import StoreParamFiles
 from autopilot.mavlink.params_service import ParamService
 from autopilot.mavlink.port import Handler, Port, Vehicle
 from autopilot.mavlink.standard_modes import StandardModesService, request_available_modes, set_standard_mode
@@ -53,6 +57,9 @@ class MavlinkInterface:
         snapshot: Callable[[], Telemetry],
         params: ParamStore,
         signing_key: bytes | None = None,
+        storage: Path | None = None,
+        logs: LogFolder | None = None,
+        param_defaults: list[float] | None = None,
     ) -> None:
         self.vehicle = vehicle
         self.sysid = vehicle_id
@@ -60,6 +67,7 @@ class MavlinkInterface:
         self.snapshot = snapshot
         self._now = 0.0
         self._pending_text: list[tuple[int, str]] = []
+        self.text_listeners: list[Callable[[int, str], None]] = []  # (MAV_SEVERITY, text) of every status text
         self._telemetry: Telemetry | None = None
         self._outage_until: float | None = None
         port = Port(
@@ -70,6 +78,7 @@ class MavlinkInterface:
             self._latest_telemetry,
             lambda: self._now,
             self._link_outage,
+            ftp=storage is not None,
         )
         self.commands = CommandService(port)
         self.mission = MissionService(port)
@@ -79,12 +88,22 @@ class MavlinkInterface:
         self.standard_modes = StandardModesService(port)
         self.follow = FollowTargetService(port)
         self.manual = ManualControlService(port)
+        # Files (docs/logs.md): log download and MAVLink FTP over the vehicle's storage, when it has one
+        files: list[Any] = []
+        if logs is not None:
+            files.append(LogService(logs, port))
+        if storage is not None:
+            defaults = param_defaults or [params.value(i) for i in range(len(params))]
+            pck = StoreParamFiles(
+                params, defaults, lambda i: port.broadcast(lambda mav: self.params.send_value(mav, i))
+            )
+            files.append(FtpService(storage, port, pck))
         self.commands.register(m.MAV_CMD_DO_SET_MISSION_CURRENT, self.mission.command_set_current)
         self.commands.register(m.MAV_CMD_DO_LAND_START, self.mission.command_land_start)
         self.commands.register(m.MAV_CMD_INJECT_FAILURE, inject_failure)
         self.commands.register(m.MAV_CMD_DO_SET_STANDARD_MODE, set_standard_mode)
         self.commands.register_request(dialect.MAVLINK_MSG_ID_AVAILABLE_MODES, request_available_modes)
-        self._polled = (self.mission, self.offboard, self.gcs, self.params, self.standard_modes, self.follow)
+        self._polled = (self.mission, self.offboard, self.gcs, self.params, self.standard_modes, self.follow, *files)
         self._table: dict[str, Handler] = {}
         for service in (
             self.commands,
@@ -95,6 +114,7 @@ class MavlinkInterface:
             self.standard_modes,
             self.follow,
             self.manual,
+            *files,
         ):
             for kind, handler in service.handlers().items():
                 if kind in self._table:
@@ -107,6 +127,8 @@ class MavlinkInterface:
     def statustext(self, text: str, severity: int = m.MAV_SEVERITY_INFO) -> None:
         log.info("STATUSTEXT %s", text)
         self._pending_text.append((severity, text[:50]))
+        for listen in self.text_listeners:
+            listen(severity, text)
 
     def _broadcast(self, send: Callable[[Any], None]) -> None:
         for link in self.links:
