@@ -84,7 +84,7 @@ def main(argv: list[str] | None = None) -> int:
         return EXIT_USAGE
     if args.auto_start and not args.gcs_loss_failsafe:
         # docs/conventions.md, Clocks: in a headless auto-start run GCS-loss supervision is off unless asked for
-        fc_config = replace(fc_config, commander=replace(fc_config.commander, gcs_loss_action=0))
+        fc_config = replace(fc_config, failsafe=replace(fc_config.failsafe, gcs_loss_action=0))
     fc = FlightController(fc_config, [enu_to_ned_waypoint(*r) for r in rows], auto_start=args.auto_start)
     settings = transport.settings_from_args(args, default_connect=(transport.default_endpoint(args.vehicle_id),))
     opts = NodeOptions(vehicle_id=args.vehicle_id, realtime=args.realtime, exit_on_sim_loss=args.exit_on_sim_loss,

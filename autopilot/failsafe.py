@@ -1,19 +1,30 @@
-"""The failsafes that follow a failure, PX4's way, on simulated time: what the vehicle does when the GPS goes, the
-battery runs low, or the attitude gets away from it.
+"""Every failsafe, decided in one place, PX4's way (commander/failsafe/failsafe.cpp): from one view of the vehicle
+each step, one action.
 
-Each check is stateful (it must hold for PX4's delay before it acts) and returns at most one reaction per step; the
-flight controller applies it through the commander. docs/px4-compatibility.md §9 tables every failure, its
-reaction and the PX4 parameter (with PX4 SITL's default) that selects it.
+The checks: the position (GPS lost past the dead-reckoning time), the battery levels, the attitude (FD_FAIL_*),
+a lost IMU, the geofence (GF_ACTION), the manual control signal (NAV_RCL_ACT), the ground-station link
+(NAV_DLL_ACT) and the offboard setpoint stream (COM_OF_LOSS_T). Each is stateful (it must hold for PX4's delay
+before it acts, and reacts once per event); each returns its reports, and the step's action is the most severe of
+the modes they ask for. The MAVLink services only report what they saw (the time since the last ground-station
+heartbeat, since the last offboard setpoint); the flight controller applies the action through the commander.
+One mapper per ``*_ACT`` parameter turns its PX4 value into a mode. docs/px4-compatibility.md §9 and §10 table
+every failure, its reaction and the parameter (with PX4 SITL's default) that selects it.
 """
 
 from __future__ import annotations
 
+import enum
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import NamedTuple
+from typing import NamedTuple, Protocol
 
-from autopilot.commander import SEVERITY_CRITICAL, SEVERITY_INFO, SEVERITY_WARNING
-from autopilot.common.modes import Mode
+from autopilot.commander import SEVERITY_CRITICAL, SEVERITY_INFO, SEVERITY_WARNING, CommanderParams
+from autopilot.common.fence import Geofence
+from autopilot.common.linalg3 import ZERO3, Vec3
+from autopilot.common.modes import LandedState, Mode
+from autopilot.geofence import GF_HOLD, GF_LAND, GF_NONE, GF_RETURN, GF_TERMINATE, GeofenceParams, breach
+from autopilot.modes.registry import spec
 
 # COM_LOW_BAT_ACT (PX4 numbering)
 LOW_BAT_WARN, LOW_BAT_LAND, LOW_BAT_RETURN_THEN_LAND = 0, 2, 3
@@ -36,12 +47,36 @@ class FailsafeParams:
     fd_pitch: float = 60.0  # deg, FD_FAIL_P
     fd_roll_time: float = 0.3  # s, FD_FAIL_R_TTRI: ... for this long is a loss of attitude control
     fd_pitch_time: float = 0.3  # s, FD_FAIL_P_TTRI
+    offboard_loss_timeout: float = 1.0  # s wall without offboard setpoints before falling back to HOLD
+    gcs_loss_timeout: float = 10.0  # s wall without a ground-station heartbeat (PX4 COM_DL_LOSS_T)
+    gcs_loss_action: int = 2  # 0 off, 1 hold, 2 RTL, 3 land (PX4 NAV_DLL_ACT numbering)
+
+
+class FailsafeConfig(Protocol):
+    """The slice of the flight controller's configuration the failsafes read."""
+
+    @property
+    def failsafe(self) -> FailsafeParams: ...
+    @property
+    def geofence(self) -> GeofenceParams: ...
+    @property
+    def commander(self) -> CommanderParams: ...
+
+
+Action = Mode | str | None  # a mode to switch to, TERMINATE, or None (a report only)
 
 
 class Reaction(NamedTuple):
-    mode: Mode | str | None  # the mode to switch to, TERMINATE, or None (a warning only)
-    text: str
+    mode: Action
+    text: str  # "" for a silent switch
     severity: int
+
+
+class Link(enum.Enum):
+    """The streams whose silence is a failsafe; the MAVLink services report the time since each was last seen."""
+
+    GCS = enum.auto()  # ground-station heartbeats
+    OFFBOARD = enum.auto()  # offboard setpoints
 
 
 class VehicleView(NamedTuple):
@@ -49,20 +84,94 @@ class VehicleView(NamedTuple):
 
     t: float  # simulated time, s
     armed: bool
-    airborne: bool
+    airborne: bool  # above the take-off point by the airborne altitude
     mode: Mode
     gps_healthy: bool
     battery_remaining: float  # 0..1, as reported
     roll: float  # rad
     pitch: float  # rad
+    position: Vec3 = ZERO3  # NED, home at the origin
+    landed: LandedState = LandedState.ON_GROUND
+    flying: bool = False  # the land detector saw it leave the ground since arming
+    manual_present: bool = False  # the manual control signal is present
+    manual_lost: bool = False  # the manual control signal was lost on this step
+    lost_imu: str = ""  # the IMU sensors that failed on this step ("gyro and accel")
+    silence: tuple[tuple[Link, float | None], ...] = ()  # (link, wall s since last seen; None: never seen)
+
+
+class Decision(NamedTuple):
+    reports: tuple[Reaction, ...]  # every text to report, in order
+    action: Action  # the most severe mode asked for (None: stay)
+    offboard_lost: bool  # the offboard stream timed out: its target no longer counts
+
+
+# how severe each action is, PX4's order (failsafe_action_t: fallback < hold < RTL < land < terminate)
+_RANK: dict[Action, int] = {None: 0, Mode.ALTCTL: 1, Mode.HOLD: 2, Mode.RTL: 3, Mode.LAND: 4, TERMINATE: 5}
+_VERB = {Mode.HOLD: "holding", Mode.RTL: "returning", Mode.LAND: "landing", TERMINATE: "terminating"}
+
+
+def from_nav_dll_or_rcl_act(value: int) -> Mode | None:
+    """NAV_DLL_ACT and NAV_RCL_ACT (PX4's numbering): 0 off (warn), 1 hold, 2 RTL, 3 land."""
+    return {1: Mode.HOLD, 2: Mode.RTL, 3: Mode.LAND}.get(value)
+
+
+def from_gf_action(value: int) -> Action:
+    """GF_ACTION: 0 none, 1 warning, 2 hold, 3 return, 4 terminate, 5 land."""
+    actions: dict[int, Action] = {GF_HOLD: Mode.HOLD, GF_RETURN: Mode.RTL, GF_TERMINATE: TERMINATE, GF_LAND: Mode.LAND}
+    return actions.get(value)
+
+
+def from_low_bat_act(value: int, level: int) -> Mode | None:
+    """COM_LOW_BAT_ACT at battery ``level`` (1 low, 2 critical, 3 emergency): 2 land at critical, 3 RTL at
+    critical and land at emergency; 0 (and low) warn only."""
+    if value == LOW_BAT_LAND and level >= 2:
+        return Mode.LAND
+    if value == LOW_BAT_RETURN_THEN_LAND and level >= 2:
+        return Mode.LAND if level == 3 else Mode.RTL
+    return None
+
+
+def _redundant(action: Action, mode: Mode) -> bool:
+    """Already there, or landing when a return is asked (PX4 turns RTL into a warning while landing)."""
+    return action is mode or (action is Mode.RTL and mode is Mode.LAND)
 
 
 _BATTERY_LEVELS = ("low", "critical", "emergency")
 
 
+class FenceCheck:
+    """GF_ACTION on the uploaded fence and PX4's home cylinder: once on the step the vehicle leaves them, and again
+    after it came back inside (navigator/geofence.cpp, commander's reaction)."""
+
+    def __init__(self, params: Callable[[], GeofenceParams]) -> None:
+        self.params = params
+        self.fence = Geofence()
+        self.breached = False
+
+    def outside(self, position: Vec3) -> str | None:
+        """Why the position is outside while GF_ACTION enforces the fence (the arming check), else None."""
+        p = self.params()
+        return None if p.action == GF_NONE else breach(self.fence, p, position)
+
+    def update(self, armed: bool, mode: Mode, position: Vec3) -> list[Reaction]:
+        why = self.outside(position) if armed else None
+        if why is None:
+            self.breached = False
+            return []
+        if self.breached:
+            return []
+        self.breached = True
+        out = [Reaction(None, why, SEVERITY_CRITICAL)]
+        act = from_gf_action(self.params().action)
+        if act is not None and not _redundant(act, mode):
+            out.append(Reaction(act, f"Failsafe activated: geofence violated, {_VERB[act]}", SEVERITY_CRITICAL))
+        return out
+
+
 class Failsafes:
-    def __init__(self, p: FailsafeParams) -> None:
-        self.p = p
+    def __init__(self, config: Callable[[], FailsafeConfig]) -> None:
+        self.config = config
+        self.fence = FenceCheck(lambda: self.config().geofence)
         self._gps_lost_since: float | None = None
         self._t = 0.0
         self._position_failsafe = False
@@ -70,6 +179,12 @@ class Failsafes:
         self._roll_since: float | None = None
         self._pitch_since: float | None = None
         self.control_lost = False
+        self._rc_optional = False  # armed without manual control: its loss is no failsafe (PX4 failsafe.cpp)
+        self._lost: set[Link] = set()  # the links whose silence was acted on
+
+    @property
+    def p(self) -> FailsafeParams:
+        return self.config().failsafe
 
     @property
     def position_valid(self) -> bool:
@@ -77,13 +192,31 @@ class Failsafes:
         (EKF2_NOAID_TOUT). Without it nothing may steer by the horizontal estimate (PX4's Descend)."""
         return self._gps_lost_since is None or self._t - self._gps_lost_since < self.p.position_loss_delay
 
-    def update(self, v: VehicleView) -> list[Reaction]:
+    def update(self, v: VehicleView) -> Decision:
         self._t = v.t
-        out: list[Reaction] = []
-        out += self._position(v)
-        out += self._battery(v)
-        out += self._attitude(v)
-        return out
+        reports = [
+            *self._position(v),
+            *self._battery(v),
+            *self._attitude(v),
+            *self._imu(v),
+            *self.fence.update(v.armed, v.mode, v.position),
+            *self._manual(v),
+            *self._gcs(v),
+        ]
+        offboard_lost = self._silent(v, Link.OFFBOARD, self.p.offboard_loss_timeout) is True
+        if offboard_lost and v.mode is Mode.OFFBOARD:
+            text = f"offboard setpoints lost for {self.p.offboard_loss_timeout:g} s: hold"
+            reports.append(Reaction(Mode.HOLD, text, SEVERITY_WARNING))
+        action = max((r.mode for r in reports), key=lambda a: _RANK.get(a, 1), default=None)
+        return Decision(tuple(reports), action, offboard_lost)
+
+    def reset(self, manual_present: bool = False) -> None:
+        """On arming: a new flight starts with a clean slate (the battery keeps its level)."""
+        self._position_failsafe = False
+        self._gps_lost_since = None
+        self._roll_since = self._pitch_since = None
+        self.control_lost = False
+        self._rc_optional = not manual_present
 
     def _position(self, v: VehicleView) -> list[Reaction]:
         if v.gps_healthy:
@@ -98,7 +231,7 @@ class Failsafes:
         if self._position_failsafe or self.position_valid:  # already reacted, or still dead-reckoning
             return []
         # the modes that steer by the position (and offboard, whose setpoints are positions or velocities)
-        if not (v.armed and v.airborne and (v.mode.needs_position or v.mode is Mode.OFFBOARD)):
+        if not (v.armed and v.airborne and (spec(v.mode).requires.position or v.mode is Mode.OFFBOARD)):
             return []
         self._position_failsafe = True
         if v.mode is Mode.POSCTL:  # PX4's mode fallback: position → altitude mode, the pilot's sticks fly on
@@ -111,22 +244,12 @@ class Failsafes:
         if level <= self._battery_level:
             return []
         self._battery_level = level
-        name = _BATTERY_LEVELS[level - 1]
         text = ("Low battery", "Critical battery", "Emergency battery level")[level - 1] + f" ({r * 100:.0f} %)"
-        act = p.low_battery_action
-        mode: Mode | None = None
-        if v.armed and v.airborne:
-            if level == 3 and act in (LOW_BAT_LAND, LOW_BAT_RETURN_THEN_LAND):
-                mode = Mode.LAND
-            elif level == 2 and act == LOW_BAT_LAND:
-                mode = Mode.LAND
-            elif level == 2 and act == LOW_BAT_RETURN_THEN_LAND:
-                mode = Mode.RTL
         out = [Reaction(None, text, SEVERITY_CRITICAL if level >= 2 else SEVERITY_WARNING)]
-        if mode is not None and not (mode is v.mode or (mode is Mode.RTL and v.mode is Mode.LAND)):
-            # (already there: PX4 turns RTL into a warning while landing)
-            verb = "landing" if mode is Mode.LAND else "returning"
-            out.append(Reaction(mode, f"Failsafe activated: {name} battery, {verb}", SEVERITY_CRITICAL))
+        mode = from_low_bat_act(p.low_battery_action, level) if v.armed and v.airborne else None
+        if mode is not None and not _redundant(mode, v.mode):
+            name = _BATTERY_LEVELS[level - 1]
+            out.append(Reaction(mode, f"Failsafe activated: {name} battery, {_VERB[mode]}", SEVERITY_CRITICAL))
         return out
 
     def _attitude(self, v: VehicleView) -> list[Reaction]:
@@ -138,28 +261,66 @@ class Failsafes:
         pitch_bad = abs(v.pitch) > math.radians(p.fd_pitch)
         self._roll_since = (self._roll_since if self._roll_since is not None else v.t) if roll_bad else None
         self._pitch_since = (self._pitch_since if self._pitch_since is not None else v.t) if pitch_bad else None
-        lost = (self._roll_since is not None and v.t - self._roll_since >= p.fd_roll_time) or (
-            self._pitch_since is not None and v.t - self._pitch_since >= p.fd_pitch_time
-        )
-        if not lost:
+        roll_lost = self._roll_since is not None and v.t - self._roll_since >= p.fd_roll_time
+        pitch_lost = self._pitch_since is not None and v.t - self._pitch_since >= p.fd_pitch_time
+        if not (roll_lost or pitch_lost):
             return []
         self.control_lost = True
-        axis = "roll" if self._roll_since is not None and v.t - self._roll_since >= p.fd_roll_time else "pitch"
-        text = f"Preflight Fail: Attitude failure ({axis})"
+        text = f"Preflight Fail: Attitude failure ({'roll' if roll_lost else 'pitch'})"
         if p.flight_termination:
             return [Reaction(TERMINATE, text + ": flight termination", SEVERITY_CRITICAL)]
         return [Reaction(None, text, SEVERITY_CRITICAL)]  # PX4's default: warn only (CBRK_FLIGHTTERM = 121212)
 
-    def imu_lost(self, v: VehicleView, name: str) -> list[Reaction]:
+    def _imu(self, v: VehicleView) -> list[Reaction]:
         """Gyro or accelerometer gone on this single-IMU vehicle: no angular rate or attitude to fly on, so PX4's
         fallback chain ends in termination whatever CBRK_FLIGHTTERM says."""
-        if not (v.armed and v.airborne):
+        if not (v.lost_imu and v.armed and v.airborne):
             return []
-        return [Reaction(TERMINATE, f"Failsafe activated: {name} lost, flight termination", SEVERITY_CRITICAL)]
+        return [Reaction(TERMINATE, f"Failsafe activated: {v.lost_imu} lost, flight termination", SEVERITY_CRITICAL)]
 
-    def reset(self) -> None:
-        """On arming: a new flight starts with a clean slate (the battery keeps its level)."""
-        self._position_failsafe = False
-        self._gps_lost_since = None
-        self._roll_since = self._pitch_since = None
-        self.control_lost = False
+    def _manual(self, v: VehicleView) -> list[Reaction]:
+        """NAV_RCL_ACT on the step the manual control signal is lost. As with PX4's COM_RCL_EXCEPT = 0 (its default)
+        the loss acts in every mode, unless the vehicle was armed without manual control (then the sticks are
+        optional until they come back); on the ground a manual mode falls back to HOLD (idle), so RTL never takes
+        off."""
+        if v.manual_present:
+            self._rc_optional = False
+        action = from_nav_dll_or_rcl_act(self.config().commander.rc_loss_action)
+        if not v.manual_lost or not v.armed or action is None or self._rc_optional:
+            return []
+        if not v.flying:
+            return [Reaction(Mode.HOLD, "", SEVERITY_INFO)] if spec(v.mode).requires.manual_control else []
+        if _redundant(action, v.mode) or v.mode is Mode.LAND:  # already there, or landing (as the battery's)
+            return []
+        return [Reaction(action, f"Failsafe activated: manual control lost, {_VERB[action]}", SEVERITY_CRITICAL)]
+
+    def _silent(self, v: VehicleView, link: Link, timeout: float) -> bool | None:
+        """True on the step ``link`` has been silent past ``timeout``, False on the step it is heard again after
+        that, None otherwise."""
+        silence = dict(v.silence).get(link)
+        if silence is None:
+            return None
+        if link not in self._lost and silence > timeout:
+            self._lost.add(link)
+            return True
+        if link in self._lost and silence <= timeout:
+            self._lost.discard(link)
+            return False
+        return None
+
+    def _gcs(self, v: VehicleView) -> list[Reaction]:
+        """NAV_DLL_ACT after COM_DL_LOSS_T of wall time without a ground-station heartbeat; the clock starts at the
+        first one (a vehicle nobody has connected to never fails safe)."""
+        p = self.p
+        if p.gcs_loss_action == 0:
+            return []
+        lost = self._silent(v, Link.GCS, p.gcs_loss_timeout)
+        if lost is False:
+            return [Reaction(None, "ground station link regained", SEVERITY_INFO)]
+        if lost is None:
+            return []
+        action = from_nav_dll_or_rcl_act(p.gcs_loss_action)
+        if v.armed and v.landed is not LandedState.ON_GROUND and action is not None:
+            text = f"ground station lost for {p.gcs_loss_timeout:g} s: {action.name}"
+            return [Reaction(action, text, SEVERITY_CRITICAL)]
+        return [Reaction(None, "ground station lost", SEVERITY_WARNING)]

@@ -13,6 +13,7 @@ from dataclasses import dataclass, field, replace
 from typing import NamedTuple
 
 from autopilot.battery import Battery
+from autopilot.checks import VehicleFacts, arming_refusal
 from autopilot.commander import (
     SEVERITY_CRITICAL,
     SEVERITY_INFO,
@@ -56,7 +57,7 @@ from autopilot.common.simlink.messages import (
     Odometry,
     Slots,
 )
-from autopilot.control import asmc, envelope, pd, reference
+from autopilot.control import asmc, envelope, follow, pd, reference
 from autopilot.control.allocation import allocate
 from autopilot.control.guidance import Waypoint, WaypointGuidance
 from autopilot.control.orbit import Orbit
@@ -69,11 +70,13 @@ from autopilot.control.position import (
 )
 from autopilot.control.sticks import Sticks
 from autopilot.estimation.estimator import Estimator, EstimatorParams
-from autopilot.failsafe import TERMINATE, FailsafeParams, Failsafes, VehicleView
-from autopilot.geofence import GF_NONE, GeofenceParams, GeofenceWatch
+from autopilot.failsafe import TERMINATE, Decision, FailsafeParams, Failsafes, Link, VehicleView
+from autopilot.geofence import GeofenceParams
 from autopilot.health import NAMES as HEALTH_NAMES
 from autopilot.health import HealthParams, SensorHealth
 from autopilot.mission import DEFAULT_ACCEPTANCE_RADIUS
+from autopilot.modes.orbit import OrbitTask
+from autopilot.modes.registry import spec
 
 _NAN3 = (math.nan, math.nan, math.nan)
 
@@ -137,7 +140,9 @@ class FlightController:
         self.config = config
         self.auto_start = auto_start  # arm and fly the mission at the first state estimate (headless runs)
         self.guidance = WaypointGuidance(tuple(mission))
-        self.commander = Commander(config.commander, self.guidance)
+        # the commander, its tasks and the failsafes read the one configuration in force, so a parameter set
+        # (which replaces ``config`` whole) takes effect on the next step
+        self.commander = Commander(lambda: self.config, self.guidance)
         self.ref = reference.restart(QUAT_IDENTITY)
         self.asmc_state = asmc.initial_state(config.asmc)
         self.saturated = False
@@ -152,8 +157,9 @@ class FlightController:
         self._law_invalid_reported: float | None = None  # s, the last such report
         self.battery = Battery()
         self.health = SensorHealth(config.health)
-        self.failsafes = Failsafes(config.failsafe)
-        self.geofence = GeofenceWatch(config.geofence)
+        self.failsafes = Failsafes(lambda: self.config)
+        self._silence: dict[Link, float | None] = {}  # what the MAVLink services report (report_link)
+        self._lost_imu: list[str] = []  # IMU sensors that failed on this step, for the failsafe
         self._to_simulator: list[Failure] = []  # failures for the simulator, sent before the next actuator message
         self._scheduled = [s for s in config.failures if s.failure.unit in AUTOPILOT_UNITS]
         self.speed_override: float | None = None  # m/s, see set_cruise_speed
@@ -177,27 +183,34 @@ class FlightController:
         """The modes this vehicle flies, as AVAILABLE_MODES lists them: every :class:`Mode`."""
         return tuple(Mode)
 
+    def facts(self) -> VehicleFacts:
+        """The view the arming checks and mode requirements judge (autopilot/checks.py)."""
+        failed = self.health.failed()
+        st = self.state
+        return self.commander.facts()._replace(
+            has_state=st is not None,
+            failsafe=self.failsafe,
+            failed_sensor=HEALTH_NAMES[failed[0]] if failed else None,
+            fence_breach=self.failsafes.fence.outside(st.position) if st is not None else None,
+        )
+
+    def arming_refusal(self) -> str | None:
+        """Why arming is refused now, or None: SYS_STATUS's pre-arm bit is this being None while disarmed."""
+        return arming_refusal(self.facts())
+
     def arm(self, force: bool = False) -> tuple[bool, str]:
         """Arm at the current state: reference restarted at the current attitude, Ka = K0 (docs/conventions.md,
         Controller)."""
-        if self.state is None:
-            return False, "arming refused: no state estimate yet"
-        if self.failsafe and not force:
-            return False, f"arming refused: {self.failsafe}"
-        failed = self.health.failed()
-        if failed and not force:
-            return False, f"arming refused: {HEALTH_NAMES[failed[0]]} failure"
-        gf = self.geofence
-        gf.p = self.config.geofence
-        if gf.p.action != GF_NONE and gf.outside(self.state.position) is not None and not force:
-            return False, "arming refused: vehicle outside geofence"  # PX4's geofence arming check
-        was_armed = self.armed
-        ok, why = self.commander.arm(self.state.position, yaw_from_quat(self.state.q), force)
-        if ok and not was_armed:
-            self._restart_attitude()
-            self.asmc_state = asmc.initial_state(self.config.asmc)
-            self.failsafes.reset()
-        return ok, why
+        if self.armed and self.state is not None:
+            return True, "already armed"
+        why = arming_refusal(self.facts(), force)
+        if why is not None or self.state is None:
+            return False, why or "arming refused: no state estimate yet"
+        ok, text = self.commander.arm(self.state.position, yaw_from_quat(self.state.q))
+        self._restart_attitude()
+        self.asmc_state = asmc.initial_state(self.config.asmc)
+        self.failsafes.reset(self.commander.manual.present)
+        return ok, text
 
     def disarm(self, force: bool = False) -> tuple[bool, str]:
         return self.commander.disarm(force)
@@ -232,10 +245,6 @@ class FlightController:
     def home(self) -> GeoPoint:
         return self.config.home
 
-    @property
-    def commander_params(self) -> CommanderParams:
-        return self.commander.p
-
     def set_takeoff_altitude(self, altitude: float) -> None:
         """Metres above the take-off point for the next TAKEOFF (MIS_TAKEOFF_ALT, or a takeoff command's)."""
         self.commander.takeoff_altitude = altitude
@@ -249,22 +258,38 @@ class FlightController:
         """DO_ORBIT (centre north/east and NED z; NaN or None: keep, see Commander.start_orbit)."""
         if self.state is None:
             return False, "no state estimate yet"
-        return self.commander.start_orbit(center, z, radius, velocity, yaw_behaviour, self.state.position,
-                                          yaw_from_quat(self.state.q))  # fmt: skip
+        if self.mode is not Mode.ORBIT:
+            ok, why = self.set_mode(Mode.ORBIT)
+            if not ok:
+                return ok, why
+        text = self.commander.task_of(OrbitTask).apply(
+            center, z, radius, velocity, yaw_behaviour, yaw_from_quat(self.state.q)
+        )
+        return True, text
 
     @property
     def orbit(self) -> Orbit | None:
         """The orbit flown, while in ORBIT mode (ORBIT_EXECUTION_STATUS)."""
-        return self.commander.orbit if self.commander.mode is Mode.ORBIT else None
+        return self.commander.task_of(OrbitTask).circle if self.commander.mode is Mode.ORBIT else None
 
     def follow_target(self, position: Vec3 | None, velocity: Vec3 | None) -> None:
         """A FOLLOW_TARGET position (and velocity, if it has one), NED, stamped with the controller's time; None
         when the stream is lost."""
-        self.commander.set_target(position, velocity, self.time)
+        com = self.commander
+        if position is None:
+            com.target = None
+        else:
+            rsp = self.config.commander.follow.responsiveness
+            com.target = follow.fuse(com.target, position, velocity, self.time, rsp)
 
     def set_offboard(self, target: OffboardTarget | None) -> None:
         """The newest valid offboard setpoint, or None when the stream is lost."""
         self.commander.offboard = target
+
+    def report_link(self, link: Link, silence: float | None) -> None:
+        """A MAVLink service's report: wall seconds since ``link`` was last heard (None: never). The failsafe
+        decides what it means on the next step."""
+        self._silence[link] = silence
 
     def set_manual_control(self, sticks: Sticks) -> bool:
         """The newest valid MANUAL_CONTROL input, stamped with the simulated time of the last step (the loss timer
@@ -291,7 +316,7 @@ class FlightController:
 
     def load_geofence(self, fence: Geofence) -> None:
         """The fence to enforce from the next step (an empty one: only GF_MAX_HOR_DIST / GF_MAX_VER_DIST)."""
-        self.geofence.fence = fence
+        self.failsafes.fence.fence = fence
 
     def load_rally_points(self, points: tuple[Vec3, ...]) -> None:
         """NED rally points: RTL goes to the closest of them and home."""
@@ -368,10 +393,11 @@ class FlightController:
             return self._no_state_output(t_us)
         self.state = st
         self.time = t_us * 1e-6
-        self._watch_health(sensor, gps, st)
+        self._watch_health(sensor, gps)
+        manual_lost = self.commander.watch_manual(self.time)
+        self._apply(self.failsafes.update(self._view(st, manual_lost)))
         self.commander.position_valid = self.failsafes.position_valid
         self._auto_start()
-        self.commander.envelope = self.config.envelope
         sp = self.commander.setpoint(self.time, st.position, st.velocity, yaw_from_quat(st.q))
         airborne = st.position[2] < self.commander.ground_z - self.config.airborne_altitude
         self._follow_setpoint_news(sp)
@@ -408,8 +434,8 @@ class FlightController:
             if self.arm()[0]:
                 self.set_mode(Mode.MISSION)
 
-    def _watch_health(self, sensor: HilSensor, gps: HilGps | None, st: VehicleState) -> None:
-        """Sensor health from the HIL messages (both feedback modes), then the failsafes that follow."""
+    def _watch_health(self, sensor: HilSensor, gps: HilGps | None) -> None:
+        """Scheduled failures, then sensor health from the HIL messages (both feedback modes)."""
         while self._scheduled and self._scheduled[0].at <= self.time + 1e-9:
             f = self._scheduled.pop(0).failure
             self.battery.wrong = self._wrong_charge() if f.kind is Kind.WRONG else None
@@ -418,7 +444,7 @@ class FlightController:
         est = self.estimator
         if est is not None:
             self.health.rejected = est.rejecting
-        lost_imu: list[str] = []
+        self._lost_imu = []
         for unit, ok, why in self.health.update(self.time, sensor, gps):
             name = HEALTH_NAMES[unit]
             if ok:
@@ -426,26 +452,44 @@ class FlightController:
             else:
                 com.report(f"{name} #0 fail: {why}", SEVERITY_CRITICAL)
             if not ok and unit in (Unit.GYRO, Unit.ACCEL):
-                lost_imu.append(name)
+                self._lost_imu.append(name)
             if est is not None:  # a sensor judged failed (stuck, off, garbage) is not fused until it recovers
                 est.ignore = frozenset(self.health.failed())
-        fs = self.failsafes
-        fs.p = self.config.failsafe
+
+    def _view(self, st: VehicleState, manual_lost: bool) -> VehicleView:
+        """The failsafes' one view of the vehicle, this step."""
+        com = self.commander
         roll, pitch, _ = euler_zyx_from_quat(st.q)
-        airborne = st.position[2] < com.ground_z - self.config.airborne_altitude
-        view = VehicleView(self.time, self.armed, airborne, self.mode, self.health.healthy(Unit.GPS),
-                           self.battery.remaining, roll, pitch)  # fmt: skip
-        reactions = fs.update(view)
-        if lost_imu:
-            reactions += fs.imu_lost(view, " and ".join(lost_imu))
-        self.geofence.p = self.config.geofence
-        reactions += self.geofence.update(self.armed, self.mode, st.position)
-        for r in reactions:
-            com.report(r.text, r.severity)
-            if r.mode == TERMINATE:
-                com.disarm(force=True)
-            elif isinstance(r.mode, Mode):
-                self.set_mode(r.mode)
+        return VehicleView(
+            t=self.time,
+            armed=self.armed,
+            airborne=st.position[2] < com.ground_z - self.config.airborne_altitude,
+            mode=self.mode,
+            gps_healthy=self.health.healthy(Unit.GPS),
+            battery_remaining=self.battery.remaining,
+            roll=roll,
+            pitch=pitch,
+            position=st.position,
+            landed=com.landed,
+            flying=com.airborne,
+            manual_present=com.manual.present,
+            manual_lost=manual_lost,
+            lost_imu=" and ".join(self._lost_imu),
+            silence=tuple(self._silence.items()),
+        )
+
+    def _apply(self, d: Decision) -> None:
+        """The failsafes' decision: every report to the ground station, then the one action."""
+        com = self.commander
+        for r in d.reports:
+            if r.text:
+                com.report(r.text, r.severity)
+        if d.offboard_lost:
+            com.offboard = None
+        if d.action == TERMINATE:
+            com.disarm(force=True)
+        elif isinstance(d.action, Mode):
+            self.set_mode(d.action)
 
     def _follow_setpoint_news(self, sp: Setpoint) -> None:
         """A mission's new speed limit, and the attitude reference restart on a mode switch or on leaving idle
@@ -494,7 +538,7 @@ class FlightController:
             pos = replace(pos, max_horizontal_speed=min(pos.max_horizontal_speed, self.speed_override))
         r_bar = position_command(pos, sp.position, st.position)
         env = cfg.envelope
-        if env is not None and not self.mode.own_shaping and not sp.level:
+        if env is not None and not spec(self.mode).own_shaping and not sp.level:
             limits = self._limits(env, pos, sp)
             v0 = self._v_sp if self._v_sp is not None else st.velocity
             out = thrust_attitude_envelope(pos, env, limits, af.mass, af.gravity, r_bar, sp.velocity, st.position,

@@ -1,10 +1,8 @@
-"""Geofence enforcement, PX4's way (navigator/geofence.cpp for the test, commander's failsafe for the reaction).
+"""The geofence test, PX4's way (navigator/geofence.cpp): the fence uploaded over MAVLink (autopilot/common/fence.py)
+and PX4's home cylinder (GF_MAX_HOR_DIST, GF_MAX_VER_DIST; 0 disables each).
 
-The fence uploaded over MAVLink (autopilot/common/fence.py) and PX4's home cylinder (GF_MAX_HOR_DIST,
-GF_MAX_VER_DIST; 0 disables each) are checked every control step while armed. On the step the vehicle leaves them
-the check returns the GF_ACTION reaction once; it is armed again when the vehicle is back inside, so a second
-breach reacts again. The flight controller applies the reaction as it does the other failsafes
-(autopilot/failsafe.py). docs/px4-compatibility.md §10 has the table.
+What a breach makes the vehicle do (GF_ACTION, once per breach) is decided with the other failsafes in
+autopilot/failsafe.py (FenceCheck). docs/px4-compatibility.md §10 has the table.
 """
 
 from __future__ import annotations
@@ -12,20 +10,11 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from autopilot.commander import SEVERITY_CRITICAL
 from autopilot.common.fence import Geofence, inside
 from autopilot.common.linalg3 import Vec3
-from autopilot.common.modes import Mode
-from autopilot.failsafe import TERMINATE, Reaction
 
 # GF_ACTION (PX4 numbering)
 GF_NONE, GF_WARN, GF_HOLD, GF_RETURN, GF_TERMINATE, GF_LAND = range(6)
-_ACTIONS: dict[int, tuple[Mode | str, str]] = {
-    GF_HOLD: (Mode.HOLD, "holding"),
-    GF_RETURN: (Mode.RTL, "returning"),
-    GF_TERMINATE: (TERMINATE, "terminating"),  # the 50 characters of a STATUSTEXT
-    GF_LAND: (Mode.LAND, "landing"),
-}
 
 
 @dataclass(frozen=True)
@@ -49,30 +38,3 @@ def breach(fence: Geofence, p: GeofenceParams, position: Vec3) -> str | None:
     if not fence.empty and not inside(fence, (north, east)):
         return "Geofence violated"
     return None
-
-
-class GeofenceWatch:
-    def __init__(self, p: GeofenceParams) -> None:
-        self.p = p
-        self.fence = Geofence()
-        self.breached = False
-
-    def outside(self, position: Vec3) -> str | None:
-        return breach(self.fence, self.p, position)
-
-    def update(self, armed: bool, mode: Mode, position: Vec3) -> list[Reaction]:
-        if not armed:
-            self.breached = False
-            return []
-        why = self.outside(position)
-        if why is None:
-            self.breached = False
-            return []
-        if self.breached or self.p.action == GF_NONE:
-            return []
-        self.breached = True
-        out = [Reaction(None, why, SEVERITY_CRITICAL)]
-        act = _ACTIONS.get(self.p.action)
-        if act is not None and not (act[0] is mode or (act[0] is Mode.RTL and mode is Mode.LAND)):
-            out.append(Reaction(act[0], f"Failsafe activated: geofence violated, {act[1]}", SEVERITY_CRITICAL))
-        return out

@@ -87,26 +87,18 @@ def _field(group: str, field: str, cast=float) -> tuple[Callable, Callable]:
 
 
 def _commander(field: str, cast: Callable[[float], float] = float) -> tuple[Callable, Callable]:
-    def get(fc):
-        return float(getattr(fc.commander.p, field))
-
-    def set_(fc, v):
-        fc.commander.p = replace(fc.commander.p, **{field: cast(v)})
-        _cfg(fc, commander=fc.commander.p)
-
-    return get, set_
+    return _field("commander", field, cast)
 
 
 def _commander_group(group: str, field: str, cast: Callable[[float], float] = float) -> tuple[Callable, Callable]:
     """Getter/setter for a field of a parameter group inside the commander's parameters (orbit, follow, sticks)."""
 
     def get(fc):
-        return float(getattr(getattr(fc.commander.p, group), field))
+        return float(getattr(getattr(fc.config.commander, group), field))
 
     def set_(fc, v):
-        sub = replace(getattr(fc.commander.p, group), **{field: cast(v)})
-        fc.commander.p = replace(fc.commander.p, **{group: sub})
-        _cfg(fc, commander=fc.commander.p)
+        sub = replace(getattr(fc.config.commander, group), **{field: cast(v)})
+        _cfg(fc, commander=replace(fc.config.commander, **{group: sub}))
 
     return get, set_
 
@@ -308,7 +300,7 @@ def _build() -> list[Param]:
             1.0,
             300.0,
             "s (wall) without a GCS heartbeat before the failsafe",
-            *_commander("gcs_loss_timeout"),
+            *_field("failsafe", "gcs_loss_timeout"),
         ),
         Param(
             "NAV_DLL_ACT",
@@ -316,7 +308,7 @@ def _build() -> list[Param]:
             0,
             3,
             "GCS loss action: 0 off, 1 hold, 2 RTL, 3 land",
-            *_commander("gcs_loss_action", int),
+            *_field("failsafe", "gcs_loss_action", int),
         ),
         Param(
             "COM_OF_LOSS_T",
@@ -324,7 +316,7 @@ def _build() -> list[Param]:
             0.1,
             60.0,
             "s (wall) without offboard setpoints before HOLD",
-            *_commander("offboard_loss_timeout"),
+            *_field("failsafe", "offboard_loss_timeout"),
         ),
         Param(
             "COM_DISARM_LAND", REAL32, 0.0, 20.0, "s on the ground before auto-disarm", *_commander("disarm_after_land")

@@ -2,7 +2,8 @@
 docs/px4-compatibility.md §3).
 
 A valid setpoint becomes the commander's offboard target; the stream must already flow before OFFBOARD is
-accepted, and when it stops for COM_OF_LOSS_T (wall time, on arrival) the vehicle falls back to HOLD. Invalid
+accepted. The service reports the wall time since the last valid setpoint; the vehicle's failsafe drops the target
+and falls back to HOLD after COM_OF_LOSS_T of it (autopilot/failsafe.py). Invalid
 setpoints (NaN in a used field, a zero or far-from-unit quaternion, thrust outside [0, 1], unsupported masks or
 frames) are refused with a STATUSTEXT and do not count as a live stream; a nearly-unit quaternion is normalised.
 
@@ -19,7 +20,7 @@ import math
 from typing import Any
 
 from autopilot.commander import OffboardTarget
-from autopilot.common.modes import Mode
+from autopilot.failsafe import Link
 from autopilot.mavlink.port import Handler, Port, Sender
 
 from pymavlink.dialects.v20 import common as m  # isort: skip
@@ -130,11 +131,4 @@ class OffboardService:
         self.last_wall = self.port.now()
 
     def poll(self, now: float) -> None:
-        v = self.port.vehicle
-        timeout = v.commander_params.offboard_loss_timeout
-        if self.last_wall is not None and now - self.last_wall > timeout:
-            self.last_wall = None
-            v.set_offboard(None)
-            if v.mode is Mode.OFFBOARD:
-                v.set_mode(Mode.HOLD)
-                self.port.statustext(f"offboard setpoints lost for {timeout:g} s: hold", m.MAV_SEVERITY_WARNING)
+        self.port.vehicle.report_link(Link.OFFBOARD, None if self.last_wall is None else now - self.last_wall)

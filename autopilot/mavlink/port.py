@@ -13,7 +13,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any, Protocol
 
-from autopilot.commander import CommanderParams, MissionProgress, OffboardTarget
+from autopilot.commander import MissionProgress, OffboardTarget
 from autopilot.common.failures import Failure
 from autopilot.common.fence import Geofence
 from autopilot.common.geo import GeoPoint
@@ -21,6 +21,7 @@ from autopilot.common.linalg3 import Vec3
 from autopilot.common.modes import LandedState, Mode
 from autopilot.control.guidance import Waypoint
 from autopilot.control.sticks import Sticks
+from autopilot.failsafe import Link
 from autopilot.mavlink.telemetry import Telemetry
 
 
@@ -62,9 +63,6 @@ class Vehicle(Protocol):
     @property
     def home(self) -> GeoPoint: ...
 
-    @property
-    def commander_params(self) -> CommanderParams: ...
-
     def position(self) -> Vec3: ...
 
     @property
@@ -91,6 +89,10 @@ class Vehicle(Protocol):
     def load_rally_points(self, points: tuple[Vec3, ...]) -> None: ...
 
     def set_offboard(self, target: OffboardTarget | None) -> None: ...
+
+    def report_link(self, link: Link, silence: float | None) -> None:
+        """Wall seconds since ``link`` was last heard (None: never); the vehicle's failsafe decides what it means."""
+        ...
 
     def start_orbit(self, center: tuple[float, float] | None, z: float, radius: float, velocity: float,
                     yaw_behaviour: float) -> tuple[bool, str]: ...  # fmt: skip

@@ -37,8 +37,7 @@ def telemetry_from(fc: FlightController, state_values: tuple[float, ...] | None)
         time_boot_ms=round(fc.time * 1000),
         position=pos, velocity=vel, q=q, rates=rates,
         armed=fc.armed, mode=fc.mode, landed=com.landed,
-        armable=(st is not None and not fc.failsafe and com.landed == com.landed.ON_GROUND
-                 and not fc.health.failed()),
+        armable=fc.arming_refusal() is None,  # the arming checks arm() runs (autopilot/checks.py)
         failsafe=fc.failsafe, home=fc.config.home,
         q_ref=_quat(v[Slots.q_ref]) if v else q, rate_ref=_vec3(v[Slots.rate_ref]) if v else (0.0, 0.0, 0.0),
         thrust_normalized=thrust if math.isfinite(thrust) else 0.0,

@@ -9,13 +9,14 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import autopilot.mavlink  # noqa: F401  (MAVLink 2 before pymavlink loads)
-from autopilot.commander import CommanderParams, MissionProgress, OffboardTarget
+from autopilot.commander import MissionProgress, OffboardTarget
 from autopilot.common.failures import Failure
 from autopilot.common.fence import Geofence
 from autopilot.common.geo import DEFAULT_HOME, GeoPoint
 from autopilot.common.modes import LandedState, Mode
 from autopilot.control.guidance import Waypoint
 from autopilot.control.sticks import Sticks
+from autopilot.failsafe import Link
 from autopilot.mavlink.port import Port
 
 from pymavlink.dialects.v20 import all as all_dialect  # isort: skip
@@ -76,7 +77,6 @@ class FakeVehicle:
     mode: Mode = Mode.HOLD
     landed: LandedState = LandedState.ON_GROUND
     home: GeoPoint = DEFAULT_HOME
-    commander_params: CommanderParams = field(default_factory=CommanderParams)
     here: tuple[float, float, float] = (0.0, 0.0, 0.0)
     acceptance_radius: float = 0.5  # m, NAV_ACC_RAD of the paper profile (autopilot/mission.py)
     allow: bool = True  # whether requests succeed
@@ -135,6 +135,11 @@ class FakeVehicle:
 
     def set_offboard(self, target: OffboardTarget | None) -> None:
         self.offboard = target
+
+    silence: dict[Link, float | None] = field(default_factory=dict)  # what the services reported
+
+    def report_link(self, link: Link, silence: float | None) -> None:
+        self.silence[link] = silence
 
     def start_orbit(self, center: tuple[float, float] | None, z: float, radius: float, velocity: float,
                     yaw_behaviour: float) -> tuple[bool, str]:  # fmt: skip

@@ -7,9 +7,10 @@ from dataclasses import replace
 
 import pytest
 
-from autopilot.commander import SEVERITY_CRITICAL, rtl_destination
+from autopilot.commander import SEVERITY_CRITICAL
 from autopilot.common.fence import Circle, Geofence, Polygon
 from autopilot.common.modes import Mode
+from autopilot.failsafe import FenceCheck
 from autopilot.geofence import (
     GF_HOLD,
     GF_LAND,
@@ -18,9 +19,9 @@ from autopilot.geofence import (
     GF_TERMINATE,
     GF_WARN,
     GeofenceParams,
-    GeofenceWatch,
     breach,
 )
+from autopilot.modes.rtl import rtl_destination
 from tests.support.harness import Harness
 
 CIRCLE10 = Geofence(circles=(Circle(True, (0.0, 0.0), 10.0),))
@@ -47,7 +48,7 @@ def _fly_mission(h, seconds=25.0):
 
 
 def test_the_watch_reacts_once_per_breach_and_again_after_coming_back():
-    w = GeofenceWatch(GeofenceParams(action=GF_RETURN))
+    w = FenceCheck(lambda: GeofenceParams(action=GF_RETURN))
     w.fence = CIRCLE10
     assert w.update(True, Mode.MISSION, (5.0, 0.0, -3.0)) == []
     first = w.update(True, Mode.MISSION, (10.5, 0.0, -3.0))
@@ -73,7 +74,7 @@ def test_breach_reasons_with_px4s_texts():
 
 @pytest.mark.parametrize("action", [GF_WARN, GF_HOLD, GF_RETURN, GF_TERMINATE, GF_LAND])
 def test_every_report_fits_one_statustext(action):
-    w = GeofenceWatch(GeofenceParams(action=action))
+    w = FenceCheck(lambda: GeofenceParams(action=action))
     w.fence = CIRCLE10
     reactions = w.update(True, Mode.MISSION, (20.0, 0.0, -3.0))
     assert reactions and all(len(r.text) <= 50 for r in reactions)  # cut beyond 50, the client would miss the end

@@ -74,10 +74,12 @@ def test_switch_needs_manual_control_input_and_com_rc_in_mode():
     ok, why = f.fc.set_mode(Mode.POSCTL)
     assert not ok and why == "POSCTL refused: No manual control input"
     assert f.fc.set_mode(Mode.ALTCTL) == (False, "ALTCTL refused: No manual control input")
-    f.fc.commander.p = replace(f.fc.commander.p, rc_in_mode=0)  # RC only: MAVLink sticks do not count
+    f.fc.config = replace(
+        f.fc.config, commander=replace(f.fc.config.commander, rc_in_mode=0)
+    )  # RC only: MAVLink sticks do not count
     assert not f.fc.set_manual_control(CENTRE)
     assert not f.fc.set_mode(Mode.POSCTL)[0]
-    f.fc.commander.p = replace(f.fc.commander.p, rc_in_mode=1)
+    f.fc.config = replace(f.fc.config, commander=replace(f.fc.config.commander, rc_in_mode=1))
     assert f.fc.set_manual_control(CENTRE)
     assert f.fc.set_mode(Mode.POSCTL) == (True, "mode POSCTL")
     assert f.fc.mode is Mode.POSCTL
@@ -127,7 +129,8 @@ def test_position_mode_flies_the_stick_speed_along_the_heading_then_brakes_and_h
 def test_direct_velocity_position_mode_mpc_pos_mode_0():
     f = Flight()
     f.fly(0.1)
-    f.fc.commander.p = replace(f.fc.commander.p, sticks=replace(f.fc.commander.p.sticks, pos_mode=0))
+    p = f.fc.config.commander
+    f.fc.config = replace(f.fc.config, commander=replace(p, sticks=replace(p.sticks, pos_mode=0)))
     f.airborne_in_posctl()
     f.fly(6.0, Sticks(0.0, 0.6, 0.0, 0.0))  # roll right: the velocity loop's own time constant only (1 s)
     assert math.hypot(f.vel[0], f.vel[1]) == pytest.approx(10.0 * curve(0.6), abs=0.05)
@@ -208,7 +211,7 @@ def test_loss_of_manual_control_returns_after_com_rc_loss_t_and_regain_is_report
 def test_loss_action_parameter_and_ground_fallback():
     f = Flight()
     f.fly(0.1)
-    f.fc.commander.p = replace(f.fc.commander.p, rc_loss_action=3, rc_loss_timeout=2.0)
+    f.fc.config = replace(f.fc.config, commander=replace(f.fc.config.commander, rc_loss_action=3, rc_loss_timeout=2.0))
     f.airborne_in_posctl()
     f.fly(1.9, None)
     assert f.fc.mode is Mode.POSCTL

@@ -6,11 +6,12 @@ import math
 
 import pytest
 
-from autopilot.commander import Commander, CommanderParams
+from autopilot.commander import Commander
 from autopilot.common.geo import DEFAULT_HOME
 from autopilot.common.mission import MissionItem, validate, validate_sequence
 from autopilot.common.modes import Mode
 from autopilot.control.guidance import ACTION, JUMP, LAND, WAYPOINT, Waypoint, WaypointGuidance
+from autopilot.flight_controller import FlightControllerConfig
 from autopilot.mission import to_waypoints
 from tests.support.harness import Harness
 
@@ -112,7 +113,7 @@ def test_roi_location_is_faced_by_nan_yaw_items_until_roi_none():
     items = [_at(0, m.MAV_CMD_DO_SET_ROI_LOCATION, 0.0, 10.0, -2.0), _at(1, m.MAV_CMD_NAV_WAYPOINT, 5.0, 0.0, -2.0),
              _item(2, m.MAV_CMD_DO_SET_ROI_NONE), _at(3, m.MAV_CMD_NAV_WAYPOINT, 5.0, 5.0, -2.0)]  # fmt: skip
     wps = _convert(items)
-    com = Commander(CommanderParams(), WaypointGuidance(()))
+    com = Commander(FlightControllerConfig, WaypointGuidance(()))
     com.load_mission(wps, 0, True, None, 0.0)
     com.arm((0.0, 0.0, -2.0), 0.0)
     com.set_mode(Mode.MISSION, (0.0, 0.0, -2.0), 0.0)
@@ -129,7 +130,7 @@ def test_roi_location_is_faced_by_nan_yaw_items_until_roi_none():
 
 def test_nan_yaw_faces_the_waypoint_flown_to_and_keeps_it_close_by():
     wp = Waypoint((0.0, -10.0, -2.0), math.nan)
-    com = Commander(CommanderParams(), WaypointGuidance((wp,)))
+    com = Commander(FlightControllerConfig, WaypointGuidance((wp,)))
     com.arm((0.0, 0.0, -2.0), 0.3)
     com.set_mode(Mode.MISSION, (0.0, 0.0, -2.0), 0.3)
     assert math.isclose(com.setpoint(0.0, (0.0, 0.0, -2.0), (0.0, 0.0, 0.0), 0.3).yaw, -math.pi / 2)

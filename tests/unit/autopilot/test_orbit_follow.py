@@ -105,7 +105,9 @@ def test_set_mode_orbit_circles_one_metre_around_the_vehicle_with_the_parameter_
 
     h = Harness()
     _airborne(h)
-    h.com.p = replace(h.com.p, orbit=replace(h.com.p.orbit, yaw_mode=YAW_TANGENT))  # MC_ORBIT_YAW_MOD 3
+    h.fc.config = replace(
+        h.fc.config, commander=replace(h.com.p, orbit=replace(h.com.p.orbit, yaw_mode=YAW_TANGENT))
+    )  # MC_ORBIT_YAW_MOD 3
     c = h.sim.state.position
     assert h.fc.set_mode(Mode.ORBIT) == (True, "mode ORBIT")
     o = h.fc.orbit

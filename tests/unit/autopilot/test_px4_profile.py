@@ -122,7 +122,7 @@ def test_mpc_yaw_mode_faces_the_waypoint_or_home(mode, heading):
     h.fc.load_mission(to_waypoints([item], DEFAULT_HOME, h.fc.position(), h.fc.acceptance_radius))
     assert h.fc.set_mode(Mode.MISSION)[0]
     h.step(6.0)
-    assert abs(math.remainder(h.fc.commander._yaw - heading, 2 * math.pi)) < 0.05
+    assert abs(math.remainder(h.fc.commander.task.yaw - heading, 2 * math.pi)) < 0.05
 
 
 def test_nav_acc_rad_is_the_radius_of_items_without_one():

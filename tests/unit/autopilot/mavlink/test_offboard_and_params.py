@@ -3,7 +3,8 @@
 import math
 
 from autopilot.common.fields import text
-from autopilot.common.modes import Mode
+from autopilot.common.modes import LandedState, Mode
+from autopilot.failsafe import FailsafeParams, Failsafes, Link, VehicleView
 from autopilot.flight_controller import FlightController, FlightControllerConfig
 from autopilot.mavlink.gcs_link import GcsLinkService
 from autopilot.mavlink.offboard_service import OffboardService
@@ -35,13 +36,34 @@ def test_an_invalid_setpoint_is_refused_with_a_reason_and_does_not_count_as_a_st
     assert rig.vehicle.offboard is None and svc.last_wall is None and rig.said("NaN quaternion")
 
 
+def _failsafe_step(rig, fs):
+    """One flight-controller step's worth of failsafe on the fake vehicle: what its services reported, decided by
+    the real failsafe, applied as FlightController._apply does."""
+    v = rig.vehicle
+    view = VehicleView(rig.clock, v.armed, v.landed is not LandedState.ON_GROUND, v.mode, True, 1.0, 0.0, 0.0,
+                       landed=v.landed, flying=v.armed, silence=tuple(v.silence.items()))  # fmt: skip
+    d = fs.update(view)
+    for r in d.reports:
+        rig.port.statustext(r.text, r.severity)
+    if d.offboard_lost:
+        v.set_offboard(None)
+    if isinstance(d.action, Mode):
+        v.set_mode(d.action)
+
+
 def test_losing_the_stream_in_offboard_holds():
     rig = Rig()
     rig.vehicle.mode = Mode.OFFBOARD
+    fs = Failsafes(FlightControllerConfig)
     svc = OffboardService(rig.port)
     svc.handle(rig.link, _attitude())
-    rig.clock = rig.vehicle.commander_params.offboard_loss_timeout + 0.01
     svc.poll(rig.clock)
+    _failsafe_step(rig, fs)
+    assert rig.vehicle.offboard is not None and rig.vehicle.mode is Mode.OFFBOARD
+    rig.clock = FailsafeParams().offboard_loss_timeout + 0.01
+    svc.poll(rig.clock)
+    assert rig.vehicle.silence[Link.OFFBOARD] == rig.clock  # the service reports; the failsafe acts
+    _failsafe_step(rig, fs)
     assert rig.vehicle.offboard is None and rig.vehicle.mode is Mode.HOLD and rig.said("offboard setpoints lost")
 
 
@@ -88,20 +110,24 @@ def _heartbeat(kind=m.MAV_TYPE_GCS):
 def test_gcs_loss_flies_the_configured_action_and_a_heartbeat_regains_the_link():
     rig = Rig()
     rig.vehicle.armed = True
-    from autopilot.common.modes import LandedState
-
     rig.vehicle.landed = LandedState.IN_AIR
+    fs = Failsafes(FlightControllerConfig)
     svc = GcsLinkService(rig.port)
     svc.poll(100.0)
-    assert not svc.lost  # nobody connected yet: no failsafe
+    _failsafe_step(rig, fs)
+    assert rig.vehicle.silence[Link.GCS] is None and rig.vehicle.mode is Mode.HOLD  # nobody connected: no failsafe
     svc.handle(rig.link, _heartbeat(m.MAV_TYPE_QUADROTOR))
     assert svc.seen is None  # only ground stations count
     svc.handle(rig.link, _heartbeat())
-    timeout = rig.vehicle.commander_params.gcs_loss_timeout
+    timeout = FailsafeParams().gcs_loss_timeout
     svc.poll(timeout - 0.1)
-    assert not svc.lost
+    _failsafe_step(rig, fs)
+    assert rig.vehicle.mode is Mode.HOLD and not rig.texts
     rig.clock = timeout + 0.1
     svc.poll(rig.clock)
-    assert svc.lost and rig.vehicle.mode is Mode.RTL and rig.said("ground station lost")
+    _failsafe_step(rig, fs)
+    assert rig.vehicle.mode is Mode.RTL and rig.said("ground station lost")
     svc.handle(rig.link, _heartbeat())
-    assert not svc.lost and rig.said("regained")
+    svc.poll(rig.clock)
+    _failsafe_step(rig, fs)
+    assert rig.said("regained")
