@@ -1,12 +1,9 @@
 """Vehicle state machine: arming, the landed state, auto-disarm and switching between flight tasks, on simulated time.
 
-It decides *which* task flies: each mode's task (autopilot/modes/, one module and one registry row per mode)
-decides where, the flight controller's loops decide how. A task yields a position setpoint, or "idle" (armed on
-the ground: rotors at their minimum, as PX4 spins its motors at idle before take-off). autopilot/checks.py says
-whether a mode may be entered; autopilot/failsafe.py decides every failsafe, applied through :meth:`set_mode`.
-Refusals return a reason a ground station can show (STATUSTEXT). What happened for the ground station collects in
-one :class:`News` value (:meth:`Commander.take_news`); what the flight controller must act on (restart the attitude
-reference after a switch, a mission's speed limit) travels in the step's :class:`Setpoint`.
+It decides *which* task flies; the task (autopilot/modes/, one module and one registry row per mode) decides where,
+the flight controller's loops how. autopilot/checks.py says whether a mode may be entered; autopilot/failsafe.py
+decides every failsafe, applied through :meth:`Commander.set_mode`. Refusals return a reason a ground station can
+show; what happened for it collects in one :class:`News` (:meth:`Commander.take_news`).
 """
 
 from __future__ import annotations
@@ -30,8 +27,6 @@ from autopilot.modes.hold import HoldTask
 from autopilot.modes.mission import MissionProgress, MissionTask
 from autopilot.modes.registry import MODES, spec
 from autopilot.modes.takeoff import TakeoffTask
-
-__all__ = ["Commander", "CommanderParams", "MissionProgress", "News", "OffboardTarget", "Setpoint"]
 
 SEVERITY_CRITICAL, SEVERITY_WARNING, SEVERITY_INFO = 2, 4, 6  # MAV_SEVERITY
 T = TypeVar("T", bound=Task)
