@@ -253,8 +253,9 @@ class FlightController:
         """Fly to the NED ``target`` and hold there (DO_REPOSITION); NaN ``yaw`` keeps the heading."""
         return self.commander.reposition(target, yaw)
 
-    def start_orbit(self, center: tuple[float, float] | None, z: float, radius: float, velocity: float,
-                    yaw_behaviour: float) -> tuple[bool, str]:  # fmt: skip
+    def start_orbit(
+        self, center: tuple[float, float] | None, z: float, radius: float, velocity: float, yaw_behaviour: float
+    ) -> tuple[bool, str]:
         """DO_ORBIT (centre north/east and NED z; NaN or None: keep, see Commander.start_orbit)."""
         if self.state is None:
             return False, "no state estimate yet"
@@ -311,8 +312,13 @@ class FlightController:
         if new:
             self.speed_override = None
         st = self.state
-        self.commander.load_mission(waypoints, index, new, st.position if st is not None else None,
-                                    yaw_from_quat(st.q) if st is not None else 0.0)  # fmt: skip
+        self.commander.load_mission(
+            waypoints,
+            index,
+            new,
+            st.position if st is not None else None,
+            yaw_from_quat(st.q) if st is not None else 0.0,
+        )
 
     def load_geofence(self, fence: Geofence) -> None:
         """The fence to enforce from the next step (an empty one: only GF_MAX_HOR_DIST / GF_MAX_VER_DIST)."""
@@ -421,8 +427,22 @@ class FlightController:
             | (FLAG_FINISHED if self.guidance.finished else 0)
         )
         # Laid out as messages.Slots (a test checks the order against the slot table).
-        values = (*law.s, *law.Ka, *law.torque, *ref.q, *ref.rate, *ref.accel, *law.gibbs, *q_cmd, cmd.thrust,
-                  float(self.guidance.active), float(flags), law.error_angle, *st.position, *st.q)  # fmt: skip
+        values = (
+            *law.s,
+            *law.Ka,
+            *law.torque,
+            *ref.q,
+            *ref.rate,
+            *ref.accel,
+            *law.gibbs,
+            *q_cmd,
+            cmd.thrust,
+            float(self.guidance.active),
+            float(flags),
+            law.error_angle,
+            *st.position,
+            *st.q,
+        )
         self.last_actuators = ActuatorControls(t_us, alloc.commands, True)
         return self.last_actuators, ControllerState(t_us, values)
 
@@ -513,8 +533,11 @@ class FlightController:
         af = self.config.airframe
         idle = math.sqrt(af.rotor_thrust_min / af.kf) / af.omega_max if self.armed else 0.0
         values: list = [0.0] * STATE_SIZE
-        values[Slots.flags] = float((FLAG_AIRBORNE if airborne else 0) | (FLAG_FAILSAFE if self.failsafe else 0)
-                                    | (FLAG_ARMED if self.armed else 0))  # fmt: skip
+        values[Slots.flags] = float(
+            (FLAG_AIRBORNE if airborne else 0)
+            | (FLAG_FAILSAFE if self.failsafe else 0)
+            | (FLAG_ARMED if self.armed else 0)
+        )
         values[Slots.q_ref] = values[Slots.q_cmd] = values[Slots.q_est] = st.q
         values[Slots.position_est] = st.position
         motors = (idle, idle, idle, idle)
@@ -530,8 +553,11 @@ class FlightController:
             # its body rates become the model's rate feed-forward, and thrust maps linearly (1.0 = 4 × rotor max).
             o = sp.offboard
             thrust = o.thrust if o.thrust is not None else af.hover_thrust / af.max_collective_thrust
-            cmd = ThrustAttitude(thrust * af.max_collective_thrust,
-                                 dcm_from_quat(o.attitude if o.attitude is not None else self.ref.q), 0.0)  # fmt: skip
+            cmd = ThrustAttitude(
+                thrust * af.max_collective_thrust,
+                dcm_from_quat(o.attitude if o.attitude is not None else self.ref.q),
+                0.0,
+            )
             return cmd, o.rates
         pos = cfg.position
         if self.speed_override is not None:
@@ -541,16 +567,30 @@ class FlightController:
         if env is not None and not spec(self.mode).own_shaping and not sp.level:
             limits = self._limits(env, pos, sp)
             v0 = self._v_sp if self._v_sp is not None else st.velocity
-            out = thrust_attitude_envelope(pos, env, limits, af.mass, af.gravity, r_bar, sp.velocity, st.position,
-                                           st.velocity, sp.yaw, v0, dt, sp.leg_start)  # fmt: skip
+            out = thrust_attitude_envelope(
+                pos,
+                env,
+                limits,
+                af.mass,
+                af.gravity,
+                r_bar,
+                sp.velocity,
+                st.position,
+                st.velocity,
+                sp.yaw,
+                v0,
+                dt,
+                sp.leg_start,
+            )
             self._v_sp = out.velocity_setpoint
             return out.command, ZERO3
         # The paper's law: no envelope, or a mode that shapes its own setpoints and feeds its acceleration forward
         # (orbit, follow target, the stick modes; docs/px4-compatibility.md §7), or a level descent (no shaping
         # horizontally, the land speed vertically)
         self._v_sp = None
-        return thrust_attitude(pos, af.mass, af.gravity, r_bar, sp.velocity, st.position, st.velocity, sp.yaw,
-                               sp.acceleration), ZERO3  # fmt: skip
+        return thrust_attitude(
+            pos, af.mass, af.gravity, r_bar, sp.velocity, st.position, st.velocity, sp.yaw, sp.acceleration
+        ), ZERO3
 
     def _limits(self, env: envelope.EnvelopeParams, pos: PositionParams, sp: Setpoint) -> envelope.Limits:
         """The mode's speeds (PX4: MPC_XY_CRUISE and MPC_Z_V_AUTO_* in autonomous modes, MPC_TKO_SPEED in a
@@ -578,9 +618,17 @@ class FlightController:
         if cfg.controller == "asmc":
             adapt = not cfg.asmc.gate_adaptation or (airborne and not self.saturated)
             out, self.asmc_state = asmc.step(
-                cfg.asmc, af.inertia, self.asmc_state, D, st.rates, D_bar, ref.rate, ref.accel,
-                cfg.control_period if dt is None else dt, adapt,
-            )  # fmt: skip
+                cfg.asmc,
+                af.inertia,
+                self.asmc_state,
+                D,
+                st.rates,
+                D_bar,
+                ref.rate,
+                ref.accel,
+                cfg.control_period if dt is None else dt,
+                adapt,
+            )
             if out.invalid:  # zero torque, Ka and the slew kept (asmc.step)
                 self._law_refused()
             return AttitudeOutput(out.torque, out.s, self.asmc_state.Ka, out.gibbs, out.large_error, out.error_angle)

@@ -30,23 +30,6 @@ class Mode(enum.Enum):
     ALTCTL = (MAIN_ALTCTL, 0)  # altitude mode: sticks tilt, the altitude holds
 
     @property
-    def own_shaping(self) -> bool:
-        """Its setpoint generator shapes speed and acceleration itself (and feeds the acceleration forward), so
-        PX4's auto-mode envelope does not shape it again."""
-        return self in (Mode.ORBIT, Mode.FOLLOW_TARGET, Mode.POSCTL, Mode.ALTCTL)
-
-    @property
-    def needs_position(self) -> bool:
-        """Steers by the horizontal position: PX4's mode_req_local_position / _global_position (mode_requirements.cpp)
-        for a multicopter. LAND is not among them: without a position it is flown as PX4's Descend."""
-        return self in (Mode.HOLD, Mode.TAKEOFF, Mode.MISSION, Mode.RTL, Mode.ORBIT, Mode.FOLLOW_TARGET, Mode.POSCTL)
-
-    @property
-    def manual(self) -> bool:
-        """Flown with manual control input (PX4's mode_req_manual_control)."""
-        return self in (Mode.POSCTL, Mode.ALTCTL)
-
-    @property
     def custom_mode(self) -> int:
         main, sub = self.value
         return (main << 16) | (sub << 24)

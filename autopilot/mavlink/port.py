@@ -94,8 +94,9 @@ class Vehicle(Protocol):
         """Wall seconds since ``link`` was last heard (None: never); the vehicle's failsafe decides what it means."""
         ...
 
-    def start_orbit(self, center: tuple[float, float] | None, z: float, radius: float, velocity: float,
-                    yaw_behaviour: float) -> tuple[bool, str]: ...  # fmt: skip
+    def start_orbit(
+        self, center: tuple[float, float] | None, z: float, radius: float, velocity: float, yaw_behaviour: float
+    ) -> tuple[bool, str]: ...
 
     def follow_target(self, position: Vec3 | None, velocity: Vec3 | None) -> None: ...
 

@@ -40,8 +40,19 @@ def _failsafe_step(rig, fs):
     """One flight-controller step's worth of failsafe on the fake vehicle: what its services reported, decided by
     the real failsafe, applied as FlightController._apply does."""
     v = rig.vehicle
-    view = VehicleView(rig.clock, v.armed, v.landed is not LandedState.ON_GROUND, v.mode, True, 1.0, 0.0, 0.0,
-                       landed=v.landed, flying=v.armed, silence=tuple(v.silence.items()))  # fmt: skip
+    view = VehicleView(
+        rig.clock,
+        v.armed,
+        v.landed is not LandedState.ON_GROUND,
+        v.mode,
+        True,
+        1.0,
+        0.0,
+        0.0,
+        landed=v.landed,
+        flying=v.armed,
+        silence=tuple(v.silence.items()),
+    )
     d = fs.update(view)
     for r in d.reports:
         rig.port.statustext(r.text, r.severity)
