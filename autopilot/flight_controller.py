@@ -76,7 +76,7 @@ from autopilot.health import NAMES as HEALTH_NAMES
 from autopilot.health import HealthParams, SensorHealth
 from autopilot.mission import DEFAULT_ACCEPTANCE_RADIUS
 from autopilot.modes.orbit import OrbitTask
-from autopilot.modes.registry import spec
+from autopilot.modes.registry import MODES, spec
 
 _NAN3 = (math.nan, math.nan, math.nan)
 
@@ -180,8 +180,8 @@ class FlightController:
 
     @property
     def available_modes(self) -> tuple[Mode, ...]:
-        """The modes this vehicle flies, as AVAILABLE_MODES lists them: every :class:`Mode`."""
-        return tuple(Mode)
+        """The modes this vehicle flies, as AVAILABLE_MODES lists them: every row of the mode registry."""
+        return tuple(MODES)
 
     def facts(self) -> VehicleFacts:
         """The view the arming checks and mode requirements judge (autopilot/checks.py)."""

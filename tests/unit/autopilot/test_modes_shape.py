@@ -28,7 +28,7 @@ def _imports(module: str) -> set[str]:
 
 
 def test_every_mode_has_one_registry_row_with_a_task_in_the_modes_folder():
-    assert set(MODES) == set(Mode)
+    assert list(MODES) == list(Mode)  # one row each, in the order AVAILABLE_MODES numbers them
     for mode, spec in MODES.items():
         assert issubclass(spec.task, Task) and spec.task.__module__.startswith("autopilot.modes."), mode
         assert spec.task.update is not Task.update, f"{spec.task.__name__} flies nothing"
