@@ -126,7 +126,10 @@ class TaskContext:
 class Task:
     """One flight mode: :meth:`activate` on entry, :meth:`update` every step while it is the active mode."""
 
-    landing = False  # descending to land (the land detector reports LANDING)
+    @property
+    def landing(self) -> bool:
+        """Descending to land (the land detector reports LANDING)."""
+        return False
 
     def __init__(self, ctx: TaskContext) -> None:
         self.config = ctx.config

@@ -7,7 +7,9 @@ from autopilot.modes.descent import Descent
 
 
 class LandTask(Task):
-    landing = True
+    @property
+    def landing(self) -> bool:
+        return True
 
     def __init__(self, ctx: TaskContext) -> None:
         super().__init__(ctx)

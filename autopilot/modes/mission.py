@@ -31,7 +31,7 @@ class MissionTask(Task):
         self.descent = Descent()
 
     @property
-    def landing(self) -> bool:  # type: ignore[override]
+    def landing(self) -> bool:
         return self.landing_seq is not None
 
     def next_seq(self) -> int | None:
