@@ -135,3 +135,17 @@ def test_each_other_gf_action_in_a_lockstep_flight(client, action):
     c.wait_text("disarmed after landing", timeout=60)
     p = c.recv(["LOCAL_POSITION_NED"])
     assert 6.0 < math.hypot(p.x, p.y) < 10.0 and p.z > -0.2  # landed where the breach stopped it
+
+
+def test_an_inclusion_fence_leaving_home_outside_clears_the_prearm_bit_and_arming_is_refused(client):
+    """What SYS_STATUS reports as armable is what arming does (GF_ACTION 2, PX4 SITL's default)."""
+    c = client
+    prearm = m.MAV_SYS_STATUS_PREARM_CHECK
+    assert upload(c, [_circle(0, 50.0, 0.0, 10.0)], mission_type=FENCE)[0] == m.MAV_MISSION_ACCEPTED
+    c.recv(["SYS_STATUS"], cond=lambda s: not s.onboard_control_sensors_health & prearm, timeout=10)
+    assert c.command(m.MAV_CMD_COMPONENT_ARM_DISARM, 1) != m.MAV_RESULT_ACCEPTED
+    c.wait_text("arming refused: vehicle outside geofence")
+    c.conn.mav.mission_clear_all_send(1, 1, FENCE)
+    assert c.recv(["MISSION_ACK"], cond=lambda a: a.mission_type == FENCE).type == m.MAV_MISSION_ACCEPTED
+    c.recv(["SYS_STATUS"], cond=lambda s: s.onboard_control_sensors_health & prearm, timeout=10)
+    assert c.command(m.MAV_CMD_COMPONENT_ARM_DISARM, 1) == m.MAV_RESULT_ACCEPTED
