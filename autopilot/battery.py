@@ -16,6 +16,7 @@ resistance. PX4 main replaced SIM_BAT_DRAIN by current-based draining; this keep
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 from autopilot.paramspec import px4
@@ -35,12 +36,22 @@ class BatteryParams:
 
 
 class Battery:
-    def __init__(self, p: BatteryParams = BatteryParams()) -> None:
-        self.p = p
+    def __init__(self, p: BatteryParams | Callable[[], BatteryParams] = BatteryParams()) -> None:
+        """``p``: the parameters, or a callable returning the ones in force (the flight controller's configuration,
+        so that a parameter set applies on the next step)."""
+        self._params: Callable[[], BatteryParams] = p if callable(p) else (lambda: p)
         self.used_mah = 0.0
-        self.current = p.idle_current
+        self.current = self.p.idle_current
         self.simulated = 1.0  # the battery simulator's charge (0..1)
         self.wrong: float | None = None  # an injected ``battery wrong``: the charge reported instead of the model's
+
+    @property
+    def p(self) -> BatteryParams:
+        return self._params()
+
+    @p.setter
+    def p(self, p: BatteryParams) -> None:
+        self._params = lambda: p
 
     def update(self, thrust_ratio: float, dt: float) -> None:
         """``thrust_ratio``: commanded collective over hover thrust (0 when disarmed)."""

@@ -185,9 +185,7 @@ class AutopilotNode:
         step = keys.pack_step(self.steps)
         self._last_values = state.values
         if self.ulog is not None:
-            fc = self.fc
-            self.ulog.step(LogInput(sensor.time_usec, telemetry_from(fc, state.values), gps, fc.last_setpoint,
-                                    fc.commander.manual_sticks, state.values, self.vid))  # fmt: skip
+            self.ulog.step(LogInput.of(self.fc, sensor.time_usec, gps, state.values, self.vid))
         if self.mav is None:  # nobody to tell: log the news (with MAVLink, the interface is its one consumer)
             news = self.fc.take_news()
             for e in news.events:

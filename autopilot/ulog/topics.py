@@ -12,7 +12,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import NamedTuple
+from typing import TYPE_CHECKING, NamedTuple
 
 from autopilot.commander import Setpoint
 from autopilot.common.geo import ned_to_geodetic
@@ -20,8 +20,12 @@ from autopilot.common.rotations import euler_zyx_from_quat, yaw_from_quat
 from autopilot.common.simlink.messages import FLAG_LARGE_ERROR, FLAG_SATURATED, HilGps, Slots
 from autopilot.common.ulog import Field, Format, fields
 from autopilot.control.sticks import Sticks
+from autopilot.mavlink.snapshot import telemetry_from
 from autopilot.mavlink.streams.servo_output_raw import pwm
 from autopilot.mavlink.telemetry import Telemetry
+
+if TYPE_CHECKING:
+    from autopilot.flight_controller import FlightController
 
 NAN = math.nan
 GRAVITY = 9.80665
@@ -37,6 +41,13 @@ class LogInput(NamedTuple):
     sticks: Sticks | None
     values: tuple[float, ...] | None  # the controller state (messages.Slots)
     sysid: int
+
+    @classmethod
+    def of(
+        cls, fc: FlightController, t_us: int, gps: HilGps | None, values: tuple[float, ...] | None, sysid: int
+    ) -> LogInput:
+        """What the step just taken at ``t_us`` offers: the flight controller's state and its controller state."""
+        return cls(t_us, telemetry_from(fc, values), gps, fc.last_setpoint, fc.commander.manual.sticks, values, sysid)
 
 
 Sample = Callable[[LogInput], tuple | None]

@@ -29,7 +29,6 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
 
 from autopilot import sdlog
 from autopilot.flight_controller import FlightController
-from autopilot.mavlink.snapshot import telemetry_from
 from autopilot.params import ParamStore
 from autopilot.ulog.logger import Logger, defaults, param_rows
 from autopilot.ulog.topics import LogInput
@@ -62,8 +61,7 @@ def cost(minutes: float, profile: int, root: Path) -> dict[str, float]:
         t0 = pc()
         act, state = fc.step(sensor, gps, odom)
         t1 = pc()
-        logger.step(LogInput(sensor.time_usec, telemetry_from(fc, state.values), gps, fc.last_setpoint,
-                             fc.commander.manual_sticks, state.values, 1))  # fmt: skip
+        logger.step(LogInput.of(fc, sensor.time_usec, gps, state.values, 1))
         t2 = pc()
         t_fc += t1 - t0
         t_log += t2 - t1

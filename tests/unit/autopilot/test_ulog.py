@@ -127,8 +127,7 @@ def _fly(tmp_path: Path, mode: int, seconds: float, profile: int = sdlog.PROFILE
         st = sim.state
         truth.append((sensor.time_usec, st.position, st.q))
         act, state = fc.step(sensor, gps, odom)
-        logger.step(LogInput(sensor.time_usec, telemetry_from(fc, state.values), gps, fc.last_setpoint,
-                             fc.commander.manual_sticks, state.values, 1))  # fmt: skip
+        logger.step(LogInput.of(fc, sensor.time_usec, gps, state.values, 1))
         seq += len(msgs)
         sim.apply(act, state)
     logger.close()
