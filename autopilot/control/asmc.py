@@ -7,7 +7,7 @@ diagonals.
 
 Options beyond the paper (all off in :meth:`AsmcParams.paper`; see each field):
 - ``switching="boundary_layer"``: sat(s/ε) replaces sign(s), trading exact sliding for less chattering;
-- ``adaptation="dead_zone"``: K̇a = 0 while |s_i| < ε, so sampling noise inside the layer no longer grows the
+- ``adaptation="dead_zone"``: K̇a = 0 while |s_i| < ε, so sampling noise inside the layer does not grow the
   gain forever (the paper notes it grows when sampled);
 - ``ka_max``: cap on every Ka_ii (the flight stack's lifecycle, docs/conventions.md, Controller);
 - ``torque_limit``: clip the torque command to what the X frame can deliver;

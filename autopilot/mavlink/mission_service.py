@@ -18,19 +18,9 @@ the fence to the geofence check, the rally points to RTL). One transfer runs at 
 needs no state on the vehicle (each request is answered as it comes, as PX4 does); its answers, like an upload's
 final ACK, go out again by themselves as a :class:`Repeat`.
 
-The final MISSION_ACK(ACCEPTED) of an upload is sent again by itself, MIS_ACK_RPT more times ACK_REPEAT_S apart
-(on the poll's clock), to that client only, and no more as soon as that client sends anything but the last item
-again: a client that never re-sends the last item when the ACK is lost (MAVSDK) would otherwise fail the upload
-over a lossy link. A client that does re-send it is acknowledged again at once. The ACK of a clear or
-a count-0 upload is not repeated: clients re-send MISSION_CLEAR_ALL / MISSION_COUNT when it is lost (MAVSDK,
-QGC), and a stray ACCEPTED arriving during the client's next upload would end that one (MAVSDK takes any ACK there
-as the answer). A download is helped the same way: the answer to a MISSION_REQUEST_LIST (the COUNT) or to an item
-request goes out REPLY_REPEATS more times, ACK_REPEAT_S apart, unless that client has asked for anything since
-(MAVSDK asks for each item at most 5 times, 0.5 s apart: with one copy of each answer, a request and its answer
-both get through a 20 %-loss link 64 % of the time, and five misses in a row defeat about one 20-item download in
-70; with three copies, 79 %, and one in 130).
-The parameter MIS_ACK_RPT sets the number of ACK repeats, read at each upload's end (0: off, and no download
-repeats either; for tests/bench/bench_lossy_link.py's comparison).
+The final MISSION_ACK of an upload and a download's answers go out more than once (MIS_ACK_RPT / REPLY_REPEATS
+more times, ACK_REPEAT_S apart), each to its client only and no more once that client speaks again; the ACK of a
+clear or a count-0 upload is sent once. Why, and what it buys over a lossy link: docs/px4-compatibility.md §2.6.
 """
 
 from __future__ import annotations

@@ -7,11 +7,9 @@ that drops each datagram with probability ``--loss`` in both directions (tests/s
 ``--runs`` runs, each reseeding the proxy (seed, seed + 1, …) and calling upload_mission and download_mission once
 each with a fresh ``--items``-waypoint plan. A run succeeds first try when both calls succeed and the download is
 the plan. After a failed run the next waits until the vehicle has abandoned that transfer (ABORT_S), so that one
-failure does not cause the next. The settings: "before", the vehicle's repeats of the final MISSION_ACK off
-(MIS_ACK_RPT 0), and "after", the default (autopilot/mavlink/mission_service.py). Target after:
-≥ 95 %. Prints the figures with the reasons of the failures, how many runs lost the upload's first final ACK, and
-the machine. What fails after the change is MAVSDK's download: it asks for each item at most 5 times, 0.5 s apart,
-and at 20 % each way a request and its answer both get through only 64 % of the time.
+failure does not cause the next. The settings: "no-repeats" (the vehicle's repeated answers off, MIS_ACK_RPT 0) and "default" (the vehicle as
+shipped; docs/px4-compatibility.md §2.6). Target for the default ≥ 95 %. Prints the figures with the reasons of
+the failures, how many runs lost the upload's first final ACK, and the machine. Figures: docs/benchmarks.md §4.
 """
 
 from __future__ import annotations
@@ -157,15 +155,15 @@ def main() -> None:
     ap.add_argument("--items", type=int, default=20, help="waypoints per mission (default 20)")
     ap.add_argument("--speed", type=float, default=2.0, help="lockstep speed of the stack (default 2)")
     ap.add_argument("--seed", type=int, default=0, help="seed of the first run (default 0)")
-    ap.add_argument("--only", choices=("before", "after"), help="measure one setting only")
+    ap.add_argument("--only", choices=("no-repeats", "default"), help="measure one setting only")
     args = ap.parse_args()
     log_subscribe(_quiet)
     print(f"machine: {platform.platform()}, {os.cpu_count()} CPUs; {machine()}")
     print(f"MAVSDK mission upload + download of {args.items} items through {100 * args.loss:.0f} % loss each way, "
           f"{args.runs} seeded runs per setting (seeds {args.seed}…{args.seed + args.runs - 1}), lockstep at "
-          f"{args.speed:g}×; target after ≥ 95 %")  # fmt: skip
+          f"{args.speed:g}×; target (default) ≥ 95 %")  # fmt: skip
     t0 = time.monotonic()
-    settings = [("before", 0), ("after", FlightControllerConfig().mission_ack_repeats)]
+    settings = [("no-repeats", 0), ("default", FlightControllerConfig().mission_ack_repeats)]
     for name, repeats in settings:
         if args.only in (None, name):
             report(measure(name, repeats, args))

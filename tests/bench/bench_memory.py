@@ -11,11 +11,7 @@ autopilot's two MAVLink links go to loopback ports where this script plays a gro
 Prints, with the machine: RSS per process at each checkpoint, the growth from ``early`` to ``minutes`` (target
 < 5 MB per process for 5 → 60 min), the real-time factor, and the simulator's peak RSS (VmHWM) and time to write
 its report at the end. ``--root`` runs the processes from another checkout (e.g. ``git archive HEAD`` unpacked
-into a temporary directory) to measure before and after a change.
-
-Measured on 2 cores (Xeon, Python 3.11, a loaded machine, 8-9x real time), RSS at 5 → 60 simulated minutes: before
-the log went to disk, simulator 100.2 → 255.4 MB (+155 MB, 751 MB peak while writing the report), autopilot
-66.2 → 66.2 MB; after, simulator 73.0 → 73.0 MB (146 MB peak with the report), autopilot 66.8 → 66.8 MB.
+into a temporary directory) to measure two designs side by side. Figures: docs/benchmarks.md §5.
 """
 
 from __future__ import annotations

@@ -38,7 +38,7 @@ def _servos(s) -> tuple[int, int, int, int]:
 
 def test_sensor_and_motor_messages_come_on_request_with_plausible_values(client):
     c = client
-    for name, msg_id in SENSORS.items():  # HIGHRES_IMU used to be DENIED: the vehicle sent no IMU message
+    for name, msg_id in SENSORS.items():  # every sensor stream is served on request, as PX4 SITL serves HIGHRES_IMU
         assert c.command(m.MAV_CMD_SET_MESSAGE_INTERVAL, msg_id, 200_000) == m.MAV_RESULT_ACCEPTED, name
     att = c.recv(["ATTITUDE"])
     imu = c.recv(["HIGHRES_IMU"])

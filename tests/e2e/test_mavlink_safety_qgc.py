@@ -1,7 +1,7 @@
 """Ground-station link loss, and QGroundControl's connect sequence replayed with pymavlink.
 
 QGC itself cannot run here (no display); the replay covers what QGC asks at connect (AUTOPILOT_VERSION,
-parameters via compid 0, mission download, standard modes). The manual check is in the README.
+parameters via compid 0, mission download, standard modes). The manual check is in docs/px4-compatibility.md §8.
 """
 
 import time

@@ -111,8 +111,8 @@ def _px4_hover(altitude: float) -> Harness:
 def test_gps_lost_with_the_px4_profile_descends_level_and_disarms_as_px4_descend():
     """PX4's estimator and envelope, the GPS lost just after a take-off: once the dead-reckoning time is over,
     nothing steers by the drifting horizontal estimate (PX4's Descend) and the land detector ignores its velocity,
-    so the vehicle comes down level, stays down and disarms. It used to chase the estimate across the ground,
-    climb again and stay armed for minutes."""
+    so the vehicle comes down level, stays down and disarms. Steering by the estimate would chase it across
+    the ground, climb again and stay armed for minutes."""
     h = _px4_hover(2.5)
     h.sim.inject(Failure(Unit.GPS, Kind.OFF))
     h.run_until(lambda: any("no global position, descending" in text for _, text in h.alerts), 10.0)

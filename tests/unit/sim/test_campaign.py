@@ -1,7 +1,7 @@
 """Controller campaigns (sim/campaign/, ``python -m sim compare``): tokens, variations, the plan's checks before any
 flight, determinism across worker counts, the statistics, campaign.json / campaign.md and the command line.
 
-Campaigns here are tiny (2–4 flights of about a second); the real one is in the README and
+Campaigns here are tiny (2–4 flights of about a second); the real one is in docs/results.md §4 and
 tests/bench/bench_campaign.py.
 """
 

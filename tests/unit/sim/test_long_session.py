@@ -21,8 +21,8 @@ from sim.summary import quat_angle, summarize, summarize_blocks
 
 
 def _reference_summary(log, n_waypoints: int, settle_time: float = 2.0) -> dict:
-    """The summary metrics as the array formulas computed them before the log went to disk (sim/summary.py at
-    19b1c8b), over the whole flight at once."""
+    """The summary metrics by the whole-flight array formulas (sim/summary.py at 19b1c8b): the reference the
+    block-wise summary must match."""
     t = log["t"]
     sim_seconds = round(float(t[-1] + (t[1] - t[0])), 9)
     mask = (t >= settle_time) & np.isfinite(log["q_ref"]).all(axis=1)
