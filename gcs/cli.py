@@ -257,7 +257,8 @@ def run(args: argparse.Namespace, console: Console) -> int:
             console.print(f"[red]error:[/] {exc}")
             return ExitCode.USAGE
         if args.json:
-            # a plain list for a file with a mission only (the shape scripts reading a mission expect); an object when it carries a fence or rally
+            # a plain list for a file with a mission only (the shape scripts reading a mission expect); an object
+            # when it carries a fence or rally
             if not fr.fence and not fr.rally:
                 print(json.dumps([_item_json(it) for it in items]))
             else:

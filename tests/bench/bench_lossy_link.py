@@ -7,9 +7,10 @@ that drops each datagram with probability ``--loss`` in both directions (tests/s
 ``--runs`` runs, each reseeding the proxy (seed, seed + 1, …) and calling upload_mission and download_mission once
 each with a fresh ``--items``-waypoint plan. A run succeeds first try when both calls succeed and the download is
 the plan. After a failed run the next waits until the vehicle has abandoned that transfer (ABORT_S), so that one
-failure does not cause the next. The settings: "no-repeats" (the vehicle's repeated answers off, MIS_ACK_RPT 0) and "default" (the vehicle as
-shipped; docs/px4-compatibility.md §2.6). Target for the default ≥ 95 %. Prints the figures with the reasons of
-the failures, how many runs lost the upload's first final ACK, and the machine. Figures: docs/benchmarks.md §4.
+failure does not cause the next. The settings: "no-repeats" (the vehicle's repeated answers off, MIS_ACK_RPT 0)
+and "default" (the vehicle as shipped; docs/px4-compatibility.md §2.6). Target for the default ≥ 95 %. Prints the
+figures with the reasons of the failures, how many runs lost the upload's first final ACK, and the machine.
+Figures: docs/benchmarks.md §4.
 """
 
 from __future__ import annotations
