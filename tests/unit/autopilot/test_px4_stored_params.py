@@ -1,0 +1,68 @@
+"""The table of PX4 parameters stored without effect: sound rows, PX4's numbers for the names the suite touches,
+and no name the vehicle already models."""
+
+import math
+
+import pytest
+
+from autopilot.flight_controller import FlightController, FlightControllerConfig
+from autopilot.params import ParamStore
+from autopilot.px4_stored_params import BY_NAME, STORED_PARAMS, Effect, StoredParam, table_errors
+
+
+def test_the_table_is_sound():
+    assert table_errors() == []
+
+
+def test_table_errors_finds_each_kind_of_mistake():
+    bad = (
+        StoredParam("DUP", "INT32", 0, 0, 1, "", "x"),
+        StoredParam("DUP", "INT32", 0, 0, 1, "", "x"),
+        StoredParam("A_NAME_LONGER_THAN_16", "REAL32", 0.0, 0.0, 1.0, "", "x"),
+        StoredParam("OUT", "REAL32", 2.0, 0.0, 1.0, "", "x"),
+        StoredParam("HALF", "INT32", 0.5, 0, 1, "", "x"),
+        StoredParam("NOWHY", "INT32", 0, 0, 1, "", "x", Effect.MODEL),
+    )
+    errors = "\n".join(table_errors(bad))
+    for word in ("DUP: listed twice", "A_NAME_LONGER_THAN_16", "OUT: 2 is outside", "HALF: INT32 needs an integer",
+                 "NOWHY: MODEL without"):  # fmt: skip
+        assert word in errors
+
+
+@pytest.mark.parametrize("name", [
+    "COM_RCL_EXCEPT", "EKF2_HGT_REF", "PWM_MAIN_FUNC5", "RTL_TYPE", "SENS_BAR_AUTOCAL", "MPC_XY_P", "GF_SOURCE",
+    "GF_CONT_H_MARGIN", "GF_CONT_ACTION", "COM_FAIL_ACT_T", "MC_AIRMODE", "CA_FAILURE_MODE", "RTL_APPR_FORCE",
+    "MIS_TKO_LAND_REQ",
+])  # fmt: skip
+def test_every_name_the_suite_sets_or_gets_is_listed(name):
+    assert name in BY_NAME
+
+
+@pytest.mark.parametrize("name, kind, default, lo, hi", [
+    ("COM_RCL_EXCEPT", "INT32", 0, 0, 31), ("EKF2_HGT_REF", "INT32", 1, 0, 3), ("RTL_TYPE", "INT32", 0, 0, 6),
+    ("GF_SOURCE", "INT32", 0, 0, 1), ("GF_CONT_H_MARGIN", "REAL32", 0.0, 0.0, 10000.0),
+    ("COM_FAIL_ACT_T", "REAL32", 5.0, 0.0, 25.0), ("MPC_XY_P", "REAL32", 0.95, 0.0, 2.0),
+    ("PWM_MAIN_FUNC1", "INT32", 101, 0, 2100), ("PWM_MAIN_FUNC5", "INT32", 0, 0, 2100),
+])  # fmt: skip
+def test_px4_types_defaults_and_ranges(name, kind, default, lo, hi):
+    p = BY_NAME[name]
+    assert (p.kind, p.default, p.lo, p.hi) == (kind, default, lo, hi)
+
+
+def test_check_refuses_what_px4_refuses():
+    rtl = BY_NAME["RTL_TYPE"]
+    assert rtl.check(6) is None
+    assert "outside" in (rtl.check(7) or "")
+    assert "integer" in (rtl.check(1.5) or "")
+    assert "finite" in (BY_NAME["MPC_XY_P"].check(math.nan) or "")
+
+
+def test_no_name_is_both_modelled_and_stored():
+    store = ParamStore(FlightController(FlightControllerConfig()))
+    assert set(store.index) & set(BY_NAME) == set()
+
+
+def test_model_rows_name_a_case_and_stored_rows_do_not_claim_one():
+    assert all(p.why for p in STORED_PARAMS if p.effect is Effect.MODEL)
+    assert {p.name for p in STORED_PARAMS if p.effect is Effect.MODEL} >= {
+        "COM_RCL_EXCEPT", "EKF2_HGT_REF", "RTL_TYPE", "GF_CONT_H_MARGIN", "COM_FAIL_ACT_T", "PWM_MAIN_FUNC5"}
