@@ -10,6 +10,8 @@ from __future__ import annotations
 import math
 from typing import NamedTuple
 
+from autopilot.common.command_checks import first_unused_set, invalid_param_result
+
 from pymavlink.dialects.v20 import common as m  # isort: skip
 
 GLOBAL_FRAMES = (m.MAV_FRAME_GLOBAL, m.MAV_FRAME_GLOBAL_INT, m.MAV_FRAME_GLOBAL_RELATIVE_ALT,
@@ -72,10 +74,21 @@ def float_xy(item: MissionItem) -> tuple[float, float]:
     return item.x * scale, item.y * scale
 
 
+def unused_param_set(item: MissionItem) -> int:
+    """The first slot (1-7) that carries a value the item's command does not use, else 0 (PX4 answers
+    MAV_MISSION_INVALID_PARAMn). x/y/z count as parameters only in MAV_FRAME_MISSION, elsewhere they are a
+    position."""
+    xyz = (item.x, item.y, item.z) if item.frame == m.MAV_FRAME_MISSION else None
+    return first_unused_set(item.command, (item.param1, item.param2, item.param3, item.param4), xyz, int_xy=True)
+
+
 def validate(item: MissionItem) -> int:
     """MAV_MISSION_RESULT for one item: ACCEPTED, or the reason it is refused at upload."""
     if item.command not in NAV_COMMANDS + OTHER_COMMANDS:
         return m.MAV_MISSION_UNSUPPORTED
+    slot = unused_param_set(item)
+    if slot:
+        return invalid_param_result(slot)
     if item.command in NAV_COMMANDS:
         if item.frame not in NAV_FRAMES:
             return m.MAV_MISSION_UNSUPPORTED_FRAME

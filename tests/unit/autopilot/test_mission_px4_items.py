@@ -7,6 +7,7 @@ import math
 import pytest
 
 from autopilot.commander import Commander, CommanderParams
+from autopilot.common.command_checks import USED
 from autopilot.common.geo import DEFAULT_HOME
 from autopilot.common.mission import MissionItem, validate, validate_sequence
 from autopilot.common.modes import Mode
@@ -39,7 +40,10 @@ ACCEPTED_WITHOUT_POSITION = [
 
 @pytest.mark.parametrize("command", ACCEPTED_WITHOUT_POSITION)
 def test_items_mavsdk_and_qgc_send_in_frame_mission_are_accepted(command):
-    assert validate(_item(0, command, p1=1.0, p2=1.0)) == m.MAV_MISSION_ACCEPTED
+    # param1/param2 set where the command uses them, NaN where it does not (PX4 refuses a value there)
+    used = USED.get(command)
+    p1, p2 = (1.0 if used is None or used.p1_4 & bit else math.nan for bit in (1, 2))
+    assert validate(_item(0, command, p1=p1, p2=p2)) == m.MAV_MISSION_ACCEPTED
 
 
 @pytest.mark.parametrize(
