@@ -24,6 +24,8 @@ import math
 from dataclasses import dataclass
 from typing import Literal
 
+from autopilot.common.failures import DEFAULT_ACCEL_BIAS, DEFAULT_GYRO_BIAS, IMU_BIAS_LIMIT, Unit
+
 Kind = Literal["INT32", "REAL32"]
 
 
@@ -57,7 +59,8 @@ class StoredParam:
         return None
 
 
-I, R = "INT32", "REAL32"
+I: Kind = "INT32"
+R: Kind = "REAL32"
 _M = Effect.MODEL
 _T = "autopilot_tester.py"
 _GEO = ("test_multicopter_emergency_geofence.py", "test_multicopter_contingency_geofence.py")
@@ -89,81 +92,262 @@ def _outputs() -> tuple[StoredParam, ...]:
 
 STORED_PARAMS: tuple[StoredParam, ...] = (
     # --- commander: failsafes ---------------------------------------------------------------------------------
-    StoredParam("COM_RCL_EXCEPT", I, 0, 0, 31, "", "RC loss exceptions (bitmask): 1 Mission, 2 Hold, 4 Offboard, "
-                "8 External mode, 16 Altitude cruise", _M,
-                "test_multicopter_offboard (x3) set 4 (Offboard): no RC-loss failsafe while in Offboard without a "
-                "manual control link; other modes keep it", (_T, "test_multicopter_offboard.py"), "px4-ref"),
-    StoredParam("COM_FAIL_ACT_T", R, 5.0, 0.0, 25.0, "s", "delay between a failsafe and its action (Hold meanwhile; "
-                "Return and Land only)", _M,
-                "test_multicopter_emergency_geofence sets 0: Return/Land start at the breach, no 5 s Hold first",
-                _GEO, "px4-ref"),
+    StoredParam(
+        "COM_RCL_EXCEPT",
+        I,
+        0,
+        0,
+        31,
+        "",
+        "RC loss exceptions (bitmask): 1 Mission, 2 Hold, 4 Offboard, 8 External mode, 16 Altitude cruise",
+        _M,
+        "test_multicopter_offboard (x3) set 4 (Offboard): no RC-loss failsafe while in Offboard without a "
+        "manual control link; other modes keep it",
+        (_T, "test_multicopter_offboard.py"),
+        "px4-ref",
+    ),
+    StoredParam(
+        "COM_FAIL_ACT_T",
+        R,
+        5.0,
+        0.0,
+        25.0,
+        "s",
+        "delay between a failsafe and its action (Hold meanwhile; Return and Land only)",
+        _M,
+        "test_multicopter_emergency_geofence sets 0: Return/Land start at the breach, no 5 s Hold first",
+        _GEO,
+        "px4-ref",
+    ),
     # --- estimator ----------------------------------------------------------------------------------------------
-    StoredParam("EKF2_HGT_REF", I, 1, 0, 3, "", "height reference: 0 baro, 1 GNSS, 2 range sensor, 3 vision", _M,
-                "test_multicopter_failsafe baro/gps (x6): a mission continues when the baro is lost or stuck with "
-                "either reference, and a GPS loss lands (baro 300 s, GNSS 180 s) — the height falls back to the "
-                "other source", (_T, "test_multicopter_failsafe.py"), "px4-ref"),
-    StoredParam("SENS_BAR_AUTOCAL", I, 1, 0, 1, "", "baro auto-calibration against GNSS height",
-                users=("test_param_ftp.py",), source="px4-ref"),
+    StoredParam(
+        "EKF2_HGT_REF",
+        I,
+        1,
+        0,
+        3,
+        "",
+        "height reference: 0 baro, 1 GNSS, 2 range sensor, 3 vision",
+        _M,
+        "test_multicopter_failsafe baro/gps (x6): a mission continues when the baro is lost or stuck with "
+        "either reference, and a GPS loss lands (baro 300 s, GNSS 180 s) — the height falls back to the "
+        "other source",
+        (_T, "test_multicopter_failsafe.py"),
+        "px4-ref",
+    ),
+    StoredParam(
+        "SENS_BAR_AUTOCAL",
+        I,
+        1,
+        0,
+        1,
+        "",
+        "baro auto-calibration against GNSS height",
+        users=("test_param_ftp.py",),
+        source="px4-ref",
+    ),
     # --- position controller (stored: this vehicle's position loop has its own gains, POS_K*) ---------------
-    StoredParam("MPC_XY_P", R, 0.95, 0.0, 2.0, "", "horizontal position P gain",
-                users=("test_param_ftp.py", "QGC"), source="px4-ref"),
+    StoredParam(
+        "MPC_XY_P",
+        R,
+        0.95,
+        0.0,
+        2.0,
+        "",
+        "horizontal position P gain",
+        users=("test_param_ftp.py", "QGC"),
+        source="px4-ref",
+    ),
     StoredParam("MPC_Z_P", R, 1.0, 0.0, 1.5, "", "vertical position P gain", users=("QGC",), source="px4-ref"),
-    StoredParam("MC_AIRMODE", I, 0, 0, 2, "", "air mode: 0 off, 1 roll/pitch, 2 roll/pitch/yaw",
-                users=("test_multicopter_failure_injection.py",), source="px4-ref"),
-    StoredParam("CA_FAILURE_MODE", I, 0, 0, 1, "", "motor failure handling: 0 ignore, 1 remove the motor (and its "
-                "opposite) from the allocation", users=("test_multicopter_failure_injection.py",),
-                source="px4-ref"),
+    StoredParam(
+        "MC_AIRMODE",
+        I,
+        0,
+        0,
+        2,
+        "",
+        "air mode: 0 off, 1 roll/pitch, 2 roll/pitch/yaw",
+        users=("test_multicopter_failure_injection.py",),
+        source="px4-ref",
+    ),
+    StoredParam(
+        "CA_FAILURE_MODE",
+        I,
+        0,
+        0,
+        1,
+        "",
+        "motor failure handling: 0 ignore, 1 remove the motor (and its opposite) from the allocation",
+        users=("test_multicopter_failure_injection.py",),
+        source="px4-ref",
+    ),
     # --- failure injection magnitudes -------------------------------------------------------------------------
-    StoredParam("SYS_FAIL_A_BIAS", R, 1.0, 0.0, 20.0, "m/s^2", "accel 'wrong' failure: bias added on each axis",
-                _M, "test_multicopter_failure_injection::test_hold_altitude_through_imu_failure[accel]: altitude "
-                "held within 1 m for 20 s of the bias", ("test_multicopter_failure_injection.py",), "tests"),
-    StoredParam("SYS_FAIL_G_BIAS", R, 0.05, 0.0, 2.0, "rad/s", "gyro 'wrong' failure: bias added on each axis",
-                _M, "test_multicopter_failure_injection::test_hold_altitude_through_imu_failure[gyro]: altitude "
-                "held within 1 m for 20 s of the bias", ("test_multicopter_failure_injection.py",), "tests"),
+    StoredParam(
+        "SYS_FAIL_A_BIAS",
+        R,
+        DEFAULT_ACCEL_BIAS,
+        0.0,
+        IMU_BIAS_LIMIT[Unit.ACCEL],
+        "m/s^2",
+        "accel 'wrong' failure: bias added on each axis",
+        _M,
+        "test_multicopter_failure_injection::test_hold_altitude_through_imu_failure[accel]: altitude "
+        "held within 1 m for 20 s of the bias",
+        ("test_multicopter_failure_injection.py",),
+        "tests",
+    ),
+    StoredParam(
+        "SYS_FAIL_G_BIAS",
+        R,
+        DEFAULT_GYRO_BIAS,
+        0.0,
+        IMU_BIAS_LIMIT[Unit.GYRO],
+        "rad/s",
+        "gyro 'wrong' failure: bias added on each axis",
+        _M,
+        "test_multicopter_failure_injection::test_hold_altitude_through_imu_failure[gyro]: altitude "
+        "held within 1 m for 20 s of the bias",
+        ("test_multicopter_failure_injection.py",),
+        "tests",
+    ),
     # --- geofence ---------------------------------------------------------------------------------------------
-    StoredParam("GF_SOURCE", I, 0, 0, 1, "", "geofence position source: 0 global position estimate, 1 raw GNSS",
-                _M, "test_multicopter_emergency_geofence::..._exclusion_circle_..._gnss_source sets 1 (the estimate "
-                "and GNSS agree in simulation, so the case passes either way)", _GEO),
-    StoredParam("GF_CONT_H_MARGIN", R, 0.0, 0.0, 10000.0, "m", "contingency geofence: GF_CONT_ACTION within this "
-                "distance of GF_MAX_HOR_DIST or of a fence area (0 off)", _M,
-                "test_multicopter_contingency_geofence (x4): held/returned at the margin, arming and missions/"
-                "Go-tos into the margin refused", _GEO),
-    StoredParam("GF_CONT_ACTION", I, 2, 1, 5, "", "contingency geofence action: 1 warning, 2 hold, 3 return, "
-                "5 land", _M, "test_contingency_geofence_return_lands_at_home sets 3; the other contingency cases "
-                "rely on the default Hold", _GEO, "tests"),
-    StoredParam("GF_PRE_ACTION", I, 2, 1, 5, "", "pre-geofence action (areas of that level only): 1 warning, 2 hold, "
-                "3 return, 5 land"),
+    StoredParam(
+        "GF_SOURCE",
+        I,
+        0,
+        0,
+        1,
+        "",
+        "geofence position source: 0 global position estimate, 1 raw GNSS",
+        _M,
+        "test_multicopter_emergency_geofence::..._exclusion_circle_..._gnss_source sets 1 (the estimate "
+        "and GNSS agree in simulation, so the case passes either way)",
+        _GEO,
+    ),
+    StoredParam(
+        "GF_CONT_H_MARGIN",
+        R,
+        0.0,
+        0.0,
+        10000.0,
+        "m",
+        "contingency geofence: GF_CONT_ACTION within this distance of GF_MAX_HOR_DIST or of a fence area (0 off)",
+        _M,
+        "test_multicopter_contingency_geofence (x4): held/returned at the margin, arming and missions/"
+        "Go-tos into the margin refused",
+        _GEO,
+    ),
+    StoredParam(
+        "GF_CONT_ACTION",
+        I,
+        2,
+        1,
+        5,
+        "",
+        "contingency geofence action: 1 warning, 2 hold, 3 return, 5 land",
+        _M,
+        "test_contingency_geofence_return_lands_at_home sets 3; the other contingency cases rely on the default Hold",
+        _GEO,
+        "tests",
+    ),
+    StoredParam(
+        "GF_PRE_ACTION",
+        I,
+        2,
+        1,
+        5,
+        "",
+        "pre-geofence action (areas of that level only): 1 warning, 2 hold, 3 return, 5 land",
+    ),
     # --- return -----------------------------------------------------------------------------------------------
-    StoredParam("RTL_TYPE", I, 0, 0, 6, "", "return type: 0 home/rally direct, 1 mission landing/rally, 2 mission "
-                "path, 3 closest safe destination, 4 mission path closest, 5 rally only, 6 home if battery allows "
-                "else rally", _M, "test_multicopter_rtl (x3) set 6: return to home, or to the closest rally point "
-                "when it is closer (400 m out, rally point at 300 m north)", _RTL),
-    StoredParam("RTL_CONE_ANG", I, 45, 0, 90, "deg", "half-angle of the return altitude cone (0 always climb to "
-                "RTL_RETURN_ALT, 90 only to RTL_DESCEND_ALT)", users=("QGC",)),
-    StoredParam("RTL_MIN_DIST", R, 10.0, 0.5, 10000.0, "m", "within this distance the return altitude comes from "
-                "the cone"),
+    StoredParam(
+        "RTL_TYPE",
+        I,
+        0,
+        0,
+        6,
+        "",
+        "return type: 0 home/rally direct, 1 mission landing/rally, 2 mission "
+        "path, 3 closest safe destination, 4 mission path closest, 5 rally only, 6 home if battery allows "
+        "else rally",
+        _M,
+        "test_multicopter_rtl (x3) set 6: return to home, or to the closest rally point "
+        "when it is closer (400 m out, rally point at 300 m north)",
+        _RTL,
+    ),
+    StoredParam(
+        "RTL_CONE_ANG",
+        I,
+        45,
+        0,
+        90,
+        "deg",
+        "half-angle of the return altitude cone (0 always climb to RTL_RETURN_ALT, 90 only to RTL_DESCEND_ALT)",
+        users=("QGC",),
+    ),
+    StoredParam(
+        "RTL_MIN_DIST", R, 10.0, 0.5, 10000.0, "m", "within this distance the return altitude comes from the cone"
+    ),
     StoredParam("RTL_LOITER_RAD", R, 80.0, 25.0, 10000.0, "m", "loiter radius of the return descent"),
     StoredParam("RTL_PLD_MD", I, 0, 0, 2, "", "return precision landing: 0 off, 1 opportunistic, 2 required"),
     StoredParam("RTL_TIME_FACTOR", R, 1.1, 1.0, 2.0, "", "return time estimate safety factor"),
     StoredParam("RTL_TIME_MARGIN", I, 100, 0, 3600, "s", "return time estimate safety margin"),
-    StoredParam("RTL_APPR_FORCE", I, 0, 0, 1, "", "return only to destinations with a VTOL approach",
-                users=("autopilot_tester_rtl.py",)),
-    StoredParam("MIS_TKO_LAND_REQ", I, 0, 0, 5, "", "mission take-off/landing requirement: 0 none, 1 take-off, "
-                "2 landing, 3 both, 4 both or neither, 5 landing if take-off", users=("autopilot_tester_rtl.py",),
-                source="px4-ref"),
+    StoredParam(
+        "RTL_APPR_FORCE",
+        I,
+        0,
+        0,
+        1,
+        "",
+        "return only to destinations with a VTOL approach",
+        users=("autopilot_tester_rtl.py",),
+    ),
+    StoredParam(
+        "MIS_TKO_LAND_REQ",
+        I,
+        0,
+        0,
+        5,
+        "",
+        "mission take-off/landing requirement: 0 none, 1 take-off, "
+        "2 landing, 3 both, 4 both or neither, 5 landing if take-off",
+        users=("autopilot_tester_rtl.py",),
+        source="px4-ref",
+    ),
     StoredParam("NAV_LOITER_RAD", R, 80.0, 25.0, 10000.0, "m", "loiter radius (fixed-wing)", source="px4-ref"),
     # --- what QGC reads on connection ---------------------------------------------------------------------------
-    StoredParam("SYS_AUTOSTART", I, 0, 0, 9999999, "", "airframe (autostart script) number", users=("QGC",),
-                source="px4-ref"),
-    StoredParam("SYS_AUTOCONFIG", I, 0, 0, 2, "", "reset parameters on next boot: 1 airframe, 2 all",
-                users=("QGC",), source="px4-ref"),
-    StoredParam("RC_MAP_FLTMODE", I, 0, 0, 18, "", "RC channel of the flight mode switch (0 none)", users=("QGC",),
-                source="px4-ref"),
+    StoredParam(
+        "SYS_AUTOSTART", I, 0, 0, 9999999, "", "airframe (autostart script) number", users=("QGC",), source="px4-ref"
+    ),
+    StoredParam(
+        "SYS_AUTOCONFIG",
+        I,
+        0,
+        0,
+        2,
+        "",
+        "reset parameters on next boot: 1 airframe, 2 all",
+        users=("QGC",),
+        source="px4-ref",
+    ),
+    StoredParam(
+        "RC_MAP_FLTMODE",
+        I,
+        0,
+        0,
+        18,
+        "",
+        "RC channel of the flight mode switch (0 none)",
+        users=("QGC",),
+        source="px4-ref",
+    ),
     StoredParam("BAT1_N_CELLS", I, 0, 0, 16, "", "battery 1 cells in series", users=("QGC",), source="px4-ref"),
-    StoredParam("BAT1_V_CHARGED", R, 4.05, 0.0, 10.0, "V", "battery 1 full cell voltage", users=("QGC",),
-                source="px4-ref"),
-    StoredParam("BAT1_V_EMPTY", R, 3.6, 0.0, 10.0, "V", "battery 1 empty cell voltage", users=("QGC",),
-                source="px4-ref"),
+    StoredParam(
+        "BAT1_V_CHARGED", R, 4.05, 0.0, 10.0, "V", "battery 1 full cell voltage", users=("QGC",), source="px4-ref"
+    ),
+    StoredParam(
+        "BAT1_V_EMPTY", R, 3.6, 0.0, 10.0, "V", "battery 1 empty cell voltage", users=("QGC",), source="px4-ref"
+    ),
     *_outputs(),
 )
 

@@ -4,7 +4,8 @@ it integrates (autopilot/common/failures.py names them; docs/px4-compatibility.m
 - sensors (gyro, accel, mag, baro): ``off`` publishes NaN with the sensor's HIL_SENSOR fields_updated bits
   cleared; ``stuck`` repeats the last sample from before the failure; ``garbage`` publishes uniform noise over a
   wide range; ``slow`` updates one step in ten (the value held and the bits cleared in between);
-  ``intermittent`` drops half the steps at random.
+  ``intermittent`` drops half the steps at random. Gyro and accel ``wrong`` add the failure's bias to each axis
+  and keep publishing (PX4's semantics: the data still looks plausible).
 - GPS: ``off`` publishes no HIL_GPS; ``stuck`` repeats the last fix; ``wrong`` reports a 2-D fix (PX4's SYS_FAIL_GPS_WRG
   default) with the position untouched, as PX4 SITL does; ``garbage`` moves the fix by up to ±1 km; ``slow`` and
   ``intermittent`` as for the sensors.
@@ -56,6 +57,7 @@ class FailureSet:
 
     def __init__(self, seed: int = 1) -> None:
         self.sensors: dict[Unit, Kind] = {}
+        self._bias: dict[Unit, float] = {}  # per-axis bias of gyro / accel ``wrong``
         self.gps: Kind | None = None
         self.motors: list[float] = [1.0] * MOTORS  # remaining effectiveness per motor
         self.history: list[Applied] = []
@@ -78,8 +80,11 @@ class FailureSet:
             if k is Kind.OK:
                 self.sensors.pop(u, None)
                 self._frozen.pop(u, None)
+                self._bias.pop(u, None)
             else:
                 self.sensors[u] = k
+                if k is Kind.WRONG:
+                    self._bias[u] = f.value
                 if k is Kind.STUCK and self._last_sensor is not None:
                     self._frozen[u] = self._last_sensor
         elif u is Unit.GPS:
@@ -108,6 +113,10 @@ class FailureSet:
                 value, bits = None, bits & ~_BITS[u]
             elif k is Kind.STUCK:
                 value = self._frozen.get(u, s)
+            elif k is Kind.WRONG:  # gyro / accel only (failures.PX4)
+                b, v = self._bias[u], s.gyro if u is Unit.GYRO else s.accel
+                biased = (v[0] + b, v[1] + b, v[2] + b)
+                value = s._replace(gyro=biased) if u is Unit.GYRO else s._replace(accel=biased)
             elif k is Kind.SLOW:
                 if self._step % SLOW_EVERY:
                     value, bits = self._frozen.get(u, s), bits & ~_BITS[u]

@@ -4,7 +4,9 @@ combinations exist.
 A failure is (unit, type, instance, value) with PX4's FAILURE_UNIT and FAILURE_TYPE numbers and PX4's instance
 rule (0 = every instance, n = the n-th, 1-based). ``value`` is this project's extension, carried in the
 command's param4: a motor's remaining effectiveness for motor ``wrong`` (0..1, default 0.7), the outage length in
-seconds for ``mavlink_signal off`` (default 10). The simulator applies sensor, GPS and motor failures (it owns
+seconds for ``mavlink_signal off`` (default 10), the bias of gyro or accel ``wrong`` (rad/s or m/s² added to each
+axis; 0 or NaN, which is what clients send in an unused param4, take the default, PX4's SYS_FAIL_G_BIAS /
+SYS_FAIL_A_BIAS). The simulator applies sensor, GPS and motor failures (it owns
 them); the autopilot applies battery and MAVLink-link failures (docs/px4-compatibility.md §9 lists every
 combination and what it does).
 """
@@ -64,6 +66,9 @@ PX4 = {
     (Unit.BATTERY, Kind.WRONG): "px4",
     (Unit.MOTOR, Kind.OK): "px4",
     (Unit.MOTOR, Kind.OFF): "px4",
+    # a constant bias on all three axes; the sensor keeps publishing, so only the estimator can notice
+    (Unit.GYRO, Kind.WRONG): "px4",
+    (Unit.ACCEL, Kind.WRONG): "px4",
 }
 # This project's extensions (docs/px4-compatibility.md §9): PX4 answers these UNSUPPORTED.
 EXTENSIONS = {
@@ -76,6 +81,11 @@ SUPPORTED = {**PX4, **EXTENSIONS}
 
 DEFAULT_MOTOR_EFFECTIVENESS = 0.7
 DEFAULT_OUTAGE_S = 10.0
+# Bias of gyro / accel ``wrong`` per axis: small enough for the estimator to learn it (PX4's EKF2_GBIAS_INIT is
+# 0.1 rad/s, EKF2_ABL_LIM 0.4 m/s²), so a healthy vehicle holds its altitude through it, as PX4's suite expects.
+DEFAULT_GYRO_BIAS = 0.05  # rad/s
+DEFAULT_ACCEL_BIAS = 0.3  # m/s²
+IMU_BIAS_LIMIT = {Unit.GYRO: 2.0, Unit.ACCEL: 20.0}  # the largest bias accepted (rad/s, m/s²)
 
 
 class FailureError(ValueError):
@@ -105,6 +115,11 @@ class Failure:
             value = DEFAULT_MOTOR_EFFECTIVENESS if not math.isfinite(value) else value
             if not 0.0 <= value <= 1.0:
                 raise FailureError("motor wrong: effectiveness (param4) must be in [0, 1]")
+        elif u in IMU_BIAS_LIMIT and k is Kind.WRONG:
+            if not math.isfinite(value) or value == 0:
+                value = DEFAULT_GYRO_BIAS if u is Unit.GYRO else DEFAULT_ACCEL_BIAS
+            if not 0.0 < abs(value) <= IMU_BIAS_LIMIT[u]:
+                raise FailureError(f"{u.name.lower()} wrong: bias (param4) must be within ±{IMU_BIAS_LIMIT[u]:g}")
         elif u is Unit.MAVLINK_SIGNAL and k is Kind.OFF:
             value = DEFAULT_OUTAGE_S if not math.isfinite(value) or value == 0 else value
             if not 0.0 < value <= 3600.0:

@@ -199,6 +199,34 @@ def test_imu_lost_in_flight_terminates(unit):
     assert not f.healthy(Unit.GYRO if unit == "gyro" else Unit.ACCEL)
 
 
+def _hover_through_imu_wrong(unit: str, bias: float) -> tuple[Flight, float]:
+    """A 4 m estimated hover, the bias in force from 14 s to 34 s: the flight, and the largest true altitude
+    deviation from the hover before it (sampled every 0.1 s)."""
+    f = Flight(((0.0, 0.0, 4.0, 0.0),), duration=40.0, feedback="estimated").run(12.0)
+    hover = f.altitude
+    f.run(14.5, (14.0, Failure.from_numbers(Unit.GYRO if unit == "gyro" else Unit.ACCEL, Kind.WRONG, 1, bias)))
+    assert f.sim.failures.sensors, "the failure is in force"
+    worst = 0.0
+    while f.t < 34.0:
+        f.run(f.t + 0.1)
+        worst = max(worst, abs(f.altitude - hover))
+    return f, worst
+
+
+@pytest.mark.parametrize("unit", ["gyro", "accel"])
+def test_imu_wrong_is_a_bias_the_estimated_hover_holds_its_altitude_through(unit):
+    # PX4's suite: altitude within 1 m of the hover for 20 s of the default bias (param4 0), health untouched
+    f, worst = _hover_through_imu_wrong(unit, 0.0)
+    assert worst < 1.0, worst
+    assert f.fc.armed and f.healthy(Unit.GYRO if unit == "gyro" else Unit.ACCEL)
+
+
+def test_imu_wrong_reaches_the_flight():
+    # a bias far beyond what the estimator learns moves the vehicle off its altitude: the injection is flown
+    _, worst = _hover_through_imu_wrong("accel", 15.0)
+    assert worst > 1.0, worst
+
+
 def test_motor_off_is_detected_as_an_attitude_failure_and_the_vehicle_comes_down_and_disarms():
     f = Flight(HOVER, duration=20.0).run(20.0, (6.0, parse("motor", "off", 1)))
     assert f.said("Preflight Fail: Attitude failure") < 7.0

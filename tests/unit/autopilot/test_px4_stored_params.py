@@ -65,4 +65,10 @@ def test_no_name_is_both_modelled_and_stored():
 def test_model_rows_name_a_case_and_stored_rows_do_not_claim_one():
     assert all(p.why for p in STORED_PARAMS if p.effect is Effect.MODEL)
     assert {p.name for p in STORED_PARAMS if p.effect is Effect.MODEL} >= {
-        "COM_RCL_EXCEPT", "EKF2_HGT_REF", "RTL_TYPE", "GF_CONT_H_MARGIN", "COM_FAIL_ACT_T", "PWM_MAIN_FUNC5"}
+        "COM_RCL_EXCEPT",
+        "EKF2_HGT_REF",
+        "RTL_TYPE",
+        "GF_CONT_H_MARGIN",
+        "COM_FAIL_ACT_T",
+        "PWM_MAIN_FUNC5",
+    }

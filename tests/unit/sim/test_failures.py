@@ -104,3 +104,31 @@ def test_bad_schedules_are_refused_with_the_reason(rows, message):
 def test_schedule_sorts_by_time():
     s = schedule([{"at": 5, "unit": "gps", "type": "off"}, {"at": 2, "unit": "motor", "type": "wrong", "instance": 1}])
     assert [x.at for x in s] == [2.0, 5.0] and s[0].failure.value == 0.7
+
+
+@pytest.mark.parametrize("unit, field, bias", [("gyro", "gyro", 0.05), ("accel", "accel", 0.3)])
+def test_imu_wrong_adds_the_default_bias_to_every_axis_and_keeps_publishing(unit, field, bias):
+    fs = FailureSet()
+    f = parse(unit, "wrong")  # param4 unset: PX4's default magnitude
+    assert f.value == bias
+    fs.apply(f, 0.0, "test")
+    for k in (1, 2, 3):
+        clean, s = _sensor(k), fs.sensor(_sensor(k))
+        assert getattr(s, field) == pytest.approx(tuple(x + bias for x in getattr(clean, field)))
+        assert s.updated == clean.updated  # still looks like a live sensor
+        other = "accel" if field == "gyro" else "gyro"
+        assert getattr(s, other) == getattr(clean, other)
+    fs.apply(parse(unit, "ok"), 1.0, "test")
+    assert fs.sensor(_sensor(4)) == _sensor(4)
+
+
+def test_imu_wrong_takes_param4_as_the_bias_and_refuses_what_is_out_of_range():
+    from autopilot.common.failures import Failure, Kind, Unit
+
+    assert Failure.from_numbers(Unit.GYRO, Kind.WRONG, 1, 0.0).value == 0.05  # 0 in param4 means unset
+    assert Failure.from_numbers(Unit.ACCEL, Kind.WRONG, 1, -2.0).value == -2.0
+    with pytest.raises(FailureError, match="bias"):
+        Failure.from_numbers(Unit.ACCEL, Kind.WRONG, 1, 50.0)
+    for unit in ("mag", "baro"):  # PX4 has no wrong for them
+        with pytest.raises(FailureError, match="not supported"):
+            parse(unit, "wrong")

@@ -6,7 +6,12 @@ import math
 import pytest
 
 from autopilot.common.command_checks import (
-    INT32_MAX, USED, command_unused_param, first_unused_set, invalid_param_result)
+    INT32_MAX,
+    USED,
+    command_unused_param,
+    first_unused_set,
+    invalid_param_result,
+)
 from autopilot.common.mission import MissionItem, validate
 
 from pymavlink.dialects.v20 import common as m  # isort: skip
