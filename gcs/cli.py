@@ -575,7 +575,8 @@ def _vehicle_command(args: argparse.Namespace, v: Vehicle, console: Console) -> 
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
-    console = Console(stderr=args.json)
+    # soft_wrap: a message is one line however long its path, so `file:line: reason` stays greppable in a log
+    console = Console(stderr=args.json, soft_wrap=True)
     try:
         return run(args, console)
     except KeyboardInterrupt:
