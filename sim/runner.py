@@ -1,7 +1,8 @@
 """In-process runner: the plant and the flight controller in one process, no Zenoh, no MAVLink link.
 
-Each step's messages go through the simulator link's codec (encoded to MAVLink frames and decoded again), so this
-loop differs from the two-process run only by its transport.
+Each step's messages go through the simulator link's codec (their payloads packed as MAVLink packs them and read
+back, :func:`~autopilot.common.simlink.messages.delivered`: exactly what decoding the frames gives), so this loop
+differs from the two-process run only by its transport.
 """
 
 from __future__ import annotations
@@ -9,7 +10,7 @@ from __future__ import annotations
 import logging
 import time
 from dataclasses import replace
-from typing import NamedTuple, TypeVar
+from typing import NamedTuple
 
 from autopilot import config
 from autopilot.common.simlink.messages import (
@@ -19,8 +20,7 @@ from autopilot.common.simlink.messages import (
     HilSensor,
     Message,
     Odometry,
-    decode,
-    encode,
+    delivered,
 )
 from autopilot.control.guidance import Waypoint, enu_to_ned_waypoint
 from autopilot.flight_controller import FlightController, FlightControllerConfig
@@ -30,7 +30,6 @@ from sim.scenario import Scenario, ScenarioError
 from sim.simulation import Simulation
 
 log = logging.getLogger(__name__)
-M = TypeVar("M", ActuatorControls, ControllerState)
 
 
 class Inputs(NamedTuple):
@@ -62,11 +61,11 @@ def load(name_or_path: str) -> Scenario:
     return sc
 
 
-def through_codec(messages: list[Message], seq: int = 0) -> Inputs:
-    """Step k's sensor messages encoded to MAVLink frames and decoded again, as the link delivers them."""
+def through_codec(messages: list[Message]) -> Inputs:
+    """Step k's sensor messages as the link delivers them."""
     sensor, gps, truth = None, None, None
-    for i, msg in enumerate(messages):
-        m = decode(encode(msg, seq + i))
+    for msg in messages:
+        m = delivered(msg)
         if isinstance(m, HilSensor):
             sensor = m
         elif isinstance(m, HilGps):
@@ -78,23 +77,12 @@ def through_codec(messages: list[Message], seq: int = 0) -> Inputs:
     return Inputs(sensor, gps, truth)
 
 
-def _through_codec(msg: M, seq: int) -> M:
-    """One autopilot message encoded and decoded again, as the link delivers it."""
-    out = decode(encode(msg, seq))
-    assert isinstance(out, type(msg))
-    return out
-
-
 def fly(sc: Scenario, controller: str | None = None) -> RunResult:
     ctrl = controller or sc.controller
     sim = Simulation(sc)
     fc = FlightController(flight_controller_config(sc, ctrl), mission(sc), auto_start=True)
-    seq = 0
     t0 = time.perf_counter()
     while not sim.done:
-        msgs = sim.sensor_messages()
-        act, state = fc.step(*through_codec(msgs, seq))
-        seq += len(msgs)
-        sim.apply(_through_codec(act, seq), _through_codec(state, seq))
-        seq += 1
+        act, state = fc.step(*through_codec(sim.sensor_messages()))
+        sim.apply(delivered(act), delivered(state))
     return result(sim, ctrl, time.perf_counter() - t0, failures=failures.report(sim.failures.history))

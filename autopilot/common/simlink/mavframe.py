@@ -9,6 +9,7 @@ property test checks both directions.
 from __future__ import annotations
 
 import os
+import re
 import struct
 from typing import Any
 
@@ -47,6 +48,24 @@ class MessageLayout:
         body = head + payload
         crc = mcrf4xx(self._crc_byte, mcrf4xx(body[1:], 0xFFFF))
         return body + crc.to_bytes(2, "little")
+
+    def head(self, n: int) -> struct.Struct:
+        """The struct of the payload's first ``n`` flat values (an array may be cut short, a string may not): the
+        same codes, so packing and unpacking them changes those values exactly as the whole payload's would."""
+        codes, left = [], n
+        for count, code in re.findall(r"(\d*)([a-zA-Z?])", self.struct.format.lstrip("<")):
+            if left == 0:
+                break
+            k = int(count or 1)
+            if code in "sp":  # one value however long
+                codes.append(f"{count}{code}")
+                left -= 1
+            else:
+                codes.append(f"{min(k, left)}{code}")
+                left -= min(k, left)
+        if left:
+            raise ValueError(f"{self.name} has fewer than {n} values")
+        return struct.Struct("<" + "".join(codes))
 
     def values(self, payload: bytes) -> tuple:
         if len(payload) < self.size:

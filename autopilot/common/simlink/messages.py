@@ -11,7 +11,8 @@ time in ``time_usec``, the lockstep key; a failure takes effect at the step whos
 from __future__ import annotations
 
 import math
-from typing import Any, NamedTuple
+from collections.abc import Callable
+from typing import Any, NamedTuple, TypeVar
 
 from autopilot.common.linalg3 import Vec3
 from autopilot.common.rotations import Quat
@@ -104,6 +105,7 @@ class ControllerState(NamedTuple):
 
 
 Message = HilSensor | HilGps | Odometry | ActuatorControls | ControllerState | InjectFailure
+M = TypeVar("M", HilSensor, HilGps, Odometry, ActuatorControls, ControllerState, InjectFailure)
 
 _SENSOR = MessageLayout(mavlink.MAVLink_hil_sensor_message)
 _GPS = MessageLayout(mavlink.MAVLink_hil_gps_message)
@@ -136,65 +138,127 @@ def _i16(x: float) -> int:
     return max(-32768, min(32767, round(x)))
 
 
+# Each message type's wire values (ordered_fieldnames order, arrays flattened) and back. encode frames the first,
+# decode reads the second from a frame, and delivered() packs and unpacks the payload without the framing.
+
+
+def _sensor_values(msg: HilSensor, sysid: int) -> tuple[Any, ...]:
+    a, g, m = msg.accel, msg.gyro, msg.mag
+    return (msg.time_usec, a[0], a[1], a[2], g[0], g[1], g[2], m[0], m[1], m[2], msg.abs_pressure, 0.0,
+            msg.pressure_alt, msg.temperature, msg.updated, 0)  # fmt: skip
+
+
+def _sensor(v: tuple) -> HilSensor:
+    return HilSensor(v[0], v[1:4], v[4:7], v[7:10], v[10], v[12], v[13], v[14])
+
+
+def _odometry_values(msg: Odometry, sysid: int) -> tuple[Any, ...]:
+    p, q, v, w = msg.position, msg.q, msg.velocity, msg.rates
+    return (msg.time_usec, p[0], p[1], p[2], *q, v[0], v[1], v[2], w[0], w[1], w[2], *_UNKNOWN_COVARIANCE,
+            *_UNKNOWN_COVARIANCE, _NED, _NED, 0, _SIM_ESTIMATOR, 100)  # fmt: skip
+
+
+def _odometry(v: tuple) -> Odometry:
+    return Odometry(v[0], v[1:4], v[4:8], v[8:11], v[11:14])
+
+
+def _gps_values(msg: HilGps, sysid: int) -> tuple[Any, ...]:
+    v = msg.velocity
+    ground_speed = math.hypot(v[0], v[1])
+    cog = round(math.degrees(math.atan2(v[1], v[0])) % 360.0 * 100.0) % 36000
+    return (msg.time_usec, round(msg.lat * 1e7), round(msg.lon * 1e7), round(msg.alt * 1000.0),
+            min(65534, round(msg.eph * 100)), min(65534, round(msg.epv * 100)),
+            min(65534, round(ground_speed * 100)), _i16(v[0] * 100), _i16(v[1] * 100), _i16(v[2] * 100),
+            cog, msg.fix_type, msg.satellites, 0, 0)  # fmt: skip
+
+
+def _gps(v: tuple) -> HilGps:
+    return HilGps(v[0], v[1] * 1e-7, v[2] * 1e-7, v[3] * 1e-3, (v[7] * 0.01, v[8] * 0.01, v[9] * 0.01),
+                  v[4] * 0.01, v[5] * 0.01, v[11], v[12])  # fmt: skip
+
+
+_NO_CONTROLS = (0.0,) * 12
+
+
+def _actuator_values(msg: ActuatorControls, sysid: int) -> tuple[Any, ...]:
+    return (msg.time_usec, LOCKSTEP_FLAG if msg.lockstep else 0, *msg.motors, *_NO_CONTROLS,
+            ARMED_MODE if msg.armed else 0)  # fmt: skip
+
+
+def _actuators(v: tuple) -> ActuatorControls:
+    return ActuatorControls(v[0], v[2:6], bool(v[18] & ARMED_MODE), bool(v[1] & LOCKSTEP_FLAG))
+
+
+_STATE_NAME = CONTROLLER_STATE_NAME.encode()
+
+
+def _state_values(msg: ControllerState, sysid: int) -> tuple[Any, ...]:
+    return (msg.time_usec, 0, _STATE_NAME, *msg.values, *(0.0,) * (58 - len(msg.values)))
+
+
+def _state(v: tuple) -> ControllerState:
+    name = v[2].rstrip(b"\0").decode(errors="replace")
+    if name != CONTROLLER_STATE_NAME:
+        raise FrameError(f"unexpected DEBUG_FLOAT_ARRAY {name!r}")
+    return ControllerState(v[0], v[3 : 3 + STATE_SIZE])
+
+
+def _failure_values(msg: InjectFailure, sysid: int) -> tuple[Any, ...]:
+    return (float(msg.unit), float(msg.kind), float(msg.instance), msg.value, 0.0, 0.0, 0.0,
+            mavlink.MAV_CMD_INJECT_FAILURE, sysid, SIMULATOR_COMPONENT, 0)  # fmt: skip
+
+
+def _failure(v: tuple) -> InjectFailure:
+    if v[7] != mavlink.MAV_CMD_INJECT_FAILURE:
+        raise FrameError(f"unexpected COMMAND_LONG {v[7]}")
+    if not all(math.isfinite(x) for x in v[:3]):
+        raise FrameError("INJECT_FAILURE with a non-finite unit, type or instance")
+    return InjectFailure(round(v[0]), round(v[1]), round(v[2]), v[3])
+
+
+class _Codec(NamedTuple):
+    layout: MessageLayout
+    compid: int  # the sender's component
+    values: Callable[[Any, int], tuple[Any, ...]]  # (message, sysid) → wire values
+    message: Callable[[tuple], Any]  # wire values → message
+    reads: int  # how many leading wire values ``message`` reads (delivered() packs only those)
+
+
+_CODECS: dict[type, _Codec] = {
+    HilSensor: _Codec(_SENSOR, SIMULATOR_COMPONENT, _sensor_values, _sensor, 15),
+    Odometry: _Codec(_ODOM, SIMULATOR_COMPONENT, _odometry_values, _odometry, 14),
+    HilGps: _Codec(_GPS, SIMULATOR_COMPONENT, _gps_values, _gps, 13),
+    ActuatorControls: _Codec(_ACT, AUTOPILOT_COMPONENT, _actuator_values, _actuators, 19),
+    ControllerState: _Codec(_DEBUG, AUTOPILOT_COMPONENT, _state_values, _state, 3 + STATE_SIZE),
+    InjectFailure: _Codec(_COMMAND, AUTOPILOT_COMPONENT, _failure_values, _failure, 8),
+}
+_BY_ID = {c.layout.msgid: c for c in _CODECS.values()}
+# The leading fields each message is read back from, packed as the payload packs them.
+_HEADS = {t: c.layout.head(c.reads) for t, c in _CODECS.items()}
+
+
 def encode(msg: Message, seq: int = 0, sysid: int = 1) -> bytes:
     """One MAVLink 2 frame for a link message. Simulator messages carry the simulator's component id."""
-    if isinstance(msg, HilSensor):
-        a, g, m = msg.accel, msg.gyro, msg.mag
-        values: tuple[Any, ...] = (msg.time_usec, a[0], a[1], a[2], g[0], g[1], g[2], m[0], m[1], m[2],
-                                   msg.abs_pressure, 0.0, msg.pressure_alt, msg.temperature, msg.updated,
-                                   0)  # fmt: skip
-        return _SENSOR.frame(values, seq, sysid, SIMULATOR_COMPONENT)
-    if isinstance(msg, Odometry):
-        p, q, v, w = msg.position, msg.q, msg.velocity, msg.rates
-        values = (msg.time_usec, p[0], p[1], p[2], *q, v[0], v[1], v[2], w[0], w[1], w[2], *_UNKNOWN_COVARIANCE,
-                  *_UNKNOWN_COVARIANCE, _NED, _NED, 0, _SIM_ESTIMATOR, 100)  # fmt: skip
-        return _ODOM.frame(values, seq, sysid, SIMULATOR_COMPONENT)
-    if isinstance(msg, HilGps):
-        v = msg.velocity
-        ground_speed = math.hypot(v[0], v[1])
-        cog = round(math.degrees(math.atan2(v[1], v[0])) % 360.0 * 100.0) % 36000
-        values = (msg.time_usec, round(msg.lat * 1e7), round(msg.lon * 1e7), round(msg.alt * 1000.0),
-                  min(65534, round(msg.eph * 100)), min(65534, round(msg.epv * 100)),
-                  min(65534, round(ground_speed * 100)), _i16(v[0] * 100), _i16(v[1] * 100), _i16(v[2] * 100),
-                  cog, msg.fix_type, msg.satellites, 0, 0)  # fmt: skip
-        return _GPS.frame(values, seq, sysid, SIMULATOR_COMPONENT)
-    if isinstance(msg, ActuatorControls):
-        controls = tuple(msg.motors) + (0.0,) * 12
-        flags = LOCKSTEP_FLAG if msg.lockstep else 0
-        return _ACT.frame((msg.time_usec, flags, *controls, ARMED_MODE if msg.armed else 0), seq, sysid,
-                          AUTOPILOT_COMPONENT)  # fmt: skip
-    if isinstance(msg, ControllerState):
-        data = tuple(msg.values) + (0.0,) * (58 - len(msg.values))
-        return _DEBUG.frame((msg.time_usec, 0, CONTROLLER_STATE_NAME.encode(), *data), seq, sysid,
-                            AUTOPILOT_COMPONENT)  # fmt: skip
-    if isinstance(msg, InjectFailure):
-        values = (float(msg.unit), float(msg.kind), float(msg.instance), msg.value, 0.0, 0.0, 0.0,
-                  mavlink.MAV_CMD_INJECT_FAILURE, sysid, SIMULATOR_COMPONENT, 0)  # fmt: skip
-        return _COMMAND.frame(values, seq, sysid, AUTOPILOT_COMPONENT)
-    raise TypeError(f"not a simulator-link message: {type(msg).__name__}")
+    c = _CODECS.get(type(msg))
+    if c is None:
+        raise TypeError(f"not a simulator-link message: {type(msg).__name__}")
+    return c.layout.frame(c.values(msg, sysid), seq, sysid, c.compid)
 
 
 def decode(frame: bytes) -> Message:
     """The typed message in one frame; FrameError if it is malformed or not a link message."""
     layout, v, _, _ = split(frame, LAYOUTS)
-    if layout is _SENSOR:
-        return HilSensor(v[0], v[1:4], v[4:7], v[7:10], v[10], v[12], v[13], v[14])
-    if layout is _ODOM:
-        return Odometry(v[0], v[1:4], v[4:8], v[8:11], v[11:14])
-    if layout is _GPS:
-        return HilGps(v[0], v[1] * 1e-7, v[2] * 1e-7, v[3] * 1e-3, (v[7] * 0.01, v[8] * 0.01, v[9] * 0.01),
-                      v[4] * 0.01, v[5] * 0.01, v[11], v[12])  # fmt: skip
-    if layout is _ACT:
-        return ActuatorControls(v[0], v[2:6], bool(v[18] & ARMED_MODE), bool(v[1] & LOCKSTEP_FLAG))
-    if layout is _DEBUG:
-        name = v[2].rstrip(b"\0").decode(errors="replace")
-        if name != CONTROLLER_STATE_NAME:
-            raise FrameError(f"unexpected DEBUG_FLOAT_ARRAY {name!r}")
-        return ControllerState(v[0], v[3 : 3 + STATE_SIZE])
-    if layout is _COMMAND:
-        if v[7] != mavlink.MAV_CMD_INJECT_FAILURE:
-            raise FrameError(f"unexpected COMMAND_LONG {v[7]}")
-        if not all(math.isfinite(x) for x in v[:3]):
-            raise FrameError("INJECT_FAILURE with a non-finite unit, type or instance")
-        return InjectFailure(round(v[0]), round(v[1]), round(v[2]), v[3])
-    raise FrameError(f"unhandled {layout.name}")  # pragma: no cover - LAYOUTS lists exactly the cases above
+    return _BY_ID[layout.msgid].message(v)
+
+
+def delivered(msg: M) -> M:
+    """``decode(encode(msg))`` without the framing: the message as the link delivers it.
+
+    Only the payload's packing changes values (float32 fields, the wire scalings computed by the encoder); the
+    framing around it (header, MAVLink 2's trailing-zero truncation, CRC) gives back the payload's bytes exactly.
+    So the fields the decoder reads are packed and unpacked with the payload's own struct codes, and nothing else
+    is done (the in-process runner's loop; tests check it equals the full round trip)."""
+    c = _CODECS[type(msg)]
+    head = _HEADS[type(msg)]
+    v = head.unpack(head.pack(*c.values(msg, 1)[: c.reads]))
+    return c.message(v)

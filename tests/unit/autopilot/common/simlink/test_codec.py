@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 import os
+import struct
 
 os.environ["MAVLINK20"] = "1"  # before pymavlink is imported (mavframe sets it too)
 
@@ -447,3 +448,42 @@ def test_random_single_byte_corruption_of_random_messages(msg, index, xor) -> No
         return
     frame[index] ^= xor
     assert_frame_error(bytes(frame))
+
+
+# --- delivered(): the payload without the framing -------------------------------------------------------------
+
+anything = st.floats(allow_nan=True, allow_infinity=True)
+wild_state = st.builds(ControllerState, time_usec, st.tuples(*([anything] * messages.STATE_SIZE)))
+wild_sensor = st.builds(HilSensor, time_usec, st.tuples(anything, anything, anything), vec3, vec3, anything, real,
+                        real, st.integers(0, 0x1FFF))  # fmt: skip
+wild_odometry = st.builds(Odometry, time_usec, vec3, st.tuples(anything, real, real, real), vec3,
+                          st.tuples(real, anything, real))  # fmt: skip
+
+
+def _bits(msg) -> bytes:
+    """Every field's exact bits (NaN included), for comparing messages."""
+    import pickle
+
+    return pickle.dumps(msg)
+
+
+@given(st.one_of(any_message, wild_state, wild_sensor, wild_odometry))
+@SETTINGS
+def test_delivered_is_exactly_decode_of_encode(msg) -> None:
+    try:
+        want = messages.decode(messages.encode(msg))
+    except (OverflowError, struct.error) as exc:  # a float beyond float32's range: the same error either way
+        with pytest.raises(type(exc)):
+            messages.delivered(msg)
+        return
+    out = messages.delivered(msg)
+    assert type(out) is type(msg)
+    assert _bits(out) == _bits(want)
+
+
+def test_head_structs_cut_arrays_not_strings() -> None:
+    layout = messages.LAYOUTS[mavlink.MAVLINK_MSG_ID_DEBUG_FLOAT_ARRAY]
+    assert layout.head(4).format == "<1Q1H10s1f"
+    assert layout.head(61).size == layout.size
+    with pytest.raises(ValueError):
+        layout.head(62)
