@@ -8,10 +8,12 @@ from a name, so streams are independent and reproducible.
 from __future__ import annotations
 
 import hashlib
+from collections.abc import Callable, Iterator
+from functools import partial
 
 import numpy as np
 
-from autopilot.common.linalg3 import Vec3
+from autopilot.common.linalg3 import ZERO3, Vec3
 
 BLOCK = 4096
 
@@ -21,7 +23,10 @@ def _seed(name: str) -> int:
 
 
 class NoiseStream:
-    """Rows of three samples: Gaussian with σ = ``scale`` or uniform in ±``scale`` per component."""
+    """Rows of three samples: Gaussian with σ = ``scale`` or uniform in ±``scale`` per component.
+
+    ``next()`` is a C-level call into a generator handing out the rows of one block after the other (a block is
+    drawn when the previous one is used up, as the first row of it is asked for), so a row costs about 0.1 µs."""
 
     def __init__(self, name: str, scale: Vec3 | float, kind: str = "normal") -> None:
         if kind not in ("normal", "uniform"):
@@ -30,22 +35,15 @@ class NoiseStream:
         self._scale = np.broadcast_to(np.asarray(scale, dtype=float), (3,)).copy()
         self._kind = kind
         self._zero = not np.any(self._scale)
-        self._rows: list[tuple[float, float, float]] = []
-        self._i = 0
+        self.next: Callable[[], Vec3] = (lambda: ZERO3) if self._zero else partial(next, self._rows())
 
-    def _refill(self) -> None:
+    def _block(self) -> list[tuple[float, float, float]]:
         if self._kind == "normal":
             block = self._rng.standard_normal((BLOCK, 3))
         else:
             block = self._rng.uniform(-1.0, 1.0, (BLOCK, 3))
-        self._rows = [tuple(r) for r in (block * self._scale).tolist()]
-        self._i = 0
+        return [tuple(r) for r in (block * self._scale).tolist()]
 
-    def next(self) -> Vec3:
-        if self._zero:
-            return (0.0, 0.0, 0.0)
-        if self._i >= len(self._rows):
-            self._refill()
-        row = self._rows[self._i]
-        self._i += 1
-        return row
+    def _rows(self) -> Iterator[Vec3]:
+        while True:
+            yield from self._block()

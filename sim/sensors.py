@@ -11,8 +11,7 @@ from dataclasses import dataclass
 from typing import NamedTuple
 
 from autopilot.common.geo import MAG_FIELD_NED, GeoPoint, ned_to_geodetic, pressure_from_altitude
-from autopilot.common.linalg3 import Vec3, mat_vec
-from autopilot.common.rotations import dcm_from_quat
+from autopilot.common.linalg3 import Vec3
 from sim.noise import NoiseStream
 from sim.plant import StepResult
 
@@ -74,13 +73,23 @@ class Sensors:
         # the sample carries the bias after this step's walk, and gyro_bias is that same bias
         b = self.gyro_bias = (b[0] + walk[0], b[1] + walk[1], b[2] + walk[2])
         gn = self._gyro.next()
-        gyro = (st.omega[0] + b[0] + gn[0], st.omega[1] + b[1] + gn[1], st.omega[2] + b[2] + gn[2])
+        w = st.omega
+        gyro = (w[0] + b[0] + gn[0], w[1] + b[1] + gn[1], w[2] + b[2] + gn[2])
         an = self._accel.next()
         sf = r.specific_force
         accel = (sf[0] + an[0], sf[1] + an[1], sf[2] + an[2])
-        m = mat_vec(dcm_from_quat(st.q), p.mag_field)
+        # the field in body axes, D(q) m: dcm_from_quat and mat_vec written out (the same operations)
+        qw, x, y, z = st.q
+        xx, yy, zz = x * x, y * y, z * z
+        xy, xz, yz = x * y, x * z, y * z
+        wx, wy, wz = qw * x, qw * y, qw * z
+        f0, f1, f2 = p.mag_field
         mn = self._mag.next()
-        mag = (m[0] + mn[0], m[1] + mn[1], m[2] + mn[2])
+        mag = (
+            (1.0 - 2.0 * (yy + zz)) * f0 + 2.0 * (xy + wz) * f1 + 2.0 * (xz - wy) * f2 + mn[0],
+            2.0 * (xy - wz) * f0 + (1.0 - 2.0 * (xx + zz)) * f1 + 2.0 * (yz + wx) * f2 + mn[1],
+            2.0 * (xz + wy) * f0 + 2.0 * (yz - wx) * f1 + (1.0 - 2.0 * (xx + yy)) * f2 + mn[2],
+        )
         alt = self.home.alt - st.position[2] + self._baro.next()[0]
         return ImuSample(accel, gyro, mag, alt, pressure_from_altitude(alt), p.temperature)
 

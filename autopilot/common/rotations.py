@@ -210,7 +210,12 @@ def quat_from_euler_zyx(roll: float, pitch: float, yaw: float) -> Quat:
 
 
 def euler_zyx_from_quat(q: Quat) -> Vec3:
-    return euler_zyx_from_dcm(dcm_from_quat(q))
+    """:func:`euler_zyx_from_dcm` of :func:`dcm_from_quat`, computing only the five elements it reads."""
+    w, x, y, z = q
+    xx, yy, zz = x * x, y * y, z * z
+    d0, d1, d2 = 1.0 - 2.0 * (yy + zz), 2.0 * (x * y + w * z), 2.0 * (x * z - w * y)
+    d5, d8 = 2.0 * (y * z + w * x), 1.0 - 2.0 * (xx + yy)
+    return (math.atan2(d5, d8), -math.asin(max(-1.0, min(1.0, d2))), math.atan2(d1, d0))
 
 
 def yaw_from_quat(q: Quat) -> float:

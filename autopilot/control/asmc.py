@@ -233,16 +233,63 @@ _NAN3 = (math.nan, math.nan, math.nan)
 
 
 def _finite(*vectors: tuple[float, ...]) -> bool:
-    return all(math.isfinite(x) for v in vectors for x in v)
+    isfinite = math.isfinite
+    return all(all(map(isfinite, v)) for v in vectors)
 
 
 def _law(p: AsmcParams, J: Vec3, Ka: Vec3, D_tilde: Mat3, Omega: Vec3, Omega_bar: Vec3, dOmega_bar: Vec3):
-    w = rate_error(D_tilde, Omega_bar, Omega)
-    g = gibbs(D_tilde)
-    f1v = f1(g, w)
-    s = sliding_variable(p.C, g, f1v)
-    u = control_law(D_tilde, J, p.C, Ka, g, w, f1v, f2(D_tilde, J, Omega_bar, dOmega_bar, w), switching_term(p, s))
-    return u, s, g
+    """(u, s, x1) of eqs. (7), (11), (14)–(16) and (24) in one frame.
+
+    The same operations in the same order as :func:`rate_error`, :func:`gibbs`, :func:`f1`,
+    :func:`sliding_variable`, :func:`switching_term`, :func:`f2` and :func:`control_law` composed (so the same
+    bits: tests/unit/autopilot/control/test_asmc_fused.py compares them), without their calls and tuples: this runs
+    every control step."""
+    d0, d1, d2, d3, d4, d5, d6, d7, d8 = D_tilde
+    o0, o1, o2 = Omega
+    b0, b1, b2 = Omega_bar
+    # Ω̃ = Ω̄ − D̃ Ω, eq. (7)
+    w0 = b0 - (d0 * o0 + d1 * o1 + d2 * o2)
+    w1 = b1 - (d3 * o0 + d4 * o1 + d5 * o2)
+    w2 = b2 - (d6 * o0 + d7 * o1 + d8 * o2)
+    # x1 = g̃, eq. (11)
+    den = 1.0 + d0 + d4 + d8
+    if den < GIBBS_MIN_DENOMINATOR:
+        den = GIBBS_MIN_DENOMINATOR
+    g0, g1, g2 = (d5 - d7) / den, (d6 - d2) / den, (d1 - d3) / den
+    # f1, eq. (14)
+    gw = g0 * w0 + g1 * w1 + g2 * w2
+    f0 = 0.5 * (g0 * gw + (g1 * w2 - g2 * w1) + w0)
+    f1_ = 0.5 * (g1 * gw + (g2 * w0 - g0 * w2) + w1)
+    f2_ = 0.5 * (g2 * gw + (g0 * w1 - g1 * w0) + w2)
+    # s, eq. (16)
+    C = p.C
+    s = (C[0] * g0 + f0, C[1] * g1 + f1_, C[2] * g2 + f2_)
+    sw = switching_term(p, s)
+    # f2, eq. (15): Ω̌ = D̃ᵀ (Ω̄ − Ω̃), then D̃ J⁻¹ (Ω̌ × J Ω̌) + Ω̃ × Ω̄ + dΩ̄/dt
+    u0, u1, u2 = b0 - w0, b1 - w1, b2 - w2
+    c0 = d0 * u0 + d3 * u1 + d6 * u2
+    c1 = d1 * u0 + d4 * u1 + d7 * u2
+    c2 = d2 * u0 + d5 * u1 + d8 * u2
+    J0, J1, J2 = J
+    h0, h1, h2 = J0 * c0, J1 * c1, J2 * c2
+    y0, y1, y2 = (c1 * h2 - c2 * h1) / J0, (c2 * h0 - c0 * h2) / J1, (c0 * h1 - c1 * h0) / J2
+    a0, a1, a2 = dOmega_bar
+    e0 = d0 * y0 + d1 * y1 + d2 * y2 + (w1 * b2 - w2 * b1) + a0
+    e1 = d3 * y0 + d4 * y1 + d5 * y2 + (w2 * b0 - w0 * b2) + a1
+    e2 = d6 * y0 + d7 * y1 + d8 * y2 + (w0 * b1 - w1 * b0) + a2
+    # u, eq. (24): J D̃ᵀ (M⁻¹ (C f1 + ∂f1/∂x1 f1 + Ka sign(s)) + f2)
+    j0 = 0.5 * (gw + g0 * w0) * f0 + 0.5 * (g0 * w1 + w2) * f1_ + 0.5 * (g0 * w2 - w1) * f2_
+    j1 = 0.5 * (g1 * w0 - w2) * f0 + 0.5 * (gw + g1 * w1) * f1_ + 0.5 * (g1 * w2 + w0) * f2_
+    j2 = 0.5 * (g2 * w0 + w1) * f0 + 0.5 * (g2 * w1 - w0) * f1_ + 0.5 * (gw + g2 * w2) * f2_
+    v0 = C[0] * f0 + j0 + Ka[0] * sw[0]
+    v1 = C[1] * f1_ + j1 + Ka[1] * sw[1]
+    v2 = C[2] * f2_ + j2 + Ka[2] * sw[2]
+    k = 2.0 / (1.0 + (g0 * g0 + g1 * g1 + g2 * g2))
+    t0 = k * (v0 - (g1 * v2 - g2 * v1)) + e0
+    t1 = k * (v1 - (g2 * v0 - g0 * v2)) + e1
+    t2 = k * (v2 - (g0 * v1 - g1 * v0)) + e2
+    u = (J0 * (d0 * t0 + d3 * t1 + d6 * t2), J1 * (d1 * t0 + d4 * t1 + d7 * t2), J2 * (d2 * t0 + d5 * t1 + d8 * t2))
+    return u, s, (g0, g1, g2)
 
 
 def step(

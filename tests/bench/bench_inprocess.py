@@ -16,7 +16,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
 
-from autopilot.common.simlink.messages import decode, encode
+from autopilot.common.simlink.messages import delivered
 from autopilot.flight_controller import FlightController
 from sim import runner, scenario
 from sim.campaign.output import machine
@@ -38,9 +38,9 @@ def parts(sc: scenario.Scenario) -> dict[str, float]:
         t2 = pc()
         act, st = fc.step(*inputs)
         t3 = pc()
-        act, st = decode(encode(act)), decode(encode(st))
+        act, st = delivered(act), delivered(st)
         t4 = pc()
-        sim.apply(act, st)  # type: ignore[arg-type]
+        sim.apply(act, st)
         t5 = pc()
         acc["sensors"] += t1 - t0
         acc["codec"] += (t2 - t1) + (t4 - t3)
