@@ -2,6 +2,7 @@
 parallel, and write campaign.json, campaign.md and the figures.
 
     python -m sim compare [SCENARIO] [-c CONFIG ...] [-V VARIATION ...] [-n SEEDS] [-j WORKERS] [--out DIR]
+                          [--scheduler tcp://HOST:8786] [--resume DIR]
 """
 
 from __future__ import annotations
@@ -13,11 +14,12 @@ from pathlib import Path
 
 from rich.console import Console
 
-from sim.campaign import output, tables
+from sim.campaign import journal, output, tables
+from sim.campaign.cluster import ClusterLost
 from sim.campaign import spec as sp
 from sim.campaign.run import default_workers, run_campaign
 
-EXIT_OK, EXIT_RAISED, EXIT_USAGE, EXIT_INTERRUPTED = 0, 1, 2, 130
+EXIT_OK, EXIT_RAISED, EXIT_USAGE, EXIT_LOST, EXIT_INTERRUPTED = 0, 1, 2, 3, 130
 
 EPILOG = """\
 configurations ([LABEL=]SPEC):
@@ -39,12 +41,17 @@ variations:
   noiseK (estimated feedback, sensor noise x K), all (= %(all)s)
   default: nominal
 
-files in --out: campaign.json (every flight's scenario and metrics, statistics), campaign.md (tables),
-traces.npz (attitude-error traces), boxplots.png, tradeoff.png, traces.png, overview.png (with the
-'plots' extra).
+files in --out: journal.jsonl (the plan, then every flight as it arrives), campaign.json (every flight's
+scenario and metrics, statistics), campaign.md (tables), traces.npz (attitude-error traces), boxplots.png,
+tradeoff.png, traces.png, overview.png (with the 'plots' extra).
+
+a cluster (the 'cluster' extra, Dask distributed): start `dask scheduler` on one machine and
+`dask worker tcp://HOST:8786 --nthreads 1 --nworkers N` on each (this package installed), then
+--scheduler tcp://HOST:8786. An interrupted campaign (Ctrl-C, a lost scheduler) keeps its journal:
+--resume DIR flies only the flights it does not hold and writes the files.
 
 exit status: 0 campaign flown and written, 1 some flight raised (see campaign.md), 2 bad arguments or
-configuration (nothing flown), 130 interrupted.
+configuration (nothing flown), 3 the scheduler was lost (resume with --resume DIR), 130 interrupted.
 """
 
 
@@ -58,16 +65,19 @@ def build_parser() -> argparse.ArgumentParser:
         epilog=EPILOG % {"configs": " ".join(sp.DEFAULT_CONFIGS), "all": ", ".join(sp.ALL_VARIATIONS)},
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    p.add_argument("scenario", nargs="?", default="paper", help="built-in scenario ('paper') or a TOML file")
-    p.add_argument("-c", "--configs", nargs="+", metavar="CONFIG", default=list(sp.DEFAULT_CONFIGS),
-                   help="controller configurations (see below)")  # fmt: skip
-    p.add_argument("-V", "--variations", nargs="+", metavar="VARIATION", default=["nominal"],
-                   help="variations of plant, feedback, disturbances and faults (see below)")  # fmt: skip
-    p.add_argument("-n", "--seeds", type=int, default=10, help="seeds per configuration and variation (default 10)")
-    p.add_argument("--first-seed", type=int, default=1, help="seeds are FIRST..FIRST+SEEDS-1 (default 1)")
+    p.add_argument("scenario", nargs="?", help="built-in scenario ('paper', the default) or a TOML file")
+    p.add_argument("-c", "--configs", nargs="+", metavar="CONFIG", help="controller configurations (see below)")
+    p.add_argument("-V", "--variations", nargs="+", metavar="VARIATION",
+                   help="variations of plant, feedback, disturbances and faults (see below; default nominal)")  # fmt: skip
+    p.add_argument("-n", "--seeds", type=int, help="seeds per configuration and variation (default 10)")
+    p.add_argument("--first-seed", type=int, help="seeds are FIRST..FIRST+SEEDS-1 (default 1)")
     p.add_argument("--duration", type=float, help="override the scenario's duration, s")
     p.add_argument("-j", "--workers", type=int, help=f"worker processes (default: all cores, {default_workers()})")
     p.add_argument("--out", type=Path, default=Path("out/campaign"), help="output directory (default out/campaign)")
+    p.add_argument("--scheduler", metavar="ADDRESS",
+                   help="fly on the Dask cluster of this scheduler (tcp://HOST:8786) instead of local processes")  # fmt: skip
+    p.add_argument("--resume", type=Path, metavar="DIR",
+                   help="finish the campaign whose journal is in DIR (its plan; only the missing flights fly)")  # fmt: skip
     p.add_argument("--process-per-flight", action="store_true",
                    help="a new worker process for every flight (slower; the results are the same)")  # fmt: skip
     p.add_argument("--no-figures", action="store_true", help="skip the figures")
@@ -78,13 +88,18 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+PLAN_OPTIONS = {"scenario": "SCENARIO", "configs": "-c", "variations": "-V", "seeds": "-n",
+                "first_seed": "--first-seed", "duration": "--duration"}  # fmt: skip
+
+
 def parse_spec(args: argparse.Namespace) -> sp.CampaignSpec:
-    configs = tuple(sp.parse_config(c) for c in args.configs)
-    variations = sp.expand_variations(args.variations)
-    if args.first_seed < 0:
+    configs = tuple(sp.parse_config(c) for c in args.configs or sp.DEFAULT_CONFIGS)
+    variations = sp.expand_variations(args.variations or ["nominal"])
+    first = 1 if args.first_seed is None else args.first_seed
+    if first < 0:
         raise sp.CampaignError("--first-seed must be >= 0")
-    return sp.CampaignSpec(args.scenario, configs, variations, sp.seed_list(args.seeds, args.first_seed),
-                           args.duration)  # fmt: skip
+    return sp.CampaignSpec(args.scenario or "paper", configs, variations,
+                           sp.seed_list(10 if args.seeds is None else args.seeds, first), args.duration)  # fmt: skip
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -110,21 +125,35 @@ def main(argv: list[str] | None = None) -> int:
         for path in written:
             out.print(f"wrote {path}", highlight=False)
         return EXIT_OK
+    given = [flag for key, flag in PLAN_OPTIONS.items() if getattr(args, key) is not None]
+    if args.resume is not None and given:
+        err.print(f"[red]error:[/] --resume flies the plan in its journal: {', '.join(given)} cannot change it")
+        return EXIT_USAGE
+    out_dir = args.resume if args.resume is not None else args.out
     try:
-        spec = parse_spec(args)
-        result = run_campaign(spec, args.workers, args.out, figures=not args.no_figures, console=err,
+        spec = parse_spec(args) if args.resume is None else None
+        result = run_campaign(spec, args.workers, out_dir, figures=not args.no_figures, console=err,
                               progress=not (args.no_progress or args.quiet),
-                              process_per_flight=args.process_per_flight)  # fmt: skip
+                              process_per_flight=args.process_per_flight, scheduler=args.scheduler,
+                              resume=args.resume is not None)  # fmt: skip
     except sp.CampaignError as exc:
         err.print(f"[red]error:[/] {exc}")
         return EXIT_USAGE
+    except ClusterLost as exc:
+        err.print(f"[red]scheduler lost[/] ({exc}): the flights that arrived are in {out_dir / journal.NAME}; "
+                  f"--resume {out_dir} flies the rest")  # fmt: skip
+        return EXIT_LOST
     except KeyboardInterrupt:
-        err.print("[yellow]interrupted[/]: no files written")
+        err.print(f"[yellow]interrupted[/]: the flights that arrived are in {out_dir / journal.NAME}; "
+                  f"--resume {out_dir} flies the rest")  # fmt: skip
         return EXIT_INTERRUPTED
     doc = result.doc
     c = doc["campaign"]
-    out.print(f"{c['flights']} flights in {c['wall_seconds']:.1f} s on {c['workers']} workers "
-              f"({c['flight_seconds']:.1f} s of flights)")  # fmt: skip
+    flown = c["flights"] - result.resumed
+    note = f", {result.resumed} read back from the journal" if result.resumed else ""
+    where = f"cluster workers ({args.scheduler})" if args.scheduler else "workers"
+    out.print(f"{flown} flights in {c['wall_seconds']:.1f} s on {c['workers']} {where} "
+              f"({c['flight_seconds']:.1f} s of flights{note})", highlight=False)  # fmt: skip
     for v in c["variations"]:
         line = tables.verdict(doc["epsilon_tradeoff"], v["label"])
         if line:

@@ -47,8 +47,11 @@ def document(
     *,
     workers: int,
     wall_seconds: float,
+    executor: str = "local pool",
+    resumed: int = 0,
 ) -> dict[str, Any]:
-    """Everything campaign.json holds, statistics included."""
+    """Everything campaign.json holds, statistics included (``wall_seconds``: this run's, ``resumed`` flights
+    having been read back from the journal)."""
     records = []
     for f, o in zip(flights, outcomes):
         assert f.index == o.index
@@ -67,6 +70,8 @@ def document(
         "variations": [{**jsonable(v), "description": v.description} for v in spec.variations],
         "flights": len(records),
         "workers": workers,
+        "executor": executor,
+        "resumed_flights": resumed,
         "wall_seconds": wall_seconds,
         "flight_seconds": sum(o.wall_s for o in outcomes),
         "machine": machine(),

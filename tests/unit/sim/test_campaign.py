@@ -328,7 +328,7 @@ def test_a_campaign_exits_0_and_writes_its_files(tmp_path, capsys):
     assert code == cli.EXIT_OK
     text = capsys.readouterr().out
     assert "2 flights" in text and "ASMC / pd" in text
-    assert {p.name for p in out.iterdir()} == {"campaign.json", "campaign.md", "traces.npz"}
+    assert {p.name for p in out.iterdir()} == {"journal.jsonl", "campaign.json", "campaign.md", "traces.npz"}
 
 
 def test_a_flight_that_raised_makes_exit_1(monkeypatch, tmp_path, capsys):
