@@ -42,7 +42,7 @@ class NoiseStream:
             block = self._rng.standard_normal((BLOCK, 3))
         else:
             block = self._rng.uniform(-1.0, 1.0, (BLOCK, 3))
-        return [tuple(r) for r in (block * self._scale).tolist()]
+        return list(map(tuple, (block * self._scale).tolist()))
 
     def _rows(self) -> Iterator[Vec3]:
         while True:

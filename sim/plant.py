@@ -92,7 +92,7 @@ class Plant:
         r0 = st.rotors
         # Rotor i: ω_i = c_i + d_i E with E = e^{−τ/T_m}, so f_i = kf c_i² + 2 kf c_i d_i E + kf d_i² E² and the
         # wrench is W0 + W1 E + W2 E², with W_k the mixer applied to each coefficient (one mixer definition).
-        c1, c2, c3, c4 = (0.0 if c < 0.0 else (wmax if c > wmax else c) for c in command)
+        c1, c2, c3, c4 = [0.0 if c < 0.0 else (wmax if c > wmax else c) for c in command]
         d1, d2, d3, d4 = r0[0] - c1, r0[1] - c2, r0[2] - c3, r0[3] - c4
         F0, T0 = wrench_from_thrusts(af, (kf * c1 * c1, kf * c2 * c2, kf * c3 * c3, kf * c4 * c4))
         k2 = 2.0 * kf

@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from itertools import chain
 from typing import NamedTuple
 
 from autopilot.common.linalg3 import (
@@ -233,8 +234,7 @@ _NAN3 = (math.nan, math.nan, math.nan)
 
 
 def _finite(*vectors: tuple[float, ...]) -> bool:
-    isfinite = math.isfinite
-    return all(all(map(isfinite, v)) for v in vectors)
+    return all(map(math.isfinite, chain.from_iterable(vectors)))
 
 
 def _law(p: AsmcParams, J: Vec3, Ka: Vec3, D_tilde: Mat3, Omega: Vec3, Omega_bar: Vec3, dOmega_bar: Vec3):

@@ -26,7 +26,7 @@ from dataclasses import dataclass
 from typing import NamedTuple
 
 from autopilot.common.linalg3 import ZERO3, Vec3
-from autopilot.common.rotations import Quat, quat_conj, quat_from_rotvec, quat_mul, quat_normalize
+from autopilot.common.rotations import Quat, quat_normalize
 
 
 @dataclass(frozen=True)
@@ -62,7 +62,15 @@ def error_rotvec(q_ref: Quat, q_cmd: Quat, previous: Quat | None) -> tuple[Vec3,
     The shorter rotation is used, except while the error is large (|w| < 0.5, beyond 120°), where the sign that
     continues the previous error quaternion wins so the turn direction stays fixed.
     """
-    e = quat_mul(quat_conj(q_ref), q_cmd)
+    # q_ref* ⊗ q_cmd (quat_conj then quat_mul, written out)
+    pw, px, py, pz = q_ref[0], -q_ref[1], -q_ref[2], -q_ref[3]
+    qw, qx, qy, qz = q_cmd
+    e = (
+        pw * qw - px * qx - py * qy - pz * qz,
+        pw * qx + px * qw + py * qz - pz * qy,
+        pw * qy - px * qz + py * qw + pz * qx,
+        pw * qz + px * qy - py * qx + pz * qw,
+    )
     w = e[0]
     if previous is not None and abs(w) < 0.5:
         if w * previous[0] + e[1] * previous[1] + e[2] * previous[2] + e[3] * previous[3] < 0.0:
@@ -100,5 +108,17 @@ def step(p: ReferenceParams, st: ReferenceState, q_cmd: Quat, dt: float, rate_ff
         w0[1] * h + a0[1] * h2 + jerk[1] * h3,
         w0[2] * h + a0[2] * h2 + jerk[2] * h3,
     )
-    q = quat_normalize(quat_mul(st.q, quat_from_rotvec(turn)))
+    # st.q ⊗ exp(turn) (quat_from_rotvec then quat_mul, written out)
+    r0, r1, r2 = turn
+    angle = math.sqrt(r0 * r0 + r1 * r1 + r2 * r2)
+    half = 0.5 * angle
+    k = math.sin(half) / angle if angle > 1e-8 else 0.5 - angle * angle / 48.0
+    qw, qx, qy, qz = math.cos(half), k * r0, k * r1, k * r2
+    pw, px, py, pz = st.q
+    q = quat_normalize((
+        pw * qw - px * qx - py * qy - pz * qz,
+        pw * qx + px * qw + py * qz - pz * qy,
+        pw * qy - px * qz + py * qw + pz * qx,
+        pw * qz + px * qy - py * qx + pz * qw,
+    ))  # fmt: skip
     return ReferenceState(q, rate, accel, eq)

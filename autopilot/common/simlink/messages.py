@@ -142,34 +142,36 @@ def _i16(x: float) -> int:
 # decode reads the second from a frame, and delivered() packs and unpacks the payload without the framing.
 
 
-def _sensor_values(msg: HilSensor, sysid: int) -> tuple[Any, ...]:
+def _sensor_values(msg: HilSensor) -> tuple[Any, ...]:
     a, g, m = msg.accel, msg.gyro, msg.mag
     return (msg.time_usec, a[0], a[1], a[2], g[0], g[1], g[2], m[0], m[1], m[2], msg.abs_pressure, 0.0,
-            msg.pressure_alt, msg.temperature, msg.updated, 0)  # fmt: skip
+            msg.pressure_alt, msg.temperature, msg.updated)  # fmt: skip
 
 
 def _sensor(v: tuple) -> HilSensor:
     return HilSensor(v[0], v[1:4], v[4:7], v[7:10], v[10], v[12], v[13], v[14])
 
 
-def _odometry_values(msg: Odometry, sysid: int) -> tuple[Any, ...]:
+def _odometry_values(msg: Odometry) -> tuple[Any, ...]:
     p, q, v, w = msg.position, msg.q, msg.velocity, msg.rates
-    return (msg.time_usec, p[0], p[1], p[2], *q, v[0], v[1], v[2], w[0], w[1], w[2], *_UNKNOWN_COVARIANCE,
-            *_UNKNOWN_COVARIANCE, _NED, _NED, 0, _SIM_ESTIMATOR, 100)  # fmt: skip
+    return (msg.time_usec, p[0], p[1], p[2], *q, v[0], v[1], v[2], w[0], w[1], w[2])
+
+
+_ODOMETRY_TAIL = (*_UNKNOWN_COVARIANCE, *_UNKNOWN_COVARIANCE, _NED, _NED, 0, _SIM_ESTIMATOR, 100)
 
 
 def _odometry(v: tuple) -> Odometry:
     return Odometry(v[0], v[1:4], v[4:8], v[8:11], v[11:14])
 
 
-def _gps_values(msg: HilGps, sysid: int) -> tuple[Any, ...]:
+def _gps_values(msg: HilGps) -> tuple[Any, ...]:
     v = msg.velocity
     ground_speed = math.hypot(v[0], v[1])
     cog = round(math.degrees(math.atan2(v[1], v[0])) % 360.0 * 100.0) % 36000
     return (msg.time_usec, round(msg.lat * 1e7), round(msg.lon * 1e7), round(msg.alt * 1000.0),
             min(65534, round(msg.eph * 100)), min(65534, round(msg.epv * 100)),
             min(65534, round(ground_speed * 100)), _i16(v[0] * 100), _i16(v[1] * 100), _i16(v[2] * 100),
-            cog, msg.fix_type, msg.satellites, 0, 0)  # fmt: skip
+            cog, msg.fix_type, msg.satellites)  # fmt: skip
 
 
 def _gps(v: tuple) -> HilGps:
@@ -180,7 +182,7 @@ def _gps(v: tuple) -> HilGps:
 _NO_CONTROLS = (0.0,) * 12
 
 
-def _actuator_values(msg: ActuatorControls, sysid: int) -> tuple[Any, ...]:
+def _actuator_values(msg: ActuatorControls) -> tuple[Any, ...]:
     return (msg.time_usec, LOCKSTEP_FLAG if msg.lockstep else 0, *msg.motors, *_NO_CONTROLS,
             ARMED_MODE if msg.armed else 0)  # fmt: skip
 
@@ -192,20 +194,24 @@ def _actuators(v: tuple) -> ActuatorControls:
 _STATE_NAME = CONTROLLER_STATE_NAME.encode()
 
 
-def _state_values(msg: ControllerState, sysid: int) -> tuple[Any, ...]:
-    return (msg.time_usec, 0, _STATE_NAME, *msg.values, *(0.0,) * (58 - len(msg.values)))
+def _state_values(msg: ControllerState) -> tuple[Any, ...]:
+    return (msg.time_usec, 0, _STATE_NAME, *msg.values)
+
+
+_STATE_FIELD = _STATE_NAME.ljust(10, b"\0")  # the name as DEBUG_FLOAT_ARRAY's char[10] unpacks
 
 
 def _state(v: tuple) -> ControllerState:
-    name = v[2].rstrip(b"\0").decode(errors="replace")
-    if name != CONTROLLER_STATE_NAME:
-        raise FrameError(f"unexpected DEBUG_FLOAT_ARRAY {name!r}")
+    if v[2] != _STATE_FIELD:
+        name = v[2].rstrip(b"\0").decode(errors="replace")
+        if name != CONTROLLER_STATE_NAME:
+            raise FrameError(f"unexpected DEBUG_FLOAT_ARRAY {name!r}")
     return ControllerState(v[0], v[3 : 3 + STATE_SIZE])
 
 
-def _failure_values(msg: InjectFailure, sysid: int) -> tuple[Any, ...]:
+def _failure_values(msg: InjectFailure) -> tuple[Any, ...]:
     return (float(msg.unit), float(msg.kind), float(msg.instance), msg.value, 0.0, 0.0, 0.0,
-            mavlink.MAV_CMD_INJECT_FAILURE, sysid, SIMULATOR_COMPONENT, 0)  # fmt: skip
+            mavlink.MAV_CMD_INJECT_FAILURE)
 
 
 def _failure(v: tuple) -> InjectFailure:
@@ -216,25 +222,32 @@ def _failure(v: tuple) -> InjectFailure:
     return InjectFailure(round(v[0]), round(v[1]), round(v[2]), v[3])
 
 
+def _no_tail(msg: Any, sysid: int) -> tuple[Any, ...]:
+    return ()
+
+
 class _Codec(NamedTuple):
     layout: MessageLayout
     compid: int  # the sender's component
-    values: Callable[[Any, int], tuple[Any, ...]]  # (message, sysid) → wire values
+    values: Callable[[Any], tuple[Any, ...]]  # message → the leading wire values, those ``message`` reads
+    tail: Callable[[Any, int], tuple[Any, ...]]  # (message, sysid) → the rest of the payload (read by no one)
     message: Callable[[tuple], Any]  # wire values → message
-    reads: int  # how many leading wire values ``message`` reads (delivered() packs only those)
 
 
 _CODECS: dict[type, _Codec] = {
-    HilSensor: _Codec(_SENSOR, SIMULATOR_COMPONENT, _sensor_values, _sensor, 15),
-    Odometry: _Codec(_ODOM, SIMULATOR_COMPONENT, _odometry_values, _odometry, 14),
-    HilGps: _Codec(_GPS, SIMULATOR_COMPONENT, _gps_values, _gps, 13),
-    ActuatorControls: _Codec(_ACT, AUTOPILOT_COMPONENT, _actuator_values, _actuators, 19),
-    ControllerState: _Codec(_DEBUG, AUTOPILOT_COMPONENT, _state_values, _state, 3 + STATE_SIZE),
-    InjectFailure: _Codec(_COMMAND, AUTOPILOT_COMPONENT, _failure_values, _failure, 8),
+    HilSensor: _Codec(_SENSOR, SIMULATOR_COMPONENT, _sensor_values, lambda m, s: (0,), _sensor),
+    Odometry: _Codec(_ODOM, SIMULATOR_COMPONENT, _odometry_values, lambda m, s: _ODOMETRY_TAIL, _odometry),
+    HilGps: _Codec(_GPS, SIMULATOR_COMPONENT, _gps_values, lambda m, s: (0, 0), _gps),
+    ActuatorControls: _Codec(_ACT, AUTOPILOT_COMPONENT, _actuator_values, _no_tail, _actuators),
+    ControllerState: _Codec(_DEBUG, AUTOPILOT_COMPONENT, _state_values,
+                            lambda m, s: (0.0,) * (58 - len(m.values)), _state),  # fmt: skip
+    InjectFailure: _Codec(_COMMAND, AUTOPILOT_COMPONENT, _failure_values,
+                          lambda m, s: (s, SIMULATOR_COMPONENT, 0), _failure),  # fmt: skip
 }
 _BY_ID = {c.layout.msgid: c for c in _CODECS.values()}
-# The leading fields each message is read back from, packed as the payload packs them.
-_HEADS = {t: c.layout.head(c.reads) for t, c in _CODECS.items()}
+# How many leading wire values each message is read back from, and their struct (the payload's own codes).
+_READS = {_SENSOR: 15, _ODOM: 14, _GPS: 13, _ACT: 19, _DEBUG: 3 + STATE_SIZE, _COMMAND: 8}
+_HEADS = {t: c.layout.head(_READS[c.layout]) for t, c in _CODECS.items()}
 
 
 def encode(msg: Message, seq: int = 0, sysid: int = 1) -> bytes:
@@ -242,7 +255,7 @@ def encode(msg: Message, seq: int = 0, sysid: int = 1) -> bytes:
     c = _CODECS.get(type(msg))
     if c is None:
         raise TypeError(f"not a simulator-link message: {type(msg).__name__}")
-    return c.layout.frame(c.values(msg, sysid), seq, sysid, c.compid)
+    return c.layout.frame(c.values(msg) + c.tail(msg, sysid), seq, sysid, c.compid)
 
 
 def decode(frame: bytes) -> Message:
@@ -260,5 +273,4 @@ def delivered(msg: M) -> M:
     is done (the in-process runner's loop; tests check it equals the full round trip)."""
     c = _CODECS[type(msg)]
     head = _HEADS[type(msg)]
-    v = head.unpack(head.pack(*c.values(msg, 1)[: c.reads]))
-    return c.message(v)
+    return c.message(head.unpack(head.pack(*c.values(msg))))
