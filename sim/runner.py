@@ -14,8 +14,6 @@ from typing import NamedTuple
 
 from autopilot import config
 from autopilot.common.simlink.messages import (
-    ActuatorControls,
-    ControllerState,
     HilGps,
     HilSensor,
     Message,

@@ -15,8 +15,8 @@ from pathlib import Path
 from rich.console import Console
 
 from sim.campaign import journal, output, tables
-from sim.campaign.cluster import ClusterLost
 from sim.campaign import spec as sp
+from sim.campaign.cluster import ClusterLostError
 from sim.campaign.run import default_workers, run_campaign
 
 EXIT_OK, EXIT_RAISED, EXIT_USAGE, EXIT_LOST, EXIT_INTERRUPTED = 0, 1, 2, 3, 130
@@ -68,16 +68,16 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("scenario", nargs="?", help="built-in scenario ('paper', the default) or a TOML file")
     p.add_argument("-c", "--configs", nargs="+", metavar="CONFIG", help="controller configurations (see below)")
     p.add_argument("-V", "--variations", nargs="+", metavar="VARIATION",
-                   help="variations of plant, feedback, disturbances and faults (see below; default nominal)")  # fmt: skip
+                   help="variations of plant, feedback, disturbances and faults (default nominal)")  # fmt: skip
     p.add_argument("-n", "--seeds", type=int, help="seeds per configuration and variation (default 10)")
     p.add_argument("--first-seed", type=int, help="seeds are FIRST..FIRST+SEEDS-1 (default 1)")
     p.add_argument("--duration", type=float, help="override the scenario's duration, s")
     p.add_argument("-j", "--workers", type=int, help=f"worker processes (default: all cores, {default_workers()})")
     p.add_argument("--out", type=Path, default=Path("out/campaign"), help="output directory (default out/campaign)")
     p.add_argument("--scheduler", metavar="ADDRESS",
-                   help="fly on the Dask cluster of this scheduler (tcp://HOST:8786) instead of local processes")  # fmt: skip
+                   help="fly on the Dask cluster of this scheduler (tcp://HOST:8786), not locally")  # fmt: skip
     p.add_argument("--resume", type=Path, metavar="DIR",
-                   help="finish the campaign whose journal is in DIR (its plan; only the missing flights fly)")  # fmt: skip
+                   help="finish the campaign whose journal is in DIR (its plan; only missing flights fly)")  # fmt: skip
     p.add_argument("--process-per-flight", action="store_true",
                    help="a new worker process for every flight (slower; the results are the same)")  # fmt: skip
     p.add_argument("--no-figures", action="store_true", help="skip the figures")
@@ -139,7 +139,7 @@ def main(argv: list[str] | None = None) -> int:
     except sp.CampaignError as exc:
         err.print(f"[red]error:[/] {exc}")
         return EXIT_USAGE
-    except ClusterLost as exc:
+    except ClusterLostError as exc:
         err.print(f"[red]scheduler lost[/] ({exc}): the flights that arrived are in {out_dir / journal.NAME}; "
                   f"--resume {out_dir} flies the rest")  # fmt: skip
         return EXIT_LOST

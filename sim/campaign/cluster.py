@@ -6,14 +6,14 @@ worker of any machine; the workers need only this package installed (``dask work
 a flight is pure Python, one thread per process is what a core can run). A worker that dies with a flight on it
 has the flight re-run on another by the scheduler (up to ``distributed.scheduler.allowed-failures`` times; a
 flight that kills every worker it lands on comes back as a raised flight, its error recorded). A scheduler that
-goes away ends the campaign with :class:`ClusterLost`; the journal keeps what had arrived.
+goes away ends the campaign with :class:`ClusterLostError`; the journal keeps what had arrived.
 """
 
 from __future__ import annotations
 
 import traceback
 import uuid
-from collections.abc import Iterator, Sequence
+from collections.abc import Generator, Sequence
 from concurrent.futures import CancelledError
 from typing import Any
 
@@ -25,7 +25,7 @@ from sim.campaign.worker import FlightOutcome, fly
 CONNECT_TIMEOUT_S = 30.0
 
 
-class ClusterLost(RuntimeError):
+class ClusterLostError(RuntimeError):
     """The scheduler went away (or cancelled the campaign's tasks) before every flight came back."""
 
 
@@ -51,7 +51,7 @@ def worker_threads(client: Any) -> int:
     return sum(w.get("nthreads", 1) for w in client.scheduler_info(n_workers=-1)["workers"].values())
 
 
-def outcomes(client: Any, flights: Sequence[Flight]) -> Iterator[FlightOutcome]:
+def outcomes(client: Any, flights: Sequence[Flight]) -> Generator[FlightOutcome]:
     """Submit every flight and yield the outcomes as they complete (any order)."""
     distributed = _distributed()
     run = uuid.uuid4().hex[:12]
@@ -63,7 +63,7 @@ def outcomes(client: Any, flights: Sequence[Flight]) -> Iterator[FlightOutcome]:
             try:
                 yield future.result()
             except (CancelledError, distributed.client.FutureCancelledError) as exc:
-                raise ClusterLost(f"flight {f.index}: {exc}") from None
+                raise ClusterLostError(f"flight {f.index}: {exc}") from None
             except Exception:  # the task itself failed (e.g. KilledWorker): recorded, the campaign goes on
                 yield FlightOutcome(f.index, None, np.zeros((2, 0), np.float32), 0.0, traceback.format_exc())
     finally:

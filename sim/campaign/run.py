@@ -16,7 +16,7 @@ import multiprocessing as mp
 import os
 import signal
 import time
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Generator, Sequence
 from contextlib import closing
 from pathlib import Path
 from typing import Any, NamedTuple
@@ -51,7 +51,7 @@ def _ignore_sigint() -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the parent's to handle: it stops the pool
 
 
-def _pool_outcomes(flights: Sequence[Flight], workers: int, process_per_flight: bool) -> Iterator[FlightOutcome]:
+def _pool_outcomes(flights: Sequence[Flight], workers: int, process_per_flight: bool) -> Generator[FlightOutcome]:
     """The local pool's outcomes as they complete; the pool is stopped when the consumer stops early."""
     pool = _context().Pool(workers, initializer=_ignore_sigint, maxtasksperchild=1 if process_per_flight else None)
     try:

@@ -34,7 +34,7 @@ class LoopbackCluster:
         self._n = workers
 
     def _start(self, name: str, args: list[str]) -> subprocess.Popen:
-        log = open(self.workdir / f"{name}.log", "wb")  # noqa: SIM115 - closed with the process in stop()
+        log = open(self.workdir / f"{name}.log", "wb")
         p = subprocess.Popen(args, stdout=log, stderr=subprocess.STDOUT, env=_env(), cwd=self.workdir,
                              start_new_session=True)  # fmt: skip
         p.log = log  # type: ignore[attr-defined]

@@ -105,7 +105,7 @@ class ControllerState(NamedTuple):
 
 
 Message = HilSensor | HilGps | Odometry | ActuatorControls | ControllerState | InjectFailure
-M = TypeVar("M", HilSensor, HilGps, Odometry, ActuatorControls, ControllerState, InjectFailure)
+M = TypeVar("M", bound=Message)
 
 _SENSOR = MessageLayout(mavlink.MAVLink_hil_sensor_message)
 _GPS = MessageLayout(mavlink.MAVLink_hil_gps_message)
@@ -210,8 +210,16 @@ def _state(v: tuple) -> ControllerState:
 
 
 def _failure_values(msg: InjectFailure) -> tuple[Any, ...]:
-    return (float(msg.unit), float(msg.kind), float(msg.instance), msg.value, 0.0, 0.0, 0.0,
-            mavlink.MAV_CMD_INJECT_FAILURE)
+    return (
+        float(msg.unit),
+        float(msg.kind),
+        float(msg.instance),
+        msg.value,
+        0.0,
+        0.0,
+        0.0,
+        mavlink.MAV_CMD_INJECT_FAILURE,
+    )
 
 
 def _failure(v: tuple) -> InjectFailure:
@@ -226,6 +234,26 @@ def _no_tail(msg: Any, sysid: int) -> tuple[Any, ...]:
     return ()
 
 
+def _sensor_tail(msg: HilSensor, sysid: int) -> tuple[Any, ...]:
+    return (0,)  # id
+
+
+def _odometry_tail(msg: Odometry, sysid: int) -> tuple[Any, ...]:
+    return _ODOMETRY_TAIL
+
+
+def _gps_tail(msg: HilGps, sysid: int) -> tuple[Any, ...]:
+    return (0, 0)  # id, yaw
+
+
+def _state_tail(msg: ControllerState, sysid: int) -> tuple[Any, ...]:
+    return (0.0,) * (58 - len(msg.values))
+
+
+def _failure_tail(msg: InjectFailure, sysid: int) -> tuple[Any, ...]:
+    return (sysid, SIMULATOR_COMPONENT, 0)  # target system and component, confirmation
+
+
 class _Codec(NamedTuple):
     layout: MessageLayout
     compid: int  # the sender's component
@@ -235,14 +263,12 @@ class _Codec(NamedTuple):
 
 
 _CODECS: dict[type, _Codec] = {
-    HilSensor: _Codec(_SENSOR, SIMULATOR_COMPONENT, _sensor_values, lambda m, s: (0,), _sensor),
-    Odometry: _Codec(_ODOM, SIMULATOR_COMPONENT, _odometry_values, lambda m, s: _ODOMETRY_TAIL, _odometry),
-    HilGps: _Codec(_GPS, SIMULATOR_COMPONENT, _gps_values, lambda m, s: (0, 0), _gps),
+    HilSensor: _Codec(_SENSOR, SIMULATOR_COMPONENT, _sensor_values, _sensor_tail, _sensor),
+    Odometry: _Codec(_ODOM, SIMULATOR_COMPONENT, _odometry_values, _odometry_tail, _odometry),
+    HilGps: _Codec(_GPS, SIMULATOR_COMPONENT, _gps_values, _gps_tail, _gps),
     ActuatorControls: _Codec(_ACT, AUTOPILOT_COMPONENT, _actuator_values, _no_tail, _actuators),
-    ControllerState: _Codec(_DEBUG, AUTOPILOT_COMPONENT, _state_values,
-                            lambda m, s: (0.0,) * (58 - len(m.values)), _state),  # fmt: skip
-    InjectFailure: _Codec(_COMMAND, AUTOPILOT_COMPONENT, _failure_values,
-                          lambda m, s: (s, SIMULATOR_COMPONENT, 0), _failure),  # fmt: skip
+    ControllerState: _Codec(_DEBUG, AUTOPILOT_COMPONENT, _state_values, _state_tail, _state),
+    InjectFailure: _Codec(_COMMAND, AUTOPILOT_COMPONENT, _failure_values, _failure_tail, _failure),
 }
 _BY_ID = {c.layout.msgid: c for c in _CODECS.values()}
 # How many leading wire values each message is read back from, and their struct (the payload's own codes).

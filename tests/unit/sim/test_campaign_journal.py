@@ -55,7 +55,9 @@ def test_a_torn_last_line_is_dropped_and_its_flight_flown_again(whole, tmp_path)
     _copy_journal(out, dst, keep_lines=3, tear=True)  # header + 2 flights + half of the third
     assert sorted(journal.read(journal.path(dst)).outcomes) == sorted(journal.read(journal.path(out)).outcomes)[:2]
     flown: list[int] = []
-    r = run.run_campaign(None, 2, dst, figures=False, progress=False, resume=True, on_outcome=lambda o: flown.append(o.index))
+    r = run.run_campaign(
+        None, 2, dst, figures=False, progress=False, resume=True, on_outcome=lambda o: flown.append(o.index)
+    )
     assert r.resumed == 2 and len(flown) == 2
     assert [f["metrics"] for f in r.doc["flights"]] == [f["metrics"] for f in result.doc["flights"]]
     lines = journal.path(dst).read_text().splitlines()
@@ -67,7 +69,9 @@ def test_a_finished_journal_resumes_without_flying(whole, tmp_path):
     dst = tmp_path / "done"
     _copy_journal(out, dst)
     flown: list[int] = []
-    r = run.run_campaign(None, 1, dst, figures=False, progress=False, resume=True, on_outcome=lambda o: flown.append(o.index))
+    r = run.run_campaign(
+        None, 1, dst, figures=False, progress=False, resume=True, on_outcome=lambda o: flown.append(o.index)
+    )
     assert not flown and r.resumed == 4
     assert [f["metrics"] for f in r.doc["flights"]] == [f["metrics"] for f in result.doc["flights"]]
 

@@ -6,9 +6,9 @@ import math
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from autopilot.control import asmc
-from autopilot.common.rotations import dcm_from_quat, quat_normalize
 from autopilot.common.linalg3 import mat_mul_t
+from autopilot.common.rotations import dcm_from_quat, quat_normalize
+from autopilot.control import asmc
 
 
 def composed(p, J, Ka, D_tilde, Omega, Omega_bar, dOmega_bar):
