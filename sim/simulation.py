@@ -86,11 +86,10 @@ class Simulation:
         wmax = self.scenario.vehicle.omega_max
         motors = act.motors if act.armed else (0.0, 0.0, 0.0, 0.0)
         # NaN or out-of-range commands are clipped to [0, 1] (a NaN reads as 0: the motor stops)
-        c1, c2, c3, c4 = [min(1.0, m) * wmax if m > 0.0 else 0.0 for m in motors]
-        cmd = self.failures.motor_commands((c1, c2, c3, c4))
-        t = self.k * self.scenario.control_period
-        state = self.current.state
-        self.log.append(t, state, tuple(motors), controller_state.values if controller_state is not None else None)
-        force, torque = self.disturbances.sample(t)
-        self.current = self.plant.step(state, cmd, force, torque)
+        c = [min(1.0, m) * wmax if m > 0.0 else 0.0 for m in motors]
+        cmd = self.failures.motor_commands((c[0], c[1], c[2], c[3]))
+        self.log.append(self.k * self.scenario.control_period, self.current.state, tuple(motors),
+                        controller_state.values if controller_state is not None else None)  # fmt: skip
+        force, torque = self.disturbances.sample(self.k * self.scenario.control_period)
+        self.current = self.plant.step(self.current.state, cmd, force, torque)
         self.k += 1
