@@ -17,7 +17,7 @@ from rich.console import Console
 from sim.campaign import journal, output, tables
 from sim.campaign import spec as sp
 from sim.campaign.cluster import ClusterLostError
-from sim.campaign.run import default_workers, run_campaign
+from sim.campaign.run import PoolBrokenError, default_workers, run_campaign
 
 EXIT_OK, EXIT_RAISED, EXIT_USAGE, EXIT_LOST, EXIT_INTERRUPTED = 0, 1, 2, 3, 130
 
@@ -51,7 +51,8 @@ a cluster (the 'cluster' extra, Dask distributed): start `dask scheduler` on one
 --resume DIR flies only the flights it does not hold and writes the files.
 
 exit status: 0 campaign flown and written, 1 some flight raised (see campaign.md), 2 bad arguments or
-configuration (nothing flown), 3 the scheduler was lost (resume with --resume DIR), 130 interrupted.
+configuration (nothing flown), 3 the scheduler (or every local worker) was lost: --resume DIR, 130
+interrupted.
 """
 
 
@@ -139,8 +140,9 @@ def main(argv: list[str] | None = None) -> int:
     except sp.CampaignError as exc:
         err.print(f"[red]error:[/] {exc}")
         return EXIT_USAGE
-    except ClusterLostError as exc:
-        err.print(f"[red]scheduler lost[/] ({exc}): the flights that arrived are in {out_dir / journal.NAME}; "
+    except (ClusterLostError, PoolBrokenError) as exc:
+        what = "scheduler lost" if isinstance(exc, ClusterLostError) else "workers lost"
+        err.print(f"[red]{what}[/] ({exc}): the flights that arrived are in {out_dir / journal.NAME}; "
                   f"--resume {out_dir} flies the rest")  # fmt: skip
         return EXIT_LOST
     except KeyboardInterrupt:

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import base64
 import dataclasses
+import fcntl
 import hashlib
 import json
 import os
@@ -125,11 +126,18 @@ class Journal:
         self.file = file
         self._flights = {f.index: f for f in flights}
         self._fd = fd
+        try:  # one writer: a second process flying the same campaign would fly every flight twice
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            os.close(fd)
+            raise CampaignError(f"{file}: another process is flying this campaign") from None
 
     @classmethod
     def start(cls, out: Path, spec: CampaignSpec, flights: Sequence[Flight]) -> Journal:
         out.mkdir(parents=True, exist_ok=True)
         p = path(out)
+        if p.exists():
+            cls(p, flights, os.open(p, os.O_WRONLY | os.O_APPEND)).close()  # refused while another flies it
         tmp = p.with_suffix(".tmp")
         head = {"format": FORMAT, "plan": spec_record(spec), "fingerprint": fingerprint(flights),
                 "flights": len(flights)}  # fmt: skip
@@ -142,11 +150,11 @@ class Journal:
     @classmethod
     def resume(cls, out: Path, flights: Sequence[Flight], whole: int) -> Journal:
         p = path(out)
-        fd = os.open(p, os.O_WRONLY | os.O_APPEND)
-        if os.fstat(fd).st_size > whole:
-            os.ftruncate(fd, whole)  # the torn last line: its flight is flown again
-            os.fsync(fd)
-        return cls(p, flights, fd)
+        j = cls(p, flights, os.open(p, os.O_WRONLY | os.O_APPEND))
+        if os.fstat(j._fd).st_size > whole:
+            os.ftruncate(j._fd, whole)  # the torn last line: its flight is flown again
+            os.fsync(j._fd)
+        return j
 
     def append(self, o: FlightOutcome) -> None:
         data = outcome_line(self._flights[o.index], o).encode()

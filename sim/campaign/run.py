@@ -6,17 +6,20 @@ noise streams from its :class:`~sim.scenario.Scenario` (:func:`sim.runner.fly`),
 module-level state between flights, so a flight's metrics do not depend on the worker that flies it, on what that
 worker flew before, or on the number of workers (tests/unit/sim/test_campaign.py checks one worker, two workers,
 the test process itself and a process per flight against each other). ``process_per_flight`` goes further and
-gives each flight a process of its own (``maxtasksperchild=1``), at the cost of a fork and a cold start (100 paper
+gives each flight a process of its own (``max_tasks_per_child=1``), at the cost of a fork and a cold start (100 paper
 flights on 2 cores: 27–47 s against 20–38 s).
 """
 
 from __future__ import annotations
 
+import logging
 import multiprocessing as mp
 import os
 import signal
 import time
 from collections.abc import Callable, Generator, Sequence
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures.process import BrokenProcessPool
 from contextlib import closing
 from pathlib import Path
 from typing import Any, NamedTuple
@@ -28,6 +31,7 @@ from sim.campaign import cluster, journal, output
 from sim.campaign.spec import CampaignError, CampaignSpec, Flight
 from sim.campaign.worker import FlightOutcome, fly
 
+log = logging.getLogger(__name__)
 PRELOAD = ["sim.campaign.worker"]  # imported once by the fork server: sim.runner and the flight controller with it
 
 
@@ -51,17 +55,57 @@ def _ignore_sigint() -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the parent's to handle: it stops the pool
 
 
+MAX_POOL_RESTARTS = 3  # a pool whose workers keep dying without a flight coming back in between is given up
+
+
+class PoolBrokenError(RuntimeError):
+    """The local pool's workers died again and again with no flight coming back."""
+
+
+def _stop(ex: ProcessPoolExecutor) -> None:
+    """Stop the pool now: pending flights dropped, running ones killed (they are flown again on resume)."""
+    procs = list((getattr(ex, "_processes", None) or {}).values())  # the executor has no public terminate
+    ex.shutdown(wait=False, cancel_futures=True)
+    for p in procs:
+        if p.is_alive():
+            p.terminate()
+    for p in procs:
+        p.join(5)
+
+
 def _pool_outcomes(flights: Sequence[Flight], workers: int, process_per_flight: bool) -> Generator[FlightOutcome]:
-    """The local pool's outcomes as they complete; the pool is stopped when the consumer stops early."""
-    pool = _context().Pool(workers, initializer=_ignore_sigint, maxtasksperchild=1 if process_per_flight else None)
-    try:
-        yield from pool.imap_unordered(fly, flights, chunksize=1)
-        pool.close()
-    except BaseException:  # Ctrl-C, or the consumer closed this generator (GeneratorExit)
-        pool.terminate()
-        raise
-    finally:
-        pool.join()
+    """The local pool's outcomes as they complete. A worker process that dies (killed, out of memory) breaks the
+    pool: a new one flies every flight that had not come back (the same results, a flight depending only on its
+    Flight). The pool is stopped when the consumer stops early (Ctrl-C, GeneratorExit)."""
+    pending = {f.index: f for f in flights}
+    restarts = 0
+    while pending:
+        ex = ProcessPoolExecutor(workers, mp_context=_context(), initializer=_ignore_sigint,
+                                 max_tasks_per_child=1 if process_per_flight else None)  # fmt: skip
+        broken = False
+        try:
+            futures = [ex.submit(fly, f) for f in pending.values()]
+            for future in as_completed(futures):
+                try:
+                    outcome = future.result()
+                except BrokenProcessPool:
+                    broken = True
+                    break
+                del pending[outcome.index]
+                restarts = 0
+                yield outcome
+        except BaseException:
+            _stop(ex)
+            raise
+        if broken:
+            _stop(ex)
+            restarts += 1
+            if restarts > MAX_POOL_RESTARTS:
+                raise PoolBrokenError(f"the pool's workers died {restarts} times in a row; {len(pending)} flights "
+                                      "not flown (--resume flies them)")  # fmt: skip
+            log.warning("a worker process died: %d flights go to a new pool", len(pending))
+        else:
+            ex.shutdown()
 
 
 def run_flights(

@@ -110,3 +110,43 @@ def test_resume_takes_its_plan_from_the_journal_only(tmp_path, capsys):
     assert cli.main(["--resume", str(tmp_path), "-c", "pure"]) == cli.EXIT_USAGE
     assert "cannot change it" in capsys.readouterr().err
     assert cli.main(["--resume", str(tmp_path / "none"), "--no-progress"]) == cli.EXIT_USAGE
+
+
+def test_a_local_worker_killed_halfway_has_its_flights_flown_by_a_new_pool(whole, tmp_path):
+    import os
+    import signal
+
+    psutil = pytest.importorskip("psutil")
+    result, _ = whole
+    seen: list[int] = []
+    killed: list[int] = []
+
+    def kill_a_worker(o) -> None:
+        seen.append(o.index)
+        if killed:
+            return
+        # the pool's workers are the fork server's children, grandchildren of this process
+        for server in psutil.Process().children():
+            for worker in server.children():
+                os.kill(worker.pid, signal.SIGKILL)
+                killed.append(worker.pid)
+                return
+
+    r = run.run_campaign(_spec(), 2, tmp_path / "out", figures=False, progress=False, on_outcome=kill_a_worker)
+    assert killed, "no worker to kill"
+    assert sorted(seen) == [0, 1, 2, 3]
+    assert [f["metrics"] for f in r.doc["flights"]] == [f["metrics"] for f in result.doc["flights"]]
+
+
+def test_a_campaign_being_flown_cannot_be_flown_or_resumed_by_another_process(whole, tmp_path):
+    _, out = whole
+    dst = tmp_path / "busy"
+    _copy_journal(out, dst, keep_lines=2)
+    spec = _spec()
+    flights = spec.plan()[1]
+    holder = journal.Journal.resume(dst, flights, journal.read(journal.path(dst)).whole)
+    try:
+        with pytest.raises(CampaignError, match="another process"):
+            run.run_campaign(None, 1, dst, figures=False, progress=False, resume=True)
+    finally:
+        holder.close()
