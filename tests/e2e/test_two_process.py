@@ -41,6 +41,8 @@ def test_two_process_flight_matches_the_in_process_run(procs):
     assert np.degrees(np.max(quat_angle(log["q"], ref["q"]))) < 0.1  # 0.1° throughout
     # the controller state travelled on its own key at every step
     assert np.all(np.isfinite(log["Ka"])) and np.allclose(log["Ka"], ref["Ka"], rtol=0, atol=1e-6)
+    # and more than close: the in-process loop (payloads without framing) logs the same bits in every array
+    assert [k for k in ref if not np.array_equal(log[k], ref[k], equal_nan=True)] == []
 
 
 def test_two_runs_with_the_same_seed_are_identical(procs):
