@@ -128,3 +128,27 @@ def test_a_campaign_stopped_by_sigint_resumes_flying_only_what_is_missing(cluste
     whole = run.run_campaign(_spec(seeds=range(1, 7), duration=5.0, configs=("pure", "bl:0.05", "pd")), 2, None,
                              figures=False, progress=False)  # fmt: skip
     assert [f["metrics"] for f in doc["flights"]] == [f["metrics"] for f in whole.doc["flights"]]
+
+
+def test_a_lost_scheduler_ends_the_campaign_with_status_3_and_its_journal_kept(tmp_path):
+    out = tmp_path / "campaign"
+    with LoopbackCluster(tmp_path / "dask") as c:
+        p = subprocess.Popen(_cli("-c", "pure", "pd", "-n", "10", "--duration", "8", "--scheduler", c.address, "--out",
+                                  str(out), "--no-figures", "--no-progress"), env=_env(), cwd=tmp_path,
+                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)  # fmt: skip
+        try:
+            wait_until(lambda: len(_flight_lines(out)) >= 2 or p.poll() is not None, timeout=120, every=0.01)
+            c.scheduler.kill()
+            text = p.communicate(timeout=120)[0]
+        finally:
+            if p.poll() is None:
+                p.kill()
+                p.wait()
+    assert p.returncode == 3, text
+    assert "scheduler lost" in text and "--resume" in text
+    before = _flight_lines(out)
+    assert 2 <= len(before) < 20
+    r = subprocess.run(_cli("--resume", str(out), "-j", "2", "--no-figures", "--no-progress"), env=_env(),
+                       cwd=tmp_path, capture_output=True, text=True, timeout=300)  # fmt: skip
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert sorted(f["index"] for f in _flight_lines(out)) == list(range(20))
