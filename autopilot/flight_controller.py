@@ -182,6 +182,7 @@ class FlightController:
         self._scheduled = [s for s in config.failures if s.failure.unit in AUTOPILOT_UNITS]
         self.speed_override: float | None = None  # m/s, see set_cruise_speed
         self._v_sp: Vec3 | None = None  # the envelope's last velocity setpoint (None: start at the vehicle's)
+        self._v_int: Vec3 = ZERO3  # the envelope's velocity integral, m/s² (PX4 MPC_*_VEL_I_ACC)
         self.estimator = (
             Estimator(config.estimator, config.home, config.control_period) if config.feedback == "estimated" else None
         )
@@ -508,6 +509,7 @@ class FlightController:
     def _idle_output(self, t_us: int, st: VehicleState, airborne: bool) -> tuple[ActuatorControls, ControllerState]:
         """Armed on the ground: rotors at their minimum, no attitude control (PX4 spins its motors at idle)."""
         self._idle = True
+        self._v_int = ZERO3
         af = self.config.airframe
         idle = math.sqrt(af.rotor_thrust_min / af.kf) / af.omega_max if self.armed else 0.0
         values: list = [0.0] * STATE_SIZE
@@ -527,6 +529,7 @@ class FlightController:
             # Offboard attitude: the target replaces the position loop's command as the reference model's input,
             # its body rates become the model's rate feed-forward, and thrust maps linearly (1.0 = 4 × rotor max).
             o = sp.offboard
+            self._v_int = ZERO3
             thrust = o.thrust if o.thrust is not None else af.hover_thrust / af.max_collective_thrust
             cmd = ThrustAttitude(thrust * af.max_collective_thrust,
                                  dcm_from_quat(o.attitude if o.attitude is not None else self.ref.q), 0.0)  # fmt: skip
@@ -540,15 +543,20 @@ class FlightController:
             limits = self._limits(env, pos, sp)
             v0 = self._v_sp if self._v_sp is not None else st.velocity
             out = thrust_attitude_envelope(pos, env, limits, af.mass, af.gravity, r_bar, sp.velocity, st.position,
-                                           st.velocity, sp.yaw, v0, dt, sp.leg_start)  # fmt: skip
+                                           st.velocity, sp.yaw, v0, dt, sp.leg_start, self._v_int)  # fmt: skip
             self._v_sp = out.velocity_setpoint
+            self._v_int = out.integral if self._in_air(st) else ZERO3  # PX4 integrates only once in flight
             return out.command, ZERO3
         # The paper's law: no envelope, or a mode that shapes its own setpoints and feeds its acceleration forward
         # (orbit, follow target, the stick modes; docs/px4-compatibility.md §7), or a level descent (no shaping
         # horizontally, the land speed vertically)
         self._v_sp = None
+        self._v_int = ZERO3
         return thrust_attitude(pos, af.mass, af.gravity, r_bar, sp.velocity, st.position, st.velocity, sp.yaw,
                                sp.acceleration), ZERO3  # fmt: skip
+
+    def _in_air(self, st: VehicleState) -> bool:
+        return st.position[2] < self.commander.ground_z - self.config.airborne_altitude
 
     def _limits(self, env: envelope.EnvelopeParams, pos: PositionParams, sp: Setpoint) -> envelope.Limits:
         """The mode's speeds (PX4: MPC_XY_CRUISE and MPC_Z_V_AUTO_* in autonomous modes, MPC_TKO_SPEED in a

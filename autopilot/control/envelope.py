@@ -70,6 +70,9 @@ class EnvelopeParams:
     disarm_preflight: float = px4(
         10.0, "COM_DISARM_PRFLT", -1.0, 20.0, "s", "armed without a take-off before disarm (≤ 0: off)"
     )
+    # the velocity loop's integral gains (PositionControl::_velocityControl; see velocity_integral)
+    vel_i_xy: float = px4(0.4, "MPC_XY_VEL_I_ACC", 0.0, 60.0, "1/s²", "horizontal velocity integral gain")
+    vel_i_z: float = px4(2.0, "MPC_Z_VEL_I_ACC", 0.2, 3.0, "1/s²", "vertical velocity integral gain")
 
     def __post_init__(self) -> None:
         if not 0.0 < self.tilt_max_deg < 90.0:
@@ -185,3 +188,25 @@ def limit_force(fx: float, fy: float, fz: float, tilt: float, thrust_max: float)
         s = room / h if h > 0.0 else 0.0
         fx, fy = fx * s, fy * s
     return fx, fy, fz
+
+
+def velocity_integral(integral: Vec3, error: Vec3, accel_xy: tuple[float, float],
+                      accel_xy_limited: tuple[float, float], z_low: bool, z_high: bool, e: EnvelopeParams,
+                      gain_p_xy: float, gravity: float, dt: float) -> Vec3:  # fmt: skip
+    """The velocity loop's integral (m/s², added to the acceleration K4 (v_sp − v)) one step on, with PX4's
+    anti-windup (PositionControl::_velocityControl).
+
+    ``error`` is v_sp − v (NED). Vertically the error is not integrated while it would push further into a
+    saturated thrust: ``z_low`` (the upward force at its minimum) with a downward error, ``z_high`` (at its
+    maximum) with an upward one; the vertical integral stays within ±g. Horizontally the tracking anti-windup of
+    Rundqwist (1990): the error less 2 / MPC_XY_VEL_P_ACC times the acceleration the tilt cone and the thrust
+    took away (``accel_xy`` asked, ``accel_xy_limited`` flown), so saturation unwinds the integral."""
+    ez = error[2]
+    if (z_low and ez >= 0.0) or (z_high and ez <= 0.0):
+        ez = 0.0
+    arw = 2.0 / gain_p_xy if gain_p_xy > 0.0 else 0.0
+    ex = error[0] - arw * (accel_xy[0] - accel_xy_limited[0])
+    ey = error[1] - arw * (accel_xy[1] - accel_xy_limited[1])
+    iz = integral[2] + ez * e.vel_i_z * dt
+    return (integral[0] + ex * e.vel_i_xy * dt, integral[1] + ey * e.vel_i_xy * dt,
+            max(-gravity, min(gravity, iz)))  # fmt: skip

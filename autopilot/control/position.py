@@ -81,6 +81,7 @@ def thrust_attitude(
 class EnvelopeOutput(NamedTuple):
     command: ThrustAttitude
     velocity_setpoint: Vec3  # NED m/s, after the speed limits and the acceleration slew (the next step's start)
+    integral: Vec3 = (0.0, 0.0, 0.0)  # NED m/s², the velocity loop's integral for the next step
 
 
 def thrust_attitude_envelope(
@@ -97,6 +98,7 @@ def thrust_attitude_envelope(
     previous_v_sp: Vec3,
     dt: float,
     leg_start: Vec3 | None = None,
+    integral: Vec3 | None = None,
 ) -> EnvelopeOutput:
     """The paper's gains as PX4's cascade inside PX4's envelope (autopilot/control/envelope.py).
 
@@ -104,7 +106,9 @@ def thrust_attitude_envelope(
     from ``leg_start`` when given), vertically within [−up, down]; moved from ``previous_v_sp`` at most
     MPC_ACC_HOR / MPC_ACC_UP_MAX / MPC_ACC_DOWN_MAX per second. F_G = m (K4 (v_sp − v) − g e3), the vertical part
     clipped as the paper's, the horizontal part saturated in the tilt cone. Without limits (infinite speeds and
-    rates, a flat cone) it is the paper's law with one cone instead of two axis clips."""
+    rates, a flat cone) it is the paper's law with one cone instead of two axis clips. With an ``integral`` (PX4's
+    velocity integrator, MPC_*_VEL_I_ACC) it is added to the acceleration and the output carries it one step on
+    (:func:`envelope.velocity_integral`, with PX4's anti-windup)."""
     k3, k4 = p.K3, p.K4
     kxy = k3[0] / k4[0] if k4[0] > 0 else 0.0
     kz = k3[2] / k4[2] if k4[2] > 0 else 0.0
@@ -112,17 +116,49 @@ def thrust_attitude_envelope(
     vx, vy = envelope.horizontal_velocity(err, kxy, limits.xy, envelope.leg_direction(leg_start, r_bar))
     vx, vy = envelope.cap((vx + v_ff[0], vy + v_ff[1]), limits.xy)
     vz = clip(kz * (r_bar[2] - position[2]) + v_ff[2], -limits.up, limits.down)
+    target = (vx, vy, vz)
     vx, vy = envelope.slew_xy((previous_v_sp[0], previous_v_sp[1]), (vx, vy), e.acc_hor, dt)
     # NED: a growing climb rate is a falling vz, limited by MPC_ACC_UP_MAX; a growing descent by MPC_ACC_DOWN_MAX
     vz = envelope.slew(previous_v_sp[2], vz, e.acc_down_max, e.acc_up_max, dt)
+    if integral is not None:
+        held = ((vx, vy) != target[:2], vz != target[2])  # the slews held the setpoint back (horizontal, vertical)
+        return _with_integral(p, e, limits, mass, gravity, (vx, vy, vz), held, velocity, yaw_bar, integral, dt)
     fx = mass * k4[0] * (vx - velocity[0])
     fy = mass * k4[1] * (vy - velocity[1])
     fz = mass * (k4[2] * (vz - velocity[2]) - gravity)
     fz = clip(fz, -p.vertical_force_max, -p.vertical_force_min)
     fx, fy, fz = envelope.limit_force(fx, fy, fz, limits.tilt, limits.thrust)
+    return EnvelopeOutput(_command(fx, fy, fz, yaw_bar), (vx, vy, vz))
+
+
+def _command(fx: float, fy: float, fz: float, yaw_bar: float) -> ThrustAttitude:
+    """The thrust and attitude that produce the force (NED, fz < 0 up)."""
     thrust = math.sqrt(fx * fx + fy * fy + fz * fz)
     n1, n2, n3 = -fx / thrust, -fy / thrust, -fz / thrust
     phi = -math.atan2(n2, n3)
     theta = math.asin(max(-1.0, min(1.0, n1)))
-    cmd = ThrustAttitude(thrust, dcm_from_euler123(phi, theta, yaw_bar), math.acos(max(-1.0, min(1.0, n3))))
-    return EnvelopeOutput(cmd, (vx, vy, vz))
+    return ThrustAttitude(thrust, dcm_from_euler123(phi, theta, yaw_bar), math.acos(max(-1.0, min(1.0, n3))))
+
+
+def _with_integral(p: PositionParams, e: envelope.EnvelopeParams, limits: envelope.Limits, mass: float,
+                   gravity: float, v_sp: Vec3, held: tuple[bool, bool], velocity: Vec3, yaw_bar: float,
+                   integral: Vec3, dt: float) -> EnvelopeOutput:  # fmt: skip
+    """The velocity loop as PX4's PI: a = K4 (v_sp − v) + ∫, the force limited as without the integral, the
+    integral stepped with the anti-windup of the limits it met, and kept (horizontally, vertically) while the slew
+    ``held`` the setpoint back. PX4's trajectory feeds its acceleration forward, so its integral sees only
+    disturbances; this setpoint ramps without a feed-forward, and a PI loop integrating the lag of every ramp
+    overshoots its speed limit by the wound-up integral (MPC_XY_CRUISE by 0.7 m/s after a 0 to 5 m/s ramp)."""
+    k4 = p.K4
+    err = (v_sp[0] - velocity[0], v_sp[1] - velocity[1], v_sp[2] - velocity[2])
+    ax, ay = k4[0] * err[0] + integral[0], k4[1] * err[1] + integral[1]
+    fz_asked = mass * (k4[2] * err[2] + integral[2] - gravity)
+    fz = clip(fz_asked, -p.vertical_force_max, -p.vertical_force_min)
+    fx, fy, fz = envelope.limit_force(mass * ax, mass * ay, fz, limits.tilt, limits.thrust)
+    z_low, z_high = fz_asked >= -p.vertical_force_min, fz_asked <= -p.vertical_force_max
+    nxt = envelope.velocity_integral(integral, err, (ax, ay), (fx / mass, fy / mass), z_low, z_high, e, k4[0],
+                                     gravity, dt)  # fmt: skip
+    if held[0]:
+        nxt = (integral[0], integral[1], nxt[2])
+    if held[1]:
+        nxt = (nxt[0], nxt[1], integral[2])
+    return EnvelopeOutput(_command(fx, fy, fz, yaw_bar), v_sp, nxt)

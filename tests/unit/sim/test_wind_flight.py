@@ -75,13 +75,6 @@ def test_hold_rides_out_the_wind_within_two_and_a_half_metres():
     assert np.percentile(e, 95) < 2.5
 
 
-NO_INTEGRATOR = (
-    "the px4 profile's velocity loop has no integrator (PX4: MPC_XY_VEL_I_ACC 0.4), so the steady drag alone "
-    "leaves ~0.7 m of offset; p95 measured 1.3-1.9 m (seeds 1-5)"
-)
-
-
-@pytest.mark.xfail(strict=True, reason=NO_INTEGRATOR)
 @pytest.mark.parametrize("seed", [1, 2])
 def test_hold_keeps_the_horizontal_error_p95_within_1_m(seed):
     e = WindyFlight("asmc", seed).hold_errors(60.0)
