@@ -21,6 +21,10 @@ CRUISE, TILT_MAX, TKO_SPEED = (
     ENV.tilt_max_deg,
     ENV.tko_speed,
 )  # PX4 SITL: MPC_XY_CRUISE, ..TILTMAX_AIR, ..TKO_SPEED
+# the speed may pass a limit by 10 % after a ramp: the velocity integral (MPC_XY_VEL_I_ACC) takes in the lag of
+# the ramp's end, which PX4's trajectory feeds forward, and it carries what it held before the ramp (an estimator
+# bias after a long leg) into it (docs/px4-compatibility.md §10)
+PEAK = 1.1
 
 
 def _vehicle(procs, duration: float) -> Client:
@@ -109,7 +113,7 @@ def test_reposition_190_m_cruises_inside_the_tilt_cone_and_mpc_xy_cruise_changes
         figures = f"190 m: max speed {speed:.2f} m/s, tilt {tilt:.1f} deg, overshoot {overshoot:.2f} m, " \
                   f"lateral {lateral:.2f} m, {leg[-1][0] - t0:.1f} s"  # fmt: skip
         print(f"take-off 10 m in {t_climb:.1f} s at up to {vz_max:.2f} m/s; {figures}")
-        assert speed <= CRUISE + 0.25, figures  # MPC_XY_CRUISE + 5 %
+        assert speed <= CRUISE * PEAK, figures
         assert speed >= CRUISE - 0.25, figures  # it does cruise at it
         assert tilt <= TILT_MAX, figures
         assert overshoot < 0.5 and lateral < 0.5, figures
@@ -120,7 +124,7 @@ def test_reposition_190_m_cruises_inside_the_tilt_cone_and_mpc_xy_cruise_changes
         tr.until(lambda t: t.last[0] - t1 > 10 and t.last[1] < 60.0)
         back = max(math.hypot(p[4], p[5]) for p in tr.since(t1))
         print(f"after MPC_XY_CRUISE 8: max speed {back:.2f} m/s")
-        assert 7.5 <= back <= 8.0 + 0.4, f"after MPC_XY_CRUISE 8: max speed {back:.2f} m/s ({figures})"
+        assert 7.5 <= back <= 8.0 * PEAK, f"after MPC_XY_CRUISE 8: max speed {back:.2f} m/s ({figures})"
     finally:
         c.close()
 
@@ -180,7 +184,7 @@ def test_qgc_mission_keeps_to_the_line_and_lands_on_px4s_profile(procs):
         print(figures)
         assert xte < 2.5, figures  # NAV_ACC_RAD (2 m) cuts the corners; the legs themselves stay on the line
         assert tilt <= TILT_MAX, figures
-        assert speed <= CRUISE + 0.25, figures
+        assert speed <= CRUISE * PEAK, figures
         assert expected - 2.0 <= descent <= expected + 8.0, figures
         c.recv(["HEARTBEAT"], timeout=60, cond=lambda h: not h.base_mode & m.MAV_MODE_FLAG_SAFETY_ARMED)
     finally:

@@ -56,6 +56,7 @@ def test_profiles_are_one_definition_each():
 def test_landing_descends_on_pxs_profile_not_at_land_speed():
     h = Px4()
     h.climb_to(20.0)
+    h.step(5.0)  # the velocity integral's take-off transient settles (0.54 m/s² at HOLD, 0.05 after 5 s)
     assert h.fc.set_mode(Mode.LAND)[0]
     rates = []  # (height, descent rate) once settled
     t0 = h.fc.time
