@@ -215,8 +215,7 @@ class ParamStore:
             raise
         except (TypeError, ValueError) as exc:  # a dataclass refused the combination
             raise ParamError(f"{name}: {exc}") from None
-        self.fc.config = config
-        self.fc.config_changed()
+        self.fc.config = config  # read by the commander, its tasks and the failsafes from the next step
         self._save()
         return self.value(i)
 

@@ -11,6 +11,7 @@ import argparse
 import json
 import math
 import sys
+import time
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -18,18 +19,22 @@ from typing import Any
 from rich.console import Console
 from rich.table import Table
 
+from autopilot.common.exitcodes import ExitCode
 from autopilot.common.geo import DEFAULT_HOME, GeoPoint
 from autopilot.common.modes import Mode
 from autopilot.common.scenario_file import PROFILES
-from gcs import exitcodes as ex
 from gcs import fencefile, live, missionfile
 from gcs.link import CommandError, NoVehicleError, Vehicle, connect, m
 
 DEFAULT_URL = "udpin:127.0.0.1:14550"
 MODES = {mode.name.lower(): mode for mode in Mode}
 BUILTIN = f"(built in: {', '.join(missionfile.builtin_names())})"
-TYPES = {"mission": m.MAV_MISSION_TYPE_MISSION, "fence": m.MAV_MISSION_TYPE_FENCE, "rally": m.MAV_MISSION_TYPE_RALLY,
-         "all": m.MAV_MISSION_TYPE_ALL}  # fmt: skip
+TYPES = {
+    "mission": m.MAV_MISSION_TYPE_MISSION,
+    "fence": m.MAV_MISSION_TYPE_FENCE,
+    "rally": m.MAV_MISSION_TYPE_RALLY,
+    "all": m.MAV_MISSION_TYPE_ALL,
+}
 AREAS_HELP = (
     "A .plan's geoFence (polygons with inclusion, circles, breachReturn) and rallyPoints go up with its mission "
     "(QGC writes both, empty ones clear the vehicle's). A plain-text areas file holds only a geofence and rally "
@@ -53,8 +58,12 @@ def _global_options(suppress: bool) -> argparse.ArgumentParser:
     parent = argparse.ArgumentParser(add_help=False)
     g = parent.add_argument_group("global options (before or after the command)")
     g.add_argument("--url", default=default(DEFAULT_URL), help=f"pymavlink connection string (default {DEFAULT_URL})")
-    g.add_argument("--sysid", type=int, default=default(None),
-                   help="talk to this vehicle only (default: the first autopilot heard; monitor: all)")  # fmt: skip
+    g.add_argument(
+        "--sysid",
+        type=int,
+        default=default(None),
+        help="talk to this vehicle only (default: the first autopilot heard; monitor: all)",
+    )
     g.add_argument("--timeout", type=float, default=default(10.0), help="seconds to wait for the vehicle (default 10)")
     g.add_argument("--json", action="store_true", default=default(False), help="machine-readable output")
     return parent
@@ -72,26 +81,42 @@ class _Subcommand(argparse.ArgumentParser):
 
 def build_parser() -> argparse.ArgumentParser:
     summary, exits = __doc__.replace("``", "").split("\n\n")[:2]
-    p = argparse.ArgumentParser(prog="python -m gcs", description=summary + " " + exits.replace("\n", " "),
-                                parents=[_global_options(suppress=False)])  # fmt: skip
+    p = argparse.ArgumentParser(
+        prog="python -m gcs",
+        description=summary + " " + exits.replace("\n", " "),
+        parents=[_global_options(suppress=False)],
+    )
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Subcommand)
     sub.add_parser("heartbeat", help="wait for a vehicle's HEARTBEAT and show who it is")
     mis = sub.add_parser("mission", help="upload, download, clear or show a mission, geofence and rally points")
     msub = mis.add_subparsers(dest="action", required=True)
-    up = msub.add_parser("upload", help=f"upload a WPL 110, .plan (mission, geoFence, rallyPoints), areas or local "
-                         f"x,y,z,heading file {BUILTIN}", description=AREAS_HELP)  # fmt: skip
+    up = msub.add_parser(
+        "upload",
+        help=f"upload a WPL 110, .plan (mission, geoFence, rallyPoints), areas or local x,y,z,heading file {BUILTIN}",
+        description=AREAS_HELP,
+    )
     up.add_argument("file")
-    down = msub.add_parser("download", help="download the vehicle's mission, geofence and rally points (print "
-                           "them, or write FILE)", description=AREAS_HELP)  # fmt: skip
+    down = msub.add_parser(
+        "download",
+        help="download the vehicle's mission, geofence and rally points (print them, or write FILE)",
+        description=AREAS_HELP,
+    )
     down.add_argument("file", nargs="?")
-    down.add_argument("--format", choices=("wpl", "plan", "areas"), default="wpl",
-                      help="wpl: the mission only; plan: all three; areas: the geofence and rally points")  # fmt: skip
+    down.add_argument(
+        "--format",
+        choices=("wpl", "plan", "areas"),
+        default="wpl",
+        help="wpl: the mission only; plan: all three; areas: the geofence and rally points",
+    )
     clr = msub.add_parser("clear", help="clear the vehicle's mission (or --type fence, rally, all)")
     clr.add_argument("--type", choices=tuple(TYPES), default="mission")
     show = msub.add_parser("show", help="show a mission, fence or rally file without a vehicle")
     show.add_argument("file")
-    show.add_argument("--home", default=f"{DEFAULT_HOME.lat},{DEFAULT_HOME.lon},{DEFAULT_HOME.alt}",
-                      help="lat,lon,alt for local files (default PX4 SITL's)")  # fmt: skip
+    show.add_argument(
+        "--home",
+        default=f"{DEFAULT_HOME.lat},{DEFAULT_HOME.lon},{DEFAULT_HOME.alt}",
+        help="lat,lon,alt for local files (default PX4 SITL's)",
+    )
     par = sub.add_parser("param", help="list, get, set, save or load parameters")
     psub = par.add_subparsers(dest="action", required=True)
     psub.add_parser("list", help="all parameters")
@@ -100,10 +125,28 @@ def build_parser() -> argparse.ArgumentParser:
     s = psub.add_parser("set", help="set one parameter (the vehicle's echo is checked)")
     s.add_argument("name")
     s.add_argument("value", type=float)
-    sv = psub.add_parser("save", help="write all parameters to FILE (NAME VALUE rows)")
+    sv = psub.add_parser("save", help="write all parameters to FILE: QGC's tab-separated rows for a .params file "
+                         "(sysid, compid, name, value, type), NAME VALUE rows otherwise")  # fmt: skip
     sv.add_argument("file")
-    ld = psub.add_parser("load", help="set every parameter of FILE (NAME VALUE rows)")
+    ld = psub.add_parser("load", help="set every parameter of FILE (QGC .params rows or NAME VALUE rows)")
     ld.add_argument("file")
+    lg = sub.add_parser("log", help="the vehicle's flight logs (ULog): list, download, erase")
+    lsub = lg.add_subparsers(dest="action", required=True)
+    lsub.add_parser("list", help="the logs on the vehicle")
+    ldl = lsub.add_parser("download", help="download log ID (default: the newest) into FILE")
+    ldl.add_argument("id", nargs="?", type=int, help="log id from 'log list' (default: the newest)")
+    ldl.add_argument("-o", "--out", type=Path, help="file or folder to write (default: log_<id>.ulg here)")
+    lsub.add_parser("erase", help="erase every log on the vehicle (but the one being written)")
+    ftp = sub.add_parser("ftp", help="MAVLink FTP: list a folder, get or put a file")
+    fsub = ftp.add_subparsers(dest="action", required=True)
+    fls = fsub.add_parser("ls", help="list a folder of the vehicle (default /)")
+    fls.add_argument("path", nargs="?", default="/")
+    fget = fsub.add_parser("get", help="download REMOTE into LOCAL (default: its name, here)")
+    fget.add_argument("remote")
+    fget.add_argument("local", nargs="?", type=Path)
+    fput = fsub.add_parser("put", help="upload LOCAL as REMOTE (a folder ending in / keeps the name)")
+    fput.add_argument("local", type=Path)
+    fput.add_argument("remote")
     sub.add_parser("arm", help="arm")
     dis = sub.add_parser("disarm", help="disarm (--force in flight)")
     dis.add_argument("--force", action="store_true")
@@ -115,10 +158,17 @@ def build_parser() -> argparse.ArgumentParser:
     mode.add_argument("name", choices=sorted(MODES))
     fly = sub.add_parser("fly", help="upload MISSION, arm, fly it to the end, land and disarm (exit 0 = success)")
     fly.add_argument("file", metavar="MISSION", help=f"WPL 110, .plan or local x,y,z,heading file {BUILTIN}")
-    fly.add_argument("--sitl", action="store_true",
-                     help="start simulator + autopilot on free loopback ports first, stop them afterwards")  # fmt: skip
-    fly.add_argument("--speed", type=float, default=1.0,
-                     help="with --sitl: lockstep pace, multiple of real time (default 1; keep ≤ 5)")  # fmt: skip
+    fly.add_argument(
+        "--sitl",
+        action="store_true",
+        help="start simulator + autopilot on free loopback ports first, stop them afterwards",
+    )
+    fly.add_argument(
+        "--speed",
+        type=float,
+        default=1.0,
+        help="with --sitl: lockstep pace, multiple of real time (default 1; keep ≤ 5)",
+    )
     fly.add_argument("--realtime", action="store_true", help="with --sitl: wall-clock simulation, not lockstep")
     fly.add_argument("--controller", choices=("asmc", "pd"), help="with --sitl: attitude controller")
     fly.add_argument(
@@ -126,12 +176,19 @@ def build_parser() -> argparse.ArgumentParser:
         choices=PROFILES,
         help="with --sitl: the vehicle's profile (default paper for the paper's mission, else px4)",
     )
-    fly.add_argument("--report", type=Path, metavar="DIR",
-                     help="write mission.json, flight.tlog and telemetry.png (with --sitl also the simulator's "
-                     "summary.json, log.npz and figure.png) to DIR")  # fmt: skip
+    fly.add_argument(
+        "--report",
+        type=Path,
+        metavar="DIR",
+        help="write mission.json, flight.tlog and telemetry.png (with --sitl also the simulator's "
+        "summary.json, log.npz and figure.png) to DIR",
+    )
     fly.add_argument("--mission-timeout", type=float, default=900.0, help="wall seconds for the flight (900)")
-    mon = sub.add_parser("monitor", help="live dashboard: mode, link, attitude vs target, position, mission, ASMC; "
-                         "a row per vehicle when several share the link (--sysid N: one's dashboard)")  # fmt: skip
+    mon = sub.add_parser(
+        "monitor",
+        help="live dashboard: mode, link, attitude vs target, position, mission, ASMC; "
+        "a row per vehicle when several share the link (--sysid N: one's dashboard)",
+    )
     mon.add_argument("--duration", type=float, help="stop after this many seconds (default: Ctrl-C)")
     att = sub.add_parser("attitude", help="stream SET_ATTITUDE_TARGET in OFFBOARD; Ctrl-C or the end → HOLD")
     att.add_argument("--roll", type=float, default=0.0, help="deg (default 0)")
@@ -148,9 +205,12 @@ def build_parser() -> argparse.ArgumentParser:
     rec = sub.add_parser("record", help="record everything received into a .tlog (mavlogdump.py reads it)")
     rec.add_argument("file", type=Path)
     rec.add_argument("--duration", type=float, help="stop after this many seconds (default: Ctrl-C)")
-    rec.add_argument("--rate", type=float, metavar="HZ",
-                     help="ask for the streams `plot` draws at HZ (default: the vehicle's rates)")  # fmt: skip
-    plot = sub.add_parser("plot", help="the paper's Fig. 2 panels from a .tlog, a log.npz or a report directory")
+    rec.add_argument(
+        "--rate", type=float, metavar="HZ", help="ask for the streams `plot` draws at HZ (default: the vehicle's rates)"
+    )
+    plot = sub.add_parser(
+        "plot", help="the paper's Fig. 2 panels from a .tlog, a .ulg, a log.npz or a report directory"
+    )
     plot.add_argument("input", type=Path)
     plot.add_argument("-o", "--out", type=Path, help="PNG to write (default: INPUT with .png)")
     plot.add_argument("--title", help="figure title (default: the file name)")
@@ -164,8 +224,17 @@ def _items_table(items, title: str) -> Table:
     for it in items:
         name = m.enums["MAV_CMD"][it.command].name if it.command in m.enums["MAV_CMD"] else str(it.command)
         scale = 1e-7 if it.frame in missionfile.GLOBAL_FRAMES else 1e-4
-        cells = (it.seq, name.removeprefix("MAV_CMD_"), it.frame, f"{it.x * scale:.7f}", f"{it.y * scale:.7f}",
-                 f"{it.z:.2f}", f"{it.param1:g}", f"{it.param2:g}", f"{it.param4:g}")  # fmt: skip
+        cells = (
+            it.seq,
+            name.removeprefix("MAV_CMD_"),
+            it.frame,
+            f"{it.x * scale:.7f}",
+            f"{it.y * scale:.7f}",
+            f"{it.z:.2f}",
+            f"{it.param1:g}",
+            f"{it.param2:g}",
+            f"{it.param4:g}",
+        )
         t.add_row(*(str(c) for c in cells))
     return t
 
@@ -186,43 +255,50 @@ def run(args: argparse.Namespace, console: Console) -> int:
             fr = missionfile.load_fence_rally(args.file)
         except ValueError as exc:  # MissionFileError is a ValueError
             console.print(f"[red]error:[/] {exc}")
-            return ex.USAGE
+            return ExitCode.USAGE
         if args.json:
-            # a plain list for a file with a mission only (as before); an object when it carries a fence or rally
+            # a plain list for a file with a mission only (the shape scripts reading a mission expect); an object
+            # when it carries a fence or rally
             if not fr.fence and not fr.rally:
                 print(json.dumps([_item_json(it) for it in items]))
             else:
-                print(json.dumps({"mission": [_item_json(it) for it in items],
-                                  "fence": [_item_json(it) for it in fr.fence or []],
-                                  "rally": [_item_json(it) for it in fr.rally or []]}))  # fmt: skip
+                print(
+                    json.dumps(
+                        {
+                            "mission": [_item_json(it) for it in items],
+                            "fence": [_item_json(it) for it in fr.fence or []],
+                            "rally": [_item_json(it) for it in fr.rally or []],
+                        }
+                    )
+                )
         else:
             if items or not (fr.fence or fr.rally):
                 console.print(_items_table(items, args.file))
             for name, part in (("geofence", fr.fence), ("rally points", fr.rally)):
                 if part:
                     console.print(_items_table(part, f"{args.file} {name}"))
-        return ex.OK
+        return ExitCode.OK
     if args.command == "mission" and args.action == "upload":
         try:  # a bad file fails before any vehicle is needed (local rows are converted again with its home)
             missionfile.load(args.file, DEFAULT_HOME)
             missionfile.load_fence_rally(args.file)
         except missionfile.MissionFileError as exc:
             console.print(f"[red]error:[/] {exc}")
-            return ex.USAGE
+            return ExitCode.USAGE
     try:
         with console.status(f"waiting for a vehicle on {args.url} …", spinner="dots"):
             v = connect(args.url, args.sysid, args.timeout)
     except NoVehicleError as exc:
         console.print(f"[red]error:[/] {exc}")
-        return ex.NO_VEHICLE
+        return ExitCode.NO_VEHICLE
     try:
         return _vehicle_command(args, v, console)
     except NoVehicleError as exc:
         console.print(f"[red]error:[/] {exc}")
-        return ex.NO_VEHICLE
+        return ExitCode.NO_VEHICLE
     except CommandError as exc:
         console.print(f"[red]refused:[/] {exc}" + (f" ({v.texts[-1]})" if v.texts else ""))
-        return ex.REFUSED
+        return ExitCode.REFUSED
     finally:
         v.conn.close()
 
@@ -260,10 +336,13 @@ def _mission(args: argparse.Namespace, v: Vehicle, console: Console, out: dict) 
                 fr = missionfile.load_fence_rally(args.file)
             except missionfile.MissionFileError as exc:
                 console.print(f"[red]error:[/] {exc}")
-                return ex.USAGE
+                return ExitCode.USAGE
             parts = [] if kind == "areas" else [("mission", items, m.MAV_MISSION_TYPE_MISSION)]
-            parts += [(name, part, TYPES[name]) for name, part in (("fence", fr.fence), ("rally", fr.rally))
-                      if part is not None]  # fmt: skip
+            parts += [
+                (name, part, TYPES[name])
+                for name, part in (("fence", fr.fence), ("rally", fr.rally))
+                if part is not None
+            ]
             with live.progress_bar(console) as bar:
                 for name, part, mtype in parts:
                     task = bar.add_task(f"uploading {name}", total=len(part))
@@ -281,14 +360,20 @@ def _mission(args: argparse.Namespace, v: Vehicle, console: Console, out: dict) 
                 if args.format == "wpl":
                     missionfile.save_wpl(args.file, items, v.home())
                     if fence or rally:
-                        console.print(f"note: {len(fence)} fence items and {len(rally)} rally points are not in "
-                                      "a WPL file (use --format plan or areas)")  # fmt: skip
+                        console.print(
+                            f"note: {len(fence)} fence items and {len(rally)} rally points are not in "
+                            "a WPL file (use --format plan or areas)"
+                        )
                 elif args.format == "plan":
                     missionfile.save_plan(args.file, items, v.home(), fence, rally)
                 else:
                     fencefile.save_areas(args.file, fence, rally)
-            out.update(downloaded=len(items), items=[_item_json(it) for it in items],
-                       fence=[_item_json(it) for it in fence], rally=[_item_json(it) for it in rally])  # fmt: skip
+            out.update(
+                downloaded=len(items),
+                items=[_item_json(it) for it in items],
+                fence=[_item_json(it) for it in fence],
+                rally=[_item_json(it) for it in rally],
+            )
             if not args.json and not args.file:
                 console.print(_items_table(items, f"vehicle {v.sysid} mission"))
                 for title, part in (("geofence", fence), ("rally points", rally)):
@@ -299,7 +384,7 @@ def _mission(args: argparse.Namespace, v: Vehicle, console: Console, out: dict) 
             out["cleared"] = args.type
     except mt.MissionTransferError as exc:
         console.print(f"[red]refused:[/] {exc}")
-        return ex.REFUSED
+        return ExitCode.REFUSED
     return None
 
 
@@ -313,7 +398,7 @@ def _param(args: argparse.Namespace, v: Vehicle, console: Console, out: dict) ->
                 params = pc.list_all(v, lambda done, n: bar.update(task, completed=done, total=n))
             out["params"] = {n: val for n, (val, _) in sorted(params.items())}
             if args.action == "save":
-                pc.save(args.file, params)
+                pc.save(args.file, params, v.sysid, v.compid)
                 out.pop("params")
                 out["saved"] = len(params)
             elif not args.json:
@@ -332,13 +417,13 @@ def _param(args: argparse.Namespace, v: Vehicle, console: Console, out: dict) ->
                 rows = pc.read_file(args.file)
             except (OSError, ValueError) as exc:
                 console.print(f"[red]error:[/] {exc}")
-                return ex.USAGE
+                return ExitCode.USAGE
             for name, value in rows:
                 pc.set_(v, name, value)
             out["loaded"] = len(rows)
     except pc.ParamClientError as exc:
         console.print(f"[red]refused:[/] {exc}")
-        return ex.REFUSED
+        return ExitCode.REFUSED
     return None
 
 
@@ -347,20 +432,96 @@ def _plot(args: argparse.Namespace, console: Console) -> int:
         from gcs import plot
     except ImportError as exc:  # pragma: no cover - the optional plots extra
         console.print(f"[red]error:[/] plotting needs matplotlib: {exc} (install the 'plots' extra)")
-        return ex.USAGE
+        return ExitCode.USAGE
     out = args.out or args.input.with_suffix(".png") if args.input.is_file() else args.out or args.input / "plot.png"
     try:
         panels = plot.plot(args.input, out, title=args.title)
     except ValueError as exc:  # PlotError
         console.print(f"[red]error:[/] {exc}")
-        return ex.USAGE
+        return ExitCode.USAGE
     if args.json:
         print(json.dumps({"png": str(out), "panels": panels}))
     else:
         console.print(f"wrote [bold]{out}[/] ({', '.join(panels)}) [green]ok")
-    return ex.OK
+    return ExitCode.OK
 
 
+def _log(args: argparse.Namespace, v: Vehicle, console: Console, out: dict) -> int | None:
+    from gcs import logs_client as lc
+
+    try:
+        if args.action == "erase":
+            lc.erase(v)
+            out["erased"] = True
+            return None
+        entries = lc.entries(v)
+        if args.action == "list":
+            out["logs"] = [e._asdict() for e in entries]
+            if not args.json:
+                t = Table(title=f"vehicle {v.sysid} logs")
+                for col in ("id", "size", "time (UTC)"):
+                    t.add_column(col, justify="right")
+                for e in entries:
+                    when = time.strftime("%Y-%m-%d %H:%M:%S", time.gmtime(e.time_utc)) if e.time_utc else "-"
+                    t.add_row(str(e.id), f"{e.size:,}", when)
+                console.print(t)
+            return None
+        if not entries:
+            console.print("[red]error:[/] the vehicle has no logs")
+            return ExitCode.REFUSED
+        wanted = entries[-1] if args.id is None else next((e for e in entries if e.id == args.id), None)
+        if wanted is None:
+            console.print(f"[red]error:[/] no log {args.id} (ids {entries[0].id}..{entries[-1].id})")
+            return ExitCode.USAGE
+        target = args.out or Path(f"log_{wanted.id}.ulg")
+        if target.is_dir():
+            target = target / f"log_{wanted.id}.ulg"
+        start = time.monotonic()
+        with live.progress_bar(console) as bar:
+            task = bar.add_task(f"log {wanted.id}", total=wanted.size)
+            lc.download(v, wanted, target, lambda done, n: bar.update(task, completed=done, total=n))
+        seconds = max(time.monotonic() - start, 1e-6)
+        out.update(file=str(target), bytes=wanted.size, kB_per_s=round(wanted.size / 1e3 / seconds, 1))
+    except lc.LogClientError as exc:
+        console.print(f"[red]error:[/] {exc}")
+        return ExitCode.NO_VEHICLE
+    return None
+
+
+def _ftp(args: argparse.Namespace, v: Vehicle, console: Console, out: dict) -> int | None:
+    from gcs.ftp_client import FtpClient, FtpClientError
+
+    ftp = FtpClient(v)
+    try:
+        ftp.reset()
+        if args.action == "ls":
+            items = ftp.list(args.path)
+            out["entries"] = [e._asdict() for e in items]
+            if not args.json:
+                t = Table(title=f"vehicle {v.sysid}: {args.path}")
+                t.add_column("name")
+                t.add_column("size", justify="right")
+                for e in items:
+                    t.add_row(e.name + ("/" if e.is_dir else ""), "" if e.is_dir else f"{e.size:,}")
+                console.print(t)
+        elif args.action == "get":
+            local = args.local or Path(args.remote.rstrip("/").rsplit("/", 1)[-1].split("?", 1)[0] or "download")
+            if local.is_dir():
+                local = local / args.remote.rstrip("/").rsplit("/", 1)[-1].split("?", 1)[0]
+            out.update(file=str(local), bytes=ftp.get(args.remote, local))
+        else:
+            if not args.local.is_file():
+                console.print(f"[red]error:[/] {args.local}: no such file")
+                return ExitCode.USAGE
+            remote = args.remote + args.local.name if args.remote.endswith("/") else args.remote
+            out.update(remote=remote, bytes=ftp.put(args.local, remote))
+    except FtpClientError as exc:
+        console.print(f"[red]refused:[/] {exc}")
+        return ExitCode.REFUSED
+    return None
+
+
+FILE_COMMANDS = {"log": _log, "ftp": _ftp}
 LONG_RUNNING = {"monitor": live.monitor, "attitude": live.attitude, "record": live.record}
 
 
@@ -373,11 +534,18 @@ def _vehicle_command(args: argparse.Namespace, v: Vehicle, console: Console) -> 
         if code is not None:
             return code
         if args.action == "list" and not args.json:
-            return ex.OK
+            return ExitCode.OK
+    if args.command in ("log", "ftp") and args.action in ("list", "ls") and not args.json:
+        code = FILE_COMMANDS[args.command](args, v, console, out)
+        return ExitCode.OK if code is None else code
     if args.command == "heartbeat":
         out.update(_heartbeat(v))
     elif args.command == "mission":
         code = _mission(args, v, console, out)
+        if code is not None:
+            return code
+    elif args.command in FILE_COMMANDS:
+        code = FILE_COMMANDS[args.command](args, v, console, out)
         if code is not None:
             return code
     elif args.command == "arm":
@@ -402,7 +570,7 @@ def _vehicle_command(args: argparse.Namespace, v: Vehicle, console: Console) -> 
         console.print(t)
     elif not (args.command == "mission" and args.action == "download" and not args.file):
         console.print(" ".join(f"{k}={val}" for k, val in out.items() if k not in ("items", "params")) + " [green]ok")
-    return ex.OK
+    return ExitCode.OK
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -412,7 +580,7 @@ def main(argv: list[str] | None = None) -> int:
         return run(args, console)
     except KeyboardInterrupt:
         console.print("interrupted")
-        return ex.INTERRUPTED
+        return ExitCode.INTERRUPTED
 
 
 if __name__ == "__main__":  # pragma: no cover

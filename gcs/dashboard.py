@@ -22,7 +22,7 @@ from rich.table import Table
 from rich.text import Text
 
 from autopilot.common import asmc_debug, fields
-from autopilot.common.modes import LandedState, px4_mode_name
+from autopilot.common.modes import LandedState
 from autopilot.common.rotations import (
     euler_zyx_from_quat,
     quat_conj,
@@ -31,6 +31,7 @@ from autopilot.common.rotations import (
     quat_normalize,
     rotvec_from_quat,
 )
+from autopilot.common.vehicle_status import autopilot_heartbeat
 from gcs.link import m
 
 DASH = "—"
@@ -199,15 +200,14 @@ class Dashboard:
             self._win_lost -= lost
 
     def _on_heartbeat(self, msg: Any, now: float) -> None:
-        if msg.autopilot == m.MAV_AUTOPILOT_INVALID:
+        hb = autopilot_heartbeat(msg)
+        if hb is None:
             return  # a camera, gimbal or companion computer of this system, not the autopilot
         self.last_heartbeat = now
-        self.autopilot, self.vehicle_type = msg.autopilot, msg.type
-        self.base_mode, self.custom_mode = msg.base_mode, msg.custom_mode
-        self.armed = bool(msg.base_mode & m.MAV_MODE_FLAG_SAFETY_ARMED)
-        self.system_status = msg.system_status
-        name = px4_mode_name(msg.custom_mode) if msg.autopilot == m.MAV_AUTOPILOT_PX4 else None
-        self.mode = name if name is not None else msg.custom_mode
+        self.autopilot, self.vehicle_type = hb.autopilot, hb.vehicle_type
+        self.base_mode, self.custom_mode = hb.base_mode, hb.custom_mode
+        self.armed, self.system_status = hb.armed, hb.system_status
+        self.mode = hb.mode if hb.mode is not None else hb.custom_mode
 
     def _on_sys_status(self, msg: Any, now: float) -> None:
         if msg.voltage_battery != 0xFFFF:
@@ -218,10 +218,11 @@ class Dashboard:
         names = m.enums["MAV_SYS_STATUS_SENSOR"]
         self.sensors_unhealthy = [
             names[bit].name.removeprefix("MAV_SYS_STATUS_SENSOR_").removeprefix("MAV_SYS_STATUS_")
-            if bit in names else hex(bit)
+            if bit in names
+            else hex(bit)
             for bit in (1 << i for i in range(32))
             if bad & bit
-        ]  # fmt: skip
+        ]
 
     def _on_battery_status(self, msg: Any, now: float) -> None:
         cells = [v for v in msg.voltages if v != 0xFFFF]
@@ -491,8 +492,12 @@ class Dashboard:
         for col in ("°", "actual", "target", "rate °/s"):
             table.add_column(col, justify="right" if col != "°" else "left")
         for i, axis in enumerate(("roll", "pitch", "yaw")):
-            table.add_row(axis, _fmt(att[i] if att else None, ".1f"), _fmt(tgt[i] if tgt else None, ".1f"),
-                          _fmt(rates[i] if rates else None, ".1f"))  # fmt: skip
+            table.add_row(
+                axis,
+                _fmt(att[i] if att else None, ".1f"),
+                _fmt(tgt[i] if tgt else None, ".1f"),
+                _fmt(rates[i] if rates else None, ".1f"),
+            )
         err = _num(self.error_deg())
         foot = _kv()
         foot.add_row("error", Text(_fmt(err, ".2f", "°"), style="bold" if err is not None else ""))
@@ -622,5 +627,6 @@ def _kv() -> Table:
 
 
 def _panel(body: RenderableType, title: str, stale: bool) -> Panel:
-    return Panel(body, title=title, title_align="left", border_style="dim" if stale else "blue",
-                 style="dim" if stale else "")  # fmt: skip
+    return Panel(
+        body, title=title, title_align="left", border_style="dim" if stale else "blue", style="dim" if stale else ""
+    )

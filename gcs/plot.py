@@ -1,5 +1,6 @@
-"""The seed paper's Fig. 2 from a flight record: a MAVLink telemetry log (``.tlog``), a simulator run log
-(``log.npz``) or a report directory holding either.
+"""The seed paper's Fig. 2 from a flight record: a MAVLink telemetry log (``.tlog``), a PX4 flight log (``.ulg``,
+the vehicle's own, read with pyulog: :func:`ulog_arrays`), a simulator run log (``log.npz``) or a report directory
+holding one of them.
 
 :func:`tlog_arrays` turns a tlog into the arrays :func:`sim.figure.write_figure` draws (keys of
 :data:`sim.flightlog.SCHEMA`), on one time axis taken from the vehicle's own time stamps (``time_boot_ms`` /
@@ -31,12 +32,12 @@ from pathlib import Path
 
 import numpy as np
 
-os.environ.setdefault("MAVLINK20", "1")
-
-from pymavlink import mavutil
-
 from autopilot.common import asmc_debug, fields
 from autopilot.common.geo import GeoPoint, geodetic_to_ned
+from autopilot.common.mavlink_dialect import mavutil
+from autopilot.common.mission import GLOBAL_FRAMES, RELATIVE_FRAMES
+from autopilot.common.vehicle_status import autopilot_heartbeat
+from gcs.missionfile import POSITION_COMMANDS
 from sim.figure import write_figure
 
 m = mavutil.mavlink
@@ -50,16 +51,19 @@ PLOT_STREAMS = {
     m.MAVLINK_MSG_ID_LOCAL_POSITION_NED: 25.0,
     m.MAVLINK_MSG_ID_DEBUG_VECT: 50.0,
 }
-_TYPES = ["HEARTBEAT", "ATTITUDE_QUATERNION", "ATTITUDE", "ATTITUDE_TARGET", "LOCAL_POSITION_NED", "DEBUG_VECT",
-          "HOME_POSITION", "MISSION_COUNT", "MISSION_ITEM_INT"]  # fmt: skip
+_TYPES = [
+    "HEARTBEAT",
+    "ATTITUDE_QUATERNION",
+    "ATTITUDE",
+    "ATTITUDE_TARGET",
+    "LOCAL_POSITION_NED",
+    "DEBUG_VECT",
+    "HOME_POSITION",
+    "MISSION_COUNT",
+    "MISSION_ITEM_INT",
+]
 _S, _KA, _, _TQ = asmc_debug.NAMES  # the vehicle's DEBUG_VECT names (the Gibbs vector is not drawn)
 _DEBUG_KEYS = {_KA: "Ka", _TQ: "torque", _S: "s"}
-_MISSION_FRAMES = (m.MAV_FRAME_GLOBAL, m.MAV_FRAME_GLOBAL_INT, m.MAV_FRAME_GLOBAL_RELATIVE_ALT,
-                   m.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT)  # fmt: skip
-_RELATIVE_FRAMES = (m.MAV_FRAME_GLOBAL_RELATIVE_ALT, m.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT)
-_POSITION_COMMANDS = (m.MAV_CMD_NAV_WAYPOINT, m.MAV_CMD_NAV_LOITER_UNLIM, m.MAV_CMD_NAV_LOITER_TURNS,
-                      m.MAV_CMD_NAV_LOITER_TIME, m.MAV_CMD_NAV_LAND, m.MAV_CMD_NAV_TAKEOFF,
-                      m.MAV_CMD_NAV_LOITER_TO_ALT)  # fmt: skip
 _YAW_COMMANDS = (m.MAV_CMD_NAV_WAYPOINT, m.MAV_CMD_NAV_LAND)  # param4 is the yaw (deg, NED)
 
 
@@ -72,8 +76,15 @@ def _euler_to_quat(roll: np.ndarray, pitch: np.ndarray, yaw: np.ndarray) -> np.n
     cr, sr = np.cos(roll / 2), np.sin(roll / 2)
     cp, sp = np.cos(pitch / 2), np.sin(pitch / 2)
     cy, sy = np.cos(yaw / 2), np.sin(yaw / 2)
-    return np.stack([cr * cp * cy + sr * sp * sy, sr * cp * cy - cr * sp * sy, cr * sp * cy + sr * cp * sy,
-                     cr * cp * sy - sr * sp * cy], axis=1)  # fmt: skip
+    return np.stack(
+        [
+            cr * cp * cy + sr * sp * sy,
+            sr * cp * cy - cr * sp * sy,
+            cr * sp * cy + sr * cp * sy,
+            cr * cp * sy - sr * sp * cy,
+        ],
+        axis=1,
+    )
 
 
 def _series(rows: list[tuple]) -> tuple[np.ndarray, np.ndarray]:
@@ -142,12 +153,12 @@ def _waypoints_enu(items: list, home: GeoPoint) -> np.ndarray | None:
     rows: list[tuple[float, float, float, float]] = []
     east, north = 0.0, 0.0  # a 0/0 position means "here": the previous point, home at first
     for it in items:
-        if it.command not in _POSITION_COMMANDS or it.frame not in _MISSION_FRAMES:
+        if it.command not in POSITION_COMMANDS or it.frame not in GLOBAL_FRAMES:
             continue
         if not (it.x == 0 and it.y == 0):
             north, east, _ = geodetic_to_ned(home, GeoPoint(it.x * 1e-7, it.y * 1e-7, home.alt))
         if math.isfinite(it.z):
-            up = it.z if it.frame in _RELATIVE_FRAMES else it.z - home.alt
+            up = it.z if it.frame in RELATIVE_FRAMES else it.z - home.alt
         elif it.command == m.MAV_CMD_NAV_LAND:
             up = 0.0
         else:
@@ -168,7 +179,7 @@ def tlog_arrays(path: str | os.PathLike, sysid: int | None = None) -> dict[str, 
     msgs = _read(path)
     if sysid is None:
         for msg in msgs:
-            if msg.get_type() == "HEARTBEAT" and msg.autopilot != m.MAV_AUTOPILOT_INVALID:
+            if autopilot_heartbeat(msg) is not None:
                 sysid = msg.get_srcSystem()
                 break
         if sysid is None:
@@ -177,8 +188,9 @@ def tlog_arrays(path: str | os.PathLike, sysid: int | None = None) -> dict[str, 
     if not own:
         raise PlotError(f"{path}: no vehicle messages from system {sysid}")
 
-    rows: dict[str, list[tuple]] = {k: [] for k in ("quat", "euler", "q_ref", "position", "velocity",
-                                                     *_DEBUG_KEYS.values())}  # fmt: skip
+    rows: dict[str, list[tuple]] = {
+        k: [] for k in ("quat", "euler", "q_ref", "position", "velocity", *_DEBUG_KEYS.values())
+    }
     home = None
     for msg in own:
         kind = msg.get_type()
@@ -236,8 +248,45 @@ def _npz_arrays(path: Path) -> dict[str, np.ndarray]:
     return arrays
 
 
+# .ulg topic fields → the figure's arrays: vehicle_attitude is the time axis, the rest is held onto it
+_ULOG_SERIES = {
+    "q_ref": ("vehicle_attitude_setpoint", [f"q_d[{i}]" for i in range(4)]),
+    "position": ("vehicle_local_position", ["x", "y", "z"]),
+    "velocity": ("vehicle_local_position", ["vx", "vy", "vz"]),
+    "Ka": ("asmc_status", [f"ka[{i}]" for i in range(3)]),
+    "torque": ("asmc_status", [f"torque[{i}]" for i in range(3)]),
+    "s": ("asmc_status", [f"s[{i}]" for i in range(3)]),
+}
+
+
+def ulog_arrays(path: str | os.PathLike) -> dict[str, np.ndarray]:
+    """The figure's arrays from a ULog (autopilot/ulog/: PX4's topics and asmc_status), times in s since boot."""
+    try:
+        import pyulog
+    except ImportError:
+        raise PlotError(f"{path}: reading a .ulg needs pyulog (install the 'plots' extra)") from None
+    try:
+        u = pyulog.ULog(str(path))
+    except Exception as exc:  # pyulog raises plain exceptions of every kind on a damaged file
+        raise PlotError(f"{path}: not a readable ULog: {exc}") from None
+    topics = {d.name: d.data for d in u.data_list if d.multi_id == 0}
+    att = topics.get("vehicle_attitude")
+    if att is None or not len(att["timestamp"]):
+        raise PlotError(f"{path}: no vehicle_attitude in the log")
+    t = att["timestamp"] / 1e6
+    out = {"t": t, "q": np.stack([att[f"q[{i}]"] for i in range(4)], axis=1).astype(float)}
+    for key, (topic, columns) in _ULOG_SERIES.items():
+        data = topics.get(topic)
+        if data is None or not all(c in data for c in columns):
+            continue
+        vals = np.stack([data[c] for c in columns], axis=1).astype(float)
+        out[key] = _hold(t, data["timestamp"] / 1e6, vals)
+    return out
+
+
 def load_any(path: str | os.PathLike) -> tuple[dict[str, np.ndarray], str | None]:
-    """Arrays and a telemetry-rate note (None for a run log) from a .tlog, a log.npz or a report directory."""
+    """Arrays and a telemetry-rate note (None for a run log) from a .tlog, a .ulg, a log.npz or a report
+    directory."""
     path = Path(path)
     if not path.exists():
         raise PlotError(f"{path}: no such file or directory")
@@ -254,7 +303,10 @@ def load_any(path: str | os.PathLike) -> tuple[dict[str, np.ndarray], str | None
     if suffix == ".tlog":
         arrays = tlog_arrays(path)
         return arrays, _rate_note(arrays["t"])
-    raise PlotError(f"{path}: not a .tlog, a log.npz or a report directory")
+    if suffix == ".ulg":
+        arrays = ulog_arrays(path)
+        return arrays, _rate_note(arrays["t"]).replace("telemetry", "the vehicle's log")
+    raise PlotError(f"{path}: not a .tlog, a .ulg, a log.npz or a report directory")
 
 
 def plot(path: str | os.PathLike, out_png: str | os.PathLike, title: str | None = None) -> list[str]:
@@ -267,4 +319,4 @@ def plot(path: str | os.PathLike, out_png: str | os.PathLike, title: str | None 
     return write_figure(log, out_png, title=title, telemetry_rate_note=note)
 
 
-__all__ = ["PlotError", "load_any", "plot", "tlog_arrays"]
+__all__ = ["PlotError", "load_any", "plot", "tlog_arrays", "ulog_arrays"]

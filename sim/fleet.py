@@ -37,13 +37,14 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from pymavlink import mavutil
 from rich.console import Console, Group
 from rich.live import Live
 from rich.table import Table
 from rich.text import Text
 
-from autopilot.common.modes import px4_mode_name
+from autopilot.common import vehicle_status
+from autopilot.common.exitcodes import ExitCode
+from autopilot.common.mavlink_dialect import mavutil
 from autopilot.common.scenario_file import CONTROLLERS, DEFAULT_PROFILE, FEEDBACK, PROFILES
 from autopilot.common.simlink import transport
 from sim.cli import add_wind_arguments
@@ -51,7 +52,6 @@ from sim.stack import SitlStack, StackError, VehicleEndpoints
 
 m = mavutil.mavlink
 
-EXIT_OK, EXIT_PROCESS_EXITED, EXIT_USAGE, EXIT_NOT_HEALTHY, EXIT_KILLED = 0, 1, 2, 3, 4
 
 PX4_GCS_PORT = 14550  # every vehicle's ground-station link
 PX4_API_PORT = 14540  # vehicle N's API link: 14540 + N - 1
@@ -68,11 +68,20 @@ def build_parser() -> argparse.ArgumentParser:
         description=" ".join(__doc__.split("\n\n")[2:5]).replace("\n", " ").replace("``", ""),
     )
     p.add_argument("--vehicles", type=int, default=1, metavar="N", help="number of vehicles, ids 1-N (default 1)")
-    p.add_argument("--first-id", type=int, default=1, metavar="ID",
-                   help="ids ID to ID + N - 1 instead (unique ids, keys and ports across hosts)")  # fmt: skip
-    p.add_argument("--speed", type=float, default=1.0,
-                   help="lockstep pace as a multiple of real time (default 1; keep it at 5 or below for clients "
-                   "with wall-clock timeouts)")  # fmt: skip
+    p.add_argument(
+        "--first-id",
+        type=int,
+        default=1,
+        metavar="ID",
+        help="ids ID to ID + N - 1 instead (unique ids, keys and ports across hosts)",
+    )
+    p.add_argument(
+        "--speed",
+        type=float,
+        default=1.0,
+        help="lockstep pace as a multiple of real time (default 1; keep it at 5 or below for clients "
+        "with wall-clock timeouts)",
+    )
     p.add_argument("--realtime", action="store_true", help="simulate on the wall clock instead of lockstep")
     p.add_argument("--scenario", default="paper", help="built-in scenario ('paper') or a TOML file (default paper)")
     p.add_argument("--controller", choices=CONTROLLERS, help="attitude controller (default: the scenario's)")
@@ -117,7 +126,8 @@ def build_parser() -> argparse.ArgumentParser:
         "--zenoh-config",
         type=Path,
         metavar="FILE",
-        help="the clients' Zenoh JSON5 with --router (default: client mode, scouting off, 1 s lease)",
+        help="the clients' Zenoh JSON5 with --router (default: client mode, scouting off, 1 s lease); {role} "
+        "(sim, autopilot) and {id} in the name give each process its own, e.g. 'secure/{role}-{id}.json5'",
     )
     p.add_argument(
         "--autopilot-arg",
@@ -253,8 +263,9 @@ def endpoints_view(stack: SitlStack) -> Group:
     for ep in stack.vehicles:
         c = connections(ep, fleet)
         t.add_row(str(ep.vehicle_id), c["mavsdk"], c["pymavlink_api"], c["zenoh"])
-    title = Text(f"SITL: {len(stack.vehicles)} vehicle{'s' if fleet else ''}, {pace}, waiting for a ground station",
-                 style="bold")  # fmt: skip
+    title = Text(
+        f"SITL: {len(stack.vehicles)} vehicle{'s' if fleet else ''}, {pace}, waiting for a ground station", style="bold"
+    )
     foot = Text(f"processes' output: {stack.log_dir}", style="dim")
     return Group(title, Text(f"ground station link: UDP {first['gcs_port']}", style="bold"), head, t, foot)
 
@@ -296,12 +307,14 @@ class FleetStatus:
         if v is None:
             return
         kind = msg.get_type()
-        if kind == "HEARTBEAT" and msg.autopilot != m.MAV_AUTOPILOT_INVALID:  # not a camera or companion
-            v.heartbeat = now
-            v.mode = px4_mode_name(msg.custom_mode) or str(msg.custom_mode)
-            v.armed = bool(msg.base_mode & m.MAV_MODE_FLAG_SAFETY_ARMED)
+        if kind == "HEARTBEAT":
+            hb = vehicle_status.autopilot_heartbeat(msg)
+            if hb is not None:
+                v.heartbeat = now
+                v.mode = hb.mode or str(hb.custom_mode)
+                v.armed = hb.armed
         elif kind == "SYS_STATUS":
-            v.ready = bool(msg.onboard_control_sensors_health & m.MAV_SYS_STATUS_PREARM_CHECK)
+            v.ready = vehicle_status.armable(msg)
         elif kind == "GLOBAL_POSITION_INT":
             v.rel_alt = msg.relative_alt / 1000.0
             v.vehicle_time = msg.time_boot_ms / 1000.0
@@ -315,8 +328,18 @@ class FleetStatus:
 
     def render(self, now: float) -> Table:
         t = Table(title="live status (Ctrl-C stops the fleet)", title_justify="left")
-        for col in ("sysid", "mode", "armed", "armable", "alt m", "N, E m", "mission", "vehicle time", "pace",
-                    "heartbeat"):  # fmt: skip
+        for col in (
+            "sysid",
+            "mode",
+            "armed",
+            "armable",
+            "alt m",
+            "N, E m",
+            "mission",
+            "vehicle time",
+            "pace",
+            "heartbeat",
+        ):
             t.add_column(col, justify="left" if col in ("mode", "mission") else "right")
         for v in self.vehicles.values():
             t.add_row(*_row(v, now))
@@ -345,9 +368,18 @@ def _row(v: VehicleStatus, now: float) -> tuple[Any, ...]:
         )
     ne = dash if v.north_east is None else f"{v.north_east[0]:.1f}, {v.north_east[1]:.1f}"
     speed = v.speed()
-    return (str(v.sysid), v.mode or dash, armed, ready, dash if v.rel_alt is None else f"{v.rel_alt:.1f}", ne,
-            mission, dash if v.vehicle_time is None else f"{v.vehicle_time:.0f} s",
-            dash if speed is None else f"{speed:.2f}×", beat)  # fmt: skip
+    return (
+        str(v.sysid),
+        v.mode or dash,
+        armed,
+        ready,
+        dash if v.rel_alt is None else f"{v.rel_alt:.1f}",
+        ne,
+        mission,
+        dash if v.vehicle_time is None else f"{v.vehicle_time:.0f} s",
+        dash if speed is None else f"{speed:.2f}×",
+        beat,
+    )
 
 
 # --- running ----------------------------------------------------------------------------------------------------
@@ -370,7 +402,7 @@ def _signals_stop() -> Iterator[None]:
 
 
 def _watch(stack: SitlStack, console: Console, live_view: bool) -> int:
-    """Until a signal (KeyboardInterrupt) or a process's exit (then EXIT_PROCESS_EXITED)."""
+    """Until a signal (KeyboardInterrupt) or a process's exit (then ExitCode.PROCESS_EXITED)."""
     status = FleetStatus([ep.vehicle_id for ep in stack.vehicles])
     assert stack.monitor_url is not None
     conn = mavutil.mavlink_connection(stack.monitor_url, source_system=254, source_component=190) if live_view else None
@@ -383,7 +415,7 @@ def _watch(stack: SitlStack, console: Console, live_view: bool) -> int:
                     stack.check_alive()
                 except StackError as exc:
                     console.print(f"[red]error:[/] {exc}")
-                    return EXIT_PROCESS_EXITED
+                    return ExitCode.PROCESS_EXITED
                 if conn is None:
                     time.sleep(0.25)
                     continue
@@ -416,15 +448,17 @@ def _stop(stack: SitlStack, console: Console) -> dict[str, int]:
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
-    logging.basicConfig(level=logging.WARNING - 10 * min(args.verbose, 2),
-                        format="%(asctime)s sitl[%(process)d] %(levelname)s: %(message)s")  # fmt: skip
+    logging.basicConfig(
+        level=logging.WARNING - 10 * min(args.verbose, 2),
+        format="%(asctime)s sitl[%(process)d] %(levelname)s: %(message)s",
+    )
     console = Console(stderr=args.json)
     try:
         stack = stack_from_args(args)
     except ValueError as exc:
         console.print(f"[red]error:[/] {exc}")
-        return EXIT_USAGE
-    code = EXIT_OK
+        return ExitCode.USAGE
+    code: int = ExitCode.OK
     with _signals_stop():
         try:
             try:
@@ -433,23 +467,23 @@ def main(argv: list[str] | None = None) -> int:
                     stack.wait_healthy()
             except (StackError, OSError, ValueError) as exc:
                 console.print(f"[red]error:[/] the fleet did not start: {exc}")
-                code = EXIT_NOT_HEALTHY
+                code = ExitCode.NOT_HEALTHY
             else:
                 if args.json:
                     print(json.dumps(endpoints(stack)), flush=True)
                 console.print(endpoints_view(stack))
                 code = _watch(stack, console, live_view=not args.json)
         except KeyboardInterrupt:
-            code = EXIT_OK
+            code = ExitCode.OK
         finally:
             running = {name for name, p in stack.processes.items() if p.poll() is None}
             codes = _stop(stack, console)
     killed = sorted(name for name in running if codes.get(name) == -signal.SIGKILL)
     if killed:
         console.print(f"[yellow]had to kill:[/] {', '.join(killed)}")
-        if code == EXIT_OK:
-            code = EXIT_KILLED
-    if code == EXIT_OK:
+        if code == ExitCode.OK:
+            code = ExitCode.KILLED
+    if code == ExitCode.OK:
         console.print(f"fleet stopped: {len(codes)} processes reaped")
     return code
 

@@ -33,8 +33,6 @@ from pathlib import Path
 
 from autopilot.common.scenario_file import DEFAULT_PROFILE, PROFILES, parse_wind
 
-os.environ.setdefault("MAVLINK20", "1")
-
 log = logging.getLogger(__name__)
 
 
@@ -126,10 +124,11 @@ class SitlStack:
     ``gcs_port`` sends every vehicle's ground-station link to that fixed port, ``api_port`` vehicle i's API link
     to ``api_port + i − 1``, and ``zenoh_port`` has vehicle i's simulator listen on ``tcp/127.0.0.1:<zenoh_port +
     i − 1>`` (i the vehicle id, as PX4 SITL numbers them); each left None is a free port. ``zenoh_router`` makes
-    every simulator and autopilot a Zenoh client of that router only (``zenoh_config``: their JSON5 file; default
-    one written to ``log_dir``). ``monitor`` gives every autopilot a third link (NORMAL rates) to one private free
-    port, ``monitor_url``, where :meth:`wait_healthy` listens, so the ground-station and API ports stay free for
-    the user's clients.
+    every simulator and autopilot a Zenoh client of that router only (``zenoh_config``: their JSON5 file, default
+    one written to ``log_dir``; ``{role}`` and ``{id}`` in its name give each process its own, e.g.
+    ``secure/{role}-{id}.json5`` for the files of sim.secure_link). ``monitor`` gives every autopilot a third link
+    (NORMAL rates) to one private free port, ``monitor_url``, where :meth:`wait_healthy` listens, so the
+    ground-station and API ports stay free for the user's clients.
     """
 
     vehicles_count: int = 1
@@ -155,6 +154,7 @@ class SitlStack:
     first_id: int = 1  # vehicle ids first_id … first_id + vehicles_count − 1 (unique across a routed fleet)
     wind: str | None = None  # the simulators' --wind (N,E,D or SPEED/FROM)
     turbulence: str | None = None  # the simulators' --turbulence
+    storage: bool = True  # each autopilot's --storage in log_dir/storage-<id>: PX4 SITL's rootfs (ULog, FTP)
     vehicles: list[VehicleEndpoints] = field(default_factory=list, init=False)
     monitor_port: int | None = field(default=None, init=False)
     _procs: list[tuple[str, subprocess.Popen]] = field(default_factory=list, init=False, repr=False)
@@ -220,8 +220,17 @@ class SitlStack:
 
     def _sim_command(self, ep: VehicleEndpoints) -> list[str]:
         duration = UNLIMITED_S if self.duration is None else self.duration
-        cmd = ["-m", "sim", "--vehicle-id", str(ep.vehicle_id), "--scenario", self.scenario, *self._zenoh_flags(ep),
-               "--duration", f"{duration:g}"]  # fmt: skip
+        cmd = [
+            "-m",
+            "sim",
+            "--vehicle-id",
+            str(ep.vehicle_id),
+            "--scenario",
+            self.scenario,
+            *self._zenoh_flags(ep),
+            "--duration",
+            f"{duration:g}",
+        ]
         if self.realtime:
             cmd.append("--realtime")
         if self.speed is not None:
@@ -239,18 +248,35 @@ class SitlStack:
         return cmd
 
     def _autopilot_command(self, ep: VehicleEndpoints) -> list[str]:
-        cmd = ["-m", "autopilot", "--vehicle-id", str(ep.vehicle_id), "--scenario", self.scenario,
-               "--profile", self.profile, *self._zenoh_flags(ep, autopilot=True), "--exit-on-sim-loss", "--mavlink",
-               f"gcs=udpout:127.0.0.1:{ep.gcs_port}", "--mavlink", f"api=udpout:127.0.0.1:{ep.api_port}"]  # fmt: skip
+        cmd = [
+            "-m",
+            "autopilot",
+            "--vehicle-id",
+            str(ep.vehicle_id),
+            "--scenario",
+            self.scenario,
+            "--profile",
+            self.profile,
+            *self._zenoh_flags(ep, autopilot=True),
+            "--exit-on-sim-loss",
+            "--mavlink",
+            f"gcs=udpout:127.0.0.1:{ep.gcs_port}",
+            "--mavlink",
+            f"api=udpout:127.0.0.1:{ep.api_port}",
+        ]
         if self.monitor_port is not None:
             cmd += ["--mavlink", f"gcs=udpout:127.0.0.1:{self.monitor_port}"]
         if self.realtime:
             cmd.append("--realtime")
+        if self.storage and self.log_dir is not None:  # start() has made the log folder by then
+            cmd += ["--storage", str(self.log_dir / f"storage-{ep.vehicle_id}")]
         return cmd + self._shared_flags() + list(self.autopilot_args)
 
     def _zenoh_flags(self, ep: VehicleEndpoints, autopilot: bool = False) -> list[str]:
         if self.zenoh_router:  # clients of the router, which they connect to: no direct link, nothing listens
-            return ["--zenoh-config", str(self.zenoh_config), "--connect", self.zenoh_router]
+            # a per-process file (secure link: each its own certificate) from a template such as "{role}-{id}.json5"
+            cfg = str(self.zenoh_config).format(role="autopilot" if autopilot else "sim", id=ep.vehicle_id)
+            return ["--zenoh-config", cfg, "--connect", self.zenoh_router]
         if autopilot:  # a peer listens on every interface unless told where: loopback only
             return ["--connect", ep.zenoh_endpoint, "--listen", "tcp/127.0.0.1:0"]
         return ["--listen", ep.zenoh_endpoint]
@@ -269,9 +295,15 @@ class SitlStack:
         self._logs.append(out)
         env = dict(os.environ, PYTHONUNBUFFERED="1")
         # A session of their own: Ctrl-C reaches only the caller, which then stops them in order.
-        p = subprocess.Popen([sys.executable, *args], stdout=out, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
-                             env=env, start_new_session=True,
-                             preexec_fn=die_with_parent if sys.platform == "linux" else None)  # fmt: skip
+        p = subprocess.Popen(
+            [sys.executable, *args],
+            stdout=out,
+            stderr=subprocess.STDOUT,
+            stdin=subprocess.DEVNULL,
+            env=env,
+            start_new_session=True,
+            preexec_fn=die_with_parent if sys.platform == "linux" else None,
+        )
         log.info("started %s (pid %d): %s", name, p.pid, " ".join(args))
         self._procs.append((name, p))
 
@@ -347,14 +379,22 @@ UNLIMITED_S = 1e9  # simulated seconds given as the duration of a stack without 
 def client_config(lease_ms: int = 1000) -> str:
     """Zenoh JSON5 of a simulator or autopilot that reaches its peer only through a router (``--connect`` adds the
     router): client mode, no scouting, and the loopback defaults' 1 s lease (docs/architecture.md §6)."""
-    return json.dumps({"mode": "client", "scouting": {"multicast": {"enabled": False}},
-                       "transport": {"unicast": {"open_timeout": lease_ms, "accept_timeout": lease_ms},
-                                     "link": {"tx": {"lease": lease_ms, "keep_alive": 4}}}})  # fmt: skip
+    return json.dumps(
+        {
+            "mode": "client",
+            "scouting": {"multicast": {"enabled": False}},
+            "transport": {
+                "unicast": {"open_timeout": lease_ms, "accept_timeout": lease_ms},
+                "link": {"tx": {"lease": lease_ms, "keep_alive": 4}},
+            },
+        }
+    )
 
 
 def wait_vehicle_healthy(url: str, sysid: int, deadline: float, check=lambda: None) -> None:
     """Listen on ``url`` until vehicle ``sysid`` is armable (SYS_STATUS pre-arm bit) and has sent HOME_POSITION."""
-    from pymavlink import mavutil
+    from autopilot.common import vehicle_status
+    from autopilot.common.mavlink_dialect import mavutil
 
     m = mavutil.mavlink
     conn = mavutil.mavlink_connection(url, source_system=254, source_component=m.MAV_COMP_ID_MISSIONPLANNER)
@@ -366,13 +406,11 @@ def wait_vehicle_healthy(url: str, sysid: int, deadline: float, check=lambda: No
             if msg is None or msg.get_srcSystem() != sysid:
                 continue
             kind = msg.get_type()
-            if kind == "HEARTBEAT" and msg.autopilot != m.MAV_AUTOPILOT_INVALID:
+            if vehicle_status.autopilot_heartbeat(msg) is not None:
                 seen.add(kind)
                 if "HOME_POSITION" not in seen:
                     conn.mav.command_long_send(sysid, 1, m.MAV_CMD_GET_HOME_POSITION, 0, *([0.0] * 7))
-            elif kind == "SYS_STATUS" and msg.onboard_control_sensors_health & m.MAV_SYS_STATUS_PREARM_CHECK:
-                seen.add(kind)
-            elif kind == "HOME_POSITION":
+            elif vehicle_status.armable(msg) or kind == "HOME_POSITION":
                 seen.add(kind)
             if len(seen) == 3:
                 return

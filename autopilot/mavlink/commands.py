@@ -14,12 +14,12 @@ from collections.abc import Callable
 from typing import Any, NamedTuple
 
 from autopilot.common.geo import GeoPoint, geodetic_to_ned
+from autopilot.common.mavlink_dialect import common as m
 from autopilot.common.modes import LandedState, Mode
 from autopilot.mavlink import identity
-from autopilot.mavlink.port import Handler, Port, Sender
+from autopilot.mavlink.port import Handler, Port, Sender, Service
 from autopilot.mavlink.streams.registry import STREAMS
-
-from pymavlink.dialects.v20 import common as m  # isort: skip
+from autopilot.mavlink.streams.stream import HeldSends
 
 MAV_RESULT_CANCELLED = 6  # MAVLink common; pymavlink 2.4.50's dialect predates it
 INT32_MAX = 2**31 - 1  # COMMAND_INT x/y "not set"
@@ -183,21 +183,27 @@ def set_message_interval(port: Port, link: Sender, c: Command) -> Result:
 def request_message(port: Port, link: Sender, c: Command) -> Result:
     msg_id = int(c.params[0]) if math.isfinite(c.params[0]) else -1
     if msg_id == m.MAVLINK_MSG_ID_AUTOPILOT_VERSION:
-        return Result(m.MAV_RESULT_ACCEPTED, then=lambda: identity.send_autopilot_version(link.mav, port.sysid))
+        return Result(
+            m.MAV_RESULT_ACCEPTED, then=lambda: identity.send_autopilot_version(link.mav, port.sysid, port.ftp)
+        )
     if msg_id in STREAMS:
         stream = STREAMS[msg_id]
-        if stream.ready is not None and not stream.ready(port.telemetry()):
+        held = HeldSends(link.mav)
+        if not stream.send(held, port.telemetry()):
             return Result(m.MAV_RESULT_DENIED, f"request message: no {stream.name} now")
-        return Result(m.MAV_RESULT_ACCEPTED, then=_send_stream(port, link, msg_id))
+        return Result(m.MAV_RESULT_ACCEPTED, then=held.release)
     return Result(m.MAV_RESULT_DENIED, f"request message: message {msg_id} is not available")
 
 
 def autopilot_capabilities(port: Port, link: Sender, c: Command) -> Result:
-    return Result(m.MAV_RESULT_ACCEPTED, then=lambda: identity.send_autopilot_version(link.mav, port.sysid))
+    return Result(m.MAV_RESULT_ACCEPTED, then=lambda: identity.send_autopilot_version(link.mav, port.sysid, port.ftp))
 
 
 def _send_stream(port: Port, link: Sender, msg_id: int) -> Callable[[], None]:
-    return lambda: STREAMS[msg_id].send(link.mav, port.telemetry())
+    def send() -> None:
+        STREAMS[msg_id].send(link.mav, port.telemetry())
+
+    return send
 
 
 HANDLERS: dict[int, CommandHandler] = {
@@ -225,7 +231,7 @@ def from_message(msg) -> Command:
     return Command(msg.command, p, False)
 
 
-class CommandService:
+class CommandService(Service):
     def __init__(self, port: Port) -> None:
         self.port = port
         self._commands: dict[int, CommandHandler] = dict(HANDLERS)
@@ -249,9 +255,9 @@ class CommandService:
         return handler(port, link, c) if handler is not None else request_message(port, link, c)
 
     def handlers(self) -> dict[str, Handler]:
-        return {"COMMAND_LONG": self.handle, "COMMAND_INT": self.handle}
+        return {"COMMAND_LONG": self._on_command, "COMMAND_INT": self._on_command}
 
-    def handle(self, link: Sender, msg: Any) -> None:
+    def _on_command(self, link: Sender, msg: Any) -> None:
         c = from_message(msg)
         handler = self._commands.get(c.command)
         res = handler(self.port, link, c) if handler is not None else Result(m.MAV_RESULT_UNSUPPORTED)

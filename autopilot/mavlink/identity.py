@@ -7,7 +7,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from pymavlink.dialects.v20 import common as m  # isort: skip
+from autopilot.common.mavlink_dialect import common as m
 
 FIRMWARE_VERSION = (0 << 24) | (1 << 16) | (0 << 8) | 255  # 0.1.0 official
 CAPABILITIES = (
@@ -23,5 +23,7 @@ CAPABILITIES = (
 )
 
 
-def send_autopilot_version(mav: Any, sysid: int) -> None:
-    mav.autopilot_version_send(CAPABILITIES, FIRMWARE_VERSION, 0, 0, 0, [0] * 8, [0] * 8, [0] * 8, 0, 0, sysid)
+def send_autopilot_version(mav: Any, sysid: int, ftp: bool = False) -> None:
+    """``ftp``: MAVLink FTP is served (QGC then downloads the parameters as @PARAM/param.pck)."""
+    capabilities = CAPABILITIES | (m.MAV_PROTOCOL_CAPABILITY_FTP if ftp else 0)
+    mav.autopilot_version_send(capabilities, FIRMWARE_VERSION, 0, 0, 0, [0] * 8, [0] * 8, [0] * 8, 0, 0, sysid)

@@ -2,7 +2,8 @@
 docs/px4-compatibility.md §3).
 
 A valid setpoint becomes the commander's offboard target; the stream must already flow before OFFBOARD is
-accepted, and when it stops for COM_OF_LOSS_T (wall time, on arrival) the vehicle falls back to HOLD. Invalid
+accepted. The service reports the wall time since the last valid setpoint; the vehicle's failsafe drops the target
+and falls back to HOLD after COM_OF_LOSS_T of it (autopilot/failsafe.py). Invalid
 setpoints (NaN in a used field, a zero or far-from-unit quaternion, thrust outside [0, 1], unsupported masks or
 frames) are refused with a STATUSTEXT and do not count as a live stream; a nearly-unit quaternion is normalised.
 
@@ -16,13 +17,14 @@ clear) with the yaw ignored turns the vehicle at that rate; with a yaw as well i
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
+from functools import partial
 from typing import Any
 
 from autopilot.commander import OffboardTarget
-from autopilot.common.modes import Mode
-from autopilot.mavlink.port import Handler, Port, Sender
-
-from pymavlink.dialects.v20 import common as m  # isort: skip
+from autopilot.common.mavlink_dialect import common as m
+from autopilot.failsafe import Link
+from autopilot.mavlink.port import Handler, Port, Sender, Service
 
 IGNORE_ROLL_RATE, IGNORE_PITCH_RATE, IGNORE_YAW_RATE, IGNORE_THRUST, IGNORE_ATTITUDE = 1, 2, 4, 64, 128
 POS_IGNORE = 0b111  # x, y, z
@@ -109,18 +111,21 @@ def position_target(msg) -> OffboardTarget:
     return OffboardTarget(position=pos, velocity=vel, yaw=yaw, yaw_rate=yaw_rate, body=body, offset=offset)
 
 
-class OffboardService:
+class OffboardService(Service):
     def __init__(self, port: Port) -> None:
         self.port = port
         self.last_wall: float | None = None
         self.refused = 0
 
     def handlers(self) -> dict[str, Handler]:
-        return {"SET_ATTITUDE_TARGET": self.handle, "SET_POSITION_TARGET_LOCAL_NED": self.handle}
+        return {
+            "SET_ATTITUDE_TARGET": partial(self._on_target, attitude_target),
+            "SET_POSITION_TARGET_LOCAL_NED": partial(self._on_target, position_target),
+        }
 
-    def handle(self, link: Sender, msg: Any) -> None:
+    def _on_target(self, decode: Callable[[Any], OffboardTarget], link: Sender, msg: Any) -> None:
         try:
-            target = attitude_target(msg) if msg.get_type() == "SET_ATTITUDE_TARGET" else position_target(msg)
+            target = decode(msg)
         except RefusedError as exc:
             self.refused += 1
             if self.refused == 1 or self.refused % 50 == 0:  # say why, without flooding at 20 Hz
@@ -130,11 +135,4 @@ class OffboardService:
         self.last_wall = self.port.now()
 
     def poll(self, now: float) -> None:
-        v = self.port.vehicle
-        timeout = v.commander_params.offboard_loss_timeout
-        if self.last_wall is not None and now - self.last_wall > timeout:
-            self.last_wall = None
-            v.set_offboard(None)
-            if v.mode is Mode.OFFBOARD:
-                v.set_mode(Mode.HOLD)
-                self.port.statustext(f"offboard setpoints lost for {timeout:g} s: hold", m.MAV_SEVERITY_WARNING)
+        self.port.vehicle.report_link(Link.OFFBOARD, None if self.last_wall is None else now - self.last_wall)

@@ -13,7 +13,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any, Protocol
 
-from autopilot.commander import CommanderParams, MissionProgress, OffboardTarget
+from autopilot.commander import MissionProgress, OffboardTarget
 from autopilot.common.failures import Failure
 from autopilot.common.fence import Geofence
 from autopilot.common.geo import GeoPoint
@@ -21,6 +21,7 @@ from autopilot.common.linalg3 import Vec3
 from autopilot.common.modes import LandedState, Mode
 from autopilot.control.guidance import Waypoint
 from autopilot.control.sticks import Sticks
+from autopilot.failsafe import Link
 from autopilot.mavlink.telemetry import Telemetry
 
 
@@ -62,9 +63,6 @@ class Vehicle(Protocol):
     @property
     def home(self) -> GeoPoint: ...
 
-    @property
-    def commander_params(self) -> CommanderParams: ...
-
     def position(self) -> Vec3: ...
 
     @property
@@ -95,8 +93,13 @@ class Vehicle(Protocol):
 
     def set_offboard(self, target: OffboardTarget | None) -> None: ...
 
-    def start_orbit(self, center: tuple[float, float] | None, z: float, radius: float, velocity: float,
-                    yaw_behaviour: float) -> tuple[bool, str]: ...  # fmt: skip
+    def report_link(self, link: Link, silence: float | None) -> None:
+        """Wall seconds since ``link`` was last heard (None: never); the vehicle's failsafe decides what it means."""
+        ...
+
+    def start_orbit(
+        self, center: tuple[float, float] | None, z: float, radius: float, velocity: float, yaw_behaviour: float
+    ) -> tuple[bool, str]: ...
 
     def follow_target(self, position: Vec3 | None, velocity: Vec3 | None) -> None: ...
 
@@ -122,3 +125,17 @@ class Port:
     telemetry: Callable[[], Telemetry]  # the newest snapshot, for messages sent on request
     now: Callable[[], float]  # wall time of the current poll, s (monotonic)
     link_outage: Callable[[float], None]  # drop all MAVLink traffic, in and out, for this many seconds (0: end it)
+    ftp: bool = False  # MAVLink FTP is served (the vehicle has storage): AUTOPILOT_VERSION says so
+
+
+class Service:
+    """A microservice: :meth:`handlers` is its one table, a method per message type it takes (the interface merges
+    the tables of every service and dispatches by it); :meth:`handle` dispatches one message by the same table."""
+
+    def handlers(self) -> dict[str, Handler]:
+        return {}
+
+    def handle(self, link: Sender, msg: Any) -> None:
+        handler = self.handlers().get(msg.get_type())
+        if handler is not None:
+            handler(link, msg)

@@ -15,6 +15,7 @@ import pytest
 
 from autopilot.battery import BatteryParams
 from autopilot.common.failures import Failure, Kind, Scheduled, Unit, parse
+from autopilot.common.mavlink_dialect import common as m
 from autopilot.common.modes import Mode
 from autopilot.common.rotations import euler_zyx_from_quat, wrap_pi
 from autopilot.common.simlink.messages import decode, encode
@@ -26,8 +27,6 @@ from sim import runner, scenario
 from sim.runner import through_codec
 from sim.simulation import Simulation
 from tests.support.harness import Harness
-
-from pymavlink.dialects.v20 import common as m  # isort: skip
 
 HOVER = ((0.0, 0.0, 3.0, 0.0),)
 BOX = ((0.0, 0.0, 2.0, 0.0), (4.0, 0.0, 2.0, 0.0), (4.0, 4.0, 2.0, 0.0), (0.0, 4.0, 2.0, 0.0))
@@ -112,8 +111,8 @@ def _px4_hover(altitude: float) -> Harness:
 def test_gps_lost_with_the_px4_profile_descends_level_and_disarms_as_px4_descend():
     """PX4's estimator and envelope, the GPS lost just after a take-off: once the dead-reckoning time is over,
     nothing steers by the drifting horizontal estimate (PX4's Descend) and the land detector ignores its velocity,
-    so the vehicle comes down level, stays down and disarms. It used to chase the estimate across the ground,
-    climb again and stay armed for minutes."""
+    so the vehicle comes down level, stays down and disarms. Steering by the estimate would chase it across
+    the ground, climb again and stay armed for minutes."""
     h = _px4_hover(2.5)
     h.sim.inject(Failure(Unit.GPS, Kind.OFF))
     h.run_until(lambda: any("no global position, descending" in text for _, text in h.alerts), 10.0)

@@ -64,15 +64,15 @@ def test_a_px4_profile_value_shared_with_the_envelope_reaches_both():
     s.set("MPC_TILTMAX_AIR", 30.0)
     cfg = s.fc.config
     assert cfg.commander.sticks.tilt_max_air == 30.0 and cfg.envelope.tilt_max_deg == 30.0
-    assert s.fc.commander.envelope == cfg.envelope and s.fc.commander.p == cfg.commander
+    assert s.fc.commander.config().envelope == cfg.envelope and s.fc.commander.p == cfg.commander
 
 
 def test_the_take_off_altitude_is_one_value_for_the_parameter_and_the_command():
     s = ParamStore(FlightController(FlightControllerConfig()))
     s.set("MIS_TAKEOFF_ALT", 6.0)
-    assert s.fc.commander.takeoff_altitude == 6.0 and s.fc.config.commander.takeoff_altitude == 6.0
+    assert s.fc.commander.p.takeoff_altitude == 6.0 and s.fc.config.commander.takeoff_altitude == 6.0
     s.fc.set_takeoff_altitude(4.0)  # a takeoff command's altitude (NAV_TAKEOFF param7)
-    assert s.value(s.index["MIS_TAKEOFF_ALT"]) == 4.0 and s.fc.commander.takeoff_altitude == 4.0
+    assert s.value(s.index["MIS_TAKEOFF_ALT"]) == 4.0 and s.fc.commander.p.takeoff_altitude == 4.0
 
 
 def test_mis_ack_rpt_is_what_the_mission_service_reads():

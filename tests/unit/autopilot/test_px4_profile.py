@@ -9,6 +9,7 @@ import pytest
 
 from autopilot import config
 from autopilot.common.geo import DEFAULT_HOME
+from autopilot.common.mavlink_dialect import common as m
 from autopilot.common.mission import MissionItem
 from autopilot.common.modes import Mode
 from autopilot.control import envelope
@@ -18,8 +19,6 @@ from autopilot.mission import to_waypoints
 from autopilot.params import ParamError, ParamStore
 from sim import runner, scenario
 from tests.support.harness import Harness
-
-from pymavlink.dialects.v20 import common as m  # isort: skip
 
 
 class Px4(Harness):
@@ -123,7 +122,7 @@ def test_mpc_yaw_mode_faces_the_waypoint_or_home(mode, heading):
     h.fc.load_mission(to_waypoints([item], DEFAULT_HOME, h.fc.position(), h.fc.acceptance_radius))
     assert h.fc.set_mode(Mode.MISSION)[0]
     h.step(6.0)
-    assert abs(math.remainder(h.fc.commander._yaw - heading, 2 * math.pi)) < 0.05
+    assert abs(math.remainder(h.fc.commander.task.yaw - heading, 2 * math.pi)) < 0.05
 
 
 def test_nav_acc_rad_is_the_radius_of_items_without_one():

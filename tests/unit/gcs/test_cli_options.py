@@ -2,7 +2,7 @@
 
 import pytest
 
-from gcs import exitcodes as ex
+from autopilot.common.exitcodes import ExitCode
 from gcs.cli import DEFAULT_URL, build_parser
 from tests.support.procs import gcs
 
@@ -76,11 +76,14 @@ def test_before_is_not_reset_by_the_subcommand_default():
     assert globals_of(ns) == {"url": "tcp:h:1", "sysid": 2, "timeout": 3.0, "json": True}
 
 
-@pytest.mark.parametrize("option, first, later, value", [
-    ("--url", "tcp:a:1", "tcp:b:2", "tcp:b:2"),
-    ("--sysid", "1", "9", 9),
-    ("--timeout", "1", "4.5", 4.5),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    "option, first, later, value",
+    [
+        ("--url", "tcp:a:1", "tcp:b:2", "tcp:b:2"),
+        ("--sysid", "1", "9", 9),
+        ("--timeout", "1", "4.5", 4.5),
+    ],
+)
 def test_both_sides_the_later_one_wins(option, first, later, value):
     dest = option.removeprefix("--")
     assert getattr(parse(option, first, "heartbeat", option, later), dest) == value
@@ -94,21 +97,27 @@ def test_mixed_sides():
     assert globals_of(ns) == {"url": "tcp:a:1", "sysid": 4, "timeout": 3.0, "json": True}
 
 
-@pytest.mark.parametrize("argv", [
-    ["heartbeat", "--timeout", "soon"],
-    ["param", "get", "X", "--sysid", "one"],
-    ["heartbeat", "--url"],
-    ["heartbeat", "--bogus"],
-])  # fmt: skip
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["heartbeat", "--timeout", "soon"],
+        ["param", "get", "X", "--sysid", "one"],
+        ["heartbeat", "--url"],
+        ["heartbeat", "--bogus"],
+    ],
+)
 def test_bad_values_after_the_command_are_usage_errors(argv, capsys):
     with pytest.raises(SystemExit) as exc:
         parse(*argv)
-    assert exc.value.code == ex.USAGE
+    assert exc.value.code == ExitCode.USAGE
     assert "usage:" in capsys.readouterr().err
 
 
-@pytest.mark.parametrize("cmd", [[], ["heartbeat"], ["mission"], ["mission", "upload"], ["param", "get"], ["fly"]],
-                         ids=lambda c: " ".join(c) or "top")  # fmt: skip
+@pytest.mark.parametrize(
+    "cmd",
+    [[], ["heartbeat"], ["mission"], ["mission", "upload"], ["param", "get"], ["fly"]],
+    ids=lambda c: " ".join(c) or "top",
+)
 def test_help_lists_them(cmd, capsys):
     with pytest.raises(SystemExit) as exc:
         parse(*cmd, "--help")
@@ -120,12 +129,12 @@ def test_help_lists_them(cmd, capsys):
 def test_end_to_end_url_after_the_command_is_used():
     r = gcs("--url", DEFAULT_URL, "heartbeat", "--url", BAD_URL, "--timeout", "5", timeout=60)
     out = " ".join(r.stdout.split())  # rich wraps at the terminal width
-    assert r.returncode == ex.NO_VEHICLE, r.stdout + r.stderr  # the CLI's own error, not argparse's exit 2
+    assert r.returncode == ExitCode.NO_VEHICLE, r.stdout + r.stderr  # the CLI's own error, not argparse's exit 2
     assert f"cannot open {BAD_URL}" in out and "usage:" not in r.stderr
 
 
 def test_end_to_end_nested_json_after_the_command():
     r = gcs("param", "get", "MPC_THR_HOVER", "--json", "--url", BAD_URL, timeout=60)
-    assert r.returncode == ex.NO_VEHICLE, r.stdout + r.stderr
+    assert r.returncode == ExitCode.NO_VEHICLE, r.stdout + r.stderr
     assert r.stdout == ""  # --json: messages go to stderr, stdout stays for JSON
     assert f"cannot open {BAD_URL}" in " ".join(r.stderr.split())

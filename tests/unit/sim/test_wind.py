@@ -11,6 +11,7 @@ import pytest
 from scipy import signal
 
 from autopilot.common.airframe import Airframe
+from autopilot.common.exitcodes import ExitCode
 from autopilot.common.rotations import quat_from_euler_zyx
 from autopilot.common.scenario_file import parse_wind, wind_table
 from sim import aero, runner, scenario
@@ -152,11 +153,11 @@ def test_command_line_wind_reaches_the_truth_log(tmp_path):
 
     code = cli.main(["run", "paper", "--wind", "5/270", "--turbulence", "light", "--out", str(tmp_path),
                      "--no-figure", "--json"])  # fmt: skip
-    assert code in (cli.EXIT_OK, cli.EXIT_FLIGHT_FAILED)
+    assert code in (ExitCode.OK, ExitCode.MISSION_NOT_COMPLETED)
     with np.load(tmp_path / "log.npz") as f:
         wind = f["wind"]
     assert wind.shape[1] == 3 and wind[:, 1].mean() == pytest.approx(5.0, abs=1.5) and wind[:, 0].std() > 0.3
-    assert cli.main(["run", "paper", "--wind", "north"]) == cli.EXIT_USAGE
+    assert cli.main(["run", "paper", "--wind", "north"]) == ExitCode.USAGE
     stack = SitlStack(wind="1,2,0", turbulence="severe")
     cmd = stack._sim_command(VehicleEndpoints(1, 14550, 14540, "tcp/127.0.0.1:7447"))
     assert cmd[cmd.index("--wind") + 1] == "1,2,0" and cmd[cmd.index("--turbulence") + 1] == "severe"

@@ -46,7 +46,7 @@ class WindyFlight:
         while self.fc.mode is Mode.TAKEOFF:
             self.step(0.1)
         assert self.fc.mode is Mode.HOLD
-        anchor = self.fc.commander._anchor
+        anchor = self.fc.commander.task.anchor
         self.step(5.0)
         k0 = self.sim.k
         self.step(seconds)
