@@ -13,6 +13,8 @@ from dataclasses import dataclass
 from typing import NamedTuple
 
 from autopilot.common.modes import LandedState, Mode
+from autopilot.control.attitude_sticks import throttle_above_centre, throttle_low
+from autopilot.control.sticks import Sticks
 
 
 class VehicleFacts(NamedTuple):
@@ -29,6 +31,8 @@ class VehicleFacts(NamedTuple):
     failsafe: str | None = None  # the simulator-link failsafe's reason, while it is active
     failed_sensor: str | None = None  # the first sensor judged failed (its name), if any
     fence_breach: str | None = None  # why the vehicle is outside the geofence while GF_ACTION enforces it
+    throttle: float | None = None  # the zero-centred throttle stick while manual control is present
+    arm_throttle: str = ""  # what the mode asks of it for arming (Requirements.arm_throttle)
 
 
 @dataclass(frozen=True)
@@ -40,8 +44,10 @@ class Requirements:
     flying: bool = False  # only in the air (DO_ORBIT, FOLLOW_TARGET)
     mission: bool = False  # mode_req_mission
     offboard_signal: bool = False  # mode_req_offboard_signal
+    arm_throttle: str = ""  # arming in this mode needs the throttle ARM_THROTTLE_LOW or not above the centre
 
 
+ARM_THROTTLE_LOW, ARM_THROTTLE_CENTRE = "low", "centre"
 Check = Callable[[VehicleFacts], "str | None"]
 
 
@@ -65,6 +71,19 @@ def _ground(f: VehicleFacts) -> str | None:
     return None if f.landed is LandedState.ON_GROUND else "not on the ground"
 
 
+def _throttle(f: VehicleFacts) -> str | None:
+    """PX4 Commander::arm in a manual mode, unless the manual control signal is lost: the throttle must be low
+    where it sets the collective (STABILIZED, ACRO), not above the centre where it sets a climb rate."""
+    if f.throttle is None:
+        return None
+    s = Sticks(0.0, 0.0, f.throttle, 0.0)
+    if f.arm_throttle == ARM_THROTTLE_LOW and not throttle_low(s):
+        return "high throttle"
+    if f.arm_throttle == ARM_THROTTLE_CENTRE and throttle_above_centre(s):
+        return "throttle above center"
+    return None
+
+
 # (check, force overrides it), in the order the first refusal is reported
 ARMING_CHECKS: tuple[tuple[Check, bool], ...] = (
     (_no_state, False),
@@ -72,6 +91,7 @@ ARMING_CHECKS: tuple[tuple[Check, bool], ...] = (
     (_sensor, True),
     (_fence, True),
     (_ground, True),
+    (_throttle, True),
 )
 
 

@@ -15,6 +15,7 @@ from typing import NamedTuple, Protocol, TypeVar
 from autopilot.checks import VehicleFacts, mode_refusal
 from autopilot.common.linalg3 import ZERO3, Vec3
 from autopilot.common.modes import LandedState, Mode
+from autopilot.control.attitude_sticks import AttitudeStickParams
 from autopilot.control.envelope import EnvelopeParams
 from autopilot.control.follow import FollowParams, TargetEstimate
 from autopilot.control.guidance import Waypoint, WaypointGuidance
@@ -60,6 +61,8 @@ class CommanderParams:
         modelled="MAVLink only",
     )
     sticks: StickParams = field(default_factory=StickParams)  # the manual modes' stick law (MPC_* parameters)
+    # STABILIZED's and ACRO's (MPC_MANTHR_MIN, MPC_THR_CURVE, MC_ACRO_*)
+    attitude_sticks: AttitudeStickParams = field(default_factory=AttitudeStickParams)
 
 
 class CommanderConfig(Protocol):
@@ -173,6 +176,7 @@ class Commander:
 
     def facts(self) -> VehicleFacts:
         """The commander's part of the checks' view (the flight controller adds its own)."""
+        sticks = self.manual.sticks
         return VehicleFacts(
             self.landed,
             self.armed and self.airborne,
@@ -180,6 +184,8 @@ class Commander:
             self.manual.present,
             bool(self.guidance.waypoints),
             self.offboard is not None,
+            throttle=sticks.throttle if sticks is not None and self.manual.present else None,
+            arm_throttle=spec(self.mode).requires.arm_throttle,
         )
 
     def set_mode(self, mode: Mode, position: Vec3, yaw: float) -> tuple[bool, str]:

@@ -28,6 +28,9 @@ class Mode(enum.Enum):
     FOLLOW_TARGET = (MAIN_AUTO, AUTO_FOLLOW_TARGET)
     POSCTL = (MAIN_POSCTL, 0)  # position mode flown with MANUAL_CONTROL sticks
     ALTCTL = (MAIN_ALTCTL, 0)  # altitude mode: sticks tilt, the altitude holds
+    STABILIZED = (MAIN_STABILIZED, 0)  # the sticks set the attitude and the collective
+    MANUAL = (MAIN_MANUAL, 0)  # a PX4 multicopter flies MANUAL as STABILIZED
+    ACRO = (MAIN_ACRO, 0)  # the sticks set the body rates and the collective
 
     @property
     def custom_mode(self) -> int:

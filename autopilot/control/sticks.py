@@ -17,6 +17,7 @@ import math
 from dataclasses import dataclass
 from typing import NamedTuple
 
+from autopilot.common.rotations import wrap_pi
 from autopilot.paramspec import px4
 
 POS_MODE_VELOCITY, POS_MODE_ACCELERATION = 0, 4  # MPC_POS_MODE values flown here
@@ -188,3 +189,19 @@ def tilt_acceleration(s: Sticks, p: StickParams, yaw: float, gravity: float) -> 
 def wants_takeoff(s: Sticks) -> bool:
     """FlightTaskManualAltitude::_checkTakeoff: the throttle stick above 65 %."""
     return s.throttle > TAKEOFF_THROTTLE
+
+
+MAX_YAW_LEAD = 1.0  # rad, how far the manual yaw setpoint may run ahead of the heading
+
+
+def turn_yaw(setpoint: float, yawing: bool, rate: float, dt: float, yaw: float) -> tuple[float, bool]:
+    """The yaw setpoint and whether the stick is turning it, one step on, at the yaw stick's ``rate`` from the
+    heading ``yaw``: PX4 StickYaw, the heading locking where the turn stopped."""
+    if rate != 0.0:
+        # the setpoint leads the heading by at most MAX_YAW_LEAD, so a turn faster than the attitude loop
+        # follows never winds the error past half a turn (which would reverse it)
+        lead = wrap_pi(setpoint + rate * dt - yaw)
+        return wrap_pi(yaw + max(-MAX_YAW_LEAD, min(MAX_YAW_LEAD, lead))), True
+    if yawing:  # PX4 StickYaw::updateYawLock: hold the heading where the turn stopped
+        return yaw, False
+    return setpoint, False

@@ -12,9 +12,11 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import NamedTuple, Protocol
 
+from autopilot.common.airframe import Airframe
 from autopilot.common.linalg3 import ZERO3, Vec3
 from autopilot.common.modes import Mode
 from autopilot.common.rotations import Quat
+from autopilot.control.attitude_sticks import AttitudeStickParams
 from autopilot.control.envelope import EnvelopeParams
 from autopilot.control.follow import FollowParams, TargetEstimate
 from autopilot.control.guidance import WaypointGuidance
@@ -93,6 +95,8 @@ class ModeParams(Protocol):
     def follow(self) -> FollowParams: ...
     @property
     def sticks(self) -> StickParams: ...
+    @property
+    def attitude_sticks(self) -> AttitudeStickParams: ...
 
 
 class Config(Protocol):
@@ -102,6 +106,8 @@ class Config(Protocol):
     def commander(self) -> ModeParams: ...
     @property
     def envelope(self) -> EnvelopeParams | None: ...
+    @property
+    def airframe(self) -> Airframe: ...
 
 
 @dataclass

@@ -10,12 +10,9 @@ import math
 
 from autopilot.common.geo import GRAVITY
 from autopilot.common.linalg3 import ZERO3, Vec3
-from autopilot.common.rotations import wrap_pi
 from autopilot.control import sticks as stick_law
 from autopilot.control.sticks import CENTRED, StickParams, Sticks
 from autopilot.modes.base import Setpoint, Task, TaskInput
-
-MAX_YAW_LEAD = 1.0  # rad, how far the manual yaw setpoint may run ahead of the heading
 
 
 class PositionTask(Task):
@@ -49,15 +46,7 @@ class PositionTask(Task):
         return Setpoint((xy[0], xy[1], z), (vxy[0], vxy[1], vz), self.yaw, acceleration=accel)
 
     def _turn(self, s: Sticks, law: StickParams, dt: float, yaw: float) -> None:
-        rate = stick_law.yaw_rate(s, law)
-        if rate != 0.0:
-            # the setpoint leads the heading by at most MAX_YAW_LEAD, so a turn faster than the attitude loop
-            # follows never winds the error past half a turn (which would reverse it)
-            lead = wrap_pi(self.yaw + rate * dt - yaw)
-            self.yaw = wrap_pi(yaw + max(-MAX_YAW_LEAD, min(MAX_YAW_LEAD, lead)))
-            self.yawing = True
-        elif self.yawing:  # PX4 StickYaw::updateYawLock: hold the heading where the turn stopped
-            self.yaw, self.yawing = yaw, False
+        self.yaw, self.yawing = stick_law.turn_yaw(self.yaw, self.yawing, stick_law.yaw_rate(s, law), dt, yaw)
 
     def _horizontal(self, s: Sticks, law: StickParams, dt: float, pos: Vec3, vel: Vec3):
         """(position, velocity, acceleration feed-forward) horizontally."""

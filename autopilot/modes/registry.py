@@ -6,10 +6,11 @@ Adding a mode is one task module in this folder and one row here (docs/architect
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
-from autopilot.checks import Requirements
+from autopilot.checks import ARM_THROTTLE_CENTRE, ARM_THROTTLE_LOW, Requirements
 from autopilot.common.modes import Mode
+from autopilot.modes.attitude import AcroTask, StabilizedTask
 from autopilot.modes.base import Task
 from autopilot.modes.follow_target import FollowTargetTask
 from autopilot.modes.hold import HoldTask
@@ -33,6 +34,10 @@ class ModeSpec:
 
 # LAND requires no position: without one it is flown as PX4's Descend
 POSITION = Requirements(position=True)
+# the stick modes: arming needs the throttle not above the centre where it sets a climb rate, low where it sets the
+# collective (PX4 Commander::arm)
+CLIMB_RATE_STICKS = Requirements(manual_control=True, arm_throttle=ARM_THROTTLE_CENTRE)
+ATTITUDE_STICKS = Requirements(manual_control=True, arm_throttle=ARM_THROTTLE_LOW)
 MODES: dict[Mode, ModeSpec] = {
     Mode.HOLD: ModeSpec(HoldTask, POSITION),
     Mode.TAKEOFF: ModeSpec(TakeoffTask, POSITION),
@@ -42,8 +47,11 @@ MODES: dict[Mode, ModeSpec] = {
     Mode.OFFBOARD: ModeSpec(OffboardTask, Requirements(offboard_signal=True)),
     Mode.ORBIT: ModeSpec(OrbitTask, Requirements(position=True, flying=True), own_shaping=True),
     Mode.FOLLOW_TARGET: ModeSpec(FollowTargetTask, Requirements(position=True, flying=True), own_shaping=True),
-    Mode.POSCTL: ModeSpec(PositionTask, Requirements(position=True, manual_control=True), own_shaping=True),
-    Mode.ALTCTL: ModeSpec(AltitudeTask, Requirements(manual_control=True), own_shaping=True),
+    Mode.POSCTL: ModeSpec(PositionTask, replace(CLIMB_RATE_STICKS, position=True), own_shaping=True),
+    Mode.ALTCTL: ModeSpec(AltitudeTask, CLIMB_RATE_STICKS, own_shaping=True),
+    Mode.STABILIZED: ModeSpec(StabilizedTask, ATTITUDE_STICKS),
+    Mode.MANUAL: ModeSpec(StabilizedTask, ATTITUDE_STICKS),
+    Mode.ACRO: ModeSpec(AcroTask, ATTITUDE_STICKS),
 }
 
 

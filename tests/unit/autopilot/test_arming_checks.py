@@ -5,10 +5,11 @@ from dataclasses import replace
 
 import pytest
 
-from autopilot.checks import ARMING_CHECKS, VehicleFacts, arming_refusal
+from autopilot.checks import ARM_THROTTLE_CENTRE, ARM_THROTTLE_LOW, ARMING_CHECKS, VehicleFacts, arming_refusal
 from autopilot.common.failures import parse
 from autopilot.common.fence import Circle, Geofence
-from autopilot.common.modes import LandedState
+from autopilot.common.modes import LandedState, Mode
+from autopilot.control.sticks import Sticks
 from autopilot.flight_controller import FlightController, FlightControllerConfig
 from autopilot.geofence import GF_HOLD, GF_NONE, GeofenceParams
 from autopilot.mavlink.snapshot import telemetry_from
@@ -62,6 +63,22 @@ def _in_the_air():
     return h.fc
 
 
+def _stabilized_throttle_up():
+    h = Harness()
+    h.fc.set_manual_control(Sticks(0.0, 0.0, -0.5, 0.0))  # a quarter throttle (MANUAL_CONTROL z 250)
+    h.step(0.1)
+    assert h.fc.set_mode(Mode.STABILIZED)[0]
+    return h.fc
+
+
+def _position_throttle_up():
+    h = Harness()
+    h.fc.set_manual_control(Sticks(0.0, 0.0, 0.3, 0.0))  # 65 % throttle
+    h.step(0.1)
+    assert h.fc.set_mode(Mode.POSCTL)[0]
+    return h.fc
+
+
 @pytest.mark.parametrize(
     ("vehicle", "reason"),
     [
@@ -70,6 +87,8 @@ def _in_the_air():
         (_sensor_failed, "GPS failure"),
         (_outside_fence, "vehicle outside geofence"),
         (_in_the_air, "not on the ground"),
+        (_stabilized_throttle_up, "high throttle"),  # PX4: "Arming denied: high throttle"
+        (_position_throttle_up, "throttle above center"),
     ],
 )
 def test_every_refusal_reason_clears_the_reported_prearm_bit(vehicle, reason):
@@ -103,8 +122,19 @@ def test_each_check_refuses_alone_and_force_overrides_all_but_the_state():
         READY._replace(failed_sensor="GPS"),
         READY._replace(fence_breach="Geofence violated"),
         READY._replace(landed=LandedState.IN_AIR),
+        READY._replace(throttle=-0.5, arm_throttle=ARM_THROTTLE_LOW),
     ]
     assert len(failing) == len(ARMING_CHECKS)  # one case per row of the table
     for facts, (check, forceable) in zip(failing, ARMING_CHECKS, strict=True):
         assert check(facts) is not None and arming_refusal(facts) == f"arming refused: {check(facts)}"
         assert (arming_refusal(facts, force=True) is None) is forceable
+
+
+@pytest.mark.parametrize(
+    ("need", "throttle", "refused"),
+    [(ARM_THROTTLE_LOW, -0.81, False), (ARM_THROTTLE_LOW, -0.8, True), (ARM_THROTTLE_CENTRE, 0.2, False),
+     (ARM_THROTTLE_CENTRE, 0.21, True), (ARM_THROTTLE_LOW, None, False), ("", 1.0, False)],
+)  # fmt: skip
+def test_the_throttle_check_uses_px4s_thresholds_and_skips_a_lost_signal(need, throttle, refused):
+    facts = READY._replace(throttle=throttle, arm_throttle=need)
+    assert (arming_refusal(facts) is not None) is refused
