@@ -156,6 +156,95 @@ def test_position_mode_with_pymavlink_sticks(procs):
     c.close()
 
 
+STABILIZED, ACRO = 7 << 16, 5 << 16
+
+
+def _sim_time(js):
+    return js.latest["ATTITUDE"].time_boot_ms * 1e-3
+
+
+def _attitude_for(js, seconds, sticks):
+    """Hold ``sticks`` for ``seconds`` of simulated time: the ATTITUDE samples (t s, roll, pitch, rates in deg)
+    and the lowest height seen."""
+    js.sticks = sticks
+    rows, low = [], [math.inf]
+
+    def sample(x):
+        if x.get_type() == "ATTITUDE":
+            rows.append((x.time_boot_ms * 1e-3, *(math.degrees(a) for a in (x.roll, x.pitch, x.rollspeed,
+                                                                             x.pitchspeed, x.yawspeed))))  # fmt: skip
+        elif x.get_type() == "LOCAL_POSITION_NED":
+            low[0] = min(low[0], -x.z)
+
+    js.run(1.0, until=lambda j: "ATTITUDE" in j.latest)
+    end = _sim_time(js) + seconds
+    assert js.run(seconds + 10.0, until=lambda j: _sim_time(j) >= end, sample=sample)
+    return rows, low[0]
+
+
+def test_stabilized_and_acro_with_pymavlink_sticks(procs):
+    """QGC-style MANUAL_CONTROL at 20 Hz: STABILIZED's half pitch stick holds 0.5 MPC_MAN_TILT_MAX (17.5°) and
+    the release levels the vehicle within 1.5 s; ACRO's 30 % roll stick turns at PX4's curve (MC_ACRO_R_MAX
+    100°/s, linear: 30°/s) and the release holds the attitude; nothing crashes. Times are simulated."""
+    c = _start(procs)
+    assert _set(c, "COM_RC_LOSS_T", LOSS_T)[0] == pytest.approx(LOSS_T)
+    js = Joystick(c)
+    js.sticks = (0, 0, 250, 0)  # a quarter throttle
+    js.run(0.5)
+    assert c.command(m.MAV_CMD_DO_SET_MODE, 1, 7, 0) == m.MAV_RESULT_ACCEPTED
+    assert js.run(5.0, until=lambda j: "HEARTBEAT" in j.latest and j.latest["HEARTBEAT"].custom_mode == STABILIZED)
+    assert c.command(m.MAV_CMD_COMPONENT_ARM_DISARM, 1) != m.MAV_RESULT_ACCEPTED
+    c.wait_text("arming refused: high throttle")  # PX4: "Arming denied: high throttle"
+    js.sticks = (0, 0, 0, 0)
+    js.run(0.3)
+    assert c.command(m.MAV_CMD_COMPONENT_ARM_DISARM, 1) == m.MAV_RESULT_ACCEPTED
+
+    # a little over the hover thrust (MPC_THR_CURVE 0: the centre is the hover thrust) up to 15 m, then centred
+    js.sticks = (0, 0, 575, 0)
+    assert js.run(30.0, until=lambda j: "LOCAL_POSITION_NED" in j.latest and j.pos.z < -15.0)
+    rows, _ = _attitude_for(js, 2.0, (0, 0, 500, 0))
+    assert math.hypot(rows[-1][1], rows[-1][2]) < 1.0
+
+    # half pitch stick: the nose down by 0.5 x MPC_MAN_TILT_MAX, held
+    rows, low = _attitude_for(js, 2.5, (500, 0, 500, 0))
+    t0 = rows[0][0]
+    held = [r[2] for r in rows if r[0] > t0 + 1.0]
+    assert min(held) == pytest.approx(-17.5, abs=1.0) and max(held) == pytest.approx(-17.5, abs=1.0), held
+    # released: level (tilt under 1°) within 1.5 s
+    rows, low2 = _attitude_for(js, 3.0, (0, 0, 500, 0))
+    t0 = rows[0][0]
+    late = [math.hypot(r[1], r[2]) for r in rows if r[0] > t0 + 1.5]
+    assert max(late) < 1.0, late
+    level_at = next(r[0] for r in rows if math.hypot(r[1], r[2]) < 1.0) - t0
+    print(f"stabilized: pitch {min(held):.2f}..{max(held):.2f} deg held; level after {level_at:.2f} s")
+
+    # ACRO: 30 % roll stick rolls at PX4's curve; centred, the attitude holds
+    assert c.command(m.MAV_CMD_DO_SET_MODE, 1, 5, 0) == m.MAV_RESULT_ACCEPTED
+    assert js.run(5.0, until=lambda j: j.latest["HEARTBEAT"].custom_mode == ACRO)
+    rows, low3 = _attitude_for(js, 1.0, (0, 300, 500, 0))
+    t0 = rows[0][0]
+    rate = [r[3] for r in rows if r[0] > t0 + 0.5]
+    assert sum(rate) / len(rate) == pytest.approx(30.0, rel=0.1), rate
+    rows, low4 = _attitude_for(js, 2.0, (0, 0, 500, 0))
+    t0 = rows[0][0]
+    still = [max(abs(r[3]), abs(r[4]), abs(r[5])) for r in rows if r[0] > t0 + 0.5]
+    assert max(still) < 5.0, still
+    roll = [r[1] for r in rows if r[0] > t0 + 0.5]
+    print(f"acro: {sum(rate) / len(rate):.2f} deg/s at 30 %; released: rates under {max(still):.2f} deg/s, "
+          f"roll {min(roll):.1f}..{max(roll):.1f} deg")  # fmt: skip
+    # roll back and level in STABILIZED: nothing crashed
+    _attitude_for(js, 1.0, (0, -300, 500, 0))
+    assert c.command(m.MAV_CMD_DO_SET_MODE, 1, 7, 0) == m.MAV_RESULT_ACCEPTED
+    rows, low5 = _attitude_for(js, 2.0, (0, 0, 500, 0))
+    assert math.hypot(rows[-1][1], rows[-1][2]) < 1.0
+    assert min(low, low2, low3, low4, low5) > 5.0 and js.latest["HEARTBEAT"].base_mode & m.MAV_MODE_FLAG_SAFETY_ARMED
+
+    # the joystick goes quiet: NAV_RCL_ACT's return, in STABILIZED as in every mode
+    js.sending = False
+    assert js.run(10.0, until=lambda j: j.said("Failsafe activated: manual control lost, returning"))
+    c.close()
+
+
 mavsdk = pytest.importorskip("mavsdk")
 from mavsdk.asyncio import ComponentType, Configuration, Mavsdk  # noqa: E402
 from mavsdk.asyncio.plugins.action.action import ActionAsync  # noqa: E402
