@@ -15,15 +15,13 @@ from typing import NamedTuple, Protocol, TypeVar
 from autopilot.checks import VehicleFacts, mode_refusal
 from autopilot.common.linalg3 import ZERO3, Vec3
 from autopilot.common.modes import LandedState, Mode
-from autopilot.control.attitude_sticks import AttitudeStickParams
-from autopilot.control.envelope import EnvelopeParams
 from autopilot.control.follow import FollowParams, TargetEstimate
 from autopilot.control.guidance import Waypoint, WaypointGuidance
 from autopilot.control.orbit import OrbitParams
 from autopilot.control.sticks import StickParams, Sticks
 from autopilot.land_detector import LandDetector, Landing
 from autopilot.manual_signal import ManualSignal
-from autopilot.modes.base import OffboardTarget, Outbox, Setpoint, Task, TaskContext, TaskInput
+from autopilot.modes.base import Config, OffboardTarget, Outbox, Setpoint, Task, TaskContext, TaskInput
 from autopilot.modes.hold import HoldTask
 from autopilot.modes.mission import MissionProgress, MissionTask
 from autopilot.modes.registry import MODES, spec
@@ -61,17 +59,13 @@ class CommanderParams:
         modelled="MAVLink only",
     )
     sticks: StickParams = field(default_factory=StickParams)  # the manual modes' stick law (MPC_* parameters)
-    # STABILIZED's and ACRO's (MPC_MANTHR_MIN, MPC_THR_CURVE, MC_ACRO_*)
-    attitude_sticks: AttitudeStickParams = field(default_factory=AttitudeStickParams)
 
 
-class CommanderConfig(Protocol):
+class CommanderConfig(Config, Protocol):
     """The slice of the flight controller's configuration the commander and its tasks read."""
 
     @property
     def commander(self) -> CommanderParams: ...
-    @property
-    def envelope(self) -> EnvelopeParams | None: ...
 
 
 class News(NamedTuple):
@@ -176,7 +170,6 @@ class Commander:
 
     def facts(self) -> VehicleFacts:
         """The commander's part of the checks' view (the flight controller adds its own)."""
-        sticks = self.manual.sticks
         return VehicleFacts(
             self.landed,
             self.armed and self.airborne,
@@ -184,8 +177,6 @@ class Commander:
             self.manual.present,
             bool(self.guidance.waypoints),
             self.offboard is not None,
-            throttle=sticks.throttle if sticks is not None and self.manual.present else None,
-            arm_throttle=spec(self.mode).requires.arm_throttle,
         )
 
     def set_mode(self, mode: Mode, position: Vec3, yaw: float) -> tuple[bool, str]:

@@ -214,12 +214,14 @@ class FlightController:
     def facts(self) -> VehicleFacts:
         """The view the arming checks and mode requirements judge (autopilot/checks.py)."""
         failed = self.health.failed()
-        st = self.state
+        st, sticks = self.state, self.commander.manual.sticks
         return self.commander.facts()._replace(
             has_state=st is not None,
             failsafe=self.failsafe,
             failed_sensor=HEALTH_NAMES[failed[0]] if failed else None,
             fence_breach=self.failsafes.fence.outside(st.position) if st is not None else None,
+            throttle=sticks.throttle if sticks is not None and self.commander.manual.present else None,
+            arm_throttle=spec(self.mode).requires.arm_throttle,
         )
 
     def arming_refusal(self) -> str | None:

@@ -17,41 +17,20 @@ forward stick pitches the nose down); the throttle passes straight to the collec
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 from autopilot.common.linalg3 import Vec3
 from autopilot.common.rotations import Quat, quat_from_rotvec, quat_mul
-from autopilot.control.sticks import Sticks, expo
-from autopilot.paramspec import px4
+from autopilot.control.sticks import (
+    THR_CURVE_LINEAR,
+    AttitudeStickParams,
+    Sticks,
+    expo,
+)
 
-THR_CURVE_HOVER, THR_CURVE_LINEAR, THR_CURVE_HOVER_PARAM = 0, 1, 2  # MPC_THR_CURVE values
 THR_MAX = 1.0  # PX4 MPC_THR_MAX's default: the collective at full throttle stick
 THROTTLE_LOW = -0.8  # PX4 Commander: the throttle stick counts as low below this (arming in STABILIZED/ACRO)
 THROTTLE_ABOVE_CENTRE = 0.2  # and as above the centre beyond this (arming in ALTCTL/POSCTL)
 SUPEXPO_MAX = 0.99  # PX4 math::superexpo clips its shape parameter to [0, 0.99]
-
-
-@dataclass(frozen=True)
-class AttitudeStickParams:
-    """PX4's parameters of the attitude-level manual modes, with PX4 main's defaults (mc_att_control's
-    multicopter_stabilized_mode_params, mc_pos_control's MPC_THR_CURVE, mc_rate_control's mc_acro_params.yaml)."""
-
-    manthr_min: float = px4(0.08, "MPC_MANTHR_MIN", 0.0, 1.0, "", "stabilized: collective at zero throttle in flight")
-    thr_curve: int = px4(
-        THR_CURVE_HOVER, "MPC_THR_CURVE", 0, 2, "", "stabilized throttle: 0/2 hover thrust at the centre, 1 linear",
-        modelled="0 and 2 alike (the airframe's hover thrust; no hover thrust estimator)",
-    )  # fmt: skip
-    acro_roll_max: float = px4(100.0, "MC_ACRO_R_MAX", 0.0, 1800.0, "deg/s", "acro: roll rate at full stick")
-    acro_pitch_max: float = px4(100.0, "MC_ACRO_P_MAX", 0.0, 1800.0, "deg/s", "acro: pitch rate at full stick")
-    acro_yaw_max: float = px4(100.0, "MC_ACRO_Y_MAX", 0.0, 1800.0, "deg/s", "acro: yaw rate at full stick")
-    acro_expo: float = px4(0.0, "MC_ACRO_EXPO", 0.0, 1.0, "", "acro: roll/pitch expo (0 linear, 1 cubic)")
-    acro_expo_y: float = px4(0.0, "MC_ACRO_EXPO_Y", 0.0, 1.0, "", "acro: yaw expo (0 linear, 1 cubic)")
-    acro_supexpo: float = px4(0.0, "MC_ACRO_SUPEXPO", 0.0, 0.95, "", "acro: roll/pitch super expo (0: none)")
-    acro_supexpoy: float = px4(0.0, "MC_ACRO_SUPEXPOY", 0.0, 0.95, "", "acro: yaw super expo (0: none)")
-
-    def __post_init__(self) -> None:
-        if self.thr_curve not in (THR_CURVE_HOVER, THR_CURVE_LINEAR, THR_CURVE_HOVER_PARAM):
-            raise ValueError("MPC_THR_CURVE must be 0, 1 or 2")
 
 
 def _clip(x: float, lo: float, hi: float) -> float:

@@ -14,7 +14,7 @@ FlightTaskManualAcceleration) runs StickAccelerationXY instead of the direct vel
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import NamedTuple
 
 from autopilot.common.rotations import wrap_pi
@@ -22,6 +22,32 @@ from autopilot.paramspec import px4
 
 POS_MODE_VELOCITY, POS_MODE_ACCELERATION = 0, 4  # MPC_POS_MODE values flown here
 TAKEOFF_THROTTLE = 0.3  # zero-centred throttle above which the manual modes take off (65 % stick), PX4 _checkTakeoff
+
+
+THR_CURVE_HOVER, THR_CURVE_LINEAR, THR_CURVE_HOVER_PARAM = 0, 1, 2  # MPC_THR_CURVE values
+
+
+@dataclass(frozen=True)
+class AttitudeStickParams:
+    """PX4's parameters of STABILIZED and ACRO (autopilot/control/attitude_sticks.py), with PX4 main's defaults
+    (mc_att_control's MPC_MANTHR_MIN, mc_pos_control's MPC_THR_CURVE, mc_rate_control's mc_acro_params.yaml)."""
+
+    manthr_min: float = px4(0.08, "MPC_MANTHR_MIN", 0.0, 1.0, "", "stabilized: collective at zero throttle in flight")
+    thr_curve: int = px4(
+        THR_CURVE_HOVER, "MPC_THR_CURVE", 0, 2, "", "stabilized throttle: 0/2 hover thrust at the centre, 1 linear",
+        modelled="0 and 2 alike (the airframe's hover thrust; no hover thrust estimator)",
+    )  # fmt: skip
+    acro_roll_max: float = px4(100.0, "MC_ACRO_R_MAX", 0.0, 1800.0, "deg/s", "acro: roll rate at full stick")
+    acro_pitch_max: float = px4(100.0, "MC_ACRO_P_MAX", 0.0, 1800.0, "deg/s", "acro: pitch rate at full stick")
+    acro_yaw_max: float = px4(100.0, "MC_ACRO_Y_MAX", 0.0, 1800.0, "deg/s", "acro: yaw rate at full stick")
+    acro_expo: float = px4(0.0, "MC_ACRO_EXPO", 0.0, 1.0, "", "acro: roll/pitch expo (0 linear, 1 cubic)")
+    acro_expo_y: float = px4(0.0, "MC_ACRO_EXPO_Y", 0.0, 1.0, "", "acro: yaw expo (0 linear, 1 cubic)")
+    acro_supexpo: float = px4(0.0, "MC_ACRO_SUPEXPO", 0.0, 0.95, "", "acro: roll/pitch super expo (0: none)")
+    acro_supexpoy: float = px4(0.0, "MC_ACRO_SUPEXPOY", 0.0, 0.95, "", "acro: yaw super expo (0: none)")
+
+    def __post_init__(self) -> None:
+        if self.thr_curve not in (THR_CURVE_HOVER, THR_CURVE_LINEAR, THR_CURVE_HOVER_PARAM):
+            raise ValueError("MPC_THR_CURVE must be 0, 1 or 2")
 
 
 @dataclass(frozen=True)
@@ -49,6 +75,7 @@ class StickParams:
     tilt_max_air: float = px4(
         45.0, "MPC_TILTMAX_AIR", 20.0, 89.0, "deg", "position mode acceleration limit (and the envelope's tilt)"
     )
+    attitude: AttitudeStickParams = field(default_factory=AttitudeStickParams)  # STABILIZED's and ACRO's
 
     def __post_init__(self) -> None:
         if self.pos_mode not in (POS_MODE_VELOCITY, POS_MODE_ACCELERATION):

@@ -48,7 +48,7 @@ class StabilizedTask(_AttitudeTask):
     def update(self, t: float, dt: float, v: TaskInput) -> Setpoint:
         cfg = self.config().commander
         s = self._sticks(v)
-        thrust = law.throttle_curve(s.throttle, cfg.attitude_sticks, self._hover(), v.on_ground)
+        thrust = law.throttle_curve(s.throttle, cfg.sticks.attitude, self._hover(), v.on_ground)
         idle = self._idle(v, thrust)
         if idle is not None:
             return idle
@@ -70,5 +70,5 @@ class AcroTask(_AttitudeTask):
         idle = self._idle(v, thrust)
         if idle is not None:
             return idle
-        rates = law.acro_rates(s, self.config().commander.attitude_sticks)
+        rates = law.acro_rates(s, self.config().commander.sticks.attitude)
         return Setpoint(v.position, v.velocity, v.yaw, offboard=OffboardTarget(rates=rates, thrust=thrust))

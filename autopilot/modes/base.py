@@ -16,7 +16,6 @@ from autopilot.common.airframe import Airframe
 from autopilot.common.linalg3 import ZERO3, Vec3
 from autopilot.common.modes import Mode
 from autopilot.common.rotations import Quat
-from autopilot.control.attitude_sticks import AttitudeStickParams
 from autopilot.control.envelope import EnvelopeParams
 from autopilot.control.follow import FollowParams, TargetEstimate
 from autopilot.control.guidance import WaypointGuidance
@@ -95,8 +94,6 @@ class ModeParams(Protocol):
     def follow(self) -> FollowParams: ...
     @property
     def sticks(self) -> StickParams: ...
-    @property
-    def attitude_sticks(self) -> AttitudeStickParams: ...
 
 
 class Config(Protocol):

@@ -10,8 +10,7 @@ from hypothesis import strategies as st
 
 from autopilot.common.rotations import dcm_from_quat, euler_zyx_from_quat, tilt_angle
 from autopilot.control import attitude_sticks as law
-from autopilot.control.attitude_sticks import AttitudeStickParams
-from autopilot.control.sticks import StickParams, Sticks
+from autopilot.control.sticks import AttitudeStickParams, StickParams, Sticks
 
 P = AttitudeStickParams()
 TILT = StickParams().tilt_max  # MPC_MAN_TILT_MAX, 35°
@@ -86,7 +85,8 @@ def test_tilt_is_linear_in_the_stick_within_the_circle_and_points_where_the_stic
         up_body = (-d[6], -d[7])  # world x and y of −body z (D world-to-body: its third row is body z)
         c, s = math.cos(yaw), math.sin(yaw)
         fwd, right = c * up_body[0] + s * up_body[1], -s * up_body[0] + c * up_body[1]
-        assert math.remainder(math.atan2(right, fwd) - math.atan2(roll, pitch), math.tau) == pytest.approx(0.0, abs=1e-6)
+        off = math.remainder(math.atan2(right, fwd) - math.atan2(roll, pitch), math.tau)
+        assert off == pytest.approx(0.0, abs=1e-6)
 
 
 def test_throttle_curve_through_min_hover_max():
@@ -105,8 +105,11 @@ def test_throttle_curve_through_min_hover_max():
         AttitudeStickParams(thr_curve=3)
 
 
-@pytest.mark.parametrize(("z", "low", "above"), [(0, True, False), (99, True, False), (100, False, False),
-                                                 (500, False, False), (600, False, False), (601, False, True)])  # fmt: skip
+@pytest.mark.parametrize(
+    ("z", "low", "above"),
+    [(0, True, False), (99, True, False), (100, False, False), (500, False, False), (600, False, False),
+     (601, False, True)],
+)  # fmt: skip
 def test_px4s_arming_thresholds_on_the_mavlink_z_axis(z, low, above):
     s = Sticks(0.0, 0.0, z / 1000 * 2 - 1, 0.0)  # MANUAL_CONTROL z in [0, 1000], 500 the centre
     assert law.throttle_low(s) is low and law.throttle_above_centre(s) is above
