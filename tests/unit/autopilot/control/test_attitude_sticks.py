@@ -10,6 +10,7 @@ from hypothesis import strategies as st
 
 from autopilot.common.rotations import dcm_from_quat, euler_zyx_from_quat, tilt_angle
 from autopilot.control import attitude_sticks as law
+from autopilot.control import sticks
 from autopilot.control.sticks import AttitudeStickParams, StickParams, Sticks
 
 P = AttitudeStickParams()
@@ -91,13 +92,13 @@ def test_tilt_is_linear_in_the_stick_within_the_circle_and_points_where_the_stic
 
 def test_throttle_curve_through_min_hover_max():
     hover = 0.53
-    for curve in (law.THR_CURVE_HOVER, law.THR_CURVE_HOVER_PARAM):
+    for curve in (sticks.THR_CURVE_HOVER, sticks.THR_CURVE_HOVER_PARAM):
         p = AttitudeStickParams(thr_curve=curve)
         assert [law.throttle_curve(t, p, hover, False) for t in (-1.0, -0.5, 0.0, 0.5, 1.0)] == pytest.approx(
             [0.08, (0.08 + hover) / 2, hover, (hover + 1.0) / 2, 1.0]
         )
         assert law.throttle_curve(-1.0, p, hover, True) == 0.0  # landed: no minimum
-    lin = AttitudeStickParams(thr_curve=law.THR_CURVE_LINEAR)
+    lin = AttitudeStickParams(thr_curve=sticks.THR_CURVE_LINEAR)
     assert [law.throttle_curve(t, lin, hover, False) for t in (-1.0, 0.0, 1.0)] == pytest.approx([0.08, 0.54, 1.0])
     assert law.throttle_curve(3.0, P, hover, False) == 1.0
     assert law.throttle_curve(-3.0, P, hover, False) == pytest.approx(0.08)
