@@ -545,8 +545,8 @@ class FlightController:
             com.offboard = None
         if d.action == TERMINATE:
             com.disarm(force=True)
-        elif isinstance(d.action, Mode):
-            self.set_mode(d.action)
+        elif isinstance(d.action, Mode) and not self.set_mode(d.action)[0] and d.action in (Mode.HOLD, Mode.RTL):
+            self.set_mode(Mode.LAND)  # PX4's failsafe fallback: a mode that cannot run (no position) → land
 
     def _follow_setpoint_news(self, sp: Setpoint) -> None:
         """A mission's new speed limit, and the attitude reference restart on a mode switch or on leaving idle

@@ -9,6 +9,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
+from autopilot.common.failures import parse
 from autopilot.common.modes import Mode
 from autopilot.common.rotations import euler_zyx_from_quat
 from autopilot.config import apply_profile
@@ -134,3 +135,17 @@ def test_manual_control_loss_in_stabilized_runs_nav_rcl_act():
     assert "Manual control lost" in f.alerts
     assert "Failsafe activated: manual control lost, returning" in f.alerts and f.fc.mode is Mode.RTL
     assert math.isfinite(f.height) and f.fc.armed
+
+
+def test_manual_control_loss_without_a_position_lands():
+    """STABILIZED flies on without GPS (it needs no position); the loss's RTL cannot run, so PX4's fallback lands."""
+    f = Flight()
+    f.take_off(Mode.STABILIZED)
+    assert f.fc.inject_failure(parse("gps", "off"))[0]
+    for failure in f.fc.take_simulator_failures():
+        f.sim.inject(failure)
+    while f.fc.failsafes.position_valid and f.fc.time < 60.0:
+        f.fly(0.5, CENTRE)
+    assert not f.fc.failsafes.position_valid and f.fc.mode is Mode.STABILIZED
+    f.fly(1.0, None)
+    assert "Failsafe activated: manual control lost, returning" in f.alerts and f.fc.mode is Mode.LAND
