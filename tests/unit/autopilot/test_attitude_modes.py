@@ -4,7 +4,6 @@ release, the acro rate and the attitude it holds, and the manual-control loss on
 are PX4's formulas written out here."""
 
 import math
-from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -14,39 +13,27 @@ from autopilot.common.modes import Mode
 from autopilot.common.rotations import euler_zyx_from_quat
 from autopilot.config import apply_profile
 from autopilot.control.sticks import Sticks
-from autopilot.flight_controller import FlightController
-from sim import runner, scenario
-from sim.runner import through_codec
-from sim.simulation import Simulation
+from tests.support.stick_flight import CENTRE, StickFlight
 
-LOW, CENTRE = Sticks(0.0, 0.0, -1.0, 0.0), Sticks(0.0, 0.0, 0.0, 0.0)
+LOW = Sticks(0.0, 0.0, -1.0, 0.0)
 
 
-class Flight:
-    def __init__(self, duration: float = 120.0) -> None:
-        self.sc = replace(scenario.paper(), waypoints=((0.0, 0.0, 1.0, 0.0),), duration=duration)
-        self.sim = Simulation(self.sc)
-        self.fc = FlightController(apply_profile(runner.flight_controller_config(self.sc), {}, "px4"), ())
-        self.events: list[str] = []
-        self.alerts: list[str] = []
+class Flight(StickFlight):
+    def __init__(self) -> None:
         self.rows: list[tuple[float, ...]] = []  # t, roll, pitch, yaw (deg), body rates (deg/s), height (m)
+        super().__init__(120.0, lambda cfg: apply_profile(cfg, {}, "px4"))
         self.fly(1.0, None)
 
-    def fly(self, seconds: float, sticks: Sticks | None = CENTRE) -> np.ndarray:
-        """Step for ``seconds`` of simulated time with ``sticks`` before each step (None: no input); the rows of
-        that stretch, from the plant's true state."""
+    def fly(self, seconds: float, sticks: Sticks | None = CENTRE, watch=None) -> np.ndarray:
+        """As StickFlight's; the rows of that stretch from the plant's true state."""
         k = len(self.rows)
-        for _ in range(round(seconds / self.sc.control_period)):
-            if sticks is not None:
-                self.fc.set_manual_control(sticks)
-            act, state = self.fc.step(*through_codec(self.sim.sensor_messages()))
-            self.sim.apply(act, state)
-            news = self.fc.take_news()
-            self.events += news.events
-            self.alerts += [text for _, text in news.alerts]
+
+        def row(_state) -> None:
             s = self.sim.state
             self.rows.append((self.fc.time, *np.degrees(euler_zyx_from_quat(s.q)), *np.degrees(s.omega),
                               -s.position[2]))  # fmt: skip
+
+        super().fly(seconds, sticks, row)
         return np.array(self.rows[k:])
 
     def take_off(self, mode: Mode, height: float = 10.0) -> None:
@@ -60,6 +47,10 @@ class Flight:
             self.fly(0.1, Sticks(0.0, 0.0, 0.15, 0.0))
         rows = self.fly(2.0, CENTRE)
         assert np.hypot(rows[-1, 1], rows[-1, 2]) < 1.0
+
+    @property
+    def texts(self) -> list[str]:
+        return [text for _, text in self.alerts]
 
     @property
     def height(self) -> float:
@@ -132,8 +123,8 @@ def test_manual_control_loss_in_stabilized_runs_nav_rcl_act():
     f = Flight()
     f.take_off(Mode.STABILIZED)
     f.fly(1.0, None)  # COM_RC_LOSS_T 0.5 s
-    assert "Manual control lost" in f.alerts
-    assert "Failsafe activated: manual control lost, returning" in f.alerts and f.fc.mode is Mode.RTL
+    assert "Manual control lost" in f.texts
+    assert "Failsafe activated: manual control lost, returning" in f.texts and f.fc.mode is Mode.RTL
     assert math.isfinite(f.height) and f.fc.armed
 
 
@@ -148,4 +139,4 @@ def test_manual_control_loss_without_a_position_lands():
         f.fly(0.5, CENTRE)
     assert not f.fc.failsafes.position_valid and f.fc.mode is Mode.STABILIZED
     f.fly(1.0, None)
-    assert "Failsafe activated: manual control lost, returning" in f.alerts and f.fc.mode is Mode.LAND
+    assert "Failsafe activated: manual control lost, returning" in f.texts and f.fc.mode is Mode.LAND

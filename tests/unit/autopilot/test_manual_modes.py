@@ -9,14 +9,9 @@ import pytest
 
 from autopilot.commander import SEVERITY_CRITICAL
 from autopilot.common.modes import LandedState, Mode
-from autopilot.common.rotations import euler_zyx_from_quat, wrap_pi, yaw_from_quat
+from autopilot.common.rotations import euler_zyx_from_quat, wrap_pi
 from autopilot.control.sticks import Sticks
-from autopilot.flight_controller import FlightController
-from sim import runner, scenario
-from sim.runner import through_codec
-from sim.simulation import Simulation
-
-CENTRE = Sticks(0.0, 0.0, 0.0, 0.0)
+from tests.support.stick_flight import CENTRE, StickFlight
 
 
 def curve(x, e=0.6, dz=0.1):
@@ -25,40 +20,7 @@ def curve(x, e=0.6, dz=0.1):
     return (1.0 - e) * y + e * y**3
 
 
-class Flight:
-    def __init__(self, duration=200.0):
-        self.sc = replace(scenario.paper(), waypoints=((0.0, 0.0, 1.0, 0.0),), duration=duration)
-        self.sim = Simulation(self.sc)
-        self.fc = FlightController(runner.flight_controller_config(self.sc), ())
-        self.events: list[str] = []
-        self.alerts: list[tuple[int, str]] = []
-        self.fly(0.1, None)
-
-    def fly(self, seconds, sticks=CENTRE, watch=None):
-        """Step for ``seconds`` of simulated time, giving ``sticks`` before each step (None: no input)."""
-        for _ in range(round(seconds / self.sc.control_period)):
-            if sticks is not None:
-                self.fc.set_manual_control(sticks)
-            act, state = self.fc.step(*through_codec(self.sim.sensor_messages()))
-            self.sim.apply(act, state)
-            news = self.fc.take_news()
-            self.events += news.events
-            self.alerts += news.alerts
-            if watch is not None:
-                watch(self.fc.state)
-
-    @property
-    def pos(self):
-        return self.fc.state.position
-
-    @property
-    def vel(self):
-        return self.fc.state.velocity
-
-    @property
-    def yaw(self):
-        return yaw_from_quat(self.fc.state.q)
-
+class Flight(StickFlight):
     def airborne_in_posctl(self, height=3.0):
         assert self.fc.set_mode(Mode.POSCTL)[0]
         assert self.fc.arm()[0]
