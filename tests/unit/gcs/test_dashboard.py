@@ -227,7 +227,7 @@ def test_bad_data_counts_as_link_error(flying):
 
 def test_mode_names_beyond_this_vehicles_modes():
     dash, wire = Dashboard(1, clock=None), Wire()
-    dash.update(wire.send(heartbeat(custom=7 << 16)), 0.0)  # PX4 STABILIZED, a mode this vehicle does not fly
+    dash.update(wire.send(heartbeat(custom=7 << 16)), 0.0)  # PX4 STABILIZED, by its custom mode
     assert dash.snapshot(0.0)["mode"] == "STABILIZED"
     dash.update(wire.send(heartbeat(custom=4, autopilot=m.MAV_AUTOPILOT_ARDUPILOTMEGA)), 0.1)
     assert dash.snapshot(0.1)["mode"] == 4  # not PX4: the raw number
