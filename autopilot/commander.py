@@ -15,14 +15,13 @@ from typing import NamedTuple, Protocol, TypeVar
 from autopilot.checks import VehicleFacts, mode_refusal
 from autopilot.common.linalg3 import ZERO3, Vec3
 from autopilot.common.modes import LandedState, Mode
-from autopilot.control.envelope import EnvelopeParams
 from autopilot.control.follow import FollowParams, TargetEstimate
 from autopilot.control.guidance import Waypoint, WaypointGuidance
 from autopilot.control.orbit import OrbitParams
 from autopilot.control.sticks import StickParams, Sticks
 from autopilot.land_detector import LandDetector, Landing
 from autopilot.manual_signal import ManualSignal
-from autopilot.modes.base import OffboardTarget, Outbox, Setpoint, Task, TaskContext, TaskInput
+from autopilot.modes.base import Config, OffboardTarget, Outbox, Setpoint, Task, TaskContext, TaskInput
 from autopilot.modes.hold import HoldTask
 from autopilot.modes.mission import MissionProgress, MissionTask
 from autopilot.modes.registry import MODES, spec
@@ -62,13 +61,11 @@ class CommanderParams:
     sticks: StickParams = field(default_factory=StickParams)  # the manual modes' stick law (MPC_* parameters)
 
 
-class CommanderConfig(Protocol):
+class CommanderConfig(Config, Protocol):
     """The slice of the flight controller's configuration the commander and its tasks read."""
 
     @property
     def commander(self) -> CommanderParams: ...
-    @property
-    def envelope(self) -> EnvelopeParams | None: ...
 
 
 class News(NamedTuple):

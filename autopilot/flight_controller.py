@@ -191,6 +191,7 @@ class FlightController:
         self._scheduled = [s for s in config.failures if s.failure.unit in AUTOPILOT_UNITS]
         self.speed_override: float | None = None  # m/s, see set_cruise_speed
         self._v_sp: Vec3 | None = None  # the envelope's last velocity setpoint (None: start at the vehicle's)
+        self._v_int: Vec3 = ZERO3  # the envelope's velocity integral, m/s² (PX4 MPC_*_VEL_I_ACC)
         self.estimator = (
             Estimator(config.estimator, config.home, config.control_period) if config.feedback == "estimated" else None
         )
@@ -213,12 +214,14 @@ class FlightController:
     def facts(self) -> VehicleFacts:
         """The view the arming checks and mode requirements judge (autopilot/checks.py)."""
         failed = self.health.failed()
-        st = self.state
+        st, sticks = self.state, self.commander.manual.sticks
         return self.commander.facts()._replace(
             has_state=st is not None,
             failsafe=self.failsafe,
             failed_sensor=HEALTH_NAMES[failed[0]] if failed else None,
             fence_breach=self.failsafes.fence.outside(st.position) if st is not None else None,
+            throttle=sticks.throttle if sticks is not None and self.commander.manual.present else None,
+            arm_throttle=spec(self.mode).requires.arm_throttle,
         )
 
     def arming_refusal(self) -> str | None:
@@ -542,8 +545,8 @@ class FlightController:
             com.offboard = None
         if d.action == TERMINATE:
             com.disarm(force=True)
-        elif isinstance(d.action, Mode):
-            self.set_mode(d.action)
+        elif isinstance(d.action, Mode) and not self.set_mode(d.action)[0] and d.action in (Mode.HOLD, Mode.RTL):
+            self.set_mode(Mode.LAND)  # PX4's failsafe fallback: a mode that cannot run (no position) → land
 
     def _follow_setpoint_news(self, sp: Setpoint) -> None:
         """A mission's new speed limit, and the attitude reference restart on a mode switch or on leaving idle
@@ -564,6 +567,7 @@ class FlightController:
     def _idle_output(self, t_us: int, st: VehicleState, airborne: bool) -> tuple[ActuatorControls, ControllerState]:
         """Armed on the ground: rotors at their minimum, no attitude control (PX4 spins its motors at idle)."""
         self._idle = True
+        self._v_int = ZERO3
         af = self.config.airframe
         idle = math.sqrt(af.rotor_thrust_min / af.kf) / af.omega_max if self.armed else 0.0
         values: list = [0.0] * STATE_SIZE
@@ -586,6 +590,7 @@ class FlightController:
             # Offboard attitude: the target replaces the position loop's command as the reference model's input,
             # its body rates become the model's rate feed-forward, and thrust maps linearly (1.0 = 4 × rotor max).
             o = sp.offboard
+            self._v_int = ZERO3
             thrust = o.thrust if o.thrust is not None else af.hover_thrust / af.max_collective_thrust
             cmd = ThrustAttitude(
                 thrust * af.max_collective_thrust,
@@ -615,16 +620,22 @@ class FlightController:
                 v0,
                 dt,
                 sp.leg_start,
+                self._v_int,
             )
             self._v_sp = out.velocity_setpoint
+            self._v_int = out.integral if self._in_air(st) else ZERO3  # PX4 integrates only once in flight
             return out.command, ZERO3
         # The paper's law: no envelope, or a mode that shapes its own setpoints and feeds its acceleration forward
         # (orbit, follow target, the stick modes; docs/px4-compatibility.md §7), or a level descent (no shaping
         # horizontally, the land speed vertically)
         self._v_sp = None
+        self._v_int = ZERO3
         return thrust_attitude(
             pos, af.mass, af.gravity, r_bar, sp.velocity, st.position, st.velocity, sp.yaw, sp.acceleration
         ), ZERO3
+
+    def _in_air(self, st: VehicleState) -> bool:
+        return st.position[2] < self.commander.ground_z - self.config.airborne_altitude
 
     def _limits(self, env: envelope.EnvelopeParams, pos: PositionParams, sp: Setpoint) -> envelope.Limits:
         """The mode's speeds (PX4: MPC_XY_CRUISE and MPC_Z_V_AUTO_* in autonomous modes, MPC_TKO_SPEED in a

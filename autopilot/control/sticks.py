@@ -14,13 +14,40 @@ FlightTaskManualAcceleration) runs StickAccelerationXY instead of the direct vel
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import NamedTuple
 
+from autopilot.common.rotations import wrap_pi
 from autopilot.paramspec import px4
 
 POS_MODE_VELOCITY, POS_MODE_ACCELERATION = 0, 4  # MPC_POS_MODE values flown here
 TAKEOFF_THROTTLE = 0.3  # zero-centred throttle above which the manual modes take off (65 % stick), PX4 _checkTakeoff
+
+
+THR_CURVE_HOVER, THR_CURVE_LINEAR, THR_CURVE_HOVER_PARAM = 0, 1, 2  # MPC_THR_CURVE values
+
+
+@dataclass(frozen=True)
+class AttitudeStickParams:
+    """PX4's parameters of STABILIZED and ACRO (autopilot/control/attitude_sticks.py), with PX4 main's defaults
+    (mc_att_control's MPC_MANTHR_MIN, mc_pos_control's MPC_THR_CURVE, mc_rate_control's mc_acro_params.yaml)."""
+
+    manthr_min: float = px4(0.08, "MPC_MANTHR_MIN", 0.0, 1.0, "", "stabilized: collective at zero throttle in flight")
+    thr_curve: int = px4(
+        THR_CURVE_HOVER, "MPC_THR_CURVE", 0, 2, "", "stabilized throttle: 0/2 hover thrust at the centre, 1 linear",
+        modelled="0 and 2 alike (the airframe's hover thrust; no hover thrust estimator)",
+    )  # fmt: skip
+    acro_roll_max: float = px4(100.0, "MC_ACRO_R_MAX", 0.0, 1800.0, "deg/s", "acro: roll rate at full stick")
+    acro_pitch_max: float = px4(100.0, "MC_ACRO_P_MAX", 0.0, 1800.0, "deg/s", "acro: pitch rate at full stick")
+    acro_yaw_max: float = px4(100.0, "MC_ACRO_Y_MAX", 0.0, 1800.0, "deg/s", "acro: yaw rate at full stick")
+    acro_expo: float = px4(0.0, "MC_ACRO_EXPO", 0.0, 1.0, "", "acro: roll/pitch expo (0 linear, 1 cubic)")
+    acro_expo_y: float = px4(0.0, "MC_ACRO_EXPO_Y", 0.0, 1.0, "", "acro: yaw expo (0 linear, 1 cubic)")
+    acro_supexpo: float = px4(0.0, "MC_ACRO_SUPEXPO", 0.0, 0.95, "", "acro: roll/pitch super expo (0: none)")
+    acro_supexpoy: float = px4(0.0, "MC_ACRO_SUPEXPOY", 0.0, 0.95, "", "acro: yaw super expo (0: none)")
+
+    def __post_init__(self) -> None:
+        if self.thr_curve not in (THR_CURVE_HOVER, THR_CURVE_LINEAR, THR_CURVE_HOVER_PARAM):
+            raise ValueError("MPC_THR_CURVE must be 0, 1 or 2")
 
 
 @dataclass(frozen=True)
@@ -48,6 +75,7 @@ class StickParams:
     tilt_max_air: float = px4(
         45.0, "MPC_TILTMAX_AIR", 20.0, 89.0, "deg", "position mode acceleration limit (and the envelope's tilt)"
     )
+    attitude: AttitudeStickParams = field(default_factory=AttitudeStickParams)  # STABILIZED's and ACRO's
 
     def __post_init__(self) -> None:
         if self.pos_mode not in (POS_MODE_VELOCITY, POS_MODE_ACCELERATION):
@@ -188,3 +216,19 @@ def tilt_acceleration(s: Sticks, p: StickParams, yaw: float, gravity: float) -> 
 def wants_takeoff(s: Sticks) -> bool:
     """FlightTaskManualAltitude::_checkTakeoff: the throttle stick above 65 %."""
     return s.throttle > TAKEOFF_THROTTLE
+
+
+MAX_YAW_LEAD = 1.0  # rad, how far the manual yaw setpoint may run ahead of the heading
+
+
+def turn_yaw(setpoint: float, yawing: bool, rate: float, dt: float, yaw: float) -> tuple[float, bool]:
+    """The yaw setpoint and whether the stick is turning it, one step on, at the yaw stick's ``rate`` from the
+    heading ``yaw``: PX4 StickYaw, the heading locking where the turn stopped."""
+    if rate != 0.0:
+        # the setpoint leads the heading by at most MAX_YAW_LEAD, so a turn faster than the attitude loop
+        # follows never winds the error past half a turn (which would reverse it)
+        lead = wrap_pi(setpoint + rate * dt - yaw)
+        return wrap_pi(yaw + max(-MAX_YAW_LEAD, min(MAX_YAW_LEAD, lead))), True
+    if yawing:  # PX4 StickYaw::updateYawLock: hold the heading where the turn stopped
+        return yaw, False
+    return setpoint, False
