@@ -53,11 +53,9 @@ def cost(minutes: float, profile: int, root: Path) -> dict[str, float]:
     t_fc = t_log = 0.0
     n = 0
     rss_1min = 0.0
-    seq = 0
     while not sim.done:
         msgs = sim.sensor_messages()
-        sensor, gps, odom = runner.through_codec(msgs, seq)
-        seq += len(msgs)
+        sensor, gps, odom = runner.through_codec(msgs)
         t0 = pc()
         act, state = fc.step(sensor, gps, odom)
         t1 = pc()

@@ -120,15 +120,13 @@ def _fly(tmp_path: Path, mode: int, seconds: float, profile: int = sdlog.PROFILE
     store = ParamStore(fc)
     logger = Logger(tmp_path, lambda: fc.config.logger, param_rows(store, defaults(store)), 1, clock=clock)
     truth = []
-    seq = 0
     while not sim.done:
         msgs = sim.sensor_messages()
-        sensor, gps, odom = runner.through_codec(msgs, seq)
+        sensor, gps, odom = runner.through_codec(msgs)
         st = sim.state
         truth.append((sensor.time_usec, st.position, st.q))
         act, state = fc.step(sensor, gps, odom)
         logger.step(LogInput.of(fc, sensor.time_usec, gps, state.values, 1))
-        seq += len(msgs)
         sim.apply(act, state)
     logger.close()
     return logger, truth
@@ -176,10 +174,9 @@ def test_logging_stops_at_disarm_and_starts_again_at_the_next_arming(tmp_path: P
     store = ParamStore(fc)
     logger = Logger(tmp_path, lambda: fc.config.logger, param_rows(store, defaults(store)), 1,
                     clock=lambda: datetime(2026, 12, 24, 5, 30, 0))  # fmt: skip
-    seq = 0
     while not sim.done:
         msgs = sim.sensor_messages()
-        sensor, gps, odom = runner.through_codec(msgs, seq)
+        sensor, gps, odom = runner.through_codec(msgs)
         if sim.k in (10, 60):
             assert fc.arm()[0]
         if sim.k in (40, 90):
@@ -187,7 +184,6 @@ def test_logging_stops_at_disarm_and_starts_again_at_the_next_arming(tmp_path: P
         act, state = fc.step(sensor, gps, odom)
         logger.step(LogInput(sensor.time_usec, telemetry_from(fc, state.values), gps, fc.last_setpoint, None,
                              state.values, 1))  # fmt: skip
-        seq += len(msgs)
         sim.apply(act, state)
     logger.close()
     day = tmp_path / "log" / "2026-12-24"
