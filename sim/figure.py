@@ -110,6 +110,104 @@ def _no_data(ax, text: str = "no data") -> None:
     ax.text(0.5, 0.5, text, transform=ax.transAxes, ha="center", va="center", fontsize=11, color="0.4")
 
 
+def _labels(ax, panel: int, xlabel: str, ylabel: str) -> None:
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.set_title(PANEL_TITLES[panel])
+    ax.grid(True, alpha=0.3)
+
+
+def _trajectory(ax, pos: np.ndarray | None, wps: np.ndarray, n: int) -> None:
+    """Panel 1: the trajectory (ENU: x east, y north) and the waypoints."""
+    if pos is not None:
+        ax.plot(pos[:, 1], pos[:, 0], color="C0", lw=1.2, label="vehicle")
+        if n:
+            ax.plot(pos[0, 1], pos[0, 0], "o", color="C2", ms=5, label="start")
+    if len(wps):
+        ax.plot(wps[:, 0], wps[:, 1], "s--", color="C3", ms=6, lw=0.8, mfc="none", label="waypoints")
+        for i, (wx, wy) in enumerate(wps[:, :2]):
+            ax.annotate(
+                str(i), (wx, wy), textcoords="offset points", xytext=(5, 5), fontsize=9, color="C3", fontweight="bold"
+            )
+    if pos is None and not len(wps):
+        _no_data(ax)
+    else:
+        ax.legend(loc="best", fontsize=8)
+    _labels(ax, 0, "x east (m)", "y north (m)")
+
+
+def _altitude(ax, t: np.ndarray, pos: np.ndarray | None, wps: np.ndarray) -> None:
+    """Panel 2: the altitude (ENU up) and the waypoints' altitudes."""
+    if pos is not None:
+        ax.plot(t, -pos[:, 2], color="C0", lw=1.2, label="z (up)")
+    for i, wz in enumerate(np.unique(wps[:, 2]) if len(wps) else []):
+        ax.axhline(wz, ls="--", color="C3", lw=0.9, label="waypoint alt" if i == 0 else None)
+    if pos is None and not len(wps):
+        _no_data(ax)
+    else:
+        ax.legend(loc="best", fontsize=8)
+    _labels(ax, 1, "time (s)", "z up (m)")
+
+
+def _torque(ax, t: np.ndarray, torque: np.ndarray | None) -> None:
+    """Panel 3: the torque command."""
+    if torque is not None and np.isfinite(torque[:, :3]).any():
+        for j, lab in enumerate(("T1 roll", "T2 pitch", "T3 yaw")):
+            ax.plot(t, torque[:, j], lw=0.6, color=f"C{j}", label=lab)
+        _headroom(ax, 0.3)
+        ax.legend(loc="upper right", fontsize=8, ncol=3, framealpha=0.9)
+    else:
+        _no_data(ax)
+    _labels(ax, 2, "time (s)", "torque (N m)")
+
+
+def _gains(ax, t: np.ndarray, ka: np.ndarray | None, n: int) -> None:
+    """Panel 4: the adaptive gains (none for the PD baseline)."""
+    if ka is not None and np.isfinite(ka[:, :3]).any():
+        for j in range(3):
+            ax.plot(t, ka[:, j], lw=1.0, color=f"C{j}", label=f"Ka{j + 1}")
+        ax.legend(loc="best", fontsize=8, ncol=3)
+    else:
+        _no_data(ax, "PD baseline: no adaptive gain")
+        t0 = float(t[0]) if n and np.isfinite(t[0]) else 0.0
+        t1 = float(t[-1]) if n > 1 and np.isfinite(t[-1]) and t[-1] > t0 else t0 + 1.0
+        ax.set_xlim(t0, t1)
+    _labels(ax, 3, "time (s)", "Ka")
+
+
+def _roll_pitch(ax, t: np.ndarray, q: np.ndarray | None, q_ref: np.ndarray | None) -> None:
+    """Panel 5: roll and pitch against the shaped command."""
+    if q is not None or q_ref is not None:
+        if q is not None:
+            r, p, _ = _quat_to_euler(q)
+            ax.plot(t, np.degrees(r), color="C0", lw=1.0, label="roll")
+            ax.plot(t, np.degrees(p), color="C1", lw=1.0, label="pitch")
+        if q_ref is not None:
+            r, p, _ = _quat_to_euler(q_ref)
+            ax.plot(t, np.degrees(r), color="C0", lw=1.0, ls="--", label="roll ref")
+            ax.plot(t, np.degrees(p), color="C1", lw=1.0, ls="--", label="pitch ref")
+        _headroom(ax, 0.45)
+        ax.legend(loc="upper right", fontsize=8, ncol=4, framealpha=0.9)
+    else:
+        _no_data(ax)
+    _labels(ax, 4, "time (s)", "angle (deg)")
+
+
+def _yaw(ax, t: np.ndarray, q: np.ndarray | None, q_ref: np.ndarray | None, q_cmd: np.ndarray | None) -> None:
+    """Panel 6: the yaw (NED) against the shaped and the raw command."""
+    if q is not None or q_ref is not None or q_cmd is not None:
+        if q is not None:
+            ax.plot(t, _unwrap_deg(_quat_to_euler(q)[2]), color="C0", lw=1.2, label="yaw")
+        if q_ref is not None:
+            ax.plot(t, _unwrap_deg(_quat_to_euler(q_ref)[2]), color="C1", lw=1.0, ls="--", label="yaw ref (shaped)")
+        if q_cmd is not None:
+            ax.plot(t, _unwrap_deg(_quat_to_euler(q_cmd)[2]), color="C2", lw=1.0, ls=":", label="yaw cmd (raw)")
+        ax.legend(loc="best", fontsize=8)
+    else:
+        _no_data(ax)
+    _labels(ax, 5, "time (s)", "yaw (NED, deg)")
+
+
 def write_figure(
     log: Mapping[str, np.ndarray],
     path: str | os.PathLike,
@@ -128,14 +226,8 @@ def write_figure(
 
     t = np.asarray(log["t"], dtype=float).reshape(-1)
     n = t.shape[0]
-
     pos = _get(log, "position", n, 3)
     q = _get(log, "q", n, 4)
-    q_ref = _get(log, "q_ref", n, 4)
-    q_cmd = _get(log, "q_cmd", n, 4)
-    torque = _get(log, "torque", n, 3)
-    ka = _get(log, "Ka", n, 3)
-
     wps = log.get("waypoints_enu") if hasattr(log, "get") else None
     if wps is None:
         wps = np.zeros((0, 4))
@@ -143,116 +235,13 @@ def write_figure(
 
     fig, axes = plt.subplots(3, 2, figsize=(12, 10), dpi=110)
     ax_traj, ax_alt, ax_tq, ax_ka, ax_rp, ax_yaw = axes.ravel()
-    titles: list[str] = []
-
-    # 1. Trajectory (ENU: x east, y north)
-    ax = ax_traj
-    if pos is not None:
-        ax.plot(pos[:, 1], pos[:, 0], color="C0", lw=1.2, label="vehicle")
-        if n:
-            ax.plot(pos[0, 1], pos[0, 0], "o", color="C2", ms=5, label="start")
-    if len(wps):
-        ax.plot(wps[:, 0], wps[:, 1], "s--", color="C3", ms=6, lw=0.8, mfc="none", label="waypoints")
-        for i, (wx, wy) in enumerate(wps[:, :2]):
-            ax.annotate(
-                str(i), (wx, wy), textcoords="offset points", xytext=(5, 5), fontsize=9, color="C3", fontweight="bold"
-            )
-    if pos is None and not len(wps):
-        _no_data(ax)
-    else:
-        ax.legend(loc="best", fontsize=8)
-    ax.set_xlabel("x east (m)")
-    ax.set_ylabel("y north (m)")
-    ax.set_title(PANEL_TITLES[0])
-    ax.grid(True, alpha=0.3)
-    titles.append(PANEL_TITLES[0])
-
-    # 2. Altitude (ENU up)
-    ax = ax_alt
-    if pos is not None:
-        ax.plot(t, -pos[:, 2], color="C0", lw=1.2, label="z (up)")
-    for i, wz in enumerate(np.unique(wps[:, 2]) if len(wps) else []):
-        ax.axhline(wz, ls="--", color="C3", lw=0.9, label="waypoint alt" if i == 0 else None)
-    if pos is None and not len(wps):
-        _no_data(ax)
-    else:
-        ax.legend(loc="best", fontsize=8)
-    ax.set_xlabel("time (s)")
-    ax.set_ylabel("z up (m)")
-    ax.set_title(PANEL_TITLES[1])
-    ax.grid(True, alpha=0.3)
-    titles.append(PANEL_TITLES[1])
-
-    # 3. Torque command
-    ax = ax_tq
-    if torque is not None and np.isfinite(torque[:, :3]).any():
-        for j, lab in enumerate(("T1 roll", "T2 pitch", "T3 yaw")):
-            ax.plot(t, torque[:, j], lw=0.6, color=f"C{j}", label=lab)
-        _headroom(ax, 0.3)
-        ax.legend(loc="upper right", fontsize=8, ncol=3, framealpha=0.9)
-    else:
-        _no_data(ax)
-    ax.set_xlabel("time (s)")
-    ax.set_ylabel("torque (N m)")
-    ax.set_title(PANEL_TITLES[2])
-    ax.grid(True, alpha=0.3)
-    titles.append(PANEL_TITLES[2])
-
-    # 4. Adaptive gains
-    ax = ax_ka
-    if ka is not None and np.isfinite(ka[:, :3]).any():
-        for j in range(3):
-            ax.plot(t, ka[:, j], lw=1.0, color=f"C{j}", label=f"Ka{j + 1}")
-        ax.legend(loc="best", fontsize=8, ncol=3)
-    else:
-        _no_data(ax, "PD baseline: no adaptive gain")
-        t0 = float(t[0]) if n and np.isfinite(t[0]) else 0.0
-        t1 = float(t[-1]) if n > 1 and np.isfinite(t[-1]) and t[-1] > t0 else t0 + 1.0
-        ax.set_xlim(t0, t1)
-    ax.set_xlabel("time (s)")
-    ax.set_ylabel("Ka")
-    ax.set_title(PANEL_TITLES[3])
-    ax.grid(True, alpha=0.3)
-    titles.append(PANEL_TITLES[3])
-
-    # 5. Roll / pitch vs shaped command
-    ax = ax_rp
-    if q is not None or q_ref is not None:
-        if q is not None:
-            r, p, _ = _quat_to_euler(q)
-            ax.plot(t, np.degrees(r), color="C0", lw=1.0, label="roll")
-            ax.plot(t, np.degrees(p), color="C1", lw=1.0, label="pitch")
-        if q_ref is not None:
-            r, p, _ = _quat_to_euler(q_ref)
-            ax.plot(t, np.degrees(r), color="C0", lw=1.0, ls="--", label="roll ref")
-            ax.plot(t, np.degrees(p), color="C1", lw=1.0, ls="--", label="pitch ref")
-        _headroom(ax, 0.45)
-        ax.legend(loc="upper right", fontsize=8, ncol=4, framealpha=0.9)
-    else:
-        _no_data(ax)
-    ax.set_xlabel("time (s)")
-    ax.set_ylabel("angle (deg)")
-    ax.set_title(PANEL_TITLES[4])
-    ax.grid(True, alpha=0.3)
-    titles.append(PANEL_TITLES[4])
-
-    # 6. Yaw (NED) vs shaped and raw command
-    ax = ax_yaw
-    if q is not None or q_ref is not None or q_cmd is not None:
-        if q is not None:
-            ax.plot(t, _unwrap_deg(_quat_to_euler(q)[2]), color="C0", lw=1.2, label="yaw")
-        if q_ref is not None:
-            ax.plot(t, _unwrap_deg(_quat_to_euler(q_ref)[2]), color="C1", lw=1.0, ls="--", label="yaw ref (shaped)")
-        if q_cmd is not None:
-            ax.plot(t, _unwrap_deg(_quat_to_euler(q_cmd)[2]), color="C2", lw=1.0, ls=":", label="yaw cmd (raw)")
-        ax.legend(loc="best", fontsize=8)
-    else:
-        _no_data(ax)
-    ax.set_xlabel("time (s)")
-    ax.set_ylabel("yaw (NED, deg)")
-    ax.set_title(PANEL_TITLES[5])
-    ax.grid(True, alpha=0.3)
-    titles.append(PANEL_TITLES[5])
+    _trajectory(ax_traj, pos, wps, n)
+    _altitude(ax_alt, t, pos, wps)
+    _torque(ax_tq, t, _get(log, "torque", n, 3))
+    _gains(ax_ka, t, _get(log, "Ka", n, 3), n)
+    q_ref = _get(log, "q_ref", n, 4)
+    _roll_pitch(ax_rp, t, q, q_ref)
+    _yaw(ax_yaw, t, q, q_ref, _get(log, "q_cmd", n, 4))
 
     sup = title or ""
     if telemetry_rate_note:
@@ -265,7 +254,7 @@ def write_figure(
 
     fig.savefig(os.fspath(path), dpi=110)
     plt.close(fig)
-    return titles
+    return list(PANEL_TITLES)
 
 
 __all__ = ["PANEL_TITLES", "write_figure"]
