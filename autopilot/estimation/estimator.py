@@ -44,7 +44,7 @@ from typing import NamedTuple
 
 from autopilot.common.failures import Unit
 from autopilot.common.geo import GRAVITY, MAG_FIELD_NED, GeoPoint, geodetic_to_ned
-from autopilot.common.linalg3 import Vec3, cross, mat_add, mat_t_vec, mat_vec, norm, outer, scale
+from autopilot.common.linalg3 import Mat3, Vec3, cross, mat_add, mat_t_vec, mat_vec, norm, outer, scale
 from autopilot.common.rotations import (
     QUAT_IDENTITY,
     Quat,
@@ -244,19 +244,7 @@ class Estimator:
         mag = sensor.mag
         mag_ok = _mag_ok(mag)
         if not self.attitude_ok:
-            if imu_ok and mag_ok:
-                q0 = triad(sensor.accel, mag, p.mag_field)
-                if q0 is not None:
-                    self.q = q0
-                    self.attitude_ok = True
-                    self._gyro, self._accel = sensor.gyro, sensor.accel
-                    self.rates = sensor.gyro
-                    D = dcm_from_quat(q0)
-                    u = mat_t_vec(D, sensor.accel)
-                    self._acc_ned = (u[0], u[1], u[2] + p.gravity)
-            if self.attitude_ok and gps is not None and _gps_ok(gps):
-                self._init_position(gps)
-            return self.state()
+            return self._align(sensor, gps, imu_ok, mag_ok)
 
         if imu_ok:
             gyro, f = sensor.gyro, sensor.accel
@@ -270,42 +258,15 @@ class Estimator:
         q = quat_mul(self.q, quat_from_rotvec(step))
         self._gyro, self._accel = gyro, f
         D = dcm_from_quat(q)
-        ux, uy, uz = mat_t_vec(D, f)  # specific force, NED
-        grav = p.gravity
+        u = mat_t_vec(D, f)  # specific force, NED
         a_prev = self._acc_ned
-        ax, ay, az = ux, uy, uz + grav
-        self._acc_ned = (ax, ay, az)
+        self._acc_ned = (u[0], u[1], u[2] + p.gravity)
 
-        pos, vel, dacc = self.pos, self.vel, self.dacc
         if self.position_ok:
-            # --- Kalman prediction, trapezoidal acceleration input ---
-            h = hd * dt
-            for i, (an, ap) in enumerate(((ax, a_prev[0]), (ay, a_prev[1]), (az, a_prev[2]))):
-                acc = 0.5 * (an + ap) + dacc[i]
-                pos[i] += vel[i] * dt + h * acc
-                vel[i] += dt * acc
-            self._predict(self._ph, dt, h)
-            self._predict(self._pv, dt, h)
-            # --- barometric altitude (down = home.alt − pressure altitude) ---
-            alt = sensor.pressure_alt
-            if abs(alt) < _ALT_LIMIT:
-                z = self.home.alt - alt
-                innov = z - pos[2]
-                if innov * innov <= p.baro_gate * p.baro_gate * (self._pv[0] + self._r_baro):
-                    self._rejects[Unit.BARO] = 0
-                    if Unit.BARO not in self.ignore:
-                        self._update_axis(self._pv, 2, 0, z, self._r_baro)
-                else:
-                    self._rejects[Unit.BARO] += 1
-            # --- GPS ---
+            self._predict_position(a_prev, hd)
+            self._aid_baro(sensor)
             if gps is not None and _gps_ok(gps):
-                n, e, d = geodetic_to_ned(self.home, GeoPoint(gps.lat, gps.lon, gps.alt))
-                v = gps.velocity
-                if abs(n) < _POS_LIMIT and abs(e) < _POS_LIMIT:
-                    self._update_horizontal(0, n, e, self._r_pos)
-                self._update_horizontal(1, v[0], v[1], self._r_vel)
-                self._update_axis(self._pv, 2, 0, d, self._r_pos)
-                self._update_axis(self._pv, 2, 1, v[2], self._r_vel)
+                self._aid_gps(gps)
         elif gps is not None and _gps_ok(gps):
             self._init_position(gps)
 
@@ -314,46 +275,122 @@ class Estimator:
         if self.time < p.startup_time:
             k += (p.startup_gain - 1.0) * (1.0 - self.time / p.startup_time)
         self.time += dt
-        ex = ey = ez = 0.0  # accelerometer error, world
-        if imu_ok:
-            # Normalised by max(|u|², g²): Mahony's unit vectors near 1 g, a weaker correction when the specific
-            # force is small (free fall: tilt unobservable), and a contraction of δa by the reset below for any |u|.
-            uu = ux * ux + uy * uy + uz * uz
-            w = 1.0 / uu if uu > self._g2 else self._inv_g2
-            if p.use_gps_acceleration:
-                if self.position_ok:
-                    rx, ry, rz = dacc  # u × (u + δa) = u × δa
-                    ex = (uy * rz - uz * ry) * w
-                    ey = (uz * rx - ux * rz) * w
-                    ez = (ux * ry - uy * rx) * w
+        ex, ey, ez = self._accel_error(u) if imu_ok else (0.0, 0.0, 0.0)
+        mz = self._mag_error(D, mag) if mag_ok else 0.0  # magnetometer error about world down
+        q, b = self._correct(q, b, D, u, (ex, ey, ez, mz), k)
+        self.q, self.bias = q, b
+        self.rates = (gyro[0] - b[0], gyro[1] - b[1], gyro[2] - b[2])
+        pos, vel = self.pos, self.vel
+        return EstimatedState((pos[0], pos[1], pos[2]), (vel[0], vel[1], vel[2]), q, self.rates, b, self.position_ok)
+
+    def _align(self, sensor: HilSensor, gps: HilGps | None, imu_ok: bool, mag_ok: bool) -> EstimatedState:
+        """Before the attitude is known: TRIAD from the accelerometer and the magnetometer, then the position from
+        the first good GPS fix."""
+        p = self.params
+        if imu_ok and mag_ok:
+            q0 = triad(sensor.accel, sensor.mag, p.mag_field)
+            if q0 is not None:
+                self.q = q0
+                self.attitude_ok = True
+                self._gyro, self._accel = sensor.gyro, sensor.accel
+                self.rates = sensor.gyro
+                D = dcm_from_quat(q0)
+                u = mat_t_vec(D, sensor.accel)
+                self._acc_ned = (u[0], u[1], u[2] + p.gravity)
+        if self.attitude_ok and gps is not None and _gps_ok(gps):
+            self._init_position(gps)
+        return self.state()
+
+    def _predict_position(self, a_prev: Vec3, hd: float) -> None:
+        """Kalman prediction, trapezoidal acceleration input (this step's and the last step's NED acceleration)."""
+        dt = self.dt
+        pos, vel, dacc = self.pos, self.vel, self.dacc
+        ax, ay, az = self._acc_ned
+        h = hd * dt
+        for i, (an, ap) in enumerate(((ax, a_prev[0]), (ay, a_prev[1]), (az, a_prev[2]))):
+            acc = 0.5 * (an + ap) + dacc[i]
+            pos[i] += vel[i] * dt + h * acc
+            vel[i] += dt * acc
+        self._predict(self._ph, dt, h)
+        self._predict(self._pv, dt, h)
+
+    def _aid_baro(self, sensor: HilSensor) -> None:
+        """Barometric altitude (down = home.alt − pressure altitude), gated on its innovation."""
+        p = self.params
+        alt = sensor.pressure_alt
+        if abs(alt) < _ALT_LIMIT:
+            z = self.home.alt - alt
+            innov = z - self.pos[2]
+            if innov * innov <= p.baro_gate * p.baro_gate * (self._pv[0] + self._r_baro):
+                self._rejects[Unit.BARO] = 0
+                if Unit.BARO not in self.ignore:
+                    self._update_axis(self._pv, 2, 0, z, self._r_baro)
             else:
-                # u × (−g e3)
-                ex = -uy * grav * w
-                ey = ux * grav * w
-        mz = 0.0  # magnetometer error about world down
-        if mag_ok:
-            mx, my, mzw = mat_t_vec(D, mag)
-            nh = math.sqrt(mx * mx + my * my)
-            strength = math.sqrt(nh * nh + mzw * mzw)
-            if nh > 1e-9:
-                hx, hy = self._mag_h
-                agrees = (mx * hx + my * hy) / nh >= self._mag_cos_gate
-                plausible = abs(strength - self._field_norm) <= 0.5 * self._field_norm
-                if agrees:
-                    self._mag_open = False
-                elif self._rejects[Unit.MAG] >= p.mag_reset:
-                    self._mag_open = True
-                if plausible and (agrees or self._mag_open or self.time < p.startup_time):
-                    self._rejects[Unit.MAG] = 0
-                    if Unit.MAG not in self.ignore:
-                        mz = (mx * hy - my * hx) / nh
-                else:
-                    self._rejects[Unit.MAG] += 1
+                self._rejects[Unit.BARO] += 1
+
+    def _aid_gps(self, gps: HilGps) -> None:
+        n, e, d = geodetic_to_ned(self.home, GeoPoint(gps.lat, gps.lon, gps.alt))
+        v = gps.velocity
+        if abs(n) < _POS_LIMIT and abs(e) < _POS_LIMIT:
+            self._update_horizontal(0, n, e, self._r_pos)
+        self._update_horizontal(1, v[0], v[1], self._r_vel)
+        self._update_axis(self._pv, 2, 0, d, self._r_pos)
+        self._update_axis(self._pv, 2, 1, v[2], self._r_vel)
+
+    def _accel_error(self, u: Vec3) -> Vec3:
+        """The accelerometer's attitude error, world components."""
+        p = self.params
+        ux, uy, uz = u
+        # Normalised by max(|u|², g²): Mahony's unit vectors near 1 g, a weaker correction when the specific
+        # force is small (free fall: tilt unobservable), and a contraction of δa by the reset below for any |u|.
+        uu = ux * ux + uy * uy + uz * uz
+        w = 1.0 / uu if uu > self._g2 else self._inv_g2
+        if p.use_gps_acceleration:
+            if self.position_ok:
+                rx, ry, rz = self.dacc  # u × (u + δa) = u × δa
+                return ((uy * rz - uz * ry) * w, (uz * rx - ux * rz) * w, (ux * ry - uy * rx) * w)
+            return (0.0, 0.0, 0.0)
+        grav = p.gravity
+        return (-uy * grav * w, ux * grav * w, 0.0)  # u × (−g e3)
+
+    def _mag_error(self, D: Mat3, mag: Vec3) -> float:
+        """The magnetometer's heading error about world down, 0 when it is rejected (gate, reset, plausibility)."""
+        p = self.params
+        mx, my, mzw = mat_t_vec(D, mag)
+        nh = math.sqrt(mx * mx + my * my)
+        strength = math.sqrt(nh * nh + mzw * mzw)
+        if nh <= 1e-9:
+            return 0.0
+        hx, hy = self._mag_h
+        agrees = (mx * hx + my * hy) / nh >= self._mag_cos_gate
+        plausible = abs(strength - self._field_norm) <= 0.5 * self._field_norm
+        if agrees:
+            self._mag_open = False
+        elif self._rejects[Unit.MAG] >= p.mag_reset:
+            self._mag_open = True
+        if plausible and (agrees or self._mag_open or self.time < p.startup_time):
+            self._rejects[Unit.MAG] = 0
+            if Unit.MAG not in self.ignore:
+                return (mx * hy - my * hx) / nh
+        else:
+            self._rejects[Unit.MAG] += 1
+        return 0.0
+
+    def _correct(
+        self, q: Quat, b: Vec3, D: Mat3, u: Vec3, err: tuple[float, float, float, float], k: float
+    ) -> tuple[Quat, Vec3]:
+        """Mahony's correction of the attitude and the gyro bias by the errors ``err`` (accelerometer ex, ey, ez and
+        magnetometer mz) at gain scale ``k``."""
+        p = self.params
+        dt = self.dt
+        ux, uy, uz = u
+        ex, ey, ez, mz = err
         kpa, kpm = k * p.kp_acc, k * p.kp_mag
         cx, cy, cz = dt * kpa * ex, dt * kpa * ey, dt * (kpa * ez + kpm * mz)
         q = quat_normalize(quat_mul(quat_from_rotvec((cx, cy, cz)), q))
         if self.position_ok:
             # Keep a = u + g e3 + δa unchanged by the correction: u turns by c × u.
+            dacc = self.dacc
             dacc[0] -= cy * uz - cz * uy
             dacc[1] -= cz * ux - cx * uz
             dacc[2] -= cx * uy - cy * ux
@@ -361,14 +398,11 @@ class Estimator:
         kia, kim = k2 * p.ki_acc, k2 * p.ki_mag
         eb = mat_vec(D, (kia * ex, kia * ey, kia * ez + kim * mz))
         lim = p.bias_limit
-        b = (
+        return q, (
             min(lim, max(-lim, b[0] - dt * eb[0])),
             min(lim, max(-lim, b[1] - dt * eb[1])),
             min(lim, max(-lim, b[2] - dt * eb[2])),
         )
-        self.q, self.bias = q, b
-        self.rates = (gyro[0] - b[0], gyro[1] - b[1], gyro[2] - b[2])
-        return EstimatedState((pos[0], pos[1], pos[2]), (vel[0], vel[1], vel[2]), q, self.rates, b, self.position_ok)
 
     # --- Kalman filter pieces -----------------------------------------------------------------------------------
 
