@@ -210,6 +210,15 @@ class Commander:
         self.task_of(HoldTask).reposition(target, yaw, self._position)
         return True, "repositioning"
 
+    @property
+    def repositioning(self) -> bool:
+        """HOLD flying to (or holding) a DO_REPOSITION target."""
+        return self.mode is Mode.HOLD and self.task_of(HoldTask).leg is not None
+
+    def hold_here(self) -> None:
+        """HOLD from the current position (a geofence breach while holding another one)."""
+        self._switch(Mode.HOLD, self._input(self._position, self.task.yaw))
+
     def manual_input(self, sticks: Sticks, t: float) -> bool:
         """The newest valid stick input (MANUAL_CONTROL) at simulated time ``t`` (autopilot/manual_signal.py)."""
         ok, regained = self.manual.take(sticks, t, self.p.rc_in_mode)

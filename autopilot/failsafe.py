@@ -23,7 +23,16 @@ from autopilot.commander import SEVERITY_CRITICAL, SEVERITY_INFO, SEVERITY_WARNI
 from autopilot.common.fence import Geofence
 from autopilot.common.linalg3 import ZERO3, Vec3
 from autopilot.common.modes import LandedState, Mode
-from autopilot.geofence import GF_HOLD, GF_LAND, GF_NONE, GF_RETURN, GF_TERMINATE, GeofenceParams, breach
+from autopilot.geofence import (
+    GF_HOLD,
+    GF_LAND,
+    GF_NONE,
+    GF_RETURN,
+    GF_TERMINATE,
+    GF_WARN,
+    GeofenceParams,
+    breach,
+)
 from autopilot.modes.registry import spec
 from autopilot.paramspec import circuit_breaker, px4, scaled
 
@@ -121,12 +130,14 @@ class VehicleView(NamedTuple):
     manual_lost: bool = False  # the manual control signal was lost on this step
     lost_imu: str = ""  # the IMU sensors that failed on this step ("gyro and accel")
     silence: tuple[tuple[Link, float | None], ...] = ()  # (link, wall s since last seen; None: never seen)
+    repositioning: bool = False  # HOLD flying to a DO_REPOSITION target
 
 
 class Decision(NamedTuple):
     reports: tuple[Reaction, ...]  # every text to report, in order
     action: Action  # the most severe mode asked for (None: stay)
     offboard_lost: bool  # the offboard stream timed out: its target no longer counts
+    hold_here: bool = False  # a Hold asked for must hold the current position, even when already holding
 
 
 # how severe each action is, PX4's order (failsafe_action_t: fallback < hold < RTL < land < terminate)
@@ -171,13 +182,22 @@ class FenceCheck:
         self.params = params
         self.fence = Geofence()
         self.breached = False
+        self.hold_here = False  # this step's breach asks for a Hold at the vehicle's position
 
     def outside(self, position: Vec3) -> str | None:
         """Why the position is outside while GF_ACTION enforces the fence (the arming check), else None."""
         p = self.params()
         return None if p.action == GF_NONE else breach(self.fence, p, position)
 
-    def update(self, armed: bool, mode: Mode, position: Vec3) -> list[Reaction]:
+    def allows(self, target: Vec3) -> bool:
+        """Whether a reposition target may be flown to (PX4 navigator's geofence_allows_position): with GF_ACTION
+        hold or stronger, a target outside the fence or the home cylinder is not."""
+        p = self.params()
+        return p.action in (GF_NONE, GF_WARN) or breach(self.fence, p, target) is None
+
+    def update(self, armed: bool, mode: Mode, position: Vec3, repositioning: bool = False) -> list[Reaction]:
+        """The reactions to this step's ``position``; ``repositioning``: a Hold flying to a reposition target."""
+        self.hold_here = False
         why = self.outside(position) if armed else None
         if why is None:
             self.breached = False
@@ -187,7 +207,9 @@ class FenceCheck:
         self.breached = True
         out = [Reaction(None, why, SEVERITY_CRITICAL)]
         act = from_gf_action(self.params().action)
-        if act is not None and not _redundant(act, mode):
+        # PX4's navigator sets the Hold at the breach even when the Hold was flying to a reposition target
+        self.hold_here = act is Mode.HOLD and mode is Mode.HOLD and repositioning
+        if act is not None and (self.hold_here or not _redundant(act, mode)):
             out.append(Reaction(act, f"Failsafe activated: geofence violated, {_VERB[act]}", SEVERITY_CRITICAL))
         return out
 
@@ -223,7 +245,7 @@ class Failsafes:
             *self._battery(v),
             *self._attitude(v),
             *self._imu(v),
-            *self.fence.update(v.armed, v.mode, v.position),
+            *self.fence.update(v.armed, v.mode, v.position, v.repositioning),
             *self._manual(v),
             *self._gcs(v),
         ]
@@ -232,7 +254,7 @@ class Failsafes:
             text = f"offboard setpoints lost for {self.p.offboard_loss_timeout:g} s: hold"
             reports.append(Reaction(Mode.HOLD, text, SEVERITY_WARNING))
         action = max((r.mode for r in reports), key=lambda a: _RANK.get(a, 1), default=None)
-        return Decision(tuple(reports), action, offboard_lost)
+        return Decision(tuple(reports), action, offboard_lost, action is Mode.HOLD and self.fence.hold_here)
 
     def reset(self, manual_present: bool = False) -> None:
         """On arming: a new flight starts with a clean slate (the battery keeps its level)."""

@@ -282,8 +282,13 @@ class FlightController:
         return self.config.mission_ack_repeats
 
     def reposition(self, target: Vec3, yaw: float) -> tuple[bool, str]:
-        """Fly to the NED ``target`` and hold there (DO_REPOSITION); NaN ``yaw`` keeps the heading."""
-        return self.commander.reposition(target, yaw)
+        """Fly to the NED ``target`` and hold there (DO_REPOSITION); NaN ``yaw`` keeps the heading. A target the
+        geofence does not allow is accepted but not flown to (PX4's navigator): the vehicle holds where it is."""
+        com = self.commander
+        if com.armed and com.airborne and not self.failsafes.fence.allows(target):
+            com.report("Reposition is outside geofence", SEVERITY_CRITICAL)
+            return (True, "already holding") if com.mode is Mode.HOLD else self.set_mode(Mode.HOLD)
+        return com.reposition(target, yaw)
 
     def start_orbit(
         self, center: tuple[float, float] | None, z: float, radius: float, velocity: float, yaw_behaviour: float
@@ -530,6 +535,7 @@ class FlightController:
             manual_lost=manual_lost,
             lost_imu=" and ".join(self._lost_imu),
             silence=tuple(self._silence.items()),
+            repositioning=com.repositioning,
         )
 
     def _apply(self, d: Decision) -> None:
@@ -542,6 +548,8 @@ class FlightController:
             com.offboard = None
         if d.action == TERMINATE:
             com.disarm(force=True)
+        elif d.hold_here and com.mode is Mode.HOLD:
+            com.hold_here()
         elif isinstance(d.action, Mode):
             self.set_mode(d.action)
 

@@ -7,6 +7,7 @@ from dataclasses import replace
 
 import pytest
 
+from autopilot import config
 from autopilot.commander import SEVERITY_CRITICAL
 from autopilot.common.fence import Circle, Geofence, Polygon
 from autopilot.common.modes import Mode
@@ -28,8 +29,9 @@ CIRCLE10 = Geofence(circles=(Circle(True, (0.0, 0.0), 10.0),))
 
 
 class FenceHarness(Harness):
-    def __init__(self, action, fence=CIRCLE10, waypoints=((0.0, 20.0, 3.0, 0.0),), **gf):  # ENU: 20 m north
-        super().__init__(waypoints=waypoints)
+    def __init__(self, action, fence=CIRCLE10, waypoints=((0.0, 20.0, 3.0, 0.0),), profile=None, **gf):  # ENU
+        configure = None if profile is None else (lambda cfg: config.apply_profile(cfg, {}, profile))
+        super().__init__(waypoints=waypoints, configure=configure)
         self.fc.config = replace(self.fc.config, geofence=GeofenceParams(action=action, **gf))
         self.fc.load_geofence(fence)
 
@@ -168,3 +170,57 @@ def test_rtl_lands_at_the_closest_rally_point_when_it_is_nearer_than_home(rally,
     n, e, _ = h.sim.state.position
     assert math.hypot(n - landing[0], e - landing[1]) < 0.6 and h.altitude == 0.0
     assert ("rally point reached, landing" in h.events) == (landing != (0.0, 0.0))
+
+
+SQUARE60 = Geofence(polygons=(Polygon(True, ((60.0, 60.0), (60.0, -60.0), (-60.0, -60.0), (-60.0, 60.0))),))
+
+
+def _hovering(h, altitude=5.0):
+    h.fc.set_takeoff_altitude(altitude)
+    assert h.fc.arm()[0] and h.fc.set_mode(Mode.TAKEOFF)[0]
+    h.run_until(lambda: h.fc.mode is Mode.HOLD, 60.0)
+
+
+def test_a_reposition_outside_the_fence_is_accepted_reported_and_not_flown():
+    """PX4's navigator checks a DO_REPOSITION target first (GF_ACTION hold or stronger): the command is accepted,
+    "Reposition is outside geofence" is reported, and the vehicle keeps its Hold."""
+    h = FenceHarness(GF_HOLD, fence=SQUARE60)
+    _hovering(h)
+    start = h.sim.state.position
+    assert h.fc.reposition((100.0, 0.0, -5.0), math.nan)[0]
+    h.step(30.0)
+    assert (SEVERITY_CRITICAL, "Reposition is outside geofence") in h.alerts
+    assert h.fc.mode is Mode.HOLD and math.dist(h.sim.state.position, start) < 0.5
+    assert not h.said("Geofence violated")
+    assert h.fc.reposition((40.0, 0.0, -5.0), math.nan)[0]  # inside: flown
+    h.run_until(lambda: math.dist(h.sim.state.position, (40.0, 0.0, -5.0)) < 0.5, 40.0)
+    far = FenceHarness(GF_HOLD, fence=Geofence(), max_hor_dist=50.0)  # PX4's home cylinder counts too
+    _hovering(far)
+    assert far.fc.reposition((0.0, 70.0, -5.0), math.nan)[0]
+    far.step(10.0)
+    assert far.said("Reposition is outside geofence")
+    assert math.hypot(*far.sim.state.position[:2]) < 0.5
+
+
+def test_a_warning_fence_lets_the_reposition_fly():
+    h = FenceHarness(GF_WARN, fence=SQUARE60)
+    _hovering(h)
+    assert h.fc.reposition((70.0, 0.0, -5.0), math.nan)[0]
+    h.step(30.0)
+    assert h.north > 65.0 and not h.said("Reposition is outside geofence") and h.said("Geofence violated")
+
+
+def test_a_breach_while_holding_a_reposition_target_holds_at_the_breach():
+    """The target (80 m north) is allowed, the way there crosses an exclusion circle (30..60 m north): at the breach
+    the vehicle holds where it is, not at the target it was holding."""
+    excl = Geofence(circles=(Circle(False, (45.0, 0.0), 15.0),))
+    h = FenceHarness(GF_HOLD, fence=excl, profile="px4")  # PX4's speeds and braking
+    _hovering(h)
+    assert h.fc.reposition((80.0, 0.0, -5.0), math.nan)[0]
+    h.run_until(lambda: h.said("Geofence violated"), 30.0)
+    h.step(20.0)
+    assert h.fc.mode is Mode.HOLD and h.said("Failsafe activated: geofence violated, holding")
+    assert not h.said("Reposition is outside")
+    assert 29.5 < h.north < 31.5  # back at the breach (on the estimate), at the circle's edge, far from the target
+    assert len([t for _, t in h.alerts if t.startswith("Failsafe activated")]) == 1  # the breach's one Hold
+    assert h.sim.state.velocity[0] == pytest.approx(0.0, abs=0.05)
