@@ -623,6 +623,7 @@ class FlightController:
                 v0,
                 dt,
                 sp.leg_start,
+                sp.through,
             )
             self._v_sp = out.velocity_setpoint
             return out.command, ZERO3

@@ -119,12 +119,14 @@ def cap(v: tuple[float, float], limit: float) -> tuple[float, float]:
 
 
 def horizontal_velocity(error: tuple[float, float], gain: float, limit: float,
-                        direction: tuple[float, float] | None = None) -> tuple[float, float]:  # fmt: skip
+                        direction: tuple[float, float] | None = None,
+                        floor: float = 0.0) -> tuple[float, float]:  # fmt: skip
     """Velocity setpoint toward a horizontal position ``error`` (target − position) at most ``limit`` m/s.
 
     With a leg ``direction`` (unit vector from the leg's start to its end) the error splits into its cross-track
     part, flown first (the vehicle returns to the line), and its along-track part, given the speed that is left:
-    the vehicle keeps to the line however far the end is. Without one the direction to the target is kept."""
+    the vehicle keeps to the line however far the end is; up to the end the along-track speed stays at least
+    ``floor`` (a waypoint flown through). Without one the direction to the target is kept."""
     if direction is None:
         return cap((gain * error[0], gain * error[1]), limit)
     ux, uy = direction
@@ -132,6 +134,8 @@ def horizontal_velocity(error: tuple[float, float], gain: float, limit: float,
     cross = cap((gain * (error[0] - along * ux), gain * (error[1] - along * uy)), limit)
     left = math.sqrt(max(limit * limit - cross[0] ** 2 - cross[1] ** 2, 0.0))
     va = max(-left, min(left, gain * along))
+    if along > 0.0:
+        va = max(va, min(floor, left))
     return cross[0] + va * ux, cross[1] + va * uy
 
 

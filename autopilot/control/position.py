@@ -97,11 +97,12 @@ def thrust_attitude_envelope(
     previous_v_sp: Vec3,
     dt: float,
     leg_start: Vec3 | None = None,
+    through: float = 0.0,
 ) -> EnvelopeOutput:
     """The paper's gains as PX4's cascade inside PX4's envelope (autopilot/control/envelope.py).
 
     v_sp = (K3/K4) (r̄ − r) + v_ff: horizontally capped at ``limits.xy`` with its direction kept (along the leg
-    from ``leg_start`` when given), vertically within [−up, down]; moved from ``previous_v_sp`` at most
+    from ``leg_start`` when given, at least ``through`` × the limit up to r̄), vertically within [−up, down]; moved from ``previous_v_sp`` at most
     MPC_ACC_HOR / MPC_ACC_UP_MAX / MPC_ACC_DOWN_MAX per second. F_G = m (K4 (v_sp − v) − g e3), the vertical part
     clipped as the paper's, the horizontal part saturated in the tilt cone. Without limits (infinite speeds and
     rates, a flat cone) it is the paper's law with one cone instead of two axis clips."""
@@ -109,7 +110,8 @@ def thrust_attitude_envelope(
     kxy = k3[0] / k4[0] if k4[0] > 0 else 0.0
     kz = k3[2] / k4[2] if k4[2] > 0 else 0.0
     err = (r_bar[0] - position[0], r_bar[1] - position[1])
-    vx, vy = envelope.horizontal_velocity(err, kxy, limits.xy, envelope.leg_direction(leg_start, r_bar))
+    direction = envelope.leg_direction(leg_start, r_bar)
+    vx, vy = envelope.horizontal_velocity(err, kxy, limits.xy, direction, through * limits.xy)
     vx, vy = envelope.cap((vx + v_ff[0], vy + v_ff[1]), limits.xy)
     vz = clip(kz * (r_bar[2] - position[2]) + v_ff[2], -limits.up, limits.down)
     vx, vy = envelope.slew_xy((previous_v_sp[0], previous_v_sp[1]), (vx, vy), e.acc_hor, dt)

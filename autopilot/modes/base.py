@@ -48,6 +48,9 @@ class Setpoint:
     speed_limit: float | None = None  # a mission item asked for this horizontal speed limit, m/s
     acceleration: Vec3 = ZERO3  # NED feed-forward, m/s² (orbit: centripetal; altitude mode: the stick tilt)
     leg_start: Vec3 | None = None  # start of the straight leg to ``position`` (PX4's envelope keeps to the line)
+    # fraction of the horizontal speed limit kept up to ``position``: a fly-through waypoint the next leg leaves in
+    # (nearly) the same direction is passed at speed, as PX4's trajectory does (0: slow down into it)
+    through: float = 0.0
     takeoff: bool = False  # a mission's take-off item: PX4's take-off climb rate (MPC_TKO_SPEED)
     # no horizontal position (PX4's Descend): position and velocity setpoints are the state's horizontally, so the
     # loop adds no horizontal correction and the vehicle stays level instead of chasing a drifting estimate

@@ -8,7 +8,19 @@ from typing import NamedTuple
 
 from autopilot.common.linalg3 import ZERO3, Vec3
 from autopilot.common.modes import Mode
-from autopilot.control.guidance import INTERNAL_SEQ, JUMP, LAND, ROI, ROI_NONE, RTL, TAKEOFF, WAYPOINT, Waypoint
+from autopilot.control.envelope import leg_direction
+from autopilot.control.guidance import (
+    ACTION,
+    INTERNAL_SEQ,
+    JUMP,
+    LAND,
+    ROI,
+    ROI_NONE,
+    RTL,
+    TAKEOFF,
+    WAYPOINT,
+    Waypoint,
+)
 from autopilot.modes.base import Setpoint, Task, TaskContext, TaskInput
 from autopilot.modes.descent import Descent
 
@@ -91,7 +103,23 @@ class MissionTask(Task):
             return self.hold()
         yaw = self._yaw(wp, v.position)  # before the leg moves on: MPC_YAW_MODE 3 faces along the leg flown so far
         leg = self._leg_start(v.position)
-        return Setpoint(wp.position, ZERO3, yaw, leg_start=leg, takeoff=wp.action == TAKEOFF)
+        through = self._through(wp, leg)
+        return Setpoint(wp.position, ZERO3, yaw, leg_start=leg, takeoff=wp.action == TAKEOFF, through=through)
+
+    def _through(self, wp: Waypoint, leg: Vec3) -> float:
+        """How much of the cruise speed a fly-through waypoint keeps: cos of the turn onto the next leg (1 on a
+        straight line, 0 from a right angle on), so the vehicle still slows into corners."""
+        g = self.guidance
+        if wp.kind != WAYPOINT or wp.hold_time > 0.0 or wp.action == TAKEOFF:
+            return 0.0
+        nxt = next((w for w in g.waypoints[g.active + 1 :] if w.kind != ACTION), None)
+        if nxt is None or nxt.kind != WAYPOINT or nxt.action == TAKEOFF:
+            return 0.0
+        a = leg_direction(leg, wp.position)
+        b = leg_direction(wp.position, nxt.position)
+        if a is None or b is None:
+            return 0.0
+        return max(0.0, a[0] * b[0] + a[1] * b[1])
 
     def _advance(self, t: float, v: TaskInput) -> None:
         """Accept the active waypoint when reached (a LAND item is done on touchdown, not over its point)."""

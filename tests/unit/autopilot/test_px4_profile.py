@@ -14,6 +14,7 @@ from autopilot.common.mission import MissionItem
 from autopilot.common.modes import Mode
 from autopilot.control import envelope
 from autopilot.control.asmc import AsmcParams
+from autopilot.control.guidance import Waypoint
 from autopilot.flight_controller import FlightController, FlightControllerConfig
 from autopilot.mission import to_waypoints
 from autopilot.params import ParamError, ParamStore
@@ -150,3 +151,29 @@ def test_envelope_parameters_take_effect_and_are_refused_in_the_paper_profile():
         paper.set("MPC_TKO_SPEED", 2.0)
     paper.set("MPC_TILTMAX_AIR", 30.0)  # shared with the stick modes, which every profile flies
     assert paper.fc.commander.p.sticks.tilt_max_air == 30.0 and paper.fc.config.envelope is None
+
+
+def _fly_line(turn_east: float) -> dict[int, list[float]]:
+    """Items 20 m apart north at 10 m (the last one ``turn_east`` m east of the line); horizontal speeds per
+    active item."""
+    h = Px4()
+    h.climb_to(10.0)
+    points = [(20.0 * i, 0.0) for i in range(4)] + [(60.0, turn_east) if turn_east else (80.0, 0.0)]
+    wps = tuple(Waypoint((n, e, -10.0), math.nan, acceptance_radius=2.0, seq=i) for i, (n, e) in enumerate(points))
+    h.fc.load_mission(wps)
+    assert h.fc.set_mode(Mode.MISSION)[0]
+    speeds: dict[int, list[float]] = {}
+    t0 = h.fc.time
+    while h.fc.time - t0 < 40.0 and not h.fc.guidance.finished:
+        h.step(0.1)
+        speeds.setdefault(h.fc.guidance.active, []).append(math.hypot(*h.sim.state.velocity[:2]))
+    return speeds
+
+
+def test_fly_through_waypoints_on_a_straight_line_keep_the_cruise_speed():
+    """PX4's trajectory passes a fly-through waypoint the next leg continues straight from at MPC_XY_CRUISE; a
+    right-angle turn is still slowed into."""
+    straight = _fly_line(0.0)
+    assert min(straight[2] + straight[3]) > 4.9
+    corner = _fly_line(20.0)  # item 3 at (60, 0) turns east
+    assert corner[3][-1] < 4.5 and min(corner[4]) < 2.5  # slowing on the way in, turning slowly
