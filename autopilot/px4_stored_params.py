@@ -261,21 +261,6 @@ STORED_PARAMS: tuple[StoredParam, ...] = (
     ),
     # --- return -----------------------------------------------------------------------------------------------
     StoredParam(
-        "RTL_TYPE",
-        I,
-        0,
-        0,
-        6,
-        "",
-        "return type: 0 home/rally direct, 1 mission landing/rally, 2 mission "
-        "path, 3 closest safe destination, 4 mission path closest, 5 rally only, 6 home if battery allows "
-        "else rally",
-        _M,
-        "test_multicopter_rtl (x3) set 6: return to home, or to the closest rally point "
-        "when it is closer (400 m out, rally point at 300 m north)",
-        _RTL,
-    ),
-    StoredParam(
         "RTL_CONE_ANG",
         I,
         45,

@@ -18,11 +18,19 @@ class Phase(enum.Enum):
     DESCEND = enum.auto()  # over the destination, down to RTL_DESCEND_ALT (PX4's envelope only)
 
 
-def rtl_destination(position: Vec3, rally_points: tuple[Vec3, ...]) -> tuple[tuple[float, float], bool]:
+# RTL_TYPE values whose destination is a rally point only, home when there is none (PX4 rtl_params.yaml: 1 "closest
+# safe point other than home", 5 "rally points only"); the mission-path types 2 and 4 fly direct here
+RALLY_ONLY_TYPES = (1, 5)
+
+
+def rtl_destination(
+    position: Vec3, rally_points: tuple[Vec3, ...], rtl_type: int = 0
+) -> tuple[tuple[float, float], bool]:
     """Where RTL goes: home (the origin) or the closest rally point when it is nearer, horizontally (PX4 RTL_TYPE 0,
-    "closest safe point"); True when it is a rally point."""
+    "closest safe point"; 6 without a battery-time verdict, the same), or the closest rally point whatever home's
+    distance for the RTL_TYPE values of ``RALLY_ONLY_TYPES``; True when it is a rally point."""
     best, rally = (0.0, 0.0), False
-    d_best = math.hypot(position[0], position[1])
+    d_best = math.inf if rally_points and rtl_type in RALLY_ONLY_TYPES else math.hypot(position[0], position[1])
     for r in rally_points:
         d = math.hypot(position[0] - r[0], position[1] - r[1])
         if d < d_best:
@@ -36,7 +44,7 @@ class RtlTask(Task):
         p = self.config().commander
         self.phase = Phase.CLIMB
         self.z = min(v.ground_z - p.rtl_altitude, v.position[2])  # NED z of the return leg
-        self.xy, self.rally = rtl_destination(v.position, v.rally_points)
+        self.xy, self.rally = rtl_destination(v.position, v.rally_points, p.rtl_type)
         self.leg: Vec3 = ZERO3  # where the return leg started
         self.wait: float | None = None  # when it reached RTL_DESCEND_ALT over the destination
 

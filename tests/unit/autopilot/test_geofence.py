@@ -150,6 +150,14 @@ def test_rtl_destination_is_the_closest_of_home_and_the_rally_points():
     rally = ((30.0, 0.0, -10.0), (0.0, -40.0, -10.0))
     assert rtl_destination((25.0, 0.0, -5.0), rally) == ((30.0, 0.0), True)
     assert rtl_destination((5.0, -5.0, -5.0), rally) == ((0.0, 0.0), False)
+    assert rtl_destination((5.0, -5.0, -5.0), rally, rtl_type=6) == ((0.0, 0.0), False)
+
+
+@pytest.mark.parametrize("rtl_type", [1, 5])
+def test_rtl_types_1_and_5_go_to_a_rally_point_even_when_home_is_closer(rtl_type):
+    rally = ((30.0, 0.0, -10.0), (0.0, -40.0, -10.0))
+    assert rtl_destination((5.0, -5.0, -5.0), rally, rtl_type) == ((30.0, 0.0), True)
+    assert rtl_destination((5.0, -5.0, -5.0), (), rtl_type) == ((0.0, 0.0), False)  # none: home
     assert rtl_destination((1.0, -35.0, -5.0), rally) == ((0.0, -40.0), True)
     assert rtl_destination((25.0, 0.0, -5.0), ()) == ((0.0, 0.0), False)
 

@@ -35,11 +35,11 @@ def test_table_errors_finds_each_kind_of_mistake():
     "MIS_TKO_LAND_REQ",
 ])  # fmt: skip
 def test_every_name_the_suite_sets_or_gets_is_listed(name):
-    assert name in BY_NAME
+    assert name in BY_NAME or name in ParamStore(FlightController(FlightControllerConfig())).index  # or modelled
 
 
 @pytest.mark.parametrize("name, kind, default, lo, hi", [
-    ("COM_RCL_EXCEPT", "INT32", 0, 0, 31), ("EKF2_HGT_REF", "INT32", 1, 0, 3), ("RTL_TYPE", "INT32", 0, 0, 6),
+    ("COM_RCL_EXCEPT", "INT32", 0, 0, 31), ("EKF2_HGT_REF", "INT32", 1, 0, 3),
     ("GF_SOURCE", "INT32", 0, 0, 1), ("GF_CONT_H_MARGIN", "REAL32", 0.0, 0.0, 10000.0),
     ("COM_FAIL_ACT_T", "REAL32", 5.0, 0.0, 25.0), ("MPC_XY_P", "REAL32", 0.95, 0.0, 2.0),
     ("PWM_MAIN_FUNC1", "INT32", 101, 0, 2100), ("PWM_MAIN_FUNC5", "INT32", 0, 0, 2100),
@@ -50,10 +50,10 @@ def test_px4_types_defaults_and_ranges(name, kind, default, lo, hi):
 
 
 def test_check_refuses_what_px4_refuses():
-    rtl = BY_NAME["RTL_TYPE"]
-    assert rtl.check(6) is None
-    assert "outside" in (rtl.check(7) or "")
-    assert "integer" in (rtl.check(1.5) or "")
+    hgt = BY_NAME["EKF2_HGT_REF"]
+    assert hgt.check(3) is None
+    assert "outside" in (hgt.check(4) or "")
+    assert "integer" in (hgt.check(1.5) or "")
     assert "finite" in (BY_NAME["MPC_XY_P"].check(math.nan) or "")
 
 
@@ -67,7 +67,6 @@ def test_model_rows_name_a_case_and_stored_rows_do_not_claim_one():
     assert {p.name for p in STORED_PARAMS if p.effect is Effect.MODEL} >= {
         "COM_RCL_EXCEPT",
         "EKF2_HGT_REF",
-        "RTL_TYPE",
         "GF_CONT_H_MARGIN",
         "COM_FAIL_ACT_T",
         "PWM_MAIN_FUNC5",
