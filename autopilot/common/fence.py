@@ -2,8 +2,10 @@
 
 Items are validated as PX4's src/modules/mavlink/mavlink_mission.cpp does (``parse_mavlink_mission_item`` and the
 fence check of ``handle_mission_item_both``): fence and rally items carry a global position (frames GLOBAL,
-GLOBAL_INT, GLOBAL_RELATIVE_ALT(_INT)); a polygon vertex carries the polygon's vertex count in param1 (fewer than
-3: MAV_MISSION_ERROR), a circle its radius. The geometry follows PX4 src/modules/navigator/geofence.cpp
+GLOBAL_INT, GLOBAL_RELATIVE_ALT(_INT)); a polygon vertex carries the polygon's vertex count in param1, rounded to
+the nearest integer and stored rounded (not finite, fewer than 3 or more than the fence holds: INVALID_PARAM1; a
+polygon whose vertices are not that many consecutive items of one command and count: INVALID), a circle its
+radius. The geometry follows PX4 src/modules/navigator/geofence.cpp
 (``isInsidePolygonOrCircle``): a position is inside the fence when it is inside at least one inclusion area (if
 there is any) and outside every exclusion area. Areas are tested on the local NED plane about home
 (autopilot/common/geo.py), horizontally only; the altitude limit is GF_MAX_VER_DIST's (docs/px4-compatibility.md
@@ -78,11 +80,25 @@ def validate_fence_item(item: MissionItem) -> int:
     result = _position(item)
     if result != m.MAV_MISSION_ACCEPTED:
         return result
-    if item.command in POLYGON_COMMANDS and not (math.isfinite(item.param1) and int(item.param1 + 0.5) >= 3):
-        return m.MAV_MISSION_ERROR  # PX4: "Fence: too few vertices"
+    if item.command in POLYGON_COMMANDS and vertex_count(item) is None:
+        return m.MAV_MISSION_INVALID_PARAM1
     if item.command in CIRCLE_COMMANDS and not (math.isfinite(item.param1) and item.param1 > 0):
         return m.MAV_MISSION_INVALID_PARAM1
     return m.MAV_MISSION_ACCEPTED
+
+
+def vertex_count(item: MissionItem) -> int | None:
+    """A polygon vertex's count, param1 rounded to the nearest integer (halves up); None when it is not a count
+    of 3 up to MAX_FENCE_ITEMS."""
+    if not math.isfinite(item.param1):
+        return None
+    n = math.floor(item.param1 + 0.5)
+    return n if 3 <= n <= MAX_FENCE_ITEMS else None
+
+
+def stored_fence_items(items: list[MissionItem]) -> list[MissionItem]:
+    """What a validated fence upload stores: each vertex with its rounded count, as the download returns it."""
+    return [it._replace(param1=float(vertex_count(it) or 0)) if it.command in POLYGON_COMMANDS else it for it in items]
 
 
 def validate_rally_item(item: MissionItem) -> int:
@@ -103,10 +119,10 @@ def validate_fence(items: list[MissionItem]) -> tuple[int, str]:
         if it.command not in POLYGON_COMMANDS:
             i += 1
             continue
-        n = int(it.param1 + 0.5)
+        n = vertex_count(it) or 0
         run = items[i : i + n]
-        if len(run) < n or any(v.command != it.command or int(v.param1 + 0.5) != n for v in run):
-            return m.MAV_MISSION_ERROR, f"polygon at item {it.seq} incomplete"
+        if len(run) < n or any(v.command != it.command or vertex_count(v) != n for v in run):
+            return m.MAV_MISSION_INVALID, f"polygon at item {it.seq} incomplete"
         i += n
     return m.MAV_MISSION_ACCEPTED, ""
 
@@ -127,7 +143,7 @@ def build_fence(items: list[MissionItem], home: GeoPoint) -> Geofence:
     while i < len(items):
         it = items[i]
         if it.command in POLYGON_COMMANDS:
-            n = int(it.param1 + 0.5)
+            n = vertex_count(it) or 0
             verts = tuple(_ned(v, home)[:2] for v in items[i : i + n])
             polygons.append(Polygon(it.command in INCLUSION, verts))
             i += n

@@ -379,7 +379,7 @@ class MissionService(Service):
     def _replace(self, mtype: int, items: list[mi.MissionItem], current: int) -> None:
         """Swap a type's stored items for new ones (validated) and apply them to the vehicle."""
         store = self.stores[mtype]
-        store.items = list(items)
+        store.items = fe.stored_fence_items(items) if mtype == FENCE else list(items)
         v = self.port.vehicle
         if mtype == FENCE:
             v.load_geofence(fe.build_fence(store.items, v.home))

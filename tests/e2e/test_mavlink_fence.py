@@ -41,7 +41,7 @@ def test_fence_and_rally_transfers_item_and_item_int_clear_and_staging(client):
     assert [g.command for g in got] == [x["command"] for x in mixed] and got[4].param1 == 40.0
     assert all(abs(g.x - x["x"] * 1e-7) < 1e-5 and abs(g.y - x["y"] * 1e-7) < 1e-5 for g, x in zip(got, mixed))
     # staging: a refused upload (a 4-vertex polygon with 3 vertices; a waypoint) leaves the stored fence
-    assert upload(c, fence_square(10.0)[:3], mission_type=FENCE)[0] == m.MAV_MISSION_ERROR
+    assert upload(c, fence_square(10.0)[:3], mission_type=FENCE)[0] == m.MAV_MISSION_INVALID
     c.wait_text("fence refused: polygon at item 0 incomplete")
     assert upload(c, [_wp(0, 1, 1, 2.0)], mission_type=FENCE)[0] == m.MAV_MISSION_UNSUPPORTED
     assert [g.command for g in download(c, mission_type=FENCE)] == [x["command"] for x in mixed]

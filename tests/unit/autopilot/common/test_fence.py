@@ -66,8 +66,14 @@ def test_build_fence_puts_the_areas_on_the_local_plane():
     ("it", "result"),
     [
         (item(0, INC, 1, 1, p1=4), m.MAV_MISSION_ACCEPTED),
-        (item(0, INC, 1, 1, p1=2), m.MAV_MISSION_ERROR),  # PX4: too few vertices
-        (item(0, EXC, 1, 1, p1=math.nan), m.MAV_MISSION_ERROR),
+        (item(0, INC, 1, 1, p1=2), m.MAV_MISSION_INVALID_PARAM1),  # too few vertices
+        (item(0, EXC, 1, 1, p1=math.nan), m.MAV_MISSION_INVALID_PARAM1),
+        (item(0, EXC, 1, 1, p1=math.inf), m.MAV_MISSION_INVALID_PARAM1),
+        (item(0, EXC, 1, 1, p1=-1), m.MAV_MISSION_INVALID_PARAM1),
+        (item(0, EXC, 1, 1, p1=64.5), m.MAV_MISSION_INVALID_PARAM1),  # 65: more than the fence holds
+        (item(0, EXC, 1, 1, p1=65536), m.MAV_MISSION_INVALID_PARAM1),
+        (item(0, EXC, 1, 1, p1=2.5), m.MAV_MISSION_ACCEPTED),  # 3: halves round up
+        (item(0, EXC, 1, 1, p1=64.4), m.MAV_MISSION_ACCEPTED),
         (item(0, CIRCLE_INC, 1, 1, p1=10), m.MAV_MISSION_ACCEPTED),
         (item(0, CIRCLE_INC, 1, 1, p1=0), m.MAV_MISSION_INVALID_PARAM1),
         (item(0, m.MAV_CMD_NAV_FENCE_RETURN_POINT, 1, 1), m.MAV_MISSION_ACCEPTED),
@@ -96,9 +102,17 @@ def test_a_polygon_must_be_its_count_of_consecutive_vertices():
     ok = [*square(0, INC, 10.0), item(4, CIRCLE_INC, 0, 0, p1=50), *square(5, EXC, 2.0)]
     assert fe.validate_fence(ok) == (m.MAV_MISSION_ACCEPTED, "")
     short = square(0, INC, 10.0)[:3]
-    assert fe.validate_fence(short)[0] == m.MAV_MISSION_ERROR
+    assert fe.validate_fence(short)[0] == m.MAV_MISSION_INVALID
     mixed = [*square(0, INC, 10.0)[:2], *square(2, EXC, 10.0)[:2]]
-    assert fe.validate_fence(mixed)[0] == m.MAV_MISSION_ERROR
+    assert fe.validate_fence(mixed)[0] == m.MAV_MISSION_INVALID
     interrupted = [*square(0, INC, 10.0)[:2], item(2, CIRCLE_INC, 0, 0, p1=5), *square(3, INC, 10.0)[:2]]
     result, why = fe.validate_fence(interrupted)
-    assert result == m.MAV_MISSION_ERROR and "item 0" in why
+    assert result == m.MAV_MISSION_INVALID and "item 0" in why
+
+
+def test_a_vertex_count_is_stored_rounded():
+    sent = [it._replace(param1=3.4) for it in square(0, INC, 10.0)[:3]]
+    assert fe.validate_fence(sent)[0] == m.MAV_MISSION_ACCEPTED
+    assert [it.param1 for it in fe.stored_fence_items(sent)] == [3.0, 3.0, 3.0]
+    circle = item(0, CIRCLE_INC, 0, 0, p1=12.5)
+    assert fe.stored_fence_items([circle]) == [circle]

@@ -103,10 +103,10 @@ def test_refusals_keep_the_stored_fence_with_px4s_results():
     _upload(rig, svc, square(), FENCE)
     before = list(svc.stores[FENCE].items)
     cases = [
-        ([_spec(0, INC, 1, 1, p1=2), *square()[1:3]], m.MAV_MISSION_ERROR, "fence item 0 refused"),  # < 3 vertices
+        ([_spec(0, INC, 1, 1, p1=2), *square()[1:3]], m.MAV_MISSION_INVALID_PARAM1, "fence item 0 refused"),  # < 3
         ([_spec(0, m.MAV_CMD_NAV_WAYPOINT, 1, 1)], m.MAV_MISSION_UNSUPPORTED, "fence item 0 refused"),
         ([_spec(0, INC, 1, 1, p1=4, frame=m.MAV_FRAME_LOCAL_NED)], m.MAV_MISSION_UNSUPPORTED_FRAME, "refused"),
-        (square()[:3], m.MAV_MISSION_ERROR, "polygon at item 0 incomplete"),  # 3 of a 4-vertex polygon
+        (square()[:3], m.MAV_MISSION_INVALID, "polygon at item 0 incomplete"),  # 3 of a 4-vertex polygon
         ([_spec(0, m.MAV_CMD_NAV_FENCE_CIRCLE_INCLUSION, 0, 0, p1=-5)], m.MAV_MISSION_INVALID_PARAM1, "refused"),
     ]
     for specs, result, text in cases:
@@ -218,3 +218,14 @@ def test_a_repeated_count_re_requests_only_for_the_same_type():
     svc.handle(rig.link, GCS.msg("mission_count", 1, 1, 2, RALLY))  # the same client starts a rally upload
     (req,) = rig.link.sent("MISSION_REQUEST_INT")
     assert req.mission_type == RALLY and svc.upload.mtype == RALLY
+
+
+def test_a_rounded_vertex_count_is_what_the_fence_stores():
+    """PX4 rounds param1 of a vertex to the nearest integer (2.5 is 3) and the download returns the rounded count."""
+    rig = Rig()
+    svc = MissionService(rig.port)
+    tri = [(seq, frame, command, 2.5, x, y, z) for seq, frame, command, _, x, y, z in square()[:3]]
+    (ack,) = _upload(rig, svc, tri, FENCE)
+    assert ack.type == m.MAV_MISSION_ACCEPTED
+    assert [it.param1 for it in svc.stores[FENCE].items] == [3.0, 3.0, 3.0]
+    assert len(rig.vehicle.fences[-1].polygons[0].vertices) == 3
