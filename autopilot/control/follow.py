@@ -5,20 +5,25 @@ follow_target_estimator/TargetEstimator.cpp), simplified where noted in docs/px4
 
 - the target estimate: each FOLLOW_TARGET position is blended with the prediction by the gain 1 − FLW_TGT_RS
   (lower responsiveness values follow the measurements more closely, as PX4's parameter says); the velocity is
-  the message's own when it carries one, else the change of the blended position; between messages the estimate
-  is extrapolated with its velocity;
+  the message's own when it carries one, else the change of the blended position over at least
+  MIN_VELOCITY_DT (two messages closer in time keep the velocity); a message that repeats the last one exactly
+  (MAVSDK re-sends its last target location every second when no new one was set) is no new measurement; between
+  messages the estimate is extrapolated with its velocity;
 - the vehicle stands FLW_TGT_DST from the target at the follow angle FLW_TGT_FA measured clockwise from the
   target's course (180: behind it); the course is frozen while the target moves slower than 1 m/s, and the angle
   around the target turns no faster than FLW_TGT_MAX_VEL / FLW_TGT_DST;
 - altitude (FLW_TGT_ALT_M): 0 and 1 (2D, and 2D over terrain: the ground here is flat) at least FLW_TGT_HT above
   home, 2 (3D) FLW_TGT_HT above the target; more than 3 m from that altitude the vehicle only climbs or sinks;
-- the yaw faces the target when it is more than 1 m away; the target velocity is the velocity feed-forward.
+- the yaw faces the target when it is more than 1 m away; the target velocity is the velocity feed-forward;
+- the sticks adjust the height (throttle, 1.5 m/s), the distance (pitch, 2 m/s) and the follow angle (roll,
+  1.5 rad/s, clockwise, at most FLW_TGT_MAX_VEL / distance), each only while the vehicle is within half a second
+  of that adjustment speed from its setpoint, so the setting never runs away from the vehicle.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import NamedTuple
 
 from autopilot.common.linalg3 import Vec3
@@ -30,6 +35,13 @@ ALT_ACCEPTANCE = 3.0  # m, FlightTaskAutoFollowTarget ALT_ACCEPTANCE_THRESHOLD
 MIN_YAW_DISTANCE = 1.0  # m, MINIMUM_DISTANCE_TO_TARGET_FOR_YAW_CONTROL
 COURSE_DEADZONE = 1.0  # m/s, TARGET_VELOCITY_DEADZONE_FOR_ORIENTATION_TRACKING
 ALT_2D, ALT_2D_TERRAIN, ALT_3D = 0, 1, 2  # FLW_TGT_ALT_M
+MIN_VELOCITY_DT = 0.1  # s: the shortest interval a velocity is estimated over (late messages arrive bunched)
+# FlightTaskAutoFollowTarget's stick adjustment: full deflection changes the height and the distance at these
+# speeds (m/s) and the angle at this rate (rad/s); applied only while the setpoint is within ADJUST_WINDOW s of
+# that speed from the vehicle; the adjusted height and distance stay within [ADJUST_MIN, ADJUST_MAX] m
+HEIGHT_ADJUST_SPEED, DISTANCE_ADJUST_SPEED, ANGLE_ADJUST_SPEED = 1.5, 2.0, 1.5
+ADJUST_WINDOW = 0.5
+ADJUST_MIN, ADJUST_MAX = 1.0, 100.0
 
 
 @dataclass(frozen=True)
@@ -64,6 +76,7 @@ class TargetEstimate(NamedTuple):
     position: Vec3  # NED, m, at time t
     velocity: Vec3  # NED, m/s
     t: float  # controller time of the last measurement, s
+    measured: tuple[Vec3, Vec3 | None] | None = None  # the last message's own position and velocity
 
     def at(self, t: float) -> Vec3:
         dt = max(t - self.t, 0.0)
@@ -74,17 +87,54 @@ class TargetEstimate(NamedTuple):
 def fuse(est: TargetEstimate | None, position: Vec3, velocity: Vec3 | None, t: float,
          responsiveness: float) -> TargetEstimate:  # fmt: skip
     """The estimate after one FOLLOW_TARGET measurement at controller time ``t``."""
+    raw = (position, velocity)
     if est is None:
-        return TargetEstimate(position, velocity if velocity is not None else (0.0, 0.0, 0.0), t)
+        return TargetEstimate(position, velocity if velocity is not None else (0.0, 0.0, 0.0), t, raw)
+    if est.measured == raw:
+        return est
     g = 1.0 - min(max(responsiveness, 0.0), 1.0)
     pred = est.at(t)
     pos = (pred[0] + g * (position[0] - pred[0]), pred[1] + g * (position[1] - pred[1]),
            pred[2] + g * (position[2] - pred[2]))  # fmt: skip
     if velocity is None:
         dt = t - est.t
-        velocity = est.velocity if dt <= 1e-6 else tuple((pos[i] - est.position[i]) / dt for i in range(3))  # type: ignore[assignment]
+        if dt < MIN_VELOCITY_DT:
+            return TargetEstimate(pos, est.velocity, t, raw)
+        velocity = tuple((pos[i] - est.position[i]) / dt for i in range(3))  # type: ignore[assignment]
     assert velocity is not None
-    return TargetEstimate(pos, (velocity[0], velocity[1], velocity[2]), t)
+    return TargetEstimate(pos, (velocity[0], velocity[1], velocity[2]), t, raw)
+
+
+class Tuning(NamedTuple):
+    """The sticks' changes to FLW_TGT_HT, FLW_TGT_DST and FLW_TGT_FA while following."""
+
+    height: float = 0.0  # m
+    distance: float = 0.0  # m
+    angle: float = 0.0  # rad, clockwise
+
+
+def tuned(p: FollowParams, t: Tuning) -> FollowParams:
+    """The follow parameters with the sticks' changes."""
+    return replace(
+        p,
+        height=min(max(p.height + t.height, ADJUST_MIN), ADJUST_MAX),
+        distance=min(max(p.distance + t.distance, ADJUST_MIN), ADJUST_MAX),
+        angle=math.degrees(wrap_pi(math.radians(p.angle) + t.angle)),
+    )
+
+
+def adjust(t: Tuning, p: FollowParams, throttle: float, pitch: float, roll: float, dt: float, z_error: float,
+           distance_error: float, angle_error: float) -> Tuning:  # fmt: skip
+    """One step of the stick adjustment: ``p`` is the tuned setting, the sticks are shaped (deadzone, expo) in
+    [-1, 1], the errors are setpoint − vehicle (NED z, distance to the target, orbit angle)."""
+    height, distance, angle = t
+    if abs(z_error) < HEIGHT_ADJUST_SPEED * ADJUST_WINDOW:
+        height += HEIGHT_ADJUST_SPEED * throttle * dt
+    if abs(distance_error) < DISTANCE_ADJUST_SPEED * ADJUST_WINDOW:
+        distance += DISTANCE_ADJUST_SPEED * pitch * dt
+    if abs(wrap_pi(angle_error)) < ANGLE_ADJUST_SPEED * ADJUST_WINDOW:
+        angle = wrap_pi(angle + min(ANGLE_ADJUST_SPEED, p.max_velocity / max(p.distance, 1e-3)) * roll * dt)
+    return Tuning(height, distance, angle)
 
 
 class FollowState(NamedTuple):

@@ -6,6 +6,7 @@ import math
 import pytest
 
 from autopilot.common.modes import Mode
+from autopilot.control.sticks import CENTRED, Sticks
 from tests.support.harness import Harness
 
 
@@ -117,3 +118,46 @@ def test_set_mode_orbit_circles_one_metre_around_the_vehicle_with_the_parameter_
     radii, _, swept = _lap(h, c, 6.3)  # one lap of 1 m at 1 m/s
     # a steady circle round the vehicle's old position; at 1 rad/s the loops' lag widens it to about 1.4 m
     assert max(radii) - min(radii) < 0.1 and abs(sum(radii) / len(radii) - 1.0) < 0.5 and swept > 2 * math.pi
+
+
+def _follow_with_sticks(h: Harness, sticks: Sticks, seconds: float) -> None:
+    """A stationary target at home, one message a second, the sticks held for ``seconds``."""
+    for _ in range(round(seconds / 0.1)):
+        h.fc.set_manual_control(sticks)
+        h.step(0.1)
+        if round(h.fc.time * 10) % 10 == 0:
+            h.fc.follow_target((0.0, 0.0, 0.0), None)
+
+
+def test_follow_target_sticks_adjust_height_distance_and_angle_as_px4():
+    """FlightTaskAutoFollowTarget: full throttle raises the follow height 1.5 m/s, full pitch widens the distance
+    2 m/s, full right roll turns the follow angle clockwise at min(1.5 rad/s, FLW_TGT_MAX_VEL / distance)."""
+    h = Harness()
+    _airborne(h)
+    h.fc.follow_target((0.0, 0.0, 0.0), None)
+    assert h.fc.set_mode(Mode.FOLLOW_TARGET)[0]
+    _follow_with_sticks(h, CENTRED, 15.0)  # out to FLW_TGT_DST (8 m), at FLW_TGT_HT (8 m)
+
+    def where():
+        n, e, d = h.sim.state.position
+        return -d, math.hypot(n, e), math.atan2(e, n)
+
+    height0, dist0, angle0 = where()
+    assert height0 == pytest.approx(8.0, abs=0.3) and dist0 == pytest.approx(8.0, abs=0.5)
+    _follow_with_sticks(h, Sticks(0.0, 0.0, 1.0, 0.0), 3.0)
+    _follow_with_sticks(h, CENTRED, 3.0)
+    height1, _, _ = where()
+    assert 2.25 < height1 - height0 <= 4.6  # 1.5 m/s for 3 s at most
+    _follow_with_sticks(h, Sticks(1.0, 0.0, 0.0, 0.0), 3.0)
+    _follow_with_sticks(h, CENTRED, 3.0)
+    _, dist1, _ = where()
+    assert 1.5 < dist1 - dist0 <= 6.1
+    _follow_with_sticks(h, Sticks(0.0, 1.0, 0.0, 0.0), 3.0)
+    _follow_with_sticks(h, CENTRED, 3.0)
+    _, dist2, angle1 = where()
+    rate = min(1.5, 5.0 / dist2)  # FLW_TGT_MAX_VEL 5 m/s
+    assert 0.5 * rate * 3.0 < math.remainder(angle1 - angle0, 2 * math.pi) <= 1.5 * 3.0  # PX4's check, and its cap
+    tuning = h.fc.commander.task.tuning
+    _follow_with_sticks(h, CENTRED, 10.0)
+    assert h.fc.commander.task.tuning == tuning  # centred sticks keep the adjusted setting
+    assert where()[0] == pytest.approx(8.0 + tuning.height, abs=0.3)

@@ -19,6 +19,21 @@ def test_the_estimate_blends_by_responsiveness_and_extrapolates():
     assert no_vel.velocity == pytest.approx((0.0, 2.0, 0.0))  # from the positions when the message has none
 
 
+def test_a_repeated_message_or_a_bunched_one_does_not_stop_the_estimated_target():
+    """Position-only targets at 2 m/s north, 1 Hz: MAVSDK's re-send of the last location half a second later and a
+    message 20 ms after the previous one leave the velocity at the target's."""
+    e = fuse(None, (0.0, 0.0, 0.0), None, 0.0, 0.1)
+    e = fuse(e, (2.0, 0.0, 0.0), None, 1.0, 0.1)
+    e = fuse(e, (4.0, 0.0, 0.0), None, 2.0, 0.1)
+    assert e.velocity[0] == pytest.approx(2.0, abs=0.2)
+    again = fuse(e, (4.0, 0.0, 0.0), None, 2.5, 0.1)  # the same message once more
+    assert again == e and again.at(3.0)[0] == pytest.approx(6.0, abs=0.2)
+    bunched = fuse(e, (4.05, 0.0, 0.0), None, 2.02, 0.1)
+    assert bunched.velocity == e.velocity and bunched.t == 2.02
+    later = fuse(bunched, (6.0, 0.0, 0.0), None, 3.0, 0.1)
+    assert later.velocity[0] == pytest.approx(2.0, abs=0.2)
+
+
 def test_it_stands_behind_the_target_at_the_follow_distance_and_height():
     p = FollowParams()
     est = TargetEstimate((0.0, 0.0, 0.0), (0.0, 2.0, 0.0), 0.0)  # heading east at 2 m/s
