@@ -13,6 +13,7 @@ from dataclasses import dataclass, field, replace
 from typing import NamedTuple, Protocol, TypeVar
 
 from autopilot.checks import VehicleFacts, mode_refusal
+from autopilot.common.fence import Geofence
 from autopilot.common.linalg3 import ZERO3, Vec3
 from autopilot.common.modes import LandedState, Mode
 from autopilot.control.envelope import EnvelopeParams
@@ -101,6 +102,7 @@ class Commander:
         self._task_t: float | None = None  # controller time of the active task's last update (None: not yet)
         self.ground_z = 0.0  # NED z of the take-off point (where the vehicle was armed)
         self.rally_points: tuple[Vec3, ...] = ()  # NED, from a rally upload
+        self.fence = Geofence()  # the uploaded geofence, for the tasks (the failsafes enforce it)
         # inputs the tasks read: an offboard setpoint stream, a follow target, manual control sticks
         self.offboard: OffboardTarget | None = None  # set while a fresh setpoint stream exists
         self.target: TargetEstimate | None = None  # the FOLLOW_TARGET estimate; None: no (or a lost) target
@@ -254,6 +256,7 @@ class Commander:
             self.offboard,
             self.target,
             self.rally_points,
+            self.fence,
         )
 
     def setpoint(self, t: float, position: Vec3, velocity: Vec3, yaw: float) -> Setpoint:

@@ -360,6 +360,7 @@ class FlightController:
     def load_geofence(self, fence: Geofence) -> None:
         """The fence to enforce from the next step (an empty one: only GF_MAX_HOR_DIST / GF_MAX_VER_DIST)."""
         self.failsafes.fence.fence = fence
+        self.commander.fence = fence
 
     def load_rally_points(self, points: tuple[Vec3, ...]) -> None:
         """NED rally points: RTL goes to the closest of them and home."""

@@ -16,6 +16,7 @@ from autopilot.common.linalg3 import ZERO3, Vec3
 from autopilot.common.modes import Mode
 from autopilot.common.rotations import Quat
 from autopilot.control.envelope import EnvelopeParams
+from autopilot.common.fence import Geofence
 from autopilot.control.follow import FollowParams, TargetEstimate
 from autopilot.control.guidance import WaypointGuidance
 from autopilot.control.orbit import OrbitParams
@@ -71,6 +72,7 @@ class TaskInput(NamedTuple):
     offboard: OffboardTarget | None = None  # the newest offboard setpoint while the stream is fresh
     target: TargetEstimate | None = None  # the FOLLOW_TARGET estimate; None: no (or a lost) target
     rally_points: tuple[Vec3, ...] = ()  # NED
+    fence: Geofence = Geofence()  # the uploaded geofence (a return's path keeps to it)
 
     def at(self, position: Vec3, yaw: float) -> TaskInput:
         """The same input with the position and yaw a switch hands to the next task."""

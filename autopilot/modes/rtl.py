@@ -1,12 +1,14 @@
 """RTL: climb to RTL_RETURN_ALT if lower, fly at that altitude to home or to the closest rally point if one is
-nearer (PX4 navigator/rtl.cpp with RTL_TYPE 0), descend to RTL_DESCEND_ALT and wait RTL_LAND_DELAY with PX4's
-envelope, then LAND there."""
+nearer (PX4 navigator/rtl.cpp with RTL_TYPE 0), around the geofence's areas when the straight line would cross one
+(PX4's geofence avoidance, autopilot/common/fence_path.py), descend to RTL_DESCEND_ALT and wait RTL_LAND_DELAY
+with PX4's envelope, then LAND there."""
 
 from __future__ import annotations
 
 import enum
 import math
 
+from autopilot.common.fence_path import fence_path
 from autopilot.common.linalg3 import ZERO3, Vec3
 from autopilot.common.modes import Mode
 from autopilot.modes.base import Setpoint, Task, TaskInput
@@ -38,6 +40,9 @@ def rtl_destination(
     return best, rally
 
 
+VIA_RADIUS = 3.0  # m: a corner of the return path is passed within this (the destination keeps reached_radius)
+
+
 class RtlTask(Task):
     def activate(self, v: TaskInput) -> None:
         super().activate(v)
@@ -46,6 +51,7 @@ class RtlTask(Task):
         self.z = min(v.ground_z - p.rtl_altitude, v.position[2])  # NED z of the return leg
         self.xy, self.rally = rtl_destination(v.position, v.rally_points, p.rtl_type)
         self.leg: Vec3 = ZERO3  # where the return leg started
+        self.via: list[tuple[float, float]] = []  # the corners of the return path still ahead
         self.wait: float | None = None  # when it reached RTL_DESCEND_ALT over the destination
 
     def update(self, t: float, dt: float, v: TaskInput) -> Setpoint:
@@ -55,7 +61,15 @@ class RtlTask(Task):
             if abs(pos[2] - self.z) >= p.reached_altitude:
                 return Setpoint((self.anchor[0], self.anchor[1], self.z), ZERO3, self.yaw)
             self.phase, self.leg = Phase.RETURN, pos
+            self.via = fence_path(v.fence, (pos[0], pos[1]), self.xy)[:-1]
             return Setpoint((self.anchor[0], self.anchor[1], self.z), ZERO3, self.yaw)
+        if self.phase is Phase.RETURN and self.via:
+            vx, vy = self.via[0]
+            if math.hypot(pos[0] - vx, pos[1] - vy) < VIA_RADIUS:
+                self.via.pop(0)
+                self.leg = pos
+            else:
+                return Setpoint((vx, vy, self.z), ZERO3, self.yaw, leg_start=self.leg)
         x, y = self.xy
         if (self.phase is Phase.RETURN or e is None) and math.hypot(pos[0] - x, pos[1] - y) < p.reached_radius:
             if e is None or v.ground_z - pos[2] <= e.rtl_descend_alt + p.reached_altitude:

@@ -9,7 +9,7 @@ import pytest
 
 from autopilot import config
 from autopilot.commander import SEVERITY_CRITICAL
-from autopilot.common.fence import Circle, Geofence, Polygon
+from autopilot.common.fence import Circle, Geofence, Polygon, inside
 from autopilot.common.modes import Mode
 from autopilot.failsafe import FenceCheck
 from autopilot.geofence import (
@@ -232,3 +232,25 @@ def test_a_breach_while_holding_a_reposition_target_holds_at_the_breach():
     assert 29.5 < h.north < 31.5  # back at the breach (on the estimate), at the circle's edge, far from the target
     assert len([t for _, t in h.alerts if t.startswith("Failsafe activated")]) == 1  # the breach's one Hold
     assert h.sim.state.velocity[0] == pytest.approx(0.0, abs=0.05)
+
+
+def test_rtl_flies_round_an_exclusion_area_across_its_way_home():
+    """PX4's geofence avoidance for a direct return: the vehicle 50 m north of home, an exclusion wall across the
+    line home (20..30 m north, ±10 m east): it returns round the wall's corners, never inside it, and lands home."""
+    wall = Geofence(polygons=(Polygon(False, ((20.0, -10.0), (20.0, 10.0), (30.0, 10.0), (30.0, -10.0))),))
+    h = FenceHarness(GF_WARN, fence=wall, profile="px4")
+    _hovering(h)
+    assert h.fc.reposition((50.0, 0.0, -5.0), math.nan)[0]  # round the wall: the reposition crosses it
+    h.fc.load_geofence(Geofence())
+    h.run_until(lambda: math.dist(h.sim.state.position[:2], (50.0, 0.0)) < 0.5, 60.0)
+    h.fc.load_geofence(wall)
+    assert h.fc.set_mode(Mode.RTL)[0]
+    worst = math.inf
+    while h.fc.armed and h.fc.time < 300.0:
+        h.step(0.1)
+        n, e, _ = h.sim.state.position
+        if 15.0 < n < 35.0:
+            worst = min(worst, abs(e) - 10.0)  # clearance beside the wall
+        assert inside(wall, (n, e))
+    assert not h.fc.armed and math.hypot(*h.sim.state.position[:2]) < 1.0
+    assert worst > 2.0
