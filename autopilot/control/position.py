@@ -102,9 +102,10 @@ def thrust_attitude_envelope(
     """The paper's gains as PX4's cascade inside PX4's envelope (autopilot/control/envelope.py).
 
     v_sp = (K3/K4) (r̄ − r) + v_ff: horizontally capped at ``limits.xy`` with its direction kept (along the leg
-    from ``leg_start`` when given, at least ``through`` × the limit up to r̄), vertically within [−up, down]; moved from ``previous_v_sp`` at most
-    MPC_ACC_HOR / MPC_ACC_UP_MAX / MPC_ACC_DOWN_MAX per second. F_G = m (K4 (v_sp − v) − g e3), the vertical part
-    clipped as the paper's, the horizontal part saturated in the tilt cone. Without limits (infinite speeds and
+    from ``leg_start`` when given, at least ``through`` × the limit up to r̄), vertically within [−up, down];
+    moved from ``previous_v_sp`` at most MPC_ACC_HOR / MPC_ACC_UP_MAX / MPC_ACC_DOWN_MAX per second.
+    F_G = m (K4 (v_sp − v) − g e3), the vertical part clipped as the paper's, the horizontal part saturated in the
+    tilt cone. Without limits (infinite speeds and
     rates, a flat cone) it is the paper's law with one cone instead of two axis clips."""
     k3, k4 = p.K3, p.K4
     kxy = k3[0] / k4[0] if k4[0] > 0 else 0.0

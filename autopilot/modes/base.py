@@ -12,11 +12,11 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import NamedTuple, Protocol
 
+from autopilot.common.fence import Geofence
 from autopilot.common.linalg3 import ZERO3, Vec3
 from autopilot.common.modes import Mode
 from autopilot.common.rotations import Quat
 from autopilot.control.envelope import EnvelopeParams
-from autopilot.common.fence import Geofence
 from autopilot.control.follow import FollowParams, TargetEstimate
 from autopilot.control.guidance import WaypointGuidance
 from autopilot.control.orbit import OrbitParams
@@ -86,6 +86,8 @@ class ModeParams(Protocol):
     def takeoff_altitude(self) -> float: ...
     @property
     def rtl_altitude(self) -> float: ...
+    @property
+    def rtl_type(self) -> int: ...
     @property
     def land_speed(self) -> float: ...
     @property

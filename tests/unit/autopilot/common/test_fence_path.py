@@ -1,6 +1,7 @@
 """The return path around the geofence (autopilot/common/fence_path.py): straight when clear, around an exclusion
 polygon or circle by its corners, inside a concave inclusion polygon, every leg clear of the fence."""
 
+import itertools
 import math
 
 import pytest
@@ -13,7 +14,7 @@ WALL = Polygon(False, ((20.0, -10.0), (20.0, 10.0), (30.0, 10.0), (30.0, -10.0))
 
 def _clear_all_along(fence, start, path, clearance):
     pts = [start, *path]
-    return all(segment_clear(fence, a, b, clearance) for a, b in zip(pts, pts[1:], strict=False))
+    return all(segment_clear(fence, a, b, clearance) for a, b in itertools.pairwise(pts))
 
 
 def test_a_clear_line_is_flown_straight():
@@ -28,7 +29,7 @@ def test_the_return_goes_round_an_exclusion_polygon_by_its_nearer_corners():
     assert all(abs(e) > 10.0 + MARGIN / 2 for _, e in path[:-1])  # beside the wall, off its ends by the margin
     assert len({math.copysign(1.0, e) for _, e in path[:-1]}) == 1  # both corners on one side
     assert _clear_all_along(fence, (50.0, 2.0), path, MARGIN / 2)
-    length = sum(math.dist(a, b) for a, b in zip([(50.0, 2.0), *path], path, strict=False))
+    length = sum(math.dist(a, b) for a, b in itertools.pairwise([(50.0, 2.0), *path]))
     assert length < 50.0 + 2 * 25.0  # shorter than a detour round the far side
 
 
