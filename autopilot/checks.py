@@ -29,6 +29,7 @@ class VehicleFacts(NamedTuple):
     failsafe: str | None = None  # the simulator-link failsafe's reason, while it is active
     failed_sensor: str | None = None  # the first sensor judged failed (its name), if any
     fence_breach: str | None = None  # why the vehicle is outside the geofence while GF_ACTION enforces it
+    mission_fence: str | None = None  # in MISSION mode: why the mission would leave the geofence
 
 
 @dataclass(frozen=True)
@@ -61,6 +62,10 @@ def _fence(f: VehicleFacts) -> str | None:
     return "vehicle outside geofence" if f.fence_breach is not None else None  # PX4's geofence arming check
 
 
+def _mission_fence(f: VehicleFacts) -> str | None:
+    return f.mission_fence  # PX4's mission feasibility check: the mission must keep to the geofence
+
+
 def _ground(f: VehicleFacts) -> str | None:
     return None if f.landed is LandedState.ON_GROUND else "not on the ground"
 
@@ -71,6 +76,7 @@ ARMING_CHECKS: tuple[tuple[Check, bool], ...] = (
     (_failsafe, True),
     (_sensor, True),
     (_fence, True),
+    (_mission_fence, True),
     (_ground, True),
 )
 

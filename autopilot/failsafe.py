@@ -21,8 +21,10 @@ from typing import NamedTuple, Protocol
 
 from autopilot.commander import SEVERITY_CRITICAL, SEVERITY_INFO, SEVERITY_WARNING, CommanderParams
 from autopilot.common.fence import Geofence
+from autopilot.common.fence_path import segment_clear
 from autopilot.common.linalg3 import ZERO3, Vec3
 from autopilot.common.modes import LandedState, Mode
+from autopilot.control.guidance import LAND, WAYPOINT, Waypoint
 from autopilot.geofence import (
     GF_HOLD,
     GF_LAND,
@@ -194,6 +196,24 @@ class FenceCheck:
         hold or stronger, a target outside the fence or the home cylinder is not."""
         p = self.params()
         return p.action in (GF_NONE, GF_WARN) or breach(self.fence, p, target) is None
+
+    def mission_outside(self, waypoints: tuple[Waypoint, ...], start: Vec3) -> str | None:
+        """Why a mission flown from ``start`` would leave the fence while GF_ACTION enforces it (a waypoint
+        outside, or a leg through an exclusion area or out of an inclusion one), else None (PX4's feasibility
+        check)."""
+        p = self.params()
+        if p.action == GF_NONE:
+            return None
+        prev = start
+        for i, wp in enumerate(waypoints):
+            if wp.kind not in (WAYPOINT, LAND) or not all(math.isfinite(x) for x in wp.position):
+                continue
+            if breach(self.fence, p, wp.position) is not None:
+                return f"mission item {wp.seq if wp.seq >= 0 else i} outside the geofence"
+            if not segment_clear(self.fence, (prev[0], prev[1]), (wp.position[0], wp.position[1])):
+                return f"mission leg to item {wp.seq if wp.seq >= 0 else i} crosses the geofence"
+            prev = wp.position
+        return None
 
     def update(self, armed: bool, mode: Mode, position: Vec3, repositioning: bool = False) -> list[Reaction]:
         """The reactions to this step's ``position``; ``repositioning``: a Hold flying to a reposition target."""

@@ -254,3 +254,29 @@ def test_rtl_flies_round_an_exclusion_area_across_its_way_home():
         assert inside(wall, (n, e))
     assert not h.fc.armed and math.hypot(*h.sim.state.position[:2]) < 1.0
     assert worst > 2.0
+
+
+def test_arming_in_mission_mode_needs_a_mission_that_keeps_to_the_fence():
+    """PX4's mission feasibility check: a waypoint outside the fence, or a leg through an exclusion area, refuses
+    arming in MISSION mode (the mode itself may be selected); GF_ACTION 0 checks nothing."""
+    wall = Geofence(polygons=(Polygon(False, ((20.0, -10.0), (20.0, 10.0), (30.0, 10.0), (30.0, -10.0))),))
+    through = ((0.0, 50.0, 5.0, 0.0),)  # ENU: 50 m north, both ends allowed, the leg crosses the wall
+    h = FenceHarness(GF_HOLD, fence=wall, waypoints=through)
+    assert h.fc.set_mode(Mode.MISSION)[0]
+    h.step(0.1)
+    ok, why = h.fc.arm()
+    assert not ok and "crosses the geofence" in why and h.fc.arming_refusal() == why
+    short = FenceHarness(GF_HOLD, fence=wall, waypoints=((0.0, 15.0, 5.0, 0.0),))
+    assert short.fc.set_mode(Mode.MISSION)[0]
+    short.step(0.1)
+    assert short.fc.arm()[0]
+    out = FenceHarness(GF_HOLD, fence=SQUARE60, waypoints=((0.0, 80.0, 5.0, 0.0),))
+    assert out.fc.set_mode(Mode.MISSION)[0]
+    out.step(0.1)
+    assert "outside the geofence" in (out.fc.arm()[1] or "")
+    off = FenceHarness(GF_NONE, fence=wall, waypoints=through)
+    assert off.fc.set_mode(Mode.MISSION)[0]
+    off.step(0.1)
+    assert off.fc.arm()[0]
+    hold = FenceHarness(GF_HOLD, fence=wall, waypoints=through)  # not in MISSION mode: no mission check
+    assert hold.fc.arm()[0]
