@@ -30,6 +30,7 @@ class VehicleFacts(NamedTuple):
     failed_sensor: str | None = None  # the first sensor judged failed (its name), if any
     fence_breach: str | None = None  # why the vehicle is outside the geofence while GF_ACTION enforces it
     mission_fence: str | None = None  # in MISSION mode: why the mission would leave the geofence
+    fence_margin: str | None = None  # why the vehicle is inside the contingency margin (GF_CONT_H_MARGIN)
 
 
 @dataclass(frozen=True)
@@ -62,6 +63,10 @@ def _fence(f: VehicleFacts) -> str | None:
     return "vehicle outside geofence" if f.fence_breach is not None else None  # PX4's geofence arming check
 
 
+def _fence_margin(f: VehicleFacts) -> str | None:
+    return "vehicle in the geofence's contingency margin" if f.fence_margin is not None else None
+
+
 def _mission_fence(f: VehicleFacts) -> str | None:
     return f.mission_fence  # PX4's mission feasibility check: the mission must keep to the geofence
 
@@ -76,6 +81,7 @@ ARMING_CHECKS: tuple[tuple[Check, bool], ...] = (
     (_failsafe, True),
     (_sensor, True),
     (_fence, True),
+    (_fence_margin, True),
     (_mission_fence, True),
     (_ground, True),
 )

@@ -34,6 +34,7 @@ from autopilot.geofence import (
     GF_WARN,
     GeofenceParams,
     breach,
+    in_margin,
 )
 from autopilot.modes.registry import spec
 from autopilot.paramspec import circuit_breaker, px4, scaled
@@ -178,12 +179,14 @@ _BATTERY_LEVELS = ("low", "critical", "emergency")
 
 class FenceCheck:
     """GF_ACTION on the uploaded fence and PX4's home cylinder: once on the step the vehicle leaves them, and again
-    after it came back inside (navigator/geofence.cpp, commander's reaction)."""
+    after it came back inside (navigator/geofence.cpp, commander's reaction); GF_CONT_ACTION likewise on entering
+    the contingency margin (GF_CONT_H_MARGIN), so a return that starts inside it may fly out."""
 
     def __init__(self, params: Callable[[], GeofenceParams]) -> None:
         self.params = params
         self.fence = Geofence()
         self.breached = False
+        self.in_margin = False  # inside the contingency margin (acted on once per entry)
         self.hold_here = False  # this step's breach asks for a Hold at the vehicle's position
 
     def outside(self, position: Vec3) -> str | None:
@@ -195,7 +198,13 @@ class FenceCheck:
         """Whether a reposition target may be flown to (PX4 navigator's geofence_allows_position): with GF_ACTION
         hold or stronger, a target outside the fence or the home cylinder is not."""
         p = self.params()
+        if p.cont_action != GF_WARN and in_margin(self.fence, p, target) is not None:
+            return False  # the contingency margin refuses a target in it too
         return p.action in (GF_NONE, GF_WARN) or breach(self.fence, p, target) is None
+
+    def margin(self, position: Vec3) -> str | None:
+        """Why the position is inside the contingency margin (the arming check), else None."""
+        return in_margin(self.fence, self.params(), position)
 
     def mission_outside(self, waypoints: tuple[Waypoint, ...], start: Vec3) -> str | None:
         """Why a mission flown from ``start`` would leave the fence while GF_ACTION enforces it (a waypoint
@@ -210,6 +219,8 @@ class FenceCheck:
                 continue
             if breach(self.fence, p, wp.position) is not None:
                 return f"mission item {wp.seq if wp.seq >= 0 else i} outside the geofence"
+            if in_margin(self.fence, p, wp.position) is not None:
+                return f"mission item {wp.seq if wp.seq >= 0 else i} in the geofence's contingency margin"
             if not segment_clear(self.fence, (prev[0], prev[1]), (wp.position[0], wp.position[1])):
                 return f"mission leg to item {wp.seq if wp.seq >= 0 else i} crosses the geofence"
             prev = wp.position
@@ -221,7 +232,7 @@ class FenceCheck:
         why = self.outside(position) if armed else None
         if why is None:
             self.breached = False
-            return []
+            return self._margin(armed, mode, position, repositioning)
         if self.breached:
             return []
         self.breached = True
@@ -231,6 +242,22 @@ class FenceCheck:
         self.hold_here = act is Mode.HOLD and mode is Mode.HOLD and repositioning
         if act is not None and (self.hold_here or not _redundant(act, mode)):
             out.append(Reaction(act, f"Failsafe activated: geofence violated, {_VERB[act]}", SEVERITY_CRITICAL))
+        return out
+
+    def _margin(self, armed: bool, mode: Mode, position: Vec3, repositioning: bool) -> list[Reaction]:
+        p = self.params()
+        why = in_margin(self.fence, p, position) if armed else None
+        if why is None:
+            self.in_margin = False
+            return []
+        if self.in_margin:
+            return []
+        self.in_margin = True
+        out = [Reaction(None, why, SEVERITY_WARNING)]
+        act = from_gf_action(p.cont_action)
+        self.hold_here = act is Mode.HOLD and mode is Mode.HOLD and repositioning
+        if act is not None and (self.hold_here or not _redundant(act, mode)):
+            out.append(Reaction(act, f"Failsafe activated: geofence margin, {_VERB[act]}", SEVERITY_CRITICAL))
         return out
 
 

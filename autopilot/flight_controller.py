@@ -219,6 +219,7 @@ class FlightController:
             failsafe=self.failsafe,
             failed_sensor=HEALTH_NAMES[failed[0]] if failed else None,
             fence_breach=self.failsafes.fence.outside(st.position) if st is not None else None,
+            fence_margin=self.failsafes.fence.margin(st.position) if st is not None else None,
             mission_fence=(
                 self.failsafes.fence.mission_outside(self.guidance.waypoints[self.guidance.active :], st.position)
                 if st is not None and self.mode is Mode.MISSION and not self.armed

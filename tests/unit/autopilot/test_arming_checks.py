@@ -102,6 +102,7 @@ def test_each_check_refuses_alone_and_force_overrides_all_but_the_state():
         READY._replace(failsafe="simulator link lost"),
         READY._replace(failed_sensor="GPS"),
         READY._replace(fence_breach="Geofence violated"),
+        READY._replace(fence_margin="Geofence contingency: 30 m from the fence"),
         READY._replace(mission_fence="mission item 1 outside the geofence"),
         READY._replace(landed=LandedState.IN_AIR),
     ]

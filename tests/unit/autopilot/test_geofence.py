@@ -21,6 +21,7 @@ from autopilot.geofence import (
     GF_WARN,
     GeofenceParams,
     breach,
+    clearance,
 )
 from autopilot.modes.rtl import rtl_destination
 from tests.support.harness import Harness
@@ -280,3 +281,48 @@ def test_arming_in_mission_mode_needs_a_mission_that_keeps_to_the_fence():
     assert off.fc.arm()[0]
     hold = FenceHarness(GF_HOLD, fence=wall, waypoints=through)  # not in MISSION mode: no mission check
     assert hold.fc.arm()[0]
+
+
+def test_clearance_to_the_nearest_boundary():
+    p = GeofenceParams(max_hor_dist=100.0)
+    assert clearance(SQUARE60, p, (10.0, 0.0, -5.0)) == pytest.approx(50.0)  # the north edge
+    assert clearance(Geofence(), p, (0.0, 70.0, -5.0)) == pytest.approx(30.0)  # the home cylinder
+    excl = Geofence(circles=(Circle(False, (0.0, 30.0), 10.0),))
+    assert clearance(excl, GeofenceParams(), (0.0, 0.0, 0.0)) == pytest.approx(20.0)
+    assert clearance(Geofence(), GeofenceParams(), (0.0, 0.0, 0.0)) == math.inf
+
+
+def test_the_contingency_margin_holds_short_of_the_fence_and_refuses_what_would_enter_it():
+    """GF_CONT_H_MARGIN 20 inside a ±60 m fence: a mission north holds at the margin (40 m), once; a Go-to into the
+    margin is accepted and not flown; arming in the margin and a mission ending in it are refused."""
+    h = FenceHarness(GF_HOLD, fence=SQUARE60, waypoints=((0.0, 55.0, 5.0, 0.0),), profile="px4", cont_margin=20.0)
+    _fly_mission(h, 40.0)
+    assert h.fc.mode is Mode.HOLD and h.said("Geofence contingency") and not h.said("Geofence violated")
+    assert 38.0 < h.north < 43.0 and h.said("Failsafe activated: geofence margin, holding")
+    assert h.fc.reposition((50.0, 0.0, -5.0), math.nan)[0]
+    h.step(10.0)
+    assert h.said("Reposition is outside geofence") and h.north < 43.0
+    assert h.fc.reposition((0.0, 0.0, -5.0), math.nan)[0]  # out of the margin: flown
+    h.run_until(lambda: math.hypot(*h.sim.state.position[:2]) < 1.0, 40.0)
+    tight = FenceHarness(GF_HOLD, fence=SQUARE60, cont_margin=70.0)  # home is 60 m from every edge
+    ok, why = tight.fc.arm()
+    assert not ok and why == "arming refused: vehicle in the geofence's contingency margin"
+    ends_in = FenceHarness(GF_HOLD, fence=SQUARE60, waypoints=((0.0, 50.0, 5.0, 0.0),), cont_margin=20.0)
+    assert ends_in.fc.set_mode(Mode.MISSION)[0]
+    ends_in.step(0.1)
+    assert "contingency margin" in ends_in.fc.arm()[1]
+
+
+def test_a_contingency_return_flies_home_out_of_the_margin():
+    h = FenceHarness(
+        GF_HOLD,
+        fence=SQUARE60,
+        waypoints=((0.0, 55.0, 5.0, 0.0),),
+        profile="px4",
+        cont_margin=20.0,
+        cont_action=GF_RETURN,
+    )
+    _fly_mission(h, 30.0)
+    h.run_until(lambda: not h.fc.armed, 120.0)
+    assert math.hypot(*h.sim.state.position[:2]) < 1.0 and h.said("geofence margin, returning")
+    assert len([t for _, t in h.alerts if t.startswith("Failsafe activated")]) == 1
