@@ -86,6 +86,15 @@ class FailsafeParams:
         10.0, "COM_DL_LOSS_T", 1.0, 300.0, "s", "wall time without a ground-station heartbeat before the failsafe"
     )
     gcs_loss_action: int = px4(2, "NAV_DLL_ACT", 0, 3, "", "ground-station loss action: 0 off, 1 hold, 2 RTL, 3 land")
+    action_delay: float = px4(
+        5.0,
+        "COM_FAIL_ACT_T",
+        0.0,
+        25.0,
+        "s",
+        "a geofence Return or Land first holds this long (a mode switch meanwhile cancels it)",
+        modelled="the geofence's actions only",
+    )
 
 
 class FailsafeConfig(Protocol):
@@ -182,8 +191,10 @@ class FenceCheck:
     after it came back inside (navigator/geofence.cpp, commander's reaction); GF_CONT_ACTION likewise on entering
     the contingency margin (GF_CONT_H_MARGIN), so a return that starts inside it may fly out."""
 
-    def __init__(self, params: Callable[[], GeofenceParams]) -> None:
+    def __init__(self, params: Callable[[], GeofenceParams], delay: Callable[[], float] = lambda: 0.0) -> None:
         self.params = params
+        self.delay = delay  # COM_FAIL_ACT_T, s
+        self.pending: tuple[Action, str, float] | None = None  # a delayed action, its text and when it is due
         self.fence = Geofence()
         self.breached = False
         self.in_margin = False  # inside the contingency margin (acted on once per entry)
@@ -226,13 +237,43 @@ class FenceCheck:
             prev = wp.position
         return None
 
-    def update(self, armed: bool, mode: Mode, position: Vec3, repositioning: bool = False) -> list[Reaction]:
-        """The reactions to this step's ``position``; ``repositioning``: a Hold flying to a reposition target."""
+    def update(
+        self, armed: bool, mode: Mode, position: Vec3, repositioning: bool = False, t: float = 0.0
+    ) -> list[Reaction]:
+        """The reactions to this step's ``position`` at time ``t``; ``repositioning``: a Hold flying to a
+        reposition target. A Return or Land waits COM_FAIL_ACT_T in Hold first (PX4's failsafe framework); the
+        pilot leaving that Hold, or disarming, cancels it."""
+        out = self._due(armed, mode, t)
+        return out + self._check(armed, mode, position, repositioning, t)
+
+    def _due(self, armed: bool, mode: Mode, t: float) -> list[Reaction]:
+        if self.pending is None:
+            return []
+        act, text, due = self.pending
+        if not armed or mode is not Mode.HOLD:
+            self.pending = None
+            return []
+        if t < due:
+            return []
+        self.pending = None
+        return [Reaction(act, text, SEVERITY_CRITICAL)]
+
+    def _react(self, act: Action, mode: Mode, text: str, t: float) -> list[Reaction]:
+        """The action (or its delayed Hold) for a breach of the fence or of its margin."""
+        if act is None or not (self.hold_here or not _redundant(act, mode)):
+            return []
+        delay = self.delay()
+        if act in (Mode.RTL, Mode.LAND) and delay > 0:
+            self.pending = (act, text, t + delay)
+            return [Reaction(Mode.HOLD, f"Geofence: {_VERB[act]} in {delay:g} s", SEVERITY_CRITICAL)]
+        return [Reaction(act, text, SEVERITY_CRITICAL)]
+
+    def _check(self, armed: bool, mode: Mode, position: Vec3, repositioning: bool, t: float) -> list[Reaction]:
         self.hold_here = False
         why = self.outside(position) if armed else None
         if why is None:
             self.breached = False
-            return self._margin(armed, mode, position, repositioning)
+            return self._margin(armed, mode, position, repositioning, t)
         if self.breached:
             return []
         self.breached = True
@@ -240,11 +281,9 @@ class FenceCheck:
         act = from_gf_action(self.params().action)
         # PX4's navigator sets the Hold at the breach even when the Hold was flying to a reposition target
         self.hold_here = act is Mode.HOLD and mode is Mode.HOLD and repositioning
-        if act is not None and (self.hold_here or not _redundant(act, mode)):
-            out.append(Reaction(act, f"Failsafe activated: geofence violated, {_VERB[act]}", SEVERITY_CRITICAL))
-        return out
+        return out + self._react(act, mode, f"Failsafe activated: geofence violated, {_VERB.get(act, '')}", t)
 
-    def _margin(self, armed: bool, mode: Mode, position: Vec3, repositioning: bool) -> list[Reaction]:
+    def _margin(self, armed: bool, mode: Mode, position: Vec3, repositioning: bool, t: float) -> list[Reaction]:
         p = self.params()
         why = in_margin(self.fence, p, position) if armed else None
         if why is None:
@@ -256,15 +295,13 @@ class FenceCheck:
         out = [Reaction(None, why, SEVERITY_WARNING)]
         act = from_gf_action(p.cont_action)
         self.hold_here = act is Mode.HOLD and mode is Mode.HOLD and repositioning
-        if act is not None and (self.hold_here or not _redundant(act, mode)):
-            out.append(Reaction(act, f"Failsafe activated: geofence margin, {_VERB[act]}", SEVERITY_CRITICAL))
-        return out
+        return out + self._react(act, mode, f"Failsafe activated: geofence margin, {_VERB.get(act, '')}", t)
 
 
 class Failsafes:
     def __init__(self, config: Callable[[], FailsafeConfig]) -> None:
         self.config = config
-        self.fence = FenceCheck(lambda: self.config().geofence)
+        self.fence = FenceCheck(lambda: self.config().geofence, lambda: self.config().failsafe.action_delay)
         self._gps_lost_since: float | None = None
         self._t = 0.0
         self._position_failsafe = False
@@ -292,7 +329,7 @@ class Failsafes:
             *self._battery(v),
             *self._attitude(v),
             *self._imu(v),
-            *self.fence.update(v.armed, v.mode, v.position, v.repositioning),
+            *self.fence.update(v.armed, v.mode, v.position, v.repositioning, v.t),
             *self._manual(v),
             *self._gcs(v),
         ]

@@ -106,19 +106,6 @@ STORED_PARAMS: tuple[StoredParam, ...] = (
         (_T, "test_multicopter_offboard.py"),
         "px4-ref",
     ),
-    StoredParam(
-        "COM_FAIL_ACT_T",
-        R,
-        5.0,
-        0.0,
-        25.0,
-        "s",
-        "delay between a failsafe and its action (Hold meanwhile; Return and Land only)",
-        _M,
-        "test_multicopter_emergency_geofence sets 0: Return/Land start at the breach, no 5 s Hold first",
-        _GEO,
-        "px4-ref",
-    ),
     # --- estimator ----------------------------------------------------------------------------------------------
     StoredParam(
         "EKF2_HGT_REF",

@@ -30,10 +30,15 @@ CIRCLE10 = Geofence(circles=(Circle(True, (0.0, 0.0), 10.0),))
 
 
 class FenceHarness(Harness):
-    def __init__(self, action, fence=CIRCLE10, waypoints=((0.0, 20.0, 3.0, 0.0),), profile=None, **gf):  # ENU
+    def __init__(self, action, fence=CIRCLE10, waypoints=((0.0, 20.0, 3.0, 0.0),), profile=None, delay=0.0, **gf):
+        """``waypoints`` ENU; ``delay`` COM_FAIL_ACT_T; ``gf`` the other geofence parameters."""
         configure = None if profile is None else (lambda cfg: config.apply_profile(cfg, {}, profile))
-        super().__init__(waypoints=waypoints, configure=configure)
-        self.fc.config = replace(self.fc.config, geofence=GeofenceParams(action=action, **gf))
+        super().__init__(waypoints=waypoints, configure=configure, duration=300.0)
+        self.fc.config = replace(
+            self.fc.config,
+            geofence=GeofenceParams(action=action, **gf),
+            failsafe=replace(self.fc.config.failsafe, action_delay=delay),
+        )
         self.fc.load_geofence(fence)
 
     def said(self, text):
@@ -326,3 +331,20 @@ def test_a_contingency_return_flies_home_out_of_the_margin():
     h.run_until(lambda: not h.fc.armed, 120.0)
     assert math.hypot(*h.sim.state.position[:2]) < 1.0 and h.said("geofence margin, returning")
     assert len([t for _, t in h.alerts if t.startswith("Failsafe activated")]) == 1
+
+
+def test_a_geofence_return_first_holds_com_fail_act_t_and_a_mode_switch_cancels_it():
+    """PX4's failsafe delay: with COM_FAIL_ACT_T 5 a breach with GF_ACTION 3 holds 5 s, then returns; the pilot
+    switching mode in those 5 s keeps control (here: back to MISSION, which then flies on)."""
+    h = FenceHarness(GF_RETURN, delay=5.0)
+    _fly_mission(h, 0.01)
+    h.run_until(lambda: h.said("Geofence: returning in 5 s"), 20.0)
+    assert h.fc.mode is Mode.HOLD
+    waited = h.run_until(lambda: h.fc.mode is Mode.RTL, 10.0)
+    assert 4.8 < waited <= 5.1 and h.said("Failsafe activated: geofence violated, returning")
+    k = FenceHarness(GF_LAND, delay=5.0)
+    _fly_mission(k, 0.01)
+    k.run_until(lambda: k.said("Geofence: landing in 5 s"), 20.0)
+    assert k.fc.set_mode(Mode.MISSION)[0]
+    k.step(8.0)
+    assert k.fc.mode is Mode.MISSION and not k.said("Failsafe activated")

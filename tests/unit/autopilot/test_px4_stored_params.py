@@ -41,7 +41,7 @@ def test_every_name_the_suite_sets_or_gets_is_listed(name):
 @pytest.mark.parametrize("name, kind, default, lo, hi", [
     ("COM_RCL_EXCEPT", "INT32", 0, 0, 31), ("EKF2_HGT_REF", "INT32", 1, 0, 3),
     ("GF_SOURCE", "INT32", 0, 0, 1),
-    ("COM_FAIL_ACT_T", "REAL32", 5.0, 0.0, 25.0), ("MPC_XY_P", "REAL32", 0.95, 0.0, 2.0),
+    ("MPC_XY_P", "REAL32", 0.95, 0.0, 2.0),
     ("PWM_MAIN_FUNC1", "INT32", 101, 0, 2100), ("PWM_MAIN_FUNC5", "INT32", 0, 0, 2100),
 ])  # fmt: skip
 def test_px4_types_defaults_and_ranges(name, kind, default, lo, hi):
@@ -67,6 +67,5 @@ def test_model_rows_name_a_case_and_stored_rows_do_not_claim_one():
     assert {p.name for p in STORED_PARAMS if p.effect is Effect.MODEL} >= {
         "COM_RCL_EXCEPT",
         "EKF2_HGT_REF",
-        "COM_FAIL_ACT_T",
         "PWM_MAIN_FUNC5",
     }
