@@ -38,14 +38,7 @@ MAX_TASK_DT = 0.1  # s: a task integrates over at most this, whatever the gap si
 class CommanderParams:
     takeoff_altitude: float = px4(2.5, "MIS_TAKEOFF_ALT", 0.5, 100.0, "m", "take-off altitude above the take-off point")
     rtl_altitude: float = px4(10.0, "RTL_RETURN_ALT", 1.0, 150.0, "m", "RTL return altitude above home")
-    rtl_type: int = px4(
-        0,
-        "RTL_TYPE",
-        0,
-        6,
-        "",
-        "RTL destination: 1 and 5 a rally point only (home without one); the others the closest of home and rally",
-    )
+    rtl_type: int = px4(0, "RTL_TYPE", 0, 6, "", "RTL to: 1, 5 a rally point (home without); else home or closer rally")
     land_speed: float = px4(0.7, "MPC_LAND_SPEED", 0.1, 3.0, "m/s", "landing descent speed")
     disarm_after_land: float = px4(2.0, "COM_DISARM_LAND", 0.0, 20.0, "s", "time on the ground before auto-disarm")
     landed_altitude: float = 0.1  # m above the take-off point counted as on the ground
@@ -219,11 +212,6 @@ class Commander:
             self._switch(Mode.HOLD, self._input(self._position, self.task.yaw))
         self.task_of(HoldTask).reposition(target, yaw, self._position)
         return True, "repositioning"
-
-    @property
-    def repositioning(self) -> bool:
-        """HOLD flying to (or holding) a DO_REPOSITION target."""
-        return self.mode is Mode.HOLD and self.task_of(HoldTask).leg is not None
 
     def hold_here(self) -> None:
         """HOLD from the current position (a geofence breach while holding another one)."""

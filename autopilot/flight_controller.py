@@ -542,7 +542,7 @@ class FlightController:
             manual_lost=manual_lost,
             lost_imu=" and ".join(self._lost_imu),
             silence=tuple(self._silence.items()),
-            repositioning=com.repositioning,
+            repositioning=com.mode is Mode.HOLD and com.task_of(HoldTask).leg is not None,
         )
 
     def _apply(self, d: Decision) -> None:
