@@ -16,14 +16,13 @@ from autopilot.checks import VehicleFacts, mode_refusal
 from autopilot.common.fence import Geofence
 from autopilot.common.linalg3 import ZERO3, Vec3
 from autopilot.common.modes import LandedState, Mode
-from autopilot.control.envelope import EnvelopeParams
 from autopilot.control.follow import FollowParams, TargetEstimate
 from autopilot.control.guidance import Waypoint, WaypointGuidance
 from autopilot.control.orbit import OrbitParams
 from autopilot.control.sticks import StickParams, Sticks
 from autopilot.land_detector import LandDetector, Landing
 from autopilot.manual_signal import ManualSignal
-from autopilot.modes.base import OffboardTarget, Outbox, Setpoint, Task, TaskContext, TaskInput
+from autopilot.modes.base import Config, OffboardTarget, Outbox, Setpoint, Task, TaskContext, TaskInput
 from autopilot.modes.hold import HoldTask
 from autopilot.modes.mission import MissionProgress, MissionTask
 from autopilot.modes.registry import MODES, spec
@@ -64,13 +63,11 @@ class CommanderParams:
     sticks: StickParams = field(default_factory=StickParams)  # the manual modes' stick law (MPC_* parameters)
 
 
-class CommanderConfig(Protocol):
+class CommanderConfig(Config, Protocol):
     """The slice of the flight controller's configuration the commander and its tasks read."""
 
     @property
     def commander(self) -> CommanderParams: ...
-    @property
-    def envelope(self) -> EnvelopeParams | None: ...
 
 
 class News(NamedTuple):
@@ -204,18 +201,15 @@ class Commander:
         self._task_t = None
         self.task.activate(v)
 
-    def reposition(self, target: Vec3, yaw: float) -> tuple[bool, str]:
-        """Fly to ``target`` and hold there (DO_REPOSITION); armed and airborne only."""
+    def reposition(self, target: Vec3 | None, yaw: float) -> tuple[bool, str]:
+        """Fly to ``target`` and hold there (DO_REPOSITION; None: a new HOLD here); armed and airborne only."""
         if not self.armed or not self.airborne:
             return False, "reposition refused: not flying"
-        if self.mode is not Mode.HOLD:
+        if self.mode is not Mode.HOLD or target is None:
             self._switch(Mode.HOLD, self._input(self._position, self.task.yaw))
-        self.task_of(HoldTask).reposition(target, yaw, self._position)
+        if target is not None:
+            self.task_of(HoldTask).reposition(target, yaw, self._position)
         return True, "repositioning"
-
-    def hold_here(self) -> None:
-        """HOLD from the current position (a geofence breach while holding another one)."""
-        self._switch(Mode.HOLD, self._input(self._position, self.task.yaw))
 
     def manual_input(self, sticks: Sticks, t: float) -> bool:
         """The newest valid stick input (MANUAL_CONTROL) at simulated time ``t`` (autopilot/manual_signal.py)."""

@@ -34,6 +34,7 @@ from autopilot.geofence import (
     GF_WARN,
     GeofenceParams,
     breach,
+    clearance,
     in_margin,
 )
 from autopilot.modes.registry import spec
@@ -151,6 +152,8 @@ class Decision(NamedTuple):
     offboard_lost: bool  # the offboard stream timed out: its target no longer counts
     hold_here: bool = False  # a Hold asked for must hold the current position, even when already holding
 
+
+REARM_DISTANCE = 2.0  # m back inside before a new breach counts (the vehicle holding at the line would re-trigger)
 
 # how severe each action is, PX4's order (failsafe_action_t: fallback < hold < RTL < land < terminate)
 _RANK: dict[Action, int] = {None: 0, Mode.ALTCTL: 1, Mode.HOLD: 2, Mode.RTL: 3, Mode.LAND: 4, TERMINATE: 5}
@@ -272,6 +275,8 @@ class FenceCheck:
         self.hold_here = False
         why = self.outside(position) if armed else None
         if why is None:
+            if self.breached and armed and self._within(position, REARM_DISTANCE):
+                return []  # back inside but not yet clear of the line: the same breach
             self.breached = False
             return self._margin(armed, mode, position, repositioning, t)
         if self.breached:
@@ -283,11 +288,19 @@ class FenceCheck:
         self.hold_here = act is Mode.HOLD and mode is Mode.HOLD and repositioning
         return out + self._react(act, mode, f"Failsafe activated: geofence violated, {_VERB.get(act, '')}", t)
 
+    def _within(self, position: Vec3, distance: float) -> bool:
+        """Whether an inside ``position`` is within ``distance`` of the fence, the cylinder's height included."""
+        p = self.params()
+        if p.max_ver_dist > 0 and -position[2] > p.max_ver_dist - distance:
+            return True
+        return clearance(self.fence, p, position) < distance
+
     def _margin(self, armed: bool, mode: Mode, position: Vec3, repositioning: bool, t: float) -> list[Reaction]:
         p = self.params()
         why = in_margin(self.fence, p, position) if armed else None
         if why is None:
-            self.in_margin = False
+            if not (self.in_margin and armed and self._within(position, p.cont_margin + REARM_DISTANCE)):
+                self.in_margin = False
             return []
         if self.in_margin:
             return []

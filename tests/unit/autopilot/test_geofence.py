@@ -65,6 +65,8 @@ def test_the_watch_reacts_once_per_breach_and_again_after_coming_back():
     assert first[1].severity == SEVERITY_CRITICAL
     assert w.update(True, Mode.RTL, (11.0, 0.0, -3.0)) == []  # still out: no repeat
     assert w.update(True, Mode.RTL, (9.0, 0.0, -3.0)) == []
+    assert w.update(True, Mode.RTL, (10.5, 0.0, -3.0)) == []  # 1 m inside is not clear of the line: the same breach
+    assert w.update(True, Mode.RTL, (7.0, 0.0, -3.0)) == []  # 3 m inside: the next one counts
     assert len(w.update(True, Mode.MISSION, (12.0, 0.0, -3.0))) == 2  # a new breach
     assert w.update(False, Mode.HOLD, (50.0, 0.0, 0.0)) == []  # disarmed: nothing is enforced
 
