@@ -19,24 +19,14 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import NamedTuple, Protocol
 
+from autopilot import geofence as gf
 from autopilot.commander import SEVERITY_CRITICAL, SEVERITY_INFO, SEVERITY_WARNING, CommanderParams
 from autopilot.common.fence import Geofence
 from autopilot.common.fence_path import segment_clear
 from autopilot.common.linalg3 import ZERO3, Vec3
 from autopilot.common.modes import LandedState, Mode
 from autopilot.control.guidance import LAND, WAYPOINT, Waypoint
-from autopilot.geofence import (
-    GF_HOLD,
-    GF_LAND,
-    GF_NONE,
-    GF_RETURN,
-    GF_TERMINATE,
-    GF_WARN,
-    GeofenceParams,
-    breach,
-    clearance,
-    in_margin,
-)
+from autopilot.geofence import GeofenceParams, breach, clearance, in_margin
 from autopilot.modes.registry import spec
 from autopilot.paramspec import circuit_breaker, px4, scaled
 
@@ -167,7 +157,12 @@ def from_nav_dll_or_rcl_act(value: int) -> Mode | None:
 
 def from_gf_action(value: int) -> Action:
     """GF_ACTION: 0 none, 1 warning, 2 hold, 3 return, 4 terminate, 5 land."""
-    actions: dict[int, Action] = {GF_HOLD: Mode.HOLD, GF_RETURN: Mode.RTL, GF_TERMINATE: TERMINATE, GF_LAND: Mode.LAND}
+    actions: dict[int, Action] = {
+        gf.GF_HOLD: Mode.HOLD,
+        gf.GF_RETURN: Mode.RTL,
+        gf.GF_TERMINATE: TERMINATE,
+        gf.GF_LAND: Mode.LAND,
+    }
     return actions.get(value)
 
 
@@ -206,15 +201,15 @@ class FenceCheck:
     def outside(self, position: Vec3) -> str | None:
         """Why the position is outside while GF_ACTION enforces the fence (the arming check), else None."""
         p = self.params()
-        return None if p.action == GF_NONE else breach(self.fence, p, position)
+        return None if p.action == gf.GF_NONE else breach(self.fence, p, position)
 
     def allows(self, target: Vec3) -> bool:
         """Whether a reposition target may be flown to (PX4 navigator's geofence_allows_position): with GF_ACTION
         hold or stronger, a target outside the fence or the home cylinder is not."""
         p = self.params()
-        if p.cont_action != GF_WARN and in_margin(self.fence, p, target) is not None:
+        if p.cont_action != gf.GF_WARN and in_margin(self.fence, p, target) is not None:
             return False  # the contingency margin refuses a target in it too
-        return p.action in (GF_NONE, GF_WARN) or breach(self.fence, p, target) is None
+        return p.action in (gf.GF_NONE, gf.GF_WARN) or breach(self.fence, p, target) is None
 
     def margin(self, position: Vec3) -> str | None:
         """Why the position is inside the contingency margin (the arming check), else None."""
@@ -225,7 +220,7 @@ class FenceCheck:
         outside, or a leg through an exclusion area or out of an inclusion one), else None (PX4's feasibility
         check)."""
         p = self.params()
-        if p.action == GF_NONE:
+        if p.action == gf.GF_NONE:
             return None
         prev = start
         for i, wp in enumerate(waypoints):

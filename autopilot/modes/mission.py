@@ -8,19 +8,9 @@ from typing import NamedTuple
 
 from autopilot.common.linalg3 import ZERO3, Vec3
 from autopilot.common.modes import Mode
+from autopilot.control import guidance
 from autopilot.control.envelope import leg_direction
-from autopilot.control.guidance import (
-    ACTION,
-    INTERNAL_SEQ,
-    JUMP,
-    LAND,
-    ROI,
-    ROI_NONE,
-    RTL,
-    TAKEOFF,
-    WAYPOINT,
-    Waypoint,
-)
+from autopilot.control.guidance import INTERNAL_SEQ, JUMP, LAND, ROI, ROI_NONE, RTL, TAKEOFF, WAYPOINT, Waypoint
 from autopilot.modes.base import Setpoint, Task, TaskContext, TaskInput
 from autopilot.modes.descent import Descent
 
@@ -112,7 +102,7 @@ class MissionTask(Task):
         g = self.guidance
         if wp.kind != WAYPOINT or wp.hold_time > 0.0 or wp.action == TAKEOFF:
             return 0.0
-        nxt = next((w for w in g.waypoints[g.active + 1 :] if w.kind != ACTION), None)
+        nxt = next((w for w in g.waypoints[g.active + 1 :] if w.kind != guidance.ACTION), None)
         if nxt is None or nxt.kind != WAYPOINT or nxt.action == TAKEOFF:
             return 0.0
         a = leg_direction(leg, wp.position)
