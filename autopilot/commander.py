@@ -13,6 +13,7 @@ from dataclasses import dataclass, field, replace
 from typing import NamedTuple, Protocol, TypeVar
 
 from autopilot.checks import VehicleFacts, mode_refusal
+from autopilot.common.fence import Geofence
 from autopilot.common.linalg3 import ZERO3, Vec3
 from autopilot.common.modes import LandedState, Mode
 from autopilot.control.follow import FollowParams, TargetEstimate
@@ -36,6 +37,7 @@ MAX_TASK_DT = 0.1  # s: a task integrates over at most this, whatever the gap si
 class CommanderParams:
     takeoff_altitude: float = px4(2.5, "MIS_TAKEOFF_ALT", 0.5, 100.0, "m", "take-off altitude above the take-off point")
     rtl_altitude: float = px4(10.0, "RTL_RETURN_ALT", 1.0, 150.0, "m", "RTL return altitude above home")
+    rtl_type: int = px4(0, "RTL_TYPE", 0, 6, "", "RTL to: 1, 5 a rally point (home without); else home or closer rally")
     land_speed: float = px4(0.7, "MPC_LAND_SPEED", 0.1, 3.0, "m/s", "landing descent speed")
     disarm_after_land: float = px4(2.0, "COM_DISARM_LAND", 0.0, 20.0, "s", "time on the ground before auto-disarm")
     landed_altitude: float = 0.1  # m above the take-off point counted as on the ground
@@ -90,6 +92,7 @@ class Commander:
         self._task_t: float | None = None  # controller time of the active task's last update (None: not yet)
         self.ground_z = 0.0  # NED z of the take-off point (where the vehicle was armed)
         self.rally_points: tuple[Vec3, ...] = ()  # NED, from a rally upload
+        self.fence = Geofence()  # the uploaded geofence, for the tasks (the failsafes enforce it)
         # inputs the tasks read: an offboard setpoint stream, a follow target, manual control sticks
         self.offboard: OffboardTarget | None = None  # set while a fresh setpoint stream exists
         self.target: TargetEstimate | None = None  # the FOLLOW_TARGET estimate; None: no (or a lost) target
@@ -198,13 +201,14 @@ class Commander:
         self._task_t = None
         self.task.activate(v)
 
-    def reposition(self, target: Vec3, yaw: float) -> tuple[bool, str]:
-        """Fly to ``target`` and hold there (DO_REPOSITION); armed and airborne only."""
+    def reposition(self, target: Vec3 | None, yaw: float) -> tuple[bool, str]:
+        """Fly to ``target`` and hold there (DO_REPOSITION; None: a new HOLD here); armed and airborne only."""
         if not self.armed or not self.airborne:
             return False, "reposition refused: not flying"
-        if self.mode is not Mode.HOLD:
+        if self.mode is not Mode.HOLD or target is None:
             self._switch(Mode.HOLD, self._input(self._position, self.task.yaw))
-        self.task_of(HoldTask).reposition(target, yaw, self._position)
+        if target is not None:
+            self.task_of(HoldTask).reposition(target, yaw, self._position)
         return True, "repositioning"
 
     def manual_input(self, sticks: Sticks, t: float) -> bool:
@@ -234,6 +238,7 @@ class Commander:
             self.offboard,
             self.target,
             self.rally_points,
+            self.fence,
         )
 
     def setpoint(self, t: float, position: Vec3, velocity: Vec3, yaw: float) -> Setpoint:

@@ -19,11 +19,14 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import NamedTuple, Protocol
 
+from autopilot import geofence as gf
 from autopilot.commander import SEVERITY_CRITICAL, SEVERITY_INFO, SEVERITY_WARNING, CommanderParams
 from autopilot.common.fence import Geofence
+from autopilot.common.fence_path import segment_clear
 from autopilot.common.linalg3 import ZERO3, Vec3
 from autopilot.common.modes import LandedState, Mode
-from autopilot.geofence import GF_HOLD, GF_LAND, GF_NONE, GF_RETURN, GF_TERMINATE, GeofenceParams, breach
+from autopilot.control.guidance import LAND, WAYPOINT, Waypoint
+from autopilot.geofence import GeofenceParams, breach, clearance, in_margin
 from autopilot.modes.registry import spec
 from autopilot.paramspec import circuit_breaker, px4, scaled
 
@@ -74,6 +77,15 @@ class FailsafeParams:
         10.0, "COM_DL_LOSS_T", 1.0, 300.0, "s", "wall time without a ground-station heartbeat before the failsafe"
     )
     gcs_loss_action: int = px4(2, "NAV_DLL_ACT", 0, 3, "", "ground-station loss action: 0 off, 1 hold, 2 RTL, 3 land")
+    action_delay: float = px4(
+        5.0,
+        "COM_FAIL_ACT_T",
+        0.0,
+        25.0,
+        "s",
+        "a geofence Return or Land first holds this long (a mode switch meanwhile cancels it)",
+        modelled="the geofence's actions only",
+    )
 
 
 class FailsafeConfig(Protocol):
@@ -121,13 +133,17 @@ class VehicleView(NamedTuple):
     manual_lost: bool = False  # the manual control signal was lost on this step
     lost_imu: str = ""  # the IMU sensors that failed on this step ("gyro and accel")
     silence: tuple[tuple[Link, float | None], ...] = ()  # (link, wall s since last seen; None: never seen)
+    repositioning: bool = False  # HOLD flying to a DO_REPOSITION target
 
 
 class Decision(NamedTuple):
     reports: tuple[Reaction, ...]  # every text to report, in order
     action: Action  # the most severe mode asked for (None: stay)
     offboard_lost: bool  # the offboard stream timed out: its target no longer counts
+    hold_here: bool = False  # a Hold asked for must hold the current position, even when already holding
 
+
+REARM_DISTANCE = 2.0  # m back inside before a new breach counts (the vehicle holding at the line would re-trigger)
 
 # how severe each action is, PX4's order (failsafe_action_t: fallback < hold < RTL < land < terminate)
 _RANK: dict[Action, int] = {None: 0, Mode.ALTCTL: 1, Mode.HOLD: 2, Mode.RTL: 3, Mode.LAND: 4, TERMINATE: 5}
@@ -141,7 +157,12 @@ def from_nav_dll_or_rcl_act(value: int) -> Mode | None:
 
 def from_gf_action(value: int) -> Action:
     """GF_ACTION: 0 none, 1 warning, 2 hold, 3 return, 4 terminate, 5 land."""
-    actions: dict[int, Action] = {GF_HOLD: Mode.HOLD, GF_RETURN: Mode.RTL, GF_TERMINATE: TERMINATE, GF_LAND: Mode.LAND}
+    actions: dict[int, Action] = {
+        gf.GF_HOLD: Mode.HOLD,
+        gf.GF_RETURN: Mode.RTL,
+        gf.GF_TERMINATE: TERMINATE,
+        gf.GF_LAND: Mode.LAND,
+    }
     return actions.get(value)
 
 
@@ -165,37 +186,130 @@ _BATTERY_LEVELS = ("low", "critical", "emergency")
 
 class FenceCheck:
     """GF_ACTION on the uploaded fence and PX4's home cylinder: once on the step the vehicle leaves them, and again
-    after it came back inside (navigator/geofence.cpp, commander's reaction)."""
+    after it came back inside (navigator/geofence.cpp, commander's reaction); GF_CONT_ACTION likewise on entering
+    the contingency margin (GF_CONT_H_MARGIN), so a return that starts inside it may fly out."""
 
-    def __init__(self, params: Callable[[], GeofenceParams]) -> None:
+    def __init__(self, params: Callable[[], GeofenceParams], delay: Callable[[], float] = lambda: 0.0) -> None:
         self.params = params
+        self.delay = delay  # COM_FAIL_ACT_T, s
+        self.pending: tuple[Action, str, float] | None = None  # a delayed action, its text and when it is due
         self.fence = Geofence()
         self.breached = False
+        self.in_margin = False  # inside the contingency margin (acted on once per entry)
+        self.hold_here = False  # this step's breach asks for a Hold at the vehicle's position
 
     def outside(self, position: Vec3) -> str | None:
         """Why the position is outside while GF_ACTION enforces the fence (the arming check), else None."""
         p = self.params()
-        return None if p.action == GF_NONE else breach(self.fence, p, position)
+        return None if p.action == gf.GF_NONE else breach(self.fence, p, position)
 
-    def update(self, armed: bool, mode: Mode, position: Vec3) -> list[Reaction]:
+    def allows(self, target: Vec3) -> bool:
+        """Whether a reposition target may be flown to (PX4 navigator's geofence_allows_position): with GF_ACTION
+        hold or stronger, a target outside the fence or the home cylinder is not."""
+        p = self.params()
+        if p.cont_action != gf.GF_WARN and in_margin(self.fence, p, target) is not None:
+            return False  # the contingency margin refuses a target in it too
+        return p.action in (gf.GF_NONE, gf.GF_WARN) or breach(self.fence, p, target) is None
+
+    def margin(self, position: Vec3) -> str | None:
+        """Why the position is inside the contingency margin (the arming check), else None."""
+        return in_margin(self.fence, self.params(), position)
+
+    def mission_outside(self, waypoints: tuple[Waypoint, ...], start: Vec3) -> str | None:
+        """Why a mission flown from ``start`` would leave the fence while GF_ACTION enforces it (a waypoint
+        outside, or a leg through an exclusion area or out of an inclusion one), else None (PX4's feasibility
+        check)."""
+        p = self.params()
+        if p.action == gf.GF_NONE:
+            return None
+        prev = start
+        for i, wp in enumerate(waypoints):
+            if wp.kind not in (WAYPOINT, LAND) or not all(math.isfinite(x) for x in wp.position):
+                continue
+            if breach(self.fence, p, wp.position) is not None:
+                return f"mission item {wp.seq if wp.seq >= 0 else i} outside the geofence"
+            if in_margin(self.fence, p, wp.position) is not None:
+                return f"mission item {wp.seq if wp.seq >= 0 else i} in the geofence's contingency margin"
+            if not segment_clear(self.fence, (prev[0], prev[1]), (wp.position[0], wp.position[1])):
+                return f"mission leg to item {wp.seq if wp.seq >= 0 else i} crosses the geofence"
+            prev = wp.position
+        return None
+
+    def update(
+        self, armed: bool, mode: Mode, position: Vec3, repositioning: bool = False, t: float = 0.0
+    ) -> list[Reaction]:
+        """The reactions to this step's ``position`` at time ``t``; ``repositioning``: a Hold flying to a
+        reposition target. A Return or Land waits COM_FAIL_ACT_T in Hold first (PX4's failsafe framework); the
+        pilot leaving that Hold, or disarming, cancels it."""
+        out = self._due(armed, mode, t)
+        return out + self._check(armed, mode, position, repositioning, t)
+
+    def _due(self, armed: bool, mode: Mode, t: float) -> list[Reaction]:
+        if self.pending is None:
+            return []
+        act, text, due = self.pending
+        if not armed or mode is not Mode.HOLD:
+            self.pending = None
+            return []
+        if t < due:
+            return []
+        self.pending = None
+        return [Reaction(act, text, SEVERITY_CRITICAL)]
+
+    def _react(self, act: Action, mode: Mode, text: str, t: float) -> list[Reaction]:
+        """The action (or its delayed Hold) for a breach of the fence or of its margin."""
+        if act is None or not (self.hold_here or not _redundant(act, mode)):
+            return []
+        delay = self.delay()
+        if act in (Mode.RTL, Mode.LAND) and delay > 0:
+            self.pending = (act, text, t + delay)
+            return [Reaction(Mode.HOLD, f"Geofence: {_VERB[act]} in {delay:g} s", SEVERITY_CRITICAL)]
+        return [Reaction(act, text, SEVERITY_CRITICAL)]
+
+    def _check(self, armed: bool, mode: Mode, position: Vec3, repositioning: bool, t: float) -> list[Reaction]:
+        self.hold_here = False
         why = self.outside(position) if armed else None
         if why is None:
+            if self.breached and armed and self._within(position, REARM_DISTANCE):
+                return []  # back inside but not yet clear of the line: the same breach
             self.breached = False
-            return []
+            return self._margin(armed, mode, position, repositioning, t)
         if self.breached:
             return []
         self.breached = True
         out = [Reaction(None, why, SEVERITY_CRITICAL)]
         act = from_gf_action(self.params().action)
-        if act is not None and not _redundant(act, mode):
-            out.append(Reaction(act, f"Failsafe activated: geofence violated, {_VERB[act]}", SEVERITY_CRITICAL))
-        return out
+        # PX4's navigator sets the Hold at the breach even when the Hold was flying to a reposition target
+        self.hold_here = act is Mode.HOLD and mode is Mode.HOLD and repositioning
+        return out + self._react(act, mode, f"Failsafe activated: geofence violated, {_VERB.get(act, '')}", t)
+
+    def _within(self, position: Vec3, distance: float) -> bool:
+        """Whether an inside ``position`` is within ``distance`` of the fence, the cylinder's height included."""
+        p = self.params()
+        if p.max_ver_dist > 0 and -position[2] > p.max_ver_dist - distance:
+            return True
+        return clearance(self.fence, p, position) < distance
+
+    def _margin(self, armed: bool, mode: Mode, position: Vec3, repositioning: bool, t: float) -> list[Reaction]:
+        p = self.params()
+        why = in_margin(self.fence, p, position) if armed else None
+        if why is None:
+            if not (self.in_margin and armed and self._within(position, p.cont_margin + REARM_DISTANCE)):
+                self.in_margin = False
+            return []
+        if self.in_margin:
+            return []
+        self.in_margin = True
+        out = [Reaction(None, why, SEVERITY_WARNING)]
+        act = from_gf_action(p.cont_action)
+        self.hold_here = act is Mode.HOLD and mode is Mode.HOLD and repositioning
+        return out + self._react(act, mode, f"Failsafe activated: geofence margin, {_VERB.get(act, '')}", t)
 
 
 class Failsafes:
     def __init__(self, config: Callable[[], FailsafeConfig]) -> None:
         self.config = config
-        self.fence = FenceCheck(lambda: self.config().geofence)
+        self.fence = FenceCheck(lambda: self.config().geofence, lambda: self.config().failsafe.action_delay)
         self._gps_lost_since: float | None = None
         self._t = 0.0
         self._position_failsafe = False
@@ -223,7 +337,7 @@ class Failsafes:
             *self._battery(v),
             *self._attitude(v),
             *self._imu(v),
-            *self.fence.update(v.armed, v.mode, v.position),
+            *self.fence.update(v.armed, v.mode, v.position, v.repositioning, v.t),
             *self._manual(v),
             *self._gcs(v),
         ]
@@ -232,7 +346,7 @@ class Failsafes:
             text = f"offboard setpoints lost for {self.p.offboard_loss_timeout:g} s: hold"
             reports.append(Reaction(Mode.HOLD, text, SEVERITY_WARNING))
         action = max((r.mode for r in reports), key=lambda a: _RANK.get(a, 1), default=None)
-        return Decision(tuple(reports), action, offboard_lost)
+        return Decision(tuple(reports), action, offboard_lost, action is Mode.HOLD and self.fence.hold_here)
 
     def reset(self, manual_present: bool = False) -> None:
         """On arming: a new flight starts with a clean slate (the battery keeps its level)."""

@@ -75,6 +75,7 @@ from autopilot.geofence import GeofenceParams
 from autopilot.health import NAMES as HEALTH_NAMES
 from autopilot.health import HealthParams, SensorHealth
 from autopilot.mission import DEFAULT_ACCEPTANCE_RADIUS
+from autopilot.modes.hold import HoldTask
 from autopilot.modes.orbit import OrbitTask
 from autopilot.modes.registry import MODES, spec
 from autopilot.paramspec import derived, enum, optional, own
@@ -220,6 +221,12 @@ class FlightController:
             failsafe=self.failsafe,
             failed_sensor=HEALTH_NAMES[failed[0]] if failed else None,
             fence_breach=self.failsafes.fence.outside(st.position) if st is not None else None,
+            fence_margin=self.failsafes.fence.margin(st.position) if st is not None else None,
+            mission_fence=(
+                self.failsafes.fence.mission_outside(self.guidance.waypoints[self.guidance.active :], st.position)
+                if st is not None and self.mode is Mode.MISSION and not self.armed
+                else None
+            ),
             throttle=sticks.throttle if sticks is not None and self.commander.manual.present else None,
             arm_throttle=spec(self.mode).requires.arm_throttle,
         )
@@ -285,8 +292,13 @@ class FlightController:
         return self.config.mission_ack_repeats
 
     def reposition(self, target: Vec3, yaw: float) -> tuple[bool, str]:
-        """Fly to the NED ``target`` and hold there (DO_REPOSITION); NaN ``yaw`` keeps the heading."""
-        return self.commander.reposition(target, yaw)
+        """Fly to the NED ``target`` and hold there (DO_REPOSITION); NaN ``yaw`` keeps the heading. A target the
+        geofence does not allow is accepted but not flown to (PX4's navigator): the vehicle holds where it is."""
+        com = self.commander
+        if com.armed and com.airborne and not self.failsafes.fence.allows(target):
+            com.report("Reposition is outside geofence", SEVERITY_CRITICAL)
+            return (True, "already holding") if com.mode is Mode.HOLD else self.set_mode(Mode.HOLD)
+        return com.reposition(target, yaw)
 
     def start_orbit(
         self, center: tuple[float, float] | None, z: float, radius: float, velocity: float, yaw_behaviour: float
@@ -358,6 +370,7 @@ class FlightController:
     def load_geofence(self, fence: Geofence) -> None:
         """The fence to enforce from the next step (an empty one: only GF_MAX_HOR_DIST / GF_MAX_VER_DIST)."""
         self.failsafes.fence.fence = fence
+        self.commander.fence = fence
 
     def load_rally_points(self, points: tuple[Vec3, ...]) -> None:
         """NED rally points: RTL goes to the closest of them and home."""
@@ -533,6 +546,7 @@ class FlightController:
             manual_lost=manual_lost,
             lost_imu=" and ".join(self._lost_imu),
             silence=tuple(self._silence.items()),
+            repositioning=com.mode is Mode.HOLD and com.task_of(HoldTask).leg is not None,
         )
 
     def _apply(self, d: Decision) -> None:
@@ -545,6 +559,8 @@ class FlightController:
             com.offboard = None
         if d.action == TERMINATE:
             com.disarm(force=True)
+        elif d.hold_here and com.mode is Mode.HOLD:
+            com.reposition(None, math.nan)
         elif isinstance(d.action, Mode) and not self.set_mode(d.action)[0] and d.action in (Mode.HOLD, Mode.RTL):
             self.set_mode(Mode.LAND)  # PX4's failsafe fallback: a mode that cannot run (no position) → land
 
@@ -621,6 +637,7 @@ class FlightController:
                 dt,
                 sp.leg_start,
                 self._v_int,
+                sp.through,
             )
             self._v_sp = out.velocity_setpoint
             self._v_int = out.integral if self._in_air(st) else ZERO3  # PX4 integrates only once in flight

@@ -106,19 +106,6 @@ STORED_PARAMS: tuple[StoredParam, ...] = (
         (_T, "test_multicopter_offboard.py"),
         "px4-ref",
     ),
-    StoredParam(
-        "COM_FAIL_ACT_T",
-        R,
-        5.0,
-        0.0,
-        25.0,
-        "s",
-        "delay between a failsafe and its action (Hold meanwhile; Return and Land only)",
-        _M,
-        "test_multicopter_emergency_geofence sets 0: Return/Land start at the breach, no 5 s Hold first",
-        _GEO,
-        "px4-ref",
-    ),
     # --- estimator ----------------------------------------------------------------------------------------------
     StoredParam(
         "EKF2_HGT_REF",
@@ -225,32 +212,6 @@ STORED_PARAMS: tuple[StoredParam, ...] = (
         _GEO,
     ),
     StoredParam(
-        "GF_CONT_H_MARGIN",
-        R,
-        0.0,
-        0.0,
-        10000.0,
-        "m",
-        "contingency geofence: GF_CONT_ACTION within this distance of GF_MAX_HOR_DIST or of a fence area (0 off)",
-        _M,
-        "test_multicopter_contingency_geofence (x4): held/returned at the margin, arming and missions/"
-        "Go-tos into the margin refused",
-        _GEO,
-    ),
-    StoredParam(
-        "GF_CONT_ACTION",
-        I,
-        2,
-        1,
-        5,
-        "",
-        "contingency geofence action: 1 warning, 2 hold, 3 return, 5 land",
-        _M,
-        "test_contingency_geofence_return_lands_at_home sets 3; the other contingency cases rely on the default Hold",
-        _GEO,
-        "tests",
-    ),
-    StoredParam(
         "GF_PRE_ACTION",
         I,
         2,
@@ -260,21 +221,6 @@ STORED_PARAMS: tuple[StoredParam, ...] = (
         "pre-geofence action (areas of that level only): 1 warning, 2 hold, 3 return, 5 land",
     ),
     # --- return -----------------------------------------------------------------------------------------------
-    StoredParam(
-        "RTL_TYPE",
-        I,
-        0,
-        0,
-        6,
-        "",
-        "return type: 0 home/rally direct, 1 mission landing/rally, 2 mission "
-        "path, 3 closest safe destination, 4 mission path closest, 5 rally only, 6 home if battery allows "
-        "else rally",
-        _M,
-        "test_multicopter_rtl (x3) set 6: return to home, or to the closest rally point "
-        "when it is closer (400 m out, rally point at 300 m north)",
-        _RTL,
-    ),
     StoredParam(
         "RTL_CONE_ANG",
         I,

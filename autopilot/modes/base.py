@@ -13,6 +13,7 @@ from dataclasses import dataclass, field
 from typing import NamedTuple, Protocol
 
 from autopilot.common.airframe import Airframe
+from autopilot.common.fence import Geofence
 from autopilot.common.linalg3 import ZERO3, Vec3
 from autopilot.common.modes import Mode
 from autopilot.common.rotations import Quat
@@ -49,6 +50,9 @@ class Setpoint:
     speed_limit: float | None = None  # a mission item asked for this horizontal speed limit, m/s
     acceleration: Vec3 = ZERO3  # NED feed-forward, m/s² (orbit: centripetal; altitude mode: the stick tilt)
     leg_start: Vec3 | None = None  # start of the straight leg to ``position`` (PX4's envelope keeps to the line)
+    # fraction of the horizontal speed limit kept up to ``position``: a fly-through waypoint the next leg leaves in
+    # (nearly) the same direction is passed at speed, as PX4's trajectory does (0: slow down into it)
+    through: float = 0.0
     takeoff: bool = False  # a mission's take-off item: PX4's take-off climb rate (MPC_TKO_SPEED)
     # no horizontal position (PX4's Descend): position and velocity setpoints are the state's horizontally, so the
     # loop adds no horizontal correction and the vehicle stays level instead of chasing a drifting estimate
@@ -69,6 +73,7 @@ class TaskInput(NamedTuple):
     offboard: OffboardTarget | None = None  # the newest offboard setpoint while the stream is fresh
     target: TargetEstimate | None = None  # the FOLLOW_TARGET estimate; None: no (or a lost) target
     rally_points: tuple[Vec3, ...] = ()  # NED
+    fence: Geofence = Geofence()  # the uploaded geofence (a return's path keeps to it)
 
     def at(self, position: Vec3, yaw: float) -> TaskInput:
         """The same input with the position and yaw a switch hands to the next task."""
@@ -82,6 +87,8 @@ class ModeParams(Protocol):
     def takeoff_altitude(self) -> float: ...
     @property
     def rtl_altitude(self) -> float: ...
+    @property
+    def rtl_type(self) -> int: ...
     @property
     def land_speed(self) -> float: ...
     @property
