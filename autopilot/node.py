@@ -122,8 +122,11 @@ class AutopilotNode:
             elif self._link is not None and self._sim_left():
                 self._declare_sim_lost()  # it said it was done before its token went: not a link fault
             elif self._link is not None:
-                self.reporter.event("simulator_link_lost", sim_time_s=self._sim_time(),
-                                    action=f"lockstep waits up to {LINK_GRACE:g} s before the failsafe")  # fmt: skip
+                self.reporter.event(
+                    "simulator_link_lost",
+                    sim_time_s=self._sim_time(),
+                    action=f"lockstep waits up to {LINK_GRACE:g} s before the failsafe",
+                )
             else:
                 self._declare_sim_lost()
         if self._link is not None and not self.sim.alive and self.sim.seen and not self._sim_lost:
@@ -203,8 +206,10 @@ class AutopilotNode:
             self.reporter.event("failure_forwarded", logging.INFO, failure=f.name, sim_time_s=self._sim_time())
         # The state first: a batched put costs ~1 µs, and the express motors after it flush both at once (the
         # other order would leave the state in the batch until the next step's motors).
-        self._answer = [(self._state_pub, encode(state, self._seq, self.vid), step),
-                        (self._motor_pub, encode(act, self._seq + 1, self.vid), step)]  # fmt: skip
+        self._answer = [
+            (self._state_pub, encode(state, self._seq, self.vid), step),
+            (self._motor_pub, encode(act, self._seq + 1, self.vid), step),
+        ]
         for pub, frame, att in self._answer:
             pub.put(frame, attachment=att)
         self._seq += 2
@@ -249,9 +254,17 @@ class AutopilotNode:
             if storage is not None and store is not None:
                 self.ulog = Logger(storage, lambda: self.fc.config.logger, param_rows(store, initial), self.vid)
             if self.opts.mavlink and store is not None:
-                self.mav = MavlinkInterface(self.fc, self.vid, list(self.opts.mavlink),
-                                            lambda: telemetry_from(self.fc, self._last_values), store,
-                                            self.opts.signing_key, storage, self._log_folder(), initial)  # fmt: skip
+                self.mav = MavlinkInterface(
+                    self.fc,
+                    self.vid,
+                    list(self.opts.mavlink),
+                    lambda: telemetry_from(self.fc, self._last_values),
+                    store,
+                    self.opts.signing_key,
+                    storage,
+                    self._log_folder(),
+                    initial,
+                )
                 self.mav.text_listeners.append(self._log_text)
             log.info("autopilot for vehicle %d up (%s)", self.vid, "real time" if self.opts.realtime else "lockstep")
             try:
@@ -299,8 +312,9 @@ class AutopilotNode:
         inbox = Inbox(session, keys.sensors_wildcard(self.vid), keys.key(self.vid, keys.SENSORS_IMU))
         if self.settings.routed:
             self._link = LinkWatch(session)
-            self._sim_status = session.declare_subscriber(keys.key(self.vid, keys.STATUS_SIM),
-                                                          zenoh.handlers.RingChannel(1))  # fmt: skip
+            self._sim_status = session.declare_subscriber(
+                keys.key(self.vid, keys.STATUS_SIM), zenoh.handlers.RingChannel(1)
+            )
         fds, period = (self.mav.fileno, self.opts.mavlink_poll) if self.mav is not None else (None, IDLE_WAKE)
         gps: HilGps | None = None
         truth: Odometry | None = None
@@ -324,8 +338,11 @@ class AutopilotNode:
                             log.warning("simulator is back; failsafe cleared, vehicle stays disarmed")
                             self.fc.failsafe = None
                         t = msg.time_usec
-                        self._control(msg, gps if gps is not None and gps.time_usec == t else None,
-                                      truth if truth is not None and truth.time_usec == t else None)  # fmt: skip
+                        self._control(
+                            msg,
+                            gps if gps is not None and gps.time_usec == t else None,
+                            truth if truth is not None and truth.time_usec == t else None,
+                        )
                         break
                     if isinstance(msg, HilGps):
                         gps = msg
@@ -370,8 +387,12 @@ class AutopilotNode:
                 if sample is None:  # woken: no sample this long
                     if last_imu_time is not None and not starved and start - last_fresh > SENSOR_TIMEOUT:
                         starved = True
-                        self._sensor_news("sensor_data_stopped", f"no sensor data for {SENSOR_TIMEOUT:g} s", 4,
-                                          action="no new commands: the simulator holds the last one")  # fmt: skip
+                        self._sensor_news(
+                            "sensor_data_stopped",
+                            f"no sensor data for {SENSOR_TIMEOUT:g} s",
+                            4,
+                            action="no new commands: the simulator holds the last one",
+                        )
                     continue
                 imu = self._decode(sample.payload.to_bytes())
                 if not isinstance(imu, HilSensor):
@@ -379,8 +400,9 @@ class AutopilotNode:
                 if starved:
                     starved = False
                     gap = start - last_fresh
-                    self._sensor_news("sensor_data_resumed", f"sensor data back after {gap:.1f} s", 6,
-                                      gap_s=round(gap, 3))  # fmt: skip
+                    self._sensor_news(
+                        "sensor_data_resumed", f"sensor data back after {gap:.1f} s", 6, gap_s=round(gap, 3)
+                    )
                 last_fresh = start
                 if last_start is not None:
                     stats.periods.append(start - last_start)

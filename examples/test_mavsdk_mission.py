@@ -33,8 +33,14 @@ async def first(stream, predicate, timeout: float):
 def waypoint(home, north: float, east: float, alt: float) -> MissionItem:
     lat = home.latitude_deg + north / 111194.9
     lon = home.longitude_deg + east / (111194.9 * math.cos(math.radians(home.latitude_deg)))
-    return MissionItem(latitude_deg=lat, longitude_deg=lon, relative_altitude_m=alt, speed_m_s=2.0,
-                       is_fly_through=True, acceptance_radius_m=0.5)  # fmt: skip
+    return MissionItem(
+        latitude_deg=lat,
+        longitude_deg=lon,
+        relative_altitude_m=alt,
+        speed_m_s=2.0,
+        is_fly_through=True,
+        acceptance_radius_m=0.5,
+    )
 
 
 async def fly_square(url: str) -> None:

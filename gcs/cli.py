@@ -125,8 +125,11 @@ def build_parser() -> argparse.ArgumentParser:
     s = psub.add_parser("set", help="set one parameter (the vehicle's echo is checked)")
     s.add_argument("name")
     s.add_argument("value", type=float)
-    sv = psub.add_parser("save", help="write all parameters to FILE: QGC's tab-separated rows for a .params file "
-                         "(sysid, compid, name, value, type), NAME VALUE rows otherwise")  # fmt: skip
+    sv = psub.add_parser(
+        "save",
+        help="write all parameters to FILE: QGC's tab-separated rows for a .params file "
+        "(sysid, compid, name, value, type), NAME VALUE rows otherwise",
+    )
     sv.add_argument("file")
     ld = psub.add_parser("load", help="set every parameter of FILE (QGC .params rows or NAME VALUE rows)")
     ld.add_argument("file")

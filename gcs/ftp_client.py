@@ -75,8 +75,7 @@ class FtpClient:
                     out.append(DirEntry(name, False, int(size.split("\t")[0] or 0)))
             offset += len(items)
 
-    def get(self, remote: str, local: str | os.PathLike,
-            progress: Callable[[int, int], None] | None = None) -> int:  # fmt: skip
+    def get(self, remote: str, local: str | os.PathLike, progress: Callable[[int, int], None] | None = None) -> int:
         p = self._ask(Op.OPEN_FILE_RO, remote.encode())
         session, size = p.session, int.from_bytes(p.data[:4], "little")
         data = bytearray()

@@ -45,8 +45,9 @@ def entries(v: Vehicle) -> list[Entry]:
     raise LogClientError("no answer to LOG_REQUEST_LIST")
 
 
-def download(v: Vehicle, entry: Entry, path: str | os.PathLike,
-             progress: Callable[[int, int], None] | None = None) -> int:  # fmt: skip
+def download(
+    v: Vehicle, entry: Entry, path: str | os.PathLike, progress: Callable[[int, int], None] | None = None
+) -> int:
     """Log ``entry`` into ``path`` (written only when complete); its size."""
     data = bytearray(entry.size)
     have = [False] * ((entry.size + CHUNK - 1) // CHUNK)

@@ -90,12 +90,23 @@ def qgc_format(path: str | os.PathLike) -> bool:
     return Path(path).suffix.lower() == QGC_SUFFIX
 
 
-def save(path: str | os.PathLike, params: dict[str, tuple[float, int]], sysid: int = 1, compid: int = 1,
-         qgc: bool | None = None) -> None:  # fmt: skip
+def save(
+    path: str | os.PathLike,
+    params: dict[str, tuple[float, int]],
+    sysid: int = 1,
+    compid: int = 1,
+    qgc: bool | None = None,
+) -> None:
     """NAME VALUE rows, or QGC's .params (``qgc``; default: by the file's suffix)."""
     if qgc if qgc is not None else qgc_format(path):
-        lines = ["# Onboard parameters for Vehicle " + str(sysid), "#", "# Stack: PX4 Pro", "# Vehicle: Multi-Rotor",
-                 "#", "# Vehicle-Id Component-Id Name Value Type"]  # fmt: skip
+        lines = [
+            "# Onboard parameters for Vehicle " + str(sysid),
+            "#",
+            "# Stack: PX4 Pro",
+            "# Vehicle: Multi-Rotor",
+            "#",
+            "# Vehicle-Id Component-Id Name Value Type",
+        ]
         for n, (val, ptype) in sorted(params.items()):
             value = str(int(val)) if ptype in INT_PARAM_TYPES else f"{val:.18g}"
             lines.append(f"{sysid}\t{compid}\t{n}\t{value}\t{ptype}")

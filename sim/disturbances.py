@@ -36,9 +36,9 @@ class Disturbances:
     def __init__(self, p: DisturbanceParams, seed: int) -> None:
         self.p = p
         self._deterministic = any(
-            any(v) for v in (p.constant_force, p.constant_torque, p.step_force, p.step_torque, p.sine_force,
-                             p.sine_torque)
-        )  # fmt: skip
+            any(v)
+            for v in (p.constant_force, p.constant_torque, p.step_force, p.step_torque, p.sine_force, p.sine_torque)
+        )
         self._force = NoiseStream(f"{seed}/disturbance_force", p.uniform_force, "uniform")
         self._torque = NoiseStream(f"{seed}/disturbance_torque", p.uniform_torque, "uniform")
 

@@ -41,8 +41,22 @@ SCHEMA: dict[str, tuple[int, str]] = {
     "q_est": (4, "attitude the controller used"),
 }
 
-_STATE_KEYS = ("q_ref", "q_cmd", "rate_ref", "accel_ref", "s", "Ka", "torque", "gibbs", "thrust", "waypoint",
-               "flags", "error_angle", "position_est", "q_est")  # fmt: skip
+_STATE_KEYS = (
+    "q_ref",
+    "q_cmd",
+    "rate_ref",
+    "accel_ref",
+    "s",
+    "Ka",
+    "torque",
+    "gibbs",
+    "thrust",
+    "waypoint",
+    "flags",
+    "error_angle",
+    "position_est",
+    "q_est",
+)
 
 
 _PLANT_KEYS = (("position", 3), ("velocity", 3), ("q", 4), ("omega", 3), ("rotors", 4), ("motor_cmd", 4), ("wind", 3))
@@ -157,8 +171,10 @@ class FlightLog:
         if len(self) == 0:
             return {k: np.zeros((0,) if c == 1 else (0, c)) for k, (c, _) in SCHEMA.items()}
         n = -(-len(self) // step)
-        out = {key: np.empty((n,) if flat else (n, hi - lo), dtype=int if key in _INT_KEYS else float)
-               for key, lo, hi, flat in _columns()}  # fmt: skip
+        out = {
+            key: np.empty((n,) if flat else (n, hi - lo), dtype=int if key in _INT_KEYS else float)
+            for key, lo, hi, flat in _columns()
+        }
         start = done = 0
         for table in self._blocks():
             rows = table[(-start) % step :: step]
@@ -177,8 +193,9 @@ class FlightLog:
                 dtype = np.dtype(int) if key in _INT_KEYS else np.dtype(float)
                 shape = (n,) if flat else (n, hi - lo)
                 with zf.open(key + ".npy", "w", force_zip64=True) as fid:
-                    npy.write_array_header_1_0(fid, {"descr": npy.dtype_to_descr(dtype), "fortran_order": False,
-                                                     "shape": shape})  # fmt: skip
+                    npy.write_array_header_1_0(
+                        fid, {"descr": npy.dtype_to_descr(dtype), "fortran_order": False, "shape": shape}
+                    )
                     for block in self._blocks(lo, hi):
                         fid.write((block[:, 0] if flat else block).astype(dtype).tobytes())
             for key, value in extra.items():

@@ -108,12 +108,17 @@ class SimulatorNode:
         self.reporter.event(what, level, **details)
 
     def status(self) -> dict[str, Any]:
-        return {"vehicle_id": self.vid, "mode": "realtime" if self.opts.realtime else "lockstep",
-                "sim_time_s": self._sim_time(), "outcome": self.outcome,
-                "autopilot_alive": self.autopilot.alive, "motors": self.motors,
-                # the round trip a sensor sample's answer took (the last 30 s), what the link costs the loop
-                "sensor_to_actuator_ms": percentiles_ms(self.latencies, RECENT),
-                "events": self.reporter.recent()}  # fmt: skip
+        return {
+            "vehicle_id": self.vid,
+            "mode": "realtime" if self.opts.realtime else "lockstep",
+            "sim_time_s": self._sim_time(),
+            "outcome": self.outcome,
+            "autopilot_alive": self.autopilot.alive,
+            "motors": self.motors,
+            # the round trip a sensor sample's answer took (the last 30 s), what the link costs the loop
+            "sensor_to_actuator_ms": percentiles_ms(self.latencies, RECENT),
+            "events": self.reporter.recent(),
+        }
 
     def _poll_liveliness(self) -> None:
         for alive, at in self.autopilot.changes():
@@ -122,8 +127,11 @@ class SimulatorNode:
                 away = self._link.back(now) if self._link is not None else None
                 self._event("autopilot_up", logging.INFO, **({"away_s": round(away, 3)} if away is not None else {}))
             elif self._link is not None:
-                self._event("autopilot_lost", detected_after_s=round(now - at, 4),
-                            note=f"lockstep waits for it (or the router) up to {LINK_GRACE:g} s")  # fmt: skip
+                self._event(
+                    "autopilot_lost",
+                    detected_after_s=round(now - at, 4),
+                    note=f"lockstep waits for it (or the router) up to {LINK_GRACE:g} s",
+                )
             else:
                 self._event("autopilot_lost", detected_after_s=round(now - at, 4))
 
@@ -299,8 +307,12 @@ class SimulatorNode:
                 self._log_state(logged, stop)
         except AutopilotLostError as exc:
             self.outcome = "autopilot lost"
-            self._event("lockstep_stopped", logging.ERROR, reason=str(exc),
-                        note="the plant was not stepped with made-up commands")  # fmt: skip
+            self._event(
+                "lockstep_stopped",
+                logging.ERROR,
+                reason=str(exc),
+                note="the plant was not stepped with made-up commands",
+            )
             return ExitCode.PEER_LOST
         if stop:
             self.outcome = "interrupted"
@@ -386,8 +398,11 @@ class SimulatorNode:
             self.motors = "cut" if cut else "held" if silent > 2 * self.scenario.control_period else "commanded"
             if last is not None and silent > self.opts.motor_timeout and not cut:
                 cut = True
-                self._event("motors_cut", silent_for_s=round(silent, 3),
-                            note="no actuator command: held the last one, now cutting the motors")  # fmt: skip
+                self._event(
+                    "motors_cut",
+                    silent_for_s=round(silent, 3),
+                    note="no actuator command: held the last one, now cutting the motors",
+                )
             motors = (0.0, 0.0, 0.0, 0.0) if (cut or last is None) else last.motors
             armed = bool(last is not None and last.armed and not cut)
             self._take_failures()

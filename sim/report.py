@@ -46,14 +46,28 @@ def result(sim: Simulation, controller: str, wall_seconds: float, **extra: Any) 
     sc = sim.scenario
     n = len(sim.log)
     if n:
-        summary = summarize_blocks(sim.log.blocks(), scenario=sc.name, controller=controller,
-                                   n_waypoints=len(sc.waypoints), wall_seconds=wall_seconds)  # fmt: skip
+        summary = summarize_blocks(
+            sim.log.blocks(),
+            scenario=sc.name,
+            controller=controller,
+            n_waypoints=len(sc.waypoints),
+            wall_seconds=wall_seconds,
+        )
     else:
-        summary = {"scenario": sc.name, "controller": controller, "sim_seconds": 0.0, "wall_seconds": wall_seconds,
-                   "all_waypoints_reached": False, "rotor_commands_valid": True}  # fmt: skip
+        summary = {
+            "scenario": sc.name,
+            "controller": controller,
+            "sim_seconds": 0.0,
+            "wall_seconds": wall_seconds,
+            "all_waypoints_reached": False,
+            "rotor_commands_valid": True,
+        }
     # what log.npz and figure.png cover: every step of the flight; the figure every n-th of them
-    summary["log"] = {"rows": n, "span_s": [0.0, summary["sim_seconds"]] if n else None,
-                      "figure_every_nth_row": figure_step(n)}  # fmt: skip
+    summary["log"] = {
+        "rows": n,
+        "span_s": [0.0, summary["sim_seconds"]] if n else None,
+        "figure_every_nth_row": figure_step(n),
+    }
     summary.update(extra)
     return RunResult(sc, controller, sim.log, summary)
 

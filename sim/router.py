@@ -93,8 +93,10 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
-    logging.basicConfig(level=logging.WARNING - 10 * min(args.verbose, 2),
-                        format="%(asctime)s router[%(process)d] %(levelname)s: %(message)s")  # fmt: skip
+    logging.basicConfig(
+        level=logging.WARNING - 10 * min(args.verbose, 2),
+        format="%(asctime)s router[%(process)d] %(levelname)s: %(message)s",
+    )
     zenoh.init_log_from_env_or(ZENOH_LOG + ("," + DENIALS_LOG if args.log_denials else ""))
     stop = threading.Event()
     for sig in (signal.SIGINT, signal.SIGTERM):

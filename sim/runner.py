@@ -40,8 +40,15 @@ def flight_controller_config(sc: Scenario, controller: str | None = None) -> Fli
     """The controller's configuration for a scenario: its [asmc] and [reference] tables as the autopilot process
     reads them, with the scenario's controller, feedback, home, control period and controller model."""
     cfg, _ = config.flight_controller_config(dict(sc.controller_tables))
-    return replace(cfg, controller=controller or sc.controller, feedback=sc.feedback, home=sc.home,
-                   airframe=sc.model or sc.vehicle, control_period=sc.control_period, failures=sc.faults)  # fmt: skip
+    return replace(
+        cfg,
+        controller=controller or sc.controller,
+        feedback=sc.feedback,
+        home=sc.home,
+        airframe=sc.model or sc.vehicle,
+        control_period=sc.control_period,
+        failures=sc.faults,
+    )
 
 
 def mission(sc: Scenario) -> tuple[Waypoint, ...]:

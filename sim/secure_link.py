@@ -61,20 +61,35 @@ def access_control(vehicle_ids: list[int], by: str = "cert_common_names") -> dic
     for n in vehicle_ids:
         own = f"vehicle/{n}/**"
         rules += [
-            {"id": f"v{n}-reads", "permission": "allow", "flows": ["egress"],
-             "messages": ["put", "delete", "liveliness_token"], "key_exprs": [own]},
-            {"id": f"v{n}-declares", "permission": "allow", "flows": ["ingress", "egress"],
-             "messages": ["declare_subscriber", "declare_liveliness_subscriber", "liveliness_query"],
-             "key_exprs": [own]},
-        ]  # fmt: skip
+            {
+                "id": f"v{n}-reads",
+                "permission": "allow",
+                "flows": ["egress"],
+                "messages": ["put", "delete", "liveliness_token"],
+                "key_exprs": [own],
+            },
+            {
+                "id": f"v{n}-declares",
+                "permission": "allow",
+                "flows": ["ingress", "egress"],
+                "messages": ["declare_subscriber", "declare_liveliness_subscriber", "liveliness_query"],
+                "key_exprs": [own],
+            },
+        ]
         for role in ROLES:
             name = subject(role, n)
-            rules.append({"id": f"{name}-writes", "permission": "allow", "flows": ["ingress"],
-                          "messages": ["put", "delete", "liveliness_token"], "key_exprs": writes(role, n)})  # fmt: skip
+            rules.append(
+                {
+                    "id": f"{name}-writes",
+                    "permission": "allow",
+                    "flows": ["ingress"],
+                    "messages": ["put", "delete", "liveliness_token"],
+                    "key_exprs": writes(role, n),
+                }
+            )
             subjects.append({"id": name, by: [name]})
             policies.append({"rules": [f"{name}-writes", f"v{n}-reads", f"v{n}-declares"], "subjects": [name]})
-    return {"enabled": True, "default_permission": "deny", "rules": rules, "subjects": subjects,
-            "policies": policies}  # fmt: skip
+    return {"enabled": True, "default_permission": "deny", "rules": rules, "subjects": subjects, "policies": policies}
 
 
 def _transport(tls: dict[str, Any], user: tuple[str, str] | None, dictionary: Path | None) -> dict[str, Any]:
@@ -91,8 +106,12 @@ def _transport(tls: dict[str, Any], user: tuple[str, str] | None, dictionary: Pa
 
 def router_config(out: Path, listen: str, vehicle_ids: list[int], users: bool = False) -> dict[str, Any]:
     d = out.resolve()
-    tls = {"root_ca_certificate": str(d / "ca.pem"), "enable_mtls": True,
-           "listen_private_key": str(d / "router.key"), "listen_certificate": str(d / "router.pem")}  # fmt: skip
+    tls = {
+        "root_ca_certificate": str(d / "ca.pem"),
+        "enable_mtls": True,
+        "listen_private_key": str(d / "router.key"),
+        "listen_certificate": str(d / "router.pem"),
+    }
     return {
         "mode": "router",
         "listen": {"endpoints": [listen]},
@@ -104,12 +123,21 @@ def router_config(out: Path, listen: str, vehicle_ids: list[int], users: bool = 
 
 def client_config(out: Path, name: str, router: str, password: str | None = None) -> dict[str, Any]:
     d = out.resolve()
-    tls = {"root_ca_certificate": str(d / "ca.pem"), "enable_mtls": True,
-           "connect_private_key": str(d / f"{name}.key"), "connect_certificate": str(d / f"{name}.pem")}  # fmt: skip
+    tls = {
+        "root_ca_certificate": str(d / "ca.pem"),
+        "enable_mtls": True,
+        "connect_private_key": str(d / f"{name}.key"),
+        "connect_certificate": str(d / f"{name}.pem"),
+    }
     t = _transport(tls, (name, password) if password is not None else None, None)
     t["unicast"] = {"open_timeout": LEASE_MS, "accept_timeout": LEASE_MS}
-    return {"mode": "client", "connect": {"endpoints": [router]}, "listen": {"endpoints": []},
-            "scouting": {"multicast": {"enabled": False}}, "transport": t}  # fmt: skip
+    return {
+        "mode": "client",
+        "connect": {"endpoints": [router]},
+        "listen": {"endpoints": []},
+        "scouting": {"multicast": {"enabled": False}},
+        "transport": t,
+    }
 
 
 def _openssl(*args: str) -> None:
@@ -119,10 +147,27 @@ def _openssl(*args: str) -> None:
 
 
 def make_ca(out: Path, name: str = "ca", cn: str = "sitl-fleet-ca") -> None:
-    _openssl("req", "-x509", "-newkey", "ec", "-pkeyopt", "ec_paramgen_curve:P-256", "-nodes", "-days", str(DAYS),
-             "-keyout", str(out / f"{name}.key"), "-out", str(out / f"{name}.pem"), "-subj", f"/CN={cn}",
-             "-addext", "basicConstraints=critical,CA:TRUE",
-             "-addext", "keyUsage=critical,keyCertSign,cRLSign")  # fmt: skip
+    _openssl(
+        "req",
+        "-x509",
+        "-newkey",
+        "ec",
+        "-pkeyopt",
+        "ec_paramgen_curve:P-256",
+        "-nodes",
+        "-days",
+        str(DAYS),
+        "-keyout",
+        str(out / f"{name}.key"),
+        "-out",
+        str(out / f"{name}.pem"),
+        "-subj",
+        f"/CN={cn}",
+        "-addext",
+        "basicConstraints=critical,CA:TRUE",
+        "-addext",
+        "keyUsage=critical,keyCertSign,cRLSign",
+    )
 
 
 def make_certificate(out: Path, name: str, hosts: Sequence[str] = (), ca: str = "ca") -> None:
@@ -136,20 +181,55 @@ def make_certificate(out: Path, name: str, hosts: Sequence[str] = (), ca: str = 
         except ValueError:
             sans.append(f"DNS:{h}")
     ext = out / f"{name}.ext"
-    ext.write_text("basicConstraints=CA:FALSE\nkeyUsage=critical,digitalSignature\n"
-                   f"extendedKeyUsage=serverAuth,clientAuth\nsubjectAltName={','.join(sans)}\n")  # fmt: skip
+    ext.write_text(
+        "basicConstraints=CA:FALSE\nkeyUsage=critical,digitalSignature\n"
+        f"extendedKeyUsage=serverAuth,clientAuth\nsubjectAltName={','.join(sans)}\n"
+    )
     csr = out / f"{name}.csr"
-    _openssl("req", "-newkey", "ec", "-pkeyopt", "ec_paramgen_curve:P-256", "-nodes", "-keyout",
-             str(out / f"{name}.key"), "-out", str(csr), "-subj", f"/CN={name}")  # fmt: skip
-    _openssl("x509", "-req", "-in", str(csr), "-CA", str(out / f"{ca}.pem"), "-CAkey", str(out / f"{ca}.key"),
-             "-CAcreateserial", "-days", str(DAYS), "-out", str(out / f"{name}.pem"), "-extfile", str(ext))  # fmt: skip
+    _openssl(
+        "req",
+        "-newkey",
+        "ec",
+        "-pkeyopt",
+        "ec_paramgen_curve:P-256",
+        "-nodes",
+        "-keyout",
+        str(out / f"{name}.key"),
+        "-out",
+        str(csr),
+        "-subj",
+        f"/CN={name}",
+    )
+    _openssl(
+        "x509",
+        "-req",
+        "-in",
+        str(csr),
+        "-CA",
+        str(out / f"{ca}.pem"),
+        "-CAkey",
+        str(out / f"{ca}.key"),
+        "-CAcreateserial",
+        "-days",
+        str(DAYS),
+        "-out",
+        str(out / f"{name}.pem"),
+        "-extfile",
+        str(ext),
+    )
     csr.unlink()
     ext.unlink()
     (out / f"{name}.key").chmod(0o600)
 
 
-def write_setup(out: Path, vehicle_ids: list[int], router_host: str = "127.0.0.1", port: int = 7447,
-                listen: str | None = None, users: bool = False) -> dict[str, Path]:  # fmt: skip
+def write_setup(
+    out: Path,
+    vehicle_ids: list[int],
+    router_host: str = "127.0.0.1",
+    port: int = 7447,
+    listen: str | None = None,
+    users: bool = False,
+) -> dict[str, Path]:
     """The CA, every certificate and every configuration of the fleet in ``out``; returns the configurations by
     name (``router``, ``sim-1``, ``autopilot-1``, ...)."""
     out.mkdir(parents=True, exist_ok=True)
@@ -191,8 +271,12 @@ def main(argv: list[str] | None = None) -> int:
         prog="python -m sim.secure_link", description=__doc__.split("\n\n")[2].replace("\n", " ")
     )
     p.add_argument("--vehicles", type=vehicle_ids, default=[1], help="vehicle ids, e.g. 1-10 or 1,3 (default 1)")
-    p.add_argument("--router", default="127.0.0.1", metavar="HOST",
-                   help="the router's address as the clients reach it (IP or DNS name; default 127.0.0.1)")  # fmt: skip
+    p.add_argument(
+        "--router",
+        default="127.0.0.1",
+        metavar="HOST",
+        help="the router's address as the clients reach it (IP or DNS name; default 127.0.0.1)",
+    )
     p.add_argument("--port", type=int, default=7447, help="the router's TLS port (default 7447)")
     p.add_argument("--listen", help="the router's listen endpoint (default tls/0.0.0.0:PORT)")
     p.add_argument("--users", action="store_true", help="user-password authentication as well (users.txt)")

@@ -37,8 +37,14 @@ def summarize(
     settle_time: float = 2.0,
 ) -> dict[str, Any]:
     """The metrics of a whole flight log held as arrays."""
-    return summarize_blocks([log], scenario=scenario, controller=controller, n_waypoints=n_waypoints,
-                            wall_seconds=wall_seconds, settle_time=settle_time)  # fmt: skip
+    return summarize_blocks(
+        [log],
+        scenario=scenario,
+        controller=controller,
+        n_waypoints=n_waypoints,
+        wall_seconds=wall_seconds,
+        settle_time=settle_time,
+    )
 
 
 def summarize_blocks(

@@ -51,8 +51,9 @@ def _unset_int(value: int) -> bool:
     return value in (0, INT32_MAX)
 
 
-def first_unused_set(command: int, p1_4: Sequence[float], p5_7: Sequence[float] | None = None,
-                     int_xy: bool = False) -> int:  # fmt: skip
+def first_unused_set(
+    command: int, p1_4: Sequence[float], p5_7: Sequence[float] | None = None, int_xy: bool = False
+) -> int:
     """The number (1-7) of the first slot ``command`` does not use that carries a value, else 0. ``p5_7`` None:
     slots 5-7 are not checked; ``int_xy``: slots 5 and 6 are int32 (MISSION_ITEM_INT, COMMAND_INT)."""
     used = USED.get(command)
@@ -78,9 +79,15 @@ def command_unused_param(command: int, params: Sequence[float], int_xy: bool = F
     return first_unused_set(command, params[:4], params[4:7], int_xy)
 
 
-_INVALID_PARAM = (m.MAV_MISSION_INVALID_PARAM1, m.MAV_MISSION_INVALID_PARAM2, m.MAV_MISSION_INVALID_PARAM3,
-                  m.MAV_MISSION_INVALID_PARAM4, m.MAV_MISSION_INVALID_PARAM5_X, m.MAV_MISSION_INVALID_PARAM6_Y,
-                  m.MAV_MISSION_INVALID_PARAM7)  # fmt: skip
+_INVALID_PARAM = (
+    m.MAV_MISSION_INVALID_PARAM1,
+    m.MAV_MISSION_INVALID_PARAM2,
+    m.MAV_MISSION_INVALID_PARAM3,
+    m.MAV_MISSION_INVALID_PARAM4,
+    m.MAV_MISSION_INVALID_PARAM5_X,
+    m.MAV_MISSION_INVALID_PARAM6_Y,
+    m.MAV_MISSION_INVALID_PARAM7,
+)
 
 
 def invalid_param_result(slot: int) -> int:

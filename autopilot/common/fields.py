@@ -11,8 +11,16 @@ import struct
 
 from autopilot.common.mavlink_dialect import common as m
 
-INT_PARAM_TYPES = frozenset({m.MAV_PARAM_TYPE_INT32, m.MAV_PARAM_TYPE_UINT32, m.MAV_PARAM_TYPE_INT16,
-                             m.MAV_PARAM_TYPE_UINT16, m.MAV_PARAM_TYPE_INT8, m.MAV_PARAM_TYPE_UINT8})  # fmt: skip
+INT_PARAM_TYPES = frozenset(
+    {
+        m.MAV_PARAM_TYPE_INT32,
+        m.MAV_PARAM_TYPE_UINT32,
+        m.MAV_PARAM_TYPE_INT16,
+        m.MAV_PARAM_TYPE_UINT16,
+        m.MAV_PARAM_TYPE_INT8,
+        m.MAV_PARAM_TYPE_UINT8,
+    }
+)
 
 
 def text(raw: str | bytes | bytearray) -> str:

@@ -62,8 +62,16 @@ class Payload(NamedTuple):
     data: bytes
 
     def pack(self) -> bytes:
-        head = _HEADER.pack(self.seq & 0xFFFF, self.session, self.opcode, self.size, self.req_opcode,
-                            self.burst_complete, 0, self.offset)  # fmt: skip
+        head = _HEADER.pack(
+            self.seq & 0xFFFF,
+            self.session,
+            self.opcode,
+            self.size,
+            self.req_opcode,
+            self.burst_complete,
+            0,
+            self.offset,
+        )
         return (head + self.data[:DATA_MAX]).ljust(PAYLOAD, b"\0")
 
     @classmethod
@@ -77,6 +85,7 @@ class Payload(NamedTuple):
         return self.data.split(b"\0", 1)[0].decode("utf-8", "replace")
 
 
-def request(seq: int, opcode: Op, session: int = 0, offset: int = 0, data: bytes = b"", size: int | None = None
-            ) -> Payload:  # fmt: skip
+def request(
+    seq: int, opcode: Op, session: int = 0, offset: int = 0, data: bytes = b"", size: int | None = None
+) -> Payload:
     return Payload(seq, session, opcode, len(data) if size is None else size, 0, 0, offset, data)

@@ -77,10 +77,16 @@ def dcm_from_quat(q: Quat) -> Mat3:
     xy, xz, yz = x * y, x * z, y * z
     wx, wy, wz = w * x, w * y, w * z
     return (
-        1.0 - 2.0 * (yy + zz), 2.0 * (xy + wz), 2.0 * (xz - wy),
-        2.0 * (xy - wz), 1.0 - 2.0 * (xx + zz), 2.0 * (yz + wx),
-        2.0 * (xz + wy), 2.0 * (yz - wx), 1.0 - 2.0 * (xx + yy),
-    )  # fmt: skip
+        1.0 - 2.0 * (yy + zz),
+        2.0 * (xy + wz),
+        2.0 * (xz - wy),
+        2.0 * (xy - wz),
+        1.0 - 2.0 * (xx + zz),
+        2.0 * (yz + wx),
+        2.0 * (xz + wy),
+        2.0 * (yz - wx),
+        1.0 - 2.0 * (xx + yy),
+    )
 
 
 def quat_from_dcm(d: Mat3) -> Quat:
@@ -126,10 +132,16 @@ def dcm_from_gibbs(g: Vec3) -> Mat3:
     k = 1.0 / (1.0 + gg)
     a = 1.0 - gg
     return (
-        k * (a + 2.0 * g1 * g1), k * (2.0 * g1 * g2 + 2.0 * g3), k * (2.0 * g1 * g3 - 2.0 * g2),
-        k * (2.0 * g2 * g1 - 2.0 * g3), k * (a + 2.0 * g2 * g2), k * (2.0 * g2 * g3 + 2.0 * g1),
-        k * (2.0 * g3 * g1 + 2.0 * g2), k * (2.0 * g3 * g2 - 2.0 * g1), k * (a + 2.0 * g3 * g3),
-    )  # fmt: skip
+        k * (a + 2.0 * g1 * g1),
+        k * (2.0 * g1 * g2 + 2.0 * g3),
+        k * (2.0 * g1 * g3 - 2.0 * g2),
+        k * (2.0 * g2 * g1 - 2.0 * g3),
+        k * (a + 2.0 * g2 * g2),
+        k * (2.0 * g2 * g3 + 2.0 * g1),
+        k * (2.0 * g3 * g1 + 2.0 * g2),
+        k * (2.0 * g3 * g2 - 2.0 * g1),
+        k * (a + 2.0 * g3 * g3),
+    )
 
 
 def rotation_angle(d: Mat3) -> float:
@@ -163,10 +175,16 @@ def dcm_from_euler123(phi: float, theta: float, psi: float) -> Mat3:
     ct, st = math.cos(theta), math.sin(theta)
     cp, sp = math.cos(psi), math.sin(psi)
     return (
-        cp * ct, cp * st * sf + sp * cf, -cp * st * cf + sp * sf,
-        -sp * ct, -sp * st * sf + cp * cf, sp * st * cf + cp * sf,
-        st, -ct * sf, ct * cf,
-    )  # fmt: skip
+        cp * ct,
+        cp * st * sf + sp * cf,
+        -cp * st * cf + sp * sf,
+        -sp * ct,
+        -sp * st * sf + cp * cf,
+        sp * st * cf + cp * sf,
+        st,
+        -ct * sf,
+        ct * cf,
+    )
 
 
 def euler123_from_dcm(d: Mat3) -> Vec3:
@@ -183,10 +201,16 @@ def dcm_from_euler_zyx(roll: float, pitch: float, yaw: float) -> Mat3:
     cp, sp = math.cos(pitch), math.sin(pitch)
     cy, sy = math.cos(yaw), math.sin(yaw)
     return (
-        cp * cy, cp * sy, -sp,
-        sr * sp * cy - cr * sy, sr * sp * sy + cr * cy, sr * cp,
-        cr * sp * cy + sr * sy, cr * sp * sy - sr * cy, cr * cp,
-    )  # fmt: skip
+        cp * cy,
+        cp * sy,
+        -sp,
+        sr * sp * cy - cr * sy,
+        sr * sp * sy + cr * cy,
+        sr * cp,
+        cr * sp * cy + sr * sy,
+        cr * sp * sy - sr * cy,
+        cr * cp,
+    )
 
 
 def euler_zyx_from_dcm(d: Mat3) -> Vec3:

@@ -25,8 +25,20 @@ COMPAT_DEFAULT_PARAMETERS = 0x01  # compat_flags[0] bit 0: the file carries 'Q' 
 DEFAULT_SYSTEM, DEFAULT_CONFIG = 1, 2  # 'Q' default_types bits: the system's default, the airframe's default
 
 # ULog's basic types and their struct codes
-TYPES = {"int8_t": "b", "uint8_t": "B", "int16_t": "h", "uint16_t": "H", "int32_t": "i", "uint32_t": "I",
-         "int64_t": "q", "uint64_t": "Q", "float": "f", "double": "d", "bool": "?", "char": "c"}  # fmt: skip
+TYPES = {
+    "int8_t": "b",
+    "uint8_t": "B",
+    "int16_t": "h",
+    "uint16_t": "H",
+    "int32_t": "i",
+    "uint32_t": "I",
+    "int64_t": "q",
+    "uint64_t": "Q",
+    "float": "f",
+    "double": "d",
+    "bool": "?",
+    "char": "c",
+}
 
 # Logged-string levels: the Linux kernel's, as ASCII digits (PX4 writes '0' + severity, as MAV_SEVERITY)
 EMERG, ALERT, CRIT, ERR, WARNING, NOTICE, INFO, DEBUG = (ord("0") + i for i in range(8))

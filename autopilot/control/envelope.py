@@ -121,9 +121,13 @@ def cap(v: tuple[float, float], limit: float) -> tuple[float, float]:
     return v[0] * limit / n, v[1] * limit / n
 
 
-def horizontal_velocity(error: tuple[float, float], gain: float, limit: float,
-                        direction: tuple[float, float] | None = None,
-                        floor: float = 0.0) -> tuple[float, float]:  # fmt: skip
+def horizontal_velocity(
+    error: tuple[float, float],
+    gain: float,
+    limit: float,
+    direction: tuple[float, float] | None = None,
+    floor: float = 0.0,
+) -> tuple[float, float]:
     """Velocity setpoint toward a horizontal position ``error`` (target − position) at most ``limit`` m/s.
 
     With a leg ``direction`` (unit vector from the leg's start to its end) the error splits into its cross-track
@@ -165,8 +169,7 @@ def slew(previous: float, target: float, rate_up: float, rate_down: float, dt: f
     return max(previous - rate_down * dt, min(previous + rate_up * dt, target))
 
 
-def slew_xy(previous: tuple[float, float], target: tuple[float, float], rate: float,
-            dt: float) -> tuple[float, float]:  # fmt: skip
+def slew_xy(previous: tuple[float, float], target: tuple[float, float], rate: float, dt: float) -> tuple[float, float]:
     """A horizontal setpoint moved toward ``target`` by at most ``rate`` dt (a change of direction counts); slowing
     down along its own direction is free, so the position loop brakes as hard as its gain asks (gain × speed:
     4.75 m/s² from 5 m/s at MPC_XY_P 0.95, where PX4's trajectory plans its braking at MPC_ACC_HOR)."""
@@ -194,9 +197,18 @@ def limit_force(fx: float, fy: float, fz: float, tilt: float, thrust_max: float)
     return fx, fy, fz
 
 
-def velocity_integral(integral: Vec3, error: Vec3, accel_xy: tuple[float, float],
-                      accel_xy_limited: tuple[float, float], z_low: bool, z_high: bool, e: EnvelopeParams,
-                      gain_p_xy: float, gravity: float, dt: float) -> Vec3:  # fmt: skip
+def velocity_integral(
+    integral: Vec3,
+    error: Vec3,
+    accel_xy: tuple[float, float],
+    accel_xy_limited: tuple[float, float],
+    z_low: bool,
+    z_high: bool,
+    e: EnvelopeParams,
+    gain_p_xy: float,
+    gravity: float,
+    dt: float,
+) -> Vec3:
     """The velocity loop's integral (m/s², added to the acceleration K4 (v_sp − v)) one step on, with PX4's
     anti-windup (PositionControl::_velocityControl).
 
@@ -212,5 +224,4 @@ def velocity_integral(integral: Vec3, error: Vec3, accel_xy: tuple[float, float]
     ex = error[0] - arw * (accel_xy[0] - accel_xy_limited[0])
     ey = error[1] - arw * (accel_xy[1] - accel_xy_limited[1])
     iz = integral[2] + ez * e.vel_i_z * dt
-    return (integral[0] + ex * e.vel_i_xy * dt, integral[1] + ey * e.vel_i_xy * dt,
-            max(-gravity, min(gravity, iz)))  # fmt: skip
+    return (integral[0] + ex * e.vel_i_xy * dt, integral[1] + ey * e.vel_i_xy * dt, max(-gravity, min(gravity, iz)))

@@ -84,8 +84,9 @@ class TargetEstimate(NamedTuple):
         return (p[0] + v[0] * dt, p[1] + v[1] * dt, p[2] + v[2] * dt)
 
 
-def fuse(est: TargetEstimate | None, position: Vec3, velocity: Vec3 | None, t: float,
-         responsiveness: float) -> TargetEstimate:  # fmt: skip
+def fuse(
+    est: TargetEstimate | None, position: Vec3, velocity: Vec3 | None, t: float, responsiveness: float
+) -> TargetEstimate:
     """The estimate after one FOLLOW_TARGET measurement at controller time ``t``."""
     raw = (position, velocity)
     if est is None:
@@ -94,8 +95,11 @@ def fuse(est: TargetEstimate | None, position: Vec3, velocity: Vec3 | None, t: f
         return est
     g = 1.0 - min(max(responsiveness, 0.0), 1.0)
     pred = est.at(t)
-    pos = (pred[0] + g * (position[0] - pred[0]), pred[1] + g * (position[1] - pred[1]),
-           pred[2] + g * (position[2] - pred[2]))  # fmt: skip
+    pos = (
+        pred[0] + g * (position[0] - pred[0]),
+        pred[1] + g * (position[1] - pred[1]),
+        pred[2] + g * (position[2] - pred[2]),
+    )
     if velocity is None:
         dt = t - est.t
         if dt < MIN_VELOCITY_DT:
@@ -123,8 +127,17 @@ def tuned(p: FollowParams, t: Tuning) -> FollowParams:
     )
 
 
-def adjust(t: Tuning, p: FollowParams, throttle: float, pitch: float, roll: float, dt: float, z_error: float,
-           distance_error: float, angle_error: float) -> Tuning:  # fmt: skip
+def adjust(
+    t: Tuning,
+    p: FollowParams,
+    throttle: float,
+    pitch: float,
+    roll: float,
+    dt: float,
+    z_error: float,
+    distance_error: float,
+    angle_error: float,
+) -> Tuning:
     """One step of the stick adjustment: ``p`` is the tuned setting, the sticks are shaped (deadzone, expo) in
     [-1, 1], the errors are setpoint − vehicle (NED z, distance to the target, orbit angle)."""
     height, distance, angle = t
@@ -159,8 +172,17 @@ def start(est: TargetEstimate, t: float, position: Vec3, p: FollowParams) -> Fol
     return FollowState(bearing, wrap_pi(course))
 
 
-def setpoint(p: FollowParams, est: TargetEstimate, t: float, dt: float, position: Vec3, yaw: float, entry_z: float,
-             home_z: float, s: FollowState) -> FollowSetpoint:  # fmt: skip
+def setpoint(
+    p: FollowParams,
+    est: TargetEstimate,
+    t: float,
+    dt: float,
+    position: Vec3,
+    yaw: float,
+    entry_z: float,
+    home_z: float,
+    s: FollowState,
+) -> FollowSetpoint:
     """The follow setpoint for this step; ``entry_z`` is the NED z when the mode started, ``home_z`` home's."""
     tgt = est.at(t)
     v = est.velocity

@@ -143,9 +143,19 @@ def _command(fx: float, fy: float, fz: float, yaw_bar: float) -> ThrustAttitude:
     return ThrustAttitude(thrust, dcm_from_euler123(phi, theta, yaw_bar), math.acos(max(-1.0, min(1.0, n3))))
 
 
-def _with_integral(p: PositionParams, e: envelope.EnvelopeParams, limits: envelope.Limits, mass: float,
-                   gravity: float, v_sp: Vec3, held: tuple[bool, bool], velocity: Vec3, yaw_bar: float,
-                   integral: Vec3, dt: float) -> EnvelopeOutput:  # fmt: skip
+def _with_integral(
+    p: PositionParams,
+    e: envelope.EnvelopeParams,
+    limits: envelope.Limits,
+    mass: float,
+    gravity: float,
+    v_sp: Vec3,
+    held: tuple[bool, bool],
+    velocity: Vec3,
+    yaw_bar: float,
+    integral: Vec3,
+    dt: float,
+) -> EnvelopeOutput:
     """The velocity loop as PX4's PI: a = K4 (v_sp − v) + ∫, the force limited as without the integral, the
     integral stepped with the anti-windup of the limits it met, and kept (horizontally, vertically) while the slew
     ``held`` the setpoint back. PX4's trajectory feeds its acceleration forward, so its integral sees only
@@ -158,8 +168,9 @@ def _with_integral(p: PositionParams, e: envelope.EnvelopeParams, limits: envelo
     fz = clip(fz_asked, -p.vertical_force_max, -p.vertical_force_min)
     fx, fy, fz = envelope.limit_force(mass * ax, mass * ay, fz, limits.tilt, limits.thrust)
     z_low, z_high = fz_asked >= -p.vertical_force_min, fz_asked <= -p.vertical_force_max
-    nxt = envelope.velocity_integral(integral, err, (ax, ay), (fx / mass, fy / mass), z_low, z_high, e, k4[0],
-                                     gravity, dt)  # fmt: skip
+    nxt = envelope.velocity_integral(
+        integral, err, (ax, ay), (fx / mass, fy / mass), z_low, z_high, e, k4[0], gravity, dt
+    )
     if held[0]:
         nxt = (integral[0], integral[1], nxt[2])
     if held[1]:

@@ -115,10 +115,12 @@ def step(p: ReferenceParams, st: ReferenceState, q_cmd: Quat, dt: float, rate_ff
     k = math.sin(half) / angle if angle > 1e-8 else 0.5 - angle * angle / 48.0
     qw, qx, qy, qz = math.cos(half), k * r0, k * r1, k * r2
     pw, px, py, pz = st.q
-    q = quat_normalize((
-        pw * qw - px * qx - py * qy - pz * qz,
-        pw * qx + px * qw + py * qz - pz * qy,
-        pw * qy - px * qz + py * qw + pz * qx,
-        pw * qz + px * qy - py * qx + pz * qw,
-    ))  # fmt: skip
+    q = quat_normalize(
+        (
+            pw * qw - px * qx - py * qy - pz * qz,
+            pw * qx + px * qw + py * qz - pz * qy,
+            pw * qy - px * qz + py * qw + pz * qx,
+            pw * qz + px * qy - py * qx + pz * qw,
+        )
+    )
     return ReferenceState(q, rate, accel, eq)

@@ -34,9 +34,14 @@ class AttitudeStickParams:
 
     manthr_min: float = px4(0.08, "MPC_MANTHR_MIN", 0.0, 1.0, "", "stabilized: collective at zero throttle in flight")
     thr_curve: int = px4(
-        THR_CURVE_HOVER, "MPC_THR_CURVE", 0, 2, "", "stabilized throttle: 0/2 hover thrust at the centre, 1 linear",
+        THR_CURVE_HOVER,
+        "MPC_THR_CURVE",
+        0,
+        2,
+        "",
+        "stabilized throttle: 0/2 hover thrust at the centre, 1 linear",
         modelled="0 and 2 alike (the airframe's hover thrust; no hover thrust estimator)",
-    )  # fmt: skip
+    )
     acro_roll_max: float = px4(100.0, "MC_ACRO_R_MAX", 0.0, 1800.0, "deg/s", "acro: roll rate at full stick")
     acro_pitch_max: float = px4(100.0, "MC_ACRO_P_MAX", 0.0, 1800.0, "deg/s", "acro: pitch rate at full stick")
     acro_yaw_max: float = px4(100.0, "MC_ACRO_Y_MAX", 0.0, 1800.0, "deg/s", "acro: yaw rate at full stick")

@@ -134,10 +134,7 @@ class EstimatedState(NamedTuple):
 def _imu_ok(s: HilSensor) -> bool:
     a, g = s.accel, s.gyro
     la, lg = _ACCEL_LIMIT, _GYRO_LIMIT
-    return (
-        abs(a[0]) < la and abs(a[1]) < la and abs(a[2]) < la
-        and abs(g[0]) < lg and abs(g[1]) < lg and abs(g[2]) < lg
-    )  # fmt: skip
+    return abs(a[0]) < la and abs(a[1]) < la and abs(a[2]) < la and abs(g[0]) < lg and abs(g[1]) < lg and abs(g[2]) < lg
 
 
 def _mag_ok(m: Vec3) -> bool:
@@ -149,9 +146,13 @@ def _gps_ok(g: HilGps) -> bool:
     lv = _VEL_LIMIT
     return (
         g.fix_type >= 3
-        and abs(g.lat) <= 90.0 and abs(g.lon) <= 360.0 and abs(g.alt) < _ALT_LIMIT
-        and abs(v[0]) < lv and abs(v[1]) < lv and abs(v[2]) < lv
-    )  # fmt: skip
+        and abs(g.lat) <= 90.0
+        and abs(g.lon) <= 360.0
+        and abs(g.alt) < _ALT_LIMIT
+        and abs(v[0]) < lv
+        and abs(v[1]) < lv
+        and abs(v[2]) < lv
+    )
 
 
 def triad(accel: Vec3, mag: Vec3, field: Vec3) -> Quat | None:
@@ -232,8 +233,9 @@ class Estimator:
 
     def state(self) -> EstimatedState:
         pos, vel = self.pos, self.vel
-        return EstimatedState((pos[0], pos[1], pos[2]), (vel[0], vel[1], vel[2]), self.q, self.rates, self.bias,
-                              self.valid)  # fmt: skip
+        return EstimatedState(
+            (pos[0], pos[1], pos[2]), (vel[0], vel[1], vel[2]), self.q, self.rates, self.bias, self.valid
+        )
 
     # --- one step -----------------------------------------------------------------------------------------------
 

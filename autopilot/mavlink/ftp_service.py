@@ -309,13 +309,24 @@ class FtpService:
                 data = s.stream.read(DATA_MAX)
                 last = off + len(data) >= s.size or len(data) < DATA_MAX
                 s.burst_offset = None if last else off + len(data)
-                _send(link, Payload(seq, s.burst_session, Op.ACK, len(data), Op.BURST_READ_FILE, int(last), off,
-                                    data), s.target)  # fmt: skip
+                _send(
+                    link,
+                    Payload(seq, s.burst_session, Op.ACK, len(data), Op.BURST_READ_FILE, int(last), off, data),
+                    s.target,
+                )
 
 
 def _ack(p: Payload, data: bytes = b"", session: int | None = None, offset: int | None = None) -> Payload:
-    return Payload(p.seq + 1, p.session if session is None else session, Op.ACK, len(data), p.opcode, 0,
-                   p.offset if offset is None else offset, data)  # fmt: skip
+    return Payload(
+        p.seq + 1,
+        p.session if session is None else session,
+        Op.ACK,
+        len(data),
+        p.opcode,
+        0,
+        p.offset if offset is None else offset,
+        data,
+    )
 
 
 def _nak(p: Payload, err: Err, code: int = 0) -> Payload:

@@ -65,8 +65,12 @@ class LogService:
         self._transfers: dict[int, _Transfer] = {}
 
     def handlers(self) -> dict[str, Handler]:
-        return {"LOG_REQUEST_LIST": self._list, "LOG_REQUEST_DATA": self._data, "LOG_REQUEST_END": self._end,
-                "LOG_ERASE": self._erase}  # fmt: skip
+        return {
+            "LOG_REQUEST_LIST": self._list,
+            "LOG_REQUEST_DATA": self._data,
+            "LOG_REQUEST_END": self._end,
+            "LOG_ERASE": self._erase,
+        }
 
     def _list(self, link: Sender, msg: Any) -> None:
         t = self._transfers.get(id(link))

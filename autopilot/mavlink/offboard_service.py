@@ -34,8 +34,12 @@ YAW_IGNORE = 1 << 10
 YAW_RATE_IGNORE = 1 << 11
 MAX_YAW_RATE = 20.0  # rad/s, as for SET_ATTITUDE_TARGET's body rates
 # frame → (rotated by the yaw, position relative to the vehicle's); docs/px4-compatibility.md §3.2
-FRAMES = {m.MAV_FRAME_LOCAL_NED: (False, False), m.MAV_FRAME_BODY_NED: (True, False),
-          m.MAV_FRAME_LOCAL_OFFSET_NED: (False, True), m.MAV_FRAME_BODY_OFFSET_NED: (True, True)}  # fmt: skip
+FRAMES = {
+    m.MAV_FRAME_LOCAL_NED: (False, False),
+    m.MAV_FRAME_BODY_NED: (True, False),
+    m.MAV_FRAME_LOCAL_OFFSET_NED: (False, True),
+    m.MAV_FRAME_BODY_OFFSET_NED: (True, True),
+}
 
 
 class RefusedError(ValueError):

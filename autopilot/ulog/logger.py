@@ -63,9 +63,15 @@ def vehicle_uuid(sysid: int) -> str:
 
 
 class Logger:
-    def __init__(self, root: Path, params: Callable[[], LoggerParams], param_rows: Callable[[], Iterable[ParamRow]],
-                 sysid: int, identity: Identity = Identity(),
-                 clock: Callable[[], datetime | None] = datetime.utcnow) -> None:  # fmt: skip
+    def __init__(
+        self,
+        root: Path,
+        params: Callable[[], LoggerParams],
+        param_rows: Callable[[], Iterable[ParamRow]],
+        sysid: int,
+        identity: Identity = Identity(),
+        clock: Callable[[], datetime | None] = datetime.utcnow,
+    ) -> None:
         self.root = root / "log"
         self.params = params
         self.param_rows = param_rows

@@ -192,26 +192,71 @@ POSITION_SETPOINT = Format(
         "float cruising_speed; bool gliding_enabled; float cruising_throttle"
     ),
 )
-POSITION_SETPOINT_TRIPLET = Format("position_setpoint_triplet", (
-    Field("uint64_t", "timestamp"), Field(POSITION_SETPOINT, "previous"), Field(POSITION_SETPOINT, "current"),
-    Field(POSITION_SETPOINT, "next")))  # fmt: skip
-_FAILSAFE_REQUIREMENTS = ("angular_velocity", "attitude", "local_alt", "local_position", "local_position_relaxed",
-                          "global_position", "global_position_relaxed", "mission", "offboard_signal",
-                          "home_position", "wind_and_flight_time_compliance", "prevent_arming", "manual_control",
-                          "other")  # fmt: skip
-_FAILSAFE_CONDITIONS = ("angular_velocity_invalid", "attitude_invalid", "local_altitude_invalid",
-                        "local_position_invalid", "local_position_invalid_relaxed", "local_velocity_invalid",
-                        "global_position_invalid", "global_position_invalid_relaxed", "auto_mission_missing",
-                        "offboard_control_signal_lost", "home_position_invalid", "manual_control_signal_lost",
-                        "gcs_connection_lost")  # fmt: skip
-_FAILSAFE_TAIL = ("battery_low_remaining_time", "battery_unhealthy", "geofence_breached", "mission_failure",
-                  "vtol_fixed_wing_system_failure", "wind_limit_exceeded", "flight_time_limit_exceeded",
-                  "position_accuracy_low", "navigator_failure", "fd_critical_failure", "fd_esc_arming_failure",
-                  "fd_imbalanced_prop", "fd_motor_failure")  # fmt: skip
-FAILSAFE_FLAGS = Format("failsafe_flags", (
-    Field("uint64_t", "timestamp"), *(Field("uint32_t", f"mode_req_{r}") for r in _FAILSAFE_REQUIREMENTS),
-    *(Field("bool", c) for c in _FAILSAFE_CONDITIONS), Field("uint8_t", "battery_warning"),
-    *(Field("bool", c) for c in _FAILSAFE_TAIL)))  # fmt: skip
+POSITION_SETPOINT_TRIPLET = Format(
+    "position_setpoint_triplet",
+    (
+        Field("uint64_t", "timestamp"),
+        Field(POSITION_SETPOINT, "previous"),
+        Field(POSITION_SETPOINT, "current"),
+        Field(POSITION_SETPOINT, "next"),
+    ),
+)
+_FAILSAFE_REQUIREMENTS = (
+    "angular_velocity",
+    "attitude",
+    "local_alt",
+    "local_position",
+    "local_position_relaxed",
+    "global_position",
+    "global_position_relaxed",
+    "mission",
+    "offboard_signal",
+    "home_position",
+    "wind_and_flight_time_compliance",
+    "prevent_arming",
+    "manual_control",
+    "other",
+)
+_FAILSAFE_CONDITIONS = (
+    "angular_velocity_invalid",
+    "attitude_invalid",
+    "local_altitude_invalid",
+    "local_position_invalid",
+    "local_position_invalid_relaxed",
+    "local_velocity_invalid",
+    "global_position_invalid",
+    "global_position_invalid_relaxed",
+    "auto_mission_missing",
+    "offboard_control_signal_lost",
+    "home_position_invalid",
+    "manual_control_signal_lost",
+    "gcs_connection_lost",
+)
+_FAILSAFE_TAIL = (
+    "battery_low_remaining_time",
+    "battery_unhealthy",
+    "geofence_breached",
+    "mission_failure",
+    "vtol_fixed_wing_system_failure",
+    "wind_limit_exceeded",
+    "flight_time_limit_exceeded",
+    "position_accuracy_low",
+    "navigator_failure",
+    "fd_critical_failure",
+    "fd_esc_arming_failure",
+    "fd_imbalanced_prop",
+    "fd_motor_failure",
+)
+FAILSAFE_FLAGS = Format(
+    "failsafe_flags",
+    (
+        Field("uint64_t", "timestamp"),
+        *(Field("uint32_t", f"mode_req_{r}") for r in _FAILSAFE_REQUIREMENTS),
+        *(Field("bool", c) for c in _FAILSAFE_CONDITIONS),
+        Field("uint8_t", "battery_warning"),
+        *(Field("bool", c) for c in _FAILSAFE_TAIL),
+    ),
+)
 ASMC_STATUS = Format(
     "asmc_status",
     fields(
@@ -249,9 +294,53 @@ def _local_position(i: LogInput) -> tuple:
     imu = t.imu
     acc = imu.accel if imu is not None else (NAN, NAN, NAN)
     valid = t.failsafe is None or "position" not in t.failsafe
-    return (*_ts(i), valid, True, valid, True, x, y, z, 0.0, 0.0, 0, 0.0, 0, vx, vy, vz, vz, 0.0, 0.0, 0, 0.0, 0,
-            *acc, yaw_from_quat(t.q), 0.0, 0, True, True, True, 0, h.lat, h.lon, h.alt, NAN, False, 0, NAN, NAN,
-            NAN, NAN, not valid, NAN, NAN, NAN, NAN)  # fmt: skip
+    return (
+        *_ts(i),
+        valid,
+        True,
+        valid,
+        True,
+        x,
+        y,
+        z,
+        0.0,
+        0.0,
+        0,
+        0.0,
+        0,
+        vx,
+        vy,
+        vz,
+        vz,
+        0.0,
+        0.0,
+        0,
+        0.0,
+        0,
+        *acc,
+        yaw_from_quat(t.q),
+        0.0,
+        0,
+        True,
+        True,
+        True,
+        0,
+        h.lat,
+        h.lon,
+        h.alt,
+        NAN,
+        False,
+        0,
+        NAN,
+        NAN,
+        NAN,
+        NAN,
+        not valid,
+        NAN,
+        NAN,
+        NAN,
+        NAN,
+    )
 
 
 def _local_position_setpoint(i: LogInput) -> tuple | None:
@@ -272,9 +361,39 @@ def _gps(i: LogInput) -> tuple | None:
     if g is None:
         return None
     vn, ve, vd = g.velocity
-    return (i.t_us, i.t_us, 0, g.lat, g.lon, g.alt, g.alt, NAN, NAN, g.fix_type, g.eph, g.epv, NAN, NAN, 0, 0, 0, 0,
-            0, math.hypot(vn, ve), vn, ve, vd, math.atan2(ve, vn), True, 0, 0, g.satellites, NAN, NAN,
-            NAN)  # fmt: skip
+    return (
+        i.t_us,
+        i.t_us,
+        0,
+        g.lat,
+        g.lon,
+        g.alt,
+        g.alt,
+        NAN,
+        NAN,
+        g.fix_type,
+        g.eph,
+        g.epv,
+        NAN,
+        NAN,
+        0,
+        0,
+        0,
+        0,
+        0,
+        math.hypot(vn, ve),
+        vn,
+        ve,
+        vd,
+        math.atan2(ve, vn),
+        True,
+        0,
+        0,
+        g.satellites,
+        NAN,
+        NAN,
+        NAN,
+    )
 
 
 def _sensor_combined(i: LogInput) -> tuple | None:
@@ -301,19 +420,84 @@ def _outputs(i: LogInput) -> tuple | None:
 def _status(i: LogInput) -> tuple:
     t = i.tel
     nav = t.mode.px4.nav_state
-    return (i.t_us, 0, 0, 2 if t.armed else 1, 0, 0, 0, nav, nav, 0, 0, 0, 0, 1, 1, t.failsafe is not None, False,
-            0, False, 0, False, False, False, False, False, 2, i.sysid, 1, False, True, True, False, False, False,
-            False, False, False, False, t.armable)  # fmt: skip
+    return (
+        i.t_us,
+        0,
+        0,
+        2 if t.armed else 1,
+        0,
+        0,
+        0,
+        nav,
+        nav,
+        0,
+        0,
+        0,
+        0,
+        1,
+        1,
+        t.failsafe is not None,
+        False,
+        0,
+        False,
+        0,
+        False,
+        False,
+        False,
+        False,
+        False,
+        2,
+        i.sysid,
+        1,
+        False,
+        True,
+        True,
+        False,
+        False,
+        False,
+        False,
+        False,
+        False,
+        False,
+        t.armable,
+    )
 
 
 def _battery(i: LogInput) -> tuple:
     t = i.tel
     cells = 4
     warning = 0 if t.battery_remaining > 0.15 else 1 if t.battery_remaining > 0.07 else 2
-    return (i.t_us, True, t.battery_voltage, t.battery_current, t.battery_current, t.battery_used_mah,
-            t.battery_remaining, 1.0, NAN, NAN, cells, 0, 0, 5000, 0, 0, 0, 0, 0, 0, 1, 0,
-            *(t.battery_voltage / cells,) * cells, *(0.0,) * (14 - cells), 0.0, False, False, 0,
-            warning)  # fmt: skip
+    return (
+        i.t_us,
+        True,
+        t.battery_voltage,
+        t.battery_current,
+        t.battery_current,
+        t.battery_used_mah,
+        t.battery_remaining,
+        1.0,
+        NAN,
+        NAN,
+        cells,
+        0,
+        0,
+        5000,
+        0,
+        0,
+        0,
+        0,
+        0,
+        0,
+        1,
+        0,
+        *(t.battery_voltage / cells,) * cells,
+        *(0.0,) * (14 - cells),
+        0.0,
+        False,
+        False,
+        0,
+        warning,
+    )
 
 
 def _manual(i: LogInput) -> tuple | None:
@@ -332,8 +516,26 @@ def _triplet(i: LogInput) -> tuple | None:
         return None
     g = ned_to_geodetic(i.tel.home, *sp.position)
     kind = 4 if sp.idle else 3 if sp.takeoff else 2  # SETPOINT_TYPE_IDLE, _TAKEOFF, _LOITER/_POSITION
-    current = (i.t_us, True, kind, *sp.velocity, g.lat, g.lon, g.alt, sp.yaw, NAN, NAN, False, NAN, 0, NAN, NAN,
-               NAN if sp.speed_limit is None else sp.speed_limit, False, NAN)  # fmt: skip
+    current = (
+        i.t_us,
+        True,
+        kind,
+        *sp.velocity,
+        g.lat,
+        g.lon,
+        g.alt,
+        sp.yaw,
+        NAN,
+        NAN,
+        False,
+        NAN,
+        0,
+        NAN,
+        NAN,
+        NAN if sp.speed_limit is None else sp.speed_limit,
+        False,
+        NAN,
+    )
     return (i.t_us, *_NO_SETPOINT, *current, *_NO_SETPOINT)
 
 
@@ -346,8 +548,7 @@ def _failsafe_flags(i: LogInput) -> tuple:
     conditions["manual_control_signal_lost"] = "manual" in why.lower() or "RC" in why
     conditions["home_position_invalid"] = False
     warning = 0 if t.battery_remaining > 0.15 else 1 if t.battery_remaining > 0.07 else 2
-    return (i.t_us, *(0,) * len(_FAILSAFE_REQUIREMENTS), *conditions.values(), warning,
-            *(False,) * len(_FAILSAFE_TAIL))  # fmt: skip
+    return (i.t_us, *(0,) * len(_FAILSAFE_REQUIREMENTS), *conditions.values(), warning, *(False,) * len(_FAILSAFE_TAIL))
 
 
 def _asmc(i: LogInput) -> tuple | None:
@@ -355,9 +556,19 @@ def _asmc(i: LogInput) -> tuple | None:
     if v is None:
         return None
     flags = int(v[Slots.flags]) if math.isfinite(v[Slots.flags]) else 0
-    return (i.t_us, *v[Slots.s], *v[Slots.Ka], *v[Slots.torque], *v[Slots.gibbs], *v[Slots.q_ref], *v[Slots.rate_ref],
-            *v[Slots.accel_ref], v[Slots.error_angle], bool(flags & FLAG_SATURATED),
-            bool(flags & FLAG_LARGE_ERROR))  # fmt: skip
+    return (
+        i.t_us,
+        *v[Slots.s],
+        *v[Slots.Ka],
+        *v[Slots.torque],
+        *v[Slots.gibbs],
+        *v[Slots.q_ref],
+        *v[Slots.rate_ref],
+        *v[Slots.accel_ref],
+        v[Slots.error_angle],
+        bool(flags & FLAG_SATURATED),
+        bool(flags & FLAG_LARGE_ERROR),
+    )
 
 
 TOPICS: tuple[Topic, ...] = (

@@ -68,29 +68,54 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("scenario", nargs="?", help="built-in scenario ('paper', the default) or a TOML file")
     p.add_argument("-c", "--configs", nargs="+", metavar="CONFIG", help="controller configurations (see below)")
-    p.add_argument("-V", "--variations", nargs="+", metavar="VARIATION",
-                   help="variations of plant, feedback, disturbances and faults (default nominal)")  # fmt: skip
+    p.add_argument(
+        "-V",
+        "--variations",
+        nargs="+",
+        metavar="VARIATION",
+        help="variations of plant, feedback, disturbances and faults (default nominal)",
+    )
     p.add_argument("-n", "--seeds", type=int, help="seeds per configuration and variation (default 10)")
     p.add_argument("--first-seed", type=int, help="seeds are FIRST..FIRST+SEEDS-1 (default 1)")
     p.add_argument("--duration", type=float, help="override the scenario's duration, s")
     p.add_argument("-j", "--workers", type=int, help=f"worker processes (default: all cores, {default_workers()})")
     p.add_argument("--out", type=Path, default=Path("out/campaign"), help="output directory (default out/campaign)")
-    p.add_argument("--scheduler", metavar="ADDRESS",
-                   help="fly on the Dask cluster of this scheduler (tcp://HOST:8786), not locally")  # fmt: skip
-    p.add_argument("--resume", type=Path, metavar="DIR",
-                   help="finish the campaign whose journal is in DIR (its plan; only missing flights fly)")  # fmt: skip
-    p.add_argument("--process-per-flight", action="store_true",
-                   help="a new worker process for every flight (slower; the results are the same)")  # fmt: skip
+    p.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        help="fly on the Dask cluster of this scheduler (tcp://HOST:8786), not locally",
+    )
+    p.add_argument(
+        "--resume",
+        type=Path,
+        metavar="DIR",
+        help="finish the campaign whose journal is in DIR (its plan; only missing flights fly)",
+    )
+    p.add_argument(
+        "--process-per-flight",
+        action="store_true",
+        help="a new worker process for every flight (slower; the results are the same)",
+    )
     p.add_argument("--no-figures", action="store_true", help="skip the figures")
-    p.add_argument("--replot", type=Path, metavar="DIR",
-                   help="fly nothing: write campaign.md and the figures again from DIR's campaign.json")  # fmt: skip
+    p.add_argument(
+        "--replot",
+        type=Path,
+        metavar="DIR",
+        help="fly nothing: write campaign.md and the figures again from DIR's campaign.json",
+    )
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("-q", "--quiet", action="store_true", help="print only errors")
     return p
 
 
-PLAN_OPTIONS = {"scenario": "SCENARIO", "configs": "-c", "variations": "-V", "seeds": "-n",
-                "first_seed": "--first-seed", "duration": "--duration"}  # fmt: skip
+PLAN_OPTIONS = {
+    "scenario": "SCENARIO",
+    "configs": "-c",
+    "variations": "-V",
+    "seeds": "-n",
+    "first_seed": "--first-seed",
+    "duration": "--duration",
+}
 
 
 def parse_spec(args: argparse.Namespace) -> sp.CampaignSpec:
@@ -99,8 +124,13 @@ def parse_spec(args: argparse.Namespace) -> sp.CampaignSpec:
     first = 1 if args.first_seed is None else args.first_seed
     if first < 0:
         raise sp.CampaignError("--first-seed must be >= 0")
-    return sp.CampaignSpec(args.scenario or "paper", configs, variations,
-                           sp.seed_list(10 if args.seeds is None else args.seeds, first), args.duration)  # fmt: skip
+    return sp.CampaignSpec(
+        args.scenario or "paper",
+        configs,
+        variations,
+        sp.seed_list(10 if args.seeds is None else args.seeds, first),
+        args.duration,
+    )
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -133,37 +163,52 @@ def main(argv: list[str] | None = None) -> int:
     out_dir = args.resume if args.resume is not None else args.out
     try:
         spec = parse_spec(args) if args.resume is None else None
-        result = run_campaign(spec, args.workers, out_dir, figures=not args.no_figures, console=err,
-                              progress=not (args.no_progress or args.quiet),
-                              process_per_flight=args.process_per_flight, scheduler=args.scheduler,
-                              resume=args.resume is not None)  # fmt: skip
+        result = run_campaign(
+            spec,
+            args.workers,
+            out_dir,
+            figures=not args.no_figures,
+            console=err,
+            progress=not (args.no_progress or args.quiet),
+            process_per_flight=args.process_per_flight,
+            scheduler=args.scheduler,
+            resume=args.resume is not None,
+        )
     except sp.CampaignError as exc:
         err.print(f"[red]error:[/] {exc}")
         return ExitCode.USAGE
     except (ClusterLostError, PoolBrokenError) as exc:
         what = "scheduler lost" if isinstance(exc, ClusterLostError) else "workers lost"
-        err.print(f"[red]{what}[/] ({exc}): the flights that arrived are in {out_dir / journal.NAME}; "
-                  f"--resume {out_dir} flies the rest")  # fmt: skip
+        err.print(
+            f"[red]{what}[/] ({exc}): the flights that arrived are in {out_dir / journal.NAME}; "
+            f"--resume {out_dir} flies the rest"
+        )
         return ExitCode.CLUSTER_LOST
     except KeyboardInterrupt:
-        err.print(f"[yellow]interrupted[/]: the flights that arrived are in {out_dir / journal.NAME}; "
-                  f"--resume {out_dir} flies the rest")  # fmt: skip
+        err.print(
+            f"[yellow]interrupted[/]: the flights that arrived are in {out_dir / journal.NAME}; "
+            f"--resume {out_dir} flies the rest"
+        )
         return ExitCode.INTERRUPTED
     doc = result.doc
     c = doc["campaign"]
     flown = c["flights"] - result.resumed
     note = f", {result.resumed} read back from the journal" if result.resumed else ""
     where = f"cluster workers ({args.scheduler})" if args.scheduler else "workers"
-    out.print(f"{flown} flights in {c['wall_seconds']:.1f} s on {c['workers']} {where} "
-              f"({c['flight_seconds']:.1f} s of flights{note})", highlight=False)  # fmt: skip
+    out.print(
+        f"{flown} flights in {c['wall_seconds']:.1f} s on {c['workers']} {where} "
+        f"({c['flight_seconds']:.1f} s of flights{note})",
+        highlight=False,
+    )
     for v in c["variations"]:
         line = tables.verdict(doc["epsilon_tradeoff"], v["label"])
         if line:
             out.print(f"{v['label']}: {line.replace('**', '')}", highlight=False)
     vs = doc["asmc_vs_pd"]
     for v, e in vs.get("variations", {}).items():
-        ratios = ", ".join(f"{k} {tables.num(x['ratio']['median']) if x['ratio'] else '—'}"
-                           for k, x in e["configs"].items())  # fmt: skip
+        ratios = ", ".join(
+            f"{k} {tables.num(x['ratio']['median']) if x['ratio'] else '—'}" for k, x in e["configs"].items()
+        )
         out.print(f"{v}: ASMC / {vs['pd']} attitude error rms, median: {ratios}", highlight=False)
     if result.figures_skipped:
         err.print(f"[yellow]figures skipped:[/] {result.figures_skipped}")

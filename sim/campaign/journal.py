@@ -59,9 +59,13 @@ def _plain(value: Any) -> Any:
 
 
 def spec_record(spec: CampaignSpec) -> dict[str, Any]:
-    return {"scenario": spec.scenario, "configs": [_plain(dataclasses.asdict(c)) for c in spec.configs],
-            "variations": [_plain(dataclasses.asdict(v)) for v in spec.variations], "seeds": list(spec.seeds),
-            "duration": spec.duration}  # fmt: skip
+    return {
+        "scenario": spec.scenario,
+        "configs": [_plain(dataclasses.asdict(c)) for c in spec.configs],
+        "variations": [_plain(dataclasses.asdict(v)) for v in spec.variations],
+        "seeds": list(spec.seeds),
+        "duration": spec.duration,
+    }
 
 
 def spec_from_record(r: Mapping[str, Any]) -> CampaignSpec:
@@ -79,9 +83,22 @@ def _trace(text: str) -> np.ndarray:
 
 
 def outcome_line(f: Flight, o: FlightOutcome) -> str:
-    return json.dumps({"index": o.index, "config": f.config, "variation": f.variation, "seed": f.seed,
-                       "metrics": _plain(o.metrics), "wall_s": o.wall_s, "error": o.error,
-                       "trace": _trace_text(o.trace)}, allow_nan=True) + "\n"  # fmt: skip
+    return (
+        json.dumps(
+            {
+                "index": o.index,
+                "config": f.config,
+                "variation": f.variation,
+                "seed": f.seed,
+                "metrics": _plain(o.metrics),
+                "wall_s": o.wall_s,
+                "error": o.error,
+                "trace": _trace_text(o.trace),
+            },
+            allow_nan=True,
+        )
+        + "\n"
+    )
 
 
 class Contents(NamedTuple):
@@ -111,8 +128,9 @@ def read(p: Path) -> Contents:
     for n, line in enumerate(lines[1:], start=2):
         try:
             r = json.loads(line)
-            outcomes[int(r["index"])] = FlightOutcome(int(r["index"]), r["metrics"], _trace(r["trace"]),
-                                                      float(r["wall_s"]), r["error"])  # fmt: skip
+            outcomes[int(r["index"])] = FlightOutcome(
+                int(r["index"]), r["metrics"], _trace(r["trace"]), float(r["wall_s"]), r["error"]
+            )
         except (ValueError, KeyError, TypeError, zlib.error) as exc:
             raise CampaignError(f"{p}:{n}: not a flight record ({exc})") from None
     return Contents(spec, head["fingerprint"], outcomes, whole)
@@ -139,8 +157,12 @@ class Journal:
         if p.exists():
             cls(p, flights, os.open(p, os.O_WRONLY | os.O_APPEND)).close()  # refused while another flies it
         tmp = p.with_suffix(".tmp")
-        head = {"format": FORMAT, "plan": spec_record(spec), "fingerprint": fingerprint(flights),
-                "flights": len(flights)}  # fmt: skip
+        head = {
+            "format": FORMAT,
+            "plan": spec_record(spec),
+            "fingerprint": fingerprint(flights),
+            "flights": len(flights),
+        }
         tmp.write_text(json.dumps(head, allow_nan=True) + "\n")
         _fsync_path(tmp)
         os.replace(tmp, p)  # a journal is either the old one or the new one with its header, never half a header

@@ -55,9 +55,18 @@ def document(
     records = []
     for f, o in zip(flights, outcomes):
         assert f.index == o.index
-        records.append({"index": f.index, "config": f.config, "variation": f.variation, "seed": f.seed,
-                        "metrics": o.metrics, "wall_s": o.wall_s, "error": o.error,
-                        "scenario": jsonable(f.scenario)})  # fmt: skip
+        records.append(
+            {
+                "index": f.index,
+                "config": f.config,
+                "variation": f.variation,
+                "seed": f.seed,
+                "metrics": o.metrics,
+                "wall_s": o.wall_s,
+                "error": o.error,
+                "scenario": jsonable(f.scenario),
+            }
+        )
     groups = stats.group(records)
     variations = [v.label for v in spec.variations]
     campaign = {
@@ -90,8 +99,14 @@ def document(
 
 
 def _config(c: Config, f: ControllerFacts) -> dict[str, Any]:
-    return {"label": c.label, "spec": c.spec, "description": c.description, "controller": f.controller,
-            "tables": jsonable(c.tables), "resolved": f.resolved}  # fmt: skip
+    return {
+        "label": c.label,
+        "spec": c.spec,
+        "description": c.description,
+        "controller": f.controller,
+        "tables": jsonable(c.tables),
+        "resolved": f.resolved,
+    }
 
 
 def write(
@@ -131,9 +146,14 @@ def facts_from_doc(doc: Mapping[str, Any]) -> dict[str, ControllerFacts]:
         r = c["resolved"]
         a = r.get("asmc") or {}
         bl = r["controller"] == "asmc" and a.get("switching") == "boundary_layer"
-        out[c["label"]] = ControllerFacts(r["controller"], a.get("switching"), a.get("adaptation"),
-                                          float(a["boundary_layer"]) if bl else None,
-                                          tuple(a["K0"]) if a.get("K0") else None, r)  # fmt: skip
+        out[c["label"]] = ControllerFacts(
+            r["controller"],
+            a.get("switching"),
+            a.get("adaptation"),
+            float(a["boundary_layer"]) if bl else None,
+            tuple(a["K0"]) if a.get("K0") else None,
+            r,
+        )
     return out
 
 

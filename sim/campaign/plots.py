@@ -18,8 +18,14 @@ from sim.campaign.spec import ControllerFacts
 from sim.campaign.stats import BY_KEY, RMS_RATIO_LIMIT, TV_CUT_TARGET, Groups, boundary_layers, pd_config, pure_config
 
 # (metric, log scale)
-BOX_METRICS = (("attitude_error_rms_deg", True), ("attitude_error_max_deg", True), ("torque_total_variation", True),
-               ("final_error_m", True), ("mission_time_s", False), ("ka_end", True))  # fmt: skip
+BOX_METRICS = (
+    ("attitude_error_rms_deg", True),
+    ("attitude_error_max_deg", True),
+    ("torque_total_variation", True),
+    ("final_error_m", True),
+    ("mission_time_s", False),
+    ("ka_end", True),
+)
 
 
 OTHER_COLORS = ("tab:purple", "tab:brown", "tab:pink", "tab:olive", "tab:cyan", "tab:orange", "tab:gray")  # not red,
@@ -77,8 +83,9 @@ def _grid(n: int) -> tuple[int, int]:
     return math.ceil(n / cols), cols
 
 
-def box_plots(groups: Groups, facts: Mapping[str, ControllerFacts], configs: Sequence[str], variations: Sequence[str],
-              path: Path) -> Path:  # fmt: skip
+def box_plots(
+    groups: Groups, facts: Mapping[str, ControllerFacts], configs: Sequence[str], variations: Sequence[str], path: Path
+) -> Path:
     from matplotlib.figure import Figure
     from matplotlib.patches import Patch
     from matplotlib.ticker import FuncFormatter
@@ -98,8 +105,15 @@ def box_plots(groups: Groups, facts: Mapping[str, ControllerFacts], configs: Seq
                     vals = vals[vals > 0]
                 if vals.size == 0:
                     continue
-                bp = ax.boxplot([vals], positions=[vi * step + ci], widths=0.7, patch_artist=True,
-                                whis=(5, 95), showfliers=True, flierprops={"markersize": 2})  # fmt: skip
+                bp = ax.boxplot(
+                    [vals],
+                    positions=[vi * step + ci],
+                    widths=0.7,
+                    patch_artist=True,
+                    whis=(5, 95),
+                    showfliers=True,
+                    flierprops={"markersize": 2},
+                )
                 for patch in bp["boxes"]:
                     patch.set_facecolor(colors[ci])
                     patch.set_alpha(0.8)
@@ -114,10 +128,17 @@ def box_plots(groups: Groups, facts: Mapping[str, ControllerFacts], configs: Seq
         ax.grid(axis="y", alpha=0.3, which="both")
         for vi in range(1, len(variations)):
             ax.axvline(vi * step - 1, color="0.8", lw=0.8)
-    fig.legend(handles=[Patch(facecolor=colors[i], label=c) for i, c in enumerate(configs)], loc="outside upper center",
-               ncols=min(len(configs), 9), fontsize=8)  # fmt: skip
-    fig.supxlabel("one value per flight: boxes p25–p75, whiskers p5–p95, median black (non-finite values and "
-                  "waypoints never reached left out)", fontsize=9)  # fmt: skip
+    fig.legend(
+        handles=[Patch(facecolor=colors[i], label=c) for i, c in enumerate(configs)],
+        loc="outside upper center",
+        ncols=min(len(configs), 9),
+        fontsize=8,
+    )
+    fig.supxlabel(
+        "one value per flight: boxes p25–p75, whiskers p5–p95, median black (non-finite values and "
+        "waypoints never reached left out)",
+        fontsize=9,
+    )
     fig.savefig(path, dpi=110)
     return path
 
@@ -174,8 +195,9 @@ def _tradeoff_axes(ax: Any, groups: Groups, facts: Mapping[str, ControllerFacts]
         ax.legend(fontsize=6, loc="best")
 
 
-def _traces_axes(ax: Any, traces: Mapping[int, np.ndarray], groups: Groups, configs: Sequence[str], v: str,
-                 colors: Sequence[Any]) -> None:  # fmt: skip
+def _traces_axes(
+    ax: Any, traces: Mapping[int, np.ndarray], groups: Groups, configs: Sequence[str], v: str, colors: Sequence[Any]
+) -> None:
     """One variation's attitude-error traces: every seed thin, the median over seeds thick, one colour each."""
     from matplotlib.ticker import FuncFormatter
 
@@ -216,8 +238,14 @@ def tradeoff_plot(groups: Groups, facts: Mapping[str, ControllerFacts], variatio
     return path
 
 
-def traces_plot(traces: Mapping[int, np.ndarray], groups: Groups, facts: Mapping[str, ControllerFacts],
-                configs: Sequence[str], variations: Sequence[str], path: Path) -> Path:  # fmt: skip
+def traces_plot(
+    traces: Mapping[int, np.ndarray],
+    groups: Groups,
+    facts: Mapping[str, ControllerFacts],
+    configs: Sequence[str],
+    variations: Sequence[str],
+    path: Path,
+) -> Path:
     from matplotlib.figure import Figure
 
     colors = _role_colors(configs, facts)
@@ -233,8 +261,13 @@ def traces_plot(traces: Mapping[int, np.ndarray], groups: Groups, facts: Mapping
     return path
 
 
-def overview_plot(doc: Mapping[str, Any], groups: Groups, facts: Mapping[str, ControllerFacts],
-                  traces: Mapping[int, np.ndarray], path: Path) -> Path:  # fmt: skip
+def overview_plot(
+    doc: Mapping[str, Any],
+    groups: Groups,
+    facts: Mapping[str, ControllerFacts],
+    traces: Mapping[int, np.ndarray],
+    path: Path,
+) -> Path:
     """Two panels: the first variation's trade-off, and the traces of the first variation with an event (a step
     or a failure; else the first) for every configuration but the boundary layers, plus the boundary layer
     closest to the targets."""
@@ -262,8 +295,13 @@ def overview_plot(doc: Mapping[str, Any], groups: Groups, facts: Mapping[str, Co
     return path
 
 
-def write_figures(doc: Mapping[str, Any], groups: Groups, facts: Mapping[str, ControllerFacts],
-                  traces: Mapping[int, np.ndarray], out: Path) -> list[Path]:  # fmt: skip
+def write_figures(
+    doc: Mapping[str, Any],
+    groups: Groups,
+    facts: Mapping[str, ControllerFacts],
+    traces: Mapping[int, np.ndarray],
+    out: Path,
+) -> list[Path]:
     c = doc["campaign"]
     configs = [x["label"] for x in c["configs"]]
     variations = [v["label"] for v in c["variations"]]

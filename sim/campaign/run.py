@@ -80,8 +80,12 @@ def _pool_outcomes(flights: Sequence[Flight], workers: int, process_per_flight: 
     pending = {f.index: f for f in flights}
     restarts = 0
     while pending:
-        ex = ProcessPoolExecutor(workers, mp_context=_context(), initializer=_ignore_sigint,
-                                 max_tasks_per_child=1 if process_per_flight else None)  # fmt: skip
+        ex = ProcessPoolExecutor(
+            workers,
+            mp_context=_context(),
+            initializer=_ignore_sigint,
+            max_tasks_per_child=1 if process_per_flight else None,
+        )
         broken = False
         try:
             futures = [ex.submit(fly, f) for f in pending.values()]
@@ -101,8 +105,10 @@ def _pool_outcomes(flights: Sequence[Flight], workers: int, process_per_flight: 
             _stop(ex)
             restarts += 1
             if restarts > MAX_POOL_RESTARTS:
-                raise PoolBrokenError(f"the pool's workers died {restarts} times in a row; {len(pending)} flights "
-                                      "not flown (--resume flies them)")  # fmt: skip
+                raise PoolBrokenError(
+                    f"the pool's workers died {restarts} times in a row; {len(pending)} flights "
+                    "not flown (--resume flies them)"
+                )
             log.warning("a worker process died: %d flights go to a new pool", len(pending))
         else:
             ex.shutdown()
@@ -168,8 +174,11 @@ def run_flights(
                 elapsed = time.perf_counter() - t0
                 eta = elapsed / done * (len(flights) - done)
                 note = f", {failed} raised" if failed else ""
-                console.print(f"{time.strftime('%H:%M:%S')} {before + done}/{total} flights, {elapsed:.0f} s, "
-                              f"eta {eta:.0f} s{note}", highlight=False)  # fmt: skip
+                console.print(
+                    f"{time.strftime('%H:%M:%S')} {before + done}/{total} flights, {elapsed:.0f} s, "
+                    f"eta {eta:.0f} s{note}",
+                    highlight=False,
+                )
             if on_outcome is not None:
                 on_outcome(outcome)
     assert all(o is not None for o in out)
@@ -216,13 +225,17 @@ def run_campaign(
             n = len(journal.read(journal.path(out)).outcomes)
         except CampaignError:
             n = 0
-        raise CampaignError(f"{out} holds an unfinished campaign ({n} flights in {journal.NAME}): --resume {out} "
-                            "flies the rest, or choose another --out")  # fmt: skip
+        raise CampaignError(
+            f"{out} holds an unfinished campaign ({n} flights in {journal.NAME}): --resume {out} "
+            "flies the rest, or choose another --out"
+        )
     assert spec is not None
     base, flights, facts = spec.plan()
     if resume and journal.fingerprint(flights) != contents.fingerprint:
-        raise CampaignError(f"{out}: the campaign planned now differs from the one its journal holds (a scenario "
-                            "file or the simulator changed?)")  # fmt: skip
+        raise CampaignError(
+            f"{out}: the campaign planned now differs from the one its journal holds (a scenario "
+            "file or the simulator changed?)"
+        )
     unknown = sorted(set(done) - {f.index for f in flights})
     if unknown:
         raise CampaignError(f"{out}: its journal holds flights the plan does not have: {unknown[:5]}")
@@ -243,8 +256,16 @@ def run_campaign(
                 on_outcome(o)
 
         t0 = time.perf_counter()
-        flown = run_flights(todo, max(1, n), console=console, progress=progress, process_per_flight=process_per_flight,
-                            client=client, total=len(flights), on_outcome=arrived)  # fmt: skip
+        flown = run_flights(
+            todo,
+            max(1, n),
+            console=console,
+            progress=progress,
+            process_per_flight=process_per_flight,
+            client=client,
+            total=len(flights),
+            on_outcome=arrived,
+        )
         wall = time.perf_counter() - t0
     finally:
         if log is not None:
@@ -254,8 +275,17 @@ def run_campaign(
     by_index = {**done, **{o.index: o for o in flown}}
     outcomes = [by_index[f.index] for f in flights]
     used = n if client is not None else min(n, max(1, len(todo)))
-    doc = output.document(spec, base, flights, facts, outcomes, workers=used, wall_seconds=wall,
-                          executor=f"dask {scheduler}" if scheduler else "local pool", resumed=len(done))  # fmt: skip
+    doc = output.document(
+        spec,
+        base,
+        flights,
+        facts,
+        outcomes,
+        workers=used,
+        wall_seconds=wall,
+        executor=f"dask {scheduler}" if scheduler else "local pool",
+        resumed=len(done),
+    )
     written: list[Path] = []
     skipped: str | None = None
     if out is not None:

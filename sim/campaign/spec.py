@@ -59,10 +59,29 @@ from sim.campaign.jsonable import jsonable
 from sim.scenario import Scenario, ScenarioError
 from sim.wind import WindParams
 
-DEFAULT_CONFIGS = ("pure", "bl:0.005", "bl:0.01", "bl:0.015", "bl:0.0175", "bl:0.02", "bl:0.03", "bl:0.05", "dz:0.01",
-                   "pd")  # fmt: skip
-ALL_VARIATIONS = ("nominal", "mass+20", "mass-20", "inertia+30", "inertia-30", "step3@10", "rotor0.7@10",
-                  "estimated", "noise5")  # fmt: skip
+DEFAULT_CONFIGS = (
+    "pure",
+    "bl:0.005",
+    "bl:0.01",
+    "bl:0.015",
+    "bl:0.0175",
+    "bl:0.02",
+    "bl:0.03",
+    "bl:0.05",
+    "dz:0.01",
+    "pd",
+)
+ALL_VARIATIONS = (
+    "nominal",
+    "mass+20",
+    "mass-20",
+    "inertia+30",
+    "inertia-30",
+    "step3@10",
+    "rotor0.7@10",
+    "estimated",
+    "noise5",
+)
 DEFAULT_EVENT_TIME = 10.0  # s, when a step or a rotor failure starts unless the token says
 
 
@@ -165,10 +184,16 @@ class Variation:
             return replace(sc, feedback="estimated")
         if self.kind == "noise":
             s, k = sc.sensors, self.value
-            sensors = replace(s, gyro_noise=s.gyro_noise * k, gyro_bias_walk=s.gyro_bias_walk * k,
-                              accel_noise=s.accel_noise * k, mag_noise=s.mag_noise * k, baro_noise=s.baro_noise * k,
-                              gps_position_noise=s.gps_position_noise * k,
-                              gps_velocity_noise=s.gps_velocity_noise * k)  # fmt: skip
+            sensors = replace(
+                s,
+                gyro_noise=s.gyro_noise * k,
+                gyro_bias_walk=s.gyro_bias_walk * k,
+                accel_noise=s.accel_noise * k,
+                mag_noise=s.mag_noise * k,
+                baro_noise=s.baro_noise * k,
+                gps_position_noise=s.gps_position_noise * k,
+                gps_velocity_noise=s.gps_velocity_noise * k,
+            )
             return replace(sc, feedback="estimated", sensors=sensors)
         if self.kind == "wind":
             return replace(sc, wind=WindParams.from_speed(self.value, 270.0, self.turbulence))
@@ -268,8 +293,11 @@ def parse_config(token: str) -> Config:
     if config.controller == "pd":
         raise CampaignError(f"configuration {token!r}: KEY=VALUE sets [asmc] fields, and pd has none")
     asmc = {**config.tables.get("asmc", {}), **dict(_override(token, item) for item in items)}
-    return replace(config, spec=token.strip() if not eq else token.strip().partition("=")[2],
-                   tables={**config.tables, "asmc": asmc})  # fmt: skip
+    return replace(
+        config,
+        spec=token.strip() if not eq else token.strip().partition("=")[2],
+        tables={**config.tables, "asmc": asmc},
+    )
 
 
 def _parse_spec(token: str, spec: str, label: str) -> Config:
@@ -294,16 +322,22 @@ def _parse_spec(token: str, spec: str, label: str) -> Config:
         return Config(label, spec, "asmc", {"asmc": {"preset": "flight_stack"}})
     if name == "bl":
         eps = _epsilon(spec, arg)
-        return Config(label, spec, "asmc", {"asmc": {"switching": "boundary_layer", "adaptation": "pure",
-                                                      "boundary_layer": eps}})  # fmt: skip
+        return Config(
+            label, spec, "asmc", {"asmc": {"switching": "boundary_layer", "adaptation": "pure", "boundary_layer": eps}}
+        )
     if name == "dz":
         eps = _epsilon(spec, arg, 0.01)
-        return Config(label, spec, "asmc", {"asmc": {"switching": "sign", "adaptation": "dead_zone",
-                                                      "boundary_layer": eps}})  # fmt: skip
+        return Config(
+            label, spec, "asmc", {"asmc": {"switching": "sign", "adaptation": "dead_zone", "boundary_layer": eps}}
+        )
     if name == "bldz":
         eps = _epsilon(spec, arg)
-        return Config(label, spec, "asmc", {"asmc": {"switching": "boundary_layer", "adaptation": "dead_zone",
-                                                      "boundary_layer": eps}})  # fmt: skip
+        return Config(
+            label,
+            spec,
+            "asmc",
+            {"asmc": {"switching": "boundary_layer", "adaptation": "dead_zone", "boundary_layer": eps}},
+        )
     raise CampaignError(
         f"unknown configuration {token!r} (asmc, pure, bl:EPS, dz[:EPS], bldz:EPS, flight_stack, pd, or a "
         "scenario FILE.toml; LABEL=SPEC to name it)"
@@ -352,8 +386,10 @@ class CampaignSpec:
             raise CampaignError("no variation to fly")
         if not self.seeds:
             raise CampaignError("no seed to fly")
-        for what, labels in (("configuration", [c.label for c in self.configs]),
-                             ("variation", [v.label for v in self.variations])):  # fmt: skip
+        for what, labels in (
+            ("configuration", [c.label for c in self.configs]),
+            ("variation", [v.label for v in self.variations]),
+        ):
             dup = sorted({x for x in labels if labels.count(x) > 1})
             if dup:
                 raise CampaignError(f"{what} label(s) given twice: {', '.join(dup)}")
@@ -373,8 +409,9 @@ class CampaignSpec:
         K0 = tuple(base_cfg.asmc.K0)
         for v in self.variations:
             if v.at is not None and v.at >= base.duration:
-                raise CampaignError(f"variation {v.label!r}: starts at {v.at:g} s, after the {base.duration:g} s "
-                                    "flight ends")  # fmt: skip
+                raise CampaignError(
+                    f"variation {v.label!r}: starts at {v.at:g} s, after the {base.duration:g} s flight ends"
+                )
         facts: dict[str, ControllerFacts] = {}
         flights: list[Flight] = []
         for c in self.configs:
@@ -396,11 +433,20 @@ def _facts(cfg: Any) -> ControllerFacts:
     a = cfg.asmc
     asmc = cfg.controller == "asmc"
     bl = asmc and a.switching == "boundary_layer"
-    resolved = {"controller": cfg.controller, "asmc": jsonable(a) if asmc else None,
-                "pd": jsonable(cfg.pd) if not asmc else None, "reference": jsonable(cfg.reference)}  # fmt: skip
-    return ControllerFacts(cfg.controller, a.switching if asmc else None, a.adaptation if asmc else None,
-                           float(a.boundary_layer) if bl else None, tuple(a.K0) if asmc else None,
-                           resolved)  # fmt: skip
+    resolved = {
+        "controller": cfg.controller,
+        "asmc": jsonable(a) if asmc else None,
+        "pd": jsonable(cfg.pd) if not asmc else None,
+        "reference": jsonable(cfg.reference),
+    }
+    return ControllerFacts(
+        cfg.controller,
+        a.switching if asmc else None,
+        a.adaptation if asmc else None,
+        float(a.boundary_layer) if bl else None,
+        tuple(a.K0) if asmc else None,
+        resolved,
+    )
 
 
 def expand_variations(tokens: Sequence[str]) -> tuple[Variation, ...]:

@@ -82,8 +82,14 @@ def spread(values: Iterable[float]) -> dict[str, Any] | None:
     if xs.size == 0:
         return None
     p5, med, p95 = np.percentile(xs, [5.0, 50.0, 95.0])
-    return {"n": int(xs.size), "median": float(med), "p5": float(p5), "p95": float(p95), "min": float(xs.min()),
-            "max": float(xs.max())}  # fmt: skip
+    return {
+        "n": int(xs.size),
+        "median": float(med),
+        "p5": float(p5),
+        "p95": float(p95),
+        "min": float(xs.min()),
+        "max": float(xs.max()),
+    }
 
 
 Groups = dict[tuple[str, str], list[dict[str, Any]]]  # (variation, config) → flight records in seed order
@@ -103,14 +109,19 @@ def aggregate(groups: Groups) -> dict[str, dict[str, Any]]:
     out: dict[str, dict[str, Any]] = {}
     for (variation, config), recs in groups.items():
         ok = [r["metrics"] for r in recs if r.get("metrics") is not None]
-        entry: dict[str, Any] = {"flights": len(recs), "raised": len(recs) - len(ok),
-                                 "completed": sum(1 for m in ok if m["completed"])}  # fmt: skip
+        entry: dict[str, Any] = {
+            "flights": len(recs),
+            "raised": len(recs) - len(ok),
+            "completed": sum(1 for m in ok if m["completed"]),
+        }
         for m in METRICS:
             if any(m.key in x for x in ok):
                 entry[m.key] = describe((x.get(m.key) for x in ok), m.higher_is_better)
         n_wp = max((len(x["waypoint_times_s"]) for x in ok), default=0)
-        entry["waypoint_times_s"] = [describe(x["waypoint_times_s"][i] if i < len(x["waypoint_times_s"]) else None
-                                              for x in ok) for i in range(n_wp)]  # fmt: skip
+        entry["waypoint_times_s"] = [
+            describe(x["waypoint_times_s"][i] if i < len(x["waypoint_times_s"]) else None for x in ok)
+            for i in range(n_wp)
+        ]
         out.setdefault(variation, {})[config] = entry
     return out
 
@@ -135,8 +146,10 @@ def _ratios(num: dict[int, float], den: dict[int, float]) -> list[float]:
 
 def pure_config(facts: Mapping[str, ControllerFacts]) -> str | None:
     """The first configuration flying the pure law (sign switching, pure adaptation)."""
-    return next((k for k, f in facts.items() if f.controller == "asmc" and f.switching == "sign"
-                 and f.adaptation == "pure"), None)  # fmt: skip
+    return next(
+        (k for k, f in facts.items() if f.controller == "asmc" and f.switching == "sign" and f.adaptation == "pure"),
+        None,
+    )
 
 
 def pd_config(facts: Mapping[str, ControllerFacts]) -> str | None:
@@ -155,8 +168,12 @@ def epsilon_tradeoff(groups: Groups, facts: Mapping[str, ControllerFacts], varia
     error ratio), or the closest misses when none does."""
     ref = pure_config(facts)
     layers = boundary_layers(facts)
-    out: dict[str, Any] = {"reference": ref, "tv_cut_target": TV_CUT_TARGET, "rms_ratio_limit": RMS_RATIO_LIMIT,
-                           "variations": {}}  # fmt: skip
+    out: dict[str, Any] = {
+        "reference": ref,
+        "tv_cut_target": TV_CUT_TARGET,
+        "rms_ratio_limit": RMS_RATIO_LIMIT,
+        "variations": {},
+    }
     if ref is None or not layers:
         out["note"] = "needs a pure-law configuration and at least one boundary layer (bl:ε)"
         return out
@@ -172,12 +189,23 @@ def epsilon_tradeoff(groups: Groups, facts: Mapping[str, ControllerFacts], varia
             ratio = spread(_ratios(_by_seed(recs, "attitude_error_rms_deg"), rms_ref))
             meets = bool(cut and ratio and cut["median"] >= TV_CUT_TARGET and ratio["median"] <= RMS_RATIO_LIMIT)
             every = bool(cut and ratio and cut["min"] >= TV_CUT_TARGET and ratio["max"] <= RMS_RATIO_LIMIT)
-            rows.append({"epsilon": eps, "config": label, "tv_cut": cut, "rms_ratio": ratio, "meets": meets,
-                         "meets_every_seed": every})  # fmt: skip
+            rows.append(
+                {
+                    "epsilon": eps,
+                    "config": label,
+                    "tv_cut": cut,
+                    "rms_ratio": ratio,
+                    "meets": meets,
+                    "meets_every_seed": every,
+                }
+            )
         ok = [r for r in rows if r["meets"]]
         best = min(ok, key=lambda r: (r["rms_ratio"]["median"], -r["tv_cut"]["median"])) if ok else None
-        entry: dict[str, Any] = {"rows": rows, "best": best["epsilon"] if best else None,
-                                 "meeting": [r["epsilon"] for r in ok]}  # fmt: skip
+        entry: dict[str, Any] = {
+            "rows": rows,
+            "best": best["epsilon"] if best else None,
+            "meeting": [r["epsilon"] for r in ok],
+        }
         if best is None:
             within = [r for r in rows if r["rms_ratio"] and r["rms_ratio"]["median"] <= RMS_RATIO_LIMIT and r["tv_cut"]]
             cutting = [r for r in rows if r["tv_cut"] and r["tv_cut"]["median"] >= TV_CUT_TARGET and r["rms_ratio"]]
@@ -208,9 +236,11 @@ def asmc_vs_pd(groups: Groups, facts: Mapping[str, ControllerFacts], variations:
             if f.controller != "asmc" or (v, label) not in groups:
                 continue
             recs = groups[(v, label)]
-            rows[label] = {"ratio": spread(_ratios(_by_seed(recs, "attitude_error_rms_deg"), pd_rms)),
-                           "completed": sum(1 for r in recs if r.get("metrics") and r["metrics"]["completed"]),
-                           "flights": len(recs)}  # fmt: skip
+            rows[label] = {
+                "ratio": spread(_ratios(_by_seed(recs, "attitude_error_rms_deg"), pd_rms)),
+                "completed": sum(1 for r in recs if r.get("metrics") and r["metrics"]["completed"]),
+                "flights": len(recs),
+            }
         pd_done = sum(1 for r in groups[(v, pd)] if r.get("metrics") and r["metrics"]["completed"])
         out["variations"][v] = {"configs": rows, "pd_completed": pd_done, "pd_flights": len(groups[(v, pd)])}
     return out

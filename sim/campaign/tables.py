@@ -8,8 +8,16 @@ from typing import Any
 
 from sim.campaign.stats import BY_KEY, RMS_RATIO_LIMIT, TV_CUT_TARGET
 
-MAIN_COLUMNS = ("attitude_error_rms_deg", "attitude_error_max_deg", "mission_time_s", "final_error_m",
-                "torque_total_variation", "ka_end", "saturated_share", "surface_share")  # fmt: skip
+MAIN_COLUMNS = (
+    "attitude_error_rms_deg",
+    "attitude_error_max_deg",
+    "mission_time_s",
+    "final_error_m",
+    "torque_total_variation",
+    "ka_end",
+    "saturated_share",
+    "surface_share",
+)
 EVENT_COLUMNS = ("attitude_error_after_event_rms_deg",)
 
 
@@ -71,14 +79,19 @@ def tradeoff_lines(tradeoff: Mapping[str, Any], variation: str) -> list[str]:
     if not entry:
         return []
     ref = tradeoff["reference"]
-    lines = [f"Boundary layer against the pure law (`{ref}`), seed by seed: torque total variation cut "
-             f"(pure / ε, target ≥ {TV_CUT_TARGET:g}×) and attitude error rms ratio (ε / pure, limit "
-             f"≤ {RMS_RATIO_LIMIT:g}×), median [p5–p95].", "",
-             "| ε | TV cut | rms ratio | both targets (median) | both targets (every seed) |",
-             "|---|---|---|---|---|"]  # fmt: skip
+    lines = [
+        f"Boundary layer against the pure law (`{ref}`), seed by seed: torque total variation cut "
+        f"(pure / ε, target ≥ {TV_CUT_TARGET:g}×) and attitude error rms ratio (ε / pure, limit "
+        f"≤ {RMS_RATIO_LIMIT:g}×), median [p5–p95].",
+        "",
+        "| ε | TV cut | rms ratio | both targets (median) | both targets (every seed) |",
+        "|---|---|---|---|---|",
+    ]
     for r in entry["rows"]:
-        lines.append(f"| {r['epsilon']:g} | {with_spread(r['tv_cut'])} | {with_spread(r['rms_ratio'])} | "
-                     f"{'yes' if r['meets'] else 'no'} | {'yes' if r['meets_every_seed'] else 'no'} |")  # fmt: skip
+        lines.append(
+            f"| {r['epsilon']:g} | {with_spread(r['tv_cut'])} | {with_spread(r['rms_ratio'])} | "
+            f"{'yes' if r['meets'] else 'no'} | {'yes' if r['meets_every_seed'] else 'no'} |"
+        )
     lines += ["", verdict(tradeoff, variation)]
     return lines
 
@@ -90,19 +103,24 @@ def verdict(tradeoff: Mapping[str, Any], variation: str) -> str:
     if entry["best"] is not None:
         meeting = ", ".join(f"{e:g}" for e in entry["meeting"])
         row = next(r for r in entry["rows"] if r["epsilon"] == entry["best"])
-        return (f"**ε = {entry['best']:g}** meets both targets on the median (cut {num(row['tv_cut']['median'])}×, "
-                f"rms {num(row['rms_ratio']['median'])}×; ε meeting them: {meeting}).")  # fmt: skip
+        return (
+            f"**ε = {entry['best']:g}** meets both targets on the median (cut {num(row['tv_cut']['median'])}×, "
+            f"rms {num(row['rms_ratio']['median'])}×; ε meeting them: {meeting})."
+        )
     a, b = entry.get("largest_cut_within_rms_limit"), entry.get("smallest_rms_ratio_with_cut")
     parts = ["**No ε tried meets both targets.**"]
     rows = {r["epsilon"]: r for r in entry["rows"]}
     if a is not None:
-        parts.append(f"Within {RMS_RATIO_LIMIT:g}× the pure law's rms the largest cut is "
-                     f"{num(rows[a]['tv_cut']['median'])}× (ε = {a:g}).")  # fmt: skip
+        parts.append(
+            f"Within {RMS_RATIO_LIMIT:g}× the pure law's rms the largest cut is "
+            f"{num(rows[a]['tv_cut']['median'])}× (ε = {a:g})."
+        )
     else:
         parts.append(f"Every ε tried costs more than {RMS_RATIO_LIMIT:g}× the pure law's rms.")
     if b is not None:
-        parts.append(f"A {TV_CUT_TARGET:g}× cut costs at least {num(rows[b]['rms_ratio']['median'])}× the rms "
-                     f"(ε = {b:g}).")  # fmt: skip
+        parts.append(
+            f"A {TV_CUT_TARGET:g}× cut costs at least {num(rows[b]['rms_ratio']['median'])}× the rms (ε = {b:g})."
+        )
     else:
         parts.append(f"No ε tried cuts the total variation {TV_CUT_TARGET:g}×.")
     return " ".join(parts)
@@ -117,15 +135,22 @@ def ratio_table(vs: Mapping[str, Any], variations: Sequence[str]) -> list[str]:
             if c not in configs:
                 configs.append(c)
     head = ["variation", *(f"`{c}`" for c in configs), f"`{vs['pd']}` completed"]
-    lines = [f"Attitude error rms of each ASMC configuration divided by `{vs['pd']}`'s on the same seed (< 1: the "
-             "ASMC tracks better), median [p5–p95].", "",
-             "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]  # fmt: skip
+    lines = [
+        f"Attitude error rms of each ASMC configuration divided by `{vs['pd']}`'s on the same seed (< 1: the "
+        "ASMC tracks better), median [p5–p95].",
+        "",
+        "| " + " | ".join(head) + " |",
+        "|" + "---|" * len(head),
+    ]
     for v in variations:
         e = vs["variations"].get(v)
         if not e:
             continue
-        cells = [f"`{v}`", *(with_spread(e["configs"].get(c, {}).get("ratio")) for c in configs),
-                 f"{e['pd_completed']}/{e['pd_flights']}"]  # fmt: skip
+        cells = [
+            f"`{v}`",
+            *(with_spread(e["configs"].get(c, {}).get("ratio")) for c in configs),
+            f"{e['pd_completed']}/{e['pd_flights']}",
+        ]
         lines.append("| " + " | ".join(cells) + " |")
     return lines
 
@@ -159,8 +184,11 @@ def markdown(doc: Mapping[str, Any]) -> str:
         lines += ["## ASMC against PD", "", *r, ""]
     if doc.get("raised"):
         lines += ["## Flights that raised", ""]
-        lines += [f"- #{f['index']} `{f['config']}` / `{f['variation']}` / seed {f['seed']}: "
-                  f"{f['error'].strip().splitlines()[-1]}" for f in doc["raised"]]  # fmt: skip
+        lines += [
+            f"- #{f['index']} `{f['config']}` / `{f['variation']}` / seed {f['seed']}: "
+            f"{f['error'].strip().splitlines()[-1]}"
+            for f in doc["raised"]
+        ]
         lines.append("")
     return "\n".join(lines)
 

@@ -45,8 +45,9 @@ def fly(flight: Flight) -> FlightOutcome:
         result = runner.fly(flight.scenario)
         metrics, trace = flight_metrics(result.summary, result.log, flight)
     except Exception:  # a flight that raises is reported, the campaign goes on
-        return FlightOutcome(flight.index, None, np.zeros((2, 0), np.float32), time.perf_counter() - t0,
-                             traceback.format_exc())  # fmt: skip
+        return FlightOutcome(
+            flight.index, None, np.zeros((2, 0), np.float32), time.perf_counter() - t0, traceback.format_exc()
+        )
     return FlightOutcome(flight.index, metrics, trace, time.perf_counter() - t0, None)
 
 

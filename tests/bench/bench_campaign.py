@@ -35,8 +35,9 @@ def main() -> None:
     p.add_argument("--out", type=Path, help="also write campaign.json, campaign.md and the figures here")
     p.add_argument("--process-per-flight", action="store_true", help="a new worker process for every flight")
     a = p.parse_args()
-    spec = CampaignSpec("paper", tuple(parse_config(c) for c in CONFIGS), expand_variations(["nominal"]),
-                        seed_list(a.seeds))  # fmt: skip
+    spec = CampaignSpec(
+        "paper", tuple(parse_config(c) for c in CONFIGS), expand_variations(["nominal"]), seed_list(a.seeds)
+    )
     print(f"machine: {platform.platform()}; {machine()}; {default_workers()} CPUs usable")
     load0 = os.getloadavg()[0]
     t0 = time.perf_counter()
@@ -46,12 +47,16 @@ def main() -> None:
     n, flights = c["flights"], c["flight_seconds"]
     print(f"load average (1 min) before {load0:.2f}, after {os.getloadavg()[0]:.2f}")
     mode = "a process per flight" if a.process_per_flight else "workers reused, fresh state per flight"
-    print(f"{n} paper flights of {c['duration_s']:g} s ({len(CONFIGS)} configurations × {a.seeds} seeds) on "
-          f"{c['workers']} workers ({mode})")  # fmt: skip
+    print(
+        f"{n} paper flights of {c['duration_s']:g} s ({len(CONFIGS)} configurations × {a.seeds} seeds) on "
+        f"{c['workers']} workers ({mode})"
+    )
     print(f"  campaign wall time  {c['wall_seconds']:.1f} s (pool: planning to last result)")
     print(f"  with the files      {wall:.1f} s" + (" (tables and figures)" if a.out else " (no files)"))
-    print(f"  flights' own time   {flights:.1f} s summed, {flights / n:.2f} s a flight "
-          f"({c['duration_s'] * n / flights:.0f}× real time a flight)")  # fmt: skip
+    print(
+        f"  flights' own time   {flights:.1f} s summed, {flights / n:.2f} s a flight "
+        f"({c['duration_s'] * n / flights:.0f}× real time a flight)"
+    )
     print(f"  speed-up            {flights / c['wall_seconds']:.2f}× over one core's sum")
     print(f"  target              < {TARGET_S:g} s: {'met' if wall < TARGET_S else 'NOT met'}")
     if r.raised:

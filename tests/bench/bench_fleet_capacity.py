@@ -83,8 +83,10 @@ def measure(n: int, seconds: float, settle: float) -> dict[str, Any]:
 
         session = probe([v.zenoh_endpoint for v in stack.vehicles])
         try:
-            subs = [session.declare_subscriber(keys.key(v.vehicle_id, keys.STATUS_AUTOPILOT), on_status)
-                    for v in stack.vehicles]  # fmt: skip
+            subs = [
+                session.declare_subscriber(keys.key(v.vehicle_id, keys.STATUS_AUTOPILOT), on_status)
+                for v in stack.vehicles
+            ]
             time.sleep(settle)
             procs = stack.processes
             cpu0 = {name: cpu_seconds(p.pid) for name, p in procs.items()}
@@ -109,12 +111,21 @@ def measure(n: int, seconds: float, settle: float) -> dict[str, Any]:
         steps = max(1, b.steps - a.steps)
         ticks = steps + b.stale - a.stale  # loop periods: with a fresh sample (a step) or without one
         err, lat = b.loop["period_error_ms"], b.loop["sensor_to_actuator_latency_ms"]
-        rows.append({"vehicle": v, "steps": steps, "misses_pct": 100 * (b.misses - a.misses) / ticks,
-                     "stale_pct": 100 * (b.stale - a.stale) / ticks, "scheduler": b.scheduler,
-                     "err_p50": err["p50"], "err_p99": err["p99"], "err_max": err["max"],
-                     "lat_p99": lat["p99"] if lat else math.nan,
-                     "cpu_sim": cpu.get(f"sim-{v}", math.nan),
-                     "cpu_ap": cpu.get(f"autopilot-{v}", math.nan)})  # fmt: skip
+        rows.append(
+            {
+                "vehicle": v,
+                "steps": steps,
+                "misses_pct": 100 * (b.misses - a.misses) / ticks,
+                "stale_pct": 100 * (b.stale - a.stale) / ticks,
+                "scheduler": b.scheduler,
+                "err_p50": err["p50"],
+                "err_p99": err["p99"],
+                "err_max": err["max"],
+                "lat_p99": lat["p99"] if lat else math.nan,
+                "cpu_sim": cpu.get(f"sim-{v}", math.nan),
+                "cpu_ap": cpu.get(f"autopilot-{v}", math.nan),
+            }
+        )
     return {"vehicles": n, "rows": rows, "cpu_total": sum(cpu.values()), "seen": len(rows)}
 
 
@@ -124,21 +135,29 @@ def report(r: dict[str, Any]) -> None:
         " id   steps  misses %  stale %  period err p50/p99/max ms  latency p99 ms  CPU sim  CPU autopilot  scheduler"
     )
     for x in r["rows"]:
-        print(f"{x['vehicle']:3d} {x['steps']:7d} {x['misses_pct']:9.2f} {x['stale_pct']:8.1f}  {x['err_p50']:6.2f} "
-              f"{x['err_p99']:6.2f} {x['err_max']:7.2f}        {x['lat_p99']:8.2f}      {100 * x['cpu_sim']:5.1f} %  "
-              f"{100 * x['cpu_ap']:5.1f} %        {x['scheduler']}")  # fmt: skip
+        print(
+            f"{x['vehicle']:3d} {x['steps']:7d} {x['misses_pct']:9.2f} {x['stale_pct']:8.1f}  {x['err_p50']:6.2f} "
+            f"{x['err_p99']:6.2f} {x['err_max']:7.2f}        {x['lat_p99']:8.2f}      {100 * x['cpu_sim']:5.1f} %  "
+            f"{100 * x['cpu_ap']:5.1f} %        {x['scheduler']}"
+        )
     if not r["rows"]:
         print("no vehicle reported")
         return
     worst_miss = max(x["misses_pct"] for x in r["rows"])
     worst_p99 = max(x["err_p99"] for x in r["rows"])
     worst_lat = max(x["lat_p99"] for x in r["rows"])
-    ok = (worst_miss < GOAL_MISSES and worst_p99 < GOAL_P99_MS and worst_lat < GOAL_LATENCY_MS
-          and r["seen"] == r["vehicles"])  # fmt: skip
-    print(f"worst: misses {worst_miss:.2f} % (goal < {GOAL_MISSES:g} %), period error p99 {worst_p99:.2f} ms "
-          f"(goal < {GOAL_P99_MS:g} ms), sensor-to-actuator latency p99 {worst_lat:.2f} ms (goal < "
-          f"{GOAL_LATENCY_MS:g} ms): {'holds' if ok else 'does not hold'}; CPU all processes "
-          f"{100 * r['cpu_total']:.0f} % of one core")  # fmt: skip
+    ok = (
+        worst_miss < GOAL_MISSES
+        and worst_p99 < GOAL_P99_MS
+        and worst_lat < GOAL_LATENCY_MS
+        and r["seen"] == r["vehicles"]
+    )
+    print(
+        f"worst: misses {worst_miss:.2f} % (goal < {GOAL_MISSES:g} %), period error p99 {worst_p99:.2f} ms "
+        f"(goal < {GOAL_P99_MS:g} ms), sensor-to-actuator latency p99 {worst_lat:.2f} ms (goal < "
+        f"{GOAL_LATENCY_MS:g} ms): {'holds' if ok else 'does not hold'}; CPU all processes "
+        f"{100 * r['cpu_total']:.0f} % of one core"
+    )
 
 
 def main() -> None:
@@ -147,8 +166,11 @@ def main() -> None:
     ap.add_argument("--sweep", help="comma-separated fleet sizes instead of --vehicles, e.g. 6,8,10")
     ap.add_argument("--seconds", type=float, default=30.0, help="measurement window, s (default 30)")
     ap.add_argument("--settle", type=float, default=5.0, help="s after all are healthy before measuring (default 5)")
-    ap.add_argument("--normal-scheduler", action="store_true",
-                    help=f"keep every loop on the normal scheduler ({RT_PRIORITY_ENV}=0), for comparison")  # fmt: skip
+    ap.add_argument(
+        "--normal-scheduler",
+        action="store_true",
+        help=f"keep every loop on the normal scheduler ({RT_PRIORITY_ENV}=0), for comparison",
+    )
     args = ap.parse_args()
     if args.normal_scheduler:
         os.environ[RT_PRIORITY_ENV] = "0"  # inherited by every process of the stack

@@ -45,14 +45,18 @@ def main() -> None:
         r, wall, _ = gcs("--json", "fly", "paper", "--sitl", "--speed", speed)
         out = json.loads(r.stdout)
         times = ", ".join(f"{x['after_start_s']:.2f}" for x in out.get("reached", []))
-        print(f"fly paper --sitl --speed {speed}: exit {r.returncode}, {wall:.1f} s wall in all "
-              f"({out.get('wall_seconds', 0):.1f} s flying), items at {times} s after the start")  # fmt: skip
+        print(
+            f"fly paper --sitl --speed {speed}: exit {r.returncode}, {wall:.1f} s wall in all "
+            f"({out.get('wall_seconds', 0):.1f} s flying), items at {times} s after the start"
+        )
     with SitlStack(speed=1) as stack:
         r, wall, cpu = gcs("--url", stack.vehicles[0].gcs_url, "--json", "monitor", "--duration", "20")
         snap = json.loads(r.stdout.strip().splitlines()[-1])
         rate = sum(snap["link"]["rates"].values())
-    print(f"monitor for 20 s: {cpu / wall * 100:.1f} % of one core at {rate:.0f} messages/s "
-          f"(incl. start-up; load {os.getloadavg()[0]:.2f})")  # fmt: skip
+    print(
+        f"monitor for 20 s: {cpu / wall * 100:.1f} % of one core at {rate:.0f} messages/s "
+        f"(incl. start-up; load {os.getloadavg()[0]:.2f})"
+    )
 
 
 if __name__ == "__main__":

@@ -86,10 +86,14 @@ def main() -> None:
         c0 = time.process_time()
         rtf.append(runner.fly(sc).summary["real_time_factor"])
         cpu.append(sc.duration / (time.process_time() - c0))
-    print(f"paper scenario, ASMC, in-process closed loop: real-time factor median {statistics.median(rtf):.0f}× "
-          f"(min {min(rtf):.0f}×, max {max(rtf):.0f}×, {args.repeat} runs of 30 s simulated)")  # fmt: skip
-    print(f"  in CPU time: median {statistics.median(cpu):.0f}× (max {max(cpu):.0f}×), "
-          f"{sc.duration / statistics.median(cpu) / sc.steps * 1e6:.1f} µs a step, summary included")  # fmt: skip
+    print(
+        f"paper scenario, ASMC, in-process closed loop: real-time factor median {statistics.median(rtf):.0f}× "
+        f"(min {min(rtf):.0f}×, max {max(rtf):.0f}×, {args.repeat} runs of 30 s simulated)"
+    )
+    print(
+        f"  in CPU time: median {statistics.median(cpu):.0f}× (max {max(cpu):.0f}×), "
+        f"{sc.duration / statistics.median(cpu) / sc.steps * 1e6:.1f} µs a step, summary included"
+    )
     pd = runner.fly(sc, "pd").summary["real_time_factor"]
     print(f"paper scenario, PD baseline: {pd:.0f}×")
     p = parts(sc, time.thread_time if args.cpu else time.perf_counter)

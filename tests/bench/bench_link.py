@@ -40,24 +40,34 @@ def lockstep(runs: int) -> None:
     rtf, p50, p99 = [], [], []
     for _ in range(runs):
         port = free_port()
-        r = subprocess.run([PY, "-m", "sim", "--listen", f"tcp/127.0.0.1:{port}", "--spawn-autopilot", "--json",
-                            "--no-figure"], cwd=ROOT, capture_output=True, text=True, timeout=300)  # fmt: skip
+        r = subprocess.run(
+            [PY, "-m", "sim", "--listen", f"tcp/127.0.0.1:{port}", "--spawn-autopilot", "--json", "--no-figure"],
+            cwd=ROOT,
+            capture_output=True,
+            text=True,
+            timeout=300,
+        )
         s = json.loads(r.stdout)
         rtf.append(s["real_time_factor"])
         lat = s["link"]["sensor_to_actuator_ms"]
         p50.append(lat["p50"])
         p99.append(lat["p99"])
-    print(f"lockstep over Zenoh, paper mission (30 s): real-time factor median {statistics.median(rtf):.1f}× "
-          f"(runs: {', '.join(f'{x:.1f}' for x in rtf)}); simulator-side round trip per step p50 "
-          f"{statistics.median(p50):.3f} ms, p99 {statistics.median(p99):.3f} ms")  # fmt: skip
+    print(
+        f"lockstep over Zenoh, paper mission (30 s): real-time factor median {statistics.median(rtf):.1f}× "
+        f"(runs: {', '.join(f'{x:.1f}' for x in rtf)}); simulator-side round trip per step p50 "
+        f"{statistics.median(p50):.3f} ms, p99 {statistics.median(p99):.3f} ms"
+    )
 
 
 def _start_pair(tmp: Path, port: int, sim_extra: list[str], ap_extra: list[str]):
     out = tmp / f"report-{port}"
-    sim = _popen(["-m", "sim", "--listen", f"tcp/127.0.0.1:{port}", "--out", str(out), "--no-figure", "--json",
-                  *sim_extra], tmp / f"sim-{port}.out")  # fmt: skip
-    ap = _popen(["-m", "autopilot", "--connect", f"tcp/127.0.0.1:{port}", "--auto-start", *ap_extra],
-                tmp / f"ap-{port}.out")  # fmt: skip
+    sim = _popen(
+        ["-m", "sim", "--listen", f"tcp/127.0.0.1:{port}", "--out", str(out), "--no-figure", "--json", *sim_extra],
+        tmp / f"sim-{port}.out",
+    )
+    ap = _popen(
+        ["-m", "autopilot", "--connect", f"tcp/127.0.0.1:{port}", "--auto-start", *ap_extra], tmp / f"ap-{port}.out"
+    )
     return sim, ap, out
 
 
@@ -81,21 +91,35 @@ def faults(tmp: Path) -> None:
         sim.wait(30)
         events = json.loads((out / "summary.json").read_text())["link"]["events"]
         lost = next(e for e in events if e["event"] in ("autopilot_lost", "lockstep_stopped"))
-        print(f"autopilot {name} in lockstep: simulator noticed after {lost['wall'] - t_sig:.3f} s "
-              f"({lost['event']})")  # fmt: skip
+        print(f"autopilot {name} in lockstep: simulator noticed after {lost['wall'] - t_sig:.3f} s ({lost['event']})")
         os.kill(ap.pid, signal.SIGCONT)
         ap.kill()
         ap.wait()
     # shutdown times
     port = free_port()
-    sim = _popen(["-m", "sim", "--listen", f"tcp/127.0.0.1:{port}", "--spawn-autopilot", "--speed", "1",
-                  "--no-figure", "--out", str(tmp / "sigint")], tmp / "sigint.out")  # fmt: skip
+    sim = _popen(
+        [
+            "-m",
+            "sim",
+            "--listen",
+            f"tcp/127.0.0.1:{port}",
+            "--spawn-autopilot",
+            "--speed",
+            "1",
+            "--no-figure",
+            "--out",
+            str(tmp / "sigint"),
+        ],
+        tmp / "sigint.out",
+    )
     _wait_sim_time(port, 2.0)
     t = time.monotonic()
     sim.send_signal(signal.SIGINT)
     sim.wait(30)
-    print(f"SIGINT to the launcher: simulator, spawned autopilot and report done in {time.monotonic() - t:.3f} s "
-          f"(exit {sim.returncode})")  # fmt: skip
+    print(
+        f"SIGINT to the launcher: simulator, spawned autopilot and report done in {time.monotonic() - t:.3f} s "
+        f"(exit {sim.returncode})"
+    )
     ap = _popen(["-m", "autopilot", "--connect", f"tcp/127.0.0.1:{free_port()}"], tmp / "sigterm.out")
     time.sleep(2.0)
     t = time.monotonic()
@@ -120,8 +144,10 @@ def realtime(tmp: Path, minutes: float) -> None:
     load_after = os.getloadavg()
     loop = status.get("loop") or {}
     link = json.loads((out / "summary.json").read_text())["link"]
-    print(f"real time, {minutes:g} min flight (load avg 1/5 min before {load_before[0]:.2f}/{load_before[1]:.2f}, "
-          f"after {load_after[0]:.2f}/{load_after[1]:.2f}):")  # fmt: skip
+    print(
+        f"real time, {minutes:g} min flight (load avg 1/5 min before {load_before[0]:.2f}/{load_before[1]:.2f}, "
+        f"after {load_after[0]:.2f}/{load_after[1]:.2f}):"
+    )
     for key in ("period_ms", "period_error_ms", "sensor_to_actuator_latency_ms"):
         v = loop.get(key)
         if v:
@@ -129,8 +155,10 @@ def realtime(tmp: Path, minutes: float) -> None:
     print(f"  deadline misses {loop.get('deadline_misses')}, stale inputs {loop.get('stale_inputs')}")
     rt = link.get("sensor_to_actuator_ms")
     if rt:
-        print(f"  simulator-side sensor→actuator round trip: p50 {rt['p50']:.3f}, p99 {rt['p99']:.3f}, "
-              f"max {rt['max']:.3f} ms")  # fmt: skip
+        print(
+            f"  simulator-side sensor→actuator round trip: p50 {rt['p50']:.3f}, p99 {rt['p99']:.3f}, "
+            f"max {rt['max']:.3f} ms"
+        )
 
 
 def main() -> None:

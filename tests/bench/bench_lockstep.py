@@ -133,8 +133,12 @@ def ping(endpoint: str, routed: bool, steps: int) -> float:
 
 
 def pingpong(endpoint: str, routed: bool, steps: int) -> float:
-    child = subprocess.Popen([PY, __file__, "--pong", endpoint] + (["--routed"] if routed else []), cwd=ROOT,
-                             stdout=subprocess.PIPE, text=True)  # fmt: skip
+    child = subprocess.Popen(
+        [PY, __file__, "--pong", endpoint] + (["--routed"] if routed else []),
+        cwd=ROOT,
+        stdout=subprocess.PIPE,
+        text=True,
+    )
     try:
         assert child.stdout is not None and child.stdout.readline().strip() == "ready"
         time.sleep(0.3)
@@ -160,8 +164,13 @@ def lockstep(tmp: Path, routed_to: str | None) -> tuple[float, float]:
             ["--autopilot-arg=--connect", f"--autopilot-arg={routed_to}"],
         )
     # MAVLink stays on (PX4 SITL's default endpoints), as a user runs it
-    r = subprocess.run([PY, "-m", "sim", *zen, "--spawn-autopilot", *ap_args, "--json", "--no-figure"], cwd=ROOT,
-                       capture_output=True, text=True, timeout=300)  # fmt: skip
+    r = subprocess.run(
+        [PY, "-m", "sim", *zen, "--spawn-autopilot", *ap_args, "--json", "--no-figure"],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     if r.returncode != 0:
         raise RuntimeError(f"lockstep run failed ({r.returncode}): {r.stderr[-2000:]}")
     s = json.loads(r.stdout)
@@ -194,19 +203,25 @@ def main() -> None:
                 pp_r = pingpong(router_ep, True, args.steps)
                 for k, v in zip(results, (rtf, rtt, pp, rtf_r, rtt_r, pp_r), strict=True):
                     results[k].append(v)
-                print(f"run {run + 1}: direct {rtf:.1f}× (round trip {rtt:.3f} ms), floor {1e3 * pp:.3f} ms; "
-                      f"router {rtf_r:.1f}× (round trip {rtt_r:.3f} ms), floor {1e3 * pp_r:.3f} ms",
-                      flush=True)  # fmt: skip
+                print(
+                    f"run {run + 1}: direct {rtf:.1f}× (round trip {rtt:.3f} ms), floor {1e3 * pp:.3f} ms; "
+                    f"router {rtf_r:.1f}× (round trip {rtt_r:.3f} ms), floor {1e3 * pp_r:.3f} ms",
+                    flush=True,
+                )
     finally:
         router.terminate()
         router.wait(10)
     med = {k: statistics.median(v) for k, v in results.items()}
-    for name, rtf, rtt, pp in (("direct", med["rtf"], med["rtt"], med["pp"]),
-                               ("router", med["rtf_r"], med["rtt_r"], med["pp_r"])):  # fmt: skip
+    for name, rtf, rtt, pp in (
+        ("direct", med["rtf"], med["rtt"], med["pp"]),
+        ("router", med["rtf_r"], med["rtt_r"], med["pp_r"]),
+    ):
         step_ms = 1e3 * PERIOD_S / rtf
-        print(f"{name}: lockstep {rtf:.1f}× = {step_ms:.3f} ms per step (simulator round trip p50 {rtt:.3f} ms); "
-              f"ping-pong floor {1e3 * pp:.3f} ms per step (would allow {PERIOD_S / pp:.1f}×); "
-              f"step / floor {step_ms / (1e3 * pp):.2f}")  # fmt: skip
+        print(
+            f"{name}: lockstep {rtf:.1f}× = {step_ms:.3f} ms per step (simulator round trip p50 {rtt:.3f} ms); "
+            f"ping-pong floor {1e3 * pp:.3f} ms per step (would allow {PERIOD_S / pp:.1f}×); "
+            f"step / floor {step_ms / (1e3 * pp):.2f}"
+        )
     print(f"medians of {args.runs} runs; machine after: {machine()}")
 
 

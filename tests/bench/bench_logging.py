@@ -70,10 +70,17 @@ def cost(minutes: float, profile: int, root: Path) -> dict[str, float]:
     logger.close()
     (path,) = logger.logs()
     size = path.stat().st_size
-    return {"steps": n, "fc_us": t_fc / n * 1e6, "log_us": t_log / n * 1e6,
-            "log_share_of_period_pct": t_log / n / sc.control_period * 100, "log_share_of_fc_pct": t_log / t_fc * 100,
-            "log_MB": size / 1e6, "log_kB_per_s": size / 1e3 / (minutes * 60), "rss_1min_MB": rss_1min,
-            "rss_end_MB": _rss_mb()}  # fmt: skip
+    return {
+        "steps": n,
+        "fc_us": t_fc / n * 1e6,
+        "log_us": t_log / n * 1e6,
+        "log_share_of_period_pct": t_log / n / sc.control_period * 100,
+        "log_share_of_fc_pct": t_log / t_fc * 100,
+        "log_MB": size / 1e6,
+        "log_kB_per_s": size / 1e3 / (minutes * 60),
+        "rss_1min_MB": rss_1min,
+        "rss_end_MB": _rss_mb(),
+    }
 
 
 async def _download(port: int, storage: Path, out: Path) -> tuple[int, float]:
@@ -109,9 +116,14 @@ def download(root: Path) -> dict[str, float]:
     from tests.support.procs import Proc, autopilot_args, free_port, sim_args, udp_port
 
     zp, up = free_port(), udp_port()
-    procs = [Proc("sim", sim_args(zp, "--speed", "3", "--duration", "600", "--no-figure"), root),
-             Proc("autopilot", autopilot_args(zp, "--storage", str(root / "vehicle"), "--mavlink",
-                                              f"api=udpout:127.0.0.1:{up}"), root)]  # fmt: skip
+    procs = [
+        Proc("sim", sim_args(zp, "--speed", "3", "--duration", "600", "--no-figure"), root),
+        Proc(
+            "autopilot",
+            autopilot_args(zp, "--storage", str(root / "vehicle"), "--mavlink", f"api=udpout:127.0.0.1:{up}"),
+            root,
+        ),
+    ]
     try:
         size, seconds = asyncio.run(_download(up, root / "vehicle", root / "down.ulg"))
     finally:

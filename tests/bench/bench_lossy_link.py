@@ -108,8 +108,9 @@ async def _session(proxy: LossyProxy, out: Outcome, runs: int, items: int, seed:
             out.ok.append(why is None)
             if why is not None:
                 out.failures[why] += 1
-            acks = [fwd for d, msg, fwd in proxy.watched[mark:]
-                    if d == TO_CLIENT and msg.type == m.MAV_MISSION_ACCEPTED]  # fmt: skip
+            acks = [
+                fwd for d, msg, fwd in proxy.watched[mark:] if d == TO_CLIENT and msg.type == m.MAV_MISSION_ACCEPTED
+            ]
             if acks and not acks[0]:
                 out.first_ack_lost += 1
                 out.first_ack_lost_ok += why is None
@@ -139,11 +140,15 @@ def measure(name: str, repeats: int, args: argparse.Namespace) -> Outcome:
 def report(o: Outcome) -> None:
     n, ok = len(o.ok), sum(o.ok)
     s = sorted(o.seconds)
-    print(f"{o.name:6s} (final-ACK repeats {o.repeats}): first-try success {ok}/{n} = {100 * ok / n:.1f} %; "
-          f"upload+download p50 {statistics.median(s):.2f} s, max {s[-1]:.2f} s")  # fmt: skip
+    print(
+        f"{o.name:6s} (final-ACK repeats {o.repeats}): first-try success {ok}/{n} = {100 * ok / n:.1f} %; "
+        f"upload+download p50 {statistics.median(s):.2f} s, max {s[-1]:.2f} s"
+    )
     print(f"        first final ACK lost in {o.first_ack_lost} runs, {o.first_ack_lost_ok} of them still succeeded")
-    lost = {d: f"{o.dropped[d]}/{o.datagrams[d]} ({100 * o.dropped[d] / max(1, o.datagrams[d]):.1f} %)"
-            for d in sorted(o.datagrams)}  # fmt: skip
+    lost = {
+        d: f"{o.dropped[d]}/{o.datagrams[d]} ({100 * o.dropped[d] / max(1, o.datagrams[d]):.1f} %)"
+        for d in sorted(o.datagrams)
+    }
     print(f"        datagrams dropped: {lost}; stack + MAVSDK start {o.setup_s:.1f} s")
     for why, count in o.failures.most_common():
         print(f"        failed: {why} × {count}")
@@ -160,9 +165,11 @@ def main() -> None:
     args = ap.parse_args()
     log_subscribe(_quiet)
     print(f"machine: {platform.platform()}, {os.cpu_count()} CPUs; {machine()}")
-    print(f"MAVSDK mission upload + download of {args.items} items through {100 * args.loss:.0f} % loss each way, "
-          f"{args.runs} seeded runs per setting (seeds {args.seed}…{args.seed + args.runs - 1}), lockstep at "
-          f"{args.speed:g}×; target (default) ≥ 95 %")  # fmt: skip
+    print(
+        f"MAVSDK mission upload + download of {args.items} items through {100 * args.loss:.0f} % loss each way, "
+        f"{args.runs} seeded runs per setting (seeds {args.seed}…{args.seed + args.runs - 1}), lockstep at "
+        f"{args.speed:g}×; target (default) ≥ 95 %"
+    )
     t0 = time.monotonic()
     settings = [("no-repeats", 0), ("default", FlightControllerConfig().mission_ack_repeats)]
     for name, repeats in settings:

@@ -56,8 +56,7 @@ class GroundStation:
         from pymavlink import mavutil
 
         self._mavutil = mavutil
-        self.gcs = mavutil.mavlink_connection(f"udpin:127.0.0.1:{gcs_port}", source_system=255,
-                                              source_component=190)  # fmt: skip
+        self.gcs = mavutil.mavlink_connection(f"udpin:127.0.0.1:{gcs_port}", source_system=255, source_component=190)
         self.api = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         self.api.bind(("127.0.0.1", api_port))
         self.api.settimeout(0.1)
@@ -99,8 +98,18 @@ def run(root: Path, minutes: float, early: float, every: float, mavlink: bool, w
     port = free_port()
     duration = minutes * 60.0
     out = workdir / "report"
-    sim_cmd = [PY, "-m", "sim", "--listen", f"tcp/127.0.0.1:{port}", "--duration", str(duration), "--out", str(out),
-               "--json"]  # fmt: skip
+    sim_cmd = [
+        PY,
+        "-m",
+        "sim",
+        "--listen",
+        f"tcp/127.0.0.1:{port}",
+        "--duration",
+        str(duration),
+        "--out",
+        str(out),
+        "--json",
+    ]
     ap_cmd = [PY, "-m", "autopilot", "--connect", f"tcp/127.0.0.1:{port}", "--auto-start", "--exit-on-sim-loss"]
     gs = None
     if mavlink:
@@ -159,11 +168,18 @@ def run(root: Path, minutes: float, early: float, every: float, mavlink: bool, w
         ap_out.close()
     summary = json.loads((out / "summary.json").read_text()) if (out / "summary.json").exists() else {}
     wall = (t_loop_end - started[0]) if started and hwm_before_report is not None else t_end - t0
-    return {"rows": rows, "wall": wall, "sim_exit": sim.returncode, "ap_exit": ap.returncode,
-            "hwm_before_report": hwm_before_report, "hwm_end": hwm_end,
-            "report_s": t_end - t_loop_end if hwm_before_report is not None else None,
-            "log_npz_mb": (out / "log.npz").stat().st_size / 1e6 if (out / "log.npz").exists() else None,
-            "summary": summary, "gcs_messages": gs.received if gs is not None else None}  # fmt: skip
+    return {
+        "rows": rows,
+        "wall": wall,
+        "sim_exit": sim.returncode,
+        "ap_exit": ap.returncode,
+        "hwm_before_report": hwm_before_report,
+        "hwm_end": hwm_end,
+        "report_s": t_end - t_loop_end if hwm_before_report is not None else None,
+        "log_npz_mb": (out / "log.npz").stat().st_size / 1e6 if (out / "log.npz").exists() else None,
+        "summary": summary,
+        "gcs_messages": gs.received if gs is not None else None,
+    }
 
 
 def main() -> None:
@@ -182,9 +198,11 @@ def main() -> None:
             for name in ("sim.out", "autopilot.out"):
                 text = (Path(tmp) / name).read_text()
                 print(f"--- {name} (last 3000 characters, of {len(text)})\n{text[-3000:]}")
-    print(f"lockstep over Zenoh, paper scenario for {args.minutes:g} simulated minutes: "
-          f"{args.minutes * 60 / r['wall']:.1f}× real time ({r['wall']:.0f} s wall); exit codes sim {r['sim_exit']}, "
-          f"autopilot {r['ap_exit']}; MAVLink messages received by the ground station {r['gcs_messages']}")  # fmt: skip
+    print(
+        f"lockstep over Zenoh, paper scenario for {args.minutes:g} simulated minutes: "
+        f"{args.minutes * 60 / r['wall']:.1f}× real time ({r['wall']:.0f} s wall); exit codes sim {r['sim_exit']}, "
+        f"autopilot {r['ap_exit']}; MAVLink messages received by the ground station {r['gcs_messages']}"
+    )
     print(f"{'sim min':>8} {'simulator RSS MB':>17} {'autopilot RSS MB':>17}")
     by_target = {}
     for target, at, s_kb, a_kb in r["rows"]:
@@ -195,16 +213,22 @@ def main() -> None:
     if e and f:
         for i, name in enumerate(("simulator", "autopilot")):
             if e[i] is not None and f[i] is not None:
-                print(f"{name}: RSS at {args.minutes:g} min − at {args.early:g} min = {(f[i] - e[i]) / 1024:+.2f} MB "
-                      f"(target < 5 MB)")  # fmt: skip
+                print(
+                    f"{name}: RSS at {args.minutes:g} min − at {args.early:g} min = {(f[i] - e[i]) / 1024:+.2f} MB "
+                    f"(target < 5 MB)"
+                )
     if r["hwm_before_report"] is not None:
-        print(f"simulator peak RSS (VmHWM): {r['hwm_before_report'] / 1024:.1f} MB during the flight, "
-              f"{r['hwm_end'] / 1024:.1f} MB after writing the report ({r['report_s']:.1f} s; log.npz "
-              f"{r['log_npz_mb']:.1f} MB)")  # fmt: skip
+        print(
+            f"simulator peak RSS (VmHWM): {r['hwm_before_report'] / 1024:.1f} MB during the flight, "
+            f"{r['hwm_end'] / 1024:.1f} MB after writing the report ({r['report_s']:.1f} s; log.npz "
+            f"{r['log_npz_mb']:.1f} MB)"
+        )
     s = r["summary"]
     if s:
-        print(f"summary: sim_seconds {s.get('sim_seconds')}, log {s.get('log')}, "
-              f"link steps {s.get('link', {}).get('steps')}")  # fmt: skip
+        print(
+            f"summary: sim_seconds {s.get('sim_seconds')}, log {s.get('log')}, "
+            f"link steps {s.get('link', {}).get('steps')}"
+        )
 
 
 if __name__ == "__main__":

@@ -22,8 +22,13 @@ from autopilot.common.failures import Scheduled, parse
 from sim import runner, scenario
 from sim.summary import quat_angle
 
-BOX = ((0.0, 0.0, 2.0, 0.5236), (5.0, 0.0, 2.0, 0.5236), (5.0, 5.0, 2.0, 0.0), (0.0, 5.0, 2.0, 0.0),
-       (0.0, 0.0, 2.0, 0.0))  # fmt: skip
+BOX = (
+    (0.0, 0.0, 2.0, 0.5236),
+    (5.0, 0.0, 2.0, 0.5236),
+    (5.0, 5.0, 2.0, 0.0),
+    (0.0, 5.0, 2.0, 0.0),
+    (0.0, 0.0, 2.0, 0.0),
+)
 CONTROLLERS = (
     ("ASMC, paper gains (Γ = 0.01)", "asmc", {}),
     ("ASMC, Γ = 5", "asmc", {"asmc": {"Gamma": [5.0, 5.0, 5.0]}}),
@@ -34,16 +39,27 @@ CONTROLLERS = (
 
 def fly(controller: str, tables: dict, loss: float, at: float, duration: float) -> dict:
     faults = (Scheduled(at, parse("motor", "wrong", 1, 1.0 - loss)),) if loss > 0 else ()
-    sc = replace(scenario.paper(), waypoints=BOX, duration=duration, controller=controller,
-                 controller_tables=tables, faults=faults)  # fmt: skip
+    sc = replace(
+        scenario.paper(),
+        waypoints=BOX,
+        duration=duration,
+        controller=controller,
+        controller_tables=tables,
+        faults=faults,
+    )
     r = runner.fly(sc)
     log = r.log
     after = log["t"] >= at
     err = np.degrees(quat_angle(log["q"][after], log["q_ref"][after]))
     ka = log["Ka"][-1] if controller == "asmc" else None
     rms = float(np.sqrt(np.mean(err**2)))
-    return {"rms": rms, "max": float(err.max()), "done": r.summary["all_waypoints_reached"],
-            "z": float(-log["position"][-1, 2]), "ka": ka}  # fmt: skip
+    return {
+        "rms": rms,
+        "max": float(err.max()),
+        "done": r.summary["all_waypoints_reached"],
+        "z": float(-log["position"][-1, 2]),
+        "ka": ka,
+    }
 
 
 def main() -> None:
@@ -52,8 +68,10 @@ def main() -> None:
     p.add_argument("--at", type=float, default=10.0, help="s into the flight")
     p.add_argument("--duration", type=float, default=45.0)
     a = p.parse_args()
-    print(f"machine: {platform.platform()}, {platform.processor() or platform.machine()}, {os.cpu_count()} CPUs, "
-          f"Python {platform.python_version()}")  # fmt: skip
+    print(
+        f"machine: {platform.platform()}, {platform.processor() or platform.machine()}, {os.cpu_count()} CPUs, "
+        f"Python {platform.python_version()}"
+    )
     print(f"box mission, rotor 1 loses the given share of its thrust at t = {a.at:g} s, {a.duration:g} s flights\n")
     print(f"{'controller':32} {'loss':>5} {'rms °':>7} {'max °':>7} {'mission':>8} {'final z m':>9}  Ka at the end")
     for loss in a.losses:

@@ -143,12 +143,30 @@ def measure(seconds: float, speed: float, realtime: bool, through_router: bool =
     pace = ["--realtime"] if realtime else []
     warmup = 2.0
     duration = warmup + seconds * 1.5 + 5.0  # simulated; the window ends well before the flight does
-    sim = subprocess.Popen([PY, "-m", "sim", *sim_z, "--speed", f"{speed:g}",
-                            "--duration", f"{duration:g}", "--no-figure", *pace], cwd=ROOT,
-                           stdout=open(tmp / "sim.out", "w"), stderr=subprocess.STDOUT)  # fmt: skip
-    ap = subprocess.Popen([PY, "-m", "autopilot", *ap_z, "--auto-start", "--exit-on-sim-loss", "--mavlink",
-                           f"gcs=udpout:127.0.0.1:{gcs}", "--mavlink", f"api=udpout:127.0.0.1:{api}", *pace],
-                          cwd=ROOT, stdout=open(tmp / "ap.out", "w"), stderr=subprocess.STDOUT)  # fmt: skip
+    sim = subprocess.Popen(
+        [PY, "-m", "sim", *sim_z, "--speed", f"{speed:g}", "--duration", f"{duration:g}", "--no-figure", *pace],
+        cwd=ROOT,
+        stdout=open(tmp / "sim.out", "w"),
+        stderr=subprocess.STDOUT,
+    )
+    ap = subprocess.Popen(
+        [
+            PY,
+            "-m",
+            "autopilot",
+            *ap_z,
+            "--auto-start",
+            "--exit-on-sim-loss",
+            "--mavlink",
+            f"gcs=udpout:127.0.0.1:{gcs}",
+            "--mavlink",
+            f"api=udpout:127.0.0.1:{api}",
+            *pace,
+        ],
+        cwd=ROOT,
+        stdout=open(tmp / "ap.out", "w"),
+        stderr=subprocess.STDOUT,
+    )
     if router is not None:
         session = listener([f"tcp/127.0.0.1:{sim_port}"], client=True)
     else:
@@ -177,8 +195,13 @@ def measure(seconds: float, speed: float, realtime: bool, through_router: bool =
         def snap():
             with lock:
                 keys = {k: tuple(v) for k, v in per_key.items()}
-            return (time.monotonic(), sim_time["t"], keys, dict(relay.bytes),
-                    {n: (c.bytes, c.datagrams) for n, c in counters.items()})  # fmt: skip
+            return (
+                time.monotonic(),
+                sim_time["t"],
+                keys,
+                dict(relay.bytes),
+                {n: (c.bytes, c.datagrams) for n, c in counters.items()},
+            )
 
         # status arrives about once a second: start and end the window on a status sample, so sim time is exact
         t0 = snap()
@@ -209,13 +232,26 @@ def measure(seconds: float, speed: float, realtime: bool, through_router: bool =
     keys = {}
     for k, (n1, b1) in end[2].items():
         n0, b0 = start[2].get(k, (0, 0))
-        keys[k.removeprefix("vehicle/1/")] = {"msgs_per_s": (n1 - n0) / sim_s, "bytes_per_s": (b1 - b0) / sim_s,
-                                              "bytes_per_msg": (b1 - b0) / max(1, n1 - n0)}  # fmt: skip
+        keys[k.removeprefix("vehicle/1/")] = {
+            "msgs_per_s": (n1 - n0) / sim_s,
+            "bytes_per_s": (b1 - b0) / sim_s,
+            "bytes_per_msg": (b1 - b0) / max(1, n1 - n0),
+        }
     wire = {d: (end[3][d] - start[3][d]) / sim_s for d in ("to_target", "from_target")}
-    udp = {n: {"bytes_per_s": (end[4][n][0] - start[4][n][0]) / sim_s,
-               "datagrams_per_s": (end[4][n][1] - start[4][n][1]) / sim_s} for n in counters}  # fmt: skip
-    return {"wall_s": wall, "sim_s": sim_s, "keys": keys, "wire": {"sim_to_autopilot": wire["from_target"],
-            "autopilot_to_sim": wire["to_target"]}, "mavlink": udp}  # fmt: skip
+    udp = {
+        n: {
+            "bytes_per_s": (end[4][n][0] - start[4][n][0]) / sim_s,
+            "datagrams_per_s": (end[4][n][1] - start[4][n][1]) / sim_s,
+        }
+        for n in counters
+    }
+    return {
+        "wall_s": wall,
+        "sim_s": sim_s,
+        "keys": keys,
+        "wire": {"sim_to_autopilot": wire["from_target"], "autopilot_to_sim": wire["to_target"]},
+        "mavlink": udp,
+    }
 
 
 SIM_TO_AP = ("sensors/imu", "sensors/gps", "sensors/truth", "status/sim")
@@ -242,16 +278,21 @@ def report(r: dict, speed: float, realtime: bool, through_router: bool = False) 
         print(f"  {title}: payload + attachment {total:,.0f} B/s")
     for title, key in (("simulator → autopilot", "sim_to_autopilot"), ("autopilot → simulator", "autopilot_to_sim")):
         w = r["wire"][key]
-        print(f"  {title}: on the wire {w:,.0f} B/s = {8 * w / 1e6:.2f} Mbit/s "
-              f"(Zenoh overhead {100 * (w / totals[title] - 1):.0f} % over the payload)")  # fmt: skip
+        print(
+            f"  {title}: on the wire {w:,.0f} B/s = {8 * w / 1e6:.2f} Mbit/s "
+            f"(Zenoh overhead {100 * (w / totals[title] - 1):.0f} % over the payload)"
+        )
     for n, v in r["mavlink"].items():
-        print(f"  MAVLink {n} link (UDP payload): {v['bytes_per_s']:,.0f} B/s in {v['datagrams_per_s']:.0f} "
-              "datagrams/s")  # fmt: skip
+        print(
+            f"  MAVLink {n} link (UDP payload): {v['bytes_per_s']:,.0f} B/s in {v['datagrams_per_s']:.0f} datagrams/s"
+        )
     both = r["wire"]["sim_to_autopilot"] + r["wire"]["autopilot_to_sim"]
-    print(f"100 vehicles: {100 * r['wire']['sim_to_autopilot'] * 8 / 1e6:.1f} Mbit/s simulator → autopilot, "
-          f"{100 * r['wire']['autopilot_to_sim'] * 8 / 1e6:.1f} Mbit/s back ({100 * both * 8 / 1e6:.1f} Mbit/s "
-          f"in all, × the lockstep speed); GCS link {100 * r['mavlink']['gcs']['bytes_per_s'] * 8 / 1e6:.2f} Mbit/s "
-          f"on one port")  # fmt: skip
+    print(
+        f"100 vehicles: {100 * r['wire']['sim_to_autopilot'] * 8 / 1e6:.1f} Mbit/s simulator → autopilot, "
+        f"{100 * r['wire']['autopilot_to_sim'] * 8 / 1e6:.1f} Mbit/s back ({100 * both * 8 / 1e6:.1f} Mbit/s "
+        f"in all, × the lockstep speed); GCS link {100 * r['mavlink']['gcs']['bytes_per_s'] * 8 / 1e6:.2f} Mbit/s "
+        f"on one port"
+    )
 
 
 def main() -> None:

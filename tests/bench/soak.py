@@ -57,8 +57,16 @@ def plan() -> MissionPlan:
     items = []
     for n, e in SQUARE:
         lat, lon = near_home(n, e)
-        items.append(MissionItem(latitude_deg=lat, longitude_deg=lon, relative_altitude_m=ALTITUDE,
-                                 speed_m_s=SPEED, is_fly_through=True, acceptance_radius_m=1.0))  # fmt: skip
+        items.append(
+            MissionItem(
+                latitude_deg=lat,
+                longitude_deg=lon,
+                relative_altitude_m=ALTITUDE,
+                speed_m_s=SPEED,
+                is_fly_through=True,
+                acceptance_radius_m=1.0,
+            )
+        )
     return MissionPlan(items)
 
 
@@ -156,12 +164,15 @@ def report(i: int, p: Period, mem: dict[str, float], mem0: dict[str, float] | No
     }
     pct = f"{row['misses_pct']:.3f} %" if row["misses_pct"] is not None else "n/a"
     err = row["period_err_p99_ms_max"]
-    print(f"[{row['minutes']:6.1f} min] period {i}: missions {p.missions_ok} completed, {len(p.missions_failed)} "
-          f"failed (median {row['mission_s_median']} s); deadline misses {misses}/{periods} = {pct}; period error "
-          f"p99 max {err if err is None else round(err, 3)} ms (median "
-          f"{row['period_err_p99_ms_median'] and round(row['period_err_p99_ms_median'], 3)} ms); latency p99 max "
-          f"{row['latency_p99_ms_max'] and round(row['latency_p99_ms_max'], 3)} ms; RSS {row['rss_mb']} MB, growth "
-          f"{row['rss_growth_mb']} MB; processes alive, not restarted: {alive}", flush=True)  # fmt: skip
+    print(
+        f"[{row['minutes']:6.1f} min] period {i}: missions {p.missions_ok} completed, {len(p.missions_failed)} "
+        f"failed (median {row['mission_s_median']} s); deadline misses {misses}/{periods} = {pct}; period error "
+        f"p99 max {err if err is None else round(err, 3)} ms (median "
+        f"{row['period_err_p99_ms_median'] and round(row['period_err_p99_ms_median'], 3)} ms); latency p99 max "
+        f"{row['latency_p99_ms_max'] and round(row['latency_p99_ms_max'], 3)} ms; RSS {row['rss_mb']} MB, growth "
+        f"{row['rss_growth_mb']} MB; processes alive, not restarted: {alive}",
+        flush=True,
+    )
     return row
 
 
@@ -237,10 +248,17 @@ def verdict(rows: list[dict[str, Any]]) -> dict[str, Any]:
     growth = rows[-1]["rss_growth_mb"] if rows and rows[-1]["rss_growth_mb"] else {}
     alive = all(r["processes_alive_unrestarted"] for r in rows)
     pct = 100 * misses / periods if periods else float("nan")
-    holds = (failed == 0 and ok > 0 and pct < GOAL_MISSES_PCT and alive
-             and all(g < GOAL_GROWTH_MB for g in growth.values()))  # fmt: skip
-    return {"missions_completed": ok, "missions_failed": failed, "misses_pct": pct, "rss_growth_mb": growth,
-            "alive": alive, "holds": holds}  # fmt: skip
+    holds = (
+        failed == 0 and ok > 0 and pct < GOAL_MISSES_PCT and alive and all(g < GOAL_GROWTH_MB for g in growth.values())
+    )
+    return {
+        "missions_completed": ok,
+        "missions_failed": failed,
+        "misses_pct": pct,
+        "rss_growth_mb": growth,
+        "alive": alive,
+        "holds": holds,
+    }
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -254,10 +272,12 @@ def main(argv: list[str] | None = None) -> int:
         rows = asyncio.run(soak(stack, args.minutes, args.report_minutes))
         codes = stack.close()
     v = verdict(rows)
-    print(f"soak: {v['missions_completed']} missions completed, {v['missions_failed']} failed; deadline misses "
-          f"{v['misses_pct']:.3f} % (goal < {GOAL_MISSES_PCT} %); RSS growth {v['rss_growth_mb']} MB (goal < "
-          f"{GOAL_GROWTH_MB} MB); no restart: {v['alive']}; exit codes {codes}: "
-          f"{'holds' if v['holds'] else 'does not hold'}")  # fmt: skip
+    print(
+        f"soak: {v['missions_completed']} missions completed, {v['missions_failed']} failed; deadline misses "
+        f"{v['misses_pct']:.3f} % (goal < {GOAL_MISSES_PCT} %); RSS growth {v['rss_growth_mb']} MB (goal < "
+        f"{GOAL_GROWTH_MB} MB); no restart: {v['alive']}; exit codes {codes}: "
+        f"{'holds' if v['holds'] else 'does not hold'}"
+    )
     print(f"machine after: {machine()}", flush=True)
     if args.json:
         args.json.write_text(json.dumps({"reports": rows, "verdict": v, "exit_codes": codes}, indent=2))

@@ -21,14 +21,16 @@ from tests.support.dask_cluster import ROOT, LoopbackCluster, wait_until
 
 
 def _spec(seeds=(1, 2), duration=2.5, configs=("pure", "pd"), variations=("nominal", "step3@1")) -> CampaignSpec:
-    return CampaignSpec("paper", tuple(parse_config(c) for c in configs), expand_variations(variations),
-                        tuple(seeds), duration)  # fmt: skip
+    return CampaignSpec(
+        "paper", tuple(parse_config(c) for c in configs), expand_variations(variations), tuple(seeds), duration
+    )
 
 
 def _same_flights(a: run.CampaignResult, b: run.CampaignResult) -> None:
     fa, fb = a.doc["flights"], b.doc["flights"]
-    assert [(f["index"], f["config"], f["variation"], f["seed"]) for f in fa] == \
-        [(f["index"], f["config"], f["variation"], f["seed"]) for f in fb]  # fmt: skip
+    assert [(f["index"], f["config"], f["variation"], f["seed"]) for f in fa] == [
+        (f["index"], f["config"], f["variation"], f["seed"]) for f in fb
+    ]
     for x, y in zip(fa, fb):
         assert x["error"] is None and y["error"] is None, (x["error"], y["error"])
         assert x["metrics"] == y["metrics"], x["index"]
@@ -43,8 +45,9 @@ def cluster(tmp_path_factory):
 
 def test_the_cluster_flies_what_the_local_pool_flies_flight_by_flight(cluster, tmp_path):
     spec = _spec()
-    on_cluster = run.run_campaign(spec, None, tmp_path / "cluster", figures=False, progress=False,
-                                  scheduler=cluster.address)  # fmt: skip
+    on_cluster = run.run_campaign(
+        spec, None, tmp_path / "cluster", figures=False, progress=False, scheduler=cluster.address
+    )
     pool = run.run_campaign(spec, 2, tmp_path / "pool", figures=False, progress=False)
     _same_flights(on_cluster, pool)
     c = on_cluster.doc["campaign"]
@@ -71,8 +74,15 @@ def test_a_worker_killed_halfway_has_its_flights_flown_elsewhere_with_the_same_r
             killed.update(addr=addr, keys=list(keys))
 
         seen: list[int] = []
-        result = run.run_campaign(spec, None, tmp_path / "out", figures=False, progress=False, scheduler=c.address,
-                                  on_outcome=lambda o: (seen.append(o.index), kill_one_busy_worker(o)))  # fmt: skip
+        result = run.run_campaign(
+            spec,
+            None,
+            tmp_path / "out",
+            figures=False,
+            progress=False,
+            scheduler=c.address,
+            on_outcome=lambda o: (seen.append(o.index), kill_one_busy_worker(o)),
+        )
         assert killed and killed["keys"], "no worker was killed while flying"
         assert sum(1 for w in c.workers if w.poll() is not None) == 1
     assert len(seen) == n and sorted(seen) == list(range(n))  # every flight once, the killed ones included
@@ -99,9 +109,14 @@ def test_a_campaign_stopped_by_sigint_resumes_flying_only_what_is_missing(cluste
     out = tmp_path / "campaign"
     plan = ["-c", "pure", "bl:0.05", "pd", "-V", "nominal", "step3@1", "-n", "6", "--duration", "5"]
     n = 3 * 2 * 6
-    p = subprocess.Popen(_cli(*plan, "--scheduler", cluster.address, "--out", str(out), "--no-figures",
-                              "--no-progress"), env=_env(), cwd=tmp_path, stdout=subprocess.PIPE,
-                         stderr=subprocess.STDOUT, text=True)  # fmt: skip
+    p = subprocess.Popen(
+        _cli(*plan, "--scheduler", cluster.address, "--out", str(out), "--no-figures", "--no-progress"),
+        env=_env(),
+        cwd=tmp_path,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+    )
     try:
         wait_until(lambda: len(_flight_lines(out)) >= 4 or p.poll() is not None, timeout=120, every=0.01)
         p.send_signal(signal.SIGINT)
@@ -115,8 +130,14 @@ def test_a_campaign_stopped_by_sigint_resumes_flying_only_what_is_missing(cluste
     before = _flight_lines(out)
     assert 4 <= len(before) < n
     # resumed on the local pool: the plan comes from the journal, only the missing flights fly
-    r = subprocess.run(_cli("--resume", str(out), "-j", "2", "--no-figures", "--no-progress"), env=_env(),
-                       cwd=tmp_path, capture_output=True, text=True, timeout=300)  # fmt: skip
+    r = subprocess.run(
+        _cli("--resume", str(out), "-j", "2", "--no-figures", "--no-progress"),
+        env=_env(),
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert r.returncode == 0, r.stdout + r.stderr
     said = " ".join(r.stdout.split())  # rich wraps lines at the terminal width
     assert f"{n - len(before)} flights in" in said and f"{len(before)} read back from the journal" in said
@@ -125,17 +146,41 @@ def test_a_campaign_stopped_by_sigint_resumes_flying_only_what_is_missing(cluste
     assert sorted(f["index"] for f in after) == list(range(n))  # nothing flown twice
     doc = json.loads((out / "campaign.json").read_text())
     assert doc["campaign"]["resumed_flights"] == len(before)
-    whole = run.run_campaign(_spec(seeds=range(1, 7), duration=5.0, configs=("pure", "bl:0.05", "pd")), 2, None,
-                             figures=False, progress=False)  # fmt: skip
+    whole = run.run_campaign(
+        _spec(seeds=range(1, 7), duration=5.0, configs=("pure", "bl:0.05", "pd")),
+        2,
+        None,
+        figures=False,
+        progress=False,
+    )
     assert [f["metrics"] for f in doc["flights"]] == [f["metrics"] for f in whole.doc["flights"]]
 
 
 def test_a_lost_scheduler_ends_the_campaign_with_status_3_and_its_journal_kept(tmp_path):
     out = tmp_path / "campaign"
     with LoopbackCluster(tmp_path / "dask") as c:
-        p = subprocess.Popen(_cli("-c", "pure", "pd", "-n", "10", "--duration", "8", "--scheduler", c.address, "--out",
-                                  str(out), "--no-figures", "--no-progress"), env=_env(), cwd=tmp_path,
-                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)  # fmt: skip
+        p = subprocess.Popen(
+            _cli(
+                "-c",
+                "pure",
+                "pd",
+                "-n",
+                "10",
+                "--duration",
+                "8",
+                "--scheduler",
+                c.address,
+                "--out",
+                str(out),
+                "--no-figures",
+                "--no-progress",
+            ),
+            env=_env(),
+            cwd=tmp_path,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.STDOUT,
+            text=True,
+        )
         try:
             wait_until(lambda: len(_flight_lines(out)) >= 2 or p.poll() is not None, timeout=120, every=0.01)
             c.scheduler.kill()
@@ -148,7 +193,13 @@ def test_a_lost_scheduler_ends_the_campaign_with_status_3_and_its_journal_kept(t
     assert "scheduler lost" in text and "--resume" in text
     before = _flight_lines(out)
     assert 2 <= len(before) < 20
-    r = subprocess.run(_cli("--resume", str(out), "-j", "2", "--no-figures", "--no-progress"), env=_env(),
-                       cwd=tmp_path, capture_output=True, text=True, timeout=300)  # fmt: skip
+    r = subprocess.run(
+        _cli("--resume", str(out), "-j", "2", "--no-figures", "--no-progress"),
+        env=_env(),
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert r.returncode == 0, r.stdout + r.stderr
     assert sorted(f["index"] for f in _flight_lines(out)) == list(range(20))

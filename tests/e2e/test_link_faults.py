@@ -58,10 +58,29 @@ def _lockstep_flight(procs, port: int, name: str, autopilot_endpoint: str | None
     connect = ["--connect", f"tcp/127.0.0.1:{port}"]
     report = procs.workdir / f"report-{name}"
     ap_connect = ["--connect", autopilot_endpoint] if autopilot_endpoint else connect
-    ap_args = ["--zenoh-config", str(EXAMPLES / "autopilot-client.json5"), *ap_connect, "--auto-start",
-               "--exit-on-sim-loss", "--profile", "paper", "--no-mavlink"]  # fmt: skip
-    sim_args = ["--zenoh-config", str(EXAMPLES / "sim-client.json5"), *connect, "--duration", "8", "--speed", "2",
-                "--out", str(report), "--no-figure", "--json"]  # fmt: skip
+    ap_args = [
+        "--zenoh-config",
+        str(EXAMPLES / "autopilot-client.json5"),
+        *ap_connect,
+        "--auto-start",
+        "--exit-on-sim-loss",
+        "--profile",
+        "paper",
+        "--no-mavlink",
+    ]
+    sim_args = [
+        "--zenoh-config",
+        str(EXAMPLES / "sim-client.json5"),
+        *connect,
+        "--duration",
+        "8",
+        "--speed",
+        "2",
+        "--out",
+        str(report),
+        "--no-figure",
+        "--json",
+    ]
     ap = procs.start(f"{name}-autopilot", ["-m", "autopilot", *ap_args])
     sim = procs.start(f"{name}-sim", ["-m", "sim", *sim_args])
     return sim, ap, report
@@ -135,11 +154,31 @@ class Gcs:
 def _realtime_flight(procs, router_port: int, proxy: FaultProxy, gcs_port: int, duration: float, name: str = "rt"):
     """Vehicle 1's paper flight in real time; the autopilot reaches the router only through ``proxy``."""
     report = procs.workdir / f"report-{name}"
-    ap_args = ["--zenoh-config", str(EXAMPLES / "autopilot-client.json5"), "--connect", proxy.endpoint,
-               "--realtime", "--auto-start", "--profile", "paper",
-               "--mavlink", f"gcs=udpout:127.0.0.1:{gcs_port}"]  # fmt: skip
-    sim_args = ["--zenoh-config", str(EXAMPLES / "sim-client.json5"), "--connect", f"tcp/127.0.0.1:{router_port}",
-                "--realtime", "--duration", str(duration), "--out", str(report), "--no-figure", "--json"]  # fmt: skip
+    ap_args = [
+        "--zenoh-config",
+        str(EXAMPLES / "autopilot-client.json5"),
+        "--connect",
+        proxy.endpoint,
+        "--realtime",
+        "--auto-start",
+        "--profile",
+        "paper",
+        "--mavlink",
+        f"gcs=udpout:127.0.0.1:{gcs_port}",
+    ]
+    sim_args = [
+        "--zenoh-config",
+        str(EXAMPLES / "sim-client.json5"),
+        "--connect",
+        f"tcp/127.0.0.1:{router_port}",
+        "--realtime",
+        "--duration",
+        str(duration),
+        "--out",
+        str(report),
+        "--no-figure",
+        "--json",
+    ]
     ap = procs.start(f"{name}-autopilot", ["-m", "autopilot", *ap_args])
     sim = procs.start(f"{name}-sim", ["-m", "sim", *sim_args])
     return sim, ap, report

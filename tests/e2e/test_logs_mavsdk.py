@@ -23,10 +23,24 @@ from autopilot.common import param_pack  # noqa: E402
 from tests.support.aio import first  # noqa: E402
 from tests.support.procs import autopilot_args, free_port, sim_args, udp_port  # noqa: E402
 
-TOPICS = {"vehicle_attitude", "vehicle_attitude_setpoint", "vehicle_rates_setpoint", "vehicle_angular_velocity",
-          "vehicle_local_position", "vehicle_local_position_setpoint", "vehicle_global_position",
-          "vehicle_gps_position", "sensor_combined", "actuator_motors", "actuator_outputs", "vehicle_status",
-          "battery_status", "position_setpoint_triplet", "failsafe_flags", "asmc_status"}  # fmt: skip
+TOPICS = {
+    "vehicle_attitude",
+    "vehicle_attitude_setpoint",
+    "vehicle_rates_setpoint",
+    "vehicle_angular_velocity",
+    "vehicle_local_position",
+    "vehicle_local_position_setpoint",
+    "vehicle_global_position",
+    "vehicle_gps_position",
+    "sensor_combined",
+    "actuator_motors",
+    "actuator_outputs",
+    "vehicle_status",
+    "battery_status",
+    "position_setpoint_triplet",
+    "failsafe_flags",
+    "asmc_status",
+}
 
 
 def _bits(value: float, integer: bool) -> int:
@@ -131,8 +145,10 @@ def test_mavsdk_flight_log_download_and_ftp(procs, tmp_path):
     zp, up = free_port(), udp_port()
     storage = tmp_path / "vehicle"
     procs.start("sim", sim_args(zp, "--speed", "3", "--duration", "600", "--no-figure"))
-    procs.start("autopilot", autopilot_args(zp, "--profile", "px4", "--storage", str(storage), "--mavlink",
-                                            f"api=udpout:127.0.0.1:{up}"))  # fmt: skip
+    procs.start(
+        "autopilot",
+        autopilot_args(zp, "--profile", "px4", "--storage", str(storage), "--mavlink", f"api=udpout:127.0.0.1:{up}"),
+    )
     out = tmp_path / "downloads"
     out.mkdir()
     r = asyncio.run(asyncio.wait_for(_session(up, storage, out), 240))

@@ -171,8 +171,12 @@ def _attitude_for(js, seconds, sticks):
 
     def sample(x):
         if x.get_type() == "ATTITUDE":
-            rows.append((x.time_boot_ms * 1e-3, *(math.degrees(a) for a in (x.roll, x.pitch, x.rollspeed,
-                                                                             x.pitchspeed, x.yawspeed))))  # fmt: skip
+            rows.append(
+                (
+                    x.time_boot_ms * 1e-3,
+                    *(math.degrees(a) for a in (x.roll, x.pitch, x.rollspeed, x.pitchspeed, x.yawspeed)),
+                )
+            )
         elif x.get_type() == "LOCAL_POSITION_NED":
             low[0] = min(low[0], -x.z)
 
@@ -230,8 +234,10 @@ def test_stabilized_and_acro_with_pymavlink_sticks(procs):
     still = [max(abs(r[3]), abs(r[4]), abs(r[5])) for r in rows if r[0] > t0 + 0.5]
     assert max(still) < 5.0, still
     roll = [r[1] for r in rows if r[0] > t0 + 0.5]
-    print(f"acro: {sum(rate) / len(rate):.2f} deg/s at 30 %; released: rates under {max(still):.2f} deg/s, "
-          f"roll {min(roll):.1f}..{max(roll):.1f} deg")  # fmt: skip
+    print(
+        f"acro: {sum(rate) / len(rate):.2f} deg/s at 30 %; released: rates under {max(still):.2f} deg/s, "
+        f"roll {min(roll):.1f}..{max(roll):.1f} deg"
+    )
     # roll back and level in STABILIZED: nothing crashed
     _attitude_for(js, 1.0, (0, -300, 500, 0))
     assert c.command(m.MAV_CMD_DO_SET_MODE, 1, 7, 0) == m.MAV_RESULT_ACCEPTED

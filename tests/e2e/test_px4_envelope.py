@@ -33,8 +33,7 @@ def _vehicle(procs, duration: float) -> Client:
     c = Client(up)
     procs.start("sim", sim_args(zp, "--speed", "6", "--duration", f"{duration:g}", "--no-figure"))
     procs.start("autopilot", autopilot_args(zp, "--mavlink", f"api=udpout:127.0.0.1:{up}"))
-    c.recv(["SYS_STATUS"], timeout=60,
-           cond=lambda s: s.onboard_control_sensors_health & m.MAV_SYS_STATUS_PREARM_CHECK)  # fmt: skip
+    c.recv(["SYS_STATUS"], timeout=60, cond=lambda s: s.onboard_control_sensors_health & m.MAV_SYS_STATUS_PREARM_CHECK)
     return c
 
 
@@ -83,8 +82,9 @@ def _takeoff(c: Client, track: Track, altitude: float) -> float:
 def _reposition(c: Client, north: float, east: float, alt: float) -> None:
     lat = round((47.397742 + north / 111194.9) * 1e7)
     lon = round((8.545594 + east / (111194.9 * math.cos(math.radians(47.397742)))) * 1e7)
-    c.conn.mav.command_int_send(1, 1, m.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, m.MAV_CMD_DO_REPOSITION, 0, 0,
-                                -1, 1, 0, NAN, lat, lon, alt)  # fmt: skip
+    c.conn.mav.command_int_send(
+        1, 1, m.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, m.MAV_CMD_DO_REPOSITION, 0, 0, -1, 1, 0, NAN, lat, lon, alt
+    )
     assert c.recv(["COMMAND_ACK"], cond=lambda a: a.command == m.MAV_CMD_DO_REPOSITION).result == 0
 
 
@@ -103,15 +103,22 @@ def test_reposition_190_m_cruises_inside_the_tilt_cone_and_mpc_xy_cruise_changes
         )
         t0 = tr.last[0]
         _reposition(c, 190.0, 0.0, 10.0)
-        tr.until(lambda t: t.last[0] - t0 > 20 and math.hypot(t.last[4], t.last[5]) < 0.05
-                 and math.dist(t.last[1:3], (190.0, 0.0)) < 0.5)  # fmt: skip
+        tr.until(
+            lambda t: (
+                t.last[0] - t0 > 20
+                and math.hypot(t.last[4], t.last[5]) < 0.05
+                and math.dist(t.last[1:3], (190.0, 0.0)) < 0.5
+            )
+        )
         leg = tr.since(t0)
         speed = max(math.hypot(p[4], p[5]) for p in leg)
         overshoot = max(p[1] for p in leg) - 190.0
         tilt = tr.max_tilt(t0)
         lateral = max(abs(p[2]) for p in leg)
-        figures = f"190 m: max speed {speed:.2f} m/s, tilt {tilt:.1f} deg, overshoot {overshoot:.2f} m, " \
-                  f"lateral {lateral:.2f} m, {leg[-1][0] - t0:.1f} s"  # fmt: skip
+        figures = (
+            f"190 m: max speed {speed:.2f} m/s, tilt {tilt:.1f} deg, overshoot {overshoot:.2f} m, "
+            f"lateral {lateral:.2f} m, {leg[-1][0] - t0:.1f} s"
+        )
         print(f"take-off 10 m in {t_climb:.1f} s at up to {vz_max:.2f} m/s; {figures}")
         assert speed <= CRUISE * PEAK, figures
         assert speed >= CRUISE - 0.25, figures  # it does cruise at it
@@ -166,8 +173,9 @@ def test_qgc_mission_keeps_to_the_line_and_lands_on_px4s_profile(procs):
         tr.until(lambda t: -t.last[3] > 49.0)
         t_top = tr.last[0]
         # fly the three legs and home: until the descent over home starts
-        tr.until(lambda t: t.last[0] - t_top > 30 and math.hypot(t.last[1], t.last[2]) < 1.0 and t.last[6] > 0.3,
-                 timeout=400)  # fmt: skip
+        tr.until(
+            lambda t: t.last[0] - t_top > 30 and math.hypot(t.last[1], t.last[2]) < 1.0 and t.last[6] > 0.3, timeout=400
+        )
         t_down = tr.last[0]
         legs = [p for p in tr.since(t_top) if p[0] <= t_down]
         xte = max(_cross_track(p[1], p[2]) for p in legs)
@@ -178,9 +186,11 @@ def test_qgc_mission_keeps_to_the_line_and_lands_on_px4s_profile(procs):
         t_ground = tr.last[0]
         descent = t_ground - t_down
         expected = _descent_time(50.0)
-        figures = (f"legs: cross-track max {xte:.2f} m, tilt max {tilt:.1f} deg, speed max {speed:.2f} m/s; "
-                   f"descent 50 m in {descent:.1f} s (PX4's profile {expected:.1f} s, MPC_LAND_SPEED alone "
-                   f"{50 / 0.7:.0f} s)")  # fmt: skip
+        figures = (
+            f"legs: cross-track max {xte:.2f} m, tilt max {tilt:.1f} deg, speed max {speed:.2f} m/s; "
+            f"descent 50 m in {descent:.1f} s (PX4's profile {expected:.1f} s, MPC_LAND_SPEED alone "
+            f"{50 / 0.7:.0f} s)"
+        )
         print(figures)
         assert xte < 2.5, figures  # NAV_ACC_RAD (2 m) cuts the corners; the legs themselves stay on the line
         assert tilt <= TILT_MAX, figures

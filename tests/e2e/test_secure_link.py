@@ -50,12 +50,43 @@ def _fly(procs, out: Path, port: int, name: str) -> dict[str, np.ndarray]:
     """Vehicle 1's paper flight, 4 s, lockstep, each process with its own certificate; the simulator's log."""
     ep = f"tls/127.0.0.1:{port}"
     report = procs.workdir / f"report-{name}"
-    ap = procs.start(f"{name}-autopilot", ["-m", "autopilot", "--vehicle-id", "1", "--zenoh-config",
-                                           str(out / "autopilot-1.json5"), "--connect", ep, "--auto-start",
-                                           "--exit-on-sim-loss", "--profile", "paper", "--no-mavlink"])  # fmt: skip
-    sim = procs.start(f"{name}-sim", ["-m", "sim", "--vehicle-id", "1", "--zenoh-config", str(out / "sim-1.json5"),
-                                      "--connect", ep, "--duration", "4", "--out", str(report), "--no-figure",
-                                      "--json"])  # fmt: skip
+    ap = procs.start(
+        f"{name}-autopilot",
+        [
+            "-m",
+            "autopilot",
+            "--vehicle-id",
+            "1",
+            "--zenoh-config",
+            str(out / "autopilot-1.json5"),
+            "--connect",
+            ep,
+            "--auto-start",
+            "--exit-on-sim-loss",
+            "--profile",
+            "paper",
+            "--no-mavlink",
+        ],
+    )
+    sim = procs.start(
+        f"{name}-sim",
+        [
+            "-m",
+            "sim",
+            "--vehicle-id",
+            "1",
+            "--zenoh-config",
+            str(out / "sim-1.json5"),
+            "--connect",
+            ep,
+            "--duration",
+            "4",
+            "--out",
+            str(report),
+            "--no-figure",
+            "--json",
+        ],
+    )
     sim.wait(120)
     ap.wait(20)
     summary = json.loads((report / "summary.json").read_text())
@@ -113,8 +144,11 @@ def test_sessions_without_the_fleets_credentials_are_refused(procs, secure):
     tls = no_cert["transport"]["link"]["tls"]
     del tls["connect_private_key"], tls["connect_certificate"]
     tls["enable_mtls"] = False
-    plain = {"mode": "client", "connect": {"endpoints": [f"tcp/127.0.0.1:{port}"]},
-             "scouting": {"multicast": {"enabled": False}}}  # fmt: skip
+    plain = {
+        "mode": "client",
+        "connect": {"endpoints": [f"tcp/127.0.0.1:{port}"]},
+        "scouting": {"multicast": {"enabled": False}},
+    }
     rogue = client_config(out, "rogue-autopilot-1", ep)
     for label, cfg in (("no certificate", no_cert), ("plain TCP", plain), ("a certificate of another CA", rogue)):
         with pytest.raises(zenoh.ZError):
@@ -175,8 +209,13 @@ def test_a_stack_flies_behind_a_secure_router(secure, tmp_path):
     out, port = secure
     router = open_router(config_file=out / "router.json5")
     try:
-        with SitlStack(speed=3, zenoh_router=f"tls/127.0.0.1:{port}", zenoh_config=out / "{role}-{id}.json5",
-                       log_dir=tmp_path, healthy_timeout=60) as stack:  # fmt: skip
+        with SitlStack(
+            speed=3,
+            zenoh_router=f"tls/127.0.0.1:{port}",
+            zenoh_config=out / "{role}-{id}.json5",
+            log_dir=tmp_path,
+            healthy_timeout=60,
+        ) as stack:
             assert stack.processes  # every vehicle armable with a home: the link works through the router
             stack.check_alive()
     finally:

@@ -38,7 +38,7 @@ def test_run_paper_writes_the_report(tmp_path):
         "ka_monotone",
         "torque_total_variation",
     ):
-        assert key in summary  # fmt: skip
+        assert key in summary
     assert summary["scenario"] == "paper" and summary["controller"] == "asmc" and summary["sim_seconds"] == 30.0
     assert set(summary["attitude_error_deg"]) == {"rms", "max"}
     with np.load(out / "log.npz") as log:
@@ -72,8 +72,10 @@ def test_failed_flight_exit_code(tmp_path):
 
 def test_scheduled_failures_apply_in_process_and_across_the_two_processes(tmp_path):
     f = tmp_path / "faults.toml"
-    f.write_text('duration = 8.0\n[[faults]]\nat = 4.0\nunit = "gps"\ntype = "off"\n'
-                 '[[faults]]\nat = 5.0\nunit = "battery"\ntype = "wrong"\n')  # fmt: skip
+    f.write_text(
+        'duration = 8.0\n[[faults]]\nat = 4.0\nunit = "gps"\ntype = "off"\n'
+        '[[faults]]\nat = 5.0\nunit = "battery"\ntype = "wrong"\n'
+    )
     r = _run("run", str(f), "--json", "--no-figure")
     s = json.loads(r.stdout)
     assert [(x["t_s"], x["failure"], x["source"]) for x in s["failures"]] == [(4.0, "gps off", "scenario")]

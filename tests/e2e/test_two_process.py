@@ -18,8 +18,9 @@ def _fly_two_process(procs, *extra, spawn=True, name="sim"):
         sim = procs.start(name, [*args, "--spawn-autopilot"])
     else:
         # the paper's flight, as the simulator's own --spawn-autopilot flies it
-        ap = procs.start(f"{name}-autopilot", autopilot_args(port, "--auto-start", "--exit-on-sim-loss",
-                                                             "--profile", "paper"))  # fmt: skip
+        ap = procs.start(
+            f"{name}-autopilot", autopilot_args(port, "--auto-start", "--exit-on-sim-loss", "--profile", "paper")
+        )
         sim = procs.start(name, args)
     code = sim.wait(120)
     if not spawn:
@@ -88,7 +89,10 @@ def test_a_simulator_that_does_not_want_the_controller_state_runs_past_a_full_in
 
     port = free_port()
     procs.start("autopilot", autopilot_args(port, "--auto-start", "--exit-on-sim-loss", "--profile", "paper"))
-    node = SimulatorNode(replace(scenario.paper(), duration=50.0), SimOptions(want_controller_state=False),
-                         ZenohSettings(listen=(f"tcp/127.0.0.1:{port}",)))  # fmt: skip
+    node = SimulatorNode(
+        replace(scenario.paper(), duration=50.0),
+        SimOptions(want_controller_state=False),
+        ZenohSettings(listen=(f"tcp/127.0.0.1:{port}",)),
+    )
     assert node.run(StopFlag()) == ExitCode.OK
     assert node.outcome == "completed" and node.sim.k == 5000

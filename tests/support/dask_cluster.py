@@ -35,24 +35,54 @@ class LoopbackCluster:
 
     def _start(self, name: str, args: list[str]) -> subprocess.Popen:
         log = open(self.workdir / f"{name}.log", "wb")
-        p = subprocess.Popen(args, stdout=log, stderr=subprocess.STDOUT, env=_env(), cwd=self.workdir,
-                             start_new_session=True)  # fmt: skip
+        p = subprocess.Popen(
+            args, stdout=log, stderr=subprocess.STDOUT, env=_env(), cwd=self.workdir, start_new_session=True
+        )
         p.log = log  # type: ignore[attr-defined]
         return p
 
     def start(self) -> LoopbackCluster:
-        self.scheduler = self._start("scheduler", [sys.executable, "-m", "dask", "scheduler",
-                                                   "--host", "127.0.0.1", "--port", str(self.port),
-                                                   "--no-dashboard", "--no-show"])  # fmt: skip
+        self.scheduler = self._start(
+            "scheduler",
+            [
+                sys.executable,
+                "-m",
+                "dask",
+                "scheduler",
+                "--host",
+                "127.0.0.1",
+                "--port",
+                str(self.port),
+                "--no-dashboard",
+                "--no-show",
+            ],
+        )
         for i in range(self._n):
             self.add_worker(f"worker{i}")
         self.wait_for_workers(self._n)
         return self
 
     def add_worker(self, name: str) -> subprocess.Popen:
-        w = self._start(name, [sys.executable, "-m", "dask", "worker", self.address, "--host",
-                               "127.0.0.1", "--nthreads", "1", "--no-nanny", "--no-dashboard", "--name", name,
-                               "--death-timeout", "60"])  # fmt: skip
+        w = self._start(
+            name,
+            [
+                sys.executable,
+                "-m",
+                "dask",
+                "worker",
+                self.address,
+                "--host",
+                "127.0.0.1",
+                "--nthreads",
+                "1",
+                "--no-nanny",
+                "--no-dashboard",
+                "--name",
+                name,
+                "--death-timeout",
+                "60",
+            ],
+        )
         self.workers.append(w)
         self.by_name[name] = w
         return w

@@ -27,8 +27,7 @@ SEED = 3
 
 
 def flights() -> tuple[Flight, ...]:
-    spec = CampaignSpec("paper", tuple(parse_config(c) for c in CONFIGS), expand_variations(ALL_VARIATIONS),
-                        (SEED,))  # fmt: skip
+    spec = CampaignSpec("paper", tuple(parse_config(c) for c in CONFIGS), expand_variations(ALL_VARIATIONS), (SEED,))
     return spec.plan()[1]
 
 
@@ -40,8 +39,14 @@ def digest(log: dict[str, np.ndarray]) -> dict[str, str]:
 def record(f: Flight) -> dict[str, Any]:
     r = runner.fly(f.scenario)
     metrics, _ = flight_metrics(r.summary, r.log, f)
-    return {"index": f.index, "config": f.config, "variation": f.variation, "seed": f.seed,
-            "metrics": json.loads(json.dumps(jsonable(metrics))), "log": digest(r.log)}  # fmt: skip
+    return {
+        "index": f.index,
+        "config": f.config,
+        "variation": f.variation,
+        "seed": f.seed,
+        "metrics": json.loads(json.dumps(jsonable(metrics))),
+        "log": digest(r.log),
+    }
 
 
 def main() -> None:

@@ -36,8 +36,9 @@ def reference_derivative(af: Airframe, force_dist=(0.0, 0.0, 0.0), torque_dist=(
             torque = sum(np.cross(pos[i], [0.0, 0.0, -thrusts[i]]) for i in range(4))
             torque = torque + np.array([0.0, 0.0, af.yaw_moment_ratio * np.dot(SPIN, thrusts)])
             acc = np.array([0.0, 0.0, af.gravity]) + (R @ force_body + fd) / af.mass
-            Om = np.array([[0, -w[0], -w[1], -w[2]], [w[0], 0, w[2], -w[1]], [w[1], -w[2], 0, w[0]],
-                           [w[2], w[1], -w[0], 0]])  # fmt: skip
+            Om = np.array(
+                [[0, -w[0], -w[1], -w[2]], [w[0], 0, w[2], -w[1]], [w[1], -w[2], 0, w[0]], [w[2], w[1], -w[0], 0]]
+            )
             qd = 0.5 * Om @ q
             wd = Jinv @ (-np.cross(w, J @ w) + torque + td)
             rd = (command - rot) / af.motor_time_constant

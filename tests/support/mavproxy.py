@@ -13,9 +13,14 @@ MAVPROXY = shutil.which("mavproxy.py") or str(Path(sys.executable).with_name("ma
 class MavProxy:
     def __init__(self, port: int, workdir: Path) -> None:
         self.lines: list[str] = []
-        self.p = subprocess.Popen([MAVPROXY, "--master", f"udpin:127.0.0.1:{port}", "--nowait", "--state-basedir",
-                                   str(workdir)], stdin=subprocess.PIPE, stdout=subprocess.PIPE,
-                                  stderr=subprocess.STDOUT, text=True, cwd=workdir)  # fmt: skip
+        self.p = subprocess.Popen(
+            [MAVPROXY, "--master", f"udpin:127.0.0.1:{port}", "--nowait", "--state-basedir", str(workdir)],
+            stdin=subprocess.PIPE,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.STDOUT,
+            text=True,
+            cwd=workdir,
+        )
         threading.Thread(target=self._read, daemon=True).start()
 
     def _read(self) -> None:

@@ -30,8 +30,9 @@ def udp_port() -> int:
 
 def gcs(*args: str, timeout: float = 120) -> subprocess.CompletedProcess:
     """``python -m gcs ARGS``, output captured."""
-    return subprocess.run([sys.executable, "-m", "gcs", *args], capture_output=True, text=True, timeout=timeout,
-                          cwd=ROOT)  # fmt: skip
+    return subprocess.run(
+        [sys.executable, "-m", "gcs", *args], capture_output=True, text=True, timeout=timeout, cwd=ROOT
+    )
 
 
 class Proc:
@@ -42,8 +43,9 @@ class Proc:
         self.out_path = workdir / f"{name}.out"
         self._out = open(self.out_path, "w")
         env = dict(os.environ, PYTHONUNBUFFERED="1")
-        self.popen = subprocess.Popen([sys.executable, *args], cwd=ROOT, stdout=self._out,
-                                      stderr=subprocess.STDOUT, env=env)  # fmt: skip
+        self.popen = subprocess.Popen(
+            [sys.executable, *args], cwd=ROOT, stdout=self._out, stderr=subprocess.STDOUT, env=env
+        )
 
     @property
     def pid(self) -> int:

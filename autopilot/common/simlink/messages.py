@@ -116,17 +116,70 @@ _COMMAND = MessageLayout(mavlink.MAVLink_command_long_message)
 LAYOUTS = {layout.msgid: layout for layout in (_SENSOR, _GPS, _ODOM, _ACT, _DEBUG, _COMMAND)}
 
 # The encoders below write values in these wire orders; fail at import if a pymavlink release ever changes them.
-assert _SENSOR.fieldnames[:15] == ["time_usec", "xacc", "yacc", "zacc", "xgyro", "ygyro", "zgyro", "xmag", "ymag",
-                                   "zmag", "abs_pressure", "diff_pressure", "pressure_alt", "temperature",
-                                   "fields_updated"]  # fmt: skip
-assert _GPS.fieldnames == ["time_usec", "lat", "lon", "alt", "eph", "epv", "vel", "vn", "ve", "vd", "cog", "fix_type",
-                           "satellites_visible", "id", "yaw"]  # fmt: skip
-assert _ODOM.fieldnames[:13] == ["time_usec", "x", "y", "z", "q", "vx", "vy", "vz", "rollspeed", "pitchspeed",
-                                 "yawspeed", "pose_covariance", "velocity_covariance"]  # fmt: skip
+assert _SENSOR.fieldnames[:15] == [
+    "time_usec",
+    "xacc",
+    "yacc",
+    "zacc",
+    "xgyro",
+    "ygyro",
+    "zgyro",
+    "xmag",
+    "ymag",
+    "zmag",
+    "abs_pressure",
+    "diff_pressure",
+    "pressure_alt",
+    "temperature",
+    "fields_updated",
+]
+assert _GPS.fieldnames == [
+    "time_usec",
+    "lat",
+    "lon",
+    "alt",
+    "eph",
+    "epv",
+    "vel",
+    "vn",
+    "ve",
+    "vd",
+    "cog",
+    "fix_type",
+    "satellites_visible",
+    "id",
+    "yaw",
+]
+assert _ODOM.fieldnames[:13] == [
+    "time_usec",
+    "x",
+    "y",
+    "z",
+    "q",
+    "vx",
+    "vy",
+    "vz",
+    "rollspeed",
+    "pitchspeed",
+    "yawspeed",
+    "pose_covariance",
+    "velocity_covariance",
+]
 assert _ACT.fieldnames == ["time_usec", "flags", "controls", "mode"]
 assert _DEBUG.fieldnames == ["time_usec", "array_id", "name", "data"]
-assert _COMMAND.fieldnames == ["param1", "param2", "param3", "param4", "param5", "param6", "param7", "command",
-                               "target_system", "target_component", "confirmation"]  # fmt: skip
+assert _COMMAND.fieldnames == [
+    "param1",
+    "param2",
+    "param3",
+    "param4",
+    "param5",
+    "param6",
+    "param7",
+    "command",
+    "target_system",
+    "target_component",
+    "confirmation",
+]
 
 _UNKNOWN_COVARIANCE = (math.nan,) + (0.0,) * 20
 _NED = mavlink.MAV_FRAME_LOCAL_NED
@@ -144,8 +197,23 @@ def _i16(x: float) -> int:
 
 def _sensor_values(msg: HilSensor) -> tuple[Any, ...]:
     a, g, m = msg.accel, msg.gyro, msg.mag
-    return (msg.time_usec, a[0], a[1], a[2], g[0], g[1], g[2], m[0], m[1], m[2], msg.abs_pressure, 0.0,
-            msg.pressure_alt, msg.temperature, msg.updated)  # fmt: skip
+    return (
+        msg.time_usec,
+        a[0],
+        a[1],
+        a[2],
+        g[0],
+        g[1],
+        g[2],
+        m[0],
+        m[1],
+        m[2],
+        msg.abs_pressure,
+        0.0,
+        msg.pressure_alt,
+        msg.temperature,
+        msg.updated,
+    )
 
 
 def _sensor(v: tuple) -> HilSensor:
@@ -168,23 +236,48 @@ def _gps_values(msg: HilGps) -> tuple[Any, ...]:
     v = msg.velocity
     ground_speed = math.hypot(v[0], v[1])
     cog = round(math.degrees(math.atan2(v[1], v[0])) % 360.0 * 100.0) % 36000
-    return (msg.time_usec, round(msg.lat * 1e7), round(msg.lon * 1e7), round(msg.alt * 1000.0),
-            min(65534, round(msg.eph * 100)), min(65534, round(msg.epv * 100)),
-            min(65534, round(ground_speed * 100)), _i16(v[0] * 100), _i16(v[1] * 100), _i16(v[2] * 100),
-            cog, msg.fix_type, msg.satellites)  # fmt: skip
+    return (
+        msg.time_usec,
+        round(msg.lat * 1e7),
+        round(msg.lon * 1e7),
+        round(msg.alt * 1000.0),
+        min(65534, round(msg.eph * 100)),
+        min(65534, round(msg.epv * 100)),
+        min(65534, round(ground_speed * 100)),
+        _i16(v[0] * 100),
+        _i16(v[1] * 100),
+        _i16(v[2] * 100),
+        cog,
+        msg.fix_type,
+        msg.satellites,
+    )
 
 
 def _gps(v: tuple) -> HilGps:
-    return HilGps(v[0], v[1] * 1e-7, v[2] * 1e-7, v[3] * 1e-3, (v[7] * 0.01, v[8] * 0.01, v[9] * 0.01),
-                  v[4] * 0.01, v[5] * 0.01, v[11], v[12])  # fmt: skip
+    return HilGps(
+        v[0],
+        v[1] * 1e-7,
+        v[2] * 1e-7,
+        v[3] * 1e-3,
+        (v[7] * 0.01, v[8] * 0.01, v[9] * 0.01),
+        v[4] * 0.01,
+        v[5] * 0.01,
+        v[11],
+        v[12],
+    )
 
 
 _NO_CONTROLS = (0.0,) * 12
 
 
 def _actuator_values(msg: ActuatorControls) -> tuple[Any, ...]:
-    return (msg.time_usec, LOCKSTEP_FLAG if msg.lockstep else 0, *msg.motors, *_NO_CONTROLS,
-            ARMED_MODE if msg.armed else 0)  # fmt: skip
+    return (
+        msg.time_usec,
+        LOCKSTEP_FLAG if msg.lockstep else 0,
+        *msg.motors,
+        *_NO_CONTROLS,
+        ARMED_MODE if msg.armed else 0,
+    )
 
 
 def _actuators(v: tuple) -> ActuatorControls:

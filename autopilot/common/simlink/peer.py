@@ -52,8 +52,13 @@ class PeerWatch:
 class StatusReporter:
     """Periodic and event-driven status on a Zenoh key; the events are kept for the report."""
 
-    def __init__(self, status: Callable[[], dict[str, Any]], log: logging.Logger, period: float = 1.0,
-                 context: Callable[[], dict[str, Any]] | None = None) -> None:  # fmt: skip
+    def __init__(
+        self,
+        status: Callable[[], dict[str, Any]],
+        log: logging.Logger,
+        period: float = 1.0,
+        context: Callable[[], dict[str, Any]] | None = None,
+    ) -> None:
         self._status = status
         self._log = log
         self.period = period  # s, wall

@@ -141,8 +141,12 @@ def percentiles_ms(samples: SampleWindow | Iterable[float], last: int | None = N
     a = (samples.values(last) if isinstance(samples, SampleWindow) else np.fromiter(samples, dtype=float)) * 1e3
     if a.size == 0:
         return None
-    out = {"p50": float(np.percentile(a, 50)), "p99": float(np.percentile(a, 99)), "max": float(a.max()),
-           "n": int(a.size)}  # fmt: skip
+    out = {
+        "p50": float(np.percentile(a, 50)),
+        "p99": float(np.percentile(a, 99)),
+        "max": float(a.max()),
+        "n": int(a.size),
+    }
     if isinstance(samples, SampleWindow) and samples.count > a.size:
         out["n_total"] = samples.count
         out["max"] = samples.max * 1e3

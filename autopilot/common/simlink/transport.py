@@ -127,8 +127,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     g.add_argument("--multicast", action="store_true", help="enable Zenoh multicast scouting (off by default)")
 
 
-def settings_from_args(args: argparse.Namespace, *, default_listen: tuple[str, ...] = (),
-                       default_connect: tuple[str, ...] = ()) -> ZenohSettings:  # fmt: skip
+def settings_from_args(
+    args: argparse.Namespace, *, default_listen: tuple[str, ...] = (), default_connect: tuple[str, ...] = ()
+) -> ZenohSettings:
     explicit = bool(args.listen or args.connect or args.zenoh_config)
     return ZenohSettings(
         listen=tuple(args.listen) if explicit else default_listen,

@@ -134,9 +134,15 @@ def test_each_check_refuses_alone_and_force_overrides_all_but_the_state():
 
 @pytest.mark.parametrize(
     ("need", "throttle", "refused"),
-    [(ARM_THROTTLE_LOW, -0.81, False), (ARM_THROTTLE_LOW, -0.8, True), (ARM_THROTTLE_CENTRE, 0.2, False),
-     (ARM_THROTTLE_CENTRE, 0.21, True), (ARM_THROTTLE_LOW, None, False), ("", 1.0, False)],
-)  # fmt: skip
+    [
+        (ARM_THROTTLE_LOW, -0.81, False),
+        (ARM_THROTTLE_LOW, -0.8, True),
+        (ARM_THROTTLE_CENTRE, 0.2, False),
+        (ARM_THROTTLE_CENTRE, 0.21, True),
+        (ARM_THROTTLE_LOW, None, False),
+        ("", 1.0, False),
+    ],
+)
 def test_the_throttle_check_uses_px4s_thresholds_and_skips_a_lost_signal(need, throttle, refused):
     facts = READY._replace(throttle=throttle, arm_throttle=need)
     assert (arming_refusal(facts) is not None) is refused

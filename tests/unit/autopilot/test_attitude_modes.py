@@ -30,8 +30,9 @@ class Flight(StickFlight):
 
         def row(_state) -> None:
             s = self.sim.state
-            self.rows.append((self.fc.time, *np.degrees(euler_zyx_from_quat(s.q)), *np.degrees(s.omega),
-                              -s.position[2]))  # fmt: skip
+            self.rows.append(
+                (self.fc.time, *np.degrees(euler_zyx_from_quat(s.q)), *np.degrees(s.omega), -s.position[2])
+            )
 
         super().fly(seconds, sticks, row)
         return np.array(self.rows[k:])

@@ -94,8 +94,11 @@ def _land_mission():
     from autopilot.control.guidance import INTERNAL_SEQ, LAND, Waypoint
 
     over = (3.0, 0.0, -2.0)
-    return (Waypoint((0.0, 0.0, -2.0), math.nan, seq=0), Waypoint(over, math.nan, seq=INTERNAL_SEQ),
-            Waypoint(over, math.nan, kind=LAND, seq=1))  # fmt: skip
+    return (
+        Waypoint((0.0, 0.0, -2.0), math.nan, seq=0),
+        Waypoint(over, math.nan, seq=INTERNAL_SEQ),
+        Waypoint(over, math.nan, kind=LAND, seq=1),
+    )
 
 
 def test_mission_land_item_is_flown_in_mission_mode_and_reached_on_touchdown_then_flown_again():

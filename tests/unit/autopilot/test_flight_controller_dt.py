@@ -76,18 +76,21 @@ def test_a_late_sample_advances_the_reference_and_ka_by_the_measured_interval():
     assert [g / h for g, h in zip(g20, g10)] == pytest.approx([2.0] * 3, rel=0.05)
 
 
-@pytest.mark.parametrize("interval_us, dt", [
-    (TS_US + 1, 0.01),  # within 1 µs of the nominal: the nominal, exactly
-    (TS_US - 1, 0.01),
-    (15_000, 0.015),
-    (30_000, 0.03),
-    (2_000, 0.005),  # early: clamped to 0.5 Ts
-    (50_000, 0.03),  # late: clamped to 3 Ts
-    (1_000_000, 0.01),  # a gap (the link stalled): nominal
-    (0, 0.01),  # the same stamp again
-    (-TS_US, 0.01),  # time went backwards (a simulator restart)
-    (None, 0.01),  # the first step
-])  # fmt: skip
+@pytest.mark.parametrize(
+    "interval_us, dt",
+    [
+        (TS_US + 1, 0.01),  # within 1 µs of the nominal: the nominal, exactly
+        (TS_US - 1, 0.01),
+        (15_000, 0.015),
+        (30_000, 0.03),
+        (2_000, 0.005),  # early: clamped to 0.5 Ts
+        (50_000, 0.03),  # late: clamped to 3 Ts
+        (1_000_000, 0.01),  # a gap (the link stalled): nominal
+        (0, 0.01),  # the same stamp again
+        (-TS_US, 0.01),  # time went backwards (a simulator restart)
+        (None, 0.01),  # the first step
+    ],
+)
 def test_the_interval_is_clamped_and_gaps_use_the_nominal_period(interval_us, dt):
     before, after, values = _step_after(interval_us)
     assert _advanced_by(before, after, values, dt)

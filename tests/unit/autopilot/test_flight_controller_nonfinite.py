@@ -19,8 +19,7 @@ class Flight:
     def __init__(self, controller: str = "asmc") -> None:
         sc = scenario.paper()
         self.sim = Simulation(sc)
-        self.fc = FlightController(runner.flight_controller_config(sc, controller), runner.mission(sc),
-                                   auto_start=True)  # fmt: skip
+        self.fc = FlightController(runner.flight_controller_config(sc, controller), runner.mission(sc), auto_start=True)
         self.texts: list[str] = []
 
     def step(self, nan_gyro: bool = False):

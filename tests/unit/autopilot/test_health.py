@@ -16,8 +16,14 @@ DT = 0.01
 def sample(k: int, **override) -> HilSensor:
     """A plausible, never exactly repeating sample at step k (real sensors are never bit-identical)."""
     e = 1e-4 * math.sin(k)
-    fields = dict(accel=(0.1 + e, -0.2, -9.81), gyro=(0.01, 0.02 + e, -0.01), mag=(0.2, 0.0 + e, 0.4),
-                  abs_pressure=1013.0, pressure_alt=10.0 + e, temperature=15.0)  # fmt: skip
+    fields = dict(
+        accel=(0.1 + e, -0.2, -9.81),
+        gyro=(0.01, 0.02 + e, -0.01),
+        mag=(0.2, 0.0 + e, 0.4),
+        abs_pressure=1013.0,
+        pressure_alt=10.0 + e,
+        temperature=15.0,
+    )
     fields.update(override)
     return HilSensor(round(k * DT * 1e6), **fields)
 

@@ -20,9 +20,11 @@ def _global(seq, n, e, z, frame=m.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, cmd=m.MAV_C
 
 
 def test_frames_and_altitudes():
-    items = [_global(0, 3.0, 4.0, 2.0), _global(1, 3.0, 4.0, DEFAULT_HOME.alt + 5.0, frame=m.MAV_FRAME_GLOBAL_INT),
-             MissionItem(2, m.MAV_FRAME_LOCAL_NED, m.MAV_CMD_NAV_WAYPOINT, 0, 1, 2.0, 1.5, 0, 90.0, 10_000, -20_000,
-                         -3.0)]  # fmt: skip
+    items = [
+        _global(0, 3.0, 4.0, 2.0),
+        _global(1, 3.0, 4.0, DEFAULT_HOME.alt + 5.0, frame=m.MAV_FRAME_GLOBAL_INT),
+        MissionItem(2, m.MAV_FRAME_LOCAL_NED, m.MAV_CMD_NAV_WAYPOINT, 0, 1, 2.0, 1.5, 0, 90.0, 10_000, -20_000, -3.0),
+    ]
     wps = mw.to_waypoints(items, DEFAULT_HOME, (0.0, 0.0, 0.0))
     assert wps[0].position == pytest.approx((3.0, 4.0, -2.0), abs=0.02) and math.isnan(wps[0].yaw)
     assert wps[1].position[2] == pytest.approx(-5.0)  # AMSL 5 m above home
@@ -42,15 +44,25 @@ def test_land_approach_rtl_and_speed():
     assert wps[2].position[2] == pytest.approx(-2.0)  # over the landing point at the previous altitude
 
 
-@pytest.mark.parametrize("item, result", [
-    (MissionItem(0, m.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, m.MAV_CMD_DO_SET_SERVO, 0, 1, 0, 0, 0, 0, 0, 0, 0),
-     m.MAV_MISSION_UNSUPPORTED),
-    (MissionItem(0, m.MAV_FRAME_BODY_FRD, m.MAV_CMD_NAV_WAYPOINT, 0, 1, 0, 0, 0, 0, 0, 0, 1),
-     m.MAV_MISSION_UNSUPPORTED_FRAME),
-    (MissionItem(0, 3, m.MAV_CMD_NAV_WAYPOINT, 0, 1, 0, 0, 0, 0, 0, 1_900_000_000, 1), m.MAV_MISSION_INVALID_PARAM6_Y),
-    (MissionItem(0, 3, m.MAV_CMD_NAV_WAYPOINT, 0, 1, -1, 0, 0, 0, 0, 0, 1), m.MAV_MISSION_INVALID_PARAM1),
-    (MissionItem(0, 3, m.MAV_CMD_NAV_WAYPOINT, 0, 1, 0, 0, 0, 0, 0, 0, NAN), m.MAV_MISSION_INVALID_PARAM7),
-    (MissionItem(0, 2, m.MAV_CMD_DO_CHANGE_SPEED, 0, 1, 1, NAN, -1, 0, 0, 0, 0), m.MAV_MISSION_INVALID_PARAM2),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    "item, result",
+    [
+        (
+            MissionItem(0, m.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, m.MAV_CMD_DO_SET_SERVO, 0, 1, 0, 0, 0, 0, 0, 0, 0),
+            m.MAV_MISSION_UNSUPPORTED,
+        ),
+        (
+            MissionItem(0, m.MAV_FRAME_BODY_FRD, m.MAV_CMD_NAV_WAYPOINT, 0, 1, 0, 0, 0, 0, 0, 0, 1),
+            m.MAV_MISSION_UNSUPPORTED_FRAME,
+        ),
+        (
+            MissionItem(0, 3, m.MAV_CMD_NAV_WAYPOINT, 0, 1, 0, 0, 0, 0, 0, 1_900_000_000, 1),
+            m.MAV_MISSION_INVALID_PARAM6_Y,
+        ),
+        (MissionItem(0, 3, m.MAV_CMD_NAV_WAYPOINT, 0, 1, -1, 0, 0, 0, 0, 0, 1), m.MAV_MISSION_INVALID_PARAM1),
+        (MissionItem(0, 3, m.MAV_CMD_NAV_WAYPOINT, 0, 1, 0, 0, 0, 0, 0, 0, NAN), m.MAV_MISSION_INVALID_PARAM7),
+        (MissionItem(0, 2, m.MAV_CMD_DO_CHANGE_SPEED, 0, 1, 1, NAN, -1, 0, 0, 0, 0), m.MAV_MISSION_INVALID_PARAM2),
+    ],
+)
 def test_refused_items(item, result):
     assert mi.validate(item) == result

@@ -38,8 +38,9 @@ def test_orbit_holds_radius_and_speed_over_a_lap_in_the_commanded_direction():
     c = h.sim.state.position
     assert h.fc.start_orbit((c[0], c[1]), math.nan, 5.0, 2.0, math.nan) == (True, "orbit")
     assert h.fc.mode is Mode.ORBIT
-    h.run_until(lambda: abs(math.hypot(h.sim.state.position[0] - c[0], h.sim.state.position[1] - c[1]) - 5.0)
-                < 0.5, 30.0)  # fmt: skip
+    h.run_until(
+        lambda: abs(math.hypot(h.sim.state.position[0] - c[0], h.sim.state.position[1] - c[1]) - 5.0) < 0.5, 30.0
+    )
     h.step(5.0)  # settle on the circle
     lap = 2 * math.pi * 5.0 / 2.0
     radii, speeds, swept = _lap(h, c, lap)

@@ -24,10 +24,15 @@ def test_values_reach_the_configuration_the_controller_steps_with():
     assert s.fc.commander.p.rtl_altitude == 25.0
 
 
-@pytest.mark.parametrize("name, value, why", [
-    ("ASMC_C_R", -1.0, "out of range"), ("ASMC_C_R", float("inf"), "finite"), ("ATT_CTRL", 0.5, "integer"),
-    ("NOPE", 1.0, "unknown"),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    "name, value, why",
+    [
+        ("ASMC_C_R", -1.0, "out of range"),
+        ("ASMC_C_R", float("inf"), "finite"),
+        ("ATT_CTRL", 0.5, "integer"),
+        ("NOPE", 1.0, "unknown"),
+    ],
+)
 def test_refusals_keep_the_old_value(name, value, why):
     s = _store()
     before = s.fc.config
@@ -52,8 +57,16 @@ def test_persistence_and_broken_files(tmp_path, caplog):
 
 def test_orbit_and_follow_target_parameters_have_px4s_defaults_and_reach_the_commander():
     s = _store()
-    defaults = {"MC_ORBIT_RAD_MAX": 1000.0, "MC_ORBIT_YAW_MOD": 0, "FLW_TGT_HT": 8.0, "FLW_TGT_DST": 8.0,
-                "FLW_TGT_FA": 180.0, "FLW_TGT_RS": 0.1, "FLW_TGT_ALT_M": 0, "FLW_TGT_MAX_VEL": 5.0}  # fmt: skip
+    defaults = {
+        "MC_ORBIT_RAD_MAX": 1000.0,
+        "MC_ORBIT_YAW_MOD": 0,
+        "FLW_TGT_HT": 8.0,
+        "FLW_TGT_DST": 8.0,
+        "FLW_TGT_FA": 180.0,
+        "FLW_TGT_RS": 0.1,
+        "FLW_TGT_ALT_M": 0,
+        "FLW_TGT_MAX_VEL": 5.0,
+    }
     for name, value in defaults.items():
         assert s.value(s.index[name]) == pytest.approx(value), name
     s.set("MC_ORBIT_RAD_MAX", 50.0)
@@ -71,11 +84,26 @@ def test_orbit_and_follow_target_parameters_have_px4s_defaults_and_reach_the_com
 
 def test_manual_control_parameters_have_px4_sitl_defaults_and_reach_the_commander():
     s = _store()
-    want = {"COM_RC_LOSS_T": 0.5, "NAV_RCL_ACT": 2, "COM_RC_IN_MODE": 1, "MPC_HOLD_DZ": 0.1, "MPC_XY_MAN_EXPO": 0.6,
-            "MPC_Z_MAN_EXPO": 0.6, "MPC_YAW_EXPO": 0.6, "MPC_VEL_MANUAL": 10.0, "MPC_Z_VEL_MAX_UP": 3.0,
-            "MPC_Z_VEL_MAX_DN": 1.5, "MPC_MAN_Y_MAX": 150.0, "MPC_MAN_TILT_MAX": 35.0, "MPC_HOLD_MAX_XY": 0.8,
-            "MPC_HOLD_MAX_Z": 0.6, "MPC_POS_MODE": 4, "MPC_ACC_HOR": 3.0, "MPC_JERK_MAX": 8.0,
-            "MPC_TILTMAX_AIR": 45.0}  # fmt: skip
+    want = {
+        "COM_RC_LOSS_T": 0.5,
+        "NAV_RCL_ACT": 2,
+        "COM_RC_IN_MODE": 1,
+        "MPC_HOLD_DZ": 0.1,
+        "MPC_XY_MAN_EXPO": 0.6,
+        "MPC_Z_MAN_EXPO": 0.6,
+        "MPC_YAW_EXPO": 0.6,
+        "MPC_VEL_MANUAL": 10.0,
+        "MPC_Z_VEL_MAX_UP": 3.0,
+        "MPC_Z_VEL_MAX_DN": 1.5,
+        "MPC_MAN_Y_MAX": 150.0,
+        "MPC_MAN_TILT_MAX": 35.0,
+        "MPC_HOLD_MAX_XY": 0.8,
+        "MPC_HOLD_MAX_Z": 0.6,
+        "MPC_POS_MODE": 4,
+        "MPC_ACC_HOR": 3.0,
+        "MPC_JERK_MAX": 8.0,
+        "MPC_TILTMAX_AIR": 45.0,
+    }
     for name, value in want.items():
         assert s.value(s.index[name]) == pytest.approx(value), name
     assert s.params[s.index["NAV_RCL_ACT"]].kind == "INT32" and s.params[s.index["COM_RC_IN_MODE"]].kind == "INT32"

@@ -37,8 +37,16 @@ from sim.simulation import Simulation
 pyulog = pytest.importorskip("pyulog")
 
 POINT = Format("point", fields("float x; float y"))
-SAMPLE = Format("sample", (Field("uint64_t", "timestamp"), Field("int16_t", "n"), Field("float", "v", 3),
-                           Field(POINT, "where"), Field("bool", "ok")))  # fmt: skip
+SAMPLE = Format(
+    "sample",
+    (
+        Field("uint64_t", "timestamp"),
+        Field("int16_t", "n"),
+        Field("float", "v", 3),
+        Field(POINT, "where"),
+        Field("bool", "ok"),
+    ),
+)
 
 
 def _parse(data: bytes) -> pyulog.ULog:
@@ -97,11 +105,25 @@ def test_definitions_close_at_the_first_subscription() -> None:
 
 def test_px4_topics_have_px4_names_and_fit_a_message() -> None:
     names = {t.fmt.name for t in TOPICS}
-    assert names >= {"vehicle_attitude", "vehicle_attitude_setpoint", "vehicle_rates_setpoint",
-                     "vehicle_angular_velocity", "vehicle_local_position", "vehicle_local_position_setpoint",
-                     "vehicle_global_position", "vehicle_gps_position", "sensor_combined", "actuator_motors",
-                     "actuator_outputs", "vehicle_status", "battery_status", "manual_control_setpoint",
-                     "position_setpoint_triplet", "failsafe_flags", "asmc_status"}  # fmt: skip
+    assert names >= {
+        "vehicle_attitude",
+        "vehicle_attitude_setpoint",
+        "vehicle_rates_setpoint",
+        "vehicle_angular_velocity",
+        "vehicle_local_position",
+        "vehicle_local_position_setpoint",
+        "vehicle_global_position",
+        "vehicle_gps_position",
+        "sensor_combined",
+        "actuator_motors",
+        "actuator_outputs",
+        "vehicle_status",
+        "battery_status",
+        "manual_control_setpoint",
+        "position_setpoint_triplet",
+        "failsafe_flags",
+        "asmc_status",
+    }
     for t in TOPICS:
         assert t.fmt.packer.size < 65535 - 2
 
@@ -109,8 +131,9 @@ def test_px4_topics_have_px4_names_and_fit_a_message() -> None:
 # --- the logger on an in-process flight ----------------------------------------------------------------------
 
 
-def _fly(tmp_path: Path, mode: int, seconds: float, profile: int = sdlog.PROFILE_DEFAULT,
-         clock=lambda: None) -> tuple[Logger, list[tuple[int, tuple, tuple]]]:  # fmt: skip
+def _fly(
+    tmp_path: Path, mode: int, seconds: float, profile: int = sdlog.PROFILE_DEFAULT, clock=lambda: None
+) -> tuple[Logger, list[tuple[int, tuple, tuple]]]:
     """The paper scenario flown in-process with a logger; returns it and the truth (t_us, position, q) per step."""
     sc = replace(runner.load("paper"), duration=seconds)
     sim = Simulation(sc)
@@ -172,8 +195,13 @@ def test_logging_stops_at_disarm_and_starts_again_at_the_next_arming(tmp_path: P
     sim = Simulation(sc)
     fc = FlightController(runner.flight_controller_config(sc), runner.mission(sc))
     store = ParamStore(fc)
-    logger = Logger(tmp_path, lambda: fc.config.logger, param_rows(store, defaults(store)), 1,
-                    clock=lambda: datetime(2026, 12, 24, 5, 30, 0))  # fmt: skip
+    logger = Logger(
+        tmp_path,
+        lambda: fc.config.logger,
+        param_rows(store, defaults(store)),
+        1,
+        clock=lambda: datetime(2026, 12, 24, 5, 30, 0),
+    )
     while not sim.done:
         msgs = sim.sensor_messages()
         sensor, gps, odom = runner.through_codec(msgs)
@@ -182,8 +210,9 @@ def test_logging_stops_at_disarm_and_starts_again_at_the_next_arming(tmp_path: P
         if sim.k in (40, 90):
             assert fc.disarm(force=True)[0]
         act, state = fc.step(sensor, gps, odom)
-        logger.step(LogInput(sensor.time_usec, telemetry_from(fc, state.values), gps, fc.last_setpoint, None,
-                             state.values, 1))  # fmt: skip
+        logger.step(
+            LogInput(sensor.time_usec, telemetry_from(fc, state.values), gps, fc.last_setpoint, None, state.values, 1)
+        )
         sim.apply(act, state)
     logger.close()
     day = tmp_path / "log" / "2026-12-24"
@@ -216,8 +245,9 @@ def test_pyulog_command_line_tools_read_the_file(tmp_path: Path) -> None:
     bin_dir = Path(sys.executable).parent
     outputs = {}
     for tool, extra in (("ulog_info", []), ("ulog_params", []), ("ulog2csv", ["-o", str(tmp_path)])):
-        out = subprocess.run([str(bin_dir / tool), str(path), *extra], capture_output=True, text=True, check=True,
-                             timeout=60)  # fmt: skip
+        out = subprocess.run(
+            [str(bin_dir / tool), str(path), *extra], capture_output=True, text=True, check=True, timeout=60
+        )
         assert "Traceback" not in out.stderr
         outputs[tool] = out.stdout
     assert "sys_name: PX4" in outputs["ulog_info"] and "vehicle_attitude" in outputs["ulog_info"]

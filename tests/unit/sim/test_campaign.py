@@ -33,8 +33,9 @@ SHORT = 2.5  # s: the take-off and the first 0.5 s of the attitude-error window 
 
 
 def _spec(configs=("pure", "pd"), variations=("nominal",), seeds=(1, 2), duration=SHORT) -> CampaignSpec:
-    return CampaignSpec("paper", tuple(parse_config(c) for c in configs), expand_variations(variations),
-                        tuple(seeds), duration)  # fmt: skip
+    return CampaignSpec(
+        "paper", tuple(parse_config(c) for c in configs), expand_variations(variations), tuple(seeds), duration
+    )
 
 
 # --- tokens -----------------------------------------------------------------------------------------------------
@@ -54,8 +55,9 @@ def test_configuration_tokens_give_the_asmc_tables_the_runner_reads():
     assert f.label == "gusty-hover" and f.tables["asmc"]["Gamma"] == [1.0, 1.0, 1.0]
 
 
-@pytest.mark.parametrize("token", ["bl", "bl:-1", "bl:x", "zz", "pure:3", "=pure", "pd,Gamma=1", "pure,Gamma",
-                                   "nofile.toml"])  # fmt: skip
+@pytest.mark.parametrize(
+    "token", ["bl", "bl:-1", "bl:x", "zz", "pure:3", "=pure", "pd,Gamma=1", "pure,Gamma", "nofile.toml"]
+)
 def test_bad_configuration_tokens_are_refused(token):
     with pytest.raises(CampaignError):
         parse_config(token)
@@ -101,8 +103,11 @@ def test_variations_change_what_they_say_and_nothing_else():
 def test_plan_seeds_every_stream_and_nests_configs_variations_seeds():
     base, flights, facts = _spec(variations=("nominal", "mass+20"), seeds=(3, 4)).plan()
     assert base.duration == SHORT
-    assert [(f.config, f.variation, f.seed) for f in flights][:3] == [("pure", "nominal", 3), ("pure", "nominal", 4),
-                                                                       ("pure", "mass+20", 3)]  # fmt: skip
+    assert [(f.config, f.variation, f.seed) for f in flights][:3] == [
+        ("pure", "nominal", 3),
+        ("pure", "nominal", 4),
+        ("pure", "mass+20", 3),
+    ]
     assert [f.index for f in flights] == list(range(8))
     for f in flights:
         assert f.scenario.seed == f.seed and f.scenario.sensors.seed == f.seed
@@ -157,9 +162,20 @@ def test_quantiles_and_worst_treat_a_missing_value_as_the_worst():
 
 
 def _record(index, config, seed, rms, tv, completed=True):
-    return {"index": index, "config": config, "variation": "nominal", "seed": seed, "error": None,
-            "metrics": {"attitude_error_rms_deg": rms, "torque_total_variation": tv, "completed": completed,
-                        "waypoint_times_s": [1.0], "ka_end": None}}  # fmt: skip
+    return {
+        "index": index,
+        "config": config,
+        "variation": "nominal",
+        "seed": seed,
+        "error": None,
+        "metrics": {
+            "attitude_error_rms_deg": rms,
+            "torque_total_variation": tv,
+            "completed": completed,
+            "waypoint_times_s": [1.0],
+            "ka_end": None,
+        },
+    }
 
 
 def _facts(controller, switching=None, eps=None):
@@ -168,15 +184,24 @@ def _facts(controller, switching=None, eps=None):
 
 def test_epsilon_tradeoff_picks_the_most_precise_eps_meeting_both_targets_and_ratios_are_paired_by_seed():
     recs, i = [], 0
-    table = {"pure": (0.1, 1.0), "bl:0.01": (0.12, 0.2), "bl:0.05": (0.14, 0.09), "bl:0.1": (0.2, 0.05),
-             "pd": (1.0, 0.06)}  # fmt: skip
+    table = {
+        "pure": (0.1, 1.0),
+        "bl:0.01": (0.12, 0.2),
+        "bl:0.05": (0.14, 0.09),
+        "bl:0.1": (0.2, 0.05),
+        "pd": (1.0, 0.06),
+    }
     for seed in (1, 2, 3):
         for c, (rms, tv) in table.items():
             recs.append(_record(i, c, seed, rms * seed, tv * seed))
             i += 1
-    facts = {"pure": _facts("asmc", "sign"), "bl:0.01": _facts("asmc", "boundary_layer", 0.01),
-             "bl:0.05": _facts("asmc", "boundary_layer", 0.05), "bl:0.1": _facts("asmc", "boundary_layer", 0.1),
-             "pd": _facts("pd")}  # fmt: skip
+    facts = {
+        "pure": _facts("asmc", "sign"),
+        "bl:0.01": _facts("asmc", "boundary_layer", 0.01),
+        "bl:0.05": _facts("asmc", "boundary_layer", 0.05),
+        "bl:0.1": _facts("asmc", "boundary_layer", 0.1),
+        "pd": _facts("pd"),
+    }
     groups = stats.group(recs)
     t = stats.epsilon_tradeoff(groups, facts, ["nominal"])["variations"]["nominal"]
     assert t["meeting"] == [0.05] and t["best"] == 0.05  # 0.01 cuts only 5×, 0.1 costs 2× the rms
@@ -254,9 +279,18 @@ def test_campaign_json_holds_every_flight_its_configuration_and_the_statistics(c
     assert (f["config"], f["variation"], f["seed"]) == ("bl:0.05", "nominal", 1)
     assert f["scenario"]["controller_tables"]["asmc"]["switching"] == "boundary_layer"
     assert f["scenario"]["seed"] == 1 and f["scenario"]["sensors"]["seed"] == 1 and f["scenario"]["duration"] == SHORT
-    for key in ("attitude_error_rms_deg", "attitude_error_max_deg", "waypoint_times_s", "final_error_m",
-                "torque_total_variation", "ka_end", "saturated_share", "completed", "sliding_max",
-                "surface_share"):  # fmt: skip
+    for key in (
+        "attitude_error_rms_deg",
+        "attitude_error_max_deg",
+        "waypoint_times_s",
+        "final_error_m",
+        "torque_total_variation",
+        "ka_end",
+        "saturated_share",
+        "completed",
+        "sliding_max",
+        "surface_share",
+    ):
         assert key in f["metrics"], key
     agg = doc["aggregates"]["nominal"]["pure"]
     rms = [x["metrics"]["attitude_error_rms_deg"] for x in doc["flights"][:2]]
@@ -274,8 +308,16 @@ def test_campaign_md_tabulates_median_p95_and_worst(campaigns):
     md = (out / "campaign.md").read_text()
     assert md.startswith("# Campaign: paper, 2 configurations × 1 variations × 2 seeds")
     assert "## nominal" in md and "| `pure` |" in md and "| `bl:0.05` |" in md
-    headers = ("attitude error rms (°)", "attitude error max (°)", "last waypoint at (s)", "final error (m)",
-               "torque total variation (N m/s)", "Ka at the end (max axis)", "saturated (%)", "completed")  # fmt: skip
+    headers = (
+        "attitude error rms (°)",
+        "attitude error max (°)",
+        "last waypoint at (s)",
+        "final error (m)",
+        "torque total variation (N m/s)",
+        "Ka at the end (max axis)",
+        "saturated (%)",
+        "completed",
+    )
     for header in headers:
         assert header in md, header
     assert "median / p95 / worst" in md
@@ -313,9 +355,17 @@ def test_the_sim_command_dispatches_compare(capsys):
 
 @pytest.mark.parametrize(
     "argv",
-    [["-c", "bl:-1"], ["-V", "wobble"], ["-n", "0"], ["-j", "0"], ["--duration", "0"], ["nosuch.toml"],
-     ["--seeds", "x"], ["-V", "step@50"]],
-)  # fmt: skip
+    [
+        ["-c", "bl:-1"],
+        ["-V", "wobble"],
+        ["-n", "0"],
+        ["-j", "0"],
+        ["--duration", "0"],
+        ["nosuch.toml"],
+        ["--seeds", "x"],
+        ["-V", "step@50"],
+    ],
+)
 def test_bad_arguments_exit_2_before_flying(argv, tmp_path, capsys):
     out = tmp_path / "out"
     assert cli.main([*argv, "--out", str(out), "--no-progress"]) == ExitCode.USAGE
@@ -324,8 +374,9 @@ def test_bad_arguments_exit_2_before_flying(argv, tmp_path, capsys):
 
 def test_a_campaign_exits_0_and_writes_its_files(tmp_path, capsys):
     out = tmp_path / "c"
-    code = cli.main(["-c", "pure", "pd", "-n", "1", "--duration", "1.0", "--out", str(out), "--no-figures",
-                     "--no-progress"])  # fmt: skip
+    code = cli.main(
+        ["-c", "pure", "pd", "-n", "1", "--duration", "1.0", "--out", str(out), "--no-figures", "--no-progress"]
+    )
     assert code == ExitCode.OK
     text = capsys.readouterr().out
     assert "2 flights" in text and "ASMC / pd" in text

@@ -17,8 +17,9 @@ SHORT = 2.5
 
 
 def _spec(seeds=(1, 2), configs=("pure", "pd")) -> CampaignSpec:
-    return CampaignSpec("paper", tuple(parse_config(c) for c in configs), expand_variations(["nominal"]),
-                        tuple(seeds), SHORT)  # fmt: skip
+    return CampaignSpec(
+        "paper", tuple(parse_config(c) for c in configs), expand_variations(["nominal"]), tuple(seeds), SHORT
+    )
 
 
 @pytest.fixture(scope="module")

@@ -29,13 +29,16 @@ def test_px4_sitl_ports_unless_told_otherwise():
     assert s.zenoh_router == "tcp/127.0.0.1:7447" and s.zenoh_port is None and s.realtime and s.first_id == 11
 
 
-@pytest.mark.parametrize("argv, text", [
-    (["--vehicles", "0"], "--vehicles"),
-    (["--vehicles", "10", "--first-id", "240"], "--first-id"),
-    (["--speed", "0"], "--speed"),
-    (["--api-port", "65535", "--vehicles", "2"], "api_port 65535"),
-    (["--zenoh-config", "x.json5"], "--router"),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    "argv, text",
+    [
+        (["--vehicles", "0"], "--vehicles"),
+        (["--vehicles", "10", "--first-id", "240"], "--first-id"),
+        (["--speed", "0"], "--speed"),
+        (["--api-port", "65535", "--vehicles", "2"], "api_port 65535"),
+        (["--zenoh-config", "x.json5"], "--router"),
+    ],
+)
 def test_options_that_cannot_work(argv, text):
     with pytest.raises(ValueError, match=text):
         stack(*argv)
@@ -76,9 +79,12 @@ def test_live_status_table():
     health = m.MAV_SYS_STATUS_PREARM_CHECK
     for t in range(5):  # 5 s of vehicle 1 at 2x in lockstep
         status.update(one.send(m.MAVLink_global_position_int_message(2000 * t, 0, 0, 0, 3000, 0, 0, 0, 0)), t / 2)
-    for msg in (heartbeat(Mode.MISSION, True), m.MAVLink_sys_status_message(0, health, health, 0, 0, 0, 0, 0, 0,
-                0, 0, 0, 0), m.MAVLink_local_position_ned_message(0, 1.0, -2.0, -3.0, 0, 0, 0),
-                m.MAVLink_mission_current_message(1, 3, m.MISSION_STATE_ACTIVE, 0)):  # fmt: skip
+    for msg in (
+        heartbeat(Mode.MISSION, True),
+        m.MAVLink_sys_status_message(0, health, health, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0),
+        m.MAVLink_local_position_ned_message(0, 1.0, -2.0, -3.0, 0, 0, 0),
+        m.MAVLink_mission_current_message(1, 3, m.MISSION_STATE_ACTIVE, 0),
+    ):
         status.update(one.send(msg), 2.0)
     status.update(two.send(heartbeat(Mode.HOLD, False)), 0.0)
     status.update(stranger.send(heartbeat(Mode.HOLD, True)), 0.0)  # not one of ours

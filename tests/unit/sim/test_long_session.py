@@ -162,8 +162,9 @@ def test_the_summary_over_blocks_is_the_summary_of_the_whole_flight(monkeypatch,
     arrays = result.flight_log.arrays()
     assert len(list(result.flight_log.blocks())) > 1
     _assert_metrics_match(result.summary, _reference_summary(arrays, 3), exact=False)
-    again = summarize_blocks(result.flight_log.blocks(), scenario="paper", controller="asmc", n_waypoints=3,
-                             wall_seconds=1.0)  # fmt: skip
+    again = summarize_blocks(
+        result.flight_log.blocks(), scenario="paper", controller="asmc", n_waypoints=3, wall_seconds=1.0
+    )
     assert again["attitude_error_deg"] == result.summary["attitude_error_deg"]
 
 

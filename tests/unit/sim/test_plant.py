@@ -37,20 +37,28 @@ def test_one_control_period_matches_solve_ivp_on_paper_flight_states():
     worst = np.zeros(4)
     for k in idx:
         q = log["q"][k] / np.linalg.norm(log["q"][k])
-        st = PlantState(tuple(log["position"][k]), tuple(log["velocity"][k]), tuple(q), tuple(log["omega"][k]),
-                        tuple(log["rotors"][k]))  # fmt: skip
+        st = PlantState(
+            tuple(log["position"][k]),
+            tuple(log["velocity"][k]),
+            tuple(q),
+            tuple(log["omega"][k]),
+            tuple(log["rotors"][k]),
+        )
         if st.position[2] > -0.05:
             continue  # ground contact is not an ODE
         command = tuple(log["motor_cmd"][k] * AF.omega_max)
         fd, td = (0.01, -0.015, 0.02), (0.002, -0.001, 0.003)
         got = plant.step(st, command, fd, td).state
         ref = _solve(st, command, 0.01, fd, td)
-        worst = np.maximum(worst, [
-            np.max(np.abs(np.array(got.position) - ref[0:3])),
-            _angle_between(got.q, ref[6:10]),
-            np.max(np.abs(np.array(got.omega) - ref[10:13])),
-            np.max(np.abs(np.array(got.rotors) - ref[13:17])),
-        ])  # fmt: skip
+        worst = np.maximum(
+            worst,
+            [
+                np.max(np.abs(np.array(got.position) - ref[0:3])),
+                _angle_between(got.q, ref[6:10]),
+                np.max(np.abs(np.array(got.omega) - ref[10:13])),
+                np.max(np.abs(np.array(got.rotors) - ref[13:17])),
+            ],
+        )
     assert worst[0] < 1e-6 and worst[1] < 1e-6 and worst[2] < 1e-5 and worst[3] < 1e-3, worst
 
 
@@ -61,8 +69,13 @@ def test_accuracy_holds_for_violent_rotor_steps():
     for _ in range(20):
         q = np.array([1.0, 0, 0, 0]) + 0.2 * rng.normal(size=4)
         q /= np.linalg.norm(q)
-        st = PlantState((1.0, 2.0, -5.0), tuple(rng.normal(size=3)), tuple(q), tuple(0.5 * rng.normal(size=3)),
-                        tuple(rng.uniform(300, 600, 4)))  # fmt: skip
+        st = PlantState(
+            (1.0, 2.0, -5.0),
+            tuple(rng.normal(size=3)),
+            tuple(q),
+            tuple(0.5 * rng.normal(size=3)),
+            tuple(rng.uniform(300, 600, 4)),
+        )
         command = tuple(rng.uniform(150, 650, 4))
         got = plant.step(st, command).state
         ref = _solve(st, command, 0.01)
@@ -83,9 +96,13 @@ def test_torque_free_body_conserves_angular_momentum_and_energy():
     def invariants(s):
         w = np.array(s.omega)
         qw, qx, qy, qz = s.q
-        R = np.array([[1 - 2 * (qy**2 + qz**2), 2 * (qx * qy - qw * qz), 2 * (qx * qz + qw * qy)],
-                      [2 * (qx * qy + qw * qz), 1 - 2 * (qx**2 + qz**2), 2 * (qy * qz - qw * qx)],
-                      [2 * (qx * qz - qw * qy), 2 * (qy * qz + qw * qx), 1 - 2 * (qx**2 + qy**2)]])  # fmt: skip
+        R = np.array(
+            [
+                [1 - 2 * (qy**2 + qz**2), 2 * (qx * qy - qw * qz), 2 * (qx * qz + qw * qy)],
+                [2 * (qx * qy + qw * qz), 1 - 2 * (qx**2 + qz**2), 2 * (qy * qz - qw * qx)],
+                [2 * (qx * qz - qw * qy), 2 * (qy * qz + qw * qx), 1 - 2 * (qx**2 + qy**2)],
+            ]
+        )
         return R @ (J * w), 0.5 * w @ (J * w)
 
     h0, e0 = invariants(st)

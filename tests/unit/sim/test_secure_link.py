@@ -28,16 +28,22 @@ def test_the_acl_denies_by_default_and_binds_each_name_to_its_vehicle():
         n = name.rsplit("-", 1)[1]
         for rid in ids:
             assert all(k.startswith(f"vehicle/{n}/") for k in rules[rid]["key_exprs"]), (name, rid)
-        ingress_puts = [k for rid in ids if "ingress" in rules[rid]["flows"] and "put" in rules[rid]["messages"]
-                        for k in rules[rid]["key_exprs"]]  # fmt: skip
+        ingress_puts = [
+            k
+            for rid in ids
+            if "ingress" in rules[rid]["flows"] and "put" in rules[rid]["messages"]
+            for k in rules[rid]["key_exprs"]
+        ]
         assert ingress_puts == writes(name.rsplit("-", 1)[0], int(n))
     assert {s["id"]: s["cert_common_names"] for s in acl["subjects"]}["autopilot-2"] == ["autopilot-2"]
     assert "usernames" in access_control([1], "usernames")["subjects"][0]
 
 
 def test_the_configurations_are_zenohs(tmp_path: Path):
-    for cfg in (router_config(tmp_path, "tls/127.0.0.1:7447", [1], users=True),
-                client_config(tmp_path, "sim-1", "tls/127.0.0.1:7447", "pw")):  # fmt: skip
+    for cfg in (
+        router_config(tmp_path, "tls/127.0.0.1:7447", [1], users=True),
+        client_config(tmp_path, "sim-1", "tls/127.0.0.1:7447", "pw"),
+    ):
         zenoh.Config.from_json5(json.dumps(cfg))  # parsed by Zenoh itself: no unknown key
 
 

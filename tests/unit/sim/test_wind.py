@@ -110,8 +110,9 @@ def test_drag_wrench_matches_its_formulas():
     # the rotor drag acts 4 cm above the centre of mass: a roll moment h F_rotor,y (pushed right at the top)
     assert m == pytest.approx((0.04 * 4 * p.rotor_drag * w * 5.0, 0.0, 0.0), abs=1e-12)
     # Only relative velocity counts; yawed 90°, the same air gives the same NED force
-    f2, _ = aero.wrench(p, af, quat_from_euler_zyx(0.0, 0.0, math.pi / 2), (1.0, 2.0, 0.0), (0.0, 0.0, 0.0),
-                        (w,) * 4, (1.0, 7.0, 0.0))  # fmt: skip
+    f2, _ = aero.wrench(
+        p, af, quat_from_euler_zyx(0.0, 0.0, math.pi / 2), (1.0, 2.0, 0.0), (0.0, 0.0, 0.0), (w,) * 4, (1.0, 7.0, 0.0)
+    )
     assert f2[1] == pytest.approx(0.025 * 5.0 + 0.1 * 5.0 + 4 * p.rotor_drag * w * 5.0, abs=1e-12)
     # roll rate: the rotors' vertical inflow damps it, Σ k_z ω y_i² about x
     _, m3 = aero.wrench(AeroParams(), af, level, (0.0, 0.0, 0.0), (1.0, 0.0, 0.0), (w,) * 4, (0.0, 0.0, 0.0))
@@ -151,8 +152,9 @@ def test_command_line_wind_reaches_the_truth_log(tmp_path):
     from sim import cli
     from sim.stack import SitlStack, VehicleEndpoints
 
-    code = cli.main(["run", "paper", "--wind", "5/270", "--turbulence", "light", "--out", str(tmp_path),
-                     "--no-figure", "--json"])  # fmt: skip
+    code = cli.main(
+        ["run", "paper", "--wind", "5/270", "--turbulence", "light", "--out", str(tmp_path), "--no-figure", "--json"]
+    )
     assert code in (ExitCode.OK, ExitCode.MISSION_NOT_COMPLETED)
     with np.load(tmp_path / "log.npz") as f:
         wind = f["wind"]

@@ -21,8 +21,9 @@ WIND = WindParams.from_speed(5.0, 270.0, "moderate")
 
 
 class WindyFlight:
-    def __init__(self, controller: str = "asmc", seed: int = 1, waypoints=scenario.PAPER_WAYPOINTS,
-                 auto_start: bool = False) -> None:  # fmt: skip
+    def __init__(
+        self, controller: str = "asmc", seed: int = 1, waypoints=scenario.PAPER_WAYPOINTS, auto_start: bool = False
+    ) -> None:
         self.sc = replace(scenario.paper(), waypoints=waypoints, duration=300.0, seed=seed, wind=WIND)
         self.sim = Simulation(self.sc)
         cfg = apply_profile(runner.flight_controller_config(self.sc, controller), {}, "px4")

@@ -24,42 +24,67 @@ def _item(cmd, frame, p1=NAN, p2=NAN, p3=NAN, p4=NAN, x=INT32_MAX, y=INT32_MAX, 
     return MissionItem(0, frame, cmd, 1, 1, p1, p2, p3, p4, x, y, z)
 
 
-@pytest.mark.parametrize("item, expected", [
-    pytest.param(_item(m.MAV_CMD_NAV_WAYPOINT, GLOBAL, 0.0, 2.0, NAN, NAN, LAT, LON, ALT), m.MAV_MISSION_ACCEPTED,
-                 id="1-waypoint"),
-    pytest.param(_item(m.MAV_CMD_NAV_WAYPOINT, GLOBAL, 0.0, 2.0, 1.0, NAN, LAT, LON, ALT),
-                 m.MAV_MISSION_INVALID_PARAM3, id="2-waypoint-param3"),
-    pytest.param(_item(m.MAV_CMD_NAV_RETURN_TO_LAUNCH, GLOBAL, 1.0, NAN, NAN, NAN, LAT, LON, ALT),
-                 m.MAV_MISSION_INVALID_PARAM1, id="3-rtl-param1"),
-    pytest.param(_item(m.MAV_CMD_NAV_RETURN_TO_LAUNCH, GLOBAL, NAN, NAN, NAN, NAN, LAT, LON, ALT),
-                 m.MAV_MISSION_ACCEPTED, id="4-rtl-nan-with-a-position"),
-    pytest.param(_item(m.MAV_CMD_NAV_DELAY, MISSION, 10.0, x=42, y=0, z=0.0), m.MAV_MISSION_INVALID_PARAM5_X,
-                 id="5-delay-x"),
-    pytest.param(_item(m.MAV_CMD_NAV_DELAY, MISSION, 10.0, x=0, y=0, z=0.0), m.MAV_MISSION_ACCEPTED, id="6-delay"),
-    pytest.param(_item(m.MAV_CMD_NAV_TAKEOFF, GLOBAL, NAN, 5.0, NAN, NAN, LAT, LON, ALT),
-                 m.MAV_MISSION_INVALID_PARAM2, id="7-takeoff-param2"),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    "item, expected",
+    [
+        pytest.param(
+            _item(m.MAV_CMD_NAV_WAYPOINT, GLOBAL, 0.0, 2.0, NAN, NAN, LAT, LON, ALT),
+            m.MAV_MISSION_ACCEPTED,
+            id="1-waypoint",
+        ),
+        pytest.param(
+            _item(m.MAV_CMD_NAV_WAYPOINT, GLOBAL, 0.0, 2.0, 1.0, NAN, LAT, LON, ALT),
+            m.MAV_MISSION_INVALID_PARAM3,
+            id="2-waypoint-param3",
+        ),
+        pytest.param(
+            _item(m.MAV_CMD_NAV_RETURN_TO_LAUNCH, GLOBAL, 1.0, NAN, NAN, NAN, LAT, LON, ALT),
+            m.MAV_MISSION_INVALID_PARAM1,
+            id="3-rtl-param1",
+        ),
+        pytest.param(
+            _item(m.MAV_CMD_NAV_RETURN_TO_LAUNCH, GLOBAL, NAN, NAN, NAN, NAN, LAT, LON, ALT),
+            m.MAV_MISSION_ACCEPTED,
+            id="4-rtl-nan-with-a-position",
+        ),
+        pytest.param(
+            _item(m.MAV_CMD_NAV_DELAY, MISSION, 10.0, x=42, y=0, z=0.0), m.MAV_MISSION_INVALID_PARAM5_X, id="5-delay-x"
+        ),
+        pytest.param(_item(m.MAV_CMD_NAV_DELAY, MISSION, 10.0, x=0, y=0, z=0.0), m.MAV_MISSION_ACCEPTED, id="6-delay"),
+        pytest.param(
+            _item(m.MAV_CMD_NAV_TAKEOFF, GLOBAL, NAN, 5.0, NAN, NAN, LAT, LON, ALT),
+            m.MAV_MISSION_INVALID_PARAM2,
+            id="7-takeoff-param2",
+        ),
+    ],
+)
 def test_the_mission_checks_of_px4s_validation_script(item, expected):
     assert validate(item) == expected
 
 
-@pytest.mark.parametrize("params, denied", [
-    pytest.param((m.MAV_CMD_COMPONENT_ARM_DISARM, 0, 0, 0, 0, 0, 0, 0), 0, id="8-disarm"),
-    pytest.param((m.MAV_CMD_COMPONENT_ARM_DISARM, 0, 0, 1.0, 0, 0, 0, 0), 3, id="9-disarm-param3"),
-    pytest.param((m.MAV_CMD_NAV_RETURN_TO_LAUNCH, 1.0, 0, 0, 0, 0, 0, 0), 1, id="10-rtl-param1"),
-    pytest.param((m.MAV_CMD_NAV_RETURN_TO_LAUNCH, 0, 0, 0, 0, 0, 0, 0), 0, id="11-rtl"),
-    pytest.param((m.MAV_CMD_NAV_WAYPOINT, 0, 2.0, 1.0, 0, 0, 0, 0), 3, id="12-waypoint-param3"),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    "params, denied",
+    [
+        pytest.param((m.MAV_CMD_COMPONENT_ARM_DISARM, 0, 0, 0, 0, 0, 0, 0), 0, id="8-disarm"),
+        pytest.param((m.MAV_CMD_COMPONENT_ARM_DISARM, 0, 0, 1.0, 0, 0, 0, 0), 3, id="9-disarm-param3"),
+        pytest.param((m.MAV_CMD_NAV_RETURN_TO_LAUNCH, 1.0, 0, 0, 0, 0, 0, 0), 1, id="10-rtl-param1"),
+        pytest.param((m.MAV_CMD_NAV_RETURN_TO_LAUNCH, 0, 0, 0, 0, 0, 0, 0), 0, id="11-rtl"),
+        pytest.param((m.MAV_CMD_NAV_WAYPOINT, 0, 2.0, 1.0, 0, 0, 0, 0), 3, id="12-waypoint-param3"),
+    ],
+)
 def test_the_command_checks_of_px4s_validation_script(params, denied):
     assert command_unused_param(params[0], params[1:]) == denied
 
 
-@pytest.mark.parametrize("params", [
-    (m.MAV_CMD_COMPONENT_ARM_DISARM, 1.0, 21196.0, NAN, NAN, NAN, NAN, NAN),  # forced arm, unset as NaN (MAVSDK)
-    (m.MAV_CMD_NAV_RETURN_TO_LAUNCH, NAN, NAN, NAN, NAN, NAN, NAN, NAN),
-    (m.MAV_CMD_NAV_TAKEOFF, -1.0, 0, 0, NAN, NAN, NAN, 10.0),  # QGC's take-off: pitch -1, not checked
-    (m.MAV_CMD_DO_REPOSITION, -1.0, 1.0, 0, NAN, 47.4, 8.5, 500.0),  # not in the table
-])  # fmt: skip
+@pytest.mark.parametrize(
+    "params",
+    [
+        (m.MAV_CMD_COMPONENT_ARM_DISARM, 1.0, 21196.0, NAN, NAN, NAN, NAN, NAN),  # forced arm, unset as NaN (MAVSDK)
+        (m.MAV_CMD_NAV_RETURN_TO_LAUNCH, NAN, NAN, NAN, NAN, NAN, NAN, NAN),
+        (m.MAV_CMD_NAV_TAKEOFF, -1.0, 0, 0, NAN, NAN, NAN, 10.0),  # QGC's take-off: pitch -1, not checked
+        (m.MAV_CMD_DO_REPOSITION, -1.0, 1.0, 0, NAN, 47.4, 8.5, 500.0),  # not in the table
+    ],
+)
 def test_commands_clients_send_are_not_denied(params):
     assert command_unused_param(params[0], params[1:]) == 0
 
@@ -82,8 +107,9 @@ def test_items_qgc_and_the_suite_upload_stay_accepted():
     # QGC's simple waypoint and land items, the suite's raw take-off, DO_JUMP and DO_SET_ACTUATOR items
     assert validate(_item(m.MAV_CMD_NAV_WAYPOINT, GLOBAL, 0.0, 0.0, 0.0, NAN, LAT, LON, ALT)) == 0
     assert validate(_item(m.MAV_CMD_NAV_LAND, GLOBAL, 0.0, 0.0, 0.0, NAN, LAT, LON, 0.0)) == 0
-    assert validate(_item(m.MAV_CMD_NAV_TAKEOFF, m.MAV_FRAME_GLOBAL_RELATIVE_ALT, 0.0, 0.0, 0.0, 0.0, LAT, LON,
-                          5.0)) == 0  # fmt: skip
+    assert (
+        validate(_item(m.MAV_CMD_NAV_TAKEOFF, m.MAV_FRAME_GLOBAL_RELATIVE_ALT, 0.0, 0.0, 0.0, 0.0, LAT, LON, 5.0)) == 0
+    )
     assert validate(_item(m.MAV_CMD_DO_JUMP, MISSION, 1.0, 3.0, 0.0, 0.0, x=0, y=0, z=0.0)) == 0
 
 

@@ -38,8 +38,19 @@ def test_an_exclusion_circle_and_a_concave_inclusion_are_kept_to():
     path = fence_path(circle, (50.0, 0.0), (0.0, 0.0))
     assert len(path) > 1 and _clear_all_along(circle, (50.0, 0.0), path, MARGIN / 2)
     # a U-shaped inclusion: from the top of the right arm to the top of the left arm, round the bottom
-    u = Polygon(True, ((0.0, 0.0), (100.0, 0.0), (100.0, 30.0), (20.0, 30.0), (20.0, 70.0), (100.0, 70.0),
-                       (100.0, 100.0), (0.0, 100.0)))  # fmt: skip
+    u = Polygon(
+        True,
+        (
+            (0.0, 0.0),
+            (100.0, 0.0),
+            (100.0, 30.0),
+            (20.0, 30.0),
+            (20.0, 70.0),
+            (100.0, 70.0),
+            (100.0, 100.0),
+            (0.0, 100.0),
+        ),
+    )
     fence = Geofence(polygons=(u,))
     path = fence_path(fence, (90.0, 15.0), (90.0, 85.0))
     assert path[-1] == (90.0, 85.0) and all(inside(fence, p) for p in path)

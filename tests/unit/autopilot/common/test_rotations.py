@@ -98,8 +98,7 @@ def test_quat_mul_is_scipy_composition(p, q) -> None:
     ref = scipy_quat(scipy_rot(p) * scipy_rot(q))
     assert same_up_to_sign(pq, ref)
     # and the matrices compose accordingly: D(p ⊗ q) = D(q) D(p)
-    np.testing.assert_allclose(m(rot.dcm_from_quat(pq)), m(rot.dcm_from_quat(q)) @ m(rot.dcm_from_quat(p)),
-                               atol=1e-12)  # fmt: skip
+    np.testing.assert_allclose(m(rot.dcm_from_quat(pq)), m(rot.dcm_from_quat(q)) @ m(rot.dcm_from_quat(p)), atol=1e-12)
 
 
 @SETTINGS
@@ -305,8 +304,7 @@ def test_euler123_thrust_direction_independent_of_heading() -> None:
     """docs/vehicle-model.md §3: with this sequence D̄ᵀ e3 does not depend on ψ̄."""
     for psi in np.linspace(-3, 3, 7):
         n = la.mat_t_vec(rot.dcm_from_euler123(0.2, -0.3, psi), (0.0, 0.0, 1.0))
-        np.testing.assert_allclose(n, la.mat_t_vec(rot.dcm_from_euler123(0.2, -0.3, 0.0), (0.0, 0.0, 1.0)),
-                                   atol=1e-15)  # fmt: skip
+        np.testing.assert_allclose(n, la.mat_t_vec(rot.dcm_from_euler123(0.2, -0.3, 0.0), (0.0, 0.0, 1.0)), atol=1e-15)
 
 
 @SETTINGS
@@ -408,5 +406,6 @@ def test_quaternion_kinematics_give_paper_eq1(q, w) -> None:
     expected = -m(rot.skew(w)) @ m(rot.dcm_from_quat(q))
     np.testing.assert_allclose(Ddot, expected, atol=1e-7 * (1 + np.linalg.norm(w)) ** 3)
     # and the exact solution of that ODE for constant Ω is q(t) = q(0) ⊗ exp(Ω t)
-    np.testing.assert_allclose(rot.quat_mul(q, rot.quat_from_rotvec(tuple(h * c for c in w))),
-                               _rk4_quat(q, w, h), atol=1e-14)  # fmt: skip
+    np.testing.assert_allclose(
+        rot.quat_mul(q, rot.quat_from_rotvec(tuple(h * c for c in w))), _rk4_quat(q, w, h), atol=1e-14
+    )

@@ -185,9 +185,17 @@ def test_gibbs_finite_at_exactly_180_degrees() -> None:
     assert all(math.isfinite(c) for c in g)
     # the full step stays finite there too (pure paper law, no large-error mode)
     p = asmc.AsmcParams.paper()
-    out, st = asmc.step(p, J, asmc.initial_state(p), (-1.0, 0.0, 0.0, 0.0, -1.0, 0.0, 0.0, 0.0, 1.0),
-                        (0.0, 0.0, 0.0), rot.dcm_from_quat(rot.QUAT_IDENTITY), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0),
-                        0.01)  # fmt: skip
+    out, st = asmc.step(
+        p,
+        J,
+        asmc.initial_state(p),
+        (-1.0, 0.0, 0.0, 0.0, -1.0, 0.0, 0.0, 0.0, 1.0),
+        (0.0, 0.0, 0.0),
+        rot.dcm_from_quat(rot.QUAT_IDENTITY),
+        (0.0, 0.0, 0.0),
+        (0.0, 0.0, 0.0),
+        0.01,
+    )
     assert all(math.isfinite(c) for c in out.torque + out.s + out.gibbs + st.Ka)
     assert out.error_angle == pytest.approx(math.pi)
     # and near 180° about an arbitrary axis
@@ -222,8 +230,9 @@ def test_eq12_gibbs_kinematics() -> None:
         f1 = np.array(asmc.f1(g, w))
         np.testing.assert_allclose(f1, m(asmc.kinematics_matrix(g)) @ np.array(w), rtol=1e-12, atol=1e-12)
         gv = np.array(g)
-        np.testing.assert_allclose(f1, 0.5 * (np.outer(gv, gv) + sk(gv) + np.eye(3)) @ np.array(w), rtol=1e-12,
-                                   atol=1e-12)  # fmt: skip
+        np.testing.assert_allclose(
+            f1, 0.5 * (np.outer(gv, gv) + sk(gv) + np.eye(3)) @ np.array(w), rtol=1e-12, atol=1e-12
+        )
         rel_close(fd, f1)
 
 

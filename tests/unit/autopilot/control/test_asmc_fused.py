@@ -26,9 +26,12 @@ quat = st.tuples(unit, unit, unit, unit).filter(lambda q: sum(x * x for x in q) 
 rate = st.floats(-20.0, 20.0, allow_nan=False)
 vec = st.tuples(rate, rate, rate)
 positive = st.floats(1e-4, 10.0)
-params = st.builds(asmc.AsmcParams, C=st.tuples(positive, positive, positive),
-                   switching=st.sampled_from(["sign", "boundary_layer"]),
-                   boundary_layer=st.floats(1e-3, 0.1))  # fmt: skip
+params = st.builds(
+    asmc.AsmcParams,
+    C=st.tuples(positive, positive, positive),
+    switching=st.sampled_from(["sign", "boundary_layer"]),
+    boundary_layer=st.floats(1e-3, 0.1),
+)
 
 
 def _same(a, b) -> bool:
@@ -36,8 +39,9 @@ def _same(a, b) -> bool:
 
 
 @settings(max_examples=500, deadline=None)
-@given(params, st.tuples(positive, positive, positive), st.tuples(positive, positive, positive), quat, quat, vec,
-       vec, vec)  # fmt: skip
+@given(
+    params, st.tuples(positive, positive, positive), st.tuples(positive, positive, positive), quat, quat, vec, vec, vec
+)
 def test_the_fused_law_is_the_composed_equations_bit_for_bit(p, J, Ka, q, q_bar, Omega, Omega_bar, dOmega_bar):
     D_tilde = mat_mul_t(dcm_from_quat(q_bar), dcm_from_quat(q))
     got = asmc._law(p, J, Ka, D_tilde, Omega, Omega_bar, dOmega_bar)

@@ -42,17 +42,29 @@ NAN_Q = dcm_from_quat((NAN, 0.0, 0.0, 0.0))
 
 
 @pytest.mark.parametrize("p", PARAMS, ids=["paper", "flight_stack", "fast_uncapped"])
-@pytest.mark.parametrize("bad", [
-    dict(Omega=(NAN, 0.0, 0.0)),
-    dict(Omega=(0.0, INF, 0.0)),
-    dict(D=NAN_Q),
-    dict(D=(NAN,) * 9),
-    dict(D_bar=NAN_Q),
-    dict(Omega_bar=(0.0, 0.0, NAN)),
-    dict(dOmega_bar=(NAN, NAN, NAN)),
-    dict(Omega=(1e200, 1e200, 1e200)),  # finite, but s overflows to inf
-], ids=["rate_nan", "rate_inf", "attitude_nan", "dcm_nan", "reference_nan", "reference_rate_nan",
-        "reference_accel_nan", "rate_overflow"])  # fmt: skip
+@pytest.mark.parametrize(
+    "bad",
+    [
+        dict(Omega=(NAN, 0.0, 0.0)),
+        dict(Omega=(0.0, INF, 0.0)),
+        dict(D=NAN_Q),
+        dict(D=(NAN,) * 9),
+        dict(D_bar=NAN_Q),
+        dict(Omega_bar=(0.0, 0.0, NAN)),
+        dict(dOmega_bar=(NAN, NAN, NAN)),
+        dict(Omega=(1e200, 1e200, 1e200)),  # finite, but s overflows to inf
+    ],
+    ids=[
+        "rate_nan",
+        "rate_inf",
+        "attitude_nan",
+        "dcm_nan",
+        "reference_nan",
+        "reference_rate_nan",
+        "reference_accel_nan",
+        "rate_overflow",
+    ],
+)
 def test_a_non_finite_sample_keeps_ka_and_commands_a_finite_torque(p, bad):
     st = _grown(p)
     args = dict(D=D_TILT, Omega=RATES, D_bar=I3, Omega_bar=ZERO, dOmega_bar=ZERO) | bad

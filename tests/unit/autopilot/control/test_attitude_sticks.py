@@ -46,16 +46,30 @@ def test_superexpo_is_odd_monotone_and_keeps_the_ends(x, e, g):
 def test_acro_30_percent_roll_with_px4s_defaults_and_with_v1_15s():
     roll = Sticks(0.0, 0.3, 0.0, 0.0)
     assert math.degrees(law.acro_rates(roll, P)[0]) == pytest.approx(30.0)
-    v115 = AttitudeStickParams(acro_roll_max=720.0, acro_pitch_max=720.0, acro_yaw_max=540.0, acro_expo=0.69,
-                               acro_expo_y=0.69, acro_supexpo=0.7, acro_supexpoy=0.7)  # fmt: skip
+    v115 = AttitudeStickParams(
+        acro_roll_max=720.0,
+        acro_pitch_max=720.0,
+        acro_yaw_max=540.0,
+        acro_expo=0.69,
+        acro_expo_y=0.69,
+        acro_supexpo=0.7,
+        acro_supexpoy=0.7,
+    )
     assert math.degrees(law.acro_rates(roll, v115)[0]) == pytest.approx(acro_curve(0.3, 720.0, 0.69, 0.7))
     assert math.degrees(law.acro_rates(roll, v115)[0]) == pytest.approx(30.5, abs=0.05)
 
 
 @given(pitch=unit, roll=unit, yaw=unit)
 def test_acro_rates_per_axis_with_pitch_forward_nose_down(pitch, roll, yaw):
-    p = AttitudeStickParams(acro_roll_max=300.0, acro_pitch_max=200.0, acro_yaw_max=150.0, acro_expo=0.4,
-                            acro_expo_y=0.2, acro_supexpo=0.5, acro_supexpoy=0.3)  # fmt: skip
+    p = AttitudeStickParams(
+        acro_roll_max=300.0,
+        acro_pitch_max=200.0,
+        acro_yaw_max=150.0,
+        acro_expo=0.4,
+        acro_expo_y=0.2,
+        acro_supexpo=0.5,
+        acro_supexpoy=0.3,
+    )
     r = [math.degrees(x) for x in law.acro_rates(Sticks(pitch, roll, 0.0, yaw), p)]
     assert r[0] == pytest.approx(acro_curve(roll, 300.0, 0.4, 0.5), abs=1e-9)
     assert r[1] == pytest.approx(acro_curve(-pitch, 200.0, 0.4, 0.5), abs=1e-9)
@@ -108,9 +122,15 @@ def test_throttle_curve_through_min_hover_max():
 
 @pytest.mark.parametrize(
     ("z", "low", "above"),
-    [(0, True, False), (99, True, False), (100, False, False), (500, False, False), (600, False, False),
-     (601, False, True)],
-)  # fmt: skip
+    [
+        (0, True, False),
+        (99, True, False),
+        (100, False, False),
+        (500, False, False),
+        (600, False, False),
+        (601, False, True),
+    ],
+)
 def test_px4s_arming_thresholds_on_the_mavlink_z_axis(z, low, above):
     s = Sticks(0.0, 0.0, z / 1000 * 2 - 1, 0.0)  # MANUAL_CONTROL z in [0, 1000], 500 the centre
     assert law.throttle_low(s) is low and law.throttle_above_centre(s) is above

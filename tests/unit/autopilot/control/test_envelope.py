@@ -25,13 +25,20 @@ small = st.floats(-50.0, 50.0, allow_nan=False)
 
 
 def _fly(r_bar, v_ff, position, velocity, previous=(0.0, 0.0, 0.0), limits=LIMITS, leg=None, dt=0.01):
-    return thrust_attitude_envelope(P, ENV, limits, AF.mass, AF.gravity, r_bar, v_ff, position, velocity, 0.3,
-                                    previous, dt, leg)  # fmt: skip
+    return thrust_attitude_envelope(
+        P, ENV, limits, AF.mass, AF.gravity, r_bar, v_ff, position, velocity, 0.3, previous, dt, leg
+    )
 
 
 @settings(max_examples=400, deadline=None)
-@given(r_bar=vec, v_ff=st.tuples(small, small, small), position=vec, velocity=st.tuples(small, small, small),
-       previous=st.tuples(small, small, small), tilt_deg=st.floats(20.0, 89.0))  # fmt: skip
+@given(
+    r_bar=vec,
+    v_ff=st.tuples(small, small, small),
+    position=vec,
+    velocity=st.tuples(small, small, small),
+    previous=st.tuples(small, small, small),
+    tilt_deg=st.floats(20.0, 89.0),
+)
 def test_tilt_never_leaves_the_cone_for_any_command(r_bar, v_ff, position, velocity, previous, tilt_deg):
     limits = LIMITS._replace(tilt=math.radians(tilt_deg))
     out = _fly(r_bar, v_ff, position, velocity, previous, limits)
@@ -43,8 +50,9 @@ def test_tilt_never_leaves_the_cone_for_any_command(r_bar, v_ff, position, veloc
 def test_the_paper_law_clips_each_axis_and_leaves_the_cone():
     """The control the envelope replaces: 100 m off diagonally, the paper's per-axis clip tilts beyond 30° on
     both axes together (40° in all), the envelope's cone stops at MPC_TILTMAX_AIR and keeps the direction."""
-    paper = thrust_attitude(P, AF.mass, AF.gravity, (100.0, 100.0, 0.0), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0),
-                            (0.0, 0.0, 0.0), 0.0)  # fmt: skip
+    paper = thrust_attitude(
+        P, AF.mass, AF.gravity, (100.0, 100.0, 0.0), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), 0.0
+    )
     assert math.degrees(paper.tilt) > 38.0
     limits = LIMITS._replace(tilt=math.radians(30.0))
     moving_away = (-8.0, -8.0, 0.0)  # asks for more than the cone allows
@@ -54,8 +62,11 @@ def test_the_paper_law_clips_each_axis_and_leaves_the_cone():
     assert d[6] == pytest.approx(d[7], abs=1e-9)
 
 
-@given(error=st.tuples(st.floats(-1e4, 1e4), st.floats(-1e4, 1e4)), limit=st.floats(0.1, 20.0),
-       heading=st.floats(-math.pi, math.pi))  # fmt: skip
+@given(
+    error=st.tuples(st.floats(-1e4, 1e4), st.floats(-1e4, 1e4)),
+    limit=st.floats(0.1, 20.0),
+    heading=st.floats(-math.pi, math.pi),
+)
 def test_speed_is_capped_along_the_line_and_the_line_comes_first(error, limit, heading):
     d = (math.cos(heading), math.sin(heading))
     vx, vy = envelope.horizontal_velocity(error, 0.3, limit, d)

@@ -60,7 +60,8 @@ def test_altitude_first_and_the_3d_mode():
     s = start(est, 0.0, (-8.0, 0.0, -2.5), p)
     low = setpoint(p, est, 0.0, 0.01, (-5.0, 1.0, -2.5), 0.0, -2.5, 0.0, s)
     assert low.position == (-5.0, 1.0, -8.0)  # 5.5 m below the follow height: climb first, hold horizontally
-    assert setpoint(FollowParams(altitude_mode=ALT_3D), est, 0.0, 0.01, (-8.0, 0.0, -9.0), 0.0, -2.5, 0.0,
-                    s).position[2] == pytest.approx(-9.0)  # fmt: skip
+    assert setpoint(FollowParams(altitude_mode=ALT_3D), est, 0.0, 0.01, (-8.0, 0.0, -9.0), 0.0, -2.5, 0.0, s).position[
+        2
+    ] == pytest.approx(-9.0)
     high = setpoint(p, est, 0.0, 0.01, (-8.0, 0.0, -20.0), 0.0, -20.0, 0.0, s)
     assert high.position[2] == -20.0  # 2D: an entry above the follow height is kept

@@ -38,8 +38,19 @@ def _hover_turn(params: asmc.AsmcParams, yaw_error: float, duration: float = 5.0
         D = dcm_from_quat(st.q)
         out, a_st = asmc.step(params, AF.inertia, a_st, D, st.omega, D_bar, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), DT)
         alloc = allocate(AF, AF.hover_thrust / max(0.5, D[8]), out.torque)
-        rows.append((k * DT, rotation_angle(mat_mul_t(D_bar, D)), tilt_angle(D), *out.torque, *out.s, *a_st.Ka,
-                     *alloc.commands, out.large_error, yaw_from_quat(st.q)))  # fmt: skip
+        rows.append(
+            (
+                k * DT,
+                rotation_angle(mat_mul_t(D_bar, D)),
+                tilt_angle(D),
+                *out.torque,
+                *out.s,
+                *a_st.Ka,
+                *alloc.commands,
+                out.large_error,
+                yaw_from_quat(st.q),
+            )
+        )
         st = plant.step(st, tuple(c * AF.omega_max for c in alloc.commands)).state
     return np.array(rows, dtype=float)
 

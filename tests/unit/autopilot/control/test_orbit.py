@@ -52,8 +52,13 @@ def test_off_the_circle_it_first_flies_to_the_closest_point_facing_the_centre():
 
 def test_yaw_behaviours():
     here = (0.0, 10.0, -5.0)  # east of the centre
-    for behaviour, want in ((orbit.YAW_CENTER, -math.pi / 2), (orbit.YAW_INITIAL, 0.7), (orbit.YAW_RC, 0.7),
-                            (orbit.YAW_UNCONTROLLED, 1.3), (orbit.YAW_TANGENT, math.pi)):  # fmt: skip
+    for behaviour, want in (
+        (orbit.YAW_CENTER, -math.pi / 2),
+        (orbit.YAW_INITIAL, 0.7),
+        (orbit.YAW_RC, 0.7),
+        (orbit.YAW_UNCONTROLLED, 1.3),
+        (orbit.YAW_TANGENT, math.pi),
+    ):
         o = Orbit((0.0, 0.0, -5.0), 10.0, 2.0, behaviour, initial_heading=0.7)
         assert abs(math.remainder(setpoint(o, here, 1.3).yaw - want, 2 * math.pi)) < 1e-9, behaviour
     ccw = Orbit((0.0, 0.0, -5.0), 10.0, -2.0, orbit.YAW_TANGENT)

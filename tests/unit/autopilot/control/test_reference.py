@@ -35,8 +35,17 @@ def test_restart_puts_the_asmc_on_its_sliding_surface():
     q = quat_from_euler_zyx(0.1, -0.05, 2.0)
     w = (0.2, -0.1, 0.3)
     st = reference.restart(q, w)
-    out, _ = asmc.step(asmc.AsmcParams.paper(), (0.015, 0.015, 0.02), asmc.initial_state(asmc.AsmcParams.paper()),
-                       dcm_from_quat(q), w, dcm_from_quat(st.q), st.rate, st.accel, DT)  # fmt: skip
+    out, _ = asmc.step(
+        asmc.AsmcParams.paper(),
+        (0.015, 0.015, 0.02),
+        asmc.initial_state(asmc.AsmcParams.paper()),
+        dcm_from_quat(q),
+        w,
+        dcm_from_quat(st.q),
+        st.rate,
+        st.accel,
+        DT,
+    )
     assert np.allclose(out.s, 0.0, atol=1e-15)
 
 
@@ -85,8 +94,7 @@ def test_feed_forward_is_not_noise_dominated():
     dΩ̄/dt close to its clean value; differentiating the raw command, as IMAV-M would, is noise-dominated."""
     q_cmd = paper_flight().log["q_cmd"]
     rng = np.random.default_rng(5)
-    noisy = [tuple(quat_mul(tuple(q), quat_from_rotvec(tuple(rng.normal(0.0, math.radians(0.3), 3)))))
-             for q in q_cmd]  # fmt: skip
+    noisy = [tuple(quat_mul(tuple(q), quat_from_rotvec(tuple(rng.normal(0.0, math.radians(0.3), 3))))) for q in q_cmd]
     clean = _run([tuple(q) for q in q_cmd], tuple(q_cmd[0]))
     dirty = _run(noisy, tuple(q_cmd[0]))
     a_clean = np.array([s.accel for s in clean])[200:]
@@ -95,8 +103,12 @@ def test_feed_forward_is_not_noise_dominated():
 
     def naive_accel(qs):
         qs = np.array(qs)
-        rates = np.array([rotvec_from_quat(quat_mul((a[0], -a[1], -a[2], -a[3]), tuple(b)))
-                          for a, b in itertools.pairwise(qs)]) / DT  # fmt: skip
+        rates = (
+            np.array(
+                [rotvec_from_quat(quat_mul((a[0], -a[1], -a[2], -a[3]), tuple(b))) for a, b in itertools.pairwise(qs)]
+            )
+            / DT
+        )
         return np.diff(rates, axis=0) / DT
 
     n_clean = naive_accel(q_cmd)[200:]

@@ -25,8 +25,9 @@ G = AF.gravity
 def _fly(velocity, integral, hold=(0.0, 0.0, -5.0), position=(0.0, 0.0, -5.0), previous=None, limits=LIMITS):
     """One step holding ``hold`` (the velocity setpoint starts where the error puts it unless ``previous``)."""
     previous = previous if previous is not None else (0.0, 0.0, 0.0)
-    return thrust_attitude_envelope(P, ENV, limits, AF.mass, G, hold, (0.0, 0.0, 0.0), position, velocity, 0.0,
-                                    previous, DT, None, integral)  # fmt: skip
+    return thrust_attitude_envelope(
+        P, ENV, limits, AF.mass, G, hold, (0.0, 0.0, 0.0), position, velocity, 0.0, previous, DT, None, integral
+    )
 
 
 def test_the_defaults_are_px4s():
@@ -68,8 +69,22 @@ def test_a_steady_disturbance_leaves_no_velocity_error_and_the_integral_cancels_
         v, i = [0.0, 0.0, 0.0], integral
         v_sp = (0.0, 0.0, 0.0)
         for _ in range(6000):  # 60 s
-            out = thrust_attitude_envelope(P, ENV, LIMITS, AF.mass, G, (0.0, 0.0, -5.0), (0.0, 0.0, 0.0),
-                                           (0.0, 0.0, -5.0), tuple(v), 0.0, v_sp, DT, None, i)  # fmt: skip
+            out = thrust_attitude_envelope(
+                P,
+                ENV,
+                LIMITS,
+                AF.mass,
+                G,
+                (0.0, 0.0, -5.0),
+                (0.0, 0.0, 0.0),
+                (0.0, 0.0, -5.0),
+                tuple(v),
+                0.0,
+                v_sp,
+                DT,
+                None,
+                i,
+            )
             n = out.command.D_bar[6:9]  # the body z axis in world components, D̄ᵀ e3 = −F/‖F‖ (row-major D̄)
             f = [-out.command.thrust * c for c in n]
             acc = (f[0] / AF.mass + d[0], f[1] / AF.mass + d[1], f[2] / AF.mass + G + d[2])
@@ -100,9 +115,22 @@ def test_a_thrust_asked_beyond_its_limits_is_flagged_to_the_integral():
     grow; far above, the descent asks for less than the minimum: it does not shrink."""
     p = PositionParams(K3=envelope.PX4_K3, K4=envelope.PX4_K4, Kpr=envelope.PX4_KPR, vertical_force_max=AF.mass * G)
     for v_z in (40.0, -40.0):
-        out = thrust_attitude_envelope(p, ENV, LIMITS, AF.mass, G, (0.0, 0.0, -5.0), (0.0, 0.0, 0.0),
-                                       (0.0, 0.0, -5.0), (0.0, 0.0, v_z), 0.0, (0.0, 0.0, 0.0), DT, None,
-                                       (0.0, 0.0, 0.0))  # fmt: skip
+        out = thrust_attitude_envelope(
+            p,
+            ENV,
+            LIMITS,
+            AF.mass,
+            G,
+            (0.0, 0.0, -5.0),
+            (0.0, 0.0, 0.0),
+            (0.0, 0.0, -5.0),
+            (0.0, 0.0, v_z),
+            0.0,
+            (0.0, 0.0, 0.0),
+            DT,
+            None,
+            (0.0, 0.0, 0.0),
+        )
         assert out.integral[2] == 0.0, v_z
 
 

@@ -211,8 +211,7 @@ def test_nan_before_initialisation_is_not_used():
     s = est.update(HilSensor(10000, (0.0, 0.0, -9.81), (0.0, 0.0, 0.0), (0.5, -0.8, INF), 955.0, 488.0, 20.0), None)
     assert not s.valid and all_finite(s)
     gps = HilGps(20000, DEFAULT_HOME.lat, DEFAULT_HOME.lon, DEFAULT_HOME.alt, (0.0, 0.0, 0.0), 0.01, 0.01)
-    s = est.update(HilSensor(20000, (0.0, 0.0, -9.81), (0.0, 0.0, 0.0), (0.5, -0.8, 0.002), 955.0, 488.0, 20.0),
-                   gps)  # fmt: skip
+    s = est.update(HilSensor(20000, (0.0, 0.0, -9.81), (0.0, 0.0, 0.0), (0.5, -0.8, 0.002), 955.0, 488.0, 20.0), gps)
     assert s.valid and all_finite(s)
     assert attitude_error_deg(s.q, (1.0, 0.0, 0.0, 0.0)) < 1e-6
     assert math.dist(s.position, (0.0, 0.0, 0.0)) < 1e-6

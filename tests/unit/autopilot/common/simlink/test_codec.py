@@ -91,45 +91,93 @@ def pymavlink_message(msg, sysid: int = 1):
     if isinstance(msg, HilSensor):
         a, g, m = msg.accel, msg.gyro, msg.mag
         return mavlink.MAVLink_hil_sensor_message(
-            time_usec=msg.time_usec, xacc=a[0], yacc=a[1], zacc=a[2], xgyro=g[0], ygyro=g[1], zgyro=g[2],
-            xmag=m[0], ymag=m[1], zmag=m[2], abs_pressure=msg.abs_pressure, diff_pressure=0.0,
-            pressure_alt=msg.pressure_alt, temperature=msg.temperature, fields_updated=msg.updated, id=0,
-        ), SIM  # fmt: skip
+            time_usec=msg.time_usec,
+            xacc=a[0],
+            yacc=a[1],
+            zacc=a[2],
+            xgyro=g[0],
+            ygyro=g[1],
+            zgyro=g[2],
+            xmag=m[0],
+            ymag=m[1],
+            zmag=m[2],
+            abs_pressure=msg.abs_pressure,
+            diff_pressure=0.0,
+            pressure_alt=msg.pressure_alt,
+            temperature=msg.temperature,
+            fields_updated=msg.updated,
+            id=0,
+        ), SIM
     if isinstance(msg, HilGps):
         vn, ve, vd = msg.velocity
         return mavlink.MAVLink_hil_gps_message(
-            time_usec=msg.time_usec, fix_type=msg.fix_type, lat=round(msg.lat * 1e7), lon=round(msg.lon * 1e7),
-            alt=round(msg.alt * 1000), eph=round(msg.eph * 100), epv=round(msg.epv * 100),
-            vel=round(math.hypot(vn, ve) * 100), vn=round(vn * 100), ve=round(ve * 100), vd=round(vd * 100),
+            time_usec=msg.time_usec,
+            fix_type=msg.fix_type,
+            lat=round(msg.lat * 1e7),
+            lon=round(msg.lon * 1e7),
+            alt=round(msg.alt * 1000),
+            eph=round(msg.eph * 100),
+            epv=round(msg.epv * 100),
+            vel=round(math.hypot(vn, ve) * 100),
+            vn=round(vn * 100),
+            ve=round(ve * 100),
+            vd=round(vd * 100),
             cog=round((math.degrees(math.atan2(ve, vn)) % 360.0) * 100) % 36000,
-            satellites_visible=msg.satellites, id=0, yaw=0,
-        ), SIM  # fmt: skip
+            satellites_visible=msg.satellites,
+            id=0,
+            yaw=0,
+        ), SIM
     if isinstance(msg, Odometry):
         p, q, v, w = msg.position, msg.q, msg.velocity, msg.rates
         unknown = [math.nan] + [0.0] * 20  # MAVLink: NaN in the first element = covariance unknown
         return mavlink.MAVLink_odometry_message(
-            time_usec=msg.time_usec, frame_id=mavlink.MAV_FRAME_LOCAL_NED,
-            child_frame_id=mavlink.MAV_FRAME_LOCAL_NED, x=p[0], y=p[1], z=p[2], q=list(q), vx=v[0], vy=v[1],
-            vz=v[2], rollspeed=w[0], pitchspeed=w[1], yawspeed=w[2], pose_covariance=unknown,
-            velocity_covariance=unknown, reset_counter=0, estimator_type=mavlink.MAV_ESTIMATOR_TYPE_NAIVE,
+            time_usec=msg.time_usec,
+            frame_id=mavlink.MAV_FRAME_LOCAL_NED,
+            child_frame_id=mavlink.MAV_FRAME_LOCAL_NED,
+            x=p[0],
+            y=p[1],
+            z=p[2],
+            q=list(q),
+            vx=v[0],
+            vy=v[1],
+            vz=v[2],
+            rollspeed=w[0],
+            pitchspeed=w[1],
+            yawspeed=w[2],
+            pose_covariance=unknown,
+            velocity_covariance=unknown,
+            reset_counter=0,
+            estimator_type=mavlink.MAV_ESTIMATOR_TYPE_NAIVE,
             quality=100,
-        ), SIM  # fmt: skip
+        ), SIM
     if isinstance(msg, ActuatorControls):
         return mavlink.MAVLink_hil_actuator_controls_message(
-            time_usec=msg.time_usec, controls=list(msg.motors) + [0.0] * 12,
+            time_usec=msg.time_usec,
+            controls=list(msg.motors) + [0.0] * 12,
             mode=mavlink.MAV_MODE_FLAG_SAFETY_ARMED if msg.armed else 0,
             flags=mavlink.HIL_ACTUATOR_CONTROLS_FLAGS_LOCKSTEP if msg.lockstep else 0,
-        ), AUTOPILOT  # fmt: skip
+        ), AUTOPILOT
     if isinstance(msg, ControllerState):
         return mavlink.MAVLink_debug_float_array_message(
-            time_usec=msg.time_usec, name=b"asmc", array_id=0,
+            time_usec=msg.time_usec,
+            name=b"asmc",
+            array_id=0,
             data=list(msg.values) + [0.0] * (58 - len(msg.values)),
-        ), AUTOPILOT  # fmt: skip
+        ), AUTOPILOT
     if isinstance(msg, InjectFailure):
         return mavlink.MAVLink_command_long_message(
-            target_system=sysid, target_component=SIM, command=mavlink.MAV_CMD_INJECT_FAILURE, confirmation=0,
-            param1=msg.unit, param2=msg.kind, param3=msg.instance, param4=msg.value, param5=0, param6=0, param7=0,
-        ), AUTOPILOT  # fmt: skip
+            target_system=sysid,
+            target_component=SIM,
+            command=mavlink.MAV_CMD_INJECT_FAILURE,
+            confirmation=0,
+            param1=msg.unit,
+            param2=msg.kind,
+            param3=msg.instance,
+            param4=msg.value,
+            param5=0,
+            param6=0,
+            param7=0,
+        ), AUTOPILOT
     raise AssertionError(type(msg))
 
 
@@ -426,12 +474,20 @@ def test_random_frames_with_valid_header_raise_frame_error_only(msgid, payload, 
     except mavframe.FrameError:
         # too long, or a well-formed message of the right id that is not ours (a DEBUG_FLOAT_ARRAY of another
         # name, a COMMAND_LONG other than INJECT_FAILURE or with non-finite numbers)
-        assert len(payload) > layout.size or msgid in (mavlink.MAVLINK_MSG_ID_DEBUG_FLOAT_ARRAY,
-                                                       mavlink.MAVLINK_MSG_ID_COMMAND_LONG)  # fmt: skip
+        assert len(payload) > layout.size or msgid in (
+            mavlink.MAVLINK_MSG_ID_DEBUG_FLOAT_ARRAY,
+            mavlink.MAVLINK_MSG_ID_COMMAND_LONG,
+        )
     else:
         assert len(payload) <= layout.size
-        assert type(out).__name__ in {"HilSensor", "HilGps", "Odometry", "ActuatorControls", "ControllerState",
-                                      "InjectFailure"}  # fmt: skip
+        assert type(out).__name__ in {
+            "HilSensor",
+            "HilGps",
+            "Odometry",
+            "ActuatorControls",
+            "ControllerState",
+            "InjectFailure",
+        }
     # with garbage appended or the STX replaced it never decodes
     if tail:
         assert_frame_error(frame + tail)
@@ -454,10 +510,20 @@ def test_random_single_byte_corruption_of_random_messages(msg, index, xor) -> No
 
 anything = st.floats(allow_nan=True, allow_infinity=True)
 wild_state = st.builds(ControllerState, time_usec, st.tuples(*([anything] * messages.STATE_SIZE)))
-wild_sensor = st.builds(HilSensor, time_usec, st.tuples(anything, anything, anything), vec3, vec3, anything, real,
-                        real, st.integers(0, 0x1FFF))  # fmt: skip
-wild_odometry = st.builds(Odometry, time_usec, vec3, st.tuples(anything, real, real, real), vec3,
-                          st.tuples(real, anything, real))  # fmt: skip
+wild_sensor = st.builds(
+    HilSensor,
+    time_usec,
+    st.tuples(anything, anything, anything),
+    vec3,
+    vec3,
+    anything,
+    real,
+    real,
+    st.integers(0, 0x1FFF),
+)
+wild_odometry = st.builds(
+    Odometry, time_usec, vec3, st.tuples(anything, real, real, real), vec3, st.tuples(real, anything, real)
+)
 
 
 def _bits(msg) -> bytes:
