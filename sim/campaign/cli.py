@@ -18,7 +18,7 @@ from autopilot.common.exitcodes import ExitCode
 from sim.campaign import journal, output, tables
 from sim.campaign import spec as sp
 from sim.campaign.cluster import ClusterLostError
-from sim.campaign.run import PoolBrokenError, default_workers, run_campaign
+from sim.campaign.run import CampaignResult, PoolBrokenError, default_workers, run_campaign
 
 EPILOG = """\
 configurations ([LABEL=]SPEC):
@@ -133,6 +133,48 @@ def parse_spec(args: argparse.Namespace) -> sp.CampaignSpec:
     )
 
 
+def _replot(args: argparse.Namespace, out: Console, err: Console) -> int:
+    """--replot: the tables and figures of a campaign directory again, nothing flown."""
+    try:
+        written, skipped = output.replot(args.replot, figures=not args.no_figures)
+    except sp.CampaignError as exc:
+        err.print(f"[red]error:[/] {exc}")
+        return ExitCode.USAGE
+    if skipped:
+        err.print(f"[yellow]figures skipped:[/] {skipped}")
+    for path in written:
+        out.print(f"wrote {path}", highlight=False)
+    return ExitCode.OK
+
+
+def _summary(result: CampaignResult, args: argparse.Namespace, out: Console, err: Console) -> None:
+    """What a campaign found, in a few lines: the flights, the ε verdicts, the ASMC / PD ratios, the files."""
+    doc = result.doc
+    c = doc["campaign"]
+    flown = c["flights"] - result.resumed
+    note = f", {result.resumed} read back from the journal" if result.resumed else ""
+    where = f"cluster workers ({args.scheduler})" if args.scheduler else "workers"
+    out.print(
+        f"{flown} flights in {c['wall_seconds']:.1f} s on {c['workers']} {where} "
+        f"({c['flight_seconds']:.1f} s of flights{note})",
+        highlight=False,
+    )
+    for v in c["variations"]:
+        line = tables.verdict(doc["epsilon_tradeoff"], v["label"])
+        if line:
+            out.print(f"{v['label']}: {line.replace('**', '')}", highlight=False)
+    vs = doc["asmc_vs_pd"]
+    for v, e in vs.get("variations", {}).items():
+        ratios = ", ".join(
+            f"{k} {tables.num(x['ratio']['median']) if x['ratio'] else '—'}" for k, x in e["configs"].items()
+        )
+        out.print(f"{v}: ASMC / {vs['pd']} attitude error rms, median: {ratios}", highlight=False)
+    if result.figures_skipped:
+        err.print(f"[yellow]figures skipped:[/] {result.figures_skipped}")
+    for path in result.written:
+        out.print(f"wrote {path}", highlight=False)
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     try:
@@ -146,16 +188,7 @@ def main(argv: list[str] | None = None) -> int:
         err.print("[red]error:[/] --workers must be at least 1")
         return ExitCode.USAGE
     if args.replot is not None:
-        try:
-            written, skipped = output.replot(args.replot, figures=not args.no_figures)
-        except sp.CampaignError as exc:
-            err.print(f"[red]error:[/] {exc}")
-            return ExitCode.USAGE
-        if skipped:
-            err.print(f"[yellow]figures skipped:[/] {skipped}")
-        for path in written:
-            out.print(f"wrote {path}", highlight=False)
-        return ExitCode.OK
+        return _replot(args, out, err)
     given = [flag for key, flag in PLAN_OPTIONS.items() if getattr(args, key) is not None]
     if args.resume is not None and given:
         err.print(f"[red]error:[/] --resume flies the plan in its journal: {', '.join(given)} cannot change it")
@@ -190,30 +223,7 @@ def main(argv: list[str] | None = None) -> int:
             f"--resume {out_dir} flies the rest"
         )
         return ExitCode.INTERRUPTED
-    doc = result.doc
-    c = doc["campaign"]
-    flown = c["flights"] - result.resumed
-    note = f", {result.resumed} read back from the journal" if result.resumed else ""
-    where = f"cluster workers ({args.scheduler})" if args.scheduler else "workers"
-    out.print(
-        f"{flown} flights in {c['wall_seconds']:.1f} s on {c['workers']} {where} "
-        f"({c['flight_seconds']:.1f} s of flights{note})",
-        highlight=False,
-    )
-    for v in c["variations"]:
-        line = tables.verdict(doc["epsilon_tradeoff"], v["label"])
-        if line:
-            out.print(f"{v['label']}: {line.replace('**', '')}", highlight=False)
-    vs = doc["asmc_vs_pd"]
-    for v, e in vs.get("variations", {}).items():
-        ratios = ", ".join(
-            f"{k} {tables.num(x['ratio']['median']) if x['ratio'] else '—'}" for k, x in e["configs"].items()
-        )
-        out.print(f"{v}: ASMC / {vs['pd']} attitude error rms, median: {ratios}", highlight=False)
-    if result.figures_skipped:
-        err.print(f"[yellow]figures skipped:[/] {result.figures_skipped}")
-    for path in result.written:
-        out.print(f"wrote {path}", highlight=False)
+    _summary(result, args, out, err)
     if result.raised:
         err.print(f"[red]{result.raised} flight(s) raised[/] (tracebacks in campaign.json, summary in campaign.md)")
         return ExitCode.FLIGHT_RAISED

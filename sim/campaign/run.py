@@ -193,6 +193,37 @@ class CampaignResult(NamedTuple):
     resumed: int = 0  # flights read back from the journal instead of flown
 
 
+def _journal_so_far(
+    spec: CampaignSpec | None, out: Path | None, resume: bool
+) -> tuple[CampaignSpec, dict[int, FlightOutcome], int, str | None]:
+    """The campaign to fly and what its journal already holds: (spec, outcomes by index, whole lines, the
+    journal's plan fingerprint, None for a fresh campaign). A fresh campaign in a directory with an unfinished
+    journal is refused."""
+    if resume:
+        if out is None:
+            raise CampaignError("resume needs the campaign's directory")
+        contents = journal.read(journal.path(out))
+        return spec or contents.spec, contents.outcomes, contents.whole, contents.fingerprint
+    if out is not None and journal.path(out).exists() and not (out / "campaign.json").exists():
+        try:
+            n = len(journal.read(journal.path(out)).outcomes)
+        except CampaignError:
+            n = 0
+        raise CampaignError(
+            f"{out} holds an unfinished campaign ({n} flights in {journal.NAME}): --resume {out} "
+            "flies the rest, or choose another --out"
+        )
+    if spec is None:
+        raise CampaignError("no campaign given")
+    return spec, {}, 0, None
+
+
+def _check_journal_flights(done: dict[int, FlightOutcome], flights: Sequence[Flight], out: Path | None) -> None:
+    unknown = sorted(set(done) - {f.index for f in flights})
+    if unknown:
+        raise CampaignError(f"{out}: its journal holds flights the plan does not have: {unknown[:5]}")
+
+
 def run_campaign(
     spec: CampaignSpec | None,
     workers: int | None = None,
@@ -212,33 +243,14 @@ def run_campaign(
 
     ``resume``: the campaign is the one whose journal is in ``out`` (``spec`` None or the same plan); only the
     flights it does not hold are flown. A plan that differs from the journal's is refused."""
-    done: dict[int, FlightOutcome] = {}
-    whole = 0
-    if resume:
-        if out is None:
-            raise CampaignError("resume needs the campaign's directory")
-        contents = journal.read(journal.path(out))
-        spec = spec or contents.spec
-        done, whole = contents.outcomes, contents.whole
-    elif out is not None and journal.path(out).exists() and not (out / "campaign.json").exists():
-        try:
-            n = len(journal.read(journal.path(out)).outcomes)
-        except CampaignError:
-            n = 0
-        raise CampaignError(
-            f"{out} holds an unfinished campaign ({n} flights in {journal.NAME}): --resume {out} "
-            "flies the rest, or choose another --out"
-        )
-    assert spec is not None
+    spec, done, whole, fingerprint = _journal_so_far(spec, out, resume)
     base, flights, facts = spec.plan()
-    if resume and journal.fingerprint(flights) != contents.fingerprint:
+    if fingerprint is not None and journal.fingerprint(flights) != fingerprint:
         raise CampaignError(
             f"{out}: the campaign planned now differs from the one its journal holds (a scenario "
             "file or the simulator changed?)"
         )
-    unknown = sorted(set(done) - {f.index for f in flights})
-    if unknown:
-        raise CampaignError(f"{out}: its journal holds flights the plan does not have: {unknown[:5]}")
+    _check_journal_flights(done, flights, out)
     todo = [f for f in flights if f.index not in done]
     client = None
     if scheduler is not None:
