@@ -82,7 +82,11 @@ class Plant:
         force_dist: Vec3 = ZERO3,
         torque_dist: Vec3 = ZERO3,
     ) -> StepResult:
-        """Advance one period with rotor speed commands ``command`` (rad/s, clipped to [0, ω_max])."""
+        """Advance one period with rotor speed commands ``command`` (rad/s, clipped to [0, ω_max]).
+
+        One function written out on floats, longer than the project's other functions: every flight runs it 100
+        times a simulated second, and its four RK4 stages as calls would add their call overhead to each; it is
+        checked against solve_ivp and conservation laws in tests/unit/sim/test_plant.py."""
         af = self.airframe
         wmax = af.omega_max
         kf = af.kf
