@@ -1,8 +1,10 @@
 """Parameters: the tunable values of the flight stack, by PX4-style name, with limits and persistence.
 
 The table is generated from the configuration: every field of FlightControllerConfig (and of the groups inside
-it) that declares a parameter in its metadata (autopilot/paramspec.py) is one row, or one per axis. Rows are in
-name order, as PX4 numbers its parameters, so an index depends only on the set of names. A set is validated, the
+it) that declares a parameter in its metadata (autopilot/paramspec.py) is one row, or one per axis. The PX4
+parameters the vehicle holds without flying them (autopilot/px4_stored_params.py) are rows of the same table,
+their values kept by the store itself. Rows are in name order, as PX4 numbers its parameters, so an index depends
+only on the set of names. A set is validated, the
 new configuration is built (the dataclasses refuse a bad combination) and replaces the flight controller's, so a
 change takes effect at the next control step; out-of-range or wrong-type values are refused and the old value
 stays. Values persist to a JSON file (when one is given) and are re-applied at start-up; a broken file is
@@ -26,8 +28,9 @@ from typing import Any
 
 from autopilot.flight_controller import FlightController, FlightControllerConfig
 from autopilot.paramspec import BOOL, INT, INT32, OPTIONAL, REAL, REAL32, SHARED, SPEC, Conv, ParamError, Spec
+from autopilot.px4_stored_params import STORED_PARAMS, StoredParam
 
-__all__ = ["INT32", "REAL32", "Param", "ParamError", "ParamStore", "table"]
+__all__ = ["INT32", "REAL32", "Param", "ParamError", "ParamStore", "Row", "StoredParam", "table"]
 
 log = logging.getLogger("autopilot.params")
 
@@ -176,14 +179,24 @@ def table(root: type = FlightControllerConfig) -> list[Param]:
     return sorted(out, key=lambda p: p.name)
 
 
+Row = Param | StoredParam  # a parameter the configuration holds, or one the store holds without effect
+
+
 class ParamStore:
     """The parameter table of one vehicle: invariant order (indices), typed values, persistence."""
 
-    def __init__(self, fc: FlightController, path: Path | None = None) -> None:
+    def __init__(
+        self, fc: FlightController, path: Path | None = None, stored: tuple[StoredParam, ...] = STORED_PARAMS
+    ) -> None:
         self.fc = fc
         self.path = path
-        self.params = table(type(fc.config))
+        rows: list[Row] = [*table(type(fc.config)), *stored]
+        self.params = sorted(rows, key=lambda p: p.name)
         self.index = {p.name: i for i, p in enumerate(self.params)}
+        if len(self.index) != len(self.params):
+            raise TypeError("a stored PX4 parameter is also declared by the configuration")
+        self._stored = {p.name: float(p.default) for p in stored}
+        self.revision = 0  # counts the values set: whoever mirrors the table compares it (params_service)
         if path is not None:
             self._load(path)
 
@@ -192,8 +205,13 @@ class ParamStore:
 
     def value(self, i: int) -> float:
         p = self.params[i]
+        if isinstance(p, StoredParam):
+            return self._stored[p.name]
         v = p.get(self.fc.config)
         return float(round(v)) if p.kind == INT32 else v
+
+    def values(self) -> list[float]:
+        return [self.value(i) for i in range(len(self.params))]
 
     def set(self, name: str, value: float) -> float:
         """Apply a value; returns the value now in force. Raises ParamError (old value kept) when refused."""
@@ -201,6 +219,13 @@ class ParamStore:
         if i is None:
             raise ParamError(f"unknown parameter {name}")
         p = self.params[i]
+        if isinstance(p, StoredParam):
+            why = p.check(value)
+            if why is not None:
+                raise ParamError(why)
+            self._stored[name] = float(value)
+            self._changed()
+            return self.value(i)
         if not math.isfinite(value):
             raise ParamError(f"{name}: value must be finite")
         if p.kind == INT32 and value != round(value):
@@ -216,8 +241,12 @@ class ParamStore:
         except (TypeError, ValueError) as exc:  # a dataclass refused the combination
             raise ParamError(f"{name}: {exc}") from None
         self.fc.config = config  # read by the commander, its tasks and the failsafes from the next step
-        self._save()
+        self._changed()
         return self.value(i)
+
+    def _changed(self) -> None:
+        self.revision += 1
+        self._save()
 
     def _save(self) -> None:
         if self.path is None:

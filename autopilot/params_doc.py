@@ -9,7 +9,8 @@ from pathlib import Path
 
 from autopilot.config import apply_profile
 from autopilot.flight_controller import FlightControllerConfig
-from autopilot.params import INT32, Param, table
+from autopilot.params import INT32, Param, Row, table
+from autopilot.px4_stored_params import STORED_PARAMS
 
 PATH = Path(__file__).resolve().parent.parent / "docs" / "parameters.md"
 
@@ -22,14 +23,16 @@ list, which is in name order, as PX4 numbers its parameters.
 
 Default: the paper profile (`--profile paper`, FlightControllerConfig()); px4: the `px4` profile (the default of
 `python -m autopilot`), where it differs. Origin: PX4's parameter (name, meaning and, in the px4 profile,
-PX4 SITL's default) or this project's own. Modelled: how much of PX4's meaning the vehicle flies.
+PX4 SITL's default) or this project's own. Modelled: how much of PX4's meaning the vehicle flies; "stored, no
+effect here": a PX4 parameter the vehicle keeps, reports and persists so that clients written for PX4 find it
+(autopilot/px4_stored_params.py), without acting on it.
 
 | name | type | default | px4 | range | unit | description | origin | modelled |
 |---|---|---|---|---|---|---|---|---|
 """
 
 
-def _value(p: Param, v: float) -> str:
+def _value(p: Row, v: float) -> str:
     return str(round(v)) if p.kind == INT32 else f"{v:g}"
 
 
@@ -46,14 +49,19 @@ def _modelled(p: Param) -> str:
 def render() -> str:
     paper = FlightControllerConfig()
     px4 = apply_profile(paper, {}, "px4")
-    rows = []
+    rows: list[tuple[str, tuple[str, ...]]] = []
     for p in table():
         d, x = _value(p, p.get(paper)), _value(p, p.get(px4))
         span = f"{_value(p, p.lo)} … {_value(p, p.hi)}"
         origin = "PX4" if p.px4 else "this project"
         cells = (p.name, p.kind, d, "" if x == d else x, span, p.unit, _doc(p), origin, _modelled(p))
-        rows.append("| " + " | ".join(cells) + " |\n")
-    return HEADER + "".join(rows)
+        rows.append((p.name, cells))
+    for s in STORED_PARAMS:
+        d = _value(s, s.default)
+        span = f"{_value(s, s.lo)} … {_value(s, s.hi)}"
+        rows.append((s.name, (s.name, s.kind, d, "", span, s.unit, s.doc.replace("|", "/"), "PX4",
+                              "stored, no effect here")))  # fmt: skip
+    return HEADER + "".join("| " + " | ".join(cells) + " |\n" for _, cells in sorted(rows))
 
 
 def main(argv: list[str] | None = None) -> int:

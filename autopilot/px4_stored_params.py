@@ -14,7 +14,8 @@ the vehicle changes it:
 (PX4's parameter reference, not re-read in the source) or ``tests`` (the name is in PX4's test files, the numbers
 are not in any PX4 source found: the row's default and range are this project's choice and say so).
 
-This module is data and checks only: the parameter service reads :data:`STORED_PARAMS`.
+This module is data and checks only: the parameter store (autopilot/params.py) holds :data:`STORED_PARAMS` beside
+the configuration's parameters, and docs/parameters.md lists them as "stored, no effect here".
 """
 
 from __future__ import annotations

@@ -94,10 +94,7 @@ class MavlinkInterface:
             files.append(LogService(logs, port))
         if storage is not None:
             defaults = param_defaults or [params.value(i) for i in range(len(params))]
-            pck = StoreParamFiles(
-                params, defaults, lambda i: port.broadcast(lambda mav: self.params.send_value(mav, i))
-            )
-            files.append(FtpService(storage, port, pck))
+            files.append(FtpService(storage, port, StoreParamFiles(params, defaults)))
         self.commands.register(m.MAV_CMD_DO_SET_MISSION_CURRENT, self.mission.command_set_current)
         self.commands.register(m.MAV_CMD_DO_LAND_START, self.mission.command_land_start)
         self.commands.register(m.MAV_CMD_INJECT_FAILURE, inject_failure)

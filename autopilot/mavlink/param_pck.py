@@ -9,8 +9,6 @@ parameter's (MAVProxy packs each value in the smallest type that holds it): the 
 
 from __future__ import annotations
 
-from collections.abc import Callable
-
 from autopilot.common import param_pack
 from autopilot.common.param_pack import FLOAT, INT32, Packed, PackError
 from autopilot.params import INT32 as KIND_INT32
@@ -18,10 +16,9 @@ from autopilot.params import ParamError, ParamStore
 
 
 class StoreParamFiles:
-    def __init__(self, store: ParamStore, defaults: list[float], on_set: Callable[[int], None]) -> None:
+    def __init__(self, store: ParamStore, defaults: list[float]) -> None:
         self.store = store
-        self.defaults = defaults
-        self.on_set = on_set  # index of a parameter just set (its PARAM_VALUE goes to every link)
+        self.defaults = defaults  # a parameter's PARAM_VALUE goes to every link once set (params_service)
 
     def _type(self, i: int) -> int:
         return INT32 if self.store.params[i].kind == KIND_INT32 else FLOAT
@@ -38,14 +35,11 @@ class StoreParamFiles:
             return [f"param.pck: {exc}"]
         problems = []
         for r in rows:
-            i = self.store.index.get(r.name)
-            if i is None:
+            if r.name not in self.store.index:
                 problems.append(f"param.pck: unknown parameter {r.name}")
                 continue
             try:
                 self.store.set(r.name, r.value)
             except ParamError as exc:
                 problems.append(f"param.pck: {exc}")
-                continue
-            self.on_set(i)
         return problems

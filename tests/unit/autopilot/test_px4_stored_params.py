@@ -6,7 +6,7 @@ import math
 import pytest
 
 from autopilot.flight_controller import FlightController, FlightControllerConfig
-from autopilot.params import ParamStore
+from autopilot.params import ParamError, ParamStore, table
 from autopilot.px4_stored_params import BY_NAME, STORED_PARAMS, Effect, StoredParam, table_errors
 
 
@@ -58,8 +58,24 @@ def test_check_refuses_what_px4_refuses():
 
 
 def test_no_name_is_both_modelled_and_stored():
-    store = ParamStore(FlightController(FlightControllerConfig()))
-    assert set(store.index) & set(BY_NAME) == set()
+    assert {p.name for p in table()} & set(BY_NAME) == set()
+
+
+def test_the_store_holds_them_typed_range_checked_and_persisted(tmp_path):
+    path = tmp_path / "params.json"
+    store = ParamStore(FlightController(FlightControllerConfig()), path)
+    assert len(store) == len(table()) + len(STORED_PARAMS) > 100  # PX4's test_param_ftp asks for more than 100
+    assert [p.name for p in store.params] == sorted(p.name for p in store.params)  # PX4's order: by name
+    i = store.index["MPC_XY_P"]
+    assert store.value(i) == pytest.approx(0.95) and store.params[i].kind == "REAL32"
+    assert store.set("MPC_XY_P", 1.95) == pytest.approx(1.95)
+    assert store.set("SENS_BAR_AUTOCAL", 0) == 0.0
+    for name, bad, why in (("MPC_XY_P", 2.5, "outside"), ("RTL_TYPE", 1.5, "integer"), ("MPC_XY_P", math.inf, "finite")):
+        with pytest.raises(ParamError, match=why):
+            store.set(name, bad)
+    assert store.value(i) == pytest.approx(1.95)
+    again = ParamStore(FlightController(FlightControllerConfig()), path)
+    assert again.value(i) == pytest.approx(1.95) and again.value(again.index["SENS_BAR_AUTOCAL"]) == 0.0
 
 
 def test_model_rows_name_a_case_and_stored_rows_do_not_claim_one():

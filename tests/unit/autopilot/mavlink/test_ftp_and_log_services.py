@@ -25,9 +25,7 @@ class Ftp:
         self.fc = FlightController(FlightControllerConfig(), [])
         self.store = ParamStore(self.fc)
         self.defaults = [self.store.value(i) for i in range(len(self.store))]
-        self.set_indices: list[int] = []
-        self.service = FtpService(root, self.rig.port, StoreParamFiles(self.store, self.defaults,
-                                                                       self.set_indices.append))  # fmt: skip
+        self.service = FtpService(root, self.rig.port, StoreParamFiles(self.store, self.defaults))
         self.client = Client()
         self.seq = 0
 
@@ -182,10 +180,11 @@ def test_param_pck_holds_the_table_and_an_upload_sets_it(ftp: Ftp) -> None:
                                 param_pack.Packed("SDLOG_MODE", param_pack.INT8, 2),
                                 param_pack.Packed("NO_SUCH_PARAM", param_pack.FLOAT, 1.0),
                                 param_pack.Packed("MPC_XY_VEL_MAX", param_pack.FLOAT, 1e9)])  # fmt: skip
+    before = ftp.store.revision
     ftp.put("@PARAM/param.pck", upload)
     assert ftp.store.value(i) == pytest.approx(0.8)
     assert ftp.fc.config.logger.mode == 2
-    assert ftp.set_indices == [i, ftp.store.index["SDLOG_MODE"]]
+    assert ftp.store.revision == before + 2  # the two it could set
     assert ftp.rig.said("unknown parameter NO_SUCH_PARAM") and ftp.rig.said("MPC_XY_VEL_MAX")
     ftp.put("@PARAM/param.pck", b"\x1b\x67\x05\x00")
     assert ftp.rig.said("shorter than the 6-byte header")

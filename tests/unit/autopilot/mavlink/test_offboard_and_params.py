@@ -1,8 +1,11 @@
 """Offboard, parameter and ground-station-link services in-process, through the port only."""
 
+import dataclasses
 import math
 
-from autopilot.common.fields import text
+import pytest
+
+from autopilot.common.fields import param_from_wire, param_to_wire, text
 from autopilot.common.mavlink_dialect import common as m
 from autopilot.common.modes import LandedState, Mode
 from autopilot.failsafe import FailsafeParams, Failsafes, Link, VehicleView
@@ -11,7 +14,7 @@ from autopilot.mavlink.gcs_link import GcsLinkService
 from autopilot.mavlink.offboard_service import OffboardService
 from autopilot.mavlink.params_service import PER_POLL, ParamService
 from autopilot.params import ParamStore
-from tests.support.mavlink_fakes import Client, Rig
+from tests.support.mavlink_fakes import Client, FakeSender, Rig
 
 GCS = Client()
 
@@ -110,7 +113,52 @@ def test_param_set_answers_with_the_value_in_force_and_says_why_when_refused():
     (pv,) = rig.link.sent("PARAM_VALUE")
     assert pv.param_value == 4.0 and len(rig.texts) == 1
     svc.handle(rig.link, GCS.msg("param_set", 1, 1, b"NO_SUCH", 1.0, m.MAV_PARAM_TYPE_REAL32))
-    assert rig.link.sent() == [] and rig.said("unknown parameter NO_SUCH")
+    (err,) = rig.link.sent()
+    assert err.get_type() == "PARAM_ERROR" and text(err.param_id) == "NO_SUCH"
+    assert err.error == m.MAV_PARAM_ERROR_DOES_NOT_EXIST and rig.said("unknown parameter NO_SUCH")
+
+
+def test_an_unknown_name_or_index_to_a_read_gets_param_error_does_not_exist():
+    rig, store, svc = _params_rig()
+    svc.handle(rig.link, GCS.msg("param_request_read", 1, 1, b"NO_SUCH", -1))
+    (err,) = rig.link.sent()
+    assert err.get_type() == "PARAM_ERROR" and text(err.param_id) == "NO_SUCH" and err.param_index == -1
+    assert (err.target_system, err.target_component) == (255, 190)
+    svc.handle(rig.link, GCS.msg("param_request_read", 1, 1, b"", len(store)))
+    (err,) = rig.link.sent()
+    assert err.error == m.MAV_PARAM_ERROR_DOES_NOT_EXIST and err.param_index == len(store)
+    svc.handle(rig.link, GCS.msg("param_request_read", 1, 1, b"MPC_XY_P", -1))  # a stored PX4 parameter
+    (pv,) = rig.link.sent("PARAM_VALUE")
+    assert pv.param_value == pytest.approx(0.95) and pv.param_index == store.index["MPC_XY_P"]
+
+
+def test_a_changed_value_goes_to_every_link_once_it_is_5_ms_old_whoever_changed_it():
+    rig, store, _ = _params_rig()
+    other = FakeSender()  # a second link: another ground station
+    links = (rig.link, other)
+    port = dataclasses.replace(rig.port, broadcast=lambda send: [send(link.mav) for link in links])
+    svc = ParamService(store, port)
+    svc.handle(rig.link, GCS.msg("param_set", 1, 1, b"SYS_FAILURE_EN", param_to_wire(True, 0), m.MAV_PARAM_TYPE_INT32))
+    assert len(rig.link.sent("PARAM_VALUE")) == 1 and other.sent() == []  # the answer, to the link it came from
+    svc.poll(10.0)
+    svc.poll(10.004)
+    assert rig.link.sent() == [] and other.sent() == []  # noticed, sent 5 ms later (PX4's untransmitted ones)
+    svc.poll(10.006)
+    for link in links:
+        (pv,) = link.sent("PARAM_VALUE")
+        assert text(pv.param_id) == "SYS_FAILURE_EN" and param_from_wire(pv.param_type, pv.param_value) == 0
+    svc.poll(10.1)
+    assert rig.link.sent() == []  # once
+    store.fc.set_takeoff_altitude(7.0)  # not through PARAM_SET: a command
+    svc.poll(10.2)
+    svc.poll(10.3)
+    (pv,) = other.sent("PARAM_VALUE")
+    assert text(pv.param_id) == "MIS_TAKEOFF_ALT" and pv.param_value == 7.0
+    svc.handle(rig.link, GCS.msg("param_set", 1, 1, b"MPC_XY_P", 3.0, m.MAV_PARAM_TYPE_REAL32))  # refused
+    rig.link.sent()
+    svc.poll(10.4)
+    svc.poll(10.5)
+    assert rig.link.sent() == [] and other.sent() == []  # nothing changed
 
 
 def _heartbeat(kind=m.MAV_TYPE_GCS):
