@@ -1,7 +1,10 @@
 """Command microservice: COMMAND_LONG and COMMAND_INT, each answered with COMMAND_ACK to its sender.
 
-Unused parameters arrive as NaN (MAVSDK) or 0 (MAVProxy) and are accepted either way; retransmissions are
-answered again and change nothing twice; commands this vehicle does not know are answered UNSUPPORTED. A refusal
+Unused parameters arrive as NaN (MAVSDK) or 0 (MAVProxy) and are accepted either way; a value in a parameter
+PX4 does not use for the command (autopilot/common/command_checks.py) is answered DENIED, as PX4 does, before
+the command is looked at further (so also for a command this vehicle does not fly, such as NAV_WAYPOINT);
+retransmissions are answered again and change nothing twice; commands this vehicle does not know are answered
+UNSUPPORTED. A refusal
 carries its reason in a STATUSTEXT. Each command is a function of (port, sender, command) returning a
 :class:`Result`; other services add theirs with :meth:`CommandService.register`. A message sent on request goes out
 right after the ACK (PX4's order for REQUEST_MESSAGE), as the result's ``then``.
@@ -13,6 +16,7 @@ import math
 from collections.abc import Callable
 from typing import Any, NamedTuple
 
+from autopilot.common.command_checks import INT32_MAX, command_unused_param
 from autopilot.common.geo import GeoPoint, geodetic_to_ned
 from autopilot.common.mavlink_dialect import common as m
 from autopilot.common.modes import LandedState, Mode
@@ -22,7 +26,6 @@ from autopilot.mavlink.streams.registry import STREAMS
 from autopilot.mavlink.streams.stream import HeldSends
 
 MAV_RESULT_CANCELLED = 6  # MAVLink common; pymavlink 2.4.50's dialect predates it
-INT32_MAX = 2**31 - 1  # COMMAND_INT x/y "not set"
 FORCE_MAGIC = 21196  # COMPONENT_ARM_DISARM param2 that forces arming/disarming (PX4, MAVSDK kill)
 
 
@@ -259,8 +262,14 @@ class CommandService(Service):
 
     def _on_command(self, link: Sender, msg: Any) -> None:
         c = from_message(msg)
+        unused = command_unused_param(c.command, c.params, int_xy=c.is_int)
         handler = self._commands.get(c.command)
-        res = handler(self.port, link, c) if handler is not None else Result(m.MAV_RESULT_UNSUPPORTED)
+        if unused:
+            res = Result(m.MAV_RESULT_DENIED, f"command {c.command}: param{unused} is not used")
+        elif handler is not None:
+            res = handler(self.port, link, c)
+        else:
+            res = Result(m.MAV_RESULT_UNSUPPORTED)
         link.mav.command_ack_send(c.command, res.result, 0, 0, msg.get_srcSystem(), msg.get_srcComponent())
         if res.then is not None:
             res.then()
