@@ -252,6 +252,13 @@ class Commander:
         if switch is not None and self._enter(*switch)[0]:  # the task hands over (where, and its yaw setpoint)
             sp = self._update_task(t, v)
             self.out.switch = None  # one switch per step
+        disarm, self.out.disarm = self.out.disarm, None
+        if disarm is not None:
+            ok, why = self.disarm(force=disarm, why="disarmed by mission item")
+            if not ok:
+                self._alerts.append((SEVERITY_WARNING, why))
+            if not self.armed:
+                return Setpoint(position, ZERO3, yaw, idle=True)
         if self._mode_changed or self.out.speed_request is not None:
             sp = replace(sp, mode_changed=self._mode_changed, speed_limit=self.out.speed_request)
             self._mode_changed = False

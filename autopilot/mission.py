@@ -7,9 +7,11 @@ from dataclasses import replace
 
 from autopilot.common.geo import GeoPoint, geodetic_to_ned
 from autopilot.common.mavlink_dialect import common as m
-from autopilot.common.mission import PAYLOAD_COMMANDS, RELATIVE_FRAMES, MissionItem, float_xy
+from autopilot.common.mission import FORCE_MAGIC, PAYLOAD_COMMANDS, RELATIVE_FRAMES, MissionItem, float_xy
 from autopilot.control.guidance import (
     ACTION,
+    DISARM,
+    FORCE_DISARM,
     INTERNAL_SEQ,
     JUMP,
     LAND,
@@ -96,6 +98,11 @@ def _action(it: MissionItem, home: GeoPoint, prev: tuple[float, float, float]) -
         action = ROI_NONE
     elif it.command == m.MAV_CMD_DO_LAND_START:  # only a marker (PX4 MissionBlock::issue_command)
         pass
+    elif it.command == m.MAV_CMD_COMPONENT_ARM_DISARM:
+        # a mission is flown armed, so arming changes nothing; a disarm is the commander's (refused in the air
+        # unless forced with param2 21196, as PX4's commander refuses it)
+        if it.param1 == 0.0:
+            action = FORCE_DISARM if it.param2 == FORCE_MAGIC else DISARM
     elif it.command == m.MAV_CMD_DO_VTOL_TRANSITION:  # PX4 passes it on a vehicle that is not a VTOL
         note = f"item {it.seq}: not a VTOL, transition skipped"
     else:

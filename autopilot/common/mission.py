@@ -32,10 +32,12 @@ PAYLOAD_COMMANDS = {
     m.MAV_CMD_DO_GIMBAL_MANAGER_PITCHYAW: "gimbal pitch/yaw", m.MAV_CMD_DO_GIMBAL_MANAGER_CONFIGURE: "gimbal config",
     m.MAV_CMD_DO_MOUNT_CONTROL: "mount control", m.MAV_CMD_DO_MOUNT_CONFIGURE: "mount config",
 }  # fmt: skip
-# Items without a position (PX4: frame MAV_FRAME_MISSION; their frame is not checked here).
+# Items without a position (PX4: frame MAV_FRAME_MISSION; their frame is not checked here, so a
+# COMPONENT_ARM_DISARM item in a global frame is accepted, as PX4 accepts it).
 OTHER_COMMANDS = (m.MAV_CMD_NAV_RETURN_TO_LAUNCH, m.MAV_CMD_DO_CHANGE_SPEED, m.MAV_CMD_NAV_DELAY, m.MAV_CMD_DO_JUMP,
                   m.MAV_CMD_DO_SET_ROI_NONE, m.MAV_CMD_DO_VTOL_TRANSITION, m.MAV_CMD_DO_LAND_START,
-                  *PAYLOAD_COMMANDS)  # fmt: skip
+                  m.MAV_CMD_COMPONENT_ARM_DISARM, *PAYLOAD_COMMANDS)  # fmt: skip
+FORCE_MAGIC = 21196  # COMPONENT_ARM_DISARM param2 that forces arming/disarming (PX4, MAVSDK kill)
 MAX_JUMP_REPEAT = 10000
 MAX_ITEMS = 1000
 
@@ -109,6 +111,8 @@ def validate(item: MissionItem) -> int:
         return m.MAV_MISSION_INVALID_PARAM2
     elif item.command == m.MAV_CMD_NAV_DELAY and not (math.isfinite(item.param1) and item.param1 >= 0):
         return m.MAV_MISSION_INVALID_PARAM1  # −1 (a time of day) is not kept: there is no clock of day here
+    elif item.command == m.MAV_CMD_COMPONENT_ARM_DISARM and item.param1 not in (0.0, 1.0):
+        return m.MAV_MISSION_INVALID_PARAM1
     elif item.command == m.MAV_CMD_DO_JUMP:
         if not (math.isfinite(item.param1) and item.param1 >= 0 and item.param1 == int(item.param1)):
             return m.MAV_MISSION_INVALID_PARAM1

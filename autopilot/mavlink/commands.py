@@ -19,6 +19,7 @@ from typing import Any, NamedTuple
 from autopilot.common.command_checks import INT32_MAX, command_unused_param
 from autopilot.common.geo import GeoPoint, geodetic_to_ned
 from autopilot.common.mavlink_dialect import common as m
+from autopilot.common.mission import FORCE_MAGIC
 from autopilot.common.modes import LandedState, Mode
 from autopilot.mavlink import identity
 from autopilot.mavlink.port import Handler, Port, Sender, Service
@@ -26,7 +27,6 @@ from autopilot.mavlink.streams.registry import STREAMS
 from autopilot.mavlink.streams.stream import HeldSends
 
 MAV_RESULT_CANCELLED = 6  # MAVLink common; pymavlink 2.4.50's dialect predates it
-FORCE_MAGIC = 21196  # COMPONENT_ARM_DISARM param2 that forces arming/disarming (PX4, MAVSDK kill)
 
 
 class Command(NamedTuple):

@@ -112,6 +112,7 @@ class Outbox:
     reached: list[int] = field(default_factory=list)  # mission items completed
     speed_request: float | None = None  # a mission's DO_CHANGE_SPEED, for the next Setpoint
     switch: tuple[Mode, TaskInput] | None = None  # the mode to switch to, and the input it starts from
+    disarm: bool | None = None  # a mission's COMPONENT_ARM_DISARM item asks to disarm (True: forced)
 
 
 @dataclass(frozen=True)

@@ -195,3 +195,40 @@ def test_a_mission_with_nav_delay_a_camera_item_and_do_jump_is_flown_as_px4_flie
     assert at[3] - at[2] < 0.05  # the camera item passes at once
     assert h.events.count("item 3: no payload, image capture skipped") == 1  # said once, though flown twice
     assert h.fc.mode is Mode.MISSION and abs(h.altitude - 2.0) < 0.3
+
+
+# --- COMPONENT_ARM_DISARM as a mission item (PX4 accepts it in any frame) -----------------------------------------
+
+
+def test_arm_disarm_items_are_accepted_in_mission_and_global_frames_with_px4s_unused_parameters_refused():
+    unset = 2**31 - 1
+    glob = _item(1, m.MAV_CMD_COMPONENT_ARM_DISARM, m.MAV_FRAME_GLOBAL_RELATIVE_ALT, p1=1.0, p4=0.0, x=unset,
+                 y=unset, z=math.nan)  # fmt: skip  # PX4's test_mission_global_frame_arm_disarm
+    assert validate(glob) == m.MAV_MISSION_ACCEPTED
+    assert validate(_item(0, m.MAV_CMD_COMPONENT_ARM_DISARM, p1=0.0)) == m.MAV_MISSION_ACCEPTED
+    assert validate(_item(0, m.MAV_CMD_COMPONENT_ARM_DISARM, p1=1.0, p3=1.0)) == m.MAV_MISSION_INVALID_PARAM3
+    assert validate(_item(0, m.MAV_CMD_COMPONENT_ARM_DISARM, p1=0.5)) == m.MAV_MISSION_INVALID_PARAM1
+
+
+def _disarm_mission(first):
+    h = Harness()
+    items = [first, _item(1, m.MAV_CMD_COMPONENT_ARM_DISARM, p1=0.0), _at(2, m.MAV_CMD_NAV_WAYPOINT, 3.0, 0.0, -4.0)]
+    assert all(validate(it) == m.MAV_MISSION_ACCEPTED for it in items)
+    h.fc.load_mission(to_waypoints(items, h.fc.home, h.fc.position()), 0)
+    assert h.fc.arm()[0] and h.fc.set_mode(Mode.MISSION)[0]
+    return h
+
+
+def test_a_disarm_item_disarms_a_vehicle_on_the_ground_and_is_refused_in_the_air():
+    h = _disarm_mission(_item(0, m.MAV_CMD_COMPONENT_ARM_DISARM, p1=1.0))  # arming an armed vehicle: nothing
+    for _ in range(100):
+        h.step(0.01)
+    assert not h.fc.armed and "disarmed by mission item" in h.events
+    h = _disarm_mission(_at(0, m.MAV_CMD_NAV_TAKEOFF, 0.0, 0.0, -4.0))
+    while 1 not in h.reached:
+        h.step(0.01)
+        assert h.fc.time < 30.0
+    for _ in range(300):
+        h.step(0.01)
+    assert h.fc.armed and abs(h.altitude - 4.0) < 0.5  # PX4's commander: no disarm in the air without force
+    assert any("disarming refused: in the air" in text for _, text in h.alerts) and h.fc.mode is Mode.MISSION
