@@ -71,6 +71,7 @@ from autopilot.control.position import (
 from autopilot.control.sticks import Sticks
 from autopilot.estimation.estimator import Estimator, EstimatorParams
 from autopilot.failsafe import TERMINATE, Decision, FailsafeParams, Failsafes, Link, VehicleView
+from autopilot.failure_params import FailureMagnitudes
 from autopilot.geofence import GeofenceParams
 from autopilot.health import NAMES as HEALTH_NAMES
 from autopilot.health import HealthParams, SensorHealth
@@ -118,6 +119,7 @@ class FlightControllerConfig:
     health: HealthParams = field(default_factory=HealthParams)
     battery: BatteryParams = field(default_factory=BatteryParams)  # the pack and PX4's battery simulator
     failures: tuple[Scheduled, ...] = ()  # a scenario's [[faults]]; the autopilot applies its own units (battery)
+    failure_magnitudes: FailureMagnitudes = field(default_factory=FailureMagnitudes)  # SYS_FAIL_{G,A}_*
     # PX4's flight envelope (the px4 profile); None: the paper's
     envelope: envelope.EnvelopeParams | None = optional(
         "the paper profile flies without PX4's envelope (start with --profile px4)"
@@ -365,6 +367,10 @@ class FlightController:
     @property
     def failure_injection_enabled(self) -> bool:
         return self.config.failsafe.failure_injection
+
+    def failure_magnitude(self, unit: Unit, kind: Kind) -> float | None:
+        """SYS_FAIL_{G,A}_*: the size of an IMU bias, noise or drift injected without one (None: no such failure)."""
+        return self.config.failure_magnitudes.of(unit, kind)
 
     def inject_failure(self, f: Failure) -> tuple[bool, str]:
         """Put a failure in force where it lives: battery here, sensors, GPS and motors in the simulator (sent with

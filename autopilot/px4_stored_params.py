@@ -25,7 +25,6 @@ import math
 from dataclasses import dataclass
 from typing import Literal
 
-from autopilot.common.failures import DEFAULT_ACCEL_BIAS, DEFAULT_GYRO_BIAS, IMU_BIAS_LIMIT, Unit
 
 Kind = Literal["INT32", "REAL32"]
 
@@ -181,35 +180,6 @@ STORED_PARAMS: tuple[StoredParam, ...] = (
         "motor failure handling: 0 ignore, 1 remove the motor (and its opposite) from the allocation",
         users=("test_multicopter_failure_injection.py",),
         source="px4-ref",
-    ),
-    # --- failure injection magnitudes -------------------------------------------------------------------------
-    StoredParam(
-        "SYS_FAIL_A_BIAS",
-        R,
-        DEFAULT_ACCEL_BIAS,
-        0.0,
-        IMU_BIAS_LIMIT[Unit.ACCEL],
-        "m/s^2",
-        "accel 'wrong' failure: bias added on each axis",
-        _M,
-        "test_multicopter_failure_injection::test_hold_altitude_through_imu_failure[accel]: altitude "
-        "held within 1 m for 20 s of the bias",
-        ("test_multicopter_failure_injection.py",),
-        "tests",
-    ),
-    StoredParam(
-        "SYS_FAIL_G_BIAS",
-        R,
-        DEFAULT_GYRO_BIAS,
-        0.0,
-        IMU_BIAS_LIMIT[Unit.GYRO],
-        "rad/s",
-        "gyro 'wrong' failure: bias added on each axis",
-        _M,
-        "test_multicopter_failure_injection::test_hold_altitude_through_imu_failure[gyro]: altitude "
-        "held within 1 m for 20 s of the bias",
-        ("test_multicopter_failure_injection.py",),
-        "tests",
     ),
     # --- geofence ---------------------------------------------------------------------------------------------
     StoredParam(

@@ -2,10 +2,11 @@
 it integrates (autopilot/common/failures.py names them; docs/px4-compatibility.md §9 says what each does).
 
 - sensors (gyro, accel, mag, baro): ``off`` publishes NaN with the sensor's HIL_SENSOR fields_updated bits
-  cleared; ``stuck`` repeats the last sample from before the failure; ``garbage`` publishes uniform noise over a
-  wide range; ``slow`` updates one step in ten (the value held and the bits cleared in between);
-  ``intermittent`` drops half the steps at random. Gyro and accel ``wrong`` add the failure's bias to each axis
-  and keep publishing (PX4's semantics: the data still looks plausible).
+  cleared; ``stuck`` repeats the last sample from before the failure; ``slow`` updates one step in ten (the value
+  held and the bits cleared in between); ``intermittent`` drops half the steps at random. Mag and baro
+  ``garbage`` publish uniform noise over a wide range. Gyro and accel keep publishing through their PX4 failures
+  (the data still looks plausible): ``wrong`` adds the failure's bias to each axis, ``garbage`` white noise of the
+  failure's standard deviation, ``drift`` a bias growing at the failure's rate from the injection.
 - GPS: ``off`` publishes no HIL_GPS; ``stuck`` repeats the last fix; ``wrong`` reports a 2-D fix (PX4's SYS_FAIL_GPS_WRG
   default) with the position untouched, as PX4 SITL does; ``garbage`` moves the fix by up to ±1 km; ``slow`` and
   ``intermittent`` as for the sensors.
@@ -31,8 +32,9 @@ _BITS = {
     Unit.MAG: m.HIL_SENSOR_UPDATED_XMAG | m.HIL_SENSOR_UPDATED_YMAG | m.HIL_SENSOR_UPDATED_ZMAG,
     Unit.BARO: m.HIL_SENSOR_UPDATED_ABS_PRESSURE | m.HIL_SENSOR_UPDATED_PRESSURE_ALT,
 }
-# ± of the uniform noise: twice a typical sensor's range, so most garbage is also out of range
-_GARBAGE_RANGE = {Unit.ACCEL: 320.0, Unit.GYRO: 70.0, Unit.MAG: 8.0, Unit.BARO: 20000.0}
+# ± of the uniform noise of mag and baro garbage: twice a typical sensor's range, so most is also out of range
+_GARBAGE_RANGE = {Unit.MAG: 8.0, Unit.BARO: 20000.0}
+_IMU = (Unit.GYRO, Unit.ACCEL)
 SLOW_EVERY = 10
 NAN3 = (math.nan, math.nan, math.nan)
 
@@ -56,7 +58,8 @@ class FailureSet:
 
     def __init__(self, seed: int = 1) -> None:
         self.sensors: dict[Unit, Kind] = {}
-        self._bias: dict[Unit, float] = {}  # per-axis bias of gyro / accel ``wrong``
+        self._size: dict[Unit, float] = {}  # gyro / accel: the bias, noise σ or drift rate of the failure
+        self._since: dict[Unit, float | None] = {}  # gyro / accel drift: the sample time it started at, s
         self.gps: Kind | None = None
         self.motors: list[float] = [1.0] * MOTORS  # remaining effectiveness per motor
         self.history: list[Applied] = []
@@ -79,11 +82,12 @@ class FailureSet:
             if k is Kind.OK:
                 self.sensors.pop(u, None)
                 self._frozen.pop(u, None)
-                self._bias.pop(u, None)
+                self._size.pop(u, None)
             else:
                 self.sensors[u] = k
-                if k is Kind.WRONG:
-                    self._bias[u] = f.value
+                if u in _IMU and k in (Kind.WRONG, Kind.GARBAGE, Kind.DRIFT):
+                    self._size[u] = f.value
+                    self._since[u] = None
                 if k is Kind.STUCK and self._last_sensor is not None:
                     self._frozen[u] = self._last_sensor
         elif u is Unit.GPS:
@@ -112,10 +116,8 @@ class FailureSet:
                 value, bits = None, bits & ~_BITS[u]
             elif k is Kind.STUCK:
                 value = self._frozen.get(u, s)
-            elif k is Kind.WRONG:  # gyro / accel only (failures.PX4)
-                b, v = self._bias[u], s.gyro if u is Unit.GYRO else s.accel
-                biased = (v[0] + b, v[1] + b, v[2] + b)
-                value = s._replace(gyro=biased) if u is Unit.GYRO else s._replace(accel=biased)
+            elif u in _IMU and k in (Kind.WRONG, Kind.GARBAGE, Kind.DRIFT):  # failures.PX4
+                value = self._imu(s, u, k)
             elif k is Kind.SLOW:
                 if self._step % SLOW_EVERY:
                     value, bits = self._frozen.get(u, s), bits & ~_BITS[u]
@@ -134,6 +136,22 @@ class FailureSet:
                 alt = math.nan if value is None else value.pressure_alt
         return s._replace(accel=accel, gyro=gyro, mag=mag, abs_pressure=pressure, pressure_alt=alt, updated=bits)
 
+    def _imu(self, s: HilSensor, u: Unit, k: Kind) -> HilSensor:
+        v, size = (s.gyro if u is Unit.GYRO else s.accel), self._size[u]
+        if k is Kind.GARBAGE:
+            r = self._rng
+            out = (v[0] + r.gauss(0.0, size), v[1] + r.gauss(0.0, size), v[2] + r.gauss(0.0, size))
+        else:
+            b = size
+            if k is Kind.DRIFT:
+                t = s.time_usec * 1e-6
+                since = self._since[u]
+                if since is None:
+                    since = self._since[u] = t
+                b = size * (t - since)
+            out = (v[0] + b, v[1] + b, v[2] + b)
+        return s._replace(gyro=out) if u is Unit.GYRO else s._replace(accel=out)
+
     def _garbage(self, s: HilSensor, u: Unit) -> HilSensor:
         r, span = self._rng, _GARBAGE_RANGE[u]
 
@@ -143,10 +161,6 @@ class FailureSet:
         if u is Unit.BARO:
             alt = r.uniform(-span, span)
             return s._replace(pressure_alt=alt, abs_pressure=1013.25 * (1.0 - alt / 44330.0) ** 5.255)
-        if u is Unit.ACCEL:
-            return s._replace(accel=noise3())
-        if u is Unit.GYRO:
-            return s._replace(gyro=noise3())
         return s._replace(mag=noise3())
 
     def gps_fix(self, g: HilGps) -> HilGps | None:

@@ -5,8 +5,9 @@ A failure is (unit, type, instance, value) with PX4's FAILURE_UNIT and FAILURE_T
 rule (0 = every instance, n = the n-th, 1-based). ``value`` is this project's extension, carried in the
 command's param4: a motor's remaining effectiveness for motor ``wrong`` (0..1, default 0.7), the outage length in
 seconds for ``mavlink_signal off`` (default 10), the bias of gyro or accel ``wrong`` (rad/s or m/s² added to each
-axis; 0 or NaN, which is what clients send in an unused param4, take the default, PX4's SYS_FAIL_G_BIAS /
-SYS_FAIL_A_BIAS). The simulator applies sensor, GPS and motor failures (it owns
+axis), the standard deviation of gyro or accel ``garbage`` (white noise added to each axis) and the growth rate
+of gyro or accel ``drift`` (a bias growing linearly from the injection); 0 or NaN, which is what clients send in
+an unused param4, take the default (the vehicle's SYS_FAIL_{G,A}_* parameters, autopilot/failure_params.py). The simulator applies sensor, GPS and motor failures (it owns
 them); the autopilot applies battery and MAVLink-link failures (docs/px4-compatibility.md §9 lists every
 combination and what it does).
 """
@@ -48,6 +49,7 @@ class Kind(enum.IntEnum):
     SLOW = m.FAILURE_TYPE_SLOW
     DELAYED = m.FAILURE_TYPE_DELAYED
     INTERMITTENT = m.FAILURE_TYPE_INTERMITTENT
+    DRIFT = 8  # PX4's FAILURE_TYPE_DRIFT (its test_multicopter_failure_injection.py): not in pymavlink 2.4.50
 
 
 SENSORS = (Unit.GYRO, Unit.ACCEL, Unit.MAG, Unit.BARO)
@@ -69,10 +71,13 @@ PX4 = {
     # a constant bias on all three axes; the sensor keeps publishing, so only the estimator can notice
     (Unit.GYRO, Kind.WRONG): "px4",
     (Unit.ACCEL, Kind.WRONG): "px4",
+    # white noise added on each axis (PX4-sized: the vehicle flies through it), a bias growing with time
+    **{(u, k): "px4" for u in (Unit.GYRO, Unit.ACCEL) for k in (Kind.GARBAGE, Kind.DRIFT)},
 }
 # This project's extensions (docs/px4-compatibility.md §9): PX4 answers these UNSUPPORTED.
 EXTENSIONS = {
-    **{(u, k): "extension" for u in (*SENSORS, Unit.GPS) for k in (Kind.GARBAGE, Kind.SLOW, Kind.INTERMITTENT)},
+    **{(u, k): "extension" for u in (*SENSORS, Unit.GPS) for k in (Kind.SLOW, Kind.INTERMITTENT)},
+    **{(u, Kind.GARBAGE): "extension" for u in (Unit.MAG, Unit.BARO, Unit.GPS)},
     (Unit.MOTOR, Kind.WRONG): "extension",  # partial loss of effectiveness, value = what remains (0..1)
     (Unit.MAVLINK_SIGNAL, Kind.OK): "extension",
     (Unit.MAVLINK_SIGNAL, Kind.OFF): "extension",  # ACK, then silence both ways for value s
@@ -85,7 +90,19 @@ DEFAULT_OUTAGE_S = 10.0
 # 0.1 rad/s, EKF2_ABL_LIM 0.4 m/s²), so a healthy vehicle holds its altitude through it, as PX4's suite expects.
 DEFAULT_GYRO_BIAS = 0.05  # rad/s
 DEFAULT_ACCEL_BIAS = 0.3  # m/s²
-IMU_BIAS_LIMIT = {Unit.GYRO: 2.0, Unit.ACCEL: 20.0}  # the largest bias accepted (rad/s, m/s²)
+# Noise of gyro / accel ``garbage`` (σ per axis) and growth of ``drift``: a poor IMU's noise, and a drift that
+# reaches about the default bias in the 20 s PX4's suite injects it for.
+DEFAULT_GYRO_NOISE = 0.05  # rad/s
+DEFAULT_ACCEL_NOISE = 1.0  # m/s²
+DEFAULT_GYRO_DRIFT = 0.0025  # rad/s per s
+DEFAULT_ACCEL_DRIFT = 0.015  # m/s² per s
+IMU_BIAS_LIMIT = {Unit.GYRO: 2.0, Unit.ACCEL: 20.0}  # the largest magnitude accepted (rad/s, m/s², and per s)
+_IMU_DEFAULT = {
+    (Unit.GYRO, Kind.WRONG): DEFAULT_GYRO_BIAS, (Unit.ACCEL, Kind.WRONG): DEFAULT_ACCEL_BIAS,
+    (Unit.GYRO, Kind.GARBAGE): DEFAULT_GYRO_NOISE, (Unit.ACCEL, Kind.GARBAGE): DEFAULT_ACCEL_NOISE,
+    (Unit.GYRO, Kind.DRIFT): DEFAULT_GYRO_DRIFT, (Unit.ACCEL, Kind.DRIFT): DEFAULT_ACCEL_DRIFT,
+}  # fmt: skip
+IMU_MAGNITUDE_KINDS = (Kind.WRONG, Kind.GARBAGE, Kind.DRIFT)
 
 
 class FailureError(ValueError):
@@ -115,11 +132,13 @@ class Failure:
             value = DEFAULT_MOTOR_EFFECTIVENESS if not math.isfinite(value) else value
             if not 0.0 <= value <= 1.0:
                 raise FailureError("motor wrong: effectiveness (param4) must be in [0, 1]")
-        elif u in IMU_BIAS_LIMIT and k is Kind.WRONG:
+        elif (u, k) in _IMU_DEFAULT:
             if not math.isfinite(value) or value == 0:
-                value = DEFAULT_GYRO_BIAS if u is Unit.GYRO else DEFAULT_ACCEL_BIAS
-            if not 0.0 < abs(value) <= IMU_BIAS_LIMIT[u]:
-                raise FailureError(f"{u.name.lower()} wrong: bias (param4) must be within ±{IMU_BIAS_LIMIT[u]:g}")
+                value = _IMU_DEFAULT[u, k]
+            size = abs(value) if k is Kind.WRONG else value  # a bias has a sign; a noise or a drift rate is a size
+            if not 0.0 < size <= IMU_BIAS_LIMIT[u]:
+                what = {Kind.WRONG: "bias (param4), either sign,", Kind.GARBAGE: "noise (param4)"}.get(k, "drift (param4)")
+                raise FailureError(f"{u.name.lower()} {k.name.lower()}: {what} must be in (0, {IMU_BIAS_LIMIT[u]:g}]")
         elif u is Unit.MAVLINK_SIGNAL and k is Kind.OFF:
             value = DEFAULT_OUTAGE_S if not math.isfinite(value) or value == 0 else value
             if not 0.0 < value <= 3600.0:

@@ -6,7 +6,9 @@ simulator, and a MAVLink outage (an extension: PX4 answers ``mavlink_signal`` UN
 
 from __future__ import annotations
 
-from autopilot.common.failures import Failure, FailureError, Unit
+import math
+
+from autopilot.common.failures import Failure, FailureError, Kind, Unit
 from autopilot.common.mavlink_dialect import common as m
 from autopilot.mavlink.commands import Command, Result
 from autopilot.mavlink.port import Port, Sender
@@ -19,8 +21,15 @@ def inject_failure(port: Port, link: Sender, c: Command) -> Result:
     v = port.vehicle
     if not v.failure_injection_enabled:
         return Result(m.MAV_RESULT_DENIED, DISABLED)
+    value = p[3]
+    if not math.isfinite(value) or value == 0:  # unset: an IMU failure takes the vehicle's SYS_FAIL_{G,A}_*
+        try:
+            magnitude = v.failure_magnitude(Unit(int(p[0])), Kind(int(p[1])))
+        except (ValueError, OverflowError):  # unknown numbers: from_numbers says so
+            magnitude = None
+        value = value if magnitude is None else magnitude
     try:
-        f = Failure.from_numbers(p[0], p[1], p[2], p[3])
+        f = Failure.from_numbers(p[0], p[1], p[2], value)
     except FailureError as exc:
         return Result(m.MAV_RESULT_UNSUPPORTED, f"inject failure: {exc}")
     if f.unit is Unit.MAVLINK_SIGNAL:

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 from typing import Any, Protocol
 
 from autopilot.commander import MissionProgress, OffboardTarget
-from autopilot.common.failures import Failure
+from autopilot.common.failures import Failure, Kind, Unit
 from autopilot.common.fence import Geofence
 from autopilot.common.geo import GeoPoint
 from autopilot.common.linalg3 import Vec3
@@ -107,6 +107,10 @@ class Vehicle(Protocol):
 
     @property
     def failure_injection_enabled(self) -> bool: ...
+
+    def failure_magnitude(self, unit: Unit, kind: Kind) -> float | None:
+        """SYS_FAIL_{G,A}_*: the size of an IMU failure injected without one (None: the failure has none)."""
+        ...
 
     def inject_failure(self, f: Failure) -> tuple[bool, str]: ...
 

@@ -11,7 +11,7 @@ from typing import Any
 from pymavlink.dialects.v20 import all as all_dialect
 
 from autopilot.commander import MissionProgress, OffboardTarget
-from autopilot.common.failures import Failure
+from autopilot.common.failures import Failure, Kind, Unit
 from autopilot.common.fence import Geofence
 from autopilot.common.geo import DEFAULT_HOME, GeoPoint
 from autopilot.common.mavlink_dialect import common as m
@@ -19,6 +19,7 @@ from autopilot.common.modes import LandedState, Mode
 from autopilot.control.guidance import Waypoint
 from autopilot.control.sticks import Sticks
 from autopilot.failsafe import Link
+from autopilot.failure_params import FailureMagnitudes
 from autopilot.flight_controller import FlightControllerConfig
 from autopilot.mavlink.port import Port
 
@@ -174,6 +175,9 @@ class FakeVehicle:
 
     failure_injection_enabled: bool = True
     failures: list[Failure] = field(default_factory=list)
+
+    def failure_magnitude(self, unit: Unit, kind: Kind) -> float | None:
+        return FailureMagnitudes().of(unit, kind)
 
     def inject_failure(self, f: Failure) -> tuple[bool, str]:
         self.failures.append(f)

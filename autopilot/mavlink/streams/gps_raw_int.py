@@ -1,4 +1,8 @@
-"""GPS_RAW_INT (24): a 3D fix at the vehicle's position."""
+"""GPS_RAW_INT (24): a 3D fix at the vehicle's position.
+
+The simulated world has no geoid: its altitudes are the one height, so the WGS84 ellipsoid altitude (the
+extension field alt_ellipsoid, which PX4 fills and MAVSDK's raw_gps reads) equals the AMSL one (a geoid
+separation of 0 m)."""
 
 import math
 
@@ -22,6 +26,7 @@ def send(mav, t) -> bool:
         round(math.hypot(v[0], v[1]) * 100),
         cog,
         12,
+        round(g.alt * 1000),
     )
     return True
 

@@ -198,12 +198,12 @@ def test_imu_lost_in_flight_terminates(unit):
     assert not f.healthy(Unit.GYRO if unit == "gyro" else Unit.ACCEL)
 
 
-def _hover_through_imu_wrong(unit: str, bias: float) -> tuple[Flight, float]:
-    """A 4 m estimated hover, the bias in force from 14 s to 34 s: the flight, and the largest true altitude
-    deviation from the hover before it (sampled every 0.1 s)."""
+def _hover_through_imu_wrong(unit: str, bias: float, kind: Kind = Kind.WRONG) -> tuple[Flight, float]:
+    """A 4 m estimated hover, the failure (``bias``: its magnitude, 0 the default) in force from 14 s to 34 s: the
+    flight, and the largest true altitude deviation from the hover before it (sampled every 0.1 s)."""
     f = Flight(((0.0, 0.0, 4.0, 0.0),), duration=40.0, feedback="estimated").run(12.0)
     hover = f.altitude
-    f.run(14.5, (14.0, Failure.from_numbers(Unit.GYRO if unit == "gyro" else Unit.ACCEL, Kind.WRONG, 1, bias)))
+    f.run(14.5, (14.0, Failure.from_numbers(Unit.GYRO if unit == "gyro" else Unit.ACCEL, kind, 1, bias)))
     assert f.sim.failures.sensors, "the failure is in force"
     worst = 0.0
     while f.t < 34.0:
@@ -218,6 +218,15 @@ def test_imu_wrong_is_a_bias_the_estimated_hover_holds_its_altitude_through(unit
     f, worst = _hover_through_imu_wrong(unit, 0.0)
     assert worst < 1.0, worst
     assert f.fc.armed and f.healthy(Unit.GYRO if unit == "gyro" else Unit.ACCEL)
+
+
+@pytest.mark.parametrize("kind", [Kind.GARBAGE, Kind.DRIFT])
+@pytest.mark.parametrize("unit", ["gyro", "accel"])
+def test_imu_noise_and_drift_of_the_default_size_are_flown_through_within_1_m(unit, kind):
+    # PX4's suite injects garbage and drift with its default SYS_FAIL_{G,A}_* and expects the same 1 m band
+    f, worst = _hover_through_imu_wrong(unit, 0.0, kind)
+    assert worst < 1.0, worst
+    assert f.fc.armed
 
 
 def test_imu_wrong_reaches_the_flight():

@@ -1,10 +1,11 @@
 """What each injected failure does to the simulator's messages and commands (sim/failures.py)."""
 
 import math
+import statistics
 
 import pytest
 
-from autopilot.common.failures import FailureError, parse, schedule
+from autopilot.common.failures import Failure, FailureError, Kind, Unit, parse, schedule
 from autopilot.common.mavlink_dialect import common as m
 from autopilot.common.simlink.messages import HIL_SENSOR_ALL_FIELDS, HilGps, HilSensor
 from sim.failures import SLOW_EVERY, FailureSet
@@ -45,9 +46,29 @@ def test_slow_updates_one_step_in_ten_and_garbage_leaves_the_range():
     fresh = [fs.sensor(_sensor(k)).updated & m.HIL_SENSOR_UPDATED_XMAG for k in range(1, 1 + 3 * SLOW_EVERY)]
     assert sum(1 for b in fresh if b) == 3
     fs = FailureSet(seed=3)
-    fs.apply(parse("accel", "garbage"), 0.0, "test")
-    values = [abs(x) for k in range(50) for x in fs.sensor(_sensor(k)).accel]
-    assert max(values) > 157.0  # beyond a ±16 g sensor: the health monitor calls it garbage
+    fs.apply(parse("mag", "garbage"), 0.0, "test")
+    values = [abs(x) for k in range(50) for x in fs.sensor(_sensor(k)).mag]
+    assert max(values) > 4.0  # beyond a ±4 gauss sensor: the health monitor calls it garbage
+
+
+def test_imu_garbage_adds_white_noise_of_the_failures_sigma_and_keeps_the_sensor_plausible():
+    fs = FailureSet(seed=3)
+    fs.apply(Failure.from_numbers(Unit.ACCEL, Kind.GARBAGE, 1, 0.5), 0.0, "test")
+    errors = [a - b for k in range(4000) for a, b in zip(fs.sensor(_sensor(k)).accel, _sensor(k).accel, strict=True)]
+    assert statistics.fmean(errors) == pytest.approx(0.0, abs=0.03)
+    assert statistics.pstdev(errors) == pytest.approx(0.5, rel=0.05)
+    fs.apply(parse("accel", "ok"), 1.0, "test")
+    assert fs.sensor(_sensor(3)) == _sensor(3)
+
+
+def test_imu_drift_is_a_bias_growing_at_the_failures_rate_from_its_first_sample():
+    fs = FailureSet()
+    fs.apply(Failure.from_numbers(Unit.GYRO, Kind.DRIFT, 1, 0.01), 0.0, "test")
+    start = 100  # the first sample after the injection, at 1.0 s
+    offsets = {k: fs.sensor(_sensor(k)).gyro[1] - _sensor(k).gyro[1] for k in range(start, start + 201)}
+    assert offsets[start] == 0.0 and offsets[start + 100] == pytest.approx(0.01) and offsets[start + 200] == (
+        pytest.approx(0.02))
+    assert fs.sensor(_sensor(start + 300)).gyro[0] - _sensor(start + 300).gyro[0] == pytest.approx(0.03)
 
 
 def test_random_failures_repeat_with_the_seed():

@@ -117,3 +117,19 @@ def test_unset_parameters_nan_zero_or_int32_max_in_command_int_x_y_are_accepted(
                          42, INT32_MAX, NAN)  # fmt: skip
     svc.handle(rig.link, x_set)
     assert _ack(rig.link).result == m.MAV_RESULT_DENIED and rig.said("param5 is not used")
+
+
+def test_an_imu_failure_without_param4_takes_the_vehicles_sys_fail_magnitude_and_drift_is_accepted():
+    from autopilot.common.failures import Kind, Unit
+    from autopilot.failure_params import FailureMagnitudes
+    from autopilot.mavlink.commands import Command
+    from autopilot.mavlink.failure_injection import inject_failure
+
+    rig = Rig()
+    for kind, expected in ((Kind.GARBAGE, FailureMagnitudes().accel_noise), (Kind.DRIFT, FailureMagnitudes().accel_drift)):
+        c = Command(m.MAV_CMD_INJECT_FAILURE, (float(Unit.ACCEL), float(kind), 1.0, 0.0, 0.0, 0.0, 0.0), False)
+        assert inject_failure(rig.port, rig.link, c).result == m.MAV_RESULT_ACCEPTED
+        assert rig.vehicle.failures[-1].kind is kind and rig.vehicle.failures[-1].value == expected
+    c = Command(m.MAV_CMD_INJECT_FAILURE, (float(Unit.GYRO), float(Kind.WRONG), 1.0, 0.2, 0.0, 0.0, 0.0), False)
+    assert inject_failure(rig.port, rig.link, c).result == m.MAV_RESULT_ACCEPTED
+    assert rig.vehicle.failures[-1].value == 0.2  # param4 given: it wins
