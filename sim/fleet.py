@@ -55,6 +55,7 @@ m = mavutil.mavlink
 
 PX4_GCS_PORT = 14550  # every vehicle's ground-station link
 PX4_API_PORT = 14540  # vehicle N's API link: 14540 + N - 1
+PX4_PAYLOAD_PORT = 14280  # vehicle N listens for payload components on 14280 + N - 1
 ZENOH_PORT = transport.BASE_PORT + 1  # vehicle N's simulator link: 7446 + N
 STALE_S = 3.0
 SPEED_WINDOW_S = 5.0
@@ -104,6 +105,13 @@ def build_parser() -> argparse.ArgumentParser:
         type=int,
         metavar="PORT",
         help=f"UDP API port of vehicle 1, vehicle N on PORT + N - 1 (default {PX4_API_PORT})",
+    )
+    ports.add_argument(
+        "--payload-port",
+        type=int,
+        metavar="PORT",
+        help=f"UDP port vehicle 1 listens on for payload components (a smart battery), vehicle N on PORT + N - 1 "
+        f"(default {PX4_PAYLOAD_PORT}; none with --free-ports)",
     )
     ports.add_argument(
         "--zenoh-port",
@@ -192,6 +200,7 @@ def stack_from_args(args: argparse.Namespace) -> SitlStack:
         autopilot_args=tuple(args.autopilot_arg),
         gcs_port=port(args.gcs_port, PX4_GCS_PORT),
         api_port=port(args.api_port, PX4_API_PORT),
+        payload_port=port(args.payload_port, PX4_PAYLOAD_PORT),
         zenoh_port=None if args.router else port(args.zenoh_port, ZENOH_PORT),
         zenoh_router=args.router,
         zenoh_config=args.zenoh_config,

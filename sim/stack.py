@@ -148,6 +148,7 @@ class SitlStack:
     gcs_port: int | None = None  # fixed GCS port for every vehicle (PX4 SITL: 14550)
     api_port: int | None = None  # fixed API port of vehicle 1, then + 1 per vehicle (PX4 SITL: 14540)
     zenoh_port: int | None = None  # fixed Zenoh port of vehicle 1's simulator, then + 1 per vehicle
+    payload_port: int | None = None  # vehicle 1 listens there for payloads, then + 1 per vehicle (PX4: 14280)
     zenoh_router: str | None = None  # every process a Zenoh client of this router, e.g. "tcp/127.0.0.1:7447"
     zenoh_config: Path | None = None  # the clients' Zenoh JSON5 with zenoh_router (default: written by the stack)
     monitor: bool = False  # a third link per autopilot to one private port (monitor_url); health is checked there
@@ -266,6 +267,8 @@ class SitlStack:
         ]
         if self.monitor_port is not None:
             cmd += ["--mavlink", f"gcs=udpout:127.0.0.1:{self.monitor_port}"]
+        if self.payload_port is not None:
+            cmd += ["--mavlink", f"payload=udpin:127.0.0.1:{self.payload_port + ep.vehicle_id - 1}"]
         if self.realtime:
             cmd.append("--realtime")
         if self.storage and self.log_dir is not None:  # start() has made the log folder by then

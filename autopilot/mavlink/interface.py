@@ -20,6 +20,7 @@ from typing import Any, Protocol
 from autopilot.commander import News
 from autopilot.common.mavlink_dialect import common as m
 from autopilot.mavlink import dialect
+from autopilot.mavlink.battery_service import BatteryService
 from autopilot.mavlink.commands import CommandService
 from autopilot.mavlink.failure_injection import inject_failure
 from autopilot.mavlink.follow_target_service import FollowTargetService
@@ -48,6 +49,18 @@ class NewsSource(Vehicle, Protocol):
     def take_news(self) -> News: ...
 
 
+def _open(endpoint: Endpoint, sysid: int, signing_key: bytes | None) -> Link | None:
+    """The link of an endpoint; a payload link whose port is taken is left out (said in the log), the others
+    must open."""
+    try:
+        return Link(endpoint, sysid, signing_key=signing_key)
+    except OSError as exc:
+        if endpoint.kind != "payload":
+            raise
+        log.error("payload link %s not opened: %s", endpoint.url, exc)
+        return None
+
+
 class MavlinkInterface:
     def __init__(
         self,
@@ -63,7 +76,7 @@ class MavlinkInterface:
     ) -> None:
         self.vehicle = vehicle
         self.sysid = vehicle_id
-        self.links = [Link(e, vehicle_id, signing_key=signing_key) for e in endpoints]
+        self.links = [link for e in endpoints if (link := _open(e, vehicle_id, signing_key)) is not None]
         self.snapshot = snapshot
         self._now = 0.0
         self._pending_text: list[tuple[int, str]] = []
@@ -88,6 +101,7 @@ class MavlinkInterface:
         self.standard_modes = StandardModesService(port)
         self.follow = FollowTargetService(port)
         self.manual = ManualControlService(port)
+        self.batteries = BatteryService(port)
         # Files (docs/logs.md): log download and MAVLink FTP over the vehicle's storage, when it has one
         files: list[Any] = []
         if logs is not None:
@@ -111,6 +125,7 @@ class MavlinkInterface:
             self.standard_modes,
             self.follow,
             self.manual,
+            self.batteries,
             *files,
         ):
             for kind, handler in service.handlers().items():
@@ -189,6 +204,7 @@ class MavlinkInterface:
             mission_total=len(ms.items) if ms.items else 0xFFFF,
             mission_state=ms.state(),
             modes_seq=self.standard_modes.monitor_seq,
+            batteries=tuple(self.batteries.batteries.values()),
         )
         texts, self._pending_text = self._pending_text, []
         for link in self.links:
@@ -212,13 +228,13 @@ class MavlinkInterface:
         system ours and target component 1) is kept; anything else (broadcasts, no target, other systems, other
         components) goes, as received, to every other link that has heard its target (PX4's component_was_seen:
         system 0 needs anyone heard there), never back to the link it came from. Heartbeats too (PX4's
-        MAV_HB_FORW_EN default). Unlike PX4, a message whose source is this vehicle's sysid is never forwarded nor
-        remembered as heard: this vehicle has no other components, so it can only be its own traffic coming back
-        (a loop, or a fleet's shared ground-station port). With signing, only what the link accepts is forwarded:
+        MAV_HB_FORW_EN default). Unlike PX4, a message whose source is this vehicle's autopilot (sysid, 1) is
+        never forwarded nor remembered as heard: it can only be its own traffic coming back (a loop, or a fleet's
+        shared ground-station port); this vehicle's other components (a smart battery on the payload link) are. With signing, only what the link accepts is forwarded:
         signed messages, and unsigned ones of the read-only list (link.UNSIGNED_ALLOWED)."""
         buf = bytes(msg.get_msgbuf())
         src = frame_source(buf)
-        if src[0] == self.sysid:
+        if src == (self.sysid, COMPID):
             return
         accepted = accepted_when_signing(msg)
         if source.signing and not accepted:

@@ -1,6 +1,9 @@
 """One MAVLink endpoint (a pymavlink connection) with its own table of stream intervals.
 
-Kinds follow PX4 SITL: ``gcs`` (UDP 14550, PX4's NORMAL stream set) and ``api`` (UDP 14540 + id − 1, ONBOARD).
+Kinds follow PX4 SITL: ``gcs`` (UDP 14550, PX4's NORMAL stream set), ``api`` (UDP 14540 + id − 1, ONBOARD) and
+``payload`` (PX4 SITL listens on UDP 14280 + id − 1 for payloads and companion components, e.g. a smart battery:
+only HEARTBEAT by default here, where PX4 streams its ONBOARD set within 4 kB/s; a client asks for more with
+SET_MESSAGE_INTERVAL).
 Endpoints are pymavlink connection strings: ``udpout:HOST:PORT``, ``udpin:HOST:PORT``, ``tcpin:HOST:PORT``.
 
 Each link also remembers which (sysid, compid) it has heard from and can send a received frame on unchanged, for
@@ -21,20 +24,22 @@ log = logging.getLogger("autopilot.mavlink")
 
 GCS_PORT = 14550
 API_BASE_PORT = 14540
+PAYLOAD_BASE_PORT = 14280
+KINDS = ("gcs", "api", "payload")
 
 
 @dataclass(frozen=True)
 class Endpoint:
     url: str
-    kind: str = "gcs"  # "gcs" or "api": which default stream rates apply
+    kind: str = "gcs"  # "gcs", "api" or "payload": which default stream rates apply
 
     @classmethod
     def parse(cls, text: str) -> Endpoint:
         """``KIND=URL`` or ``URL`` (kind gcs), e.g. ``api=udpout:127.0.0.1:14540``."""
         kind, _, url = text.rpartition("=")
         kind = kind or "gcs"
-        if kind not in ("gcs", "api"):
-            raise ValueError(f"endpoint kind must be gcs or api, not {kind!r}")
+        if kind not in KINDS:
+            raise ValueError(f"endpoint kind must be gcs, api or payload, not {kind!r}")
         if url.split(":", 1)[0] not in ("udpout", "udpin", "tcpin", "tcp", "udp"):
             raise ValueError(f"unsupported MAVLink endpoint {url!r} (udpout:, udpin:, tcpin:)")
         return cls(url, kind)
@@ -100,6 +105,8 @@ class Link:
         self._default: dict[int, float | None] = {}
         for sid, st in STREAMS.items():
             hz = st.gcs_hz if endpoint.kind == "gcs" else st.api_hz
+            if endpoint.kind == "payload" and sid != mavutil.mavlink.MAVLINK_MSG_ID_HEARTBEAT:
+                hz = 0.0
             self._default[sid] = 1.0 / hz if hz > 0 else None
         self.intervals = dict(self._default)
         self._next: dict[int, float] = {}

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 from autopilot.common.geo import GeoPoint
 from autopilot.common.linalg3 import Vec3
@@ -46,3 +46,4 @@ class Telemetry(NamedTuple):
     actuators: ActuatorControls | None = None  # the last step's motor outputs (SERVO_OUTPUT_RAW)
     modes_seq: int | None = None  # AVAILABLE_MODES_MONITOR seq (standard-modes service); None: never changed
     orbit: Orbit | None = None  # the orbit flown, in ORBIT mode (ORBIT_EXECUTION_STATUS)
+    batteries: tuple[Any, ...] = ()  # other components' batteries (battery_service.Battery), after the own one

@@ -32,17 +32,18 @@ class Peer:
     def received(self, kind: str) -> list:
         return [x for x in self.got if x.get_type() == kind]
 
-    def send_as(self, sysid: int, name: str, *args, signed: bool | None = None) -> bytes:
-        """Send a message with this source sysid (and signing on or off); return its frame."""
+    def send_as(self, sysid: int, name: str, *args, signed: bool | None = None, compid: int | None = None) -> bytes:
+        """Send a message with this source sysid (and compid, signing on or off); return its frame."""
         mav = self.conn.mav
-        old_sys, old_sign = mav.srcSystem, mav.signing.sign_outgoing
+        old_sys, old_sign, old_comp = mav.srcSystem, mav.signing.sign_outgoing, mav.srcComponent
         mav.srcSystem = sysid
+        mav.srcComponent = old_comp if compid is None else compid
         if signed is not None:
             mav.signing.sign_outgoing = signed and mav.signing.secret_key is not None
         try:
             msg = getattr(mav, f"{name}_encode")(*args)
             buf = bytes(msg.pack(mav))
         finally:
-            mav.srcSystem, mav.signing.sign_outgoing = old_sys, old_sign
+            mav.srcSystem, mav.signing.sign_outgoing, mav.srcComponent = old_sys, old_sign, old_comp
         self.conn.write(buf)
         return buf

@@ -1,4 +1,5 @@
-"""BATTERY_STATUS (147): the simple battery model (autopilot/battery.py), voltages per cell."""
+"""BATTERY_STATUS (147): the simple battery model (autopilot/battery.py), voltages per cell, as id 0; then each
+battery another component of the vehicle reports (autopilot/mavlink/battery_service.py) with its own id."""
 
 from autopilot.common.mavlink_dialect import common as m
 from autopilot.mavlink.streams.stream import Stream
@@ -20,6 +21,9 @@ def send(mav, t) -> bool:
         -1,
         round(t.battery_remaining * 100),
     )
+    for b in t.batteries:
+        mav.battery_status_send(b.id, b.battery_function, b.type, b.temperature, list(b.voltages),
+                                b.current_battery, b.current_consumed, b.energy_consumed, b.battery_remaining)  # fmt: skip
     return True
 
 

@@ -111,10 +111,10 @@ def test_a_message_for_this_vehicle_alone_is_kept(vehicle):
     assert ack.result == m.MAV_RESULT_UNSUPPORTED
 
 
-def test_nothing_with_this_vehicles_sysid_is_forwarded_or_heard(vehicle):
+def test_nothing_from_this_vehicles_autopilot_is_forwarded_or_heard(vehicle):
     vehicle.hello(vehicle.gcs, vehicle.api)
-    vehicle.api.send_as(1, "statustext", m.MAV_SEVERITY_INFO, b"an echo of the vehicle")
-    vehicle.api.send_as(1, "heartbeat", m.MAV_TYPE_QUADROTOR, m.MAV_AUTOPILOT_PX4, 0, 0, 0)
+    vehicle.api.send_as(1, "statustext", m.MAV_SEVERITY_INFO, b"an echo of the vehicle", compid=1)
+    vehicle.api.send_as(1, "heartbeat", m.MAV_TYPE_QUADROTOR, m.MAV_AUTOPILOT_PX4, 0, 0, 0, compid=1)
     vehicle.pump()
     assert vehicle.gcs_link.forwarded == 0 and (1, 1) not in vehicle.api_link.seen
     # so a message for another component of this vehicle has nowhere to go either (no loop back to us)
@@ -196,3 +196,23 @@ def test_an_injected_outage_lets_its_ack_out_last_and_then_sends_nothing(vehicle
     time.sleep(0.05)
     vehicle.gcs.read()
     assert any(getattr(x, "text", "") == "MAVLink outage over" for x in vehicle.gcs.from_vehicle)
+
+
+def test_another_component_of_this_vehicle_is_forwarded_and_its_batteries_reported_but_not_a_payloads(vehicle):
+    # PX4's test_mavlink_battery_status: a smart battery (component 180 of system 1) on one link
+    vehicle.hello(vehicle.gcs, vehicle.api)
+    cells = [4000] * 4 + [65535] * 6
+    for battery_id, function, temperature in ((122, m.MAV_BATTERY_FUNCTION_PAYLOAD, 2600),
+                                              (120, m.MAV_BATTERY_FUNCTION_ALL, 2600),
+                                              (121, m.MAV_BATTERY_FUNCTION_ALL, 32767)):  # fmt: skip
+        vehicle.api.send_as(1, "battery_status", battery_id, function, m.MAV_BATTERY_TYPE_LIPO, temperature, cells,
+                            -1, -1, -1, 80, compid=180)  # fmt: skip
+    vehicle.pump()
+    forwarded = [b for b in vehicle.gcs.from_vehicle if b.get_type() == "BATTERY_STATUS"]  # system 1's traffic
+    assert sorted((b.get_srcComponent(), b.id) for b in forwarded if b.get_srcComponent() == 180) == [
+        (180, 120), (180, 121), (180, 122)]  # fmt: skip
+    vehicle.api_link.set_interval(m.MAVLINK_MSG_ID_BATTERY_STATUS, 100_000)
+    vehicle.pump(0.3)
+    own = {b.id: b for b in vehicle.api.from_vehicle if b.get_type() == "BATTERY_STATUS" and b.get_srcComponent() == 1}
+    assert set(own) == {0, 120, 121}  # never the payload's
+    assert own[120].temperature == 2600 and own[121].temperature == 32767 and list(own[121].voltages) == cells
