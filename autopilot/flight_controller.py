@@ -71,6 +71,7 @@ from autopilot.control.position import (
 from autopilot.control.sticks import Sticks
 from autopilot.estimation.estimator import Estimator, EstimatorParams
 from autopilot.failsafe import TERMINATE, Decision, FailsafeParams, Failsafes, Link, VehicleView
+from autopilot.actuator_outputs import OutputParams, set_actuators
 from autopilot.failure_params import FailureMagnitudes
 from autopilot.geofence import GeofenceParams
 from autopilot.health import NAMES as HEALTH_NAMES
@@ -120,6 +121,7 @@ class FlightControllerConfig:
     battery: BatteryParams = field(default_factory=BatteryParams)  # the pack and PX4's battery simulator
     failures: tuple[Scheduled, ...] = ()  # a scenario's [[faults]]; the autopilot applies its own units (battery)
     failure_magnitudes: FailureMagnitudes = field(default_factory=FailureMagnitudes)  # SYS_FAIL_{G,A}_*
+    outputs: OutputParams = field(default_factory=OutputParams)  # PWM_MAIN_FUNCn
     # PX4's flight envelope (the px4 profile); None: the paper's
     envelope: envelope.EnvelopeParams | None = optional(
         "the paper profile flies without PX4's envelope (start with --profile px4)"
@@ -367,6 +369,10 @@ class FlightController:
     @property
     def failure_injection_enabled(self) -> bool:
         return self.config.failsafe.failure_injection
+
+    def set_actuators(self, values: tuple[float, ...]) -> None:
+        """DO_SET_ACTUATOR (checked values, NaN unchanged): the peripheral outputs' actuator set."""
+        self.commander.actuator_set = set_actuators(self.commander.actuator_set, values)
 
     def failure_magnitude(self, unit: Unit, kind: Kind) -> float | None:
         """SYS_FAIL_{G,A}_*: the size of an IMU bias, noise or drift injected without one (None: no such failure)."""

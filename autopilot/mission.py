@@ -7,7 +7,14 @@ from dataclasses import replace
 
 from autopilot.common.geo import GeoPoint, geodetic_to_ned
 from autopilot.common.mavlink_dialect import common as m
-from autopilot.common.mission import FORCE_MAGIC, PAYLOAD_COMMANDS, RELATIVE_FRAMES, MissionItem, float_xy
+from autopilot.common.mission import (
+    FORCE_MAGIC,
+    PAYLOAD_COMMANDS,
+    RELATIVE_FRAMES,
+    MissionItem,
+    actuator_set_values,
+    float_xy,
+)
 from autopilot.control.guidance import (
     ACTION,
     DISARM,
@@ -18,6 +25,7 @@ from autopilot.control.guidance import (
     ROI,
     ROI_NONE,
     RTL,
+    SET_ACTUATOR,
     TAKEOFF,
     WAYPOINT,
     Waypoint,
@@ -90,14 +98,19 @@ def to_waypoints(items: list[MissionItem], home: GeoPoint, start: tuple[float, f
 
 
 def _action(it: MissionItem, home: GeoPoint, prev: tuple[float, float, float]) -> Waypoint:
-    """An item passed at once (PX4 sequences it and goes on): region of interest, VTOL transition, payload."""
+    """An item passed at once (PX4 sequences it and goes on): region of interest, VTOL transition, payload,
+    actuators, arming."""
     action, roi, note = "", None, ""
+    actuators: tuple[float, ...] = ()
     if it.command == m.MAV_CMD_DO_SET_ROI_LOCATION:  # a multicopter faces it (NaN-yaw items) until ROI_NONE
         action, roi = ROI, _ned(it, home, prev)
     elif it.command == m.MAV_CMD_DO_SET_ROI_NONE:
         action = ROI_NONE
     elif it.command == m.MAV_CMD_DO_LAND_START:  # only a marker (PX4 MissionBlock::issue_command)
         pass
+    elif it.command == m.MAV_CMD_DO_SET_ACTUATOR:
+        params = (it.param1, it.param2, it.param3, it.param4, float(it.x), float(it.y))
+        action, actuators = SET_ACTUATOR, actuator_set_values(params, int_xy=True)
     elif it.command == m.MAV_CMD_COMPONENT_ARM_DISARM:
         # a mission is flown armed, so arming changes nothing; a disarm is the commander's (refused in the air
         # unless forced with param2 21196, as PX4's commander refuses it)
@@ -108,4 +121,4 @@ def _action(it: MissionItem, home: GeoPoint, prev: tuple[float, float, float]) -
     else:
         note = f"item {it.seq}: no payload, {PAYLOAD_COMMANDS[it.command]} skipped"
     return Waypoint(prev, math.nan, DEFAULT_ACCEPTANCE_RADIUS, 5.0, 0.0, ACTION, it.seq, action=action, roi=roi,
-                    note=note[:50])  # fmt: skip
+                    note=note[:50], actuators=actuators)  # fmt: skip

@@ -158,7 +158,7 @@ def _rows(spec: Spec, f: dataclasses.Field, place: Place, also: tuple[Place, ...
     if not spec.axes:
         yield row(spec.name, spec.doc, place)
     for a in spec.axes:
-        yield row(f"{spec.name}_{a.suffix}", f"{spec.doc}, {a.doc}", replace(place, indices=a.indices))
+        yield row(f"{spec.name}{spec.sep}{a.suffix}", f"{spec.doc}, {a.doc}", replace(place, indices=a.indices))
 
 
 def table(root: type = FlightControllerConfig) -> list[Param]:

@@ -91,6 +91,7 @@ class Axis:
 
 RPY = (Axis("R", (0,), "axis R"), Axis("P", (1,), "axis P"), Axis("Y", (2,), "axis Y"))
 XY_Z = (Axis("XY", (0, 1), "horizontal"), Axis("Z", (2,), "vertical"))
+OUTPUTS = tuple(Axis(str(n), (n - 1,), f"output {n}") for n in range(1, 9))  # PX4's PWM_MAIN outputs 1-8
 
 
 @dataclass(frozen=True)
@@ -105,6 +106,7 @@ class Spec:
     disarmed_only: bool = False
     px4: bool = True  # PX4's parameter (its name, meaning and default); False: this project's own
     modelled: str = "yes"  # how much of PX4's meaning the vehicle flies (docs/parameters.md)
+    sep: str = "_"  # between the name and an axis suffix (PX4's numbered outputs have none: PWM_MAIN_FUNC1)
 
 
 def px4(

@@ -65,22 +65,11 @@ _M = Effect.MODEL
 _T = "autopilot_tester.py"
 _GEO = ("test_multicopter_emergency_geofence.py", "test_multicopter_contingency_geofence.py")
 _RTL = ("autopilot_tester_rtl.py", "test_multicopter_rtl.py", "test_multicopter_rtl_with_geofence.py")
-# PX4's output functions (PWM_MAIN_FUNCn values) are an enum without min/max: 0 disabled, 1 constant min,
-# 2 constant max, 101-112 motor n, 201-208 servo n, 301-306 peripheral via actuator set n, 400 landing gear,
-# 401 parachute, 402-409 RC roll/pitch/throttle/yaw/flaps/aux1-3... The range below is the span of those values.
-_FUNC_MAX = 2100.0
-_QUAD_MOTORS = {1: 101, 2: 102, 3: 103, 4: 104}  # PX4's quadrotor SITL airframes put motors 1-4 on outputs 1-4
-
-
 def _outputs() -> tuple[StoredParam, ...]:
+    """PWM limits of the outputs: PX4 SITL's simulated outputs use fixed values (autopilot/actuator_outputs.py),
+    the functions PWM_MAIN_FUNCn are modelled there."""
     rows: list[StoredParam] = []
     for n in range(1, 9):
-        rows.append(StoredParam(
-            f"PWM_MAIN_FUNC{n}", I, _QUAD_MOTORS.get(n, 0), 0, _FUNC_MAX, "", f"output {n} function (101-112 motor, "
-            "301-306 peripheral via actuator set 1-6, 0 disabled)", _M,
-            "test_mission_raw_items::test_mission_set_actuator_scaling sets PWM_MAIN_FUNC5 = 305 and expects "
-            "DO_SET_ACTUATOR param5 = 0.5 on ACTUATOR_OUTPUT_STATUS.actuator[4] = 1750 us (1000 + (v+1)/2*1000)",
-            (_T, "test_mission_raw_items.py"), "px4-ref"))  # fmt: skip
         rows.append(StoredParam(f"PWM_MAIN_MIN{n}", I, 1000, 800, 1400, "us", f"output {n} minimum PWM",
                                 users=("QGC",), source="px4-ref"))  # fmt: skip
         rows.append(StoredParam(f"PWM_MAIN_MAX{n}", I, 2000, 1600, 2200, "us", f"output {n} maximum PWM",

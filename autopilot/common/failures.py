@@ -90,10 +90,13 @@ DEFAULT_OUTAGE_S = 10.0
 # 0.1 rad/s, EKF2_ABL_LIM 0.4 m/s²), so a healthy vehicle holds its altitude through it, as PX4's suite expects.
 DEFAULT_GYRO_BIAS = 0.05  # rad/s
 DEFAULT_ACCEL_BIAS = 0.3  # m/s²
-# Noise of gyro / accel ``garbage`` (σ per axis) and growth of ``drift``: a poor IMU's noise, and a drift that
-# reaches about the default bias in the 20 s PX4's suite injects it for.
-DEFAULT_GYRO_NOISE = 0.05  # rad/s
-DEFAULT_ACCEL_NOISE = 1.0  # m/s²
+# Noise of gyro / accel ``garbage`` (σ per axis): about twice a hovering vehicle's own IMU σ on its noisiest axis
+# (0.016 rad/s roll rate, 0.053 m/s² vertical, measured through SCALED_IMU with estimated feedback), so it stands
+# out of the data (PX4's suite: more than twice the healthy σ on every axis) while a client that receives a few
+# noisy samples late still sees the quietest axis settle (less than twice its healthy σ afterwards). Growth of
+# ``drift``: it reaches about the default bias in the 20 s PX4's suite injects it for.
+DEFAULT_GYRO_NOISE = 0.03  # rad/s
+DEFAULT_ACCEL_NOISE = 0.1  # m/s²
 DEFAULT_GYRO_DRIFT = 0.0025  # rad/s per s
 DEFAULT_ACCEL_DRIFT = 0.015  # m/s² per s
 IMU_BIAS_LIMIT = {Unit.GYRO: 2.0, Unit.ACCEL: 20.0}  # the largest magnitude accepted (rad/s, m/s², and per s)

@@ -10,7 +10,9 @@ from __future__ import annotations
 import math
 from typing import NamedTuple
 
-from autopilot.common.command_checks import first_unused_set, invalid_param_result
+from collections.abc import Sequence
+
+from autopilot.common.command_checks import INT32_MAX, first_unused_set, invalid_param_result
 from autopilot.common.mavlink_dialect import common as m
 
 GLOBAL_FRAMES = (m.MAV_FRAME_GLOBAL, m.MAV_FRAME_GLOBAL_INT, m.MAV_FRAME_GLOBAL_RELATIVE_ALT,
@@ -36,8 +38,9 @@ PAYLOAD_COMMANDS = {
 # COMPONENT_ARM_DISARM item in a global frame is accepted, as PX4 accepts it).
 OTHER_COMMANDS = (m.MAV_CMD_NAV_RETURN_TO_LAUNCH, m.MAV_CMD_DO_CHANGE_SPEED, m.MAV_CMD_NAV_DELAY, m.MAV_CMD_DO_JUMP,
                   m.MAV_CMD_DO_SET_ROI_NONE, m.MAV_CMD_DO_VTOL_TRANSITION, m.MAV_CMD_DO_LAND_START,
-                  m.MAV_CMD_COMPONENT_ARM_DISARM, *PAYLOAD_COMMANDS)  # fmt: skip
+                  m.MAV_CMD_COMPONENT_ARM_DISARM, m.MAV_CMD_DO_SET_ACTUATOR, *PAYLOAD_COMMANDS)  # fmt: skip
 FORCE_MAGIC = 21196  # COMPONENT_ARM_DISARM param2 that forces arming/disarming (PX4, MAVSDK kill)
+ACTUATOR_SET_INT_SCALE = 1e7  # DO_SET_ACTUATOR's int x/y (MISSION_ITEM_INT, COMMAND_INT): value × 1e7
 MAX_JUMP_REPEAT = 10000
 MAX_ITEMS = 1000
 
@@ -73,6 +76,31 @@ def from_message(msg) -> MissionItem:
 def float_xy(item: MissionItem) -> tuple[float, float]:
     scale = 1e-4 if item.frame == m.MAV_FRAME_LOCAL_NED else 1e-7
     return item.x * scale, item.y * scale
+
+
+def actuator_set_values(params: Sequence[float], int_xy: bool) -> tuple[float, ...]:
+    """DO_SET_ACTUATOR's six values from params 1-6 (NaN: unchanged; int x/y: × 1e-7, INT32_MAX unchanged)."""
+    def xy(v: float) -> float:
+        if not int_xy:
+            return v
+        return math.nan if v == INT32_MAX else v / ACTUATOR_SET_INT_SCALE
+
+    return (*params[:4], xy(params[4]), xy(params[5]))
+
+
+def actuator_set_result(params: Sequence[float], int_xy: bool) -> int:
+    """MAV_MISSION_RESULT of DO_SET_ACTUATOR's parameters: each value in [−1, 1] or unset, actuator set index
+    (param7) 0, the only one (PX4's offset of 6 per index needs more than six outputs of that kind)."""
+    for i, v in enumerate(actuator_set_values(params, int_xy)):
+        if not (math.isnan(v) or -1.0 <= v <= 1.0):
+            return _INVALID[i]
+    if not (math.isnan(params[6]) or params[6] == 0.0):
+        return m.MAV_MISSION_INVALID_PARAM7
+    return m.MAV_MISSION_ACCEPTED
+
+
+_INVALID = (m.MAV_MISSION_INVALID_PARAM1, m.MAV_MISSION_INVALID_PARAM2, m.MAV_MISSION_INVALID_PARAM3,
+            m.MAV_MISSION_INVALID_PARAM4, m.MAV_MISSION_INVALID_PARAM5_X, m.MAV_MISSION_INVALID_PARAM6_Y)  # fmt: skip
 
 
 def unused_param_set(item: MissionItem) -> int:
@@ -113,12 +141,20 @@ def validate(item: MissionItem) -> int:
         return m.MAV_MISSION_INVALID_PARAM1  # −1 (a time of day) is not kept: there is no clock of day here
     elif item.command == m.MAV_CMD_COMPONENT_ARM_DISARM and item.param1 not in (0.0, 1.0):
         return m.MAV_MISSION_INVALID_PARAM1
+    elif item.command == m.MAV_CMD_DO_SET_ACTUATOR:
+        if item.frame != m.MAV_FRAME_MISSION:
+            return m.MAV_MISSION_UNSUPPORTED_FRAME
+        return actuator_set_result(_params(item), int_xy=True)
     elif item.command == m.MAV_CMD_DO_JUMP:
         if not (math.isfinite(item.param1) and item.param1 >= 0 and item.param1 == int(item.param1)):
             return m.MAV_MISSION_INVALID_PARAM1
         if not (math.isfinite(item.param2) and 0 <= item.param2 <= MAX_JUMP_REPEAT):
             return m.MAV_MISSION_INVALID_PARAM2
     return m.MAV_MISSION_ACCEPTED
+
+
+def _params(item: MissionItem) -> tuple[float, ...]:
+    return (item.param1, item.param2, item.param3, item.param4, float(item.x), float(item.y), item.z)
 
 
 def land_start_index(items: list[MissionItem]) -> int | None:

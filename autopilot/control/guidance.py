@@ -18,6 +18,7 @@ WAYPOINT, LAND, RTL, ACTION, JUMP = "waypoint", "land", "rtl", "action", "jump"
 ROI, ROI_NONE = "roi", "roi_none"  # Waypoint.action of DO_SET_ROI_LOCATION / DO_SET_ROI_NONE
 TAKEOFF = "takeoff"  # Waypoint.action of a NAV_TAKEOFF item (a WAYPOINT climbed at the take-off rate)
 DISARM, FORCE_DISARM = "disarm", "force_disarm"  # ACTION of a COMPONENT_ARM_DISARM item with param1 0
+SET_ACTUATOR = "set_actuator"  # ACTION of a DO_SET_ACTUATOR item (Waypoint.actuators)
 MAX_JUMPS_PER_STEP = 10  # PX4: "DO JUMP is cycling, giving up" after 10 jumps without a navigation item
 INTERNAL_SEQ = -2  # seq of a waypoint a mission conversion adds: not a mission item, never reported
 
@@ -38,6 +39,7 @@ class Waypoint:
     action: str = ""  # ACTION: ROI or ROI_NONE (the commander's region of interest), DISARM, else nothing
     roi: Vec3 | None = None  # ACTION with ROI: the point NaN-yaw items face, NED
     note: str = ""  # ACTION: a status text for the ground station when passed (said once per mission)
+    actuators: tuple[float, ...] = ()  # SET_ACTUATOR: the six actuator-set values, NaN unchanged
 
 
 def enu_to_ned_waypoint(x: float, y: float, z: float, heading: float, **kw: Any) -> Waypoint:

@@ -19,7 +19,7 @@ from typing import Any, NamedTuple
 from autopilot.common.command_checks import INT32_MAX, command_unused_param
 from autopilot.common.geo import GeoPoint, geodetic_to_ned
 from autopilot.common.mavlink_dialect import common as m
-from autopilot.common.mission import FORCE_MAGIC
+from autopilot.common.mission import FORCE_MAGIC, actuator_set_result, actuator_set_values
 from autopilot.common.modes import LandedState, Mode
 from autopilot.mavlink import identity
 from autopilot.mavlink.port import Handler, Port, Sender, Service
@@ -170,6 +170,15 @@ def change_speed(port: Port, link: Sender, c: Command) -> Result:
     return Result(m.MAV_RESULT_ACCEPTED)
 
 
+def set_actuator(port: Port, link: Sender, c: Command) -> Result:
+    """DO_SET_ACTUATOR: p1-p6 the values of actuator set 1-6 in [−1, 1] (NaN: unchanged; COMMAND_INT x/y × 1e-7,
+    INT32_MAX unchanged), p7 the actuator set index (0 only); for the outputs whose PWM_MAIN_FUNC is 301-306."""
+    if actuator_set_result(c.params, c.is_int) != m.MAV_MISSION_ACCEPTED:
+        return Result(m.MAV_RESULT_DENIED, "set actuator: values must be in [-1, 1], actuator set index 0")
+    port.vehicle.set_actuators(actuator_set_values(c.params, c.is_int))
+    return Result(m.MAV_RESULT_ACCEPTED)
+
+
 def get_home(port: Port, link: Sender, c: Command) -> Result:
     return Result(m.MAV_RESULT_ACCEPTED, then=_send_stream(port, link, m.MAVLINK_MSG_ID_HOME_POSITION))
 
@@ -217,6 +226,7 @@ HANDLERS: dict[int, CommandHandler] = {
     m.MAV_CMD_MISSION_START: mission_start,
     m.MAV_CMD_DO_SET_MODE: set_mode,
     m.MAV_CMD_GET_HOME_POSITION: get_home,
+    m.MAV_CMD_DO_SET_ACTUATOR: set_actuator,
     m.MAV_CMD_DO_REPOSITION: reposition,
     m.MAV_CMD_DO_CHANGE_SPEED: change_speed,
     m.MAV_CMD_DO_ORBIT: orbit,

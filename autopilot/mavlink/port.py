@@ -114,6 +114,10 @@ class Vehicle(Protocol):
 
     def inject_failure(self, f: Failure) -> tuple[bool, str]: ...
 
+    def set_actuators(self, values: tuple[float, ...]) -> None:
+        """DO_SET_ACTUATOR's six checked values (NaN: unchanged), for the peripheral outputs (PWM_MAIN_FUNC 301-306)."""
+        ...
+
 
 Handler = Callable[[Sender, Any], None]  # (the link it came from, the decoded pymavlink message)
 

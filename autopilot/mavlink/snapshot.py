@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 
+from autopilot.actuator_outputs import output_pwm
 from autopilot.common.linalg3 import Vec3
 from autopilot.common.rotations import Quat
 from autopilot.common.simlink.messages import Slots
@@ -63,4 +64,12 @@ def telemetry_from(fc: FlightController, state_values: tuple[float, ...] | None)
         imu=fc.last_sensor,
         actuators=fc.last_actuators,
         orbit=fc.orbit,
+        outputs=_outputs(fc),
     )
+
+
+def _outputs(fc: FlightController) -> tuple[int, ...] | None:
+    a = fc.last_actuators
+    if a is None:
+        return None
+    return tuple(output_pwm(fc.config.outputs.functions, a.motors, a.armed, fc.commander.actuator_set))

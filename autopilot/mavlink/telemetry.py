@@ -46,4 +46,5 @@ class Telemetry(NamedTuple):
     actuators: ActuatorControls | None = None  # the last step's motor outputs (SERVO_OUTPUT_RAW)
     modes_seq: int | None = None  # AVAILABLE_MODES_MONITOR seq (standard-modes service); None: never changed
     orbit: Orbit | None = None  # the orbit flown, in ORBIT mode (ORBIT_EXECUTION_STATUS)
+    outputs: tuple[int, ...] | None = None  # PWM µs of the eight outputs by function (ACTUATOR_OUTPUT_STATUS)
     batteries: tuple[Any, ...] = ()  # other components' batteries (battery_service.Battery), after the own one

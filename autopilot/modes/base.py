@@ -113,6 +113,7 @@ class Outbox:
     speed_request: float | None = None  # a mission's DO_CHANGE_SPEED, for the next Setpoint
     switch: tuple[Mode, TaskInput] | None = None  # the mode to switch to, and the input it starts from
     disarm: bool | None = None  # a mission's COMPONENT_ARM_DISARM item asks to disarm (True: forced)
+    actuators: tuple[float, ...] = ()  # a mission's DO_SET_ACTUATOR values (NaN: unchanged)
 
 
 @dataclass(frozen=True)

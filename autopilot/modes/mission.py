@@ -17,6 +17,7 @@ from autopilot.control.guidance import (
     ROI,
     ROI_NONE,
     RTL,
+    SET_ACTUATOR,
     TAKEOFF,
     WAYPOINT,
     Waypoint,
@@ -129,6 +130,8 @@ class MissionTask(Task):
             self.roi = None
         elif wp.action in (DISARM, FORCE_DISARM):
             self.out.disarm = wp.action == FORCE_DISARM
+        elif wp.action == SET_ACTUATOR:
+            self.out.actuators = wp.actuators
         if wp.note and wp.seq not in self.noted:
             self.noted.add(wp.seq)
             self.out.events.append(wp.note)

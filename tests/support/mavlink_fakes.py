@@ -176,6 +176,11 @@ class FakeVehicle:
     failure_injection_enabled: bool = True
     failures: list[Failure] = field(default_factory=list)
 
+    actuator_set: tuple[float, ...] = (math.nan,) * 6
+
+    def set_actuators(self, values: tuple[float, ...]) -> None:
+        self.actuator_set = tuple(old if math.isnan(new) else new for old, new in zip(self.actuator_set, values))
+
     def failure_magnitude(self, unit: Unit, kind: Kind) -> float | None:
         return FailureMagnitudes().of(unit, kind)
 

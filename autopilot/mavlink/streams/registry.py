@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from autopilot.mavlink.streams import (
+    actuator_output_status,
     asmc_debug,
     attitude,
     attitude_quaternion,
@@ -48,6 +49,7 @@ _MODULES = (
     scaled_imu,
     scaled_pressure,
     servo_output_raw,
+    actuator_output_status,
     current_mode,
     available_modes_monitor,
     orbit_execution_status,

@@ -30,7 +30,7 @@ def test_table_errors_finds_each_kind_of_mistake():
 
 
 @pytest.mark.parametrize("name", [
-    "COM_RCL_EXCEPT", "EKF2_HGT_REF", "PWM_MAIN_FUNC5", "RTL_TYPE", "SENS_BAR_AUTOCAL", "MPC_XY_P", "GF_SOURCE",
+    "COM_RCL_EXCEPT", "EKF2_HGT_REF", "RTL_TYPE", "SENS_BAR_AUTOCAL", "MPC_XY_P", "GF_SOURCE",
     "GF_CONT_H_MARGIN", "GF_CONT_ACTION", "COM_FAIL_ACT_T", "MC_AIRMODE", "CA_FAILURE_MODE", "RTL_APPR_FORCE",
     "MIS_TKO_LAND_REQ",
 ])  # fmt: skip
@@ -42,7 +42,7 @@ def test_every_name_the_suite_sets_or_gets_is_listed(name):
     ("COM_RCL_EXCEPT", "INT32", 0, 0, 31), ("EKF2_HGT_REF", "INT32", 1, 0, 3), ("RTL_TYPE", "INT32", 0, 0, 6),
     ("GF_SOURCE", "INT32", 0, 0, 1), ("GF_CONT_H_MARGIN", "REAL32", 0.0, 0.0, 10000.0),
     ("COM_FAIL_ACT_T", "REAL32", 5.0, 0.0, 25.0), ("MPC_XY_P", "REAL32", 0.95, 0.0, 2.0),
-    ("PWM_MAIN_FUNC1", "INT32", 101, 0, 2100), ("PWM_MAIN_FUNC5", "INT32", 0, 0, 2100),
+    ("PWM_MAIN_DIS5", "INT32", 900, 0, 2200),
 ])  # fmt: skip
 def test_px4_types_defaults_and_ranges(name, kind, default, lo, hi):
     p = BY_NAME[name]
@@ -55,6 +55,16 @@ def test_check_refuses_what_px4_refuses():
     assert "outside" in (rtl.check(7) or "")
     assert "integer" in (rtl.check(1.5) or "")
     assert "finite" in (BY_NAME["MPC_XY_P"].check(math.nan) or "")
+
+
+def test_the_names_the_suite_needs_are_modelled_where_their_effect_is_needed():
+    store = ParamStore(FlightController(FlightControllerConfig()))
+    for name, kind, default in (("PWM_MAIN_FUNC1", "INT32", 101), ("PWM_MAIN_FUNC5", "INT32", 0),
+                                ("SYS_FAIL_G_BIAS", "REAL32", 0.05), ("SYS_FAIL_A_NOISE", "REAL32", 0.1)):  # fmt: skip
+        i = store.index[name]
+        assert name not in BY_NAME and store.params[i].kind == kind and store.value(i) == pytest.approx(default)
+    store.set("PWM_MAIN_FUNC5", 305)
+    assert store.fc.config.outputs.functions[4] == 305
 
 
 def test_no_name_is_both_modelled_and_stored():
@@ -86,5 +96,4 @@ def test_model_rows_name_a_case_and_stored_rows_do_not_claim_one():
         "RTL_TYPE",
         "GF_CONT_H_MARGIN",
         "COM_FAIL_ACT_T",
-        "PWM_MAIN_FUNC5",
     }
