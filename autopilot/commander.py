@@ -12,7 +12,6 @@ from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from typing import NamedTuple, Protocol, TypeVar
 
-from autopilot import actuator_outputs
 from autopilot.checks import VehicleFacts, mode_refusal
 from autopilot.common.linalg3 import ZERO3, Vec3
 from autopilot.common.modes import LandedState, Mode
@@ -94,7 +93,6 @@ class Commander:
         self._task_t: float | None = None  # controller time of the active task's last update (None: not yet)
         self.ground_z = 0.0  # NED z of the take-off point (where the vehicle was armed)
         self.rally_points: tuple[Vec3, ...] = ()  # NED, from a rally upload
-        self.actuator_set: tuple[float, ...] = actuator_outputs.UNSET  # DO_SET_ACTUATOR's six values (NaN: unset)
         # inputs the tasks read: an offboard setpoint stream, a follow target, manual control sticks
         self.offboard: OffboardTarget | None = None  # set while a fresh setpoint stream exists
         self.target: TargetEstimate | None = None  # the FOLLOW_TARGET estimate; None: no (or a lost) target
@@ -254,16 +252,6 @@ class Commander:
         if switch is not None and self._enter(*switch)[0]:  # the task hands over (where, and its yaw setpoint)
             sp = self._update_task(t, v)
             self.out.switch = None  # one switch per step
-        if self.out.actuators:  # a mission's DO_SET_ACTUATOR item (its values were checked at upload)
-            self.actuator_set = actuator_outputs.set_actuators(self.actuator_set, self.out.actuators)
-            self.out.actuators = ()
-        disarm, self.out.disarm = self.out.disarm, None
-        if disarm is not None:
-            ok, why = self.disarm(force=disarm, why="disarmed by mission item")
-            if not ok:
-                self._alerts.append((SEVERITY_WARNING, why))
-            if not self.armed:
-                return Setpoint(position, ZERO3, yaw, idle=True)
         if self._mode_changed or self.out.speed_request is not None:
             sp = replace(sp, mode_changed=self._mode_changed, speed_limit=self.out.speed_request)
             self._mode_changed = False

@@ -11,6 +11,7 @@ MAV_CMD_INJECT_FAILURE whose param4 is 0 or NaN (what clients send) takes these;
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 from autopilot.common.failures import (
     DEFAULT_ACCEL_BIAS,
@@ -29,23 +30,24 @@ _G, _A = IMU_BIAS_LIMIT[Unit.GYRO], IMU_BIAS_LIMIT[Unit.ACCEL]
 _WHY = "this project's default (PX4's not found)"
 
 
+def _magnitude(default: float, name: str, hi: float, unit: str, doc: str) -> Any:
+    return px4(default, name, 0.0, hi, unit, doc, modelled=f"yes; {_WHY}")
+
+
 @dataclass(frozen=True)
 class FailureMagnitudes:
-    gyro_bias: float = px4(DEFAULT_GYRO_BIAS, "SYS_FAIL_G_BIAS", 0.0, _G, "rad/s",
-                           "gyro 'wrong' failure: bias added on each axis", modelled=f"yes; {_WHY}")  # fmt: skip
-    accel_bias: float = px4(DEFAULT_ACCEL_BIAS, "SYS_FAIL_A_BIAS", 0.0, _A, "m/s^2",
-                            "accel 'wrong' failure: bias added on each axis", modelled=f"yes; {_WHY}")  # fmt: skip
-    gyro_noise: float = px4(DEFAULT_GYRO_NOISE, "SYS_FAIL_G_NOISE", 0.0, _G, "rad/s",
-                            "gyro 'garbage' failure: standard deviation of the white noise added on each axis",
-                            modelled=f"yes; {_WHY}")  # fmt: skip
-    accel_noise: float = px4(DEFAULT_ACCEL_NOISE, "SYS_FAIL_A_NOISE", 0.0, _A, "m/s^2",
-                             "accel 'garbage' failure: standard deviation of the white noise added on each axis",
-                             modelled=f"yes; {_WHY}")  # fmt: skip
-    gyro_drift: float = px4(DEFAULT_GYRO_DRIFT, "SYS_FAIL_G_DRIFT", 0.0, _G, "rad/s^2",
-                            "gyro 'drift' failure: growth rate of the bias on each axis", modelled=f"yes; {_WHY}")  # fmt: skip
-    accel_drift: float = px4(DEFAULT_ACCEL_DRIFT, "SYS_FAIL_A_DRIFT", 0.0, _A, "m/s^3",
-                             "accel 'drift' failure: growth rate of the bias on each axis",
-                             modelled=f"yes; {_WHY}")  # fmt: skip
+    gyro_bias: float = _magnitude(DEFAULT_GYRO_BIAS, "SYS_FAIL_G_BIAS", _G, "rad/s",
+                                  "gyro 'wrong' failure: bias added on each axis")  # fmt: skip
+    accel_bias: float = _magnitude(DEFAULT_ACCEL_BIAS, "SYS_FAIL_A_BIAS", _A, "m/s^2",
+                                   "accel 'wrong' failure: bias added on each axis")  # fmt: skip
+    gyro_noise: float = _magnitude(DEFAULT_GYRO_NOISE, "SYS_FAIL_G_NOISE", _G, "rad/s",
+                                   "gyro 'garbage' failure: white noise sigma on each axis")  # fmt: skip
+    accel_noise: float = _magnitude(DEFAULT_ACCEL_NOISE, "SYS_FAIL_A_NOISE", _A, "m/s^2",
+                                    "accel 'garbage' failure: white noise sigma on each axis")  # fmt: skip
+    gyro_drift: float = _magnitude(DEFAULT_GYRO_DRIFT, "SYS_FAIL_G_DRIFT", _G, "rad/s^2",
+                                   "gyro 'drift' failure: growth rate of the bias on each axis")  # fmt: skip
+    accel_drift: float = _magnitude(DEFAULT_ACCEL_DRIFT, "SYS_FAIL_A_DRIFT", _A, "m/s^3",
+                                    "accel 'drift' failure: growth rate of the bias on each axis")  # fmt: skip
 
     def of(self, unit: Unit, kind: Kind) -> float | None:
         """The magnitude of an IMU failure, or None for a failure that has none here."""

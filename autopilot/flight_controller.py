@@ -12,6 +12,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
 from typing import NamedTuple
 
+from autopilot.actuator_outputs import UNSET, OutputParams, set_actuators
 from autopilot.battery import Battery, BatteryParams
 from autopilot.checks import VehicleFacts, arming_refusal
 from autopilot.commander import (
@@ -71,7 +72,6 @@ from autopilot.control.position import (
 from autopilot.control.sticks import Sticks
 from autopilot.estimation.estimator import Estimator, EstimatorParams
 from autopilot.failsafe import TERMINATE, Decision, FailsafeParams, Failsafes, Link, VehicleView
-from autopilot.actuator_outputs import OutputParams, set_actuators
 from autopilot.failure_params import FailureMagnitudes
 from autopilot.geofence import GeofenceParams
 from autopilot.health import NAMES as HEALTH_NAMES
@@ -191,6 +191,7 @@ class FlightController:
         self.failsafes = Failsafes(lambda: self.config)
         self._silence: dict[Link, float | None] = {}  # what the MAVLink services report (report_link)
         self._lost_imu: list[str] = []  # IMU sensors that failed on this step, for the failsafe
+        self.actuator_set: tuple[float, ...] = UNSET  # DO_SET_ACTUATOR's six values (NaN: unset)
         self._to_simulator: list[Failure] = []  # failures for the simulator, sent before the next actuator message
         self._scheduled = [s for s in config.failures if s.failure.unit in AUTOPILOT_UNITS]
         self.speed_override: float | None = None  # m/s, see set_cruise_speed
@@ -372,7 +373,20 @@ class FlightController:
 
     def set_actuators(self, values: tuple[float, ...]) -> None:
         """DO_SET_ACTUATOR (checked values, NaN unchanged): the peripheral outputs' actuator set."""
-        self.commander.actuator_set = set_actuators(self.commander.actuator_set, values)
+        self.actuator_set = set_actuators(self.actuator_set, values)
+
+    def _mission_requests(self) -> None:
+        """What a passed mission item asks of the vehicle besides flying: DO_SET_ACTUATOR values (checked at
+        upload), a disarm (refused in the air unless forced, as PX4's commander refuses it)."""
+        out = self.commander.out
+        if out.actuators:
+            self.set_actuators(out.actuators)
+            out.actuators = ()
+        if out.disarm is not None:
+            ok, why = self.commander.disarm(force=out.disarm, why="disarmed by mission item")
+            out.disarm = None
+            if not ok:
+                self.commander.report(why, SEVERITY_WARNING)
 
     def failure_magnitude(self, unit: Unit, kind: Kind) -> float | None:
         """SYS_FAIL_{G,A}_*: the size of an IMU bias, noise or drift injected without one (None: no such failure)."""
@@ -450,6 +464,7 @@ class FlightController:
         self.commander.position_valid = self.failsafes.position_valid
         self._auto_start()
         sp = self.commander.setpoint(self.time, st.position, st.velocity, yaw_from_quat(st.q))
+        self._mission_requests()
         self.last_setpoint = sp
         airborne = st.position[2] < self.commander.ground_z - self.config.airborne_altitude
         self._follow_setpoint_news(sp)

@@ -25,7 +25,6 @@ import math
 from dataclasses import dataclass
 from typing import Literal
 
-
 Kind = Literal["INT32", "REAL32"]
 
 
@@ -65,6 +64,8 @@ _M = Effect.MODEL
 _T = "autopilot_tester.py"
 _GEO = ("test_multicopter_emergency_geofence.py", "test_multicopter_contingency_geofence.py")
 _RTL = ("autopilot_tester_rtl.py", "test_multicopter_rtl.py", "test_multicopter_rtl_with_geofence.py")
+
+
 def _outputs() -> tuple[StoredParam, ...]:
     """PWM limits of the outputs: PX4 SITL's simulated outputs use fixed values (autopilot/actuator_outputs.py),
     the functions PWM_MAIN_FUNCn are modelled there."""

@@ -7,9 +7,9 @@ command's param4: a motor's remaining effectiveness for motor ``wrong`` (0..1, d
 seconds for ``mavlink_signal off`` (default 10), the bias of gyro or accel ``wrong`` (rad/s or m/s² added to each
 axis), the standard deviation of gyro or accel ``garbage`` (white noise added to each axis) and the growth rate
 of gyro or accel ``drift`` (a bias growing linearly from the injection); 0 or NaN, which is what clients send in
-an unused param4, take the default (the vehicle's SYS_FAIL_{G,A}_* parameters, autopilot/failure_params.py). The simulator applies sensor, GPS and motor failures (it owns
-them); the autopilot applies battery and MAVLink-link failures (docs/px4-compatibility.md §9 lists every
-combination and what it does).
+an unused param4, take the default (the vehicle's SYS_FAIL_{G,A}_* parameters, autopilot/failure_params.py).
+The simulator applies sensor, GPS and motor failures (it owns them); the autopilot applies battery and
+MAVLink-link failures (docs/px4-compatibility.md §9 lists every combination and what it does).
 """
 
 from __future__ import annotations
@@ -140,7 +140,9 @@ class Failure:
                 value = _IMU_DEFAULT[u, k]
             size = abs(value) if k is Kind.WRONG else value  # a bias has a sign; a noise or a drift rate is a size
             if not 0.0 < size <= IMU_BIAS_LIMIT[u]:
-                what = {Kind.WRONG: "bias (param4), either sign,", Kind.GARBAGE: "noise (param4)"}.get(k, "drift (param4)")
+                what = {Kind.WRONG: "bias (param4), either sign,", Kind.GARBAGE: "noise (param4)"}.get(
+                    k, "drift (param4)"
+                )
                 raise FailureError(f"{u.name.lower()} {k.name.lower()}: {what} must be in (0, {IMU_BIAS_LIMIT[u]:g}]")
         elif u is Unit.MAVLINK_SIGNAL and k is Kind.OFF:
             value = DEFAULT_OUTAGE_S if not math.isfinite(value) or value == 0 else value

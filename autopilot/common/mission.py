@@ -8,9 +8,8 @@ MISSION_ITEM is converted on arrival.
 from __future__ import annotations
 
 import math
-from typing import NamedTuple
-
 from collections.abc import Sequence
+from typing import NamedTuple
 
 from autopilot.common.command_checks import INT32_MAX, first_unused_set, invalid_param_result
 from autopilot.common.mavlink_dialect import common as m
@@ -80,6 +79,7 @@ def float_xy(item: MissionItem) -> tuple[float, float]:
 
 def actuator_set_values(params: Sequence[float], int_xy: bool) -> tuple[float, ...]:
     """DO_SET_ACTUATOR's six values from params 1-6 (NaN: unchanged; int x/y: × 1e-7, INT32_MAX unchanged)."""
+
     def xy(v: float) -> float:
         if not int_xy:
             return v

@@ -249,8 +249,9 @@ class MavlinkInterface:
         system 0 needs anyone heard there), never back to the link it came from. Heartbeats too (PX4's
         MAV_HB_FORW_EN default). Unlike PX4, a message whose source is this vehicle's autopilot (sysid, 1) is
         never forwarded nor remembered as heard: it can only be its own traffic coming back (a loop, or a fleet's
-        shared ground-station port); this vehicle's other components (a smart battery on the payload link) are. With signing, only what the link accepts is forwarded:
-        signed messages, and unsigned ones of the read-only list (link.UNSIGNED_ALLOWED)."""
+        shared ground-station port); this vehicle's other components (a smart battery on the payload link) are.
+        With signing, only what the link accepts is forwarded: signed messages, and unsigned ones of the
+        read-only list (link.UNSIGNED_ALLOWED)."""
         buf = bytes(msg.get_msgbuf())
         src = frame_source(buf)
         if src == (self.sysid, COMPID):

@@ -91,10 +91,14 @@ class ParamService(Service):
             return
         self._changed_at = None
         values = self.store.values()
-        for i, (old, new) in enumerate(zip(self._values, values, strict=True)):
-            if old != new:
-                self.port.broadcast(lambda mav, i=i: self.send_value(mav, i))
+        changed = [i for i, (old, new) in enumerate(zip(self._values, values, strict=True)) if old != new]
         self._values = values
+        if changed:
+            self.port.broadcast(lambda mav: self._send_values(mav, changed))
+
+    def _send_values(self, mav: Any, indices: list[int]) -> None:
+        for i in indices:
+            self.send_value(mav, i)
 
     def poll(self, now: float) -> None:
         """Stream PER_POLL more values of each requested list; send the changed values to every link."""

@@ -72,4 +72,4 @@ def _outputs(fc: FlightController) -> tuple[int, ...] | None:
     a = fc.last_actuators
     if a is None:
         return None
-    return tuple(output_pwm(fc.config.outputs.functions, a.motors, a.armed, fc.commander.actuator_set))
+    return tuple(output_pwm(fc.config.outputs.functions, a.motors, a.armed, fc.actuator_set))

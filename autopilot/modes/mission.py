@@ -8,20 +8,8 @@ from typing import NamedTuple
 
 from autopilot.common.linalg3 import ZERO3, Vec3
 from autopilot.common.modes import Mode
-from autopilot.control.guidance import (
-    DISARM,
-    FORCE_DISARM,
-    INTERNAL_SEQ,
-    JUMP,
-    LAND,
-    ROI,
-    ROI_NONE,
-    RTL,
-    SET_ACTUATOR,
-    TAKEOFF,
-    WAYPOINT,
-    Waypoint,
-)
+from autopilot.control import guidance
+from autopilot.control.guidance import INTERNAL_SEQ, JUMP, LAND, ROI, ROI_NONE, RTL, TAKEOFF, WAYPOINT, Waypoint
 from autopilot.modes.base import Setpoint, Task, TaskContext, TaskInput
 from autopilot.modes.descent import Descent
 
@@ -128,9 +116,9 @@ class MissionTask(Task):
             self.roi = wp.roi
         elif wp.action == ROI_NONE:
             self.roi = None
-        elif wp.action in (DISARM, FORCE_DISARM):
-            self.out.disarm = wp.action == FORCE_DISARM
-        elif wp.action == SET_ACTUATOR:
+        elif wp.action in (guidance.DISARM, guidance.FORCE_DISARM):
+            self.out.disarm = wp.action == guidance.FORCE_DISARM
+        elif wp.action == guidance.SET_ACTUATOR:
             self.out.actuators = wp.actuators
         if wp.note and wp.seq not in self.noted:
             self.noted.add(wp.seq)

@@ -80,7 +80,11 @@ def test_the_store_holds_them_typed_range_checked_and_persisted(tmp_path):
     assert store.value(i) == pytest.approx(0.95) and store.params[i].kind == "REAL32"
     assert store.set("MPC_XY_P", 1.95) == pytest.approx(1.95)
     assert store.set("SENS_BAR_AUTOCAL", 0) == 0.0
-    for name, bad, why in (("MPC_XY_P", 2.5, "outside"), ("RTL_TYPE", 1.5, "integer"), ("MPC_XY_P", math.inf, "finite")):
+    for name, bad, why in (
+        ("MPC_XY_P", 2.5, "outside"),
+        ("RTL_TYPE", 1.5, "integer"),
+        ("MPC_XY_P", math.inf, "finite"),
+    ):
         with pytest.raises(ParamError, match=why):
             store.set(name, bad)
     assert store.value(i) == pytest.approx(1.95)

@@ -66,8 +66,11 @@ def test_imu_drift_is_a_bias_growing_at_the_failures_rate_from_its_first_sample(
     fs.apply(Failure.from_numbers(Unit.GYRO, Kind.DRIFT, 1, 0.01), 0.0, "test")
     start = 100  # the first sample after the injection, at 1.0 s
     offsets = {k: fs.sensor(_sensor(k)).gyro[1] - _sensor(k).gyro[1] for k in range(start, start + 201)}
-    assert offsets[start] == 0.0 and offsets[start + 100] == pytest.approx(0.01) and offsets[start + 200] == (
-        pytest.approx(0.02))
+    assert (
+        offsets[start] == 0.0
+        and offsets[start + 100] == pytest.approx(0.01)
+        and offsets[start + 200] == (pytest.approx(0.02))
+    )
     assert fs.sensor(_sensor(start + 300)).gyro[0] - _sensor(start + 300).gyro[0] == pytest.approx(0.03)
 
 

@@ -126,7 +126,10 @@ def test_an_imu_failure_without_param4_takes_the_vehicles_sys_fail_magnitude_and
     from autopilot.mavlink.failure_injection import inject_failure
 
     rig = Rig()
-    for kind, expected in ((Kind.GARBAGE, FailureMagnitudes().accel_noise), (Kind.DRIFT, FailureMagnitudes().accel_drift)):
+    for kind, expected in (
+        (Kind.GARBAGE, FailureMagnitudes().accel_noise),
+        (Kind.DRIFT, FailureMagnitudes().accel_drift),
+    ):
         c = Command(m.MAV_CMD_INJECT_FAILURE, (float(Unit.ACCEL), float(kind), 1.0, 0.0, 0.0, 0.0, 0.0), False)
         assert inject_failure(rig.port, rig.link, c).result == m.MAV_RESULT_ACCEPTED
         assert rig.vehicle.failures[-1].kind is kind and rig.vehicle.failures[-1].value == expected
