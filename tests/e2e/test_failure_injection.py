@@ -85,6 +85,7 @@ async def _mavsdk_failures(port):
     from mavsdk.asyncio.plugins.failure.failure import FailureAsync
     from mavsdk.asyncio.plugins.param.param import ParamAsync
     from mavsdk.plugins.failure import FailureError, FailureType, FailureUnit
+    from mavsdk.plugins.param import ParamError
 
     async with Mavsdk(Configuration.create_with_component_type(ComponentType.GROUND_STATION)) as sdk:
         await sdk.add_any_connection(f"udpin://127.0.0.1:{port}")
@@ -98,6 +99,21 @@ async def _mavsdk_failures(port):
         with pytest.raises(FailureError) as exc:
             await failure.inject(FailureUnit.SENSOR_AIRSPEED, FailureType.OFF, 0)
         assert "UNSUPPORTED" in str(exc.value).upper()
+        # PX4's test_reject_mid_air_when_disabled: the plugin learns SYS_FAILURE_EN = 0 from the PARAM_VALUE the
+        # vehicle sends to every link after the change, and answers DISABLED without sending the command
+        await param.set_param_int("SYS_FAILURE_EN", 0)
+        await asyncio.sleep(0.5)
+        with pytest.raises(FailureError) as exc:
+            await failure.inject(FailureUnit.SYSTEM_MOTOR, FailureType.OFF, 1)
+        assert "DISABLED" in str(exc.value).upper()
+        # an unknown name: PARAM_ERROR DOES_NOT_EXIST ends MAVSDK's request at once, no retries to a timeout
+        t0 = time.monotonic()
+        with pytest.raises(ParamError) as perr:
+            await param.get_param_float("NO_SUCH_PARAM")
+        assert "TIMEOUT" not in str(perr.value).upper() and time.monotonic() - t0 < 2.0
+        with pytest.raises(ParamError) as perr:
+            await param.set_param_float("NO_SUCH_PARAM", 1.0)
+        assert "TIMEOUT" not in str(perr.value).upper()
 
 
 def test_mavsdk_failure_plugin(procs):
