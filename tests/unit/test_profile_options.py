@@ -41,3 +41,13 @@ def test_fleet_takes_the_profile_and_reports_it():
 ])  # fmt: skip
 def test_gcs_fly_sitl_flies_the_papers_mission_as_the_paper(argv, profile):
     assert sitl_profile(gcs_parser().parse_args(argv)) == profile
+
+
+def test_sim_sitl_gives_every_autopilot_px4s_payload_link_unless_ports_are_free():
+    stack = fleet.stack_from_args(fleet.build_parser().parse_args(["--vehicles", "2"]))
+    assert stack.payload_port == 14280
+    for vid in (1, 2):
+        cmd = stack._autopilot_command(VehicleEndpoints(vid, 14550, 14539 + vid, "tcp/127.0.0.1:7447"))
+        assert f"payload=udpin:127.0.0.1:{14279 + vid}" in cmd  # PX4 SITL: 14280 + instance
+    assert fleet.stack_from_args(fleet.build_parser().parse_args(["--free-ports"])).payload_port is None
+    assert not any("payload=" in a for a in SitlStack()._autopilot_command(VehicleEndpoints(1, 1, 2, "tcp/x:1")))
