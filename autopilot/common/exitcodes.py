@@ -23,6 +23,7 @@ class ExitCode(IntEnum):
     REFUSED = 3  # gcs: the vehicle refused (its MAV_RESULT or MAV_MISSION_RESULT is printed)
     PEER_LOST = 3  # sim: the autopilot lost or never seen; autopilot (--exit-on-sim-loss): the simulator lost
     NOT_HEALTHY = 3  # sim sitl: the fleet did not start or become healthy in time
+    CLUSTER_LOST = 3  # sim compare: the scheduler or the local workers lost (the journal keeps what arrived)
     FLIGHT_FAILED = 4  # gcs: mission not completed, vehicle lost, or it left the commanded mode
     KILLED = 4  # sim sitl: stopped, but a process had to be killed
     INTERRUPTED = 130  # gcs, sim compare: Ctrl-C (128 + SIGINT)

@@ -12,6 +12,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import NamedTuple, Protocol
 
+from autopilot.common.airframe import Airframe
 from autopilot.common.linalg3 import ZERO3, Vec3
 from autopilot.common.modes import Mode
 from autopilot.common.rotations import Quat
@@ -102,6 +103,8 @@ class Config(Protocol):
     def commander(self) -> ModeParams: ...
     @property
     def envelope(self) -> EnvelopeParams | None: ...
+    @property
+    def airframe(self) -> Airframe: ...
 
 
 @dataclass
