@@ -91,12 +91,13 @@ DEFAULT_OUTAGE_S = 10.0
 DEFAULT_GYRO_BIAS = 0.05  # rad/s
 DEFAULT_ACCEL_BIAS = 0.3  # m/s²
 # Noise of gyro / accel ``garbage`` (σ per axis): about twice a hovering vehicle's own IMU σ on its noisiest axis
-# (0.016 rad/s roll rate, 0.053 m/s² vertical, measured through SCALED_IMU with estimated feedback), so it stands
-# out of the data (PX4's suite: more than twice the healthy σ on every axis) while a client that receives a few
-# noisy samples late still sees the quietest axis settle (less than twice its healthy σ afterwards). Growth of
-# ``drift``: it reaches about the default bias in the 20 s PX4's suite injects it for.
-DEFAULT_GYRO_NOISE = 0.03  # rad/s
-DEFAULT_ACCEL_NOISE = 0.1  # m/s²
+# (0.016-0.025 rad/s roll rate, 0.053 m/s² vertical, measured through SCALED_IMU with estimated feedback), so it
+# stands out of the data (PX4's suite: more than twice the healthy σ on every axis), and no more, so that the
+# quietest axis (yaw rate 0.0024 rad/s, forward 0.012 m/s²) settles below twice its σ although a client receives
+# the first samples after OK a little late. Growth of ``drift``: it reaches about the default bias in the 20 s
+# PX4's suite injects it for.
+DEFAULT_GYRO_NOISE = 0.045  # rad/s
+DEFAULT_ACCEL_NOISE = 0.12  # m/s²
 DEFAULT_GYRO_DRIFT = 0.0025  # rad/s per s
 DEFAULT_ACCEL_DRIFT = 0.015  # m/s² per s
 IMU_BIAS_LIMIT = {Unit.GYRO: 2.0, Unit.ACCEL: 20.0}  # the largest magnitude accepted (rad/s, m/s², and per s)

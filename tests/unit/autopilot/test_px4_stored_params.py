@@ -5,6 +5,7 @@ import math
 
 import pytest
 
+from autopilot.common.failures import DEFAULT_ACCEL_NOISE
 from autopilot.flight_controller import FlightController, FlightControllerConfig
 from autopilot.params import ParamError, ParamStore, table
 from autopilot.px4_stored_params import BY_NAME, STORED_PARAMS, Effect, StoredParam, table_errors
@@ -59,8 +60,9 @@ def test_check_refuses_what_px4_refuses():
 
 def test_the_names_the_suite_needs_are_modelled_where_their_effect_is_needed():
     store = ParamStore(FlightController(FlightControllerConfig()))
-    for name, kind, default in (("PWM_MAIN_FUNC1", "INT32", 101), ("PWM_MAIN_FUNC5", "INT32", 0),
-                                ("SYS_FAIL_G_BIAS", "REAL32", 0.05), ("SYS_FAIL_A_NOISE", "REAL32", 0.1)):  # fmt: skip
+    modelled = (("PWM_MAIN_FUNC1", "INT32", 101), ("PWM_MAIN_FUNC5", "INT32", 0), ("SYS_FAIL_G_BIAS", "REAL32", 0.05),
+                ("SYS_FAIL_A_NOISE", "REAL32", DEFAULT_ACCEL_NOISE))  # fmt: skip
+    for name, kind, default in modelled:
         i = store.index[name]
         assert name not in BY_NAME and store.params[i].kind == kind and store.value(i) == pytest.approx(default)
     store.set("PWM_MAIN_FUNC5", 305)
