@@ -114,11 +114,11 @@ def test_a_statustext_from_the_api_link_reaches_the_ground_station_and_nothing_c
     api.conn.mav.statustext_send(m.MAV_SEVERITY_INFO, b"hello from the api link")
     got = gcs.recv(["STATUSTEXT"], timeout=5, cond=lambda s: s.text == "hello from the api link")
     assert (got.get_srcSystem(), got.get_srcComponent()) == (245, 190)  # unchanged, not re-sent as the vehicle
-    # a message with the vehicle's own sysid (its own traffic coming back) is not forwarded: the marker sent after
-    # it arrives alone
-    api.conn.mav.srcSystem = 1
+    # a message from the vehicle's own autopilot (its own traffic coming back) is not forwarded: the marker sent
+    # after it arrives alone
+    api.conn.mav.srcSystem, api.conn.mav.srcComponent = 1, 1
     api.conn.mav.statustext_send(m.MAV_SEVERITY_INFO, b"an echo of the vehicle")
-    api.conn.mav.srcSystem = 245
+    api.conn.mav.srcSystem, api.conn.mav.srcComponent = 245, 190
     api.conn.mav.statustext_send(m.MAV_SEVERITY_INFO, b"marker")
     gcs.recv(["STATUSTEXT"], timeout=5, cond=lambda s: s.text == "marker")
     assert "an echo of the vehicle" not in gcs.texts
