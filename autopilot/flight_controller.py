@@ -12,6 +12,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
 from typing import NamedTuple
 
+from autopilot.actuator_outputs import UNSET, OutputParams, set_actuators
 from autopilot.battery import Battery, BatteryParams
 from autopilot.checks import VehicleFacts, arming_refusal
 from autopilot.commander import (
@@ -71,6 +72,7 @@ from autopilot.control.position import (
 from autopilot.control.sticks import Sticks
 from autopilot.estimation.estimator import Estimator, EstimatorParams
 from autopilot.failsafe import TERMINATE, Decision, FailsafeParams, Failsafes, Link, VehicleView
+from autopilot.failure_params import FailureMagnitudes
 from autopilot.geofence import GeofenceParams
 from autopilot.health import NAMES as HEALTH_NAMES
 from autopilot.health import HealthParams, SensorHealth
@@ -119,6 +121,8 @@ class FlightControllerConfig:
     health: HealthParams = field(default_factory=HealthParams)
     battery: BatteryParams = field(default_factory=BatteryParams)  # the pack and PX4's battery simulator
     failures: tuple[Scheduled, ...] = ()  # a scenario's [[faults]]; the autopilot applies its own units (battery)
+    failure_magnitudes: FailureMagnitudes = field(default_factory=FailureMagnitudes)  # SYS_FAIL_{G,A}_*
+    outputs: OutputParams = field(default_factory=OutputParams)  # PWM_MAIN_FUNCn
     # PX4's flight envelope (the px4 profile); None: the paper's
     envelope: envelope.EnvelopeParams | None = optional(
         "the paper profile flies without PX4's envelope (start with --profile px4)"
@@ -188,6 +192,7 @@ class FlightController:
         self.failsafes = Failsafes(lambda: self.config)
         self._silence: dict[Link, float | None] = {}  # what the MAVLink services report (report_link)
         self._lost_imu: list[str] = []  # IMU sensors that failed on this step, for the failsafe
+        self.actuator_set: tuple[float, ...] = UNSET  # DO_SET_ACTUATOR's six values (NaN: unset)
         self._to_simulator: list[Failure] = []  # failures for the simulator, sent before the next actuator message
         self._scheduled = [s for s in config.failures if s.failure.unit in AUTOPILOT_UNITS]
         self.speed_override: float | None = None  # m/s, see set_cruise_speed
@@ -382,6 +387,27 @@ class FlightController:
     def failure_injection_enabled(self) -> bool:
         return self.config.failsafe.failure_injection
 
+    def set_actuators(self, values: tuple[float, ...]) -> None:
+        """DO_SET_ACTUATOR (checked values, NaN unchanged): the peripheral outputs' actuator set."""
+        self.actuator_set = set_actuators(self.actuator_set, values)
+
+    def _mission_requests(self) -> None:
+        """What a passed mission item asks of the vehicle besides flying: DO_SET_ACTUATOR values (checked at
+        upload), a disarm (refused in the air unless forced, as PX4's commander refuses it)."""
+        out = self.commander.out
+        if out.actuators:
+            self.set_actuators(out.actuators)
+            out.actuators = ()
+        if out.disarm is not None:
+            ok, why = self.commander.disarm(force=out.disarm, why="disarmed by mission item")
+            out.disarm = None
+            if not ok:
+                self.commander.report(why, SEVERITY_WARNING)
+
+    def failure_magnitude(self, unit: Unit, kind: Kind) -> float | None:
+        """SYS_FAIL_{G,A}_*: the size of an IMU bias, noise or drift injected without one (None: no such failure)."""
+        return self.config.failure_magnitudes.of(unit, kind)
+
     def inject_failure(self, f: Failure) -> tuple[bool, str]:
         """Put a failure in force where it lives: battery here, sensors, GPS and motors in the simulator (sent with
         the next step's answer). MAVLink-link failures belong to the MAVLink interface, not here."""
@@ -454,6 +480,7 @@ class FlightController:
         self.commander.position_valid = self.failsafes.position_valid
         self._auto_start()
         sp = self.commander.setpoint(self.time, st.position, st.velocity, yaw_from_quat(st.q))
+        self._mission_requests()
         self.last_setpoint = sp
         airborne = st.position[2] < self.commander.ground_z - self.config.airborne_altitude
         self._follow_setpoint_news(sp)

@@ -7,15 +7,25 @@ from dataclasses import replace
 
 from autopilot.common.geo import GeoPoint, geodetic_to_ned
 from autopilot.common.mavlink_dialect import common as m
-from autopilot.common.mission import PAYLOAD_COMMANDS, RELATIVE_FRAMES, MissionItem, float_xy
+from autopilot.common.mission import (
+    FORCE_MAGIC,
+    PAYLOAD_COMMANDS,
+    RELATIVE_FRAMES,
+    MissionItem,
+    actuator_set_values,
+    float_xy,
+)
 from autopilot.control.guidance import (
     ACTION,
+    DISARM,
+    FORCE_DISARM,
     INTERNAL_SEQ,
     JUMP,
     LAND,
     ROI,
     ROI_NONE,
     RTL,
+    SET_ACTUATOR,
     TAKEOFF,
     WAYPOINT,
     Waypoint,
@@ -88,17 +98,27 @@ def to_waypoints(items: list[MissionItem], home: GeoPoint, start: tuple[float, f
 
 
 def _action(it: MissionItem, home: GeoPoint, prev: tuple[float, float, float]) -> Waypoint:
-    """An item passed at once (PX4 sequences it and goes on): region of interest, VTOL transition, payload."""
+    """An item passed at once (PX4 sequences it and goes on): region of interest, VTOL transition, payload,
+    actuators, arming."""
     action, roi, note = "", None, ""
+    actuators: tuple[float, ...] = ()
     if it.command == m.MAV_CMD_DO_SET_ROI_LOCATION:  # a multicopter faces it (NaN-yaw items) until ROI_NONE
         action, roi = ROI, _ned(it, home, prev)
     elif it.command == m.MAV_CMD_DO_SET_ROI_NONE:
         action = ROI_NONE
     elif it.command == m.MAV_CMD_DO_LAND_START:  # only a marker (PX4 MissionBlock::issue_command)
         pass
+    elif it.command == m.MAV_CMD_DO_SET_ACTUATOR:
+        params = (it.param1, it.param2, it.param3, it.param4, float(it.x), float(it.y))
+        action, actuators = SET_ACTUATOR, actuator_set_values(params, int_xy=True)
+    elif it.command == m.MAV_CMD_COMPONENT_ARM_DISARM:
+        # a mission is flown armed, so arming changes nothing; a disarm is the commander's (refused in the air
+        # unless forced with param2 21196, as PX4's commander refuses it)
+        if it.param1 == 0.0:
+            action = FORCE_DISARM if it.param2 == FORCE_MAGIC else DISARM
     elif it.command == m.MAV_CMD_DO_VTOL_TRANSITION:  # PX4 passes it on a vehicle that is not a VTOL
         note = f"item {it.seq}: not a VTOL, transition skipped"
     else:
         note = f"item {it.seq}: no payload, {PAYLOAD_COMMANDS[it.command]} skipped"
     return Waypoint(prev, math.nan, DEFAULT_ACCEPTANCE_RADIUS, 5.0, 0.0, ACTION, it.seq, action=action, roi=roi,
-                    note=note[:50])  # fmt: skip
+                    note=note[:50], actuators=actuators)  # fmt: skip

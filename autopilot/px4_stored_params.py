@@ -14,7 +14,8 @@ the vehicle changes it:
 (PX4's parameter reference, not re-read in the source) or ``tests`` (the name is in PX4's test files, the numbers
 are not in any PX4 source found: the row's default and range are this project's choice and say so).
 
-This module is data and checks only: the parameter service reads :data:`STORED_PARAMS`.
+This module is data and checks only: the parameter store (autopilot/params.py) holds :data:`STORED_PARAMS` beside
+the configuration's parameters, and docs/parameters.md lists them as "stored, no effect here".
 """
 
 from __future__ import annotations
@@ -23,8 +24,6 @@ import enum
 import math
 from dataclasses import dataclass
 from typing import Literal
-
-from autopilot.common.failures import DEFAULT_ACCEL_BIAS, DEFAULT_GYRO_BIAS, IMU_BIAS_LIMIT, Unit
 
 Kind = Literal["INT32", "REAL32"]
 
@@ -65,22 +64,13 @@ _M = Effect.MODEL
 _T = "autopilot_tester.py"
 _GEO = ("test_multicopter_emergency_geofence.py", "test_multicopter_contingency_geofence.py")
 _RTL = ("autopilot_tester_rtl.py", "test_multicopter_rtl.py", "test_multicopter_rtl_with_geofence.py")
-# PX4's output functions (PWM_MAIN_FUNCn values) are an enum without min/max: 0 disabled, 1 constant min,
-# 2 constant max, 101-112 motor n, 201-208 servo n, 301-306 peripheral via actuator set n, 400 landing gear,
-# 401 parachute, 402-409 RC roll/pitch/throttle/yaw/flaps/aux1-3... The range below is the span of those values.
-_FUNC_MAX = 2100.0
-_QUAD_MOTORS = {1: 101, 2: 102, 3: 103, 4: 104}  # PX4's quadrotor SITL airframes put motors 1-4 on outputs 1-4
 
 
 def _outputs() -> tuple[StoredParam, ...]:
+    """PWM limits of the outputs: PX4 SITL's simulated outputs use fixed values (autopilot/actuator_outputs.py),
+    the functions PWM_MAIN_FUNCn are modelled there."""
     rows: list[StoredParam] = []
     for n in range(1, 9):
-        rows.append(StoredParam(
-            f"PWM_MAIN_FUNC{n}", I, _QUAD_MOTORS.get(n, 0), 0, _FUNC_MAX, "", f"output {n} function (101-112 motor, "
-            "301-306 peripheral via actuator set 1-6, 0 disabled)", _M,
-            "test_mission_raw_items::test_mission_set_actuator_scaling sets PWM_MAIN_FUNC5 = 305 and expects "
-            "DO_SET_ACTUATOR param5 = 0.5 on ACTUATOR_OUTPUT_STATUS.actuator[4] = 1750 us (1000 + (v+1)/2*1000)",
-            (_T, "test_mission_raw_items.py"), "px4-ref"))  # fmt: skip
         rows.append(StoredParam(f"PWM_MAIN_MIN{n}", I, 1000, 800, 1400, "us", f"output {n} minimum PWM",
                                 users=("QGC",), source="px4-ref"))  # fmt: skip
         rows.append(StoredParam(f"PWM_MAIN_MAX{n}", I, 2000, 1600, 2200, "us", f"output {n} maximum PWM",
@@ -167,35 +157,6 @@ STORED_PARAMS: tuple[StoredParam, ...] = (
         "motor failure handling: 0 ignore, 1 remove the motor (and its opposite) from the allocation",
         users=("test_multicopter_failure_injection.py",),
         source="px4-ref",
-    ),
-    # --- failure injection magnitudes -------------------------------------------------------------------------
-    StoredParam(
-        "SYS_FAIL_A_BIAS",
-        R,
-        DEFAULT_ACCEL_BIAS,
-        0.0,
-        IMU_BIAS_LIMIT[Unit.ACCEL],
-        "m/s^2",
-        "accel 'wrong' failure: bias added on each axis",
-        _M,
-        "test_multicopter_failure_injection::test_hold_altitude_through_imu_failure[accel]: altitude "
-        "held within 1 m for 20 s of the bias",
-        ("test_multicopter_failure_injection.py",),
-        "tests",
-    ),
-    StoredParam(
-        "SYS_FAIL_G_BIAS",
-        R,
-        DEFAULT_GYRO_BIAS,
-        0.0,
-        IMU_BIAS_LIMIT[Unit.GYRO],
-        "rad/s",
-        "gyro 'wrong' failure: bias added on each axis",
-        _M,
-        "test_multicopter_failure_injection::test_hold_altitude_through_imu_failure[gyro]: altitude "
-        "held within 1 m for 20 s of the bias",
-        ("test_multicopter_failure_injection.py",),
-        "tests",
     ),
     # --- geofence ---------------------------------------------------------------------------------------------
     StoredParam(

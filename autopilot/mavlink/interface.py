@@ -20,6 +20,7 @@ from typing import Any, Protocol
 from autopilot.commander import News
 from autopilot.common.mavlink_dialect import common as m
 from autopilot.mavlink import dialect
+from autopilot.mavlink.battery_service import BatteryService
 from autopilot.mavlink.commands import CommandService
 from autopilot.mavlink.failure_injection import inject_failure
 from autopilot.mavlink.follow_target_service import FollowTargetService
@@ -48,6 +49,28 @@ class NewsSource(Vehicle, Protocol):
     def take_news(self) -> News: ...
 
 
+def stream_clock(clock: float, last: tuple[float, float] | None, wall: float, sim: float) -> float:
+    """The time streams are paced on, after a poll at (``wall``, ``sim``) s; ``last``: the previous poll's. PX4
+    paces its streams on its own clock, the lockstep one, so a simulation run at twice real time streams at twice
+    the wall rate; while the simulation stalls, wall time keeps the heartbeat going. So the clock moves by the
+    larger of the two steps (a simulated step is capped at 1 s: a jump of that clock is no burst of streams)."""
+    if last is None:
+        return wall
+    return clock + max(wall - last[0], min(sim - last[1], 1.0), 0.0)
+
+
+def _open(endpoint: Endpoint, sysid: int, signing_key: bytes | None) -> Link | None:
+    """The link of an endpoint; a payload link whose port is taken is left out (said in the log), the others
+    must open."""
+    try:
+        return Link(endpoint, sysid, signing_key=signing_key)
+    except OSError as exc:
+        if endpoint.kind != "payload":
+            raise
+        log.error("payload link %s not opened: %s", endpoint.url, exc)
+        return None
+
+
 class MavlinkInterface:
     def __init__(
         self,
@@ -63,13 +86,16 @@ class MavlinkInterface:
     ) -> None:
         self.vehicle = vehicle
         self.sysid = vehicle_id
-        self.links = [Link(e, vehicle_id, signing_key=signing_key) for e in endpoints]
+        self.links = [link for e in endpoints if (link := _open(e, vehicle_id, signing_key)) is not None]
         self.snapshot = snapshot
         self._now = 0.0
         self._pending_text: list[tuple[int, str]] = []
         self.text_listeners: list[Callable[[int, str], None]] = []  # (MAV_SEVERITY, text) of every status text
         self._telemetry: Telemetry | None = None
         self._outage_until: float | None = None
+        # the stream clock (docs/conventions.md, Clocks): advances by the larger of the wall and simulated steps
+        self._stream_clock = 0.0
+        self._last_clocks: tuple[float, float] | None = None  # (wall, simulated) at the previous poll
         port = Port(
             vehicle_id,
             vehicle,
@@ -88,16 +114,14 @@ class MavlinkInterface:
         self.standard_modes = StandardModesService(port)
         self.follow = FollowTargetService(port)
         self.manual = ManualControlService(port)
+        self.batteries = BatteryService(port)
         # Files (docs/logs.md): log download and MAVLink FTP over the vehicle's storage, when it has one
         files: list[Any] = []
         if logs is not None:
             files.append(LogService(logs, port))
         if storage is not None:
             defaults = param_defaults or [params.value(i) for i in range(len(params))]
-            pck = StoreParamFiles(
-                params, defaults, lambda i: port.broadcast(lambda mav: self.params.send_value(mav, i))
-            )
-            files.append(FtpService(storage, port, pck))
+            files.append(FtpService(storage, port, StoreParamFiles(params, defaults)))
         self.commands.register(m.MAV_CMD_DO_SET_MISSION_CURRENT, self.mission.command_set_current)
         self.commands.register(m.MAV_CMD_DO_LAND_START, self.mission.command_land_start)
         self.commands.register(m.MAV_CMD_INJECT_FAILURE, inject_failure)
@@ -114,6 +138,7 @@ class MavlinkInterface:
             self.standard_modes,
             self.follow,
             self.manual,
+            self.batteries,
             *files,
         ):
             for kind, handler in service.handlers().items():
@@ -192,13 +217,20 @@ class MavlinkInterface:
             mission_total=len(ms.items) if ms.items else 0xFFFF,
             mission_state=ms.state(),
             modes_seq=self.standard_modes.monitor_seq,
+            batteries=tuple(self.batteries.batteries.values()),
         )
         texts, self._pending_text = self._pending_text, []
+        clock = self._advance_stream_clock(now, t.time_boot_ms * 1e-3)
         for link in self.links:
             for severity, text in texts:
                 link.mav.statustext_send(severity, text.encode())
-            for stream in link.due(now):
+            for stream in link.due(clock):
                 stream.send(link.mav, t)
+
+    def _advance_stream_clock(self, wall: float, sim: float) -> float:
+        self._stream_clock = stream_clock(self._stream_clock, self._last_clocks, wall, sim)
+        self._last_clocks = (wall, sim)
+        return self._stream_clock
 
     def _dispatch(self, link: Link, msg: Any) -> None:
         handler = self._table.get(msg.get_type())
@@ -215,13 +247,14 @@ class MavlinkInterface:
         system ours and target component 1) is kept; anything else (broadcasts, no target, other systems, other
         components) goes, as received, to every other link that has heard its target (PX4's component_was_seen:
         system 0 needs anyone heard there), never back to the link it came from. Heartbeats too (PX4's
-        MAV_HB_FORW_EN default). Unlike PX4, a message whose source is this vehicle's sysid is never forwarded nor
-        remembered as heard: this vehicle has no other components, so it can only be its own traffic coming back
-        (a loop, or a fleet's shared ground-station port). With signing, only what the link accepts is forwarded:
-        signed messages, and unsigned ones of the read-only list (link.UNSIGNED_ALLOWED)."""
+        MAV_HB_FORW_EN default). Unlike PX4, a message whose source is this vehicle's autopilot (sysid, 1) is
+        never forwarded nor remembered as heard: it can only be its own traffic coming back (a loop, or a fleet's
+        shared ground-station port); this vehicle's other components (a smart battery on the payload link) are.
+        With signing, only what the link accepts is forwarded: signed messages, and unsigned ones of the
+        read-only list (link.UNSIGNED_ALLOWED)."""
         buf = bytes(msg.get_msgbuf())
         src = frame_source(buf)
-        if src[0] == self.sysid:
+        if src == (self.sysid, COMPID):
             return
         accepted = accepted_when_signing(msg)
         if source.signing and not accepted:

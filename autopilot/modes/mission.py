@@ -133,6 +133,10 @@ class MissionTask(Task):
             self.roi = wp.roi
         elif wp.action == ROI_NONE:
             self.roi = None
+        elif wp.action in (guidance.DISARM, guidance.FORCE_DISARM):
+            self.out.disarm = wp.action == guidance.FORCE_DISARM
+        elif wp.action == guidance.SET_ACTUATOR:
+            self.out.actuators = wp.actuators
         if wp.note and wp.seq not in self.noted:
             self.noted.add(wp.seq)
             self.out.events.append(wp.note)
