@@ -57,8 +57,9 @@ def _pwm(u: float) -> int:
     return round(PWM_MIN + (PWM_MAX - PWM_MIN) * min(max(u, 0.0), 1.0))
 
 
-def output_pwm(functions: Sequence[int], motors: Sequence[float] | None, armed: bool,
-               actuator_set: Sequence[float]) -> list[int]:  # fmt: skip
+def output_pwm(
+    functions: Sequence[int], motors: Sequence[float] | None, armed: bool, actuator_set: Sequence[float]
+) -> list[int]:
     """The PWM µs of each output: ``motors`` the rotor commands ω_cmd/ω_max (quad-X order, None before the first
     step), ``actuator_set`` the DO_SET_ACTUATOR values."""
     out = []

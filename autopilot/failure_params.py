@@ -36,18 +36,32 @@ def _magnitude(default: float, name: str, hi: float, unit: str, doc: str) -> Any
 
 @dataclass(frozen=True)
 class FailureMagnitudes:
-    gyro_bias: float = _magnitude(DEFAULT_GYRO_BIAS, "SYS_FAIL_G_BIAS", _G, "rad/s",
-                                  "gyro 'wrong' failure: bias added on each axis")  # fmt: skip
-    accel_bias: float = _magnitude(DEFAULT_ACCEL_BIAS, "SYS_FAIL_A_BIAS", _A, "m/s^2",
-                                   "accel 'wrong' failure: bias added on each axis")  # fmt: skip
-    gyro_noise: float = _magnitude(DEFAULT_GYRO_NOISE, "SYS_FAIL_G_NOISE", _G, "rad/s",
-                                   "gyro 'garbage' failure: white noise sigma on each axis")  # fmt: skip
-    accel_noise: float = _magnitude(DEFAULT_ACCEL_NOISE, "SYS_FAIL_A_NOISE", _A, "m/s^2",
-                                    "accel 'garbage' failure: white noise sigma on each axis")  # fmt: skip
-    gyro_drift: float = _magnitude(DEFAULT_GYRO_DRIFT, "SYS_FAIL_G_DRIFT", _G, "rad/s^2",
-                                   "gyro 'drift' failure: growth rate of the bias on each axis")  # fmt: skip
-    accel_drift: float = _magnitude(DEFAULT_ACCEL_DRIFT, "SYS_FAIL_A_DRIFT", _A, "m/s^3",
-                                    "accel 'drift' failure: growth rate of the bias on each axis")  # fmt: skip
+    gyro_bias: float = _magnitude(
+        DEFAULT_GYRO_BIAS, "SYS_FAIL_G_BIAS", _G, "rad/s", "gyro 'wrong' failure: bias added on each axis"
+    )
+    accel_bias: float = _magnitude(
+        DEFAULT_ACCEL_BIAS, "SYS_FAIL_A_BIAS", _A, "m/s^2", "accel 'wrong' failure: bias added on each axis"
+    )
+    gyro_noise: float = _magnitude(
+        DEFAULT_GYRO_NOISE, "SYS_FAIL_G_NOISE", _G, "rad/s", "gyro 'garbage' failure: white noise sigma on each axis"
+    )
+    accel_noise: float = _magnitude(
+        DEFAULT_ACCEL_NOISE, "SYS_FAIL_A_NOISE", _A, "m/s^2", "accel 'garbage' failure: white noise sigma on each axis"
+    )
+    gyro_drift: float = _magnitude(
+        DEFAULT_GYRO_DRIFT,
+        "SYS_FAIL_G_DRIFT",
+        _G,
+        "rad/s^2",
+        "gyro 'drift' failure: growth rate of the bias on each axis",
+    )
+    accel_drift: float = _magnitude(
+        DEFAULT_ACCEL_DRIFT,
+        "SYS_FAIL_A_DRIFT",
+        _A,
+        "m/s^3",
+        "accel 'drift' failure: growth rate of the bias on each axis",
+    )
 
     def of(self, unit: Unit, kind: Kind) -> float | None:
         """The magnitude of an IMU failure, or None for a failure that has none here."""

@@ -47,8 +47,12 @@ def _ned(item: MissionItem, home: GeoPoint, prev: tuple[float, float, float]) ->
     return (n, e, down)
 
 
-def to_waypoints(items: list[MissionItem], home: GeoPoint, start: tuple[float, float, float],
-                 radius: float = DEFAULT_ACCEPTANCE_RADIUS) -> tuple[Waypoint, ...]:  # fmt: skip
+def to_waypoints(
+    items: list[MissionItem],
+    home: GeoPoint,
+    start: tuple[float, float, float],
+    radius: float = DEFAULT_ACCEPTANCE_RADIUS,
+) -> tuple[Waypoint, ...]:
     """Guidance waypoints for a validated mission; ``start`` is where a 0/0 position means "here"; ``radius`` the
     acceptance radius of items that give none (PX4: NAV_ACC_RAD)."""
     out: list[Waypoint] = []
@@ -87,8 +91,19 @@ def to_waypoints(items: list[MissionItem], home: GeoPoint, start: tuple[float, f
         elif it.command == m.MAV_CMD_NAV_DELAY:  # PX4: reached at once where the vehicle is, then waits param1 s
             out.append(Waypoint(prev, math.nan, math.inf, 5.0, it.param1, WAYPOINT, it.seq))
         elif it.command == m.MAV_CMD_DO_JUMP:  # targets resolved below, once every item has its index
-            out.append(Waypoint(prev, math.nan, DEFAULT_ACCEPTANCE_RADIUS, 5.0, 0.0, JUMP, it.seq,
-                                jump_to=int(it.param1), repeat=int(it.param2)))  # fmt: skip
+            out.append(
+                Waypoint(
+                    prev,
+                    math.nan,
+                    DEFAULT_ACCEPTANCE_RADIUS,
+                    5.0,
+                    0.0,
+                    JUMP,
+                    it.seq,
+                    jump_to=int(it.param1),
+                    repeat=int(it.param2),
+                )
+            )
         elif it.command == m.MAV_CMD_DO_CHANGE_SPEED:  # a new speed limit from here on (-1/-2: unchanged)
             speed = it.param2 if math.isfinite(it.param2) and it.param2 > 0 else math.nan
             out.append(Waypoint(prev, math.nan, DEFAULT_ACCEPTANCE_RADIUS, 5.0, 0.0, ACTION, it.seq, speed))
@@ -120,5 +135,16 @@ def _action(it: MissionItem, home: GeoPoint, prev: tuple[float, float, float]) -
         note = f"item {it.seq}: not a VTOL, transition skipped"
     else:
         note = f"item {it.seq}: no payload, {PAYLOAD_COMMANDS[it.command]} skipped"
-    return Waypoint(prev, math.nan, DEFAULT_ACCEPTANCE_RADIUS, 5.0, 0.0, ACTION, it.seq, action=action, roi=roi,
-                    note=note[:50], actuators=actuators)  # fmt: skip
+    return Waypoint(
+        prev,
+        math.nan,
+        DEFAULT_ACCEPTANCE_RADIUS,
+        5.0,
+        0.0,
+        ACTION,
+        it.seq,
+        action=action,
+        roi=roi,
+        note=note[:50],
+        actuators=actuators,
+    )

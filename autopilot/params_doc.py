@@ -59,8 +59,9 @@ def render() -> str:
     for s in STORED_PARAMS:
         d = _value(s, s.default)
         span = f"{_value(s, s.lo)} … {_value(s, s.hi)}"
-        rows.append((s.name, (s.name, s.kind, d, "", span, s.unit, s.doc.replace("|", "/"), "PX4",
-                              "stored, no effect here")))  # fmt: skip
+        rows.append(
+            (s.name, (s.name, s.kind, d, "", span, s.unit, s.doc.replace("|", "/"), "PX4", "stored, no effect here"))
+        )
     return HEADER + "".join("| " + " | ".join(cells) + " |\n" for _, cells in sorted(rows))
 
 

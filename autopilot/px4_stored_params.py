@@ -71,12 +71,45 @@ def _outputs() -> tuple[StoredParam, ...]:
     the functions PWM_MAIN_FUNCn are modelled there."""
     rows: list[StoredParam] = []
     for n in range(1, 9):
-        rows.append(StoredParam(f"PWM_MAIN_MIN{n}", I, 1000, 800, 1400, "us", f"output {n} minimum PWM",
-                                users=("QGC",), source="px4-ref"))  # fmt: skip
-        rows.append(StoredParam(f"PWM_MAIN_MAX{n}", I, 2000, 1600, 2200, "us", f"output {n} maximum PWM",
-                                users=("QGC",), source="px4-ref"))  # fmt: skip
-        rows.append(StoredParam(f"PWM_MAIN_DIS{n}", I, 900, 0, 2200, "us", f"output {n} PWM when disarmed",
-                                users=("QGC",), source="px4-ref"))  # fmt: skip
+        rows.append(
+            StoredParam(
+                f"PWM_MAIN_MIN{n}",
+                I,
+                1000,
+                800,
+                1400,
+                "us",
+                f"output {n} minimum PWM",
+                users=("QGC",),
+                source="px4-ref",
+            )
+        )
+        rows.append(
+            StoredParam(
+                f"PWM_MAIN_MAX{n}",
+                I,
+                2000,
+                1600,
+                2200,
+                "us",
+                f"output {n} maximum PWM",
+                users=("QGC",),
+                source="px4-ref",
+            )
+        )
+        rows.append(
+            StoredParam(
+                f"PWM_MAIN_DIS{n}",
+                I,
+                900,
+                0,
+                2200,
+                "us",
+                f"output {n} PWM when disarmed",
+                users=("QGC",),
+                source="px4-ref",
+            )
+        )
     return tuple(rows)
 
 

@@ -180,13 +180,20 @@ class FailureSet:
             self._gps_step += 1
             return g if self._gps_step % SLOW_EVERY == 0 else None
         r = self._rng  # GARBAGE: up to ±1 km off (0.009° of latitude)
-        return g._replace(lat=g.lat + r.uniform(-0.009, 0.009), lon=g.lon + r.uniform(-0.009, 0.009),
-                          alt=g.alt + r.uniform(-100.0, 100.0))  # fmt: skip
+        return g._replace(
+            lat=g.lat + r.uniform(-0.009, 0.009),
+            lon=g.lon + r.uniform(-0.009, 0.009),
+            alt=g.alt + r.uniform(-100.0, 100.0),
+        )
 
     def motor_commands(self, commands: tuple[float, float, float, float]) -> tuple[float, float, float, float]:
         """Speed commands (ω) after the motor failures: thrust ∝ ω², so effectiveness e scales ω by √e."""
         e = self.motors
         if e[0] == e[1] == e[2] == e[3] == 1.0:
             return commands
-        return (commands[0] * math.sqrt(e[0]), commands[1] * math.sqrt(e[1]), commands[2] * math.sqrt(e[2]),
-                commands[3] * math.sqrt(e[3]))  # fmt: skip
+        return (
+            commands[0] * math.sqrt(e[0]),
+            commands[1] * math.sqrt(e[1]),
+            commands[2] * math.sqrt(e[2]),
+            commands[3] * math.sqrt(e[3]),
+        )

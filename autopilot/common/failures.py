@@ -102,10 +102,13 @@ DEFAULT_GYRO_DRIFT = 0.0025  # rad/s per s
 DEFAULT_ACCEL_DRIFT = 0.015  # m/s² per s
 IMU_BIAS_LIMIT = {Unit.GYRO: 2.0, Unit.ACCEL: 20.0}  # the largest magnitude accepted (rad/s, m/s², and per s)
 _IMU_DEFAULT = {
-    (Unit.GYRO, Kind.WRONG): DEFAULT_GYRO_BIAS, (Unit.ACCEL, Kind.WRONG): DEFAULT_ACCEL_BIAS,
-    (Unit.GYRO, Kind.GARBAGE): DEFAULT_GYRO_NOISE, (Unit.ACCEL, Kind.GARBAGE): DEFAULT_ACCEL_NOISE,
-    (Unit.GYRO, Kind.DRIFT): DEFAULT_GYRO_DRIFT, (Unit.ACCEL, Kind.DRIFT): DEFAULT_ACCEL_DRIFT,
-}  # fmt: skip
+    (Unit.GYRO, Kind.WRONG): DEFAULT_GYRO_BIAS,
+    (Unit.ACCEL, Kind.WRONG): DEFAULT_ACCEL_BIAS,
+    (Unit.GYRO, Kind.GARBAGE): DEFAULT_GYRO_NOISE,
+    (Unit.ACCEL, Kind.GARBAGE): DEFAULT_ACCEL_NOISE,
+    (Unit.GYRO, Kind.DRIFT): DEFAULT_GYRO_DRIFT,
+    (Unit.ACCEL, Kind.DRIFT): DEFAULT_ACCEL_DRIFT,
+}
 IMU_MAGNITUDE_KINDS = (Kind.WRONG, Kind.GARBAGE, Kind.DRIFT)
 
 
@@ -166,8 +169,16 @@ class Failure:
 
 def parse(unit: str, kind: str, instance: int = 0, value: float = math.nan) -> Failure:
     """A failure from names as a scenario file or PX4's ``failure`` shell command writes them (``gps``, ``off``)."""
-    aliases = {"gyro": "GYRO", "accel": "ACCEL", "mag": "MAG", "baro": "BARO", "gps": "GPS", "battery": "BATTERY",
-               "motor": "MOTOR", "mavlink_signal": "MAVLINK_SIGNAL"}  # fmt: skip
+    aliases = {
+        "gyro": "GYRO",
+        "accel": "ACCEL",
+        "mag": "MAG",
+        "baro": "BARO",
+        "gps": "GPS",
+        "battery": "BATTERY",
+        "motor": "MOTOR",
+        "mavlink_signal": "MAVLINK_SIGNAL",
+    }
     try:
         u = Unit[aliases.get(unit.lower(), unit.upper())]
         k = Kind[kind.upper()]
@@ -198,8 +209,9 @@ def schedule(rows: Any) -> tuple[Scheduled, ...]:
             raise FailureError(f"faults[{i}]: unknown key(s) {', '.join(sorted(unknown))}")
         try:
             at = float(row["at"])
-            f = parse(str(row["unit"]), str(row["type"]), int(row.get("instance", 0)),
-                      float(row.get("value", math.nan)))  # fmt: skip
+            f = parse(
+                str(row["unit"]), str(row["type"]), int(row.get("instance", 0)), float(row.get("value", math.nan))
+            )
         except KeyError as exc:
             raise FailureError(f"faults[{i}]: missing {exc.args[0]!r}") from None
         except FailureError as exc:

@@ -14,30 +14,55 @@ from typing import NamedTuple
 from autopilot.common.command_checks import INT32_MAX, first_unused_set, invalid_param_result
 from autopilot.common.mavlink_dialect import common as m
 
-GLOBAL_FRAMES = (m.MAV_FRAME_GLOBAL, m.MAV_FRAME_GLOBAL_INT, m.MAV_FRAME_GLOBAL_RELATIVE_ALT,
-                 m.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT)  # fmt: skip
+GLOBAL_FRAMES = (
+    m.MAV_FRAME_GLOBAL,
+    m.MAV_FRAME_GLOBAL_INT,
+    m.MAV_FRAME_GLOBAL_RELATIVE_ALT,
+    m.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
+)
 RELATIVE_FRAMES = (m.MAV_FRAME_GLOBAL_RELATIVE_ALT, m.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT)
 NAV_FRAMES = (*GLOBAL_FRAMES, m.MAV_FRAME_LOCAL_NED)
 # Items with a position (PX4's mavlink_mission.cpp takes these in global frames; NAV_LOITER_TURNS and every other
 # positional command are UNSUPPORTED there, and here).
-NAV_COMMANDS = (m.MAV_CMD_NAV_WAYPOINT, m.MAV_CMD_NAV_TAKEOFF, m.MAV_CMD_NAV_LAND, m.MAV_CMD_NAV_LOITER_TIME,
-                m.MAV_CMD_NAV_LOITER_UNLIM, m.MAV_CMD_DO_SET_ROI_LOCATION)  # fmt: skip
+NAV_COMMANDS = (
+    m.MAV_CMD_NAV_WAYPOINT,
+    m.MAV_CMD_NAV_TAKEOFF,
+    m.MAV_CMD_NAV_LAND,
+    m.MAV_CMD_NAV_LOITER_TIME,
+    m.MAV_CMD_NAV_LOITER_UNLIM,
+    m.MAV_CMD_DO_SET_ROI_LOCATION,
+)
 # Payload items PX4 sequences (sent to a camera or gimbal component, passed at once): this vehicle has neither, so
 # each is passed with a status text saying what it did not do. Name for that text.
 PAYLOAD_COMMANDS = {
-    m.MAV_CMD_IMAGE_START_CAPTURE: "image capture", m.MAV_CMD_IMAGE_STOP_CAPTURE: "image capture stop",
-    m.MAV_CMD_VIDEO_START_CAPTURE: "video capture", m.MAV_CMD_VIDEO_STOP_CAPTURE: "video capture stop",
+    m.MAV_CMD_IMAGE_START_CAPTURE: "image capture",
+    m.MAV_CMD_IMAGE_STOP_CAPTURE: "image capture stop",
+    m.MAV_CMD_VIDEO_START_CAPTURE: "video capture",
+    m.MAV_CMD_VIDEO_STOP_CAPTURE: "video capture stop",
     m.MAV_CMD_DO_SET_CAM_TRIGG_DIST: "camera trigger distance",
-    m.MAV_CMD_DO_SET_CAM_TRIGG_INTERVAL: "camera trigger interval", m.MAV_CMD_DO_TRIGGER_CONTROL: "camera trigger",
-    m.MAV_CMD_DO_DIGICAM_CONTROL: "camera control", m.MAV_CMD_SET_CAMERA_MODE: "camera mode",
-    m.MAV_CMD_DO_GIMBAL_MANAGER_PITCHYAW: "gimbal pitch/yaw", m.MAV_CMD_DO_GIMBAL_MANAGER_CONFIGURE: "gimbal config",
-    m.MAV_CMD_DO_MOUNT_CONTROL: "mount control", m.MAV_CMD_DO_MOUNT_CONFIGURE: "mount config",
-}  # fmt: skip
+    m.MAV_CMD_DO_SET_CAM_TRIGG_INTERVAL: "camera trigger interval",
+    m.MAV_CMD_DO_TRIGGER_CONTROL: "camera trigger",
+    m.MAV_CMD_DO_DIGICAM_CONTROL: "camera control",
+    m.MAV_CMD_SET_CAMERA_MODE: "camera mode",
+    m.MAV_CMD_DO_GIMBAL_MANAGER_PITCHYAW: "gimbal pitch/yaw",
+    m.MAV_CMD_DO_GIMBAL_MANAGER_CONFIGURE: "gimbal config",
+    m.MAV_CMD_DO_MOUNT_CONTROL: "mount control",
+    m.MAV_CMD_DO_MOUNT_CONFIGURE: "mount config",
+}
 # Items without a position (PX4: frame MAV_FRAME_MISSION; their frame is not checked here, so a
 # COMPONENT_ARM_DISARM item in a global frame is accepted, as PX4 accepts it).
-OTHER_COMMANDS = (m.MAV_CMD_NAV_RETURN_TO_LAUNCH, m.MAV_CMD_DO_CHANGE_SPEED, m.MAV_CMD_NAV_DELAY, m.MAV_CMD_DO_JUMP,
-                  m.MAV_CMD_DO_SET_ROI_NONE, m.MAV_CMD_DO_VTOL_TRANSITION, m.MAV_CMD_DO_LAND_START,
-                  m.MAV_CMD_COMPONENT_ARM_DISARM, m.MAV_CMD_DO_SET_ACTUATOR, *PAYLOAD_COMMANDS)  # fmt: skip
+OTHER_COMMANDS = (
+    m.MAV_CMD_NAV_RETURN_TO_LAUNCH,
+    m.MAV_CMD_DO_CHANGE_SPEED,
+    m.MAV_CMD_NAV_DELAY,
+    m.MAV_CMD_DO_JUMP,
+    m.MAV_CMD_DO_SET_ROI_NONE,
+    m.MAV_CMD_DO_VTOL_TRANSITION,
+    m.MAV_CMD_DO_LAND_START,
+    m.MAV_CMD_COMPONENT_ARM_DISARM,
+    m.MAV_CMD_DO_SET_ACTUATOR,
+    *PAYLOAD_COMMANDS,
+)
 FORCE_MAGIC = 21196  # COMPONENT_ARM_DISARM param2 that forces arming/disarming (PX4, MAVSDK kill)
 ACTUATOR_SET_INT_SCALE = 1e7  # DO_SET_ACTUATOR's int x/y (MISSION_ITEM_INT, COMMAND_INT): value × 1e7
 MAX_JUMP_REPEAT = 10000
@@ -68,8 +93,21 @@ def from_message(msg) -> MissionItem:
         y = round(msg.y * scale) if math.isfinite(msg.y) else 0
     else:
         x, y = msg.x, msg.y
-    return MissionItem(msg.seq, msg.frame, msg.command, msg.current, msg.autocontinue, msg.param1, msg.param2,
-                       msg.param3, msg.param4, x, y, msg.z, getattr(msg, "mission_type", 0))  # fmt: skip
+    return MissionItem(
+        msg.seq,
+        msg.frame,
+        msg.command,
+        msg.current,
+        msg.autocontinue,
+        msg.param1,
+        msg.param2,
+        msg.param3,
+        msg.param4,
+        x,
+        y,
+        msg.z,
+        getattr(msg, "mission_type", 0),
+    )
 
 
 def float_xy(item: MissionItem) -> tuple[float, float]:
@@ -99,8 +137,14 @@ def actuator_set_result(params: Sequence[float], int_xy: bool) -> int:
     return m.MAV_MISSION_ACCEPTED
 
 
-_INVALID = (m.MAV_MISSION_INVALID_PARAM1, m.MAV_MISSION_INVALID_PARAM2, m.MAV_MISSION_INVALID_PARAM3,
-            m.MAV_MISSION_INVALID_PARAM4, m.MAV_MISSION_INVALID_PARAM5_X, m.MAV_MISSION_INVALID_PARAM6_Y)  # fmt: skip
+_INVALID = (
+    m.MAV_MISSION_INVALID_PARAM1,
+    m.MAV_MISSION_INVALID_PARAM2,
+    m.MAV_MISSION_INVALID_PARAM3,
+    m.MAV_MISSION_INVALID_PARAM4,
+    m.MAV_MISSION_INVALID_PARAM5_X,
+    m.MAV_MISSION_INVALID_PARAM6_Y,
+)
 
 
 def unused_param_set(item: MissionItem) -> int:

@@ -48,6 +48,14 @@ class BatteryService(Service):
             return
         if msg.id not in self.batteries and len(self.batteries) >= MAX_EXTERNAL:
             return
-        self.batteries[msg.id] = Battery(msg.id, msg.battery_function, msg.type, msg.temperature,
-                                         tuple(msg.voltages), msg.current_battery, msg.current_consumed,
-                                         msg.energy_consumed, msg.battery_remaining)  # fmt: skip
+        self.batteries[msg.id] = Battery(
+            msg.id,
+            msg.battery_function,
+            msg.type,
+            msg.temperature,
+            tuple(msg.voltages),
+            msg.current_battery,
+            msg.current_consumed,
+            msg.energy_consumed,
+            msg.battery_remaining,
+        )

@@ -24,8 +24,10 @@ class StoreParamFiles:
         return INT32 if self.store.params[i].kind == KIND_INT32 else FLOAT
 
     def packed(self, with_defaults: bool) -> bytes:
-        rows = [Packed(p.name, self._type(i), self.store.value(i), self.defaults[i] if with_defaults else None)
-                for i, p in enumerate(self.store.params)]  # fmt: skip
+        rows = [
+            Packed(p.name, self._type(i), self.store.value(i), self.defaults[i] if with_defaults else None)
+            for i, p in enumerate(self.store.params)
+        ]
         return param_pack.encode(rows, with_defaults)
 
     def load(self, data: bytes) -> list[str]:

@@ -34,11 +34,14 @@ def test_fleet_takes_the_profile_and_reports_it():
     assert stack.profile == "paper" and fleet.endpoints(stack)["profile"] == "paper"
 
 
-@pytest.mark.parametrize(("argv", "profile"), [
-    (["fly", "paper", "--sitl"], "paper"),  # make demo: the paper's flight
-    (["fly", "mission.plan", "--sitl"], "px4"),
-    (["fly", "paper", "--sitl", "--profile", "px4"], "px4"),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    ("argv", "profile"),
+    [
+        (["fly", "paper", "--sitl"], "paper"),  # make demo: the paper's flight
+        (["fly", "mission.plan", "--sitl"], "px4"),
+        (["fly", "paper", "--sitl", "--profile", "px4"], "px4"),
+    ],
+)
 def test_gcs_fly_sitl_flies_the_papers_mission_as_the_paper(argv, profile):
     assert sitl_profile(gcs_parser().parse_args(argv)) == profile
 

@@ -22,8 +22,17 @@ def send(mav, t) -> bool:
         round(t.battery_remaining * 100),
     )
     for b in t.batteries:
-        mav.battery_status_send(b.id, b.battery_function, b.type, b.temperature, list(b.voltages), b.current_battery,
-                                b.current_consumed, b.energy_consumed, b.battery_remaining)  # fmt: skip
+        mav.battery_status_send(
+            b.id,
+            b.battery_function,
+            b.type,
+            b.temperature,
+            list(b.voltages),
+            b.current_battery,
+            b.current_consumed,
+            b.energy_consumed,
+            b.battery_remaining,
+        )
     return True
 
 

@@ -38,8 +38,9 @@ def test_set_actuators_keeps_what_is_nan_and_refuses_values_outside_minus_one_to
 
 
 def _command_int(x, y, z=0.0):
-    return Client().msg("command_int", 1, 1, m.MAV_FRAME_MISSION, m.MAV_CMD_DO_SET_ACTUATOR, 0, 0, NAN, NAN, NAN,
-                        NAN, x, y, z)  # fmt: skip
+    return Client().msg(
+        "command_int", 1, 1, m.MAV_FRAME_MISSION, m.MAV_CMD_DO_SET_ACTUATOR, 0, 0, NAN, NAN, NAN, NAN, x, y, z
+    )
 
 
 def test_do_set_actuator_as_command_int_scales_x_and_y_and_int32_max_leaves_a_value_unchanged():

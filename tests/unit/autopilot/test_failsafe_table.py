@@ -35,8 +35,9 @@ BOX = ((0.0, 0.0, 2.0, 0.0), (4.0, 0.0, 2.0, 0.0), (4.0, 4.0, 2.0, 0.0), (0.0, 4
 class Flight:
     """One vehicle, plant and flight controller in lockstep; the news collected as a ground station gets it."""
 
-    def __init__(self, waypoints=HOVER, duration=60.0, feedback="truth", faults=(), profile="paper",
-                 **failsafe) -> None:  # fmt: skip
+    def __init__(
+        self, waypoints=HOVER, duration=60.0, feedback="truth", faults=(), profile="paper", **failsafe
+    ) -> None:
         sc = replace(scenario.paper(), waypoints=waypoints, duration=duration, feedback=feedback, faults=faults)
         cfg = apply_profile(runner.flight_controller_config(sc), {"feedback": feedback}, profile)
         cfg = replace(cfg, failsafe=replace(cfg.failsafe, **failsafe))

@@ -31,11 +31,20 @@ def _at(seq, command, n, e, down, **kw):
 # --- validation (PX4's mavlink_mission.cpp) -------------------------------------------------------------------------
 
 ACCEPTED_WITHOUT_POSITION = [
-    m.MAV_CMD_NAV_DELAY, m.MAV_CMD_DO_CHANGE_SPEED, m.MAV_CMD_DO_GIMBAL_MANAGER_CONFIGURE,
-    m.MAV_CMD_DO_GIMBAL_MANAGER_PITCHYAW, m.MAV_CMD_IMAGE_START_CAPTURE, m.MAV_CMD_IMAGE_STOP_CAPTURE,
-    m.MAV_CMD_VIDEO_START_CAPTURE, m.MAV_CMD_VIDEO_STOP_CAPTURE, m.MAV_CMD_DO_SET_CAM_TRIGG_DIST,
-    m.MAV_CMD_NAV_RETURN_TO_LAUNCH, m.MAV_CMD_DO_VTOL_TRANSITION, m.MAV_CMD_DO_SET_ROI_NONE, m.MAV_CMD_DO_JUMP,
-]  # fmt: skip
+    m.MAV_CMD_NAV_DELAY,
+    m.MAV_CMD_DO_CHANGE_SPEED,
+    m.MAV_CMD_DO_GIMBAL_MANAGER_CONFIGURE,
+    m.MAV_CMD_DO_GIMBAL_MANAGER_PITCHYAW,
+    m.MAV_CMD_IMAGE_START_CAPTURE,
+    m.MAV_CMD_IMAGE_STOP_CAPTURE,
+    m.MAV_CMD_VIDEO_START_CAPTURE,
+    m.MAV_CMD_VIDEO_STOP_CAPTURE,
+    m.MAV_CMD_DO_SET_CAM_TRIGG_DIST,
+    m.MAV_CMD_NAV_RETURN_TO_LAUNCH,
+    m.MAV_CMD_DO_VTOL_TRANSITION,
+    m.MAV_CMD_DO_SET_ROI_NONE,
+    m.MAV_CMD_DO_JUMP,
+]
 
 
 @pytest.mark.parametrize("command", ACCEPTED_WITHOUT_POSITION)
@@ -48,9 +57,15 @@ def test_items_mavsdk_and_qgc_send_in_frame_mission_are_accepted(command):
 
 @pytest.mark.parametrize(
     "command",
-    [m.MAV_CMD_NAV_WAYPOINT, m.MAV_CMD_NAV_LOITER_UNLIM, m.MAV_CMD_NAV_LOITER_TIME, m.MAV_CMD_NAV_LAND,
-     m.MAV_CMD_NAV_TAKEOFF, m.MAV_CMD_DO_SET_ROI_LOCATION],
-)  # fmt: skip
+    [
+        m.MAV_CMD_NAV_WAYPOINT,
+        m.MAV_CMD_NAV_LOITER_UNLIM,
+        m.MAV_CMD_NAV_LOITER_TIME,
+        m.MAV_CMD_NAV_LAND,
+        m.MAV_CMD_NAV_TAKEOFF,
+        m.MAV_CMD_DO_SET_ROI_LOCATION,
+    ],
+)
 def test_position_items_are_accepted_in_a_position_frame_only(command):
     assert validate(_at(0, command, 1.0, 2.0, -3.0)) == m.MAV_MISSION_ACCEPTED
     assert validate(_item(0, command, frame=MISSION_FRAME, z=3.0)) == m.MAV_MISSION_UNSUPPORTED_FRAME
@@ -89,32 +104,51 @@ def _convert(items):
 
 
 def test_nav_delay_waits_where_the_vehicle_is_and_loiter_unlim_holds_for_ever():
-    wps = _convert([_at(0, m.MAV_CMD_NAV_WAYPOINT, 3.0, 0.0, -2.0), _item(1, m.MAV_CMD_NAV_DELAY, p1=4.0),
-                    _at(2, m.MAV_CMD_NAV_LOITER_UNLIM, 3.0, 3.0, -2.0)])  # fmt: skip
+    wps = _convert(
+        [
+            _at(0, m.MAV_CMD_NAV_WAYPOINT, 3.0, 0.0, -2.0),
+            _item(1, m.MAV_CMD_NAV_DELAY, p1=4.0),
+            _at(2, m.MAV_CMD_NAV_LOITER_UNLIM, 3.0, 3.0, -2.0),
+        ]
+    )
     assert wps[1].position == (3.0, 0.0, -2.0) and wps[1].hold_time == 4.0 and wps[1].kind == WAYPOINT
     assert wps[1].acceptance_radius == math.inf  # reached at once, wherever the previous item left the vehicle
     assert wps[2].position == (3.0, 3.0, -2.0) and wps[2].hold_time == math.inf
 
 
 def test_payload_and_vtol_items_pass_at_once_with_an_honest_note():
-    wps = _convert([_at(0, m.MAV_CMD_NAV_WAYPOINT, 3.0, 0.0, -2.0), _item(1, m.MAV_CMD_IMAGE_START_CAPTURE),
-                    _item(2, m.MAV_CMD_DO_GIMBAL_MANAGER_PITCHYAW, p1=-45.0), _item(3, m.MAV_CMD_DO_VTOL_TRANSITION,
-                    p1=3.0)])  # fmt: skip
+    wps = _convert(
+        [
+            _at(0, m.MAV_CMD_NAV_WAYPOINT, 3.0, 0.0, -2.0),
+            _item(1, m.MAV_CMD_IMAGE_START_CAPTURE),
+            _item(2, m.MAV_CMD_DO_GIMBAL_MANAGER_PITCHYAW, p1=-45.0),
+            _item(3, m.MAV_CMD_DO_VTOL_TRANSITION, p1=3.0),
+        ]
+    )
     assert [w.kind for w in wps] == [WAYPOINT, ACTION, ACTION, ACTION]
     assert wps[1].note == "item 1: no payload, image capture skipped" and wps[1].position == (3.0, 0.0, -2.0)
     assert "gimbal" in wps[2].note and wps[3].note == "item 3: not a VTOL, transition skipped"
 
 
 def test_do_jump_points_at_the_first_waypoint_of_its_target_item():
-    wps = _convert([_at(0, m.MAV_CMD_NAV_WAYPOINT, 1.0, 0.0, -2.0), _at(1, m.MAV_CMD_NAV_LAND, 2.0, 0.0, 0.0),
-                    _item(2, m.MAV_CMD_DO_JUMP, p1=1.0, p2=3.0)])  # fmt: skip
+    wps = _convert(
+        [
+            _at(0, m.MAV_CMD_NAV_WAYPOINT, 1.0, 0.0, -2.0),
+            _at(1, m.MAV_CMD_NAV_LAND, 2.0, 0.0, 0.0),
+            _item(2, m.MAV_CMD_DO_JUMP, p1=1.0, p2=3.0),
+        ]
+    )
     assert [w.kind for w in wps] == [WAYPOINT, WAYPOINT, LAND, JUMP]  # LAND flies over the point first
     assert wps[3].jump_to == 1 and wps[3].repeat == 3 and wps[3].seq == 2
 
 
 def test_roi_location_is_faced_by_nan_yaw_items_until_roi_none():
-    items = [_at(0, m.MAV_CMD_DO_SET_ROI_LOCATION, 0.0, 10.0, -2.0), _at(1, m.MAV_CMD_NAV_WAYPOINT, 5.0, 0.0, -2.0),
-             _item(2, m.MAV_CMD_DO_SET_ROI_NONE), _at(3, m.MAV_CMD_NAV_WAYPOINT, 5.0, 5.0, -2.0)]  # fmt: skip
+    items = [
+        _at(0, m.MAV_CMD_DO_SET_ROI_LOCATION, 0.0, 10.0, -2.0),
+        _at(1, m.MAV_CMD_NAV_WAYPOINT, 5.0, 0.0, -2.0),
+        _item(2, m.MAV_CMD_DO_SET_ROI_NONE),
+        _at(3, m.MAV_CMD_NAV_WAYPOINT, 5.0, 5.0, -2.0),
+    ]
     wps = _convert(items)
     com = Commander(FlightControllerConfig, WaypointGuidance(()))
     com.load_mission(wps, 0, True, None, 0.0)
@@ -141,8 +175,7 @@ def test_nan_yaw_faces_the_waypoint_flown_to_and_keeps_it_close_by():
 
 
 def test_loiter_unlim_holds_until_the_mission_is_moved_on():
-    wps = _convert([_at(0, m.MAV_CMD_NAV_LOITER_UNLIM, 0.0, 0.0, -2.0), _at(1, m.MAV_CMD_NAV_WAYPOINT, 1.0, 0.0,
-                    -2.0)])  # fmt: skip
+    wps = _convert([_at(0, m.MAV_CMD_NAV_LOITER_UNLIM, 0.0, 0.0, -2.0), _at(1, m.MAV_CMD_NAV_WAYPOINT, 1.0, 0.0, -2.0)])
     g = WaypointGuidance(wps)
     assert all(g.update((0.0, 0.0, -2.0), 0.0, t) is None for t in range(0, 3600, 60))
     g.restart(wps, 1, keep_jumps=True)  # DO_SET_MISSION_CURRENT 1
@@ -150,9 +183,12 @@ def test_loiter_unlim_holds_until_the_mission_is_moved_on():
 
 
 def test_do_jump_repeats_its_count_then_goes_on_and_a_new_mission_resets_it():
-    wps = (Waypoint((0.0, 0.0, -2.0), math.nan, seq=0), Waypoint((1.0, 0.0, -2.0), math.nan, seq=1),
-           Waypoint((1.0, 0.0, -2.0), math.nan, kind=JUMP, seq=2, jump_to=0, repeat=2),
-           Waypoint((2.0, 0.0, -2.0), math.nan, seq=3))  # fmt: skip
+    wps = (
+        Waypoint((0.0, 0.0, -2.0), math.nan, seq=0),
+        Waypoint((1.0, 0.0, -2.0), math.nan, seq=1),
+        Waypoint((1.0, 0.0, -2.0), math.nan, kind=JUMP, seq=2, jump_to=0, repeat=2),
+        Waypoint((2.0, 0.0, -2.0), math.nan, seq=3),
+    )
     g = WaypointGuidance(wps)
     done = []
     for k in range(20):

@@ -25,25 +25,48 @@ def test_table_errors_finds_each_kind_of_mistake():
         StoredParam("NOWHY", "INT32", 0, 0, 1, "", "x", Effect.MODEL),
     )
     errors = "\n".join(table_errors(bad))
-    for word in ("DUP: listed twice", "A_NAME_LONGER_THAN_16", "OUT: 2 is outside", "HALF: INT32 needs an integer",
-                 "NOWHY: MODEL without"):  # fmt: skip
+    for word in (
+        "DUP: listed twice",
+        "A_NAME_LONGER_THAN_16",
+        "OUT: 2 is outside",
+        "HALF: INT32 needs an integer",
+        "NOWHY: MODEL without",
+    ):
         assert word in errors
 
 
-@pytest.mark.parametrize("name", [
-    "COM_RCL_EXCEPT", "EKF2_HGT_REF", "RTL_TYPE", "SENS_BAR_AUTOCAL", "MPC_XY_P", "GF_SOURCE",
-    "GF_CONT_H_MARGIN", "GF_CONT_ACTION", "COM_FAIL_ACT_T", "MC_AIRMODE", "CA_FAILURE_MODE", "RTL_APPR_FORCE",
-    "MIS_TKO_LAND_REQ",
-])  # fmt: skip
+@pytest.mark.parametrize(
+    "name",
+    [
+        "COM_RCL_EXCEPT",
+        "EKF2_HGT_REF",
+        "RTL_TYPE",
+        "SENS_BAR_AUTOCAL",
+        "MPC_XY_P",
+        "GF_SOURCE",
+        "GF_CONT_H_MARGIN",
+        "GF_CONT_ACTION",
+        "COM_FAIL_ACT_T",
+        "MC_AIRMODE",
+        "CA_FAILURE_MODE",
+        "RTL_APPR_FORCE",
+        "MIS_TKO_LAND_REQ",
+    ],
+)
 def test_every_name_the_suite_sets_or_gets_is_listed(name):
     assert name in BY_NAME or name in ParamStore(FlightController(FlightControllerConfig())).index  # or modelled
 
 
-@pytest.mark.parametrize("name, kind, default, lo, hi", [
-    ("COM_RCL_EXCEPT", "INT32", 0, 0, 31), ("EKF2_HGT_REF", "INT32", 1, 0, 3),
-    ("GF_SOURCE", "INT32", 0, 0, 1), ("MPC_XY_P", "REAL32", 0.95, 0.0, 2.0),
-    ("PWM_MAIN_DIS5", "INT32", 900, 0, 2200),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    "name, kind, default, lo, hi",
+    [
+        ("COM_RCL_EXCEPT", "INT32", 0, 0, 31),
+        ("EKF2_HGT_REF", "INT32", 1, 0, 3),
+        ("GF_SOURCE", "INT32", 0, 0, 1),
+        ("MPC_XY_P", "REAL32", 0.95, 0.0, 2.0),
+        ("PWM_MAIN_DIS5", "INT32", 900, 0, 2200),
+    ],
+)
 def test_px4_types_defaults_and_ranges(name, kind, default, lo, hi):
     p = BY_NAME[name]
     assert (p.kind, p.default, p.lo, p.hi) == (kind, default, lo, hi)
@@ -59,8 +82,12 @@ def test_check_refuses_what_px4_refuses():
 
 def test_the_names_the_suite_needs_are_modelled_where_their_effect_is_needed():
     store = ParamStore(FlightController(FlightControllerConfig()))
-    modelled = (("PWM_MAIN_FUNC1", "INT32", 101), ("PWM_MAIN_FUNC5", "INT32", 0), ("SYS_FAIL_G_BIAS", "REAL32", 0.05),
-                ("SYS_FAIL_A_NOISE", "REAL32", DEFAULT_ACCEL_NOISE))  # fmt: skip
+    modelled = (
+        ("PWM_MAIN_FUNC1", "INT32", 101),
+        ("PWM_MAIN_FUNC5", "INT32", 0),
+        ("SYS_FAIL_G_BIAS", "REAL32", 0.05),
+        ("SYS_FAIL_A_NOISE", "REAL32", DEFAULT_ACCEL_NOISE),
+    )
     for name, kind, default in modelled:
         i = store.index[name]
         assert name not in BY_NAME and store.params[i].kind == kind and store.value(i) == pytest.approx(default)

@@ -12,8 +12,15 @@ from sim.failures import SLOW_EVERY, FailureSet
 
 
 def _sensor(k: int) -> HilSensor:
-    return HilSensor(k * 10_000, (0.1 * k, 0.0, -9.8), (0.01 * k, 0.0, 0.0), (0.2, 0.0, 0.4 + 0.001 * k),
-                     955.0 - 0.01 * k, 488.0 + 0.1 * k, 15.0)  # fmt: skip
+    return HilSensor(
+        k * 10_000,
+        (0.1 * k, 0.0, -9.8),
+        (0.01 * k, 0.0, 0.0),
+        (0.2, 0.0, 0.4 + 0.001 * k),
+        955.0 - 0.01 * k,
+        488.0 + 0.1 * k,
+        15.0,
+    )
 
 
 def _gps(k: int) -> HilGps:

@@ -92,11 +92,14 @@ def test_other_services_register_their_commands_once():
         svc.register(m.MAV_CMD_COMPONENT_ARM_DISARM, lambda port, link, c: Result(0))
 
 
-@pytest.mark.parametrize("cmd, params, slot", [
-    (m.MAV_CMD_COMPONENT_ARM_DISARM, (0.0, 0.0, 1.0), 3),  # arm/disarm uses param1 and param2 only
-    (m.MAV_CMD_NAV_RETURN_TO_LAUNCH, (1.0,), 1),  # return uses none
-    (m.MAV_CMD_NAV_WAYPOINT, (0.0, 2.0, 1.0, 0.0), 3),  # no pass radius; DENIED although not flown as a command
-])  # fmt: skip
+@pytest.mark.parametrize(
+    "cmd, params, slot",
+    [
+        (m.MAV_CMD_COMPONENT_ARM_DISARM, (0.0, 0.0, 1.0), 3),  # arm/disarm uses param1 and param2 only
+        (m.MAV_CMD_NAV_RETURN_TO_LAUNCH, (1.0,), 1),  # return uses none
+        (m.MAV_CMD_NAV_WAYPOINT, (0.0, 2.0, 1.0, 0.0), 3),  # no pass radius; DENIED although not flown as a command
+    ],
+)
 def test_a_value_in_a_parameter_px4_does_not_use_is_denied_and_changes_nothing(cmd, params, slot):
     rig = Rig()
     CommandService(rig.port).handle(rig.link, _long(cmd, *params))
@@ -109,12 +112,14 @@ def test_unset_parameters_nan_zero_or_int32_max_in_command_int_x_y_are_accepted(
     svc = CommandService(rig.port)
     svc.handle(rig.link, _long(m.MAV_CMD_NAV_RETURN_TO_LAUNCH, 0, 0, 0, 0, 0, 0, 0))
     assert _ack(rig.link).result == m.MAV_RESULT_ACCEPTED
-    unset = Client().msg("command_int", 1, 1, 0, m.MAV_CMD_NAV_RETURN_TO_LAUNCH, 0, 0, NAN, NAN, NAN, NAN,
-                         INT32_MAX, INT32_MAX, NAN)  # fmt: skip
+    unset = Client().msg(
+        "command_int", 1, 1, 0, m.MAV_CMD_NAV_RETURN_TO_LAUNCH, 0, 0, NAN, NAN, NAN, NAN, INT32_MAX, INT32_MAX, NAN
+    )
     svc.handle(rig.link, unset)
     assert _ack(rig.link).result == m.MAV_RESULT_ACCEPTED
-    x_set = Client().msg("command_int", 1, 1, 0, m.MAV_CMD_NAV_RETURN_TO_LAUNCH, 0, 0, NAN, NAN, NAN, NAN,
-                         42, INT32_MAX, NAN)  # fmt: skip
+    x_set = Client().msg(
+        "command_int", 1, 1, 0, m.MAV_CMD_NAV_RETURN_TO_LAUNCH, 0, 0, NAN, NAN, NAN, NAN, 42, INT32_MAX, NAN
+    )
     svc.handle(rig.link, x_set)
     assert _ack(rig.link).result == m.MAV_RESULT_DENIED and rig.said("param5 is not used")
 

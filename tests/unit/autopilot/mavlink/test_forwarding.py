@@ -202,15 +202,32 @@ def test_another_component_of_this_vehicle_is_forwarded_and_its_batteries_report
     # PX4's test_mavlink_battery_status: a smart battery (component 180 of system 1) on one link
     vehicle.hello(vehicle.gcs, vehicle.api)
     cells = [4000] * 4 + [65535] * 6
-    for battery_id, function, temperature in ((122, m.MAV_BATTERY_FUNCTION_PAYLOAD, 2600),
-                                              (120, m.MAV_BATTERY_FUNCTION_ALL, 2600),
-                                              (121, m.MAV_BATTERY_FUNCTION_ALL, 32767)):  # fmt: skip
-        vehicle.api.send_as(1, "battery_status", battery_id, function, m.MAV_BATTERY_TYPE_LIPO, temperature, cells,
-                            -1, -1, -1, 80, compid=180)  # fmt: skip
+    for battery_id, function, temperature in (
+        (122, m.MAV_BATTERY_FUNCTION_PAYLOAD, 2600),
+        (120, m.MAV_BATTERY_FUNCTION_ALL, 2600),
+        (121, m.MAV_BATTERY_FUNCTION_ALL, 32767),
+    ):
+        vehicle.api.send_as(
+            1,
+            "battery_status",
+            battery_id,
+            function,
+            m.MAV_BATTERY_TYPE_LIPO,
+            temperature,
+            cells,
+            -1,
+            -1,
+            -1,
+            80,
+            compid=180,
+        )
     vehicle.pump()
     forwarded = [b for b in vehicle.gcs.from_vehicle if b.get_type() == "BATTERY_STATUS"]  # system 1's traffic
     assert sorted((b.get_srcComponent(), b.id) for b in forwarded if b.get_srcComponent() == 180) == [
-        (180, 120), (180, 121), (180, 122)]  # fmt: skip
+        (180, 120),
+        (180, 121),
+        (180, 122),
+    ]
     vehicle.api_link.set_interval(m.MAVLINK_MSG_ID_BATTERY_STATUS, 100_000)
     vehicle.pump(0.3)
     own = {b.id: b for b in vehicle.api.from_vehicle if b.get_type() == "BATTERY_STATUS" and b.get_srcComponent() == 1}

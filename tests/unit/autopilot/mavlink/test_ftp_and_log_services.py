@@ -31,8 +31,9 @@ class Ftp:
 
     def ask(self, op: Op, data: bytes = b"", session: int = 0, offset: int = 0, size: int | None = None) -> Payload:
         self.seq += 2
-        msg = self.client.msg("file_transfer_protocol", 0, 1, 1, request(self.seq, op, session, offset, data,
-                                                                           size).pack())  # fmt: skip
+        msg = self.client.msg(
+            "file_transfer_protocol", 0, 1, 1, request(self.seq, op, session, offset, data, size).pack()
+        )
         self.service.handle(self.rig.link, msg)
         (reply,) = self.rig.link.sent("FILE_TRANSFER_PROTOCOL")
         assert (reply.target_system, reply.target_component) == (255, 190)
@@ -150,8 +151,15 @@ def test_burst_read_streams_the_file_from_poll(ftp: Ftp) -> None:
 
 @pytest.mark.parametrize("path", ["/..", "../secret", "/log/../../secret", "//../secret", "/data/../../secret"])
 def test_paths_that_leave_the_root_are_refused(ftp: Ftp, tmp_path: Path, path: str) -> None:
-    for op in (Op.LIST_DIRECTORY, Op.OPEN_FILE_RO, Op.REMOVE_FILE, Op.CALC_FILE_CRC32, Op.CREATE_FILE,
-               Op.TRUNCATE_FILE, Op.CREATE_DIRECTORY):  # fmt: skip
+    for op in (
+        Op.LIST_DIRECTORY,
+        Op.OPEN_FILE_RO,
+        Op.REMOVE_FILE,
+        Op.CALC_FILE_CRC32,
+        Op.CREATE_FILE,
+        Op.TRUNCATE_FILE,
+        Op.CREATE_DIRECTORY,
+    ):
         assert ftp.nak(op, path.encode()) == Err.FILE_PROTECTED
     assert ftp.nak(Op.RENAME, b"/data\0" + path.encode()) == Err.FILE_PROTECTED
     assert (tmp_path / "secret").read_text() == "never served"
@@ -176,10 +184,14 @@ def test_param_pck_holds_the_table_and_an_upload_sets_it(ftp: Ftp) -> None:
     with_defaults = param_pack.decode(ftp.get("/@PARAM/param.pck?withdefaults=1"))
     assert with_defaults[i].default == pytest.approx(ftp.defaults[i]) and with_defaults[i].value == 1.5
     assert all(r.default is None for k, r in enumerate(with_defaults) if k != i)
-    upload = param_pack.encode([param_pack.Packed("MPC_LAND_SPEED", param_pack.FLOAT, 0.8),
-                                param_pack.Packed("SDLOG_MODE", param_pack.INT8, 2),
-                                param_pack.Packed("NO_SUCH_PARAM", param_pack.FLOAT, 1.0),
-                                param_pack.Packed("MPC_XY_VEL_MAX", param_pack.FLOAT, 1e9)])  # fmt: skip
+    upload = param_pack.encode(
+        [
+            param_pack.Packed("MPC_LAND_SPEED", param_pack.FLOAT, 0.8),
+            param_pack.Packed("SDLOG_MODE", param_pack.INT8, 2),
+            param_pack.Packed("NO_SUCH_PARAM", param_pack.FLOAT, 1.0),
+            param_pack.Packed("MPC_XY_VEL_MAX", param_pack.FLOAT, 1e9),
+        ]
+    )
     before = ftp.store.revision
     ftp.put("@PARAM/param.pck", upload)
     assert ftp.store.value(i) == pytest.approx(0.8)
@@ -223,8 +235,11 @@ def test_log_list_and_download_as_px4(tmp_path: Path) -> None:
     svc._list(rig.link, c.msg("log_request_list", 1, 1, 0, 0xFFFF))
     svc.poll(0.0)
     entries = rig.link.sent("LOG_ENTRY")
-    assert [(e.id, e.num_logs, e.last_log_num, e.size) for e in entries] == [(0, 3, 2, 1000), (1, 3, 2, 900),
-                                                                            (2, 3, 2, 0)]  # fmt: skip
+    assert [(e.id, e.num_logs, e.last_log_num, e.size) for e in entries] == [
+        (0, 3, 2, 1000),
+        (1, 3, 2, 900),
+        (2, 3, 2, 0),
+    ]
     svc._data(rig.link, c.msg("log_request_data", 1, 1, 1, 0, 0xFFFFFFFF))
     got = b""
     for _ in range(5):
