@@ -238,8 +238,10 @@ def test_a_mission_with_nav_delay_a_camera_item_and_do_jump_is_flown_as_px4_flie
 
 def test_arm_disarm_items_are_accepted_in_mission_and_global_frames_with_px4s_unused_parameters_refused():
     unset = 2**31 - 1
-    glob = _item(1, m.MAV_CMD_COMPONENT_ARM_DISARM, m.MAV_FRAME_GLOBAL_RELATIVE_ALT, p1=1.0, p4=0.0, x=unset,
-                 y=unset, z=math.nan)  # fmt: skip  # PX4's test_mission_global_frame_arm_disarm
+    # PX4's test_mission_global_frame_arm_disarm
+    glob = _item(
+        1, m.MAV_CMD_COMPONENT_ARM_DISARM, m.MAV_FRAME_GLOBAL_RELATIVE_ALT, p1=1.0, p4=0.0, x=unset, y=unset, z=math.nan
+    )
     assert validate(glob) == m.MAV_MISSION_ACCEPTED
     assert validate(_item(0, m.MAV_CMD_COMPONENT_ARM_DISARM, p1=0.0)) == m.MAV_MISSION_ACCEPTED
     assert validate(_item(0, m.MAV_CMD_COMPONENT_ARM_DISARM, p1=1.0, p3=1.0)) == m.MAV_MISSION_INVALID_PARAM3
