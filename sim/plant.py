@@ -63,6 +63,154 @@ def _quadrature_corrections(h: float, tm: float) -> tuple[float, float, float, f
     return i1 - s1, i2 - s2, ii1 - r1, ii2 - r2
 
 
+def _rk4_substep(y: tuple, sa: tuple, sb: tuple, sc: tuple, k3: Vec3, fd: Vec3, h: float) -> tuple:
+    """One RK4 sub-step of position, velocity, attitude and rates ``y`` (13 floats), the stage wrenches ``sa``,
+    ``sb`` (twice: the midpoint) and ``sc`` as (F/m, Ω̇ forcing per axis). Each stage: v̇ = g e3 − a R(q) e3 + F_d/m,
+    q̇ = ½ q ⊗ (0, Ω), Ω̇ = J⁻¹(−Ω×JΩ + T + T_d); ``k3`` the inertia ratios of −Ω×JΩ, ``fd`` F_d/m + g e3."""
+    px, py, pz, vx, vy, vz, qw, qx, qy, qz, wx, wy, wz = y
+    kx, ky, kz = k3
+    fdx, fdy, fdz = fd
+    hh = 0.5 * h
+    h6 = h / 6.0
+    a = sa[0]
+    ax1 = -2.0 * a * (qx * qz + qw * qy) + fdx
+    ay1 = -2.0 * a * (qy * qz - qw * qx) + fdy
+    az1 = -a * (1.0 - 2.0 * (qx * qx + qy * qy)) + fdz
+    qw1 = 0.5 * (-qx * wx - qy * wy - qz * wz)
+    qx1 = 0.5 * (qw * wx + qy * wz - qz * wy)
+    qy1 = 0.5 * (qw * wy - qx * wz + qz * wx)
+    qz1 = 0.5 * (qw * wz + qx * wy - qy * wx)
+    wx1 = kx * wy * wz + sa[1]
+    wy1 = ky * wz * wx + sa[2]
+    wz1 = kz * wx * wy + sa[3]
+    # stage 2
+    vx2, vy2, vz2 = vx + hh * ax1, vy + hh * ay1, vz + hh * az1
+    rw, rx, ry, rz = qw + hh * qw1, qx + hh * qx1, qy + hh * qy1, qz + hh * qz1
+    ox, oy, oz = wx + hh * wx1, wy + hh * wy1, wz + hh * wz1
+    a = sb[0]
+    ax2 = -2.0 * a * (rx * rz + rw * ry) + fdx
+    ay2 = -2.0 * a * (ry * rz - rw * rx) + fdy
+    az2 = -a * (1.0 - 2.0 * (rx * rx + ry * ry)) + fdz
+    qw2 = 0.5 * (-rx * ox - ry * oy - rz * oz)
+    qx2 = 0.5 * (rw * ox + ry * oz - rz * oy)
+    qy2 = 0.5 * (rw * oy - rx * oz + rz * ox)
+    qz2 = 0.5 * (rw * oz + rx * oy - ry * ox)
+    wx2 = kx * oy * oz + sb[1]
+    wy2 = ky * oz * ox + sb[2]
+    wz2 = kz * ox * oy + sb[3]
+    # stage 3
+    vx3, vy3, vz3 = vx + hh * ax2, vy + hh * ay2, vz + hh * az2
+    rw, rx, ry, rz = qw + hh * qw2, qx + hh * qx2, qy + hh * qy2, qz + hh * qz2
+    ox, oy, oz = wx + hh * wx2, wy + hh * wy2, wz + hh * wz2
+    ax3 = -2.0 * a * (rx * rz + rw * ry) + fdx
+    ay3 = -2.0 * a * (ry * rz - rw * rx) + fdy
+    az3 = -a * (1.0 - 2.0 * (rx * rx + ry * ry)) + fdz
+    qw3 = 0.5 * (-rx * ox - ry * oy - rz * oz)
+    qx3 = 0.5 * (rw * ox + ry * oz - rz * oy)
+    qy3 = 0.5 * (rw * oy - rx * oz + rz * ox)
+    qz3 = 0.5 * (rw * oz + rx * oy - ry * ox)
+    wx3 = kx * oy * oz + sb[1]
+    wy3 = ky * oz * ox + sb[2]
+    wz3 = kz * ox * oy + sb[3]
+    # stage 4
+    vx4, vy4, vz4 = vx + h * ax3, vy + h * ay3, vz + h * az3
+    rw, rx, ry, rz = qw + h * qw3, qx + h * qx3, qy + h * qy3, qz + h * qz3
+    ox, oy, oz = wx + h * wx3, wy + h * wy3, wz + h * wz3
+    a = sc[0]
+    ax4 = -2.0 * a * (rx * rz + rw * ry) + fdx
+    ay4 = -2.0 * a * (ry * rz - rw * rx) + fdy
+    az4 = -a * (1.0 - 2.0 * (rx * rx + ry * ry)) + fdz
+    qw4 = 0.5 * (-rx * ox - ry * oy - rz * oz)
+    qx4 = 0.5 * (rw * ox + ry * oz - rz * oy)
+    qy4 = 0.5 * (rw * oy - rx * oz + rz * ox)
+    qz4 = 0.5 * (rw * oz + rx * oy - ry * ox)
+    wx4 = kx * oy * oz + sc[1]
+    wy4 = ky * oz * ox + sc[2]
+    wz4 = kz * ox * oy + sc[3]
+    return (
+        px + h6 * (vx + 2.0 * (vx2 + vx3) + vx4),
+        py + h6 * (vy + 2.0 * (vy2 + vy3) + vy4),
+        pz + h6 * (vz + 2.0 * (vz2 + vz3) + vz4),
+        vx + h6 * (ax1 + 2.0 * (ax2 + ax3) + ax4),
+        vy + h6 * (ay1 + 2.0 * (ay2 + ay3) + ay4),
+        vz + h6 * (az1 + 2.0 * (az2 + az3) + az4),
+        qw + h6 * (qw1 + 2.0 * (qw2 + qw3) + qw4),
+        qx + h6 * (qx1 + 2.0 * (qx2 + qx3) + qx4),
+        qy + h6 * (qy1 + 2.0 * (qy2 + qy3) + qy4),
+        qz + h6 * (qz1 + 2.0 * (qz2 + qz3) + qz4),
+        wx + h6 * (wx1 + 2.0 * (wx2 + wx3) + wx4),
+        wy + h6 * (wy1 + 2.0 * (wy2 + wy3) + wy4),
+        wz + h6 * (wz1 + 2.0 * (wz2 + wz3) + wz4),
+    )
+
+
+def _rotor_quadrature(y: tuple, e0: float, corr: tuple, wrench: tuple, m: float, j: Vec3) -> tuple:
+    """What RK4 missed of the rotor transient over the sub-step starting at E = ``e0`` (the corrections of
+    :func:`_quadrature_corrections`, ``wrench`` the transient's (F1, T1, F2, T2)), added to ``y``: thrust along
+    R(q) e3 and torque on the rates, the attitude turned by its second integral."""
+    px, py, pz, vx, vy, vz, qw, qx, qy, qz, wx, wy, wz = y
+    c1_0, c2_0, d1_0, d2_0 = corr
+    F1, T1, F2, T2 = wrench
+    jx, jy, jz = j
+    q1c, q2c = c1_0 * e0, c2_0 * e0 * e0
+    p1c, p2c = d1_0 * e0, d2_0 * e0 * e0
+    wx += (T1[0] * q1c + T2[0] * q2c) / jx
+    wy += (T1[1] * q1c + T2[1] * q2c) / jy
+    wz += (T1[2] * q1c + T2[2] * q2c) / jz
+    dv = -(F1 * q1c + F2 * q2c) / m
+    dp = -(F1 * p1c + F2 * p2c) / m
+    nx = 2.0 * (qx * qz + qw * qy)
+    ny = 2.0 * (qy * qz - qw * qx)
+    nz = 1.0 - 2.0 * (qx * qx + qy * qy)
+    rx_, ry_, rz_ = (
+        0.5 * (T1[0] * p1c + T2[0] * p2c) / jx,
+        0.5 * (T1[1] * p1c + T2[1] * p2c) / jy,
+        0.5 * (T1[2] * p1c + T2[2] * p2c) / jz,
+    )
+    return (
+        px + dp * nx,
+        py + dp * ny,
+        pz + dp * nz,
+        vx + dv * nx,
+        vy + dv * ny,
+        vz + dv * nz,
+        qw - qx * rx_ - qy * ry_ - qz * rz_,
+        qx + qw * rx_ + qy * rz_ - qz * ry_,
+        qy + qw * ry_ - qx * rz_ + qz * rx_,
+        qz + qw * rz_ + qx * ry_ - qy * rx_,
+        wx,
+        wy,
+        wz,
+    )
+
+
+def _result(st: PlantState, y: tuple, rotors: Rotors, a: float, fd: Vec3, force_dist: Vec3, m: float, g: float):
+    """The state at the end of the step (resting on the ground if it reached it) and what an ideal accelerometer
+    reads there; ``a`` the last stage's F/m."""
+    px, py, pz, vx, vy, vz, qw, qx, qy, qz, wx, wy, wz = y
+    qn = 1.0 / math.sqrt(qw * qw + qx * qx + qy * qy + qz * qz)
+    q = (qw * qn, qx * qn, qy * qn, qz * qn)
+    if pz >= 0.0:
+        # Ground contact: the plane z = 0 stops the vehicle; it rests level on its legs, and the ground
+        # carries what thrust does not, so the accelerometer reads −g along body z. A vehicle that was
+        # already resting stays exactly where it was (friction holds it against small disturbances).
+        if st.on_ground:
+            new = PlantState(st.position, ZERO3, st.q, ZERO3, rotors, True)
+        else:
+            level = quat_from_euler_zyx(0.0, 0.0, yaw_from_quat(q))
+            new = PlantState((px, py, 0.0), ZERO3, level, ZERO3, rotors, True)
+        return StepResult(new, (0.0, 0.0, -g), ZERO3)
+    fdx, fdy, fdz = fd
+    acc = (
+        -2.0 * a * (q[1] * q[3] + q[0] * q[2]) + fdx,
+        -2.0 * a * (q[2] * q[3] - q[0] * q[1]) + fdy,
+        -a * (1.0 - 2.0 * (q[1] * q[1] + q[2] * q[2])) + fdz,
+    )
+    fdb = mat_vec(dcm_from_quat(q), force_dist)
+    spec = (fdb[0] / m, fdb[1] / m, fdb[2] / m - a)
+    return StepResult(PlantState((px, py, pz), (vx, vy, vz), q, (wx, wy, wz), rotors, False), spec, acc)
+
+
 class Plant:
     """Integrates :class:`PlantState` over a fixed period. Stateless apart from cached constants."""
 
@@ -84,9 +232,9 @@ class Plant:
     ) -> StepResult:
         """Advance one period with rotor speed commands ``command`` (rad/s, clipped to [0, ω_max]).
 
-        One function written out on floats, longer than the project's other functions: every flight runs it 100
-        times a simulated second, and its four RK4 stages as calls would add their call overhead to each; it is
-        checked against solve_ivp and conservation laws in tests/unit/sim/test_plant.py."""
+        Written out on floats (a sub-step's four RK4 stages inline in :func:`_rk4_substep`): every flight runs it
+        100 times a simulated second; tests/unit/sim/test_plant.py checks it against solve_ivp and conservation
+        laws."""
         af = self.airframe
         wmax = af.omega_max
         kf = af.kf
@@ -104,17 +252,10 @@ class Plant:
         F2, T2 = wrench_from_thrusts(af, (kf * d1 * d1, kf * d2 * d2, kf * d3 * d3, kf * d4 * d4))
         fdx, fdy, fdz = force_dist[0] / m, force_dist[1] / m, force_dist[2] / m + g
         tdx, tdy, tdz = torque_dist
-        kx, ky, kz = (jy - jz) / jx, (jz - jx) / jy, (jx - jy) / jz
-        px, py, pz = st.position
-        vx, vy, vz = st.velocity
-        qw, qx, qy, qz = st.q
-        wx, wy, wz = st.omega
         nodes = self._nodes
         n = self.substeps
         h = self.dt / n
-        hh = 0.5 * h
-        h6 = h / 6.0
-        c1_0, c2_0, d1_0, d2_0 = self._corrections
+        corr = self._corrections
         # Stage wrench at the three RK4 times of each sub-step, as (a = F/m, Ω̇ forcing per axis).
         stage = []
         for e in nodes:
@@ -127,126 +268,13 @@ class Plant:
                     (T0[2] + T1[2] * e + T2[2] * e2 + tdz) / jz,
                 )
             )
+        y = (*st.position, *st.velocity, *st.q, *st.omega)
+        k3 = ((jy - jz) / jx, (jz - jx) / jy, (jx - jy) / jz)
+        fd = (fdx, fdy, fdz)
         for k in range(n):
-            sa, sb, sc = stage[2 * k], stage[2 * k + 1], stage[2 * k + 2]
-            # Each stage: v̇ = g e3 − a R(q) e3 + F_d/m, q̇ = ½ q ⊗ (0, Ω), Ω̇ = J⁻¹(−Ω×JΩ + T + T_d).
-            a = sa[0]
-            ax1 = -2.0 * a * (qx * qz + qw * qy) + fdx
-            ay1 = -2.0 * a * (qy * qz - qw * qx) + fdy
-            az1 = -a * (1.0 - 2.0 * (qx * qx + qy * qy)) + fdz
-            qw1 = 0.5 * (-qx * wx - qy * wy - qz * wz)
-            qx1 = 0.5 * (qw * wx + qy * wz - qz * wy)
-            qy1 = 0.5 * (qw * wy - qx * wz + qz * wx)
-            qz1 = 0.5 * (qw * wz + qx * wy - qy * wx)
-            wx1 = kx * wy * wz + sa[1]
-            wy1 = ky * wz * wx + sa[2]
-            wz1 = kz * wx * wy + sa[3]
-            # stage 2
-            vx2, vy2, vz2 = vx + hh * ax1, vy + hh * ay1, vz + hh * az1
-            rw, rx, ry, rz = qw + hh * qw1, qx + hh * qx1, qy + hh * qy1, qz + hh * qz1
-            ox, oy, oz = wx + hh * wx1, wy + hh * wy1, wz + hh * wz1
-            a = sb[0]
-            ax2 = -2.0 * a * (rx * rz + rw * ry) + fdx
-            ay2 = -2.0 * a * (ry * rz - rw * rx) + fdy
-            az2 = -a * (1.0 - 2.0 * (rx * rx + ry * ry)) + fdz
-            qw2 = 0.5 * (-rx * ox - ry * oy - rz * oz)
-            qx2 = 0.5 * (rw * ox + ry * oz - rz * oy)
-            qy2 = 0.5 * (rw * oy - rx * oz + rz * ox)
-            qz2 = 0.5 * (rw * oz + rx * oy - ry * ox)
-            wx2 = kx * oy * oz + sb[1]
-            wy2 = ky * oz * ox + sb[2]
-            wz2 = kz * ox * oy + sb[3]
-            # stage 3
-            vx3, vy3, vz3 = vx + hh * ax2, vy + hh * ay2, vz + hh * az2
-            rw, rx, ry, rz = qw + hh * qw2, qx + hh * qx2, qy + hh * qy2, qz + hh * qz2
-            ox, oy, oz = wx + hh * wx2, wy + hh * wy2, wz + hh * wz2
-            ax3 = -2.0 * a * (rx * rz + rw * ry) + fdx
-            ay3 = -2.0 * a * (ry * rz - rw * rx) + fdy
-            az3 = -a * (1.0 - 2.0 * (rx * rx + ry * ry)) + fdz
-            qw3 = 0.5 * (-rx * ox - ry * oy - rz * oz)
-            qx3 = 0.5 * (rw * ox + ry * oz - rz * oy)
-            qy3 = 0.5 * (rw * oy - rx * oz + rz * ox)
-            qz3 = 0.5 * (rw * oz + rx * oy - ry * ox)
-            wx3 = kx * oy * oz + sb[1]
-            wy3 = ky * oz * ox + sb[2]
-            wz3 = kz * ox * oy + sb[3]
-            # stage 4
-            vx4, vy4, vz4 = vx + h * ax3, vy + h * ay3, vz + h * az3
-            rw, rx, ry, rz = qw + h * qw3, qx + h * qx3, qy + h * qy3, qz + h * qz3
-            ox, oy, oz = wx + h * wx3, wy + h * wy3, wz + h * wz3
-            a = sc[0]
-            ax4 = -2.0 * a * (rx * rz + rw * ry) + fdx
-            ay4 = -2.0 * a * (ry * rz - rw * rx) + fdy
-            az4 = -a * (1.0 - 2.0 * (rx * rx + ry * ry)) + fdz
-            qw4 = 0.5 * (-rx * ox - ry * oy - rz * oz)
-            qx4 = 0.5 * (rw * ox + ry * oz - rz * oy)
-            qy4 = 0.5 * (rw * oy - rx * oz + rz * ox)
-            qz4 = 0.5 * (rw * oz + rx * oy - ry * ox)
-            wx4 = kx * oy * oz + sc[1]
-            wy4 = ky * oz * ox + sc[2]
-            wz4 = kz * ox * oy + sc[3]
-            px += h6 * (vx + 2.0 * (vx2 + vx3) + vx4)
-            py += h6 * (vy + 2.0 * (vy2 + vy3) + vy4)
-            pz += h6 * (vz + 2.0 * (vz2 + vz3) + vz4)
-            vx += h6 * (ax1 + 2.0 * (ax2 + ax3) + ax4)
-            vy += h6 * (ay1 + 2.0 * (ay2 + ay3) + ay4)
-            vz += h6 * (az1 + 2.0 * (az2 + az3) + az4)
-            qw += h6 * (qw1 + 2.0 * (qw2 + qw3) + qw4)
-            qx += h6 * (qx1 + 2.0 * (qx2 + qx3) + qx4)
-            qy += h6 * (qy1 + 2.0 * (qy2 + qy3) + qy4)
-            qz += h6 * (qz1 + 2.0 * (qz2 + qz3) + qz4)
-            wx += h6 * (wx1 + 2.0 * (wx2 + wx3) + wx4)
-            wy += h6 * (wy1 + 2.0 * (wy2 + wy3) + wy4)
-            wz += h6 * (wz1 + 2.0 * (wz2 + wz3) + wz4)
+            y = _rk4_substep(y, stage[2 * k], stage[2 * k + 1], stage[2 * k + 2], k3, fd, h)
             # Exact quadrature of the rotor transient (see _quadrature_corrections), thrust along R(q) e3.
-            e0 = nodes[2 * k]
-            q1c, q2c = c1_0 * e0, c2_0 * e0 * e0
-            p1c, p2c = d1_0 * e0, d2_0 * e0 * e0
-            wx += (T1[0] * q1c + T2[0] * q2c) / jx
-            wy += (T1[1] * q1c + T2[1] * q2c) / jy
-            wz += (T1[2] * q1c + T2[2] * q2c) / jz
-            dv = -(F1 * q1c + F2 * q2c) / m
-            dp = -(F1 * p1c + F2 * p2c) / m
-            nx = 2.0 * (qx * qz + qw * qy)
-            ny = 2.0 * (qy * qz - qw * qx)
-            nz = 1.0 - 2.0 * (qx * qx + qy * qy)
-            vx += dv * nx
-            vy += dv * ny
-            vz += dv * nz
-            px += dp * nx
-            py += dp * ny
-            pz += dp * nz
-            rx_, ry_, rz_ = (
-                0.5 * (T1[0] * p1c + T2[0] * p2c) / jx,
-                0.5 * (T1[1] * p1c + T2[1] * p2c) / jy,
-                0.5 * (T1[2] * p1c + T2[2] * p2c) / jz,
-            )
-            qw, qx, qy, qz = (
-                qw - qx * rx_ - qy * ry_ - qz * rz_,
-                qx + qw * rx_ + qy * rz_ - qz * ry_,
-                qy + qw * ry_ - qx * rz_ + qz * rx_,
-                qz + qw * rz_ + qx * ry_ - qy * rx_,
-            )
-        qn = 1.0 / math.sqrt(qw * qw + qx * qx + qy * qy + qz * qz)
-        q = (qw * qn, qx * qn, qy * qn, qz * qn)
+            y = _rotor_quadrature(y, nodes[2 * k], corr, (F1, T1, F2, T2), m, (jx, jy, jz))
         e = nodes[-1]
         rotors = (c1 + d1 * e, c2 + d2 * e, c3 + d3 * e, c4 + d4 * e)
-        if pz >= 0.0:
-            # Ground contact: the plane z = 0 stops the vehicle; it rests level on its legs, and the ground
-            # carries what thrust does not, so the accelerometer reads −g along body z. A vehicle that was
-            # already resting stays exactly where it was (friction holds it against small disturbances).
-            if st.on_ground:
-                new = PlantState(st.position, ZERO3, st.q, ZERO3, rotors, True)
-            else:
-                level = quat_from_euler_zyx(0.0, 0.0, yaw_from_quat(q))
-                new = PlantState((px, py, 0.0), ZERO3, level, ZERO3, rotors, True)
-            return StepResult(new, (0.0, 0.0, -g), ZERO3)
-        a = stage[-1][0]
-        acc = (
-            -2.0 * a * (q[1] * q[3] + q[0] * q[2]) + fdx,
-            -2.0 * a * (q[2] * q[3] - q[0] * q[1]) + fdy,
-            -a * (1.0 - 2.0 * (q[1] * q[1] + q[2] * q[2])) + fdz,
-        )
-        fd = mat_vec(dcm_from_quat(q), force_dist)
-        spec = (fd[0] / m, fd[1] / m, fd[2] / m - a)
-        return StepResult(PlantState((px, py, pz), (vx, vy, vz), q, (wx, wy, wz), rotors, False), spec, acc)
+        return _result(st, y, rotors, stage[-1][0], fd, force_dist, m, g)
