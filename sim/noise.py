@@ -10,12 +10,15 @@ from __future__ import annotations
 import hashlib
 from collections.abc import Callable, Iterator
 from functools import partial
+from itertools import chain
 
 import numpy as np
 
 from autopilot.common.linalg3 import ZERO3, Vec3
 
-BLOCK = 4096
+# Rows a draw: a flight of 30 s at 100 Hz asks for 3000 rows of most streams but 300 of the GPS's; the sequence of
+# rows does not depend on it (numpy's generators fill a block from one stream of draws).
+BLOCK = 512
 
 
 def _seed(name: str) -> int:
@@ -25,8 +28,9 @@ def _seed(name: str) -> int:
 class NoiseStream:
     """Rows of three samples: Gaussian with σ = ``scale`` or uniform in ±``scale`` per component.
 
-    ``next()`` is a C-level call into a generator handing out the rows of one block after the other (a block is
-    drawn when the previous one is used up, as the first row of it is asked for), so a row costs about 0.1 µs."""
+    ``next()`` is a C-level call into a chain of blocks, each a zip of one flat list of floats taken three at a time
+    (a block is drawn when the previous one is used up, as the first row of it is asked for), so a row costs about
+    0.1 µs and no row is built before it is asked for."""
 
     def __init__(self, name: str, scale: Vec3 | float, kind: str = "normal") -> None:
         if kind not in ("normal", "uniform"):
@@ -37,13 +41,13 @@ class NoiseStream:
         self._zero = not np.any(self._scale)
         self.next: Callable[[], Vec3] = (lambda: ZERO3) if self._zero else partial(next, self._rows())
 
-    def _block(self) -> list[tuple[float, float, float]]:
+    def _block(self) -> Iterator[Vec3]:
         if self._kind == "normal":
             block = self._rng.standard_normal((BLOCK, 3))
         else:
             block = self._rng.uniform(-1.0, 1.0, (BLOCK, 3))
-        return list(map(tuple, (block * self._scale).tolist()))
+        flat = iter((block * self._scale).ravel().tolist())
+        return zip(flat, flat, flat)
 
     def _rows(self) -> Iterator[Vec3]:
-        while True:
-            yield from self._block()
+        return chain.from_iterable(iter(self._block, None))
