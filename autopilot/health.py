@@ -54,7 +54,7 @@ def _within(v: tuple[float, ...], limit: float) -> bool:
 
 def _steady(v: tuple[float, ...], last: tuple[float, ...], jump: float) -> bool:
     """No component moved by ``jump`` or more since the last good sample."""
-    for x, y in zip(v, last, strict=True):
+    for x, y in zip(v, last):  # the same unit's samples: equal lengths
         if not abs(x - y) < jump:
             return False
     return True
@@ -84,6 +84,7 @@ class SensorHealth:
     def __init__(self, p: HealthParams = HealthParams()) -> None:
         self.p = p
         self._tracks = {u: _Track() for u in BITS}
+        self._checked = tuple(self._tracks[u] for u, *_ in _CHECKS)  # in _CHECKS' order
         self._gps_repeats = 0
         self._gps_last: HilGps | None = None
         self._gps_seen: float | None = None  # when the last fix of any quality arrived
@@ -108,33 +109,37 @@ class SensorHealth:
     def update(self, t: float, s: HilSensor, gps: HilGps | None) -> list[tuple[Unit, bool, str]]:
         """Judge this step's samples; the units whose health changed: (unit, healthy now, why it went bad)."""
         p = self.p
+        timeout = p.timeout
+        rejected = self.rejected
         changes = []
-        for (u, mask, limit, jump), v in zip(_CHECKS, (s.accel, s.gyro, s.mag, (s.pressure_alt,)), strict=True):
-            tr = self._tracks[u]
+        samples = (s.accel, s.gyro, s.mag, (s.pressure_alt,))
+        for (u, mask, limit, jump), tr, v in zip(_CHECKS, self._checked, samples, strict=True):
+            refused = u in rejected if rejected else False
             # finite and in bounds in one pass (a NaN or an infinity fails the comparison)
             fresh = (s.updated & mask) == mask
-            valid = fresh and _within(v, limit) and u not in self.rejected
+            valid = fresh and _within(v, limit) and not refused
             finite = valid or (fresh and all(math.isfinite(x) for x in v))
-            recent = tr.last_good is not None and t - tr.last_good <= p.timeout
-            if valid and recent and tr.last_value is not None:
-                valid = _steady(v, tr.last_value, jump)
+            last = tr.last_value
+            if valid and last is not None and tr.last_good is not None and t - tr.last_good <= timeout:
+                valid = _steady(v, last, jump)
             if not valid:
-                tr.why = "TIMEOUT" if not finite else "REJECTED" if u in self.rejected else "ERR"
+                tr.why = "TIMEOUT" if not finite else "REJECTED" if refused else "ERR"
                 tr.good_since = None
             else:
-                if v == tr.last_value:
-                    tr.same_since = tr.same_since if tr.same_since is not None else t
+                if v == last:
+                    if tr.same_since is None:
+                        tr.same_since = t
                 else:
                     tr.same_since = None
                 tr.last_value = v
-                stuck = tr.same_since is not None and t - tr.same_since >= p.stuck_time
-                if not stuck:
+                if tr.same_since is None or t - tr.same_since < p.stuck_time:
                     tr.last_good = t
-                    tr.good_since = tr.good_since if tr.good_since is not None else t
+                    if tr.good_since is None:
+                        tr.good_since = t
                 else:
                     tr.why = "STALE"
                     tr.good_since = None
-            ok = self._ok(tr, t, p.timeout)
+            ok = self._ok(tr, t, timeout)
             if ok != tr.healthy:
                 if tr.healthy is not None:
                     changes.append((u, ok, tr.why))
