@@ -129,14 +129,20 @@ class Decision(NamedTuple):
     offboard_lost: bool  # the offboard stream timed out: its target no longer counts
 
 
+_QUIET = Decision((), None, False)  # most steps: nothing to report, nothing to do
+
+
 # how severe each action is, PX4's order (failsafe_action_t: fallback < hold < RTL < land < terminate)
 _RANK: dict[Action, int] = {None: 0, Mode.ALTCTL: 1, Mode.HOLD: 2, Mode.RTL: 3, Mode.LAND: 4, TERMINATE: 5}
 _VERB = {Mode.HOLD: "holding", Mode.RTL: "returning", Mode.LAND: "landing", TERMINATE: "terminating"}
 
 
+_DLL_OR_RCL_ACT = {1: Mode.HOLD, 2: Mode.RTL, 3: Mode.LAND}
+
+
 def from_nav_dll_or_rcl_act(value: int) -> Mode | None:
     """NAV_DLL_ACT and NAV_RCL_ACT (PX4's numbering): 0 off (warn), 1 hold, 2 RTL, 3 land."""
-    return {1: Mode.HOLD, 2: Mode.RTL, 3: Mode.LAND}.get(value)
+    return _DLL_OR_RCL_ACT.get(value)
 
 
 def from_gf_action(value: int) -> Action:
@@ -218,19 +224,21 @@ class Failsafes:
 
     def update(self, v: VehicleView) -> Decision:
         self._t = v.t
-        reports = [
-            *self._position(v),
-            *self._battery(v),
-            *self._attitude(v),
-            *self._imu(v),
-            *self.fence.update(v.armed, v.mode, v.position),
-            *self._manual(v),
-            *self._gcs(v),
-        ]
+        reports = (
+            self._position(v)
+            + self._battery(v)
+            + self._attitude(v)
+            + self._imu(v)
+            + self.fence.update(v.armed, v.mode, v.position)
+            + self._manual(v)
+            + self._gcs(v)
+        )
         offboard_lost = self._silent(v, Link.OFFBOARD, self.p.offboard_loss_timeout) is True
         if offboard_lost and v.mode is Mode.OFFBOARD:
             text = f"offboard setpoints lost for {self.p.offboard_loss_timeout:g} s: hold"
             reports.append(Reaction(Mode.HOLD, text, SEVERITY_WARNING))
+        if not reports and not offboard_lost:
+            return _QUIET
         action = max((r.mode for r in reports), key=lambda a: _RANK.get(a, 1), default=None)
         return Decision(tuple(reports), action, offboard_lost)
 
@@ -309,8 +317,10 @@ class Failsafes:
         off."""
         if v.manual_present:
             self._rc_optional = False
+        if not v.manual_lost or not v.armed or self._rc_optional:
+            return []
         action = from_nav_dll_or_rcl_act(self.config().commander.rc_loss_action)
-        if not v.manual_lost or not v.armed or action is None or self._rc_optional:
+        if action is None:
             return []
         if not v.flying:
             return [Reaction(Mode.HOLD, "", SEVERITY_INFO)] if spec(v.mode).requires.manual_control else []
@@ -321,7 +331,7 @@ class Failsafes:
     def _silent(self, v: VehicleView, link: Link, timeout: float) -> bool | None:
         """True on the step ``link`` has been silent past ``timeout``, False on the step it is heard again after
         that, None otherwise."""
-        silence = dict(v.silence).get(link)
+        silence = dict(v.silence).get(link) if v.silence else None
         if silence is None:
             return None
         if link not in self._lost and silence > timeout:

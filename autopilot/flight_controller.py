@@ -501,7 +501,8 @@ class FlightController:
         est = self.estimator
         if est is not None:
             self.health.rejected = est.rejecting
-        self._lost_imu = []
+        if self._lost_imu:
+            self._lost_imu = []
         for unit, ok, why in self.health.update(self.time, sensor, gps):
             name = HEALTH_NAMES[unit]
             if ok:
@@ -519,9 +520,9 @@ class FlightController:
         roll, pitch, _ = euler_zyx_from_quat(st.q)
         return VehicleView(
             t=self.time,
-            armed=self.armed,
+            armed=com.armed,
             airborne=st.position[2] < com.ground_z - self.config.airborne_altitude,
-            mode=self.mode,
+            mode=com.mode,
             gps_healthy=self.health.healthy(Unit.GPS),
             battery_remaining=self.battery.remaining,
             roll=roll,
@@ -531,8 +532,8 @@ class FlightController:
             flying=com.airborne,
             manual_present=com.manual.present,
             manual_lost=manual_lost,
-            lost_imu=" and ".join(self._lost_imu),
-            silence=tuple(self._silence.items()),
+            lost_imu=" and ".join(self._lost_imu) if self._lost_imu else "",
+            silence=tuple(self._silence.items()) if self._silence else (),
         )
 
     def _apply(self, d: Decision) -> None:
