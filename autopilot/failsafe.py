@@ -129,7 +129,7 @@ class Decision(NamedTuple):
     offboard_lost: bool  # the offboard stream timed out: its target no longer counts
 
 
-_QUIET = Decision((), None, False)  # most steps: nothing to report, nothing to do
+QUIET = Decision((), None, False)  # most steps: nothing to report, nothing to do
 
 
 # how severe each action is, PX4's order (failsafe_action_t: fallback < hold < RTL < land < terminate)
@@ -238,7 +238,7 @@ class Failsafes:
             text = f"offboard setpoints lost for {self.p.offboard_loss_timeout:g} s: hold"
             reports.append(Reaction(Mode.HOLD, text, SEVERITY_WARNING))
         if not reports and not offboard_lost:
-            return _QUIET
+            return QUIET
         action = max((r.mode for r in reports), key=lambda a: _RANK.get(a, 1), default=None)
         return Decision(tuple(reports), action, offboard_lost)
 

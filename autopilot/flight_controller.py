@@ -70,7 +70,7 @@ from autopilot.control.position import (
 )
 from autopilot.control.sticks import Sticks
 from autopilot.estimation.estimator import Estimator, EstimatorParams
-from autopilot.failsafe import TERMINATE, Decision, FailsafeParams, Failsafes, Link, VehicleView
+from autopilot.failsafe import QUIET, TERMINATE, Decision, FailsafeParams, Failsafes, Link, VehicleView
 from autopilot.geofence import GeofenceParams
 from autopilot.health import NAMES as HEALTH_NAMES
 from autopilot.health import HealthParams, SensorHealth
@@ -424,7 +424,8 @@ class FlightController:
         # step's sample (in real time a sample can be late or lost), clamped to [0.5, 3] Ts; the nominal Ts on the
         # first step, after a gap (> 10 Ts: a stall, not jitter), when the stamp did not advance, and when within
         # 1 µs of Ts (so lockstep, 10 000 µs apart exactly, stays bit-identical).
-        ts = self.config.control_period
+        cfg = self.config
+        ts = cfg.control_period
         gap_us = t_us - self._last_stamp if self._last_stamp is not None else 0
         self._last_stamp = t_us
         dt = min(max(gap_us * 1e-6, 0.5 * ts), 3.0 * ts)
@@ -433,29 +434,33 @@ class FlightController:
         if st is None:
             return self._no_state_output(t_us)
         self.state = st
-        self.time = t_us * 1e-6
-        self.battery.simulate(self.armed, dt)
+        self.time = t = t_us * 1e-6
+        com = self.commander
+        self.battery.simulate(com.armed, dt)
         self._watch_health(sensor, gps)
-        manual_lost = self.commander.watch_manual(self.time)
-        self._apply(self.failsafes.update(self._view(st, manual_lost)))
-        self.commander.position_valid = self.failsafes.position_valid
-        self._auto_start()
-        sp = self.commander.setpoint(self.time, st.position, st.velocity, yaw_from_quat(st.q))
+        manual_lost = com.watch_manual(t)
+        decision = self.failsafes.update(self._view(st, manual_lost))
+        if decision is not QUIET:
+            self._apply(decision)
+        com.position_valid = self.failsafes.position_valid
+        if self.auto_start:
+            self._auto_start()
+        sp = com.setpoint(t, st.position, st.velocity, yaw_from_quat(st.q))
         self.last_setpoint = sp
-        airborne = st.position[2] < self.commander.ground_z - self.config.airborne_altitude
+        airborne = st.position[2] < com.ground_z - cfg.airborne_altitude
         self._follow_setpoint_news(sp)
         if sp.idle:
             return self._idle_output(t_us, st, airborne)
         self._idle = False
         cmd, rate_ff = self._thrust_attitude(sp, st, dt)
         law = self._attitude_law(st, airborne, dt)
-        af = self.config.airframe
+        af = cfg.airframe
         alloc = allocate(af, cmd.thrust, law.torque)
         self.battery.update(cmd.thrust / af.hover_thrust, dt)
         self.saturated = alloc.saturated
         ref = self.ref
         q_cmd = quat_from_dcm(cmd.D_bar)
-        self.ref = reference.step(self.config.reference, ref, q_cmd, dt, rate_ff)
+        self.ref = reference.step(cfg.reference, ref, q_cmd, dt, rate_ff)
         flags = (
             FLAG_ARMED
             | (FLAG_AIRBORNE if airborne else 0)

@@ -66,14 +66,15 @@ class Simulation:
     def sensor_messages(self) -> list[Message]:
         """Step k's messages in publication order: HIL_GPS when due, ODOMETRY, and HIL_SENSOR last (the
         controller steps when it arrives, so everything else of that step is already there)."""
-        r, t_us = self.current, self.time_usec
+        r, t_us = self.current, self.k * self.dt_us
         while self._scheduled and self._scheduled[0].at <= self.k * self.scenario.control_period + 1e-9:
             self.inject(self._scheduled.pop(0).failure, "scenario")
-        imu = self.sensors.imu(r)
+        sensors = self.sensors
+        imu = sensors.imu(r)
         msgs: list[Message] = []
         fs = self.failures
-        if self.sensors.gps_due(t_us):
-            gps = self.sensors.gps(r)
+        if sensors.gps_due(t_us):
+            gps = sensors.gps(r)
             p = gps.position
             fix = fs.gps_fix(HilGps(t_us, p.lat, p.lon, p.alt, gps.velocity, gps.eph, gps.epv))
             if fix is not None:
@@ -85,19 +86,26 @@ class Simulation:
         return msgs
 
     def apply(self, act: ActuatorControls, controller_state: ControllerState | None = None) -> None:
-        if act.time_usec != self.time_usec:
+        k, sc = self.k, self.scenario
+        if act.time_usec != k * self.dt_us:
             raise LockstepError(f"actuator message for t={act.time_usec} µs while simulating t={self.time_usec} µs")
-        wmax = self.scenario.vehicle.omega_max
+        wmax = sc.vehicle.omega_max
         motors = act.motors if act.armed else (0.0, 0.0, 0.0, 0.0)
         # NaN or out-of-range commands are clipped to [0, 1] (a NaN reads as 0: the motor stops)
-        c = [min(1.0, m) * wmax if m > 0.0 else 0.0 for m in motors]
-        cmd = self.failures.motor_commands((c[0], c[1], c[2], c[3]))
+        m0, m1, m2, m3 = motors
+        cmd = self.failures.motor_commands((
+            min(1.0, m0) * wmax if m0 > 0.0 else 0.0,
+            min(1.0, m1) * wmax if m1 > 0.0 else 0.0,
+            min(1.0, m2) * wmax if m2 > 0.0 else 0.0,
+            min(1.0, m3) * wmax if m3 > 0.0 else 0.0,
+        ))  # fmt: skip
         st = self.current.state
         if self.wind is not None:
             self.air = self.wind.sample(-st.position[2])
-        self.log.append(self.k * self.scenario.control_period, st, tuple(motors),
-                        controller_state.values if controller_state is not None else None, self.air)  # fmt: skip
-        force, torque = self.disturbances.sample(self.k * self.scenario.control_period)
+        t = k * sc.control_period
+        self.log.append(t, st, tuple(motors), controller_state.values if controller_state is not None else None,
+                        self.air)  # fmt: skip
+        force, torque = self.disturbances.sample(t)
         if self.wind is not None:
             # The air's force and moment at the step's start, held over the step like the disturbances (their
             # time scales, m/k ≈ 5 s and longer, dwarf the 10 ms step)

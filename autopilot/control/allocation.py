@@ -10,7 +10,7 @@ import math
 from typing import NamedTuple
 
 from autopilot.common.airframe import Airframe
-from autopilot.common.linalg3 import Vec3, clip
+from autopilot.common.linalg3 import Vec3
 from autopilot.common.mixer import Rotors, thrusts_from_wrench
 
 
@@ -26,11 +26,15 @@ def allocate(af: Airframe, thrust: float, torque: Vec3) -> Allocation:
     """f̄ = G⁻¹ [F̄; T̄], each rotor clipped to its thrust limits, ω̄ = sqrt(f̄ / kf) (docs/vehicle-model.md §2)."""
     lo, hi = af.rotor_thrust_min, af.rotor_thrust_max
     f1, f2, f3, f4 = raw = thrusts_from_wrench(af, thrust, torque)
-    clipped = (clip(f1, lo, hi), clip(f2, lo, hi), clip(f3, lo, hi), clip(f4, lo, hi))
+    # linalg3.clip written out (every control step)
+    c1 = lo if f1 < lo else (hi if f1 > hi else f1)
+    c2 = lo if f2 < lo else (hi if f2 > hi else f2)
+    c3 = lo if f3 < lo else (hi if f3 > hi else f3)
+    c4 = lo if f4 < lo else (hi if f4 > hi else f4)
     inv = 1.0 / (math.sqrt(af.kf) * af.omega_max)
     sqrt = math.sqrt
-    cmds = (sqrt(clipped[0]) * inv, sqrt(clipped[1]) * inv, sqrt(clipped[2]) * inv, sqrt(clipped[3]) * inv)
-    return Allocation(cmds, clipped, clipped != raw)
+    clipped = (c1, c2, c3, c4)
+    return Allocation((sqrt(c1) * inv, sqrt(c2) * inv, sqrt(c3) * inv, sqrt(c4) * inv), clipped, clipped != raw)
 
 
 def max_torque(af: Airframe) -> Vec3:
