@@ -44,18 +44,17 @@ _CHECKS = tuple((u, _UPDATED[u], _LIMIT[u], _JUMP[u]) for u in (Unit.ACCEL, Unit
 NAMES = {Unit.GYRO: "Gyro", Unit.ACCEL: "Accel", Unit.MAG: "Compass", Unit.BARO: "Baro", Unit.GPS: "GPS"}  # PX4's
 
 
-def _within(v: tuple[float, ...], limit: float) -> bool:
-    """Every component finite and below ``limit`` in magnitude (a loop: 3× faster than all() over a generator)."""
-    for x in v:
-        if not -limit < x < limit:
-            return False
-    return True
-
-
-def _steady(v: tuple[float, ...], last: tuple[float, ...], jump: float) -> bool:
-    """No component moved by ``jump`` or more since the last good sample."""
+def _plausible(v: tuple[float, ...], limit: float, last: tuple[float, ...] | None, jump: float) -> bool:
+    """Every component finite and below ``limit`` in magnitude and, given the ``last`` good sample, moved by less
+    than ``jump`` since (a NaN or an infinity fails the comparisons; a loop: 3× faster than all() over a
+    generator)."""
+    if last is None:
+        for x in v:
+            if not -limit < x < limit:
+                return False
+        return True
     for x, y in zip(v, last):  # the same unit's samples: equal lengths
-        if not abs(x - y) < jump:
+        if not (-limit < x < limit and abs(x - y) < jump):
             return False
     return True
 
@@ -71,6 +70,8 @@ class HealthParams:
 
 
 class _Track:
+    __slots__ = ("last_good", "last_value", "same_since", "good_since", "why", "healthy")
+
     def __init__(self) -> None:
         self.last_good: float | None = None
         self.last_value: tuple | None = None
@@ -113,16 +114,16 @@ class SensorHealth:
         rejected = self.rejected
         changes = []
         samples = (s.accel, s.gyro, s.mag, (s.pressure_alt,))
+        updated = s.updated
         for (u, mask, limit, jump), tr, v in zip(_CHECKS, self._checked, samples, strict=True):
             refused = u in rejected if rejected else False
-            # finite and in bounds in one pass (a NaN or an infinity fails the comparison)
-            fresh = (s.updated & mask) == mask
-            valid = fresh and _within(v, limit) and not refused
-            finite = valid or (fresh and all(math.isfinite(x) for x in v))
+            fresh = (updated & mask) == mask
             last = tr.last_value
-            if valid and last is not None and tr.last_good is not None and t - tr.last_good <= timeout:
-                valid = _steady(v, last, jump)
-            if not valid:
+            good = tr.last_good
+            # in bounds, and steady against the last good sample while that one is recent
+            recent = last if good is not None and t - good <= timeout else None
+            if not (fresh and not refused and _plausible(v, limit, recent, jump)):
+                finite = fresh and all(math.isfinite(x) for x in v)
                 tr.why = "TIMEOUT" if not finite else "REJECTED" if refused else "ERR"
                 tr.good_since = None
             else:
