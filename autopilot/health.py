@@ -70,7 +70,7 @@ class HealthParams:
 
 
 class _Track:
-    __slots__ = ("last_good", "last_value", "same_since", "good_since", "why", "healthy")
+    __slots__ = ("good_since", "healthy", "last_good", "last_value", "same_since", "why")
 
     def __init__(self) -> None:
         self.last_good: float | None = None
