@@ -224,15 +224,15 @@ class Failsafes:
 
     def update(self, v: VehicleView) -> Decision:
         self._t = v.t
-        reports = (
-            self._position(v)
-            + self._battery(v)
-            + self._attitude(v)
-            + self._imu(v)
-            + self.fence.update(v.armed, v.mode, v.position)
-            + self._manual(v)
-            + self._gcs(v)
-        )
+        reports = [
+            *self._position(v),
+            *self._battery(v),
+            *self._attitude(v),
+            *self._imu(v),
+            *self.fence.update(v.armed, v.mode, v.position),
+            *self._manual(v),
+            *self._gcs(v),
+        ]
         offboard_lost = self._silent(v, Link.OFFBOARD, self.p.offboard_loss_timeout) is True
         if offboard_lost and v.mode is Mode.OFFBOARD:
             text = f"offboard setpoints lost for {self.p.offboard_loss_timeout:g} s: hold"

@@ -537,8 +537,8 @@ class FlightController:
             flying=com.airborne,
             manual_present=com.manual.present,
             manual_lost=manual_lost,
-            lost_imu=" and ".join(self._lost_imu) if self._lost_imu else "",
-            silence=tuple(self._silence.items()) if self._silence else (),
+            lost_imu=" and ".join(self._lost_imu),
+            silence=tuple(self._silence.items()),
         )
 
     def _apply(self, d: Decision) -> None:
