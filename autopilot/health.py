@@ -44,18 +44,17 @@ _CHECKS = tuple((u, _UPDATED[u], _LIMIT[u], _JUMP[u]) for u in (Unit.ACCEL, Unit
 NAMES = {Unit.GYRO: "Gyro", Unit.ACCEL: "Accel", Unit.MAG: "Compass", Unit.BARO: "Baro", Unit.GPS: "GPS"}  # PX4's
 
 
-def _within(v: tuple[float, ...], limit: float) -> bool:
-    """Every component finite and below ``limit`` in magnitude (a loop: 3× faster than all() over a generator)."""
-    for x in v:
-        if not -limit < x < limit:
-            return False
-    return True
-
-
-def _steady(v: tuple[float, ...], last: tuple[float, ...], jump: float) -> bool:
-    """No component moved by ``jump`` or more since the last good sample."""
-    for x, y in zip(v, last, strict=True):
-        if not abs(x - y) < jump:
+def _plausible(v: tuple[float, ...], limit: float, last: tuple[float, ...] | None, jump: float) -> bool:
+    """Every component finite and below ``limit`` in magnitude and, given the ``last`` good sample, moved by less
+    than ``jump`` since (a NaN or an infinity fails the comparisons; a loop: 3× faster than all() over a
+    generator)."""
+    if last is None:
+        for x in v:
+            if not -limit < x < limit:
+                return False
+        return True
+    for x, y in zip(v, last):  # the same unit's samples: equal lengths
+        if not (-limit < x < limit and abs(x - y) < jump):
             return False
     return True
 
@@ -71,6 +70,8 @@ class HealthParams:
 
 
 class _Track:
+    __slots__ = ("good_since", "healthy", "last_good", "last_value", "same_since", "why")
+
     def __init__(self) -> None:
         self.last_good: float | None = None
         self.last_value: tuple | None = None
@@ -84,6 +85,7 @@ class SensorHealth:
     def __init__(self, p: HealthParams = HealthParams()) -> None:
         self.p = p
         self._tracks = {u: _Track() for u in BITS}
+        self._checked = tuple(self._tracks[u] for u, *_ in _CHECKS)  # in _CHECKS' order
         self._gps_repeats = 0
         self._gps_last: HilGps | None = None
         self._gps_seen: float | None = None  # when the last fix of any quality arrived
@@ -108,33 +110,37 @@ class SensorHealth:
     def update(self, t: float, s: HilSensor, gps: HilGps | None) -> list[tuple[Unit, bool, str]]:
         """Judge this step's samples; the units whose health changed: (unit, healthy now, why it went bad)."""
         p = self.p
+        timeout = p.timeout
+        rejected = self.rejected
         changes = []
-        for (u, mask, limit, jump), v in zip(_CHECKS, (s.accel, s.gyro, s.mag, (s.pressure_alt,)), strict=True):
-            tr = self._tracks[u]
-            # finite and in bounds in one pass (a NaN or an infinity fails the comparison)
-            fresh = (s.updated & mask) == mask
-            valid = fresh and _within(v, limit) and u not in self.rejected
-            finite = valid or (fresh and all(math.isfinite(x) for x in v))
-            recent = tr.last_good is not None and t - tr.last_good <= p.timeout
-            if valid and recent and tr.last_value is not None:
-                valid = _steady(v, tr.last_value, jump)
-            if not valid:
-                tr.why = "TIMEOUT" if not finite else "REJECTED" if u in self.rejected else "ERR"
+        samples = (s.accel, s.gyro, s.mag, (s.pressure_alt,))
+        updated = s.updated
+        for (u, mask, limit, jump), tr, v in zip(_CHECKS, self._checked, samples, strict=True):
+            refused = u in rejected if rejected else False
+            fresh = (updated & mask) == mask
+            last = tr.last_value
+            good = tr.last_good
+            # in bounds, and steady against the last good sample while that one is recent
+            recent = last if good is not None and t - good <= timeout else None
+            if not (fresh and not refused and _plausible(v, limit, recent, jump)):
+                finite = fresh and all(math.isfinite(x) for x in v)
+                tr.why = "TIMEOUT" if not finite else "REJECTED" if refused else "ERR"
                 tr.good_since = None
             else:
-                if v == tr.last_value:
-                    tr.same_since = tr.same_since if tr.same_since is not None else t
+                if v == last:
+                    if tr.same_since is None:
+                        tr.same_since = t
                 else:
                     tr.same_since = None
                 tr.last_value = v
-                stuck = tr.same_since is not None and t - tr.same_since >= p.stuck_time
-                if not stuck:
+                if tr.same_since is None or t - tr.same_since < p.stuck_time:
                     tr.last_good = t
-                    tr.good_since = tr.good_since if tr.good_since is not None else t
+                    if tr.good_since is None:
+                        tr.good_since = t
                 else:
                     tr.why = "STALE"
                     tr.good_since = None
-            ok = self._ok(tr, t, p.timeout)
+            ok = self._ok(tr, t, timeout)
             if ok != tr.healthy:
                 if tr.healthy is not None:
                     changes.append((u, ok, tr.why))
