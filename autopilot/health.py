@@ -159,8 +159,14 @@ class SensorHealth:
         p, tr = self.p, self._tracks[Unit.GPS]
         if g is not None:
             self._gps_seen = t
-            valid = (g.fix_type >= 3 and math.isfinite(g.lat) and math.isfinite(g.lon) and math.isfinite(g.alt)
-                     and abs(g.lat) <= 90.0 and abs(g.lon) <= 180.0)  # fmt: skip
+            valid = (
+                g.fix_type >= 3
+                and math.isfinite(g.lat)
+                and math.isfinite(g.lon)
+                and math.isfinite(g.alt)
+                and abs(g.lat) <= 90.0
+                and abs(g.lon) <= 180.0
+            )
             last = self._gps_last
             if valid and last is not None:
                 same = (g.lat, g.lon, g.alt, g.velocity) == (last.lat, last.lon, last.alt, last.velocity)

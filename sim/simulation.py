@@ -81,8 +81,11 @@ class Simulation:
                 msgs.append(fix)
         st = r.state
         msgs.append(Odometry(t_us, st.position, st.q, st.velocity, st.omega))
-        msgs.append(fs.sensor(HilSensor(t_us, imu.accel, imu.gyro, imu.mag, imu.abs_pressure, imu.pressure_alt,
-                                        imu.temperature)))  # fmt: skip
+        msgs.append(
+            fs.sensor(
+                HilSensor(t_us, imu.accel, imu.gyro, imu.mag, imu.abs_pressure, imu.pressure_alt, imu.temperature)
+            )
+        )
         return msgs
 
     def apply(self, act: ActuatorControls, controller_state: ControllerState | None = None) -> None:
@@ -93,24 +96,28 @@ class Simulation:
         motors = act.motors if act.armed else (0.0, 0.0, 0.0, 0.0)
         # NaN or out-of-range commands are clipped to [0, 1] (a NaN reads as 0: the motor stops)
         m0, m1, m2, m3 = motors
-        cmd = self.failures.motor_commands((
-            min(1.0, m0) * wmax if m0 > 0.0 else 0.0,
-            min(1.0, m1) * wmax if m1 > 0.0 else 0.0,
-            min(1.0, m2) * wmax if m2 > 0.0 else 0.0,
-            min(1.0, m3) * wmax if m3 > 0.0 else 0.0,
-        ))  # fmt: skip
+        cmd = self.failures.motor_commands(
+            (
+                min(1.0, m0) * wmax if m0 > 0.0 else 0.0,
+                min(1.0, m1) * wmax if m1 > 0.0 else 0.0,
+                min(1.0, m2) * wmax if m2 > 0.0 else 0.0,
+                min(1.0, m3) * wmax if m3 > 0.0 else 0.0,
+            )
+        )
         st = self.current.state
         if self.wind is not None:
             self.air = self.wind.sample(-st.position[2])
         t = k * sc.control_period
-        self.log.append(t, st, tuple(motors), controller_state.values if controller_state is not None else None,
-                        self.air)  # fmt: skip
+        self.log.append(
+            t, st, tuple(motors), controller_state.values if controller_state is not None else None, self.air
+        )
         force, torque = self.disturbances.sample(t)
         if self.wind is not None:
             # The air's force and moment at the step's start, held over the step like the disturbances (their
             # time scales, m/k ≈ 5 s and longer, dwarf the 10 ms step)
-            fa, ta = aero.wrench(self.scenario.aero, self.scenario.vehicle, st.q, st.velocity, st.omega, st.rotors,
-                                 self.air)  # fmt: skip
+            fa, ta = aero.wrench(
+                self.scenario.aero, self.scenario.vehicle, st.q, st.velocity, st.omega, st.rotors, self.air
+            )
             force = (force[0] + fa[0], force[1] + fa[1], force[2] + fa[2])
             torque = (torque[0] + ta[0], torque[1] + ta[1], torque[2] + ta[2])
         self.current = self.plant.step(st, cmd, force, torque)
