@@ -49,6 +49,16 @@ class NewsSource(Vehicle, Protocol):
     def take_news(self) -> News: ...
 
 
+def stream_clock(clock: float, last: tuple[float, float] | None, wall: float, sim: float) -> float:
+    """The time streams are paced on, after a poll at (``wall``, ``sim``) s; ``last``: the previous poll's. PX4
+    paces its streams on its own clock, the lockstep one, so a simulation run at twice real time streams at twice
+    the wall rate; while the simulation stalls, wall time keeps the heartbeat going. So the clock moves by the
+    larger of the two steps (a simulated step is capped at 1 s: a jump of that clock is no burst of streams)."""
+    if last is None:
+        return wall
+    return clock + max(wall - last[0], min(sim - last[1], 1.0), 0.0)
+
+
 def _open(endpoint: Endpoint, sysid: int, signing_key: bytes | None) -> Link | None:
     """The link of an endpoint; a payload link whose port is taken is left out (said in the log), the others
     must open."""
@@ -83,6 +93,9 @@ class MavlinkInterface:
         self.text_listeners: list[Callable[[int, str], None]] = []  # (MAV_SEVERITY, text) of every status text
         self._telemetry: Telemetry | None = None
         self._outage_until: float | None = None
+        # the stream clock (docs/conventions.md, Clocks): advances by the larger of the wall and simulated steps
+        self._stream_clock = 0.0
+        self._last_clocks: tuple[float, float] | None = None  # (wall, simulated) at the previous poll
         port = Port(
             vehicle_id,
             vehicle,
@@ -207,11 +220,17 @@ class MavlinkInterface:
             batteries=tuple(self.batteries.batteries.values()),
         )
         texts, self._pending_text = self._pending_text, []
+        clock = self._advance_stream_clock(now, t.time_boot_ms * 1e-3)
         for link in self.links:
             for severity, text in texts:
                 link.mav.statustext_send(severity, text.encode())
-            for stream in link.due(now):
+            for stream in link.due(clock):
                 stream.send(link.mav, t)
+
+    def _advance_stream_clock(self, wall: float, sim: float) -> float:
+        self._stream_clock = stream_clock(self._stream_clock, self._last_clocks, wall, sim)
+        self._last_clocks = (wall, sim)
+        return self._stream_clock
 
     def _dispatch(self, link: Link, msg: Any) -> None:
         handler = self._table.get(msg.get_type())

@@ -233,3 +233,13 @@ def test_another_component_of_this_vehicle_is_forwarded_and_its_batteries_report
     own = {b.id: b for b in vehicle.api.from_vehicle if b.get_type() == "BATTERY_STATUS" and b.get_srcComponent() == 1}
     assert set(own) == {0, 120, 121}  # never the payload's
     assert own[120].temperature == 2600 and own[121].temperature == 32767 and list(own[121].voltages) == cells
+
+
+def test_streams_are_paced_on_the_faster_of_the_wall_and_the_simulated_clock():
+    from autopilot.mavlink.interface import stream_clock
+
+    assert stream_clock(0.0, None, 5.0, 0.0) == 5.0
+    assert stream_clock(5.0, (5.0, 0.0), 5.1, 0.2) == pytest.approx(5.2)  # lockstep at speed 2: simulated time
+    assert stream_clock(5.2, (5.1, 0.2), 5.3, 0.2) == pytest.approx(5.4)  # the simulation stalls: wall time
+    assert stream_clock(5.4, (5.3, 0.2), 5.31, 100.0) == pytest.approx(6.4)  # a jump counts 1 s at most
+    assert stream_clock(6.4, (5.31, 100.0), 5.32, 0.0) == pytest.approx(6.41)  # never backwards
