@@ -138,21 +138,17 @@ def test_a_fleet_on_one_ground_station_port_does_not_echo_each_others_traffic(si
     gcs, api1 = Client(one.gcs_port), Client(one.api_port)  # the shared 14550, and vehicle 1's API port
     api1.conn.mav.srcSystem = 245
     try:
-        # both vehicles send to the shared port; pymavlink's udpin sends to the address it heard last, so the
-        # test sends to each vehicle's own (streams come at three times the wall rate at speed 3)
-        address = {}
-        while set(address) != {1, 2}:
-            address[gcs.recv(["HEARTBEAT"], timeout=10).get_srcSystem()] = gcs.conn.last_address
+        heard = set()
+        while heard != {1, 2}:
+            heard.add(gcs.recv(["HEARTBEAT"], timeout=10).get_srcSystem())  # both vehicles send to the shared port
         api1.recv(["HEARTBEAT"], timeout=10)
         _heartbeat(api1)
         _heartbeat(gcs)  # reaches both vehicles
         time.sleep(0.3)
         api1.drain()
-        gcs.conn.last_address = address[2]
         gcs.conn.mav.command_long_send(2, 1, 31337, 0, 0, 0, 0, 0, 0, 0, 0)  # for vehicle 2 only
         ack = gcs.recv(["COMMAND_ACK"], timeout=5, cond=lambda a: a.command == 31337)
         assert ack.get_srcSystem() == 2 and ack.result == m.MAV_RESULT_UNSUPPORTED
-        gcs.conn.last_address = address[1]
         gcs.conn.mav.statustext_send(m.MAV_SEVERITY_INFO, b"to everyone")
         on_shared = _collect(gcs, 1.5)
         assert not [x for x in on_shared if x.get_srcSystem() == 255], "a vehicle echoed the ground station"

@@ -2,6 +2,7 @@
 simulator + autopilot to talk to, parameter set/read, and mission upload/download."""
 
 import math
+import socket
 import struct
 import time
 
@@ -27,10 +28,17 @@ def beyond_common(msg):
     return msg
 
 
+RECEIVE_BUFFER = 4 << 20  # bytes (the kernel caps it at net.core.rmem_max)
+
+
 class Client:
     def __init__(self, port: int) -> None:
         self.port = port
         self.conn = mavutil.mavlink_connection(f"udpin:127.0.0.1:{port}", source_system=255, source_component=190)
+        # A test reads between waits: at speed 3 two vehicles stream ~600 datagrams a second to one port, which
+        # overflow the kernel's default 208 kB receive buffer in a 0.3 s pause and drop whatever comes next (a
+        # COMMAND_ACK included). A ground station reading continuously needs no more.
+        self.conn.port.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, RECEIVE_BUFFER)
         self.texts: list[str] = []
         self.seen_beyond_common: set[str] = set()
 
