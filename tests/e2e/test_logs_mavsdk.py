@@ -22,25 +22,7 @@ from mavsdk.plugins.ftp import FilesystemEntry  # noqa: E402
 from autopilot.common import param_pack  # noqa: E402
 from tests.support.aio import first  # noqa: E402
 from tests.support.procs import autopilot_args, free_port, sim_args, udp_port  # noqa: E402
-
-TOPICS = {
-    "vehicle_attitude",
-    "vehicle_attitude_setpoint",
-    "vehicle_rates_setpoint",
-    "vehicle_angular_velocity",
-    "vehicle_local_position",
-    "vehicle_local_position_setpoint",
-    "vehicle_global_position",
-    "vehicle_gps_position",
-    "sensor_combined",
-    "actuator_motors",
-    "actuator_outputs",
-    "vehicle_status",
-    "battery_status",
-    "position_setpoint_triplet",
-    "failsafe_flags",
-    "asmc_status",
-}
+from tests.support.ulog_topics import FLIGHT_TOPICS  # noqa: E402
 
 
 def _bits(value: float, integer: bool) -> int:
@@ -154,7 +136,7 @@ def test_mavsdk_flight_log_download_and_ftp(procs, tmp_path):
     r = asyncio.run(asyncio.wait_for(_session(up, storage, out), 240))
     print(f"log download through MAVSDK: {r['kB/s']:.0f} kB/s")
     u = pyulog.ULog(str(r["log"]))
-    assert {d.name for d in u.data_list} >= TOPICS
+    assert {d.name for d in u.data_list} >= FLIGHT_TOPICS
     att = u.get_dataset("vehicle_attitude").data["timestamp"]
     assert np.max(np.diff(att)) <= 100_000  # ≥ 10 Hz across the flight (20 Hz: PX4's 50 ms)
     status = u.get_dataset("vehicle_status").data

@@ -33,6 +33,7 @@ from autopilot.ulog.logger import Logger, defaults, param_rows
 from autopilot.ulog.topics import TOPICS, LogInput
 from sim import runner
 from sim.simulation import Simulation
+from tests.support.ulog_topics import FLIGHT_TOPICS
 
 pyulog = pytest.importorskip("pyulog")
 
@@ -105,25 +106,7 @@ def test_definitions_close_at_the_first_subscription() -> None:
 
 def test_px4_topics_have_px4_names_and_fit_a_message() -> None:
     names = {t.fmt.name for t in TOPICS}
-    assert names >= {
-        "vehicle_attitude",
-        "vehicle_attitude_setpoint",
-        "vehicle_rates_setpoint",
-        "vehicle_angular_velocity",
-        "vehicle_local_position",
-        "vehicle_local_position_setpoint",
-        "vehicle_global_position",
-        "vehicle_gps_position",
-        "sensor_combined",
-        "actuator_motors",
-        "actuator_outputs",
-        "vehicle_status",
-        "battery_status",
-        "manual_control_setpoint",
-        "position_setpoint_triplet",
-        "failsafe_flags",
-        "asmc_status",
-    }
+    assert names >= FLIGHT_TOPICS | {"manual_control_setpoint"}
     for t in TOPICS:
         assert t.fmt.packer.size < 65535 - 2
 
