@@ -43,6 +43,18 @@ def cluster(tmp_path_factory):
         yield c
 
 
+def _resume(out, cwd) -> subprocess.CompletedProcess:
+    """The CLI resuming the campaign in ``out`` on the local pool: the plan comes from the journal."""
+    return subprocess.run(
+        _cli("--resume", str(out), "-j", "2", "--no-figures", "--no-progress"),
+        env=_env(),
+        cwd=cwd,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+
+
 def test_the_cluster_flies_what_the_local_pool_flies_flight_by_flight(cluster, tmp_path):
     spec = _spec()
     on_cluster = run.run_campaign(
@@ -130,14 +142,7 @@ def test_a_campaign_stopped_by_sigint_resumes_flying_only_what_is_missing(cluste
     before = _flight_lines(out)
     assert 4 <= len(before) < n
     # resumed on the local pool: the plan comes from the journal, only the missing flights fly
-    r = subprocess.run(
-        _cli("--resume", str(out), "-j", "2", "--no-figures", "--no-progress"),
-        env=_env(),
-        cwd=tmp_path,
-        capture_output=True,
-        text=True,
-        timeout=300,
-    )
+    r = _resume(out, tmp_path)
     assert r.returncode == 0, r.stdout + r.stderr
     said = " ".join(r.stdout.split())  # rich wraps lines at the terminal width
     assert f"{n - len(before)} flights in" in said and f"{len(before)} read back from the journal" in said
@@ -193,13 +198,6 @@ def test_a_lost_scheduler_ends_the_campaign_with_status_3_and_its_journal_kept(t
     assert "scheduler lost" in text and "--resume" in text
     before = _flight_lines(out)
     assert 2 <= len(before) < 20
-    r = subprocess.run(
-        _cli("--resume", str(out), "-j", "2", "--no-figures", "--no-progress"),
-        env=_env(),
-        cwd=tmp_path,
-        capture_output=True,
-        text=True,
-        timeout=300,
-    )
+    r = _resume(out, tmp_path)
     assert r.returncode == 0, r.stdout + r.stderr
     assert sorted(f["index"] for f in _flight_lines(out)) == list(range(20))
