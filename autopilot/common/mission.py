@@ -131,20 +131,10 @@ def actuator_set_result(params: Sequence[float], int_xy: bool) -> int:
     (param7) 0, the only one (PX4's offset of 6 per index needs more than six outputs of that kind)."""
     for i, v in enumerate(actuator_set_values(params, int_xy)):
         if not (math.isnan(v) or -1.0 <= v <= 1.0):
-            return _INVALID[i]
+            return invalid_param_result(i + 1)
     if not (math.isnan(params[6]) or params[6] == 0.0):
         return m.MAV_MISSION_INVALID_PARAM7
     return m.MAV_MISSION_ACCEPTED
-
-
-_INVALID = (
-    m.MAV_MISSION_INVALID_PARAM1,
-    m.MAV_MISSION_INVALID_PARAM2,
-    m.MAV_MISSION_INVALID_PARAM3,
-    m.MAV_MISSION_INVALID_PARAM4,
-    m.MAV_MISSION_INVALID_PARAM5_X,
-    m.MAV_MISSION_INVALID_PARAM6_Y,
-)
 
 
 def unused_param_set(item: MissionItem) -> int:
