@@ -16,7 +16,7 @@ demo: $(VENV)/.installed
 	$(PY) -m gcs fly paper --sitl --speed 2 --report $(OUT)
 
 test: lint
-	$(PY) -m pytest
+	$(PY) -m pytest -n 3  # three workers, each test on its own free ports; plain `pytest` runs them one by one
 
 bench: $(VENV)/.installed
 	$(PY) tests/bench/bench_inprocess.py
