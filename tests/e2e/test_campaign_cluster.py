@@ -43,6 +43,13 @@ def cluster(tmp_path_factory):
         yield c
 
 
+def _start(cwd, *args: str) -> subprocess.Popen:
+    """The campaign CLI running with ``args``, its output (stdout and stderr) in one text pipe."""
+    return subprocess.Popen(
+        _cli(*args), env=_env(), cwd=cwd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True
+    )
+
+
 def _resume(out, cwd) -> subprocess.CompletedProcess:
     """The CLI resuming the campaign in ``out`` on the local pool: the plan comes from the journal."""
     return subprocess.run(
@@ -121,14 +128,7 @@ def test_a_campaign_stopped_by_sigint_resumes_flying_only_what_is_missing(cluste
     out = tmp_path / "campaign"
     plan = ["-c", "pure", "bl:0.05", "pd", "-V", "nominal", "step3@1", "-n", "6", "--duration", "5"]
     n = 3 * 2 * 6
-    p = subprocess.Popen(
-        _cli(*plan, "--scheduler", cluster.address, "--out", str(out), "--no-figures", "--no-progress"),
-        env=_env(),
-        cwd=tmp_path,
-        stdout=subprocess.PIPE,
-        stderr=subprocess.STDOUT,
-        text=True,
-    )
+    p = _start(tmp_path, *plan, "--scheduler", cluster.address, "--out", str(out), "--no-figures", "--no-progress")
     try:
         wait_until(lambda: len(_flight_lines(out)) >= 4 or p.poll() is not None, timeout=120, every=0.01)
         p.send_signal(signal.SIGINT)
@@ -164,28 +164,8 @@ def test_a_campaign_stopped_by_sigint_resumes_flying_only_what_is_missing(cluste
 def test_a_lost_scheduler_ends_the_campaign_with_status_3_and_its_journal_kept(tmp_path):
     out = tmp_path / "campaign"
     with LoopbackCluster(tmp_path / "dask") as c:
-        p = subprocess.Popen(
-            _cli(
-                "-c",
-                "pure",
-                "pd",
-                "-n",
-                "10",
-                "--duration",
-                "8",
-                "--scheduler",
-                c.address,
-                "--out",
-                str(out),
-                "--no-figures",
-                "--no-progress",
-            ),
-            env=_env(),
-            cwd=tmp_path,
-            stdout=subprocess.PIPE,
-            stderr=subprocess.STDOUT,
-            text=True,
-        )
+        plan = ["-c", "pure", "pd", "-n", "10", "--duration", "8"]
+        p = _start(tmp_path, *plan, "--scheduler", c.address, "--out", str(out), "--no-figures", "--no-progress")
         try:
             wait_until(lambda: len(_flight_lines(out)) >= 2 or p.poll() is not None, timeout=120, every=0.01)
             c.scheduler.kill()
