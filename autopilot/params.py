@@ -19,8 +19,6 @@ import logging
 import math
 import os
 import tempfile
-import types
-import typing
 from collections.abc import Iterator
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -109,16 +107,26 @@ class Param:
 
 def _fields(cls: type, path: tuple[str, ...] = (), groups: tuple = ()) -> Iterator[tuple[dataclasses.Field, Place]]:
     """Every field of the dataclass ``cls`` and of the dataclasses inside it, in declaration order."""
-    hints = typing.get_type_hints(cls)
     for f in dataclasses.fields(cls):
-        here, group = (*path, f.name), None
-        sub: Any = hints[f.name]
-        if isinstance(sub, types.UnionType) and type(None) in typing.get_args(sub):
-            sub = next(a for a in typing.get_args(sub) if a is not type(None))
-            group = (sub, f.metadata.get(OPTIONAL, "not configured"))
+        here, sub = (*path, f.name), _group(f)
+        group: tuple[type, str] | None = f.metadata[OPTIONAL] if OPTIONAL in f.metadata else None
         yield f, Place(here, (), (*groups, group))
-        if dataclasses.is_dataclass(sub) and isinstance(sub, type):
+        if sub is not None:
             yield from _fields(sub, here, (*groups, group))
+
+
+def _group(f: dataclasses.Field) -> type | None:
+    """The dataclass a field holds, from its declaration: its default's type or its optional group's class.
+
+    Not from its type hint: the compiled build keeps no usable annotations (build_support/compiled.py)."""
+    if OPTIONAL in f.metadata:
+        return f.metadata[OPTIONAL][0]
+    factory: Any = f.default_factory
+    if isinstance(factory, type) and dataclasses.is_dataclass(factory):
+        return factory
+    if dataclasses.is_dataclass(f.default) and not isinstance(f.default, type):
+        return type(f.default)
+    return None
 
 
 def _conv(spec: Spec, f: dataclasses.Field) -> Conv:

@@ -145,7 +145,7 @@ def shared(default: Any, name: str) -> Any:
     return field(default=default, metadata={SHARED: name})
 
 
-def optional(why: str) -> Any:
-    """An optional group's dataclass field (default None: absent): its parameters read the group's defaults, and
-    setting one is refused with ``why``."""
-    return field(default=None, metadata={OPTIONAL: why})
+def optional(group: type, why: str) -> Any:
+    """An optional group's dataclass field (default None: absent): its parameters read the defaults of ``group``
+    (the field's dataclass), and setting one is refused with ``why``."""
+    return field(default=None, metadata={OPTIONAL: (group, why)})

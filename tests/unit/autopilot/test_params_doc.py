@@ -32,7 +32,7 @@ class _Inner:
 class _Toy:
     lim: float = own(3.0, "T_LIM", 0.0, 9.0, "m", "a limit")
     way: str = own("a", "T_WAY", conv=enum(("a", "b")))
-    inner: _Inner | None = optional("no inner group here")
+    inner: _Inner | None = optional(_Inner, "no inner group here")
 
 
 def test_axes_shared_fields_and_an_optional_group_from_the_declarations():
