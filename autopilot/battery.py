@@ -19,9 +19,11 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 
+from autopilot.common.compiled import python_class
 from autopilot.paramspec import px4
 
 
+@python_class
 @dataclass(frozen=True)
 class BatteryParams:
     cells: int = 4

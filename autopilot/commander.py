@@ -13,6 +13,7 @@ from dataclasses import dataclass, field, replace
 from typing import NamedTuple, Protocol, TypeVar
 
 from autopilot.checks import VehicleFacts, mode_refusal
+from autopilot.common.compiled import python_class
 from autopilot.common.fence import Geofence
 from autopilot.common.linalg3 import ZERO3, Vec3
 from autopilot.common.modes import LandedState, Mode
@@ -33,6 +34,7 @@ T = TypeVar("T", bound=Task)
 MAX_TASK_DT = 0.1  # s: a task integrates over at most this, whatever the gap since its last update
 
 
+@python_class
 @dataclass(frozen=True)
 class CommanderParams:
     takeoff_altitude: float = px4(2.5, "MIS_TAKEOFF_ALT", 0.5, 100.0, "m", "take-off altitude above the take-off point")
@@ -47,9 +49,7 @@ class CommanderParams:
     reached_radius: float = 0.5  # m: RTL is over home within this
     orbit: OrbitParams = field(default_factory=OrbitParams)  # MC_ORBIT_*
     follow: FollowParams = field(default_factory=FollowParams)  # FLW_TGT_*
-    rc_loss_timeout: float = px4(
-        0.5, "COM_RC_LOSS_T", 0.0, 35.0, "s", "simulated time without manual control input before it is lost"
-    )
+    rc_loss_timeout: float = px4(0.5, "COM_RC_LOSS_T", 0.0, 35.0, "s", "simulated time without stick input to lose it")
     rc_loss_action: int = px4(2, "NAV_RCL_ACT", 0, 3, "", "manual control loss action: 0 warn, 1 hold, 2 RTL, 3 land")
     rc_in_mode: int = px4(
         1,

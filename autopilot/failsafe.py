@@ -21,6 +21,7 @@ from typing import NamedTuple, Protocol
 
 from autopilot import geofence as gf
 from autopilot.commander import SEVERITY_CRITICAL, SEVERITY_INFO, SEVERITY_WARNING, CommanderParams
+from autopilot.common.compiled import python_class
 from autopilot.common.fence import Geofence
 from autopilot.common.fence_path import segment_clear
 from autopilot.common.linalg3 import ZERO3, Vec3
@@ -35,6 +36,7 @@ LOW_BAT_WARN, LOW_BAT_LAND, LOW_BAT_RETURN_THEN_LAND = 0, 2, 3
 TERMINATE = "terminate"  # flight termination: motors off, the vehicle falls (PX4's lockdown)
 
 
+@python_class
 @dataclass(frozen=True)
 class FailsafeParams:
     """PX4 SITL's values after boot (its posix rcS sets SYS_FAILURE_EN 1 and COM_LOW_BAT_ACT 3; the parameter

@@ -27,6 +27,7 @@ from autopilot.commander import (
     Setpoint,
 )
 from autopilot.common.airframe import Airframe
+from autopilot.common.compiled import python_class
 from autopilot.common.failures import AUTOPILOT_UNITS, SIMULATOR_UNITS, Failure, Kind, Scheduled, Unit
 from autopilot.common.fence import Geofence
 from autopilot.common.geo import DEFAULT_HOME, GeoPoint
@@ -86,6 +87,7 @@ from autopilot.sdlog import LoggerParams
 _NAN3 = (math.nan, math.nan, math.nan)
 
 
+@python_class
 @dataclass(frozen=True)
 class FlightControllerConfig:
     controller: str = own(
@@ -125,7 +127,7 @@ class FlightControllerConfig:
     outputs: OutputParams = field(default_factory=OutputParams)  # PWM_MAIN_FUNCn
     # PX4's flight envelope (the px4 profile); None: the paper's
     envelope: envelope.EnvelopeParams | None = optional(
-        "the paper profile flies without PX4's envelope (start with --profile px4)"
+        envelope.EnvelopeParams, "the paper profile flies without PX4's envelope (start with --profile px4)"
     )
     mission_ack_repeats: int = own(
         3, "MIS_ACK_RPT", 0, 10, "", "extra copies of a mission upload's final ACK and of each download answer (0: off)"

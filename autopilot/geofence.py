@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from autopilot.common.compiled import python_class
 from autopilot.common.fence import Geofence, Point2, in_circle, in_polygon, inside
 from autopilot.common.linalg3 import Vec3
 from autopilot.paramspec import px4
@@ -19,6 +20,7 @@ from autopilot.paramspec import px4
 GF_NONE, GF_WARN, GF_HOLD, GF_RETURN, GF_TERMINATE, GF_LAND = range(6)
 
 
+@python_class
 @dataclass(frozen=True)
 class GeofenceParams:
     """PX4 SITL's defaults (navigator/geofence_params.c)."""

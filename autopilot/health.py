@@ -17,6 +17,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from autopilot.common.compiled import python_class
 from autopilot.common.failures import Unit
 from autopilot.common.mavlink_dialect import common as m
 from autopilot.common.simlink.messages import HilGps, HilSensor
@@ -59,6 +60,7 @@ def _plausible(v: tuple[float, ...], limit: float, last: tuple[float, ...] | Non
     return True
 
 
+@python_class
 @dataclass(frozen=True)
 class HealthParams:
     timeout: float = 0.2  # s without a valid sample

@@ -18,11 +18,13 @@ import math
 from dataclasses import dataclass
 
 from autopilot.common.airframe import Airframe
+from autopilot.common.compiled import python_class
 from autopilot.common.linalg3 import Vec3, mat_t_vec, mat_vec
 from autopilot.common.mixer import POSITION_SIGNS
 from autopilot.common.rotations import Quat, dcm_from_quat
 
 
+@python_class
 @dataclass(frozen=True)
 class AeroParams:
     """A scenario's ``[aero]`` table (sources in docs/vehicle-model.md §7.1)."""

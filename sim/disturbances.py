@@ -9,10 +9,12 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from autopilot.common.compiled import python_class
 from autopilot.common.linalg3 import ZERO3, Vec3
 from sim.noise import NoiseStream
 
 
+@python_class
 @dataclass(frozen=True)
 class DisturbanceParams:
     uniform_force: Vec3 = (0.02, 0.02, 0.02)  # N, ± bound per axis (IMAV-M)

@@ -22,6 +22,7 @@ import math
 import random
 from dataclasses import dataclass
 
+from autopilot.common.compiled import python_class
 from autopilot.common.failures import MOTORS, SENSORS, Failure, Kind, Unit
 from autopilot.common.mavlink_dialect import common as m
 from autopilot.common.simlink.messages import HilGps, HilSensor
@@ -39,6 +40,7 @@ SLOW_EVERY = 10
 NAN3 = (math.nan, math.nan, math.nan)
 
 
+@python_class
 @dataclass
 class Applied:
     """A failure and the simulated time it took effect at (for the log and the report)."""

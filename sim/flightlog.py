@@ -6,7 +6,7 @@ import os
 import tempfile
 import zipfile
 from collections.abc import Iterator, Mapping
-from typing import IO
+from typing import IO, Any
 
 import numpy as np
 from numpy.lib import format as npy
@@ -57,6 +57,9 @@ _STATE_KEYS = (
     "position_est",
     "q_est",
 )
+
+# Called through Any: numpy's stub types the result as a list, which the compiled build would check (it is a str).
+_dtype_to_descr: Any = npy.dtype_to_descr
 
 
 _PLANT_KEYS = (("position", 3), ("velocity", 3), ("q", 4), ("omega", 3), ("rotors", 4), ("motor_cmd", 4), ("wind", 3))
@@ -192,10 +195,9 @@ class FlightLog:
             for key, lo, hi, flat in _columns():
                 dtype = np.dtype(int) if key in _INT_KEYS else np.dtype(float)
                 shape = (n,) if flat else (n, hi - lo)
+                descr = _dtype_to_descr(dtype)
                 with zf.open(key + ".npy", "w", force_zip64=True) as fid:
-                    npy.write_array_header_1_0(
-                        fid, {"descr": npy.dtype_to_descr(dtype), "fortran_order": False, "shape": shape}
-                    )
+                    npy.write_array_header_1_0(fid, {"descr": descr, "fortran_order": False, "shape": shape})
                     for block in self._blocks(lo, hi):
                         fid.write((block[:, 0] if flat else block).astype(dtype).tobytes())
             for key, value in extra.items():

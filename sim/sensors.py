@@ -10,12 +10,14 @@ import math
 from dataclasses import dataclass
 from typing import NamedTuple
 
+from autopilot.common.compiled import python_class
 from autopilot.common.geo import MAG_FIELD_NED, GeoPoint, ned_to_geodetic, pressure_from_altitude
 from autopilot.common.linalg3 import Vec3
 from sim.noise import NoiseStream
 from sim.plant import StepResult
 
 
+@python_class
 @dataclass(frozen=True)
 class SensorParams:
     gyro_noise: float = 0.001  # rad/s, σ per sample

@@ -7,6 +7,7 @@ this class, so both integrate exactly the same way.
 
 from __future__ import annotations
 
+from autopilot.common.compiled import python_class
 from autopilot.common.failures import SIMULATOR_UNITS, Failure
 from autopilot.common.linalg3 import ZERO3
 from autopilot.common.simlink.messages import ActuatorControls, ControllerState, HilGps, HilSensor, Message, Odometry
@@ -20,6 +21,7 @@ from sim.sensors import Sensors
 from sim.wind import Wind
 
 
+@python_class
 class LockstepError(RuntimeError):
     """An actuator message that does not answer the step being simulated."""
 

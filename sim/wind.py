@@ -24,6 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from autopilot.common.compiled import python_class
 from autopilot.common.linalg3 import ZERO3, Vec3
 from autopilot.common.scenario_file import TURBULENCE, wind_vector
 from sim.noise import NoiseStream
@@ -36,6 +37,7 @@ H_MIN_FT, H_MAX_FT = 10.0, 1000.0  # the low-altitude model's range
 MIN_AIRSPEED = 1.0  # m/s, the V of the frozen-turbulence time scales L/V when the steady wind is slower (ours)
 
 
+@python_class
 @dataclass(frozen=True)
 class WindParams:
     """A scenario's ``[wind]`` table: steady wind (NED, m/s, towards) and the turbulence intensity."""

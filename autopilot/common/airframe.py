@@ -11,11 +11,13 @@ from dataclasses import dataclass, replace
 from functools import cached_property
 from typing import Any
 
+from autopilot.common.compiled import python_class
 from autopilot.common.geo import GRAVITY
 from autopilot.common.linalg3 import Vec3
 from autopilot.common.scenario_file import table_fields
 
 
+@python_class
 @dataclass(frozen=True)
 class Airframe:
     mass: float = 1.0  # kg (paper)

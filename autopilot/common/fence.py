@@ -17,6 +17,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from autopilot.common.compiled import python_class
 from autopilot.common.geo import GeoPoint, geodetic_to_ned
 from autopilot.common.mavlink_dialect import common as m
 from autopilot.common.mission import GLOBAL_FRAMES, RELATIVE_FRAMES, MissionItem, float_xy
@@ -34,12 +35,14 @@ MAX_RALLY_ITEMS = 32
 Point2 = tuple[float, float]  # north, east (m)
 
 
+@python_class
 @dataclass(frozen=True)
 class Polygon:
     inclusion: bool
     vertices: tuple[Point2, ...]
 
 
+@python_class
 @dataclass(frozen=True)
 class Circle:
     inclusion: bool
@@ -47,6 +50,7 @@ class Circle:
     radius: float  # m
 
 
+@python_class
 @dataclass(frozen=True)
 class Geofence:
     """The stored fence on the local NED plane; empty when nothing was uploaded."""

@@ -8,12 +8,15 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from autopilot.common.compiled import python_class
+
 EARTH_RADIUS = 6371000.0  # m, PX4's CONSTANTS_RADIUS_OF_EARTH
 GRAVITY = 9.81  # m/s² (IMAV-M)
 # IMAV-M's magnetic field vector, read as NED components (gauss): the simulator's truth and the estimator's model.
 MAG_FIELD_NED = (0.5, -0.8, 0.002)
 
 
+@python_class
 @dataclass(frozen=True)
 class GeoPoint:
     lat: float  # deg

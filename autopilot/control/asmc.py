@@ -23,9 +23,9 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from itertools import chain
 from typing import NamedTuple
 
+from autopilot.common.compiled import python_class
 from autopilot.common.linalg3 import (
     ZERO3,
     Mat3,
@@ -58,6 +58,7 @@ SWITCHING = ("sign", "boundary_layer")  # ASMC_SW: sign(s) (the paper's) or sat(
 ADAPTATION = ("pure", "dead_zone")  # ASMC_ADAPT: eq. (25), or no adaptation inside ε
 
 
+@python_class
 @dataclass(frozen=True)
 class AsmcParams:
     C: Vec3 = own((2.0, 2.0, 2.0), "ASMC_C", 0.01, 50.0, "", "sliding-surface gain C (eq. 16)", axes=RPY)
@@ -258,7 +259,12 @@ _NAN3 = (math.nan, math.nan, math.nan)
 
 
 def _finite(*vectors: tuple[float, ...]) -> bool:
-    return all(map(math.isfinite, chain.from_iterable(vectors)))
+    # Loops rather than all(map(...)): compiled, they run on unboxed floats without a call per element.
+    for v in vectors:
+        for x in v:
+            if not math.isfinite(x):
+                return False
+    return True
 
 
 def _law(p: AsmcParams, J: Vec3, Ka: Vec3, D_tilde: Mat3, Omega: Vec3, Omega_bar: Vec3, dOmega_bar: Vec3):

@@ -20,6 +20,7 @@ import math
 from dataclasses import dataclass
 from typing import NamedTuple
 
+from autopilot.common.compiled import python_class
 from autopilot.common.linalg3 import Vec3
 from autopilot.paramspec import px4, shared
 
@@ -33,6 +34,7 @@ PX4_K4: Vec3 = (1.8, 1.8, 4.0)
 RTL_RETURN_ALT = 30.0  # m, RTL_RETURN_ALT (rc.mc_defaults; 60 in rtl_params; the commander's rtl_altitude)
 
 
+@python_class
 @dataclass(frozen=True)
 class EnvelopeParams:
     """PX4 SITL values after boot (module.yaml defaults, then rc.mc_defaults)."""

@@ -26,6 +26,7 @@ import math
 from dataclasses import dataclass, replace
 from typing import NamedTuple
 
+from autopilot.common.compiled import python_class
 from autopilot.common.linalg3 import Vec3
 from autopilot.common.rotations import wrap_pi
 from autopilot.paramspec import WRAP_180, px4
@@ -44,6 +45,7 @@ ADJUST_WINDOW = 0.5
 ADJUST_MIN, ADJUST_MAX = 1.0, 100.0
 
 
+@python_class
 @dataclass(frozen=True)
 class FollowParams:
     height: float = px4(8.0, "FLW_TGT_HT", 8.0, 1e4, "m", "follow height above home (3D: the target)")

@@ -11,6 +11,7 @@ import math
 from dataclasses import dataclass, field
 from typing import Any
 
+from autopilot.common.compiled import python_class
 from autopilot.common.linalg3 import Vec3, norm, sub
 from autopilot.common.rotations import wrap_pi
 
@@ -23,6 +24,7 @@ MAX_JUMPS_PER_STEP = 10  # PX4: "DO JUMP is cycling, giving up" after 10 jumps w
 INTERNAL_SEQ = -2  # seq of a waypoint a mission conversion adds: not a mission item, never reported
 
 
+@python_class
 @dataclass(frozen=True)
 class Waypoint:
     position: Vec3  # NED, m

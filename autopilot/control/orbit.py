@@ -16,6 +16,7 @@ import math
 from dataclasses import dataclass
 from typing import NamedTuple
 
+from autopilot.common.compiled import python_class
 from autopilot.common.linalg3 import Vec3
 from autopilot.paramspec import px4
 
@@ -29,6 +30,7 @@ DEFAULT_VELOCITY = 1.0  # m/s, FlightTaskOrbit::activate
 YAW_CENTER, YAW_INITIAL, YAW_UNCONTROLLED, YAW_TANGENT, YAW_RC = 0, 1, 2, 3, 4
 
 
+@python_class
 @dataclass(frozen=True)
 class OrbitParams:
     radius_max: float = px4(1000.0, "MC_ORBIT_RAD_MAX", 1.0, 10000.0, "m", "maximum orbit radius")

@@ -7,11 +7,13 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from autopilot.common.compiled import python_class
 from autopilot.common.linalg3 import Mat3, Vec3, cross, hadamard, mat_mul_t
 from autopilot.common.rotations import euler123_from_dcm
 from autopilot.paramspec import RPY, own
 
 
+@python_class
 @dataclass(frozen=True)
 class PdParams:
     K1: Vec3 = own((20.0, 20.0, 5.0), "PD_K1", 0.0, 500.0, "", "PD attitude gain K1", axes=RPY)

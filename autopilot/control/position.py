@@ -12,12 +12,14 @@ import math
 from dataclasses import dataclass
 from typing import NamedTuple
 
+from autopilot.common.compiled import python_class
 from autopilot.common.linalg3 import Mat3, Vec3, clip
 from autopilot.common.rotations import dcm_from_euler123
 from autopilot.control import envelope
 from autopilot.paramspec import XY_Z, own, px4, unlimited_at
 
 
+@python_class
 @dataclass(frozen=True)
 class PositionParams:
     Kpr: Vec3 = (0.05, 0.05, 0.0)  # waypoint overshoot gain (x, y horizontal; z unused)

@@ -25,10 +25,12 @@ import math
 from dataclasses import dataclass
 from typing import NamedTuple
 
+from autopilot.common.compiled import python_class
 from autopilot.common.linalg3 import ZERO3, Vec3
 from autopilot.common.rotations import Quat, quat_normalize
 
 
+@python_class
 @dataclass(frozen=True)
 class ReferenceParams:
     bandwidth: float = 10.0  # rad/s, triple pole of the small-signal filter

@@ -17,6 +17,7 @@ import math
 from dataclasses import dataclass, field
 from typing import NamedTuple
 
+from autopilot.common.compiled import python_class
 from autopilot.common.rotations import wrap_pi
 from autopilot.paramspec import px4
 
@@ -27,6 +28,7 @@ TAKEOFF_THROTTLE = 0.3  # zero-centred throttle above which the manual modes tak
 THR_CURVE_HOVER, THR_CURVE_LINEAR, THR_CURVE_HOVER_PARAM = 0, 1, 2  # MPC_THR_CURVE values
 
 
+@python_class
 @dataclass(frozen=True)
 class AttitudeStickParams:
     """PX4's parameters of STABILIZED and ACRO (autopilot/control/attitude_sticks.py), with PX4 main's defaults
@@ -55,6 +57,7 @@ class AttitudeStickParams:
             raise ValueError("MPC_THR_CURVE must be 0, 1 or 2")
 
 
+@python_class
 @dataclass(frozen=True)
 class StickParams:
     """PX4's parameters, with PX4 SITL's defaults (mc_pos_control's multicopter_position_mode_params)."""

@@ -42,6 +42,7 @@ import math
 from dataclasses import dataclass
 from typing import NamedTuple
 
+from autopilot.common.compiled import python_class
 from autopilot.common.failures import Unit
 from autopilot.common.geo import GRAVITY, MAG_FIELD_NED, GeoPoint, geodetic_to_ned
 from autopilot.common.linalg3 import Mat3, Vec3, cross, mat_add, mat_t_vec, mat_vec, norm, outer, scale
@@ -65,6 +66,7 @@ _VEL_LIMIT = 1000.0  # m/s
 _POS_LIMIT = 1.0e6  # m from home (the local projection is meaningless beyond)
 
 
+@python_class
 @dataclass(frozen=True)
 class EstimatorParams:
     # --- attitude (complementary filter) ---
