@@ -18,8 +18,10 @@ demo: $(VENV)/.installed
 test: lint
 	$(PY) -m pytest -n 3  # three workers, each test on its own free ports; plain `pytest` runs them one by one
 
-bench: $(VENV)/.installed
+bench: $(VENV)/.installed  # the source, then a compiled copy of it (build_support/compiled.py)
 	$(PY) tests/bench/bench_inprocess.py
+	$(PY) -m build_support.compiled build/compiled
+	$(PY) build/compiled/tests/bench/bench_inprocess.py
 
 # The static checks CI runs before the tests (pinned in pyproject.toml's test extra).
 lint: $(VENV)/.installed

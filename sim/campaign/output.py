@@ -24,6 +24,14 @@ FORMAT = "asmc-sitl campaign 1"
 RAISED_KEYS = ("index", "config", "variation", "seed", "error")
 
 
+def build() -> str:
+    """Which build flies: "compiled (mypyc)" when the control step's modules are C extensions
+    (``ASMC_SITL_MYPYC=1 pip install .``), else "Python"."""
+    from sim import plant
+
+    return "Python" if (plant.__file__ or "").endswith(".py") else "compiled (mypyc)"
+
+
 def machine() -> str:
     cpu = platform.processor() or platform.machine()
     try:
@@ -84,6 +92,7 @@ def document(
         "wall_seconds": wall_seconds,
         "flight_seconds": sum(o.wall_s for o in outcomes),
         "machine": machine(),
+        "build": build(),
         "command": " ".join(sys.argv),
     }
     doc: dict[str, Any] = {

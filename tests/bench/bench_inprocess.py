@@ -16,12 +16,12 @@ import sys
 import time
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
+sys.path.insert(0, str(Path(__file__).resolve().parents[2]))  # the tree it is in (a compiled copy, or the source)
 
 from autopilot.common.simlink.messages import delivered
 from autopilot.flight_controller import FlightController
 from sim import runner, scenario
-from sim.campaign.output import machine
+from sim.campaign.output import build, machine
 from sim.simulation import Simulation
 
 
@@ -80,7 +80,7 @@ def main() -> None:
     ap.add_argument("--cpu", action="store_true", help="CPU time instead of wall time (a loaded machine)")
     args = ap.parse_args()
     sc = scenario.paper()
-    print(f"machine: {machine()}")
+    print(f"machine: {machine()}; build: {build()}")
     rtf, cpu = [], []
     for _ in range(args.repeat):
         c0 = time.process_time()
