@@ -227,7 +227,13 @@ def _read_exactly(fd: int, size: int, offset: int) -> bytes:
 
 
 def _pack(rows: list[tuple]) -> np.ndarray:
-    return np.array([(r[0], *r[1], *r[2], *r[3], *r[4], *r[5], *r[6], *r[7], *r[8]) for r in rows], dtype=float)
+    # One flat list, then one reshape: numpy reads a flat list of floats faster than rows of tuples to discover.
+    flat: list[float] = []
+    for r in rows:
+        flat.append(r[0])
+        for part in r[1:]:
+            flat.extend(part)
+    return np.array(flat, dtype=float).reshape(len(rows), WIDTH)
 
 
 def save(path: str | os.PathLike, arrays: Mapping[str, np.ndarray], **extra: np.ndarray) -> None:
