@@ -99,13 +99,15 @@ def build_tree(dest: Path, source: Path = ROOT) -> Path:
     ignore = shutil.ignore_patterns("__pycache__", "*.so", "*.pyc")
     for name in ("autopilot", "sim", "gcs", "tests", "build_support"):
         shutil.copytree(source / name, dest / name, ignore=ignore, dirs_exist_ok=True)
-    subprocess.run(
+    r = subprocess.run(
         [sys.executable, "-c", "from build_support.compiled import _build_in_place; _build_in_place()"],
         cwd=dest,
         env={**os.environ, "PYTHONPATH": str(dest)},
-        check=True,
-        stdout=subprocess.DEVNULL,
+        capture_output=True,
+        text=True,
     )
+    if r.returncode != 0:  # mypyc's own messages say what it refused, e.g. a type error in a listed module
+        raise RuntimeError(f"the compiled build failed:\n{r.stdout[-4000:]}{r.stderr[-4000:]}")
     return dest
 
 

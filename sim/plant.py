@@ -33,6 +33,15 @@ class PlantState(NamedTuple):
     on_ground: bool = False
 
 
+# Precise tuple types let the compiled build (build_support/compiled.py) do this arithmetic on unboxed doubles.
+Body = tuple[float, float, float, float, float, float, float, float, float, float, float, float, float]
+"""The 13 floats RK4 integrates: position, velocity (NED), attitude quaternion, body rates."""
+Stage = tuple[float, float, float, float]
+"""A stage's wrench: F/m and the Ω̇ forcing on each body axis."""
+Transient = tuple[float, Vec3, float, Vec3]
+"""The rotor transient's wrench coefficients (F1, T1, F2, T2) of E and E²."""
+
+
 class StepResult(NamedTuple):
     state: PlantState
     specific_force: Vec3  # body frame, m/s², what an ideal accelerometer reads at the end of the step
@@ -63,7 +72,7 @@ def _quadrature_corrections(h: float, tm: float) -> tuple[float, float, float, f
     return i1 - s1, i2 - s2, ii1 - r1, ii2 - r2
 
 
-def _rk4_substep(y: tuple, sa: tuple, sb: tuple, sc: tuple, k3: Vec3, fd: Vec3, h: float) -> tuple:
+def _rk4_substep(y: Body, sa: Stage, sb: Stage, sc: Stage, k3: Vec3, fd: Vec3, h: float) -> Body:
     """One RK4 sub-step of position, velocity, attitude and rates ``y`` (13 floats), the stage wrenches ``sa``,
     ``sb`` (twice: the midpoint) and ``sc`` as (F/m, Ω̇ forcing per axis). Each stage: v̇ = g e3 − a R(q) e3 + F_d/m,
     q̇ = ½ q ⊗ (0, Ω), Ω̇ = J⁻¹(−Ω×JΩ + T + T_d); ``k3`` the inertia ratios of −Ω×JΩ, ``fd`` F_d/m + g e3."""
@@ -144,7 +153,9 @@ def _rk4_substep(y: tuple, sa: tuple, sb: tuple, sc: tuple, k3: Vec3, fd: Vec3, 
     )
 
 
-def _rotor_quadrature(y: tuple, e0: float, corr: tuple, wrench: tuple, m: float, j: Vec3) -> tuple:
+def _rotor_quadrature(
+    y: Body, e0: float, corr: tuple[float, float, float, float], wrench: Transient, m: float, j: Vec3
+) -> Body:
     """What RK4 missed of the rotor transient over the sub-step starting at E = ``e0`` (the corrections of
     :func:`_quadrature_corrections`, ``wrench`` the transient's (F1, T1, F2, T2)), added to ``y``: thrust along
     R(q) e3 and torque on the rates, the attitude turned by its second integral."""
@@ -184,7 +195,9 @@ def _rotor_quadrature(y: tuple, e0: float, corr: tuple, wrench: tuple, m: float,
     )
 
 
-def _result(st: PlantState, y: tuple, rotors: Rotors, a: float, fd: Vec3, force_dist: Vec3, m: float, g: float):
+def _result(
+    st: PlantState, y: Body, rotors: Rotors, a: float, fd: Vec3, force_dist: Vec3, m: float, g: float
+) -> StepResult:
     """The state at the end of the step (resting on the ground if it reached it) and what an ideal accelerometer
     reads there; ``a`` the last stage's F/m."""
     px, py, pz, vx, vy, vz, qw, qx, qy, qz, wx, wy, wz = y
@@ -257,7 +270,7 @@ class Plant:
         h = self.dt / n
         corr = self._corrections
         # Stage wrench at the three RK4 times of each sub-step, as (a = F/m, Ω̇ forcing per axis).
-        stage = []
+        stage: list[Stage] = []
         for e in nodes:
             e2 = e * e
             stage.append(
@@ -268,7 +281,7 @@ class Plant:
                     (T0[2] + T1[2] * e + T2[2] * e2 + tdz) / jz,
                 )
             )
-        y = (*st.position, *st.velocity, *st.q, *st.omega)
+        y: Body = (*st.position, *st.velocity, *st.q, *st.omega)
         k3 = ((jy - jz) / jx, (jz - jx) / jy, (jx - jy) / jz)
         fd = (fdx, fdy, fdz)
         for k in range(n):

@@ -267,7 +267,9 @@ def _finite(*vectors: tuple[float, ...]) -> bool:
     return True
 
 
-def _law(p: AsmcParams, J: Vec3, Ka: Vec3, D_tilde: Mat3, Omega: Vec3, Omega_bar: Vec3, dOmega_bar: Vec3):
+def _law(
+    p: AsmcParams, J: Vec3, Ka: Vec3, D_tilde: Mat3, Omega: Vec3, Omega_bar: Vec3, dOmega_bar: Vec3
+) -> tuple[Vec3, Vec3, Vec3]:
     """(u, s, x1) of eqs. (7), (11), (14)–(16) and (24) in one frame.
 
     The same operations in the same order as :func:`rate_error`, :func:`gibbs`, :func:`f1`,
@@ -371,7 +373,7 @@ def step(
         return AsmcOutput(ZERO3, s, g, error_angle, st.slew is not None, True), st
     if p.torque_limit is not None:
         lim = p.torque_limit
-        u = tuple(max(-li, min(li, ui)) for ui, li in zip(u, lim))
+        u = (max(-lim[0], min(lim[0], u[0])), max(-lim[1], min(lim[1], u[1])), max(-lim[2], min(lim[2], u[2])))
     Ka = adapt(p, st.Ka, s, dt) if adapt_gain else st.Ka
     out = AsmcOutput(u, s, g, error_angle, slew is not None)
     return out, AsmcState(Ka, next_slew)
