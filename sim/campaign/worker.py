@@ -10,6 +10,7 @@ worker.
 
 from __future__ import annotations
 
+import gc
 import math
 import time
 import traceback
@@ -39,7 +40,16 @@ class FlightOutcome:
     error: str | None  # the traceback of a flight that raised
 
 
+_imports_frozen = False
+
+
 def fly(flight: Flight) -> FlightOutcome:
+    global _imports_frozen
+    if not _imports_frozen:
+        # A worker's first flight: what the process imported goes out of the collector's way (a full collection
+        # then walks only the flights' own objects; 4 % of a compiled flight's time here). Nothing it holds changes.
+        gc.freeze()
+        _imports_frozen = True
     t0 = time.perf_counter()
     try:
         result = runner.fly(flight.scenario)
