@@ -194,6 +194,7 @@ class FlightController:
         self._lost_imu: list[str] = []  # IMU sensors that failed on this step, for the failsafe
         self.actuator_set: tuple[float, ...] = UNSET  # DO_SET_ACTUATOR's six values (NaN: unset)
         self._to_simulator: list[Failure] = []  # failures for the simulator, sent before the next actuator message
+        self._forwarded_at = -math.inf  # s, the step whose answer last carried failures to the simulator
         self._scheduled = [s for s in config.failures if s.failure.unit in AUTOPILOT_UNITS]
         self.speed_override: float | None = None  # m/s, see set_cruise_speed
         self._v_sp: Vec3 | None = None  # the envelope's last velocity setpoint (None: start at the vehicle's)
@@ -427,9 +428,16 @@ class FlightController:
         return max(0.0, self.config.failsafe.bat_critical - 0.01)
 
     def take_simulator_failures(self) -> list[Failure]:
-        """The failures to forward to the simulator, once."""
+        """The failures to forward to the simulator, once (with this step's answer)."""
         out, self._to_simulator = self._to_simulator, []
+        if out:
+            self._forwarded_at = self.time
         return out
+
+    def failures_in_force(self) -> bool:
+        """Every failure injected shows in the last sensor sample stepped: the simulator applies those forwarded
+        with a step's answer from the next sample on."""
+        return not self._to_simulator and self.time > self._forwarded_at
 
     def enter_failsafe(self, reason: str) -> None:
         """Loss of the simulator link: with no sensor data there is nothing to fly on, so the motors stop."""

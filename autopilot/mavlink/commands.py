@@ -7,7 +7,9 @@ retransmissions are answered again and change nothing twice; commands this vehic
 UNSUPPORTED. A refusal
 carries its reason in a STATUSTEXT. Each command is a function of (port, sender, command) returning a
 :class:`Result`; other services add theirs with :meth:`CommandService.register`. A message sent on request goes out
-right after the ACK (PX4's order for REQUEST_MESSAGE), as the result's ``then``.
+right after the ACK (PX4's order for REQUEST_MESSAGE), as the result's ``then``. A result with ``until`` holds its
+ACK until that condition holds (checked at every poll, at most HOLD_LIMIT): an ACCEPTED failure injection is
+answered once the failure shows in the sensor data, so everything the client receives after the ACK carries it.
 """
 
 from __future__ import annotations
@@ -27,6 +29,9 @@ from autopilot.mavlink.streams.registry import STREAMS
 from autopilot.mavlink.streams.stream import HeldSends
 
 MAV_RESULT_CANCELLED = 6  # MAVLink common; pymavlink 2.4.50's dialect predates it
+# s wall: the longest an ACK waits for its ``until`` (a simulation that stopped stepping), well inside the 0.5 s
+# after which MAVSDK sends a command again
+HOLD_LIMIT = 0.25
 
 
 class Command(NamedTuple):
@@ -40,6 +45,7 @@ class Result(NamedTuple):
     result: int
     text: str = ""  # STATUSTEXT when not empty
     then: Callable[[], None] | None = None  # a reply sent right after the COMMAND_ACK
+    until: Callable[[], bool] | None = None  # the COMMAND_ACK waits until this is true (at most HOLD_LIMIT)
 
 
 CommandHandler = Callable[[Port, Sender, Command], Result]
@@ -250,6 +256,7 @@ class CommandService(Service):
         self._commands: dict[int, CommandHandler] = dict(HANDLERS)
         self._commands[m.MAV_CMD_REQUEST_MESSAGE] = self._request_message
         self._requests: dict[int, CommandHandler] = {}
+        self._held: list[tuple[float, Sender, int, Result, int, int]] = []  # (since, link, command, result, source)
 
     def register(self, command: int, handler: CommandHandler) -> None:
         if command in self._commands:
@@ -280,8 +287,27 @@ class CommandService(Service):
             res = handler(self.port, link, c)
         else:
             res = Result(m.MAV_RESULT_UNSUPPORTED)
-        link.mav.command_ack_send(c.command, res.result, 0, 0, msg.get_srcSystem(), msg.get_srcComponent())
+        if res.until is not None and not res.until():
+            self._held.append((self.port.now(), link, c.command, res, msg.get_srcSystem(), msg.get_srcComponent()))
+            return
+        self._answer(link, c.command, res, msg.get_srcSystem(), msg.get_srcComponent())
+
+    def _answer(self, link: Sender, command: int, res: Result, sysid: int, compid: int) -> None:
+        link.mav.command_ack_send(command, res.result, 0, 0, sysid, compid)
         if res.then is not None:
             res.then()
         if res.text:
             self.port.statustext(res.text, m.MAV_SEVERITY_WARNING)
+
+    def poll(self, now: float) -> None:
+        """The held ACKs whose condition holds now, or that waited HOLD_LIMIT, in the order they came."""
+        if not self._held:
+            return
+        waiting = []
+        for held in self._held:
+            since, link, command, res, sysid, compid = held
+            if (res.until is not None and res.until()) or now - since >= HOLD_LIMIT:
+                self._answer(link, command, res, sysid, compid)
+            else:
+                waiting.append(held)
+        self._held = waiting

@@ -2,6 +2,7 @@
 combinations neither PX4 nor this project's extensions implement, otherwise ACCEPTED and put in force where the
 failure lives (autopilot/common/failures.py): the battery in the flight controller, sensors, GPS and motors in the
 simulator, and a MAVLink outage (an extension: PX4 answers ``mavlink_signal`` UNSUPPORTED) here, after the ACK.
+The ACK of a failure the simulator applies waits until the failure shows in the sensor samples the vehicle steps.
 """
 
 from __future__ import annotations
@@ -36,4 +37,8 @@ def inject_failure(port: Port, link: Sender, c: Command) -> Result:
         seconds = f.value if f.kind.name == "OFF" else 0.0
         return Result(m.MAV_RESULT_ACCEPTED, then=lambda: port.link_outage(seconds))
     ok, why = v.inject_failure(f)
-    return Result(m.MAV_RESULT_ACCEPTED) if ok else Result(m.MAV_RESULT_DENIED, f"inject failure: {why}")
+    if not ok:
+        return Result(m.MAV_RESULT_DENIED, f"inject failure: {why}")
+    # ACCEPTED once the failure shows in the sensor data: a client that records SCALED_IMU from the ACK on (PX4's
+    # suite) sees only samples with it, none from the step or two the simulator takes to apply it
+    return Result(m.MAV_RESULT_ACCEPTED, until=v.failures_in_force)

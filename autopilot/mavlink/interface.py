@@ -127,7 +127,16 @@ class MavlinkInterface:
         self.commands.register(m.MAV_CMD_INJECT_FAILURE, inject_failure)
         self.commands.register(m.MAV_CMD_DO_SET_STANDARD_MODE, set_standard_mode)
         self.commands.register_request(dialect.MAVLINK_MSG_ID_AVAILABLE_MODES, request_available_modes)
-        self._polled = (self.mission, self.offboard, self.gcs, self.params, self.standard_modes, self.follow, *files)
+        self._polled = (
+            self.commands,
+            self.mission,
+            self.offboard,
+            self.gcs,
+            self.params,
+            self.standard_modes,
+            self.follow,
+            *files,
+        )
         self._table: dict[str, Handler] = {}
         for service in (
             self.commands,

@@ -114,6 +114,11 @@ class Vehicle(Protocol):
 
     def inject_failure(self, f: Failure) -> tuple[bool, str]: ...
 
+    def failures_in_force(self) -> bool:
+        """Every failure injected so far shows in the last sensor sample stepped (those the simulator applies
+        reach the samples a step or two later)."""
+        ...
+
     def set_actuators(self, values: tuple[float, ...]) -> None:
         """DO_SET_ACTUATOR's six checked values (NaN: unchanged), for the peripheral outputs (PWM_MAIN_FUNC 301-306)."""
         ...

@@ -77,6 +77,32 @@ def test_mavlink_outage_acks_then_goes_silent_and_the_gcs_loss_failsafe_runs(cli
         beat.join()
 
 
+def _gyro_after_ack(c, kind, value=NAN, count=8):
+    """Inject a gyro failure and return the gyro (mrad/s) of the ``count`` SCALED_IMU that arrive after its ACK."""
+    c.conn.mav.command_long_send(1, 1, m.MAV_CMD_INJECT_FAILURE, 0, m.FAILURE_UNIT_SENSOR_GYRO, kind, 1, value, 0, 0, 0)
+    ack = c.recv(["COMMAND_ACK"], cond=lambda a: a.command == m.MAV_CMD_INJECT_FAILURE)
+    assert ack.result == m.MAV_RESULT_ACCEPTED
+    return [(s.xgyro, s.ygyro, s.zgyro) for s in (c.recv(["SCALED_IMU"]) for _ in range(count))]
+
+
+def test_every_scaled_imu_after_the_ack_shows_the_injected_noise_and_none_after_ok(client):
+    """PX4's suite records SCALED_IMU from the ACK on and asks that the noise is in it, then gone: the ACK of a
+    failure the simulator applies comes once it is in the samples, not a step or two before."""
+    c = client
+    assert c.command(m.MAV_CMD_SET_MESSAGE_INTERVAL, m.MAVLINK_MSG_ID_SCALED_IMU, 10_000) == m.MAV_RESULT_ACCEPTED
+    at_rest = [c.recv(["SCALED_IMU"]) for _ in range(10)]  # on the ground: the gyro reads its bias
+    rest = [sorted(getattr(s, f) for s in at_rest)[5] for f in ("xgyro", "ygyro", "zgyro")]
+
+    def off_rest(g):
+        return max(abs(g[i] - rest[i]) for i in range(3))
+
+    for _ in range(3):
+        noisy = _gyro_after_ack(c, m.FAILURE_TYPE_GARBAGE, 2.0)  # σ 2 rad/s: |noise| < 0.1 on three axes is 6e-5
+        assert all(off_rest(g) > 100 for g in noisy), (rest, noisy)
+        clean = _gyro_after_ack(c, m.FAILURE_TYPE_OK)
+        assert all(off_rest(g) < 20 for g in clean), (rest, clean)  # the sensor's own noise is 1 mrad/s
+
+
 mavsdk = pytest.importorskip("mavsdk")
 
 

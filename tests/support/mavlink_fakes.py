@@ -188,6 +188,11 @@ class FakeVehicle:
         self.failures.append(f)
         return self._answer("inject_failure", f)
 
+    in_force: bool = True  # what failures_in_force says (False: the simulator has not applied them yet)
+
+    def failures_in_force(self) -> bool:
+        return self.in_force
+
 
 class Rig:
     """A port around a FakeVehicle, one FakeSender as every link, status texts collected, a settable clock."""

@@ -141,3 +141,35 @@ def test_an_imu_failure_without_param4_takes_the_vehicles_sys_fail_magnitude_and
     c = Command(m.MAV_CMD_INJECT_FAILURE, (float(Unit.GYRO), float(Kind.WRONG), 1.0, 0.2, 0.0, 0.0, 0.0), False)
     assert inject_failure(rig.port, rig.link, c).result == m.MAV_RESULT_ACCEPTED
     assert rig.vehicle.failures[-1].value == 0.2  # param4 given: it wins
+
+
+def test_an_accepted_failure_injection_is_acked_once_the_failure_shows_in_the_sensor_data():
+    from autopilot.common.failures import Kind, Unit
+    from autopilot.mavlink.commands import HOLD_LIMIT
+    from autopilot.mavlink.failure_injection import inject_failure
+
+    rig = Rig()
+    rig.vehicle.in_force = False  # forwarded to the simulator, not yet in the samples the vehicle stepped
+    svc = CommandService(rig.port)
+    svc.register(m.MAV_CMD_INJECT_FAILURE, inject_failure)
+    svc.handle(rig.link, _long(m.MAV_CMD_INJECT_FAILURE, float(Unit.GYRO), float(Kind.GARBAGE), 1.0))
+    assert rig.vehicle.failures[-1].kind is Kind.GARBAGE  # in force where it lives at once
+    svc.poll(rig.clock)
+    assert rig.link.sent("COMMAND_ACK") == []
+    rig.vehicle.in_force = True
+    svc.poll(rig.clock)
+    ack = _ack(rig.link)
+    assert ack.command == m.MAV_CMD_INJECT_FAILURE and ack.result == m.MAV_RESULT_ACCEPTED
+    assert (ack.target_system, ack.target_component) == (255, 190)
+    svc.poll(rig.clock)
+    assert rig.link.sent("COMMAND_ACK") == []  # once
+
+    # a simulation that stops stepping: answered after HOLD_LIMIT all the same; a refusal is never held
+    rig.vehicle.in_force = False
+    svc.handle(rig.link, _long(m.MAV_CMD_INJECT_FAILURE, float(Unit.GYRO), float(Kind.OK), 1.0))
+    svc.poll(rig.clock + HOLD_LIMIT / 2)
+    assert rig.link.sent("COMMAND_ACK") == []
+    svc.poll(rig.clock + HOLD_LIMIT)
+    assert _ack(rig.link).result == m.MAV_RESULT_ACCEPTED
+    svc.handle(rig.link, _long(m.MAV_CMD_INJECT_FAILURE, float(Unit.AIRSPEED), float(Kind.OFF), 0.0))
+    assert _ack(rig.link).result == m.MAV_RESULT_UNSUPPORTED
