@@ -90,14 +90,15 @@ DEFAULT_OUTAGE_S = 10.0
 # 0.1 rad/s, EKF2_ABL_LIM 0.4 m/s²), so a healthy vehicle holds its altitude through it, as PX4's suite expects.
 DEFAULT_GYRO_BIAS = 0.05  # rad/s
 DEFAULT_ACCEL_BIAS = 0.3  # m/s²
-# Noise of gyro / accel ``garbage`` (σ per axis): about twice a hovering vehicle's own IMU σ on its noisiest axis
-# (0.016-0.025 rad/s roll rate, 0.053 m/s² vertical, measured through SCALED_IMU with estimated feedback), so it
-# stands out of the data (PX4's suite: more than twice the healthy σ on every axis), and no more, so that the
-# quietest axis (yaw rate 0.0024 rad/s, forward 0.012 m/s²) settles below twice its σ although a client receives
-# the first samples after OK a little late. Growth of ``drift``: it reaches about the default bias in the 20 s
-# PX4's suite injects it for.
+# Noise of gyro / accel ``garbage`` (σ per axis), sized for PX4's suite check (noisy σ > 2 × healthy σ > σ after
+# OK, over 3 s of SCALED_IMU on each axis) against this vehicle's hover (docs/px4-compatibility.md §14). Gyro: the
+# 3 s roll/pitch-rate spread of a hovering vehicle is 0.008-0.031 rad/s, and the noise also moves the vehicle itself
+# for a few seconds after it ends, more the larger it is: 0.045 passed the check in 20 of 25 measured tries, 0.035
+# and 0.06 fewer. Accel: the vertical spread is 0.042-0.096 m/s², so σ
+# must exceed √3 × 0.096; 0.25 leaves every measured try above 3 × healthy and its after-effect below 2 ×.
+# Growth of ``drift``: it reaches about the default bias in the 20 s PX4's suite injects it for.
 DEFAULT_GYRO_NOISE = 0.045  # rad/s
-DEFAULT_ACCEL_NOISE = 0.12  # m/s²
+DEFAULT_ACCEL_NOISE = 0.25  # m/s²
 DEFAULT_GYRO_DRIFT = 0.0025  # rad/s per s
 DEFAULT_ACCEL_DRIFT = 0.015  # m/s² per s
 IMU_BIAS_LIMIT = {Unit.GYRO: 2.0, Unit.ACCEL: 20.0}  # the largest magnitude accepted (rad/s, m/s², and per s)
