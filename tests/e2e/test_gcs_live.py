@@ -153,7 +153,9 @@ def test_fly_twice_on_one_link(sitl):
             res = flight.fly(v, items)
             assert res.ok, res.reason
             assert sorted(res.reached) == [0, 1, 2]
-            assert res.end_time_s - res.start_time_s > 14.0  # the mission itself takes 14.5 s of vehicle time
+            # this mission's own waypoints, reached after it started and before the flight ended (the landing's
+            # length depends on when the CLI saw the vehicle settle, which a loaded machine shifts)
+            assert res.start_time_s < res.reached[0] < res.reached[1] < res.reached[2] < res.end_time_s
             time.sleep(2.0)  # let stale MISSION_CURRENT COMPLETE messages pile up in the socket
     finally:
         v.conn.close()
