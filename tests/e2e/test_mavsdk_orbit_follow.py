@@ -82,6 +82,12 @@ async def _follow(port):
         assert await params.get_param_float("FLW_TGT_FA") == 90.0
         await follow.start()
         await _first(telemetry.subscribe_flight_mode(), lambda m: m.name == "FOLLOW_ME", 10)
+        # The FollowMe plugin tracks the mode from HEARTBEAT apart from the telemetry; once, under load, it refused
+        # the first target with NOT_ACTIVE just after the telemetry said FOLLOW_ME. A client waits until it is active.
+        deadline = asyncio.get_running_loop().time() + 10.0
+        while not await follow.is_active():
+            assert asyncio.get_running_loop().time() < deadline, "MAVSDK's FollowMe never became active"
+            await asyncio.sleep(0.05)
         north = 0.0
         for _ in range(40):  # the target walks north at 1 m/s of simulated time: 3 m/s wall at 3× speed
             await follow.set_target_location(
