@@ -140,6 +140,10 @@ def client_config(out: Path, name: str, router: str, password: str | None = None
     }
 
 
+# Every key a new P-256 EC key, unencrypted (the processes read it at start-up).
+_NEW_KEY = ("-newkey", "ec", "-pkeyopt", "ec_paramgen_curve:P-256", "-nodes")
+
+
 def _openssl(*args: str) -> None:
     r = subprocess.run(["openssl", *args], capture_output=True, text=True)
     if r.returncode != 0:
@@ -150,11 +154,7 @@ def make_ca(out: Path, name: str = "ca", cn: str = "sitl-fleet-ca") -> None:
     _openssl(
         "req",
         "-x509",
-        "-newkey",
-        "ec",
-        "-pkeyopt",
-        "ec_paramgen_curve:P-256",
-        "-nodes",
+        *_NEW_KEY,
         "-days",
         str(DAYS),
         "-keyout",
@@ -188,11 +188,7 @@ def make_certificate(out: Path, name: str, hosts: Sequence[str] = (), ca: str = 
     csr = out / f"{name}.csr"
     _openssl(
         "req",
-        "-newkey",
-        "ec",
-        "-pkeyopt",
-        "ec_paramgen_curve:P-256",
-        "-nodes",
+        *_NEW_KEY,
         "-keyout",
         str(out / f"{name}.key"),
         "-out",
