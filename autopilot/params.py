@@ -109,7 +109,7 @@ def _fields(cls: type, path: tuple[str, ...] = (), groups: tuple = ()) -> Iterat
     """Every field of the dataclass ``cls`` and of the dataclasses inside it, in declaration order."""
     for f in dataclasses.fields(cls):
         here, sub = (*path, f.name), _group(f)
-        group: tuple[type, str] | None = f.metadata[OPTIONAL] if OPTIONAL in f.metadata else None
+        group: tuple[type, str] | None = f.metadata.get(OPTIONAL)
         yield f, Place(here, (), (*groups, group))
         if sub is not None:
             yield from _fields(sub, here, (*groups, group))
