@@ -4,7 +4,7 @@ The same source, compiled: mypyc translates each listed module's typed Python in
 same operations on the same IEEE doubles in the same order and gives the same bits
 (``tests/unit/test_compiled_build.py`` flies the golden flights on a compiled tree). The modules are those a
 control step runs through (flight controller, its tasks and laws, the plant and sensors); the simulator-link
-codec stays Python, where its ``struct`` calls are faster than mypyc's generic calls.
+codec stays Python: compiled, it was no faster, its time being ``struct``'s own (docs/benchmarks.md §1.1).
 
     ASMC_SITL_MYPYC=1 pip install .                 # a compiled wheel (not with -e: see docs/benchmarks.md)
     python -m build_support.compiled DIR            # a compiled copy of the packages and tests in DIR
