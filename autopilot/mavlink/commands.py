@@ -256,7 +256,8 @@ class CommandService(Service):
         self._commands: dict[int, CommandHandler] = dict(HANDLERS)
         self._commands[m.MAV_CMD_REQUEST_MESSAGE] = self._request_message
         self._requests: dict[int, CommandHandler] = {}
-        self._held: list[tuple[float, Sender, int, Result, int, int]] = []  # (since, link, command, result, source)
+        # ACKs waiting for their result's ``until``: (since, link, command, result, source system, source component)
+        self._held: list[tuple[float, Sender, int, Result, int, int]] = []
 
     def register(self, command: int, handler: CommandHandler) -> None:
         if command in self._commands:
