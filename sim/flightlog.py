@@ -34,8 +34,8 @@ SCHEMA: dict[str, tuple[int, str]] = {
     "torque": (3, "torque command, N m"),
     "gibbs": (3, "Gibbs vector of D̃"),
     "thrust": (1, "collective thrust command, N"),
-    "waypoint": (1, "active waypoint index"),
-    "flags": (1, "controller flags (autopilot.common.simlink.messages FLAG_*)"),
+    "waypoint": (1, "active waypoint index (-1: no controller state that step)"),
+    "flags": (1, "controller flags (autopilot.common.simlink.messages FLAG_*; 0: no controller state that step)"),
     "error_angle": (1, "angle of D̃ against the D̄ the attitude law was given, rad"),
     "position_est": (3, "NED position the controller used (estimate, or truth with truth feedback)"),
     "q_est": (4, "attitude the controller used"),
@@ -83,7 +83,14 @@ def _columns() -> Iterator[tuple[str, int, int, bool]]:
             yield key, _STATE_AT + slot, _STATE_AT + slot + 1, True
 
 
-_INT_KEYS = ("waypoint", "flags")
+# The integer keys, and what a step without a controller state (NaN there, which has no integer) logs for each:
+# no waypoint, and no flag set, so bit tests on flags read it as "not armed, not finished".
+_INT_KEYS = {"waypoint": -1, "flags": 0}
+
+
+def _as_int(key: str, values: np.ndarray) -> np.ndarray:
+    """An integer key's column as int, NaN as that key's no-state value."""
+    return np.where(np.isnan(values), _INT_KEYS[key], values).astype(int)
 
 
 class FlightLog:
@@ -199,7 +206,8 @@ class FlightLog:
                 with zf.open(key + ".npy", "w", force_zip64=True) as fid:
                     npy.write_array_header_1_0(fid, {"descr": descr, "fortran_order": False, "shape": shape})
                     for block in self._blocks(lo, hi):
-                        fid.write((block[:, 0] if flat else block).astype(dtype).tobytes())
+                        col = block[:, 0] if flat else block
+                        fid.write((_as_int(key, col) if key in _INT_KEYS else col.astype(dtype)).tobytes())
             for key, value in extra.items():
                 with zf.open(key + ".npy", "w", force_zip64=True) as fid:
                     npy.write_array(fid, np.asanyarray(value), allow_pickle=False)
@@ -210,7 +218,7 @@ def _split(table: np.ndarray) -> dict[str, np.ndarray]:
     out: dict[str, np.ndarray] = {}
     for key, lo, hi, flat in _columns():
         out[key] = table[:, lo] if flat else table[:, lo:hi]
-        out[key] = out[key].astype(int) if key in _INT_KEYS else out[key].copy()
+        out[key] = _as_int(key, out[key]) if key in _INT_KEYS else out[key].copy()
     return out
 
 

@@ -12,7 +12,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from autopilot.common.simlink.messages import FLAG_ARMED, FLAG_FINISHED, STATE_SIZE
+from autopilot.common.simlink.messages import FLAG_ARMED, FLAG_FINISHED, STATE_SIZE, Slots
 from autopilot.common.simlink.runtime import LoopStats, SampleWindow, percentiles_ms
 from sim import flightlog, report, runner, scenario
 from sim.flightlog import FlightLog
@@ -132,6 +132,25 @@ def test_save_writes_what_savez_of_the_arrays_writes(monkeypatch, tmp_path):
     for key in arrays:
         assert np.array_equal(np.concatenate([b[key] for b in blocks]), arrays[key], equal_nan=True), key
         assert np.array_equal(log.arrays(step=3)[key], arrays[key][::3], equal_nan=True), key
+
+
+@pytest.mark.filterwarnings("error::RuntimeWarning")
+def test_a_step_without_a_controller_state_logs_no_waypoint_and_no_flags(monkeypatch, tmp_path):
+    monkeypatch.setattr(flightlog, "_CHUNK", 7)
+    log = FlightLog()
+    for k in range(20):
+        st, cmd, state = _state(k)
+        log.append(k * 0.01, st, cmd, None if k % 3 == 0 else state)
+    log.save(tmp_path / "log.npz")
+    missing = np.arange(20) % 3 == 0
+    with np.load(tmp_path / "log.npz") as saved:
+        blocks = {k: np.concatenate([b[k] for b in log.blocks()]) for k in ("waypoint", "flags")}
+        for arrays in (log.arrays(), saved, blocks):
+            wp, flags = arrays["waypoint"], arrays["flags"]
+            assert wp.dtype == flags.dtype == int
+            assert (wp[missing] == -1).all() and (flags[missing] == 0).all()
+            # _state puts slot index + k·1e-3 in every slot: the logged int is the slot index
+            assert (wp[~missing] == Slots.waypoint).all() and (flags[~missing] == Slots.flags).all()
 
 
 def test_an_empty_log_saves_every_key(tmp_path):
