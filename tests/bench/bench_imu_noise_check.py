@@ -31,13 +31,14 @@ from autopilot import config
 from autopilot.common import failures as fl
 from autopilot.common.failures import Failure, Kind, Unit
 from autopilot.common.modes import Mode
-from autopilot.common.scenario_file import DEFAULT_PROFILE
-from autopilot.common.simlink.messages import HilGps, HilSensor, Odometry, delivered
-from autopilot.flight_controller import FlightController, VehicleState
+from autopilot.common.scenario_file import DEFAULT_PROFILE, PAPER_WAYPOINTS
+from autopilot.common.simlink.messages import HilGps, HilSensor, Odometry
+from autopilot.control.guidance import Waypoint
+from autopilot.flight_controller import FlightController, FlightControllerConfig, VehicleState
 from autopilot.mavlink.streams.scaled_imu import STANDARD_GRAVITY, i16
-from sim import runner, scenario
 from sim.campaign.output import machine
-from sim.simulation import Simulation
+from sim.sensors import SensorParams
+from tests.support.harness import Harness
 
 ALTITUDE_M = 10.0
 WINDOW_S = 3.0  # the suite's IMU_WINDOW_S
@@ -50,7 +51,9 @@ Spread = tuple[float, float, float]
 class PartlyIdeal(FlightController):
     """The flight controller with the parts of its state named in ``ideal`` taken from the simulator's truth."""
 
-    ideal: frozenset[str] = frozenset()
+    def __init__(self, cfg: FlightControllerConfig, mission: tuple[Waypoint, ...], ideal: frozenset[str]) -> None:
+        super().__init__(cfg, mission)
+        self.ideal = ideal
 
     def estimate(self, sensor: HilSensor, gps: HilGps | None, truth: Odometry | None) -> VehicleState | None:
         st = super().estimate(sensor, gps, truth)
@@ -69,41 +72,37 @@ class Hover:
     """The sitl vehicle in process, hovering at ALTITUDE_M; ``window`` steps it and returns one window's spread."""
 
     def __init__(self, unit: Unit, a: argparse.Namespace) -> None:
-        sc = replace(scenario.paper(), duration=1e6, seed=a.seed)
-        if a.gyro_noise is not None:
-            sc = replace(sc, sensors=replace(sc.sensors, gyro_noise=a.gyro_noise))
-        cfg = config.apply_profile(runner.flight_controller_config(sc), {}, DEFAULT_PROFILE)
         changes: dict[str, Any] = {k: float(v) for k, v in (kv.split("=", 1) for kv in a.estimator)}
-        cfg = replace(cfg, estimator=replace(cfg.estimator, **changes), feedback=a.feedback or cfg.feedback)
-        self.sim = Simulation(sc)
-        self.fc = PartlyIdeal(cfg, runner.mission(sc))
-        self.fc.ideal = frozenset(a.ideal)
+
+        def configure(cfg: FlightControllerConfig) -> FlightControllerConfig:
+            cfg = config.apply_profile(cfg, {}, DEFAULT_PROFILE)
+            return replace(cfg, estimator=replace(cfg.estimator, **changes), feedback=a.feedback or cfg.feedback)
+
+        sensors = {} if a.gyro_noise is None else {"sensors": replace(SensorParams(), gyro_noise=a.gyro_noise)}
+        self.h = h = Harness(
+            PAPER_WAYPOINTS,
+            duration=1e6,
+            configure=configure,
+            controller=lambda cfg, mission: PartlyIdeal(cfg, mission, frozenset(a.ideal)),
+            seed=a.seed,
+            **sensors,
+        )
         self.unit = unit
-        self.steps = round(WINDOW_S / sc.control_period)
-        self.period = sc.control_period
-        self.run(1.0)
-        self.fc.set_takeoff_altitude(ALTITUDE_M)
-        ok, why = self.fc.arm()
+        self.steps = round(WINDOW_S / h.sc.control_period)
+        h.step(1.0 - h.sc.control_period)  # 1 s on the ground, the harness's first step included
+        h.fc.set_takeoff_altitude(ALTITUDE_M)
+        ok, why = h.fc.arm()
         if not ok:
             raise SystemExit(f"arming refused: {why}")
-        self.fc.set_mode(Mode.TAKEOFF)
-        self.run(30.0)
-
-    def run(self, seconds: float) -> None:
-        for _ in range(round(seconds / self.period)):
-            self._step()
-
-    def _step(self) -> None:
-        act, state = self.fc.step(*runner.through_codec(self.sim.sensor_messages()))
-        self.sim.apply(delivered(act), delivered(state))
-        self.fc.take_news()
+        h.fc.set_mode(Mode.TAKEOFF)
+        h.step(30.0)
 
     def window(self) -> Spread:
         rows: list[list[int]] = []
         for k in range(self.steps):
-            self._step()
+            self.h.step()
             if k % SAMPLE_EVERY == 0:
-                s = self.fc.last_sensor
+                s = self.h.fc.last_sensor
                 assert s is not None
                 if self.unit is Unit.GYRO:
                     rows.append([i16(w * 1000.0) for w in s.gyro])  # mrad/s
@@ -118,11 +117,11 @@ def tries(hover: Hover, sigma: float, cycles: int, rest: float) -> list[tuple[Sp
     for _ in range(cycles):
         healthy = hover.window()
         if sigma > 0:
-            hover.sim.inject(Failure(hover.unit, Kind.GARBAGE, 1, sigma))
+            hover.h.sim.inject(Failure(hover.unit, Kind.GARBAGE, 1, sigma))
         noisy = hover.window()
-        hover.sim.inject(Failure(hover.unit, Kind.OK, 1))
+        hover.h.sim.inject(Failure(hover.unit, Kind.OK, 1))
         out.append((healthy, noisy, hover.window()))
-        hover.run(rest)
+        hover.h.step(rest)
     return out
 
 

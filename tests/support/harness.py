@@ -11,12 +11,21 @@ from sim.simulation import Simulation
 
 
 class Harness:
-    def __init__(self, waypoints=((0.0, 0.0, 1.0, 0.0),), duration=120.0, configure=None):
-        """``configure`` (FlightControllerConfig → FlightControllerConfig) changes the scenario's configuration."""
-        self.sc = replace(scenario.paper(), waypoints=waypoints, duration=duration)
+    def __init__(
+        self,
+        waypoints=((0.0, 0.0, 1.0, 0.0),),
+        duration=120.0,
+        configure=None,
+        controller=FlightController,
+        **scenario_fields,
+    ):
+        """``configure`` (FlightControllerConfig → FlightControllerConfig) changes the scenario's configuration,
+        ``controller`` (config, mission → flight controller) makes the controller, ``scenario_fields`` replace the
+        paper scenario's (e.g. ``seed``, ``sensors``)."""
+        self.sc = replace(scenario.paper(), waypoints=waypoints, duration=duration, **scenario_fields)
         self.sim = Simulation(self.sc)
         cfg = runner.flight_controller_config(self.sc)
-        self.fc = FlightController(configure(cfg) if configure else cfg, runner.mission(self.sc))
+        self.fc = controller(configure(cfg) if configure else cfg, runner.mission(self.sc))
         self.last_motors = (0.0,) * 4
         self.events: list[str] = []  # the commander's news, as a ground station would receive it
         self.reached: list[int] = []
